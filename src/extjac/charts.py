@@ -1,0 +1,175 @@
+r"""Orientation charts: how a task map turns a tool rotation into task coordinates.
+
+A chart maps a rotation R ∈ SO(3) to k angles (k = 0 for a position-only task, 3 for
+Euler angles) and gives the matrix E with  d(angles)/dt = E · ω,  ω the angular
+velocity in world axes. The task Jacobian's angular rows are E times the frame's
+world angular Jacobian.
+
+The null space of the task Jacobian does not depend on the chart (E is invertible
+where the chart is regular), so the null-space 1-forms ω(x) and every augmenting
+map are chart-independent; only the error dynamics of the solver use the chart.
+
+Euler charts are *intrinsic* sequences in scipy's notation: ``"zxz"`` means
+R = Rz(α) Rx(β) Rz(γ), the paper's chart. Angles come back on the branch closest
+to a reference (e.g. the target), so they stay continuous along a motion and
+Problem 2 (which starts at x3 = π and targets y4 = π) sees π rather than −π.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from .errors import ChartError
+
+__all__ = ["Chart", "PositionChart", "EulerChart", "get_chart", "CHART_NAMES"]
+
+_TWO_PI = 2.0 * np.pi
+
+
+class Chart(ABC):
+    """An orientation chart.
+
+    Attributes:
+        name: The chart's name, as accepted by :func:`get_chart`.
+        n_angles: Number of angle coordinates (0 or 3).
+    """
+
+    name: str = ""
+    n_angles: int = 0
+
+    @abstractmethod
+    def angles(self, rotations: np.ndarray, reference: np.ndarray | None = None) -> np.ndarray:
+        """Angles of rotations (N, 3, 3) → (N, n_angles), nearest to ``reference``."""
+
+    @abstractmethod
+    def rate_matrix(self, angles: np.ndarray) -> np.ndarray:
+        """E(angles), shape (N, n_angles, 3): angle rates = E · ω (world axes)."""
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.name!r})"
+
+
+class PositionChart(Chart):
+    """Position-only tasks: no angles."""
+
+    name = "position"
+    n_angles = 0
+
+    def angles(self, rotations, reference=None):
+        return np.zeros((np.shape(rotations)[0], 0))
+
+    def rate_matrix(self, angles):
+        return np.zeros((np.shape(angles)[0], 0, 3))
+
+
+class EulerChart(Chart):
+    """Intrinsic Euler angles R = R_a(α) R_b(β) R_c(γ) for a sequence "abc".
+
+    Args:
+        sequence: Three axis letters, e.g. ``"zxz"`` (proper Euler angles) or
+            ``"zyx"`` (Tait–Bryan). Case-insensitive; always intrinsic.
+        singular_tol: |det E⁻¹| below which the chart counts as singular
+            (gimbal lock: sin β = 0 for proper, cos β = 0 for Tait–Bryan angles).
+    """
+
+    n_angles = 3
+
+    def __init__(self, sequence: str, singular_tol: float = 1e-9):
+        seq = sequence.lower()
+        if len(seq) != 3 or set(seq) - set("xyz") or seq[0] == seq[1] or seq[1] == seq[2]:
+            raise ChartError(f"invalid Euler sequence {sequence!r}; valid charts: {', '.join(CHART_NAMES)}")
+        self.name = seq
+        self._scipy_seq = seq.upper()  # upper case: intrinsic rotations in scipy
+        self.proper = seq[0] == seq[2]
+        self.singular_tol = singular_tol
+        axes = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}
+        self._axes = [axes[a] for a in seq]
+
+    def _alternative(self, a: np.ndarray) -> np.ndarray:
+        """The other angle triple of the same rotation."""
+        alt = a.copy()
+        alt[:, 0] += np.pi
+        alt[:, 1] = -a[:, 1] if self.proper else np.pi - a[:, 1]
+        alt[:, 2] += np.pi
+        return alt
+
+    def angles(self, rotations: np.ndarray, reference: np.ndarray | None = None) -> np.ndarray:
+        """Euler angles (rad), shape (N, 3).
+
+        Without ``reference`` they are scipy's principal values. With one (shape (3,) or
+        (N, 3)), each triple is the representative of the rotation closest to it: of
+        the two triples describing R, each shifted by multiples of 2π, the nearest.
+        """
+        rot = Rotation.from_matrix(np.asarray(rotations, dtype=float))
+        a = np.atleast_2d(rot.as_euler(self._scipy_seq))
+        if reference is None:
+            return a
+        ref = np.broadcast_to(np.asarray(reference, dtype=float), a.shape)
+        best, best_dist = None, None
+        for cand in (a, self._alternative(a)):
+            cand = cand + _TWO_PI * np.round((ref - cand) / _TWO_PI)
+            dist = np.sum((cand - ref) ** 2, axis=1)
+            if best is None:
+                best, best_dist = cand, dist
+            else:
+                better = dist < best_dist
+                best = np.where(better[:, None], cand, best)
+                best_dist = np.minimum(dist, best_dist)
+        return best
+
+    def angular_velocity_matrix(self, angles: np.ndarray) -> np.ndarray:
+        """B(angles), shape (N, 3, 3): ω = B · d(angles)/dt (world axes).
+
+        Columns: e_a, R_a(α) e_b, R_a(α) R_b(β) e_c.
+        """
+        ang = np.atleast_2d(np.asarray(angles, dtype=float))
+        first = Rotation.from_euler(self._scipy_seq[0], ang[:, 0:1])
+        second = Rotation.from_euler(self._scipy_seq[1], ang[:, 1:2])
+        B = np.empty((ang.shape[0], 3, 3))
+        B[:, :, 0] = self._axes[0]
+        B[:, :, 1] = first.apply(self._axes[1])
+        B[:, :, 2] = (first * second).apply(self._axes[2])
+        return B
+
+    def rate_matrix(self, angles: np.ndarray) -> np.ndarray:
+        """E = B⁻¹, shape (N, 3, 3).
+
+        Raises:
+            ChartError: At a gimbal lock (|det B| < ``singular_tol``), naming the angles.
+        """
+        B = self.angular_velocity_matrix(angles)
+        det = np.linalg.det(B)
+        bad = np.abs(det) < self.singular_tol
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise ChartError(
+                f"chart {self.name!r} is singular at angles {np.round(np.atleast_2d(angles)[i], 6).tolist()} "
+                f"(|det| = {abs(det[i]):.2e}, gimbal lock); use another chart for this orientation"
+            )
+        return np.linalg.inv(B)
+
+
+_EULER = ["zxz", "xyz", "xzy", "yxz", "yzx", "zxy", "zyx", "xyx", "xzx", "yxy", "yzy", "zyz"]
+#: Names accepted by :func:`get_chart`.
+CHART_NAMES = ("position", *_EULER)
+
+
+def get_chart(chart: str | Chart) -> Chart:
+    """A chart by name (``"position"``, ``"zxz"``, ``"zyx"``, ...) or the chart itself.
+
+    Raises:
+        ChartError: Unknown name, listing the valid ones.
+    """
+    if isinstance(chart, Chart):
+        return chart
+    if not isinstance(chart, str):
+        raise ChartError(f"chart must be a name or a Chart, got {type(chart).__name__}")
+    name = chart.lower().strip()
+    if name == "position":
+        return PositionChart()
+    if name in _EULER:
+        return EulerChart(name)
+    raise ChartError(f"unknown chart {chart!r}; valid charts: {', '.join(CHART_NAMES)}")

@@ -1,0 +1,143 @@
+"""The extjac error hierarchy.
+
+Every error extjac raises on purpose derives from :class:`ExtjacError`, so callers
+can catch one class, and the command-line interface turns exactly these into a
+one-line message and exit code 2. Each subclass carries the context the user needs
+to fix the problem (the file, the valid names, the expected shape, ...), both in its
+message and as attributes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+__all__ = [
+    "ExtjacError",
+    "RobotLoadError",
+    "UnknownRobotError",
+    "URDFError",
+    "UnsupportedJointError",
+    "UnknownFrameError",
+    "UnknownJointError",
+    "ChartError",
+    "ShapeError",
+    "InvalidValueError",
+]
+
+
+def _preview(names: Sequence[str], limit: int = 12) -> str:
+    """Comma-separated list of at most ``limit`` names, with a count of the rest."""
+    names = list(names)
+    shown = ", ".join(names[:limit])
+    if len(names) > limit:
+        shown += f", ... ({len(names) - limit} more)"
+    return shown
+
+
+class ExtjacError(Exception):
+    """Base class of every error extjac raises deliberately."""
+
+
+class RobotLoadError(ExtjacError):
+    """A robot could not be loaded."""
+
+
+class UnknownRobotError(RobotLoadError, LookupError):
+    """A robot specification is neither a known name nor an existing file.
+
+    Attributes:
+        spec: The specification as given.
+        known: A few accepted robot names.
+    """
+
+    def __init__(self, spec: str, known: Sequence[str]):
+        self.spec = spec
+        self.known = list(known)
+        super().__init__(
+            f"unknown robot {spec!r}: expected 'polycrank', an example-robot-data name "
+            f"(e.g. {_preview(self.known, 8)}), the path of an existing .urdf file, "
+            "or a pinocchio Model or RobotWrapper"
+        )
+
+
+class URDFError(RobotLoadError):
+    """A URDF file is missing, malformed or refers to something that cannot be found.
+
+    Attributes:
+        path: The file.
+        reason: The parser's message.
+    """
+
+    def __init__(self, path: str, reason: str):
+        self.path = str(path)
+        self.reason = " ".join(str(reason).split())
+        super().__init__(f"cannot load URDF {self.path}: {self.reason}")
+
+
+class UnsupportedJointError(RobotLoadError):
+    """The model has a joint extjac's joint coordinates cannot represent."""
+
+    def __init__(self, joint: str, joint_type: str):
+        self.joint = joint
+        self.joint_type = joint_type
+        super().__init__(
+            f"joint {joint!r} is of type {joint_type}: extjac needs a fixed-base chain of "
+            "1-dof joints (revolute, prismatic, unbounded revolute); lock this joint or "
+            "load the robot without a floating base"
+        )
+
+
+class UnknownFrameError(ExtjacError, LookupError):
+    """A frame name is not in the model.
+
+    Attributes:
+        frame: The name asked for.
+        frames: The model's frame names.
+    """
+
+    def __init__(self, frame: str, frames: Sequence[str], robot: str = ""):
+        self.frame = frame
+        self.frames = list(frames)
+        where = f" of robot {robot!r}" if robot else ""
+        super().__init__(
+            f"unknown frame {frame!r}{where}; frames are: {_preview(self.frames, 40)}"
+        )
+
+
+class UnknownJointError(ExtjacError, LookupError):
+    """A joint name is not in the model."""
+
+    def __init__(self, joint: str, joints: Sequence[str], robot: str = ""):
+        self.joint = joint
+        self.joints = list(joints)
+        where = f" of robot {robot!r}" if robot else ""
+        super().__init__(
+            f"unknown joint {joint!r}{where}; joints are: {_preview(self.joints, 40)}"
+        )
+
+
+class ChartError(ExtjacError, ValueError):
+    """An unknown orientation chart, or a configuration where the chart is singular."""
+
+
+class ShapeError(ExtjacError, ValueError):
+    """An array does not have the shape the function expects.
+
+    Attributes:
+        name: What the array is (e.g. ``"x0"``).
+        expected: The expected shape, as text.
+        got: The shape received.
+    """
+
+    def __init__(self, name: str, expected: str, got: Iterable[int] | str):
+        self.name = name
+        self.expected = expected
+        self.got = got if isinstance(got, str) else tuple(got)
+        got_text = self.got if isinstance(self.got, str) else (
+            str(self.got[0]) if len(self.got) == 1 else str(self.got)
+        )
+        super().__init__(f"{name}: expected {expected}, got {got_text}")
+
+
+class InvalidValueError(ExtjacError, ValueError):
+    """A value is of the right shape but not acceptable (NaN, inf, out of range, ...)."""

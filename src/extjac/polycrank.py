@@ -1,0 +1,254 @@
+r"""POLYCRANK, the paper's testbed: parameters, closed forms and experiment data.
+
+Everything the paper (Karpińska, Tchoń, Janiak 2012, Section 5) says about
+POLYCRANK lives here, once: the link lengths, the kinematics in absolute joint
+angles (Eq. 24), its Jacobian, the null-space 1-form (Eq. 26), Problems 1 and 2,
+the region D of the variational design (Section 5.2), the zero-leaf parameters of
+the geometric design (Section 5.1), the printed Eq. 28 coefficients and Table 1.
+
+All closed forms are vectorised: they accept one configuration of shape (7,) or a
+batch of shape (N, 7) and return arrays with the same leading shape.
+
+Coordinates: ``x`` are the paper's absolute joint angles (rad). A serial chain with
+relative joint angles ``q`` realises Eq. 24 with ``x = T q`` (:data:`T`), where
+x1 = q1, x2 = q1+q2, x3 = q1+q2+q3, x4 = q4, x5 = q4+q5, x6 = q4+q5+q6, x7 = q7.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ._validation import as_points
+
+__all__ = [
+    "L1",
+    "L2",
+    "L3",
+    "L4",
+    "L5",
+    "L6",
+    "LINK_LENGTHS",
+    "N_JOINTS",
+    "T",
+    "TOOL_FRAME",
+    "Problem",
+    "PROBLEM_1",
+    "PROBLEM_2",
+    "PROBLEMS",
+    "REGION_D_LOWER",
+    "REGION_D_UPPER",
+    "ZERO_LEAF_A",
+    "ZERO_LEAF_B",
+    "ZERO_LEAF_C",
+    "LEAF_COORDINATE",
+    "zero_leaf_point",
+    "EQ28_COEFFICIENTS",
+    "TABLE1",
+    "DELTA_OMEGA_NORM",
+    "kinematics",
+    "jacobian",
+    "omega",
+    "is_singular",
+]
+
+#: Link lengths of Section 5 (m).
+L1 = 0.2975
+L2 = 0.18
+L3 = 1.552
+L4 = 0.16
+L5 = 0.16
+L6 = 0.2562
+LINK_LENGTHS = {"l1": L1, "l2": L2, "l3": L3, "l4": L4, "l5": L5, "l6": L6}
+
+#: Number of joints, task dimension and redundancy.
+N_JOINTS = 7
+TASK_DIM = 6
+REDUNDANCY = 1
+
+#: Name of the tool frame in ``polycrank.urdf``.
+TOOL_FRAME = "tool"
+
+#: The joint-coordinate map x = T q from the URDF's relative angles to the paper's
+#: absolute angles: block lower-triangular of ones over (q1, q2, q3), (q4, q5, q6), (q7).
+T = np.zeros((7, 7))
+for _block in ((0, 1, 2), (3, 4, 5), (6,)):
+    for _i in _block:
+        for _j in _block:
+            if _j <= _i:
+                T[_i, _j] = 1.0
+T.setflags(write=False)
+
+
+class Problem(NamedTuple):
+    """A point-to-point inverse kinematics problem of Section 5.
+
+    Attributes:
+        name: "1" or "2".
+        x0: Initial configuration in absolute joint angles (rad), shape (7,).
+        target: Desired task point y_d: position (m) then ZXZ Euler angles (rad).
+    """
+
+    name: str
+    x0: np.ndarray
+    target: np.ndarray
+
+
+def _frozen(values) -> np.ndarray:
+    arr = np.array(values, dtype=float)
+    arr.setflags(write=False)
+    return arr
+
+
+_PI = np.pi
+PROBLEM_1 = Problem(
+    "1",
+    _frozen([0.8, 3 * _PI / 4, _PI / 2, 0.1, 2 * _PI / 3, _PI / 6, _PI / 2]),
+    _frozen([0.30, 0.51, 1.60, _PI / 2, _PI / 2, _PI / 2]),
+)
+PROBLEM_2 = Problem(
+    "2",
+    _frozen([1.0, _PI, _PI, _PI / 6, 2.0, _PI / 4, _PI / 3]),
+    _frozen([-0.38, 0.56, 1.54, _PI, _PI / 3, _PI / 2]),
+)
+PROBLEMS = {"1": PROBLEM_1, "2": PROBLEM_2}
+
+#: The box D of Section 5.2, over which the variational design integrates (rad).
+REGION_D_LOWER = _frozen([1e-3, _PI / 2 + 1e-3, 0.0, 1e-3, _PI / 2 + 1e-3, 1e-3, 0.0])
+REGION_D_UPPER = _frozen([_PI / 2, _PI, _PI, _PI / 2, _PI - 1e-3, _PI / 2, _PI])
+
+#: Zero-leaf parameters of the geometric design (Section 5.1): a = π/4, b = c = 3π/4.
+ZERO_LEAF_A = _PI / 4
+ZERO_LEAF_B = 3 * _PI / 4
+ZERO_LEAF_C = 3 * _PI / 4
+#: The leaf coordinate z = x4, as a 0-based index.
+LEAF_COORDINATE = 3
+
+
+def zero_leaf_point(a: float = ZERO_LEAF_A, b: float = ZERO_LEAF_B, c: float = ZERO_LEAF_C) -> np.ndarray:
+    """The point (a, b, 0, 0, c, 0, 0) of the zero-leaf; its x4 entry is irrelevant."""
+    return np.array([a, b, 0.0, 0.0, c, 0.0, 0.0])
+
+
+#: The printed Eq. 28, by monomial name. Monomials absent from Eq. 28 are zero.
+EQ28_COEFFICIENTS = {
+    "x1": 0.860096,
+    "x1^2": -0.293629,
+    "x2": -8.55278,
+    "x1*x2": -0.475787,
+    "x2^2": 0.485924,
+    "x3": -3.26389,
+    "x1*x3": -1.04843,
+    "x2*x3": 1.73457,
+    "x4": 3.1366,
+    "x1*x4": 0.354132,
+    "x2*x4": 0.584715,
+    "x5": 11.1985,
+    "x1*x5": 1.34538,
+    "x2*x5": 2.22106,
+    "x4*x5": -1.60976,
+    "x5^2": -4.09794,
+}
+
+#: Table 1: velocity norms ∫_0^10 ‖dx/dθ‖² dθ with γ = 1, by problem and algorithm.
+TABLE1 = {
+    "1": {"pinv": 0.645166, "geometric": 0.645883, "variational": 0.647332, "nonoptimal": 0.865918},
+    "2": {"pinv": 0.386821, "geometric": 0.398132, "variational": 0.393712, "nonoptimal": 1.830005},
+}
+
+#: ‖ω(x(θmax)) − ω(x0)‖ along the geometric design's trajectory (Section 5.3).
+DELTA_OMEGA_NORM = {"1": 0.490342, "2": 0.62882}
+
+
+def kinematics(x: ArrayLike) -> np.ndarray:
+    """Eq. 24: the task map k(x) = (position, ZXZ Euler angles).
+
+    k(x) = (l1c1 + l2c2 + l6c3 + s3(l4s4 + l5s5),
+            l1s1 + l2s2 + l6s3 − c3(l4s4 + l5s5),
+            l3 + l4c4 + l5c5, x3, x6, x7),   si = sin xi, ci = cos xi.
+
+    Args:
+        x: Absolute joint angles (rad), shape (7,) or (N, 7).
+
+    Returns:
+        Task points, shape (6,) or (N, 6): position (m), then angles (rad).
+    """
+    pts, single = as_points(x, N_JOINTS, "x")
+    s = np.sin(pts)
+    c = np.cos(pts)
+    arm = L4 * s[:, 3] + L5 * s[:, 4]
+    out = np.empty((pts.shape[0], TASK_DIM))
+    out[:, 0] = L1 * c[:, 0] + L2 * c[:, 1] + L6 * c[:, 2] + s[:, 2] * arm
+    out[:, 1] = L1 * s[:, 0] + L2 * s[:, 1] + L6 * s[:, 2] - c[:, 2] * arm
+    out[:, 2] = L3 + L4 * c[:, 3] + L5 * c[:, 4]
+    out[:, 3] = pts[:, 2]
+    out[:, 4] = pts[:, 5]
+    out[:, 5] = pts[:, 6]
+    return out[0] if single else out
+
+
+def jacobian(x: ArrayLike) -> np.ndarray:
+    """The Jacobian J(x) = Dk(x) of Eq. 24 as printed in Section 5.
+
+    Args:
+        x: Absolute joint angles (rad), shape (7,) or (N, 7).
+
+    Returns:
+        Shape (6, 7) or (N, 6, 7); position rows in m/rad, angle rows dimensionless.
+    """
+    pts, single = as_points(x, N_JOINTS, "x")
+    s = np.sin(pts)
+    c = np.cos(pts)
+    arm = L4 * s[:, 3] + L5 * s[:, 4]
+    J = np.zeros((pts.shape[0], TASK_DIM, N_JOINTS))
+    J[:, 0, 0] = -L1 * s[:, 0]
+    J[:, 0, 1] = -L2 * s[:, 1]
+    J[:, 0, 2] = arm * c[:, 2] - L6 * s[:, 2]
+    J[:, 0, 3] = L4 * s[:, 2] * c[:, 3]
+    J[:, 0, 4] = L5 * s[:, 2] * c[:, 4]
+    J[:, 1, 0] = L1 * c[:, 0]
+    J[:, 1, 1] = L2 * c[:, 1]
+    J[:, 1, 2] = arm * s[:, 2] + L6 * c[:, 2]
+    J[:, 1, 3] = -L4 * c[:, 2] * c[:, 3]
+    J[:, 1, 4] = -L5 * c[:, 2] * c[:, 4]
+    J[:, 2, 3] = -L4 * s[:, 3]
+    J[:, 2, 4] = -L5 * s[:, 4]
+    J[:, 3, 2] = 1.0
+    J[:, 4, 5] = 1.0
+    J[:, 5, 6] = 1.0
+    return J[0] if single else J
+
+
+def omega(x: ArrayLike) -> np.ndarray:
+    """Eq. 26: the 1-form annihilating Jᵀ, normalised to ω4 = 1.
+
+    ω = (−l4 s54 s32 / (l1 s5 s21), l4 s54 s31 / (l2 s5 s21), 0, 1, −l4 s4 / (l5 s5), 0, 0),
+    sij = sin(xi − xj). It spans the null space of J(x) wherever x is regular
+    (sin x5 ≠ 0 and sin(x2 − x1) ≠ 0) and blows up at the singular configurations.
+
+    Args:
+        x: Absolute joint angles (rad), shape (7,) or (N, 7).
+
+    Returns:
+        Row vectors, shape (7,) or (N, 7), dimensionless.
+    """
+    pts, single = as_points(x, N_JOINTS, "x")
+    x1, x2, x3, x4, x5 = (pts[:, i] for i in range(5))
+    s5 = np.sin(x5)
+    s21 = np.sin(x2 - x1)
+    s54 = np.sin(x5 - x4)
+    w = np.zeros_like(pts)
+    w[:, 0] = -L4 * s54 * np.sin(x3 - x2) / (L1 * s5 * s21)
+    w[:, 1] = L4 * s54 * np.sin(x3 - x1) / (L2 * s5 * s21)
+    w[:, 3] = 1.0
+    w[:, 4] = -L4 * np.sin(x4) / (L5 * s5)
+    return w[0] if single else w
+
+
+def is_singular(x: ArrayLike, tol: float = 1e-9) -> np.ndarray | bool:
+    """Whether x is (within ``tol``) a singular configuration: x5 = jπ or x2 − x1 = lπ."""
+    pts, single = as_points(x, N_JOINTS, "x")
+    sing = (np.abs(np.sin(pts[:, 4])) < tol) | (np.abs(np.sin(pts[:, 1] - pts[:, 0])) < tol)
+    return bool(sing[0]) if single else sing

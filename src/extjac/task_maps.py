@@ -1,0 +1,194 @@
+r"""Task maps k(x) and their Jacobians J(x) = Dk(x) in the algorithm's coordinates x.
+
+The contract (:class:`TaskMap`) is small: ``value`` and ``jacobian``, both batched
+over N configurations, plus the sizes ``m`` (task) and ``n`` (joints). Everything
+else (the solver, the null-space forms, the designs) is built on it.
+
+:class:`FrameTaskMap` realises it for any robot through Pinocchio: the placement of
+one frame, its position (m) followed by the angles of an orientation chart (rad),
+
+.. math::  k(x) = (p(q),\ \mathrm{angles}(R(q))),\qquad
+           J(x) = \begin{bmatrix} J_p(q) \\ E\,J_\omega(q) \end{bmatrix} T^{-1},
+
+with q = q(x) through the robot's :class:`~extjac.robot.JointMap`, J_p and J_ω the
+frame's linear and angular Jacobians in world axes, and E the chart's rate matrix.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ._validation import as_points
+from .charts import Chart, get_chart
+from .errors import ShapeError
+from .robot import Robot
+
+__all__ = ["TaskMap", "FrameTaskMap", "FrameKinematics"]
+
+
+class TaskMap(ABC):
+    """A task map k: R^n → R^m with Jacobian J = Dk, batched over configurations.
+
+    Attributes:
+        n: Joint-space dimension.
+        m: Task-space dimension.
+    """
+
+    n: int
+    m: int
+
+    @property
+    def redundancy(self) -> int:
+        """r = n − m."""
+        return self.n - self.m
+
+    @abstractmethod
+    def value(self, x: ArrayLike, reference: ArrayLike | None = None) -> np.ndarray:
+        """k(x), shape (m,) or (N, m).
+
+        Args:
+            x: Configurations, shape (n,) or (N, n).
+            reference: A task point (m,) or points (N, m) whose angle branch the angles
+                should follow; ignored by maps without angles.
+        """
+
+    @abstractmethod
+    def jacobian(self, x: ArrayLike, reference: ArrayLike | None = None) -> np.ndarray:
+        """J(x) = Dk(x), shape (m, n) or (N, m, n), on the branch chosen by ``reference``."""
+
+    def value_and_jacobian(
+        self, x: ArrayLike, reference: ArrayLike | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """k(x) and J(x) together (subclasses may share the work)."""
+        return self.value(x, reference), self.jacobian(x, reference)
+
+    def error(self, x: ArrayLike, target: ArrayLike) -> np.ndarray:
+        """k(x) − y_d with the angles of k(x) on the branch nearest the target."""
+        target = self._check_target(target)
+        return self.value(x, reference=target) - target
+
+    def _check_target(self, target: ArrayLike) -> np.ndarray:
+        arr, single = as_points(target, self.m, "target")
+        return arr[0] if single else arr
+
+
+class FrameKinematics(NamedTuple):
+    """Placement and Jacobians of a frame at N configurations.
+
+    Attributes:
+        position: Frame origin in world coordinates (m), shape (N, 3).
+        rotation: Frame orientation in world coordinates, shape (N, 3, 3).
+        linear: ∂position/∂x (m/rad), shape (N, 3, n).
+        angular: World angular velocity per unit dx, shape (N, 3, n).
+    """
+
+    position: np.ndarray
+    rotation: np.ndarray
+    linear: np.ndarray
+    angular: np.ndarray
+
+
+class FrameTaskMap(TaskMap):
+    """Position and chart angles of one frame of a robot, through Pinocchio.
+
+    Args:
+        robot: The robot.
+        frame: The frame's name (default: the robot's ``default_frame``).
+        chart: Orientation chart: ``"position"``, ``"zxz"`` (the paper's), any other
+            intrinsic Euler sequence, or a :class:`~extjac.charts.Chart`.
+
+    Raises:
+        UnknownFrameError: ``frame`` is not in the model (the message lists the frames).
+        ChartError: ``chart`` is unknown (the message lists the charts).
+    """
+
+    def __init__(self, robot: Robot, frame: str | None = None, chart: str | Chart = "zxz"):
+        import pinocchio as pin
+
+        self.robot = robot
+        self.frame = robot.default_frame if frame is None else frame
+        self.frame_id = robot.frame_id(self.frame)
+        self.chart = get_chart(chart)
+        self.n = robot.nx
+        self.m = 3 + self.chart.n_angles
+        self._data = robot.model.createData()
+        self._pin = pin
+
+    def __repr__(self) -> str:
+        return f"FrameTaskMap(robot={self.robot.name!r}, frame={self.frame!r}, chart={self.chart.name!r})"
+
+    def kinematics(self, x: ArrayLike) -> FrameKinematics:
+        """Frame placement and world Jacobians (in x coordinates) at configurations x.
+
+        Args:
+            x: Shape (n,) or (N, n).
+
+        Returns:
+            :class:`FrameKinematics` with leading dimension N (1 for a single x).
+        """
+        pts, _ = as_points(x, self.n, "x")
+        q_all = self.robot.q_from_x(pts)
+        pin, model, data, fid = self._pin, self.robot.model, self._data, self.frame_id
+        N = pts.shape[0]
+        position = np.empty((N, 3))
+        rotation = np.empty((N, 3, 3))
+        J6 = np.empty((N, 6, self.n))
+        rf = pin.LOCAL_WORLD_ALIGNED
+        # Pinocchio has no batched kinematics; this loop is ~1.5 µs a point.
+        for i in range(N):
+            J6[i] = pin.computeFrameJacobian(model, data, q_all[i], fid, rf)
+            placement = pin.updateFramePlacement(model, data, fid)
+            position[i] = placement.translation
+            rotation[i] = placement.rotation
+        J6 = J6 @ self.robot.joint_map.inverse_matrix  # J_x = J_v T^-1
+        return FrameKinematics(position, rotation, J6[:, :3], J6[:, 3:])
+
+    def spatial_jacobian(self, x: ArrayLike) -> np.ndarray:
+        """The chart-free Jacobian: position rows, then world angular velocity rows.
+
+        Its null space equals that of :meth:`jacobian` wherever the chart is regular,
+        and it is defined everywhere (no gimbal lock): the null-space forms use it.
+
+        Returns:
+            Shape (m, n) or (N, m, n).
+        """
+        single = np.ndim(x) == 1
+        kin = self.kinematics(x)
+        J = kin.linear if self.chart.n_angles == 0 else np.concatenate([kin.linear, kin.angular], axis=1)
+        return J[0] if single else J
+
+    def _reference_angles(self, reference, N):
+        if reference is None or self.chart.n_angles == 0:
+            return None
+        ref = np.asarray(reference, dtype=float)
+        if ref.shape[-1] != self.m or ref.ndim > 2 or (ref.ndim == 2 and ref.shape[0] not in (1, N)):
+            raise ShapeError("reference", f"shape ({self.m},) or ({N}, {self.m})", ref.shape)
+        return ref[..., 3:]
+
+    def value_and_jacobian(self, x, reference=None):
+        single = np.ndim(x) == 1
+        kin = self.kinematics(x)
+        N = kin.position.shape[0]
+        angles = self.chart.angles(kin.rotation, self._reference_angles(reference, N))
+        k = np.concatenate([kin.position, angles], axis=1)
+        if self.chart.n_angles:
+            E = self.chart.rate_matrix(angles)
+            J = np.concatenate([kin.linear, E @ kin.angular], axis=1)
+        else:
+            J = kin.linear
+        return (k[0], J[0]) if single else (k, J)
+
+    def value(self, x, reference=None):
+        single = np.ndim(x) == 1
+        kin = self.kinematics(x)
+        N = kin.position.shape[0]
+        angles = self.chart.angles(kin.rotation, self._reference_angles(reference, N))
+        k = np.concatenate([kin.position, angles], axis=1)
+        return k[0] if single else k
+
+    def jacobian(self, x, reference=None):
+        return self.value_and_jacobian(x, reference)[1]
