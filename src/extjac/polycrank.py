@@ -51,7 +51,7 @@ __all__ = [
     "kinematics",
     "jacobian",
     "omega",
-    "is_singular",
+    "omega_singular",
 ]
 
 #: Link lengths of Section 5 (m).
@@ -247,8 +247,14 @@ def omega(x: ArrayLike) -> np.ndarray:
     return w[0] if single else w
 
 
-def is_singular(x: ArrayLike, tol: float = 1e-9) -> np.ndarray | bool:
-    """Whether x is (within ``tol``) a singular configuration: x5 = jπ or x2 − x1 = lπ."""
+def omega_singular(x: ArrayLike, tol: float = 1e-9) -> np.ndarray | bool:
+    """Whether x is (within ``tol``) one of the paper's singular configurations.
+
+    The paper (Section 5) calls x5 = jπ and x2 − x1 = lπ singular. There the null
+    vector of J has no x4 component, so the 1-form of Eq. 26, normalised to ω4 = 1 to
+    match the foliation by x4-lines, blows up; J itself keeps full rank 6 there (its
+    rank drops elsewhere, e.g. at x4 = x5 = 0 with the arm stretched upwards).
+    """
     pts, single = as_points(x, N_JOINTS, "x")
     sing = (np.abs(np.sin(pts[:, 4])) < tol) | (np.abs(np.sin(pts[:, 1] - pts[:, 0])) < tol)
     return bool(sing[0]) if single else sing

@@ -1,0 +1,39 @@
+"""Test helpers: random configurations, finite differences, angle wrapping."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def regular_polycrank_configurations(n: int, seed: int, margin: float = 0.05) -> np.ndarray:
+    """Random absolute angles away from POLYCRANK's singularities and the ZXZ gimbal lock.
+
+    Kinematic singularities: sin x5 = 0 or sin(x2 - x1) = 0; the ZXZ chart is singular
+    where sin x6 = 0. Each of these sines is kept above ``margin`` in magnitude.
+    """
+    rng = np.random.default_rng(seed)
+    out = np.empty((0, 7))
+    while out.shape[0] < n:
+        x = rng.uniform(-np.pi, np.pi, size=(2 * n, 7))
+        ok = (
+            (np.abs(np.sin(x[:, 4])) > margin)
+            & (np.abs(np.sin(x[:, 1] - x[:, 0])) > margin)
+            & (np.abs(np.sin(x[:, 5])) > margin)
+        )
+        out = np.vstack([out, x[ok]])
+    return out[:n]
+
+
+def central_difference(f, x: np.ndarray, step: float = 1e-6) -> np.ndarray:
+    """Central finite-difference Jacobian of f: R^n -> R^m at one point, shape (m, n)."""
+    cols = []
+    for j in range(x.size):
+        e = np.zeros_like(x)
+        e[j] = step
+        cols.append((f(x + e) - f(x - e)) / (2 * step))
+    return np.stack(cols, axis=1)
+
+
+def wrap_angle(a):
+    """Angles in (-pi, pi]."""
+    return np.pi - np.mod(np.pi - np.asarray(a), 2 * np.pi)
