@@ -1,0 +1,93 @@
+"""Orientation charts: angles, branches, rate matrices, singularities."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from extjac.charts import CHART_NAMES, EulerChart, PositionChart, get_chart
+from extjac.errors import ChartError
+
+EULER = [c for c in CHART_NAMES if c != "position"]
+
+
+def _regular_angles(chart: EulerChart, n: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    a = rng.uniform(-np.pi, np.pi, size=(n, 3))
+    middle = np.sin(a[:, 1]) if chart.proper else np.cos(a[:, 1])
+    return a[np.abs(middle) > 0.1]
+
+
+@pytest.mark.parametrize("name", EULER)
+def test_angles_reproduce_the_rotation(name):
+    chart = get_chart(name)
+    a = _regular_angles(chart, 200, seed=1)
+    R = Rotation.from_euler(name.upper(), a).as_matrix()
+    back = chart.angles(R)
+    assert np.allclose(Rotation.from_euler(name.upper(), back).as_matrix(), R, atol=1e-13)
+    # With the original angles (shifted by 2π) as reference, the exact triple returns.
+    ref = a + 2 * np.pi
+    assert np.allclose(chart.angles(R, reference=ref), ref, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", EULER)
+def test_the_other_branch_is_chosen_when_it_is_closer(name):
+    chart = get_chart(name)
+    a = _regular_angles(chart, 50, seed=2)
+    alt = chart._alternative(a)
+    R = Rotation.from_euler(name.upper(), a).as_matrix()
+    assert np.allclose(Rotation.from_euler(name.upper(), alt).as_matrix(), R, atol=1e-13)
+    assert np.allclose(chart.angles(R, reference=alt + 1e-3), alt, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", EULER)
+def test_rate_matrix_against_finite_differences(name):
+    """d(angles)/dt = E ω along R(t) = exp(t [ω]) R0."""
+    chart = get_chart(name)
+    a = _regular_angles(chart, 20, seed=3)
+    rng = np.random.default_rng(4)
+    h = 1e-6
+    for angles in a:
+        w = rng.normal(size=3)
+        R0 = Rotation.from_euler(name.upper(), angles)
+        Rp = (Rotation.from_rotvec(h * w) * R0).as_matrix()[None]
+        Rm = (Rotation.from_rotvec(-h * w) * R0).as_matrix()[None]
+        rate_fd = (chart.angles(Rp, angles) - chart.angles(Rm, angles))[0] / (2 * h)
+        E = chart.rate_matrix(angles[None])[0]
+        assert np.allclose(E @ w, rate_fd, atol=1e-7)
+
+
+def test_problem2_angle_is_pi_not_minus_pi():
+    chart = get_chart("zxz")
+    R = Rotation.from_euler("ZXZ", [np.pi, np.pi / 4, np.pi / 3]).as_matrix()[None]
+    assert np.isclose(chart.angles(R, reference=[np.pi, np.pi / 3, np.pi / 2])[0, 0], np.pi, atol=1e-14)
+    assert np.isclose(chart.angles(R, reference=[-np.pi, 0, 0])[0, 0], -np.pi, atol=1e-14)
+
+
+def test_gimbal_lock_is_an_error_naming_the_angles():
+    with pytest.raises(ChartError, match=r"chart 'zxz' is singular at angles \[0.3, 0.0, 0.2\]"):
+        get_chart("zxz").rate_matrix(np.array([[0.3, 0.0, 0.2]]))
+    with pytest.raises(ChartError, match="gimbal lock"):
+        get_chart("zyx").rate_matrix(np.array([[0.3, np.pi / 2, 0.2]]))
+
+
+def test_position_chart_has_no_angles():
+    chart = get_chart("position")
+    assert isinstance(chart, PositionChart) and chart.n_angles == 0
+    assert chart.angles(np.eye(3)[None]).shape == (1, 0)
+
+
+def test_unknown_chart_lists_valid_names():
+    with pytest.raises(ChartError, match="unknown chart 'zxzz'; valid charts: position, zxz"):
+        get_chart("zxzz")
+    with pytest.raises(ChartError, match="invalid Euler sequence"):
+        EulerChart("zzx")
+    with pytest.raises(ChartError):
+        get_chart(3)
+
+
+def test_get_chart_passes_charts_through_and_ignores_case():
+    chart = EulerChart("xyz")
+    assert get_chart(chart) is chart
+    assert get_chart("ZXZ").name == "zxz"

@@ -1,0 +1,50 @@
+"""The error hierarchy: one base class, messages and attributes that carry context."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import extjac
+from extjac import errors
+from extjac._validation import as_points
+
+
+def test_every_error_derives_from_the_base():
+    for name in errors.__all__:
+        assert issubclass(getattr(errors, name), errors.ExtjacError)
+
+
+def test_value_errors_are_also_value_errors():
+    # Callers used to catching ValueError keep working.
+    assert issubclass(errors.ShapeError, ValueError)
+    assert issubclass(errors.ChartError, ValueError)
+    assert issubclass(errors.UnknownFrameError, LookupError)
+
+
+def test_context_attributes():
+    e = errors.ShapeError("x0", "7 values", (6,))
+    assert (e.name, e.expected, e.got) == ("x0", "7 values", (6,))
+    assert str(e) == "x0: expected 7 values, got 6"
+    u = errors.URDFError("/a/b.urdf", "multi\n  line   reason")
+    assert str(u) == "cannot load URDF /a/b.urdf: multi line reason" and u.path == "/a/b.urdf"
+    f = errors.UnknownFrameError("f", [f"frame{i}" for i in range(50)], "r")
+    assert "(10 more)" in str(f) and len(f.frames) == 50
+
+
+def test_as_points():
+    pts, single = as_points([1, 2, 3], 3)
+    assert single and pts.shape == (1, 3)
+    pts, single = as_points(np.zeros((4, 3)), 3)
+    assert not single and pts.shape == (4, 3)
+    with pytest.raises(errors.ShapeError, match="q: expected 3 values, got 2"):
+        as_points([1, 2], 3, "q")
+    with pytest.raises(errors.InvalidValueError, match=r"x: all values must be finite, got inf at index \(1, 2\)"):
+        as_points(np.array([[0, 0, 0], [0, 0, np.inf]]), 3)
+    with pytest.raises(errors.InvalidValueError, match="expected numbers"):
+        as_points(["a", "b", "c"], 3)
+
+
+def test_public_api_exports():
+    for name in extjac.__all__:
+        assert hasattr(extjac, name)

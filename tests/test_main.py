@@ -1,0 +1,107 @@
+"""The command line: ``extjac info`` and how bad input is reported."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from extjac.__main__ import get_parser, main
+
+
+def test_info_polycrank_text(capsys):
+    assert main(["info"]) == 0
+    out = capsys.readouterr().out
+    assert "polycrank" in out and "dof        7" in out and "r = n - m = 7 - 6 = 1" in out
+    assert "joint map  x = T q + c" in out
+
+
+def test_info_json_panda(capsys):
+    argv = ["info", "--robot", "panda", "--frame", "panda_hand", "--lock", "panda_finger_joint1",
+            "panda_finger_joint2", "--json"]
+    assert main(argv) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["dof"] == 7 and info["redundancy"] == 1 and info["task_dim"] == 6
+    assert info["frame"] == "panda_hand" and "panda_hand" in info["frames"]
+    assert info["joints"][0] == "panda_joint1" and len(info["lower_limits"]) == 7
+    assert info["joint_map"] == "identity"
+
+
+def test_info_position_chart_ur5(capsys):
+    assert main(["info", "--robot", "ur5", "--frame", "tool0", "--chart", "position", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["dof"] == 6 and info["task_dim"] == 3 and info["redundancy"] == 3
+
+
+def test_info_json_polycrank_joint_map(capsys):
+    assert main(["info", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["joint_map"][2] == [1, 1, 1, 0, 0, 0, 0]
+
+
+@pytest.mark.parametrize(
+    "argv, fragment",
+    [
+        (["info", "--robot", "nosuchrobot"], "unknown robot 'nosuchrobot'"),
+        (["info", "--robot", "/nonexistent/robot.urdf"], "/nonexistent/robot.urdf: file not found"),
+        (["info", "--frame", "gripper"], "unknown frame 'gripper'"),
+        (["info", "--chart", "zxq"], "unknown chart 'zxq'; valid charts: position, zxz"),
+        (["info", "--robot", "panda", "--lock", "finger"], "unknown joint 'finger'"),
+        (["info", "--robot", "talos"], "FreeFlyer"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(capsys, argv, fragment):
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("extjac: error: ") and fragment in lines[0]
+
+
+def test_malformed_urdf_from_the_command_line_has_no_traceback(tmp_path):
+    """A real process: C++ parser output must not leak to stderr either."""
+    bad = tmp_path / "bad.urdf"
+    bad.write_text('<robot name="r"><link name="a"/><joint name="j" type="revolute"></robot>')
+    out = subprocess.run(
+        [sys.executable, "-m", "extjac", "info", "--robot", str(bad)],
+        capture_output=True, text=True, env=dict(os.environ),
+    )
+    assert out.returncode == 2
+    lines = out.stderr.strip().splitlines()
+    assert len(lines) == 1, out.stderr
+    assert str(bad) in lines[0] and "Traceback" not in out.stderr
+
+
+def test_missing_mesh_from_the_command_line(tmp_path):
+    bad = tmp_path / "mesh.urdf"
+    bad.write_text('<robot name="r"><link name="a"><visual><geometry><mesh filename="package://p/x.stl"/>'
+                   "</geometry></visual></link></robot>")
+    out = subprocess.run([sys.executable, "-m", "extjac", "info", "--robot", str(bad)],
+                         capture_output=True, text=True)
+    assert out.returncode == 2 and len(out.stderr.strip().splitlines()) == 1
+    assert "package://p/x.stl could not be found" in out.stderr
+
+
+def test_console_script_is_installed():
+    import shutil
+
+    exe = shutil.which("extjac", path=os.path.dirname(sys.executable))
+    assert exe is not None
+    out = subprocess.run([exe, "info", "--json"], capture_output=True, text=True)
+    assert out.returncode == 0 and json.loads(out.stdout)["robot"] == "polycrank"
+
+
+def test_argparse_errors_exit_2(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["info", "--bogus"])
+    assert exc.value.code == 2
+    with pytest.raises(SystemExit) as exc:
+        main([])
+    assert exc.value.code == 2
+
+
+def test_parser_lists_info():
+    assert "info" in get_parser().format_help()

@@ -1,0 +1,110 @@
+"""Task maps through Pinocchio: values, Jacobians against finite differences, batching."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+import extjac
+from extjac import polycrank as pc
+from extjac.errors import ShapeError, UnknownFrameError
+from helpers import central_difference
+
+
+@pytest.fixture(scope="module")
+def panda_configs(panda_robot):
+    rng = np.random.default_rng(11)
+    lo, hi = panda_robot.lower_limits, panda_robot.upper_limits
+    return rng.uniform(lo + 0.1, hi - 0.1, size=(12, 7))
+
+
+@pytest.mark.parametrize("chart", ["zxz", "zyx", "xyz", "position"])
+def test_panda_jacobian_matches_finite_differences(panda_robot, panda_configs, chart):
+    task = extjac.FrameTaskMap(panda_robot, "panda_hand", chart)
+    for x in panda_configs:
+        ref = task.value(x)
+        try:
+            J = task.jacobian(x, reference=ref)
+        except extjac.ChartError:
+            continue  # this orientation is at the chart's gimbal lock
+        J_fd = central_difference(lambda y: task.value(y, reference=ref), x)
+        assert np.max(np.abs(J - J_fd)) <= 1e-7
+
+
+def test_panda_task_is_6d_with_redundancy_1(panda_robot):
+    task = extjac.FrameTaskMap(panda_robot, "panda_hand", "zxz")
+    assert (task.n, task.m, task.redundancy) == (7, 6, 1)
+    position = extjac.FrameTaskMap(panda_robot, "panda_hand", "position")
+    assert position.redundancy == 4
+
+
+def test_batched_equals_one_at_a_time(panda_robot, panda_configs):
+    task = extjac.FrameTaskMap(panda_robot, "panda_hand", "zyx")
+    k, J = task.value_and_jacobian(panda_configs)
+    assert k.shape == (12, 6) and J.shape == (12, 6, 7)
+    for i, x in enumerate(panda_configs):
+        ki, Ji = task.value_and_jacobian(x)
+        assert np.array_equal(ki, k[i]) and np.array_equal(Ji, J[i])
+        assert np.array_equal(task.value(x), k[i]) and np.array_equal(task.jacobian(x), J[i])
+
+
+def test_null_space_does_not_depend_on_the_chart(panda_robot, panda_configs):
+    charts = [extjac.FrameTaskMap(panda_robot, "panda_hand", c) for c in ("zxz", "zyx", "xzx")]
+    spatial = charts[0].spatial_jacobian(panda_configs)
+    for x, Js in zip(panda_configs, spatial):
+        n_ref = scipy.linalg.null_space(Js)[:, 0]
+        for task in charts:
+            n = scipy.linalg.null_space(task.jacobian(x))[:, 0]
+            assert abs(abs(n @ n_ref) - 1) <= 1e-9
+
+
+def test_polycrank_jacobian_is_in_x_not_q(polycrank_robot, polycrank_task):
+    """J_x = J_q T⁻¹: moving x4 alone moves only joint 4 and compensates joints 5, 6 in q."""
+    x = np.array(pc.PROBLEM_1.x0)
+    J_x = polycrank_task.jacobian(x, reference=pc.kinematics(x))
+    assert np.allclose(J_x, pc.jacobian(x), atol=1e-12)
+    J_q = J_x @ pc.T
+    assert not np.allclose(J_q, J_x)
+
+
+def test_problem2_starts_on_the_targets_branch(polycrank_task):
+    p = pc.PROBLEM_2
+    k = polycrank_task.value(p.x0, reference=p.target)
+    assert np.isclose(k[3], np.pi, atol=1e-14)
+    assert np.allclose(polycrank_task.error(p.x0, p.target), pc.kinematics(p.x0) - p.target, atol=1e-12)
+
+
+def test_kinematics_fields(polycrank_task):
+    kin = polycrank_task.kinematics(pc.PROBLEM_1.x0)
+    assert kin.position.shape == (1, 3) and kin.rotation.shape == (1, 3, 3)
+    assert kin.linear.shape == (1, 3, 7) and kin.angular.shape == (1, 3, 7)
+    assert np.allclose(kin.rotation[0] @ kin.rotation[0].T, np.eye(3), atol=1e-14)
+
+
+def test_default_frame(polycrank_robot):
+    assert extjac.FrameTaskMap(polycrank_robot).frame == "tool"
+
+
+def test_unknown_frame_lists_the_frames(polycrank_robot):
+    with pytest.raises(UnknownFrameError) as err:
+        extjac.FrameTaskMap(polycrank_robot, "gripper")
+    assert "unknown frame 'gripper'" in str(err.value) and "tool" in str(err.value)
+    assert "link7" in err.value.frames
+
+
+@pytest.mark.parametrize("bad, fragment", [
+    (np.zeros(6), "x: expected 7 values, got 6"),
+    (np.zeros((3, 8)), r"x: expected shape \(7,\) or \(N, 7\), got \(3, 8\)"),
+    (np.full(7, np.nan), "x: all values must be finite"),
+])
+def test_bad_configurations(polycrank_task, bad, fragment):
+    with pytest.raises(extjac.ExtjacError, match=fragment):
+        polycrank_task.value(bad)
+
+
+def test_bad_target(polycrank_task):
+    with pytest.raises(ShapeError, match="target: expected 6 values, got 3"):
+        polycrank_task.error(pc.PROBLEM_1.x0, [0.0, 0.0, 1.0])
+    with pytest.raises(ShapeError, match="reference"):
+        polycrank_task.value(pc.PROBLEM_1.x0, reference=np.zeros(4))
