@@ -1,0 +1,27 @@
+"""The README's Python example runs as written."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def test_readme_python_example_runs(capsys):
+    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+    assert blocks, "the README has a Python example"
+    for block in blocks:
+        exec(compile(block, str(README), "exec"), {})
+    out = capsys.readouterr().out.split("\n")
+    assert out[0] == "True" and out[1] == "True"  # Eq. 24 agrees; J ω = 0
+    assert out[2] == "1 (6, 7)"
+
+
+def test_readme_has_exactly_two_setup_commands():
+    text = README.read_text()
+    setup = text.split("## Set up", 1)[1].split("\n## ", 1)[0]
+    commands = re.findall(r"```sh\n(.*?)```", setup, flags=re.S)
+    assert len(commands) == 2
+    ci = (README.parent / ".ci" / "run").read_text()
+    assert commands[1].strip() in ci  # CI runs the README's test command
