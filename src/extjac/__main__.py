@@ -8,7 +8,9 @@ one line on stderr and exit code 2 (argparse does the same for malformed options
 from __future__ import annotations
 
 import argparse
+import ast
 import json
+import operator
 import sys
 from collections.abc import Sequence
 
@@ -72,6 +74,29 @@ def _finite_or_none(values: np.ndarray) -> list:
     return [float(v) if np.isfinite(v) else None for v in values]
 
 
+_OPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv}
+
+
+def number(text: str) -> float:
+    """A float from the command line; accepts ``pi`` and arithmetic such as ``3*pi/4``."""
+
+    def ev(node):
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
+            return float(node.value)
+        if isinstance(node, ast.Name) and node.id in ("pi", "nan", "inf"):
+            return {"pi": np.pi, "nan": np.nan, "inf": np.inf}[node.id]
+        if isinstance(node, ast.BinOp) and type(node.op) in _OPS:
+            return _OPS[type(node.op)](ev(node.left), ev(node.right))
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+            return -ev(node.operand) if isinstance(node.op, ast.USub) else ev(node.operand)
+        raise ValueError(text)
+
+    try:
+        return ev(ast.parse(text.strip(), mode="eval").body)
+    except (SyntaxError, ValueError, ZeroDivisionError):
+        raise argparse.ArgumentTypeError(f"not a number: {text!r} (numbers, pi and + - * / are accepted)") from None
+
+
 def cmd_info(args) -> int:
     """Describe a robot: dof, joints, frames, and the redundancy of a task."""
     robot, task = _load_task_map(args)
@@ -111,9 +136,74 @@ def cmd_info(args) -> int:
     return 0
 
 
+def _problem(args, robot, task):
+    """(problem name, x0, target) from --problem / --x0 / --target."""
+    from . import polycrank as pc
+    from .errors import InvalidValueError
+
+    if args.problem is not None:
+        if robot.name != "polycrank":
+            raise InvalidValueError(f"--problem is one of the paper's POLYCRANK problems; robot is {robot.name!r}: give --x0 and --target")
+        problem = pc.PROBLEMS[args.problem]
+        name, x0, target = problem.name, problem.x0, problem.target
+    elif args.target is None and robot.name == "polycrank" and args.x0 is None:
+        problem = pc.PROBLEM_1
+        name, x0, target = problem.name, problem.x0, problem.target
+    else:
+        if args.target is None:
+            raise InvalidValueError(f"--target is required (task dimension {task.m}: position, then {task.chart.name} angles)")
+        name = "custom"
+        x0 = robot.x_reference if args.x0 is None else args.x0
+        target = args.target
+    if args.x0 is not None:
+        x0 = args.x0
+    if args.target is not None:
+        target = args.target
+    if args.x0 is not None or args.target is not None:
+        name = "custom" if args.problem is None else f"{name} (modified)"
+    return name, np.asarray(x0, dtype=float), np.asarray(target, dtype=float)
+
+
+def cmd_solve(args) -> int:
+    """Solve one inverse-kinematics problem with one method."""
+    from . import polycrank as pc
+    from .methods import make_inverse
+    from .solver import solve
+
+    robot, task = _load_task_map(args)
+    name, x0, target = _problem(args, robot, task)
+    inverse = make_inverse(args.method, task, seed=args.seed, cond_max=args.cond_max)
+    traj = solve(
+        task, inverse, x0, target, gamma=args.gamma, theta_max=args.theta_max,
+        discrete=args.discrete, step=args.step, rtol=args.rtol,
+    )
+    out = {"problem": name, "robot": robot.name, "frame": task.frame, "chart": task.chart.name}
+    out.update(traj.summary())
+    out["method"] = args.method
+    column = {"pinv": "pinv", "eq28": "variational", "nonoptimal": "nonoptimal"}.get(args.method)
+    paper = None
+    if (robot.name == "polycrank" and name in pc.TABLE1 and column and not traj.discrete
+            and args.gamma == 1.0 and args.theta_max == 10.0):
+        paper = pc.TABLE1[name][column]
+        out["paper_velocity_norm"] = paper
+        out["relative_difference"] = traj.velocity_norm / paper - 1.0
+    if args.json:
+        print(json.dumps(_jsonable(out)))
+        return 0
+    print(f"robot {robot.name}, frame {task.frame!r}, chart {task.chart.name!r}; problem {name}; method {args.method}")
+    print(f"status            {traj.status}: {traj.message}")
+    print(f"velocity norm     {traj.velocity_norm:.6f}" + (
+        f"   (paper {paper:.6f}, {100 * out['relative_difference']:+.3f} %)" if paper is not None else ""))
+    print(f"task error        {traj.initial_task_error:.3e} -> {traj.final_task_error:.3e}")
+    print("x final           " + " ".join(f"{v:.6f}" for v in traj.x_final))
+    print(f"wall time         {traj.wall_time:.3f} s ({traj.n_evaluations} evaluations)")
+    return 0
+
+
 def get_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``extjac`` command."""
     from . import __version__
+    from .methods import NONOPTIMAL_SEED
 
     parser = argparse.ArgumentParser(
         prog="extjac",
@@ -127,6 +217,25 @@ def get_parser() -> argparse.ArgumentParser:
     _add_robot_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser("solve", help="solve an inverse-kinematics problem with one method")
+    _add_robot_options(p)
+    p.add_argument("--problem", choices=["1", "2"], default=None, help="the paper's POLYCRANK problem (default 1)")
+    p.add_argument("--x0", type=number, nargs="+", default=None, metavar="X", help="initial configuration (rad)")
+    p.add_argument("--target", type=number, nargs="+", default=None, metavar="Y",
+                   help="target task point: position (m), then chart angles (rad)")
+    p.add_argument("--method", default="pinv", metavar="METHOD",
+                   help="pinv, eq28, nonoptimal, or an augmenter FILE.json (default pinv)")
+    p.add_argument("--seed", type=int, default=NONOPTIMAL_SEED,
+                   help=f"seed of the nonoptimal random map (default {NONOPTIMAL_SEED})")
+    p.add_argument("--gamma", type=number, default=1.0, help="convergence gain (default 1)")
+    p.add_argument("--theta-max", type=number, default=10.0, help="length of the run in theta (default 10)")
+    p.add_argument("--discrete", action="store_true", help="use the discrete algorithm (Eq. 3)")
+    p.add_argument("--step", type=number, default=1.0, help="theta step of the discrete algorithm (default 1)")
+    p.add_argument("--rtol", type=number, default=1e-10, help="relative tolerance of the ODE solver")
+    p.add_argument("--cond-max", type=number, default=1e8, help="condition number counted as singular")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_solve)
     return parser
 
 

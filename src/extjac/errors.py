@@ -22,6 +22,9 @@ __all__ = [
     "ChartError",
     "ShapeError",
     "InvalidValueError",
+    "SingularityError",
+    "AugmenterError",
+    "OutputError",
 ]
 
 
@@ -141,3 +144,39 @@ class ShapeError(ExtjacError, ValueError):
 
 class InvalidValueError(ExtjacError, ValueError):
     """A value is of the right shape but not acceptable (NaN, inf, out of range, ...)."""
+
+
+class SingularityError(ExtjacError):
+    """A right inverse cannot be formed: the matrix to invert is (nearly) singular.
+
+    Attributes:
+        x: The configuration (rad), or None.
+        condition: The condition number found.
+        kind: ``"kinematic"`` (J loses rank) or ``"algorithmic"`` (J has full rank
+            but the extended Jacobian [J; Dh] is singular).
+        theta: Where along a trajectory, if known.
+    """
+
+    def __init__(self, x, condition: float, kind: str, limit: float, theta: float | None = None):
+        import numpy as np
+
+        self.x = None if x is None else np.asarray(x, dtype=float)
+        self.condition = float(condition)
+        self.kind = kind
+        self.limit = limit
+        self.theta = theta
+        what = "J" if kind == "kinematic" else "the extended Jacobian [J; Dh]"
+        where = "" if self.x is None else f" at x = {np.round(self.x, 6).tolist()}"
+        when = "" if theta is None else f" (theta = {theta:.6g})"
+        super().__init__(
+            f"{kind} singularity{where}{when}: condition number of {what} is {self.condition:.3g}, "
+            f"above the limit {limit:.3g}"
+        )
+
+
+class AugmenterError(ExtjacError, ValueError):
+    """An augmenting map is malformed, of an unknown format, or made for another task."""
+
+
+class OutputError(ExtjacError):
+    """An output file or directory cannot be written."""

@@ -258,3 +258,18 @@ def omega_singular(x: ArrayLike, tol: float = 1e-9) -> np.ndarray | bool:
     pts, single = as_points(x, N_JOINTS, "x")
     sing = (np.abs(np.sin(pts[:, 4])) < tol) | (np.abs(np.sin(pts[:, 1] - pts[:, 0])) < tol)
     return bool(sing[0]) if single else sing
+
+
+def eq28_augmenter():
+    """The printed Eq. 28 as a :class:`~extjac.augmenters.polynomial.PolynomialAugmenter`."""
+    from .augmenters.base import DesignInfo
+    from .augmenters.polynomial import MonomialBasis, PolynomialAugmenter
+
+    basis = MonomialBasis.from_names(EQ28_COEFFICIENTS, N_JOINTS)
+    return PolynomialAugmenter(
+        basis,
+        list(EQ28_COEFFICIENTS.values()),
+        DesignInfo("polycrank", TOOL_FRAME, "zxz"),
+        label="eq28",
+        metadata={"source": "Karpinska, Tchon, Janiak 2012, Eq. 28 (printed coefficients)"},
+    )

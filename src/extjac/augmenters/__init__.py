@@ -1,0 +1,22 @@
+"""Augmenting maps h for the extended Jacobian: the contract and its designs."""
+
+from .base import Augmenter, DesignInfo
+from .polynomial import (
+    FORMAT_NAME,
+    FORMAT_VERSION,
+    MonomialBasis,
+    PolynomialAugmenter,
+    load_augmenter,
+    random_polynomial_augmenter,
+)
+
+__all__ = [
+    "Augmenter",
+    "DesignInfo",
+    "FORMAT_NAME",
+    "FORMAT_VERSION",
+    "MonomialBasis",
+    "PolynomialAugmenter",
+    "load_augmenter",
+    "random_polynomial_augmenter",
+]

@@ -1,0 +1,100 @@
+r"""The augmenter contract: an augmenting map h: R^n → R^r and its differential.
+
+An extended Jacobian algorithm stacks the task Jacobian J (m × n) with Dh (r × n),
+r = n − m, into the square extended Jacobian [J; Dh]. Everything the solver needs
+from an augmenter is :meth:`Augmenter.value` and :meth:`Augmenter.differential`,
+batched over configurations; the rest (the robot and frame it was designed for) is
+metadata used to refuse a map made for another task.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..errors import AugmenterError
+
+__all__ = ["Augmenter", "DesignInfo"]
+
+
+@dataclass(frozen=True)
+class DesignInfo:
+    """What an augmenting map was designed for.
+
+    Attributes:
+        robot: Robot name ("" if unknown: then any robot with n joints is accepted).
+        frame: Task frame name ("" if unknown).
+        chart: The chart used while designing (informative only: ω and h do not
+            depend on the chart, so any chart may use the map).
+        n: Number of joint coordinates.
+        r: Number of augmenting functions.
+    """
+
+    robot: str = ""
+    frame: str = ""
+    chart: str = ""
+    n: int = 0
+    r: int = 1
+
+
+class Augmenter(ABC):
+    """An augmenting map h(x) ∈ R^r with differential Dh(x) ∈ R^{r×n}.
+
+    Subclasses set ``info`` (a :class:`DesignInfo`) and implement ``value`` and
+    ``differential``; both accept x of shape (n,) or (N, n).
+    """
+
+    info: DesignInfo
+
+    @property
+    def n(self) -> int:
+        """Number of joint coordinates."""
+        return self.info.n
+
+    @property
+    def r(self) -> int:
+        """Number of augmenting functions (the redundancy it serves)."""
+        return self.info.r
+
+    @property
+    def name(self) -> str:
+        """A short name for reports."""
+        return type(self).__name__
+
+    @abstractmethod
+    def value(self, x: ArrayLike) -> np.ndarray:
+        """h(x), shape (r,) or (N, r)."""
+
+    @abstractmethod
+    def differential(self, x: ArrayLike) -> np.ndarray:
+        """Dh(x), shape (r, n) or (N, r, n)."""
+
+    def check_compatible(self, task_map) -> None:
+        """Refuse to serve a task it was not made for.
+
+        The joint count and redundancy must match; the robot and frame must match
+        when both are known (a FrameTaskMap knows them). The chart need not.
+
+        Raises:
+            AugmenterError: naming what the map was made for and what it was given.
+        """
+        robot = getattr(getattr(task_map, "robot", None), "name", "")
+        frame = getattr(task_map, "frame", "")
+        made = f"robot {self.info.robot or '?'!r}, frame {self.info.frame or '?'!r}, n = {self.n}, r = {self.r}"
+        given = f"robot {robot or '?'!r}, frame {frame or '?'!r}, n = {task_map.n}, r = {task_map.redundancy}"
+        problems = []
+        if self.n != task_map.n:
+            problems.append("joint count")
+        if self.r != task_map.redundancy:
+            problems.append("redundancy")
+        if self.info.robot and robot and self.info.robot != robot:
+            problems.append("robot")
+        if self.info.frame and frame and self.info.frame != frame:
+            problems.append("frame")
+        if problems:
+            raise AugmenterError(
+                f"augmenter made for {made} cannot serve {given} ({', '.join(problems)} differ)"
+            )

@@ -1,0 +1,349 @@
+r"""Polynomial augmenting maps over a named monomial basis.
+
+.. math::  h_i(x) = \sum_k f_{ik}\, \varphi_k(x),\qquad
+           \varphi_k(x) = \prod_j x_j^{e_{kj}},\qquad
+           \frac{\partial \varphi_k}{\partial x_j} = e_{kj}\, x_j^{e_{kj}-1}\prod_{l\ne j} x_l^{e_{kl}}.
+
+Monomials are named ``x1``, ``x1^2``, ``x1*x2``, ``x1^2*x3`` (1-based coordinates,
+factors in increasing order), ``1`` for the constant. The paper's Eq. 28 is one
+instance (:func:`extjac.polycrank.eq28_augmenter`); :func:`random_polynomial_augmenter`
+is its "non-optimal" algorithm with random coefficients; the variational design
+fits the coefficients.
+
+Augmenters are saved as JSON: the format name and version, the basis by name, the
+coefficients, and what the map was designed for (robot, frame, chart, n, r).
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import os
+import re
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .._io import write_json_atomic
+from .._validation import as_points
+from ..errors import AugmenterError
+from .base import Augmenter, DesignInfo
+
+__all__ = [
+    "FORMAT_NAME",
+    "FORMAT_VERSION",
+    "MonomialBasis",
+    "PolynomialAugmenter",
+    "load_augmenter",
+    "random_polynomial_augmenter",
+]
+
+#: The "format" field of augmenter JSON files, and the version this code writes.
+FORMAT_NAME = "extjac-augmenter"
+FORMAT_VERSION = 1
+
+_FACTOR = re.compile(r"^x(\d+)(?:\^(\d+))?$")
+
+
+class MonomialBasis:
+    """Monomials φ_k(x) = Π_j x_j^{e_kj} on n coordinates.
+
+    Args:
+        exponents: Integer array (K, n) of non-negative exponents, one row a monomial.
+
+    Raises:
+        AugmenterError: Negative exponents, or a repeated monomial.
+    """
+
+    def __init__(self, exponents: ArrayLike):
+        E = np.array(exponents, dtype=int)
+        if E.ndim != 2 or E.shape[0] == 0:
+            raise AugmenterError(f"basis exponents must be a non-empty (K, n) array, got shape {E.shape}")
+        if np.any(E < 0):
+            raise AugmenterError("basis exponents must be non-negative")
+        E.setflags(write=False)
+        self.exponents = E
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def full(
+        cls,
+        n: int,
+        degree: int,
+        coordinates: Sequence[int] | None = None,
+        min_degree: int = 1,
+    ) -> MonomialBasis:
+        """All monomials of degree ``min_degree``..``degree`` in the chosen coordinates.
+
+        Args:
+            n: Number of coordinates.
+            degree: Highest total degree (≥ 1).
+            coordinates: 1-based coordinates to use (default all n).
+            min_degree: Lowest total degree (default 1: no constant).
+
+        Returns:
+            The basis, ordered by degree, then lexicographically (x1 first).
+        """
+        if int(degree) < 1:
+            raise AugmenterError(f"degree must be at least 1, got {degree}")
+        coords = list(range(1, n + 1)) if coordinates is None else [int(c) for c in coordinates]
+        bad = [c for c in coords if not 1 <= c <= n]
+        if bad:
+            raise AugmenterError(f"coordinates must be in 1..{n}, got {bad}")
+        rows = []
+        for d in range(max(0, int(min_degree)), int(degree) + 1):
+            for combo in itertools.combinations_with_replacement(sorted(set(coords)), d):
+                e = np.zeros(n, dtype=int)
+                for c in combo:
+                    e[c - 1] += 1
+                rows.append(e)
+        return cls(np.array(rows))
+
+    @classmethod
+    def from_names(cls, names: Iterable[str], n: int) -> MonomialBasis:
+        """A basis from monomial names such as ``x1``, ``x1^2``, ``x2*x5``, ``1``."""
+        rows = [_parse_monomial(name, n) for name in names]
+        if not rows:
+            raise AugmenterError("the basis has no monomials")
+        return cls(np.array(rows))
+
+    # ------------------------------------------------------------------- properties
+    @property
+    def n(self) -> int:
+        """Number of coordinates."""
+        return self.exponents.shape[1]
+
+    def __len__(self) -> int:
+        return self.exponents.shape[0]
+
+    @property
+    def names(self) -> list[str]:
+        """Monomial names, in basis order."""
+        return [_monomial_name(e) for e in self.exponents]
+
+    @property
+    def degree(self) -> int:
+        """Highest total degree."""
+        return int(self.exponents.sum(axis=1).max())
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, MonomialBasis) and np.array_equal(self.exponents, other.exponents)
+
+    def __repr__(self) -> str:
+        return f"MonomialBasis(n={self.n}, K={len(self)}, degree={self.degree})"
+
+    # ------------------------------------------------------------------- evaluation
+    def value(self, x: np.ndarray) -> np.ndarray:
+        """φ(x), shape (N, K), for points x of shape (N, n)."""
+        return np.prod(x[:, None, :] ** self.exponents[None, :, :], axis=2)
+
+    def gradient(self, x: np.ndarray) -> np.ndarray:
+        """∂φ_k/∂x_j, shape (N, K, n), for points x of shape (N, n)."""
+        E = self.exponents
+        powers = x[:, None, :] ** E[None, :, :]  # (N, K, n)
+        grad = np.empty(powers.shape)
+        lowered = np.maximum(E - 1, 0)
+        for j in range(self.n):  # n is small; vectorised over N and K
+            factors = powers.copy()
+            factors[:, :, j] = E[None, :, j] * x[:, None, j] ** lowered[None, :, j]
+            grad[:, :, j] = np.prod(factors, axis=2)
+        return grad
+
+
+def _monomial_name(e: np.ndarray) -> str:
+    parts = []
+    for j, p in enumerate(e):
+        if p == 1:
+            parts.append(f"x{j + 1}")
+        elif p > 1:
+            parts.append(f"x{j + 1}^{p}")
+    return "*".join(parts) if parts else "1"
+
+
+def _parse_monomial(name: str, n: int) -> np.ndarray:
+    text = str(name).replace(" ", "")
+    e = np.zeros(n, dtype=int)
+    if text == "1":
+        return e
+    hint = f"expected a product of x1..x{n} such as 'x1', 'x1^2', 'x1*x3' (or '1')"
+    if not text:
+        raise AugmenterError(f"invalid monomial name {name!r}: {hint}")
+    for factor in text.split("*"):
+        m = _FACTOR.match(factor)
+        if not m:
+            raise AugmenterError(f"invalid monomial name {name!r}: {hint}")
+        j = int(m.group(1))
+        if not 1 <= j <= n:
+            raise AugmenterError(f"invalid monomial name {name!r}: coordinate x{j} is not in x1..x{n}")
+        e[j - 1] += int(m.group(2) or 1)
+    return e
+
+
+class PolynomialAugmenter(Augmenter):
+    """h(x) = F φ(x) with F of shape (r, K) over a :class:`MonomialBasis`.
+
+    Args:
+        basis: The monomials.
+        coefficients: Shape (r, K), or (K,) for r = 1.
+        info: What the map was designed for (robot, frame, chart); n and r are
+            taken from the basis and the coefficients.
+        label: A short name for reports (e.g. ``"eq28"``).
+        metadata: Free-form JSON-serialisable notes saved with the map (e.g. how a
+            fit was made).
+
+    Raises:
+        AugmenterError: Coefficients of the wrong shape or not finite.
+    """
+
+    def __init__(
+        self,
+        basis: MonomialBasis,
+        coefficients: ArrayLike,
+        info: DesignInfo | None = None,
+        label: str = "polynomial",
+        metadata: dict[str, Any] | None = None,
+    ):
+        F = np.array(coefficients, dtype=float)
+        if F.ndim == 1:
+            F = F[None, :]
+        if F.ndim != 2 or F.shape[1] != len(basis):
+            raise AugmenterError(
+                f"coefficients: expected shape (r, {len(basis)}) for a basis of {len(basis)} monomials, "
+                f"got {np.shape(coefficients)}"
+            )
+        if not np.all(np.isfinite(F)):
+            raise AugmenterError("coefficients must be finite")
+        F.setflags(write=False)
+        self.basis = basis
+        self.coefficients = F
+        base = info or DesignInfo()
+        self.info = DesignInfo(base.robot, base.frame, base.chart, basis.n, F.shape[0])
+        self.label = label
+        self.metadata = dict(metadata or {})
+
+    @property
+    def name(self) -> str:
+        return self.label
+
+    def __repr__(self) -> str:
+        return (
+            f"PolynomialAugmenter(label={self.label!r}, n={self.n}, r={self.r}, K={len(self.basis)}, "
+            f"robot={self.info.robot!r}, frame={self.info.frame!r})"
+        )
+
+    def value(self, x: ArrayLike) -> np.ndarray:
+        pts, single = as_points(x, self.n, "x")
+        h = self.basis.value(pts) @ self.coefficients.T
+        return h[0] if single else h
+
+    def differential(self, x: ArrayLike) -> np.ndarray:
+        pts, single = as_points(x, self.n, "x")
+        D = np.einsum("rk,nkj->nrj", self.coefficients, self.basis.gradient(pts))
+        return D[0] if single else D
+
+    def coefficients_by_name(self) -> dict[str, float | list[float]]:
+        """The coefficients keyed by monomial name (a list of r values when r > 1)."""
+        F = self.coefficients
+        return {
+            name: (float(F[0, k]) if self.r == 1 else [float(v) for v in F[:, k]])
+            for k, name in enumerate(self.basis.names)
+        }
+
+    # ------------------------------------------------------------------------ JSON
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON document of this map (see :func:`load_augmenter`)."""
+        return {
+            "format": FORMAT_NAME,
+            "version": FORMAT_VERSION,
+            "type": "polynomial",
+            "label": self.label,
+            "robot": self.info.robot,
+            "frame": self.info.frame,
+            "chart": self.info.chart,
+            "n": self.n,
+            "r": self.r,
+            "basis": self.basis.names,
+            "coefficients": self.coefficients.tolist(),
+            "metadata": self.metadata,
+        }
+
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write the JSON document to ``path`` atomically (no half-written file)."""
+        return write_json_atomic(path, self.to_dict())
+
+    @classmethod
+    def from_dict(cls, doc: dict[str, Any], source: str = "augmenter") -> PolynomialAugmenter:
+        """Rebuild a map from its JSON document, validating every field."""
+        _check_header(doc, source)
+        try:
+            n = int(doc["n"])
+            names = list(doc["basis"])
+            F = np.array(doc["coefficients"], dtype=float)
+            info = DesignInfo(str(doc.get("robot", "")), str(doc.get("frame", "")), str(doc.get("chart", "")))
+        except KeyError as exc:
+            raise AugmenterError(f"{source}: missing field {exc.args[0]!r}") from None
+        except (TypeError, ValueError) as exc:
+            raise AugmenterError(f"{source}: malformed field ({exc})") from None
+        basis = MonomialBasis.from_names(names, n)
+        aug = cls(basis, F, info, label=str(doc.get("label", "polynomial")), metadata=doc.get("metadata") or {})
+        if "r" in doc and int(doc["r"]) != aug.r:
+            raise AugmenterError(f"{source}: r = {doc['r']} but the coefficients have {aug.r} rows")
+        return aug
+
+
+def _check_header(doc: Any, source: str) -> None:
+    if not isinstance(doc, dict):
+        raise AugmenterError(f"{source}: expected a JSON object, got {type(doc).__name__}")
+    if doc.get("format") != FORMAT_NAME:
+        raise AugmenterError(f"{source}: not an extjac augmenter (format {doc.get('format')!r}, expected {FORMAT_NAME!r})")
+    if doc.get("version") != FORMAT_VERSION:
+        raise AugmenterError(
+            f"{source}: format version {doc.get('version')!r} is not supported (this extjac reads version {FORMAT_VERSION})"
+        )
+
+
+def load_augmenter(path: str | os.PathLike) -> Augmenter:
+    """Load an augmenter from a JSON file written by :meth:`PolynomialAugmenter.save`.
+
+    Raises:
+        AugmenterError: The file is missing, not JSON (e.g. truncated), of another
+            format or version, or malformed.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise AugmenterError(f"augmenter file {path} not found") from None
+    except OSError as exc:
+        raise AugmenterError(f"cannot read augmenter file {path}: {exc.strerror or exc}") from None
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise AugmenterError(f"augmenter file {path} is not valid JSON (truncated?): {exc}") from None
+    source = f"augmenter file {path}"
+    _check_header(doc, source)
+    kind = doc.get("type")
+    if kind == "polynomial":
+        return PolynomialAugmenter.from_dict(doc, source)
+    raise AugmenterError(f"{source}: unknown augmenter type {kind!r}; known types: polynomial")
+
+
+def random_polynomial_augmenter(
+    n: int,
+    degree: int = 2,
+    seed: int = 0,
+    scale: float = 1.0,
+    r: int = 1,
+    info: DesignInfo | None = None,
+) -> PolynomialAugmenter:
+    """A seeded random polynomial map: the paper's "non-optimal" extended Jacobian.
+
+    Coefficients are independent normal draws of standard deviation ``scale`` over
+    the full basis of degree 1..``degree`` in all n coordinates.
+    """
+    basis = MonomialBasis.full(n, degree)
+    F = np.random.default_rng(seed).normal(0.0, scale, size=(r, len(basis)))
+    return PolynomialAugmenter(basis, F, info, label=f"nonoptimal(seed={seed})", metadata={"seed": seed})

@@ -1,0 +1,158 @@
+r"""Right inverses J# of the task Jacobian: J J# = I_m.
+
+* :class:`PseudoInverse` (Eq. 4): J^{P#} = Jᵀ (J Jᵀ)⁻¹, the minimum-norm solution of
+  J ẋ = v in the x coordinates — minimum joint velocity, not repeatable.
+* :class:`ExtendedJacobian` (Eq. 7): J^{E#} = the first m columns of [J; Dh]⁻¹ for an
+  augmenting map h: R^n → R^r, r = n − m ≥ 1. It satisfies J J^{E#} = I_m (Eq. 8)
+  and Dh J^{E#} = 0 (Eq. 9): h stays constant along every motion, which makes the
+  algorithm repeatable.
+
+Both work on one configuration (x of shape (n,), J of shape (m, n)) or a batch
+((N, n) and (N, m, n)). Each has a singularity guard: :meth:`RightInverse.condition`
+is the condition number of the matrix it inverts (J, or [J; Dh]), and
+:meth:`RightInverse.check` raises :class:`~extjac.errors.SingularityError` above
+``cond_max``.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from .augmenters.base import Augmenter
+from .errors import SingularityError
+
+__all__ = ["RightInverse", "PseudoInverse", "ExtendedJacobian"]
+
+#: Default limit on the condition number before a configuration counts as singular.
+DEFAULT_COND_MAX = 1e8
+
+
+def _condition(A: np.ndarray) -> np.ndarray:
+    """Condition number σ_max/σ_min of each matrix (inf where σ_min = 0)."""
+    s = np.linalg.svd(A, compute_uv=False)
+    with np.errstate(divide="ignore"):
+        return s[..., 0] / s[..., -1]
+
+
+class RightInverse(ABC):
+    """A right inverse J#(x) of the task Jacobian.
+
+    Attributes:
+        cond_max: Condition number above which a configuration counts as singular.
+    """
+
+    cond_max: float = DEFAULT_COND_MAX
+
+    @property
+    @abstractmethod
+    def name(self) -> str:
+        """A short name for reports (``"pinv"``, ``"eq28"``, ...)."""
+
+    def check_task(self, task_map) -> None:
+        """Refuse a task this inverse cannot serve (default: accept any)."""
+
+    @abstractmethod
+    def apply(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """J#(x) v: shape (n,) for one configuration or (N, n) for a batch."""
+
+    @abstractmethod
+    def matrix(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
+        """J#(x), shape (n, m) or (N, n, m)."""
+
+    @abstractmethod
+    def condition(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
+        """Condition number of the matrix this inverse inverts, shape () or (N,)."""
+
+    def classify(self, x: np.ndarray, J: np.ndarray) -> str:
+        """``"kinematic"`` if J itself is singular there, else ``"algorithmic"``."""
+        return "kinematic" if np.max(_condition(J)) > self.cond_max else "algorithmic"
+
+    def check(self, x: np.ndarray, J: np.ndarray, theta: float | None = None) -> None:
+        """Raise :class:`SingularityError` where the condition number exceeds ``cond_max``."""
+        cond = np.atleast_1d(self.condition(x, J))
+        bad = ~(cond <= self.cond_max)
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            xi = np.atleast_2d(x)[i]
+            Ji = J if J.ndim == 2 else J[i]
+            raise SingularityError(xi, cond[i], self.classify(xi, Ji), self.cond_max, theta)
+
+
+class PseudoInverse(RightInverse):
+    """The Jacobian pseudo-inverse J^{P#} = Jᵀ (J Jᵀ)⁻¹ (Eq. 4).
+
+    Args:
+        cond_max: Condition number of J above which x counts as singular.
+    """
+
+    def __init__(self, cond_max: float = DEFAULT_COND_MAX):
+        self.cond_max = float(cond_max)
+
+    @property
+    def name(self) -> str:
+        return "pinv"
+
+    def __repr__(self) -> str:
+        return "PseudoInverse()"
+
+    def apply(self, x, J, v):
+        JJt = J @ np.swapaxes(J, -1, -2)
+        w = np.linalg.solve(JJt, v[..., None])[..., 0]
+        return np.einsum("...ij,...i->...j", J, w)
+
+    def matrix(self, x, J):
+        JJt = J @ np.swapaxes(J, -1, -2)
+        return np.swapaxes(np.linalg.solve(JJt, J), -1, -2)
+
+    def condition(self, x, J):
+        return _condition(J)
+
+    def classify(self, x, J):
+        return "kinematic"
+
+
+class ExtendedJacobian(RightInverse):
+    """The extended Jacobian inverse J^{E#} = ([J; Dh]⁻¹)[:, :m] (Eq. 7).
+
+    Args:
+        augmenter: Any object with ``value(x)`` ∈ R^r and ``differential(x)`` ∈ R^{r×n},
+            batched (an :class:`~extjac.augmenters.base.Augmenter`).
+        cond_max: Condition number of [J; Dh] above which x counts as singular.
+        name: Name for reports (default: the augmenter's).
+    """
+
+    def __init__(self, augmenter: Augmenter, cond_max: float = DEFAULT_COND_MAX, name: str | None = None):
+        self.augmenter = augmenter
+        self.cond_max = float(cond_max)
+        self._name = name
+
+    @property
+    def name(self) -> str:
+        return self._name or getattr(self.augmenter, "name", "extended")
+
+    def __repr__(self) -> str:
+        return f"ExtendedJacobian({self.augmenter!r})"
+
+    def check_task(self, task_map) -> None:
+        check = getattr(self.augmenter, "check_compatible", None)
+        if check is not None:
+            check(task_map)
+
+    def extended(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
+        """[J; Dh(x)], shape (n, n) or (N, n, n)."""
+        return np.concatenate([J, self.augmenter.differential(x)], axis=-2)
+
+    def apply(self, x, J, v):
+        JE = self.extended(x, J)
+        r = JE.shape[-1] - J.shape[-2]
+        rhs = np.concatenate([v, np.zeros(v.shape[:-1] + (r,))], axis=-1)
+        return np.linalg.solve(JE, rhs[..., None])[..., 0]
+
+    def matrix(self, x, J):
+        m = J.shape[-2]
+        return np.linalg.inv(self.extended(x, J))[..., :, :m]
+
+    def condition(self, x, J):
+        return _condition(self.extended(x, J))

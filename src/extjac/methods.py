@@ -1,0 +1,68 @@
+"""Named inverse-kinematics methods: how a name on the command line becomes a right inverse.
+
+``pinv`` is the pseudo-inverse; ``eq28`` the extended Jacobian with the paper's printed
+Eq. 28 (POLYCRANK only); ``nonoptimal`` the extended Jacobian with a seeded random
+quadratic map (the paper's "non-optimal" column); a path to a ``.json`` file an
+augmenter saved by extjac (e.g. by a fit).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .augmenters.base import DesignInfo
+from .augmenters.polynomial import load_augmenter, random_polynomial_augmenter
+from .errors import InvalidValueError
+from .inverses import DEFAULT_COND_MAX, ExtendedJacobian, PseudoInverse, RightInverse
+
+__all__ = ["METHOD_NAMES", "NONOPTIMAL_SEED", "make_inverse"]
+
+#: Method names understood besides augmenter files.
+METHOD_NAMES = ("pinv", "eq28", "nonoptimal")
+
+#: Seed of the default "non-optimal" random map. The paper's random map is not
+#: published; with this seed the map's extended Jacobian stays regular along both
+#: of the paper's problems (several seeds in 0..7 run into algorithmic singularities).
+NONOPTIMAL_SEED = 6
+
+
+def make_inverse(
+    method: str,
+    task_map,
+    *,
+    seed: int = NONOPTIMAL_SEED,
+    cond_max: float = DEFAULT_COND_MAX,
+) -> RightInverse:
+    """The right inverse called ``method`` for ``task_map``.
+
+    Args:
+        method: ``"pinv"``, ``"eq28"``, ``"nonoptimal"`` or the path of an augmenter JSON.
+        task_map: The task the inverse will serve (its augmenter must fit it).
+        seed: Seed of the ``nonoptimal`` map.
+        cond_max: Singularity limit on the condition number.
+
+    Raises:
+        InvalidValueError: Unknown method.
+        AugmenterError: The augmenter file is malformed or made for another task.
+    """
+    text = str(method)
+    if text == "pinv":
+        inverse: RightInverse = PseudoInverse(cond_max)
+    elif text == "eq28":
+        from .polycrank import eq28_augmenter
+
+        inverse = ExtendedJacobian(eq28_augmenter(), cond_max)
+    elif text == "nonoptimal":
+        robot = getattr(getattr(task_map, "robot", None), "name", "")
+        info = DesignInfo(robot, getattr(task_map, "frame", ""), "")
+        aug = random_polynomial_augmenter(task_map.n, 2, seed=seed, r=task_map.redundancy, info=info)
+        inverse = ExtendedJacobian(aug, cond_max, name="nonoptimal")
+    elif text.endswith(".json") or Path(text).is_file():
+        aug = load_augmenter(text)
+        inverse = ExtendedJacobian(aug, cond_max)
+    else:
+        raise InvalidValueError(
+            f"unknown method {text!r}: expected one of {', '.join(METHOD_NAMES)} or an augmenter .json file"
+        )
+    inverse.check_task(task_map)
+    return inverse

@@ -1,0 +1,385 @@
+r"""The inverse-kinematics solver: one loop for every right inverse.
+
+Continuous system (Eq. 2), integrated with scipy's ``solve_ivp`` (DOP853, tight
+tolerances, dense output):
+
+.. math::  \frac{dx}{d\theta} = J^{\#}(x)\Big(\frac{dy_d}{d\theta} - \gamma\,(k(x) - y_d(\theta))\Big),
+
+which for a constant target is dx/dθ = −γ J#(x)(k(x) − y_d). The velocity norm
+∫₀^θmax ‖dx/dθ‖² dθ (Table 1) is integrated as one more state of the same ODE, so it
+is as accurate as the trajectory itself.
+
+Discrete algorithm (Eq. 3): x_{k+1} = x_k + Δθ J#(x_k)(dy_d/dθ − γ (k(x_k) − y_d(θ_k))),
+Δθ = 1 by default, with velocity norm Σ ‖Δx/Δθ‖² Δθ.
+
+Both stop with status ``"singular"`` — not NaN — when the condition number of the
+inverted matrix (J, or [J; Dh]) crosses the inverse's ``cond_max``, and report where.
+A start at a singular configuration is refused with a
+:class:`~extjac.errors.SingularityError`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy.integrate import solve_ivp
+
+from ._validation import as_points
+from .errors import ChartError, InvalidValueError
+from .inverses import RightInverse
+from .paths import ConstantTarget, TaskPath
+from .task_maps import TaskMap
+
+__all__ = ["Trajectory", "Singularity", "solve"]
+
+
+@dataclass(frozen=True)
+class Singularity:
+    """Where a trajectory stopped at a singularity.
+
+    Attributes:
+        theta: The value of θ.
+        x: The configuration (rad).
+        condition: Condition number of the inverted matrix there.
+        kind: ``"kinematic"``, ``"algorithmic"`` or ``"chart"``.
+    """
+
+    theta: float
+    x: np.ndarray
+    condition: float
+    kind: str
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """A solution of the inverse-kinematics problem, sampled on a θ grid.
+
+    Attributes:
+        method: Name of the right inverse.
+        theta: Samples of θ, shape (K,).
+        x: Configurations x(θ) (rad), shape (K, n).
+        dx: Joint velocities dx/dθ (rad per unit θ), shape (K, n).
+        task_error: k(x(θ)) − y_d(θ), shape (K, m).
+        velocity_norm: ∫₀^θend ‖dx/dθ‖² dθ.
+        status: ``"completed"`` (reached θmax), ``"singular"`` or ``"failed"``.
+        message: A human-readable account of the status.
+        gamma: The gain γ.
+        theta_max: The requested θmax.
+        discrete: Whether the discrete algorithm (Eq. 3) was used.
+        singularity: Where it stopped, for status ``"singular"``.
+        n_evaluations: Number of right-hand-side evaluations (continuous) or steps.
+        wall_time: Seconds spent in :func:`solve`.
+    """
+
+    method: str
+    theta: np.ndarray
+    x: np.ndarray
+    dx: np.ndarray
+    task_error: np.ndarray
+    velocity_norm: float
+    status: str
+    message: str
+    gamma: float
+    theta_max: float
+    discrete: bool = False
+    singularity: Singularity | None = None
+    n_evaluations: int = 0
+    wall_time: float = 0.0
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def x_final(self) -> np.ndarray:
+        """x at the last sample."""
+        return self.x[-1]
+
+    @property
+    def error_norm(self) -> np.ndarray:
+        """‖k(x) − y_d‖ at each sample, shape (K,)."""
+        return np.linalg.norm(self.task_error, axis=1)
+
+    @property
+    def initial_task_error(self) -> float:
+        """‖k(x0) − y_d(0)‖."""
+        return float(self.error_norm[0])
+
+    @property
+    def final_task_error(self) -> float:
+        """‖k(x) − y_d‖ at the last sample."""
+        return float(self.error_norm[-1])
+
+    @property
+    def speed_squared(self) -> np.ndarray:
+        """‖dx/dθ‖² at each sample (the bottom-right panels of Figs 3–4), shape (K,)."""
+        return np.sum(self.dx**2, axis=1)
+
+    def summary(self) -> dict[str, Any]:
+        """The scalar results, JSON-ready."""
+        out = {
+            "method": self.method,
+            "status": self.status,
+            "message": self.message,
+            "velocity_norm": float(self.velocity_norm),
+            "initial_task_error": self.initial_task_error,
+            "final_task_error": self.final_task_error,
+            "x_final": self.x_final.tolist(),
+            "theta_end": float(self.theta[-1]),
+            "theta_max": float(self.theta_max),
+            "gamma": float(self.gamma),
+            "discrete": self.discrete,
+            "n_evaluations": int(self.n_evaluations),
+            "wall_time": float(self.wall_time),
+        }
+        if self.singularity is not None:
+            s = self.singularity
+            out["singularity"] = {"theta": s.theta, "x": s.x.tolist(), "condition": s.condition, "kind": s.kind}
+        return out
+
+
+def _positive(value: float, name: str) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InvalidValueError(f"{name} must be a number, got {value!r}") from None
+    if not np.isfinite(v) or v <= 0:
+        raise InvalidValueError(f"{name} must be positive and finite, got {value}")
+    return v
+
+
+class _System:
+    """The right-hand side, shared by the continuous and discrete algorithms."""
+
+    def __init__(self, task_map: TaskMap, inverse: RightInverse, path: TaskPath, gamma: float):
+        self.task_map, self.inverse, self.path, self.gamma = task_map, inverse, path, gamma
+        self.evaluations = 0
+
+    def velocity(self, theta: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(dx/dθ, J, task error) at one configuration."""
+        self.evaluations += 1
+        y, dy = self.path(theta)
+        k, J = self.task_map.value_and_jacobian(x, reference=y)
+        e = k - y
+        try:
+            dx = self.inverse.apply(x, J, dy - self.gamma * e)
+        except np.linalg.LinAlgError:
+            dx = np.full(x.shape, np.nan)
+        return dx, J, e
+
+    def condition(self, theta: float, x: np.ndarray) -> float:
+        y, _ = self.path(theta)
+        J = self.task_map.jacobian(x, reference=y)
+        return float(self.inverse.condition(x, J))
+
+    def sample(self, theta: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """dx/dθ and task errors at many samples, batched."""
+        Y, dY = self.path.sample(theta)
+        K, J = self.task_map.value_and_jacobian(X, reference=Y)
+        E = K - Y
+        return self.inverse.apply(X, J, dY - self.gamma * E), E
+
+
+def solve(
+    task_map: TaskMap,
+    inverse: RightInverse,
+    x0: ArrayLike,
+    target: ArrayLike | TaskPath,
+    gamma: float = 1.0,
+    theta_max: float = 10.0,
+    *,
+    discrete: bool = False,
+    step: float = 1.0,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    n_samples: int = 1001,
+) -> Trajectory:
+    """Solve an inverse-kinematics problem with a right inverse.
+
+    Args:
+        task_map: k(x) and J(x).
+        inverse: The right inverse (``PseudoInverse()``, ``ExtendedJacobian(h)``, ...).
+        x0: Initial configuration (rad), shape (n,).
+        target: A task point y_d, shape (m,) (regulation), or a :class:`TaskPath`
+            (tracking, e.g. a closed loop for a cyclic task).
+        gamma: Convergence gain γ > 0: the task error decays as e^{−γθ}.
+        theta_max: Length of the run in θ (> 0).
+        discrete: Use the discrete algorithm (Eq. 3) instead of the ODE (Eq. 2).
+        step: Δθ of the discrete algorithm (Eq. 3 has Δθ = 1).
+        rtol, atol: Tolerances of the ODE integration.
+        n_samples: Number of θ samples returned by the continuous solver.
+
+    Returns:
+        The :class:`Trajectory`. Its status is ``"singular"`` if the inverse became
+        singular on the way (the trajectory ends there) and ``"failed"`` if the
+        integrator failed for another reason.
+
+    Raises:
+        ShapeError, InvalidValueError: Bad x0, target, gamma, theta_max or step.
+        SingularityError: x0 itself is a singular configuration of the inverse.
+        AugmenterError: The inverse's augmenter was made for another task.
+    """
+    started = time.perf_counter()
+    n = task_map.n
+    x_start, _ = as_points(x0, n, "x0")
+    x_start = x_start[0]
+    path = target if isinstance(target, TaskPath) else ConstantTarget(target, task_map.m)
+    if path.m != task_map.m:
+        raise InvalidValueError(f"target path has dimension {path.m}, the task has {task_map.m}")
+    gamma = _positive(gamma, "gamma")
+    theta_max = _positive(theta_max, "theta_max")
+    inverse.check_task(task_map)
+    system = _System(task_map, inverse, path, gamma)
+
+    y0, _ = path(0.0)
+    J0 = task_map.jacobian(x_start, reference=y0)
+    inverse.check(x_start, J0, theta=0.0)
+
+    if discrete:
+        traj = _solve_discrete(system, x_start, theta_max, _positive(step, "step"))
+    else:
+        traj = _solve_continuous(system, x_start, theta_max, rtol, atol, int(n_samples))
+    object.__setattr__(traj, "wall_time", time.perf_counter() - started)
+    return traj
+
+
+def _singularity_at(system: _System, theta: float, x: np.ndarray) -> Singularity:
+    y, _ = system.path(theta)
+    try:
+        J = system.task_map.jacobian(x, reference=y)
+    except ChartError:
+        return Singularity(float(theta), x.copy(), float("inf"), "chart")
+    cond = float(system.inverse.condition(x, J))
+    return Singularity(float(theta), x.copy(), cond, system.inverse.classify(x, J))
+
+
+def _solve_continuous(system: _System, x0, theta_max, rtol, atol, n_samples) -> Trajectory:
+    n = x0.shape[0]
+    inverse = system.inverse
+    log_limit = np.log(inverse.cond_max)
+
+    def rhs(theta, z):
+        dx, _, _ = system.velocity(theta, z[:n])
+        return np.append(dx, dx @ dx)
+
+    def near_singular(theta, z):
+        try:
+            cond = system.condition(theta, z[:n])
+        except ChartError:
+            return -1.0
+        return log_limit - np.log(cond) if np.isfinite(cond) and cond > 0 else -1.0
+
+    near_singular.terminal = True
+    near_singular.direction = -1
+
+    try:
+        sol = solve_ivp(
+            rhs,
+            (0.0, theta_max),
+            np.append(x0, 0.0),
+            method="DOP853",
+            rtol=rtol,
+            atol=atol,
+            dense_output=True,
+            events=near_singular,
+        )
+    except ChartError as exc:  # the orientation chart hit its gimbal lock on the way
+        raise ChartError(f"{exc} (reached while solving with {inverse.name})") from None
+
+    theta_end = float(sol.t[-1])
+    singularity = None
+    if sol.status == 1 and sol.t_events[0].size:
+        status = "singular"
+        singularity = _singularity_at(system, float(sol.t_events[0][0]), sol.y_events[0][0][:n])
+    elif sol.status == 0:
+        status = "completed"
+    else:
+        singularity = _singularity_at(system, theta_end, sol.y[:n, -1])
+        status = "singular" if not singularity.condition <= inverse.cond_max else "failed"
+        if status == "failed":
+            singularity = None
+
+    theta = np.linspace(0.0, theta_end, max(2, n_samples)) if theta_end > 0 else np.zeros(1)
+    Z = sol.sol(theta) if theta_end > 0 else sol.y[:, :1]
+    X = Z[:n].T.copy()
+    dX, E = system.sample(theta, X)
+    velocity_norm = float(sol.y[n, -1])
+    if status == "completed":
+        message = f"reached theta = {theta_max:g}"
+    elif status == "singular":
+        s = singularity
+        message = (
+            f"stopped at theta = {s.theta:.6g}: {s.kind} singularity at x = {np.round(s.x, 6).tolist()} "
+            f"(condition number {s.condition:.3g} > {inverse.cond_max:.3g})"
+        )
+    else:
+        message = f"integration failed at theta = {theta_end:.6g}: {sol.message}"
+    return Trajectory(
+        method=inverse.name,
+        theta=theta,
+        x=X,
+        dx=dX,
+        task_error=E,
+        velocity_norm=velocity_norm,
+        status=status,
+        message=message,
+        gamma=system.gamma,
+        theta_max=theta_max,
+        discrete=False,
+        singularity=singularity,
+        n_evaluations=system.evaluations,
+    )
+
+
+def _solve_discrete(system: _System, x0, theta_max, step) -> Trajectory:
+    n_steps = int(np.ceil(theta_max / step - 1e-12))
+    inverse = system.inverse
+    xs, dxs, errs, thetas = [x0.copy()], [], [], [0.0]
+    x = x0.copy()
+    status, singularity = "completed", None
+    for k in range(n_steps):
+        theta = k * step
+        dx, J, e = system.velocity(theta, x)
+        cond = float(inverse.condition(x, J))
+        if not cond <= inverse.cond_max or not np.all(np.isfinite(dx)):
+            status = "singular"
+            singularity = Singularity(theta, x.copy(), cond, inverse.classify(x, J))
+            break
+        dxs.append(dx)
+        errs.append(e)
+        x = x + step * dx
+        xs.append(x.copy())
+        thetas.append((k + 1) * step)
+    # velocity and error at the last point
+    dx_last, _, e_last = system.velocity(thetas[-1], xs[-1])
+    dxs.append(dx_last if status == "completed" else np.full(x0.shape, np.nan))
+    errs.append(e_last)
+    dX = np.array(dxs)
+    steps = dX[:-1]
+    velocity_norm = float(np.sum(steps**2) * step)
+    if status == "completed":
+        message = f"reached theta = {thetas[-1]:g} in {len(steps)} steps of {step:g}"
+        dX_out = dX
+    else:
+        s = singularity
+        message = (
+            f"stopped at step {len(steps)} (theta = {s.theta:g}): {s.kind} singularity at x = "
+            f"{np.round(s.x, 6).tolist()} (condition number {s.condition:.3g} > {inverse.cond_max:.3g})"
+        )
+        dX_out = np.vstack([steps, np.zeros((1, x0.shape[0]))]) if len(steps) else np.zeros((1, x0.shape[0]))
+    return Trajectory(
+        method=inverse.name,
+        theta=np.array(thetas),
+        x=np.array(xs),
+        dx=dX_out,
+        task_error=np.array(errs),
+        velocity_norm=velocity_norm,
+        status=status,
+        message=message,
+        gamma=system.gamma,
+        theta_max=theta_max,
+        discrete=True,
+        singularity=singularity,
+        n_evaluations=system.evaluations,
+    )

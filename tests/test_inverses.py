@@ -1,0 +1,118 @@
+"""Right inverses: the algebraic identities (Eqs. 8, 9) and the singularity guard."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+import extjac
+from extjac import polycrank as pc
+from extjac.augmenters import DesignInfo, MonomialBasis, PolynomialAugmenter, random_polynomial_augmenter
+from extjac.errors import SingularityError
+from extjac.inverses import ExtendedJacobian, PseudoInverse
+
+angles = st.lists(st.floats(-np.pi, np.pi, allow_nan=False), min_size=7, max_size=7).map(np.array)
+SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+
+AUGMENTERS = {
+    "eq28": pc.eq28_augmenter(),
+    "random": random_polynomial_augmenter(7, 2, seed=11, info=DesignInfo("polycrank", "tool")),
+}
+
+
+def _regular(J, limit=1e6):
+    return np.linalg.cond(J) < limit
+
+
+@SETTINGS
+@given(x=angles)
+def test_pseudo_inverse_is_a_right_inverse(x):
+    J = pc.jacobian(x)
+    assume(_regular(J))
+    Jp = PseudoInverse().matrix(x, J)
+    assert np.max(np.abs(J @ Jp - np.eye(6))) <= 1e-10
+    assert np.allclose(Jp, np.linalg.pinv(J), atol=1e-9 * np.linalg.cond(J))
+
+
+@pytest.mark.parametrize("name", AUGMENTERS)
+@SETTINGS
+@given(x=angles)
+def test_extended_jacobian_identities(name, x):
+    aug = AUGMENTERS[name]
+    inv = ExtendedJacobian(aug)
+    J = pc.jacobian(x)
+    assume(_regular(J) and inv.condition(x, J) < 1e6)
+    JE = inv.matrix(x, J)
+    assert np.max(np.abs(J @ JE - np.eye(6))) <= 1e-10  # Eq. 8
+    assert np.max(np.abs(aug.differential(x) @ JE)) <= 1e-10  # Eq. 9
+
+
+def test_identities_for_redundancy_above_one(panda_robot):
+    """Panda, position-only task: r = 4, four augmenting functions."""
+    task = extjac.FrameTaskMap(panda_robot, "panda_hand", "position")
+    aug = random_polynomial_augmenter(7, 2, seed=3, r=4, info=DesignInfo(panda_robot.name, "panda_hand"))
+    inv = ExtendedJacobian(aug)
+    rng = np.random.default_rng(5)
+    X = rng.uniform(panda_robot.lower_limits, panda_robot.upper_limits, size=(40, 7))
+    J = task.jacobian(X)
+    keep = inv.condition(X, J) < 1e6
+    assert keep.sum() > 20
+    X, J = X[keep], J[keep]
+    JE = inv.matrix(X, J)
+    assert JE.shape == (len(X), 7, 3)
+    assert np.max(np.abs(J @ JE - np.eye(3))) <= 1e-10
+    assert np.max(np.abs(aug.differential(X) @ JE)) <= 1e-10
+    Jp = PseudoInverse().matrix(X, J)
+    assert np.max(np.abs(J @ Jp - np.eye(3))) <= 1e-10
+    inv.check_task(task)
+
+
+def test_apply_agrees_with_the_matrix():
+    rng = np.random.default_rng(0)
+    X = rng.uniform(0.3, 1.2, size=(10, 7))
+    J = pc.jacobian(X)
+    V = rng.normal(size=(10, 6))
+    for inv in (PseudoInverse(), ExtendedJacobian(pc.eq28_augmenter())):
+        M = inv.matrix(X, J)
+        assert np.allclose(inv.apply(X, J, V), np.einsum("nij,nj->ni", M, V), atol=1e-12)
+        assert np.allclose(inv.apply(X[0], J[0], V[0]), M[0] @ V[0], atol=1e-12)
+
+
+def test_pseudo_inverse_has_minimum_norm():
+    x = np.array(pc.PROBLEM_1.x0)
+    J = pc.jacobian(x)
+    v = np.arange(1.0, 7.0)
+    dp = PseudoInverse().apply(x, J, v)
+    de = ExtendedJacobian(pc.eq28_augmenter()).apply(x, J, v)
+    assert np.allclose(J @ de, v, atol=1e-12) and np.allclose(J @ dp, v, atol=1e-12)
+    assert np.linalg.norm(dp) < np.linalg.norm(de)
+
+
+def test_kinematic_singularity_is_reported():
+    x = np.array(pc.PROBLEM_1.x0)
+    x[3] = x[4] = 0.0  # both vertical links upright: the tool cannot move vertically
+    J = pc.jacobian(x)
+    for inv in (PseudoInverse(), ExtendedJacobian(pc.eq28_augmenter())):
+        with pytest.raises(SingularityError) as err:
+            inv.check(x, J)
+        assert err.value.kind == "kinematic"
+        assert "kinematic singularity at x = [0.8" in str(err.value)
+
+
+def test_algorithmic_singularity_is_reported():
+    """h = x3 repeats a row of J (the angle x3): [J; Dh] is singular everywhere."""
+    aug = PolynomialAugmenter(MonomialBasis.from_names(["x3"], 7), [1.0], DesignInfo("polycrank", "tool"))
+    x = np.array(pc.PROBLEM_1.x0)
+    inv = ExtendedJacobian(aug)
+    with pytest.raises(SingularityError) as err:
+        inv.check(x, pc.jacobian(x), theta=2.5)
+    assert err.value.kind == "algorithmic" and err.value.theta == 2.5
+    assert "extended Jacobian [J; Dh]" in str(err.value)
+
+
+def test_names():
+    assert PseudoInverse().name == "pinv"
+    assert ExtendedJacobian(pc.eq28_augmenter()).name == "eq28"
+    assert ExtendedJacobian(pc.eq28_augmenter(), name="mine").name == "mine"
