@@ -105,3 +105,82 @@ def test_argparse_errors_exit_2(capsys):
 
 def test_parser_lists_info():
     assert "info" in get_parser().format_help()
+
+
+# --------------------------------------------------------------------------------- solve
+
+
+def test_solve_json_problem1(capsys):
+    assert main(["solve", "--problem", "1", "--method", "pinv", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    for key in ("method", "problem", "velocity_norm", "final_task_error", "x_final", "theta_max", "gamma", "status"):
+        assert key in out
+    assert out["method"] == "pinv" and out["problem"] == "1" and out["status"] == "completed"
+    assert abs(out["velocity_norm"] / 0.645166 - 1) < 1e-5
+    assert out["paper_velocity_norm"] == 0.645166 and len(out["x_final"]) == 7
+
+
+def test_solve_text_eq28_problem2(capsys):
+    assert main(["solve", "--problem", "2", "--method", "eq28"]) == 0
+    out = capsys.readouterr().out
+    assert "status            completed" in out and "(paper 0.393712" in out
+
+
+def test_solve_with_an_augmenter_file_and_custom_problem(capsys, tmp_path):
+    from extjac import polycrank as pc
+
+    path = pc.eq28_augmenter().save(tmp_path / "h.json")
+    argv = ["solve", "--method", str(path), "--x0", "0.8", "3*pi/4", "pi/2", "0.1", "2*pi/3", "pi/6", "pi/2",
+            "--target", "0.30", "0.51", "1.60", "pi/2", "pi/2", "pi/2", "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["problem"] == "custom" and abs(out["velocity_norm"] / 0.647332 - 1) < 1e-4
+
+
+def test_solve_discrete_and_other_robot(capsys):
+    assert main(["solve", "--problem", "1", "--discrete", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["discrete"] is True
+    argv = ["solve", "--robot", "panda", "--lock", "panda_finger_joint1", "panda_finger_joint2", "--frame",
+            "panda_hand", "--chart", "position", "--target", "0.4", "0.1", "0.5", "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["status"] == "completed" and out["final_task_error"] < 1e-4 * out["initial_task_error"] * 10
+
+
+@pytest.mark.parametrize(
+    "argv, fragment",
+    [
+        (["solve", "--method", "magic"], "unknown method 'magic'"),
+        (["solve", "--x0", "1", "2", "3", "--target", "0", "0", "1", "0", "0", "0"], "x0: expected 7 values, got 3"),
+        (["solve", "--problem", "1", "--target", "0", "0"], "target: expected 6 values, got 2"),
+        (["solve", "--problem", "1", "--x0", "nan", "0", "0", "0", "0", "0", "0"], "x0: all values must be finite"),
+        (["solve", "--gamma", "-1"], "gamma must be positive"),
+        (["solve", "--theta-max", "0"], "theta_max must be positive"),
+        (["solve", "--problem", "1", "--x0", "0.8", "2.3", "1.5", "0", "0", "0.5", "0.2"], "kinematic singularity"),
+        (["solve", "--robot", "panda", "--method", "eq28", "--target", "0.4", "0", "0.5", "0", "3", "0"],
+         "made for robot 'polycrank'"),
+        (["solve", "--robot", "panda", "--problem", "1"], "--problem is one of the paper's POLYCRANK problems"),
+        (["solve", "--robot", "panda"], "--target is required"),
+    ],
+)
+def test_solve_bad_input(capsys, argv, fragment):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and fragment in err[0]
+
+
+def test_solve_augmenter_for_another_robot(capsys, tmp_path):
+    from extjac.augmenters import DesignInfo, random_polynomial_augmenter
+
+    path = random_polynomial_augmenter(7, info=DesignInfo("panda", "panda_hand")).save(tmp_path / "p.json")
+    assert main(["solve", "--method", str(path)]) == 2
+    assert "made for robot 'panda'" in capsys.readouterr().err
+    path6 = random_polynomial_augmenter(6).save(tmp_path / "six.json")
+    assert main(["solve", "--method", str(path6)]) == 2
+    assert "joint count" in capsys.readouterr().err
+
+
+def test_bad_number_is_an_argparse_error(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["solve", "--gamma", "fast"])
+    assert exc.value.code == 2 and "not a number: 'fast'" in capsys.readouterr().err

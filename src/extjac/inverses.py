@@ -65,6 +65,14 @@ class RightInverse(ABC):
     def condition(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
         """Condition number of the matrix this inverse inverts, shape () or (N,)."""
 
+    def orientation(self, x: np.ndarray, J: np.ndarray) -> float | None:
+        """Sign of det of the inverted square matrix, or None if it has none.
+
+        A change of sign between two configurations means that a path between them
+        crossed a singularity, even if no sample came close to it (discrete steps).
+        """
+        return None
+
     def classify(self, x: np.ndarray, J: np.ndarray) -> str:
         """``"kinematic"`` if J itself is singular there, else ``"algorithmic"``."""
         return "kinematic" if np.max(_condition(J)) > self.cond_max else "algorithmic"
@@ -156,3 +164,6 @@ class ExtendedJacobian(RightInverse):
 
     def condition(self, x, J):
         return _condition(self.extended(x, J))
+
+    def orientation(self, x, J):
+        return float(np.sign(np.linalg.det(self.extended(x, J))))

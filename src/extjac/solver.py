@@ -338,14 +338,19 @@ def _solve_discrete(system: _System, x0, theta_max, step) -> Trajectory:
     xs, dxs, errs, thetas = [x0.copy()], [], [], [0.0]
     x = x0.copy()
     status, singularity = "completed", None
+    sign = None
+    crossed = False
     for k in range(n_steps):
         theta = k * step
         dx, J, e = system.velocity(theta, x)
         cond = float(inverse.condition(x, J))
-        if not cond <= inverse.cond_max or not np.all(np.isfinite(dx)):
+        new_sign = inverse.orientation(x, J)
+        crossed = sign is not None and new_sign is not None and new_sign != sign
+        if crossed or not cond <= inverse.cond_max or not np.all(np.isfinite(dx)):
             status = "singular"
             singularity = Singularity(theta, x.copy(), cond, inverse.classify(x, J))
             break
+        sign = new_sign
         dxs.append(dx)
         errs.append(e)
         x = x + step * dx
@@ -363,9 +368,14 @@ def _solve_discrete(system: _System, x0, theta_max, step) -> Trajectory:
         dX_out = dX
     else:
         s = singularity
+        why = (
+            f"the determinant of the inverted matrix changed sign in the last step of {step:g}"
+            if crossed
+            else f"condition number {s.condition:.3g} > {inverse.cond_max:.3g}"
+        )
         message = (
             f"stopped at step {len(steps)} (theta = {s.theta:g}): {s.kind} singularity at x = "
-            f"{np.round(s.x, 6).tolist()} (condition number {s.condition:.3g} > {inverse.cond_max:.3g})"
+            f"{np.round(s.x, 6).tolist()} ({why})"
         )
         dX_out = np.vstack([steps, np.zeros((1, x0.shape[0]))]) if len(steps) else np.zeros((1, x0.shape[0]))
     return Trajectory(

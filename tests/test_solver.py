@@ -1,0 +1,182 @@
+"""The solver: Table 1 regressions, convergence, repeatability, singularities, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from extjac import polycrank as pc
+from extjac.augmenters import DesignInfo, MonomialBasis, PolynomialAugmenter, random_polynomial_augmenter
+from extjac.errors import InvalidValueError, ShapeError, SingularityError
+from extjac.inverses import ExtendedJacobian, PseudoInverse
+from extjac.methods import NONOPTIMAL_SEED
+from extjac.paths import CirclePath
+from extjac.solver import solve
+
+
+def nonoptimal(seed=NONOPTIMAL_SEED):
+    aug = random_polynomial_augmenter(7, 2, seed=seed, info=DesignInfo("polycrank", "tool"))
+    return ExtendedJacobian(aug, name="nonoptimal")
+
+
+@pytest.fixture(scope="module")
+def runs(polycrank_task):
+    out = {}
+    for p in pc.PROBLEMS.values():
+        for inv in (PseudoInverse(), ExtendedJacobian(pc.eq28_augmenter()), nonoptimal()):
+            out[p.name, inv.name] = solve(polycrank_task, inv, p.x0, p.target, gamma=1.0, theta_max=10.0)
+    return out
+
+
+@pytest.mark.parametrize("problem, method, column, tol", [
+    ("1", "pinv", "pinv", 1e-5),
+    ("2", "pinv", "pinv", 1e-2),
+    ("1", "eq28", "variational", 1e-4),
+    ("2", "eq28", "variational", 1e-2),
+])
+def test_table1(runs, problem, method, column, tol):
+    traj = runs[problem, method]
+    assert traj.status == "completed"
+    paper = pc.TABLE1[problem][column]
+    assert abs(traj.velocity_norm / paper - 1) <= tol
+
+
+@pytest.mark.parametrize("problem", ["1", "2"])
+def test_nonoptimal_is_clearly_worse_than_pinv(runs, problem):
+    traj = runs[problem, "nonoptimal"]
+    assert traj.status == "completed"
+    assert traj.velocity_norm > 1.25 * runs[problem, "pinv"].velocity_norm
+
+
+@pytest.mark.parametrize("key", [(p, m) for p in "12" for m in ("pinv", "eq28", "nonoptimal")])
+def test_error_decays_as_exp_minus_gamma_theta(runs, key):
+    traj = runs[key]
+    ratio = traj.final_task_error / traj.initial_task_error
+    assert abs(ratio / np.exp(-10.0) - 1) <= 1e-4
+    # ... at every sample, not only at the end (the rate is algorithm-independent)
+    assert np.allclose(traj.error_norm, traj.initial_task_error * np.exp(-traj.theta), rtol=1e-4)
+
+
+def test_velocity_norm_agrees_with_the_samples(runs):
+    """The integrated norm and a trapezoid rule over the dense samples agree."""
+    traj = runs["1", "pinv"]
+    trapezoid = np.trapezoid(traj.speed_squared, traj.theta)
+    assert abs(trapezoid / traj.velocity_norm - 1) < 1e-4
+
+
+def test_trajectories_are_finite_and_end_at_the_target(runs, polycrank_task):
+    for (problem, _), traj in runs.items():
+        assert np.all(np.isfinite(traj.x)) and np.all(np.isfinite(traj.dx))
+        target = pc.PROBLEMS[problem].target
+        assert np.linalg.norm(polycrank_task.error(traj.x_final, target)) < 1e-4
+        assert traj.theta[0] == 0 and traj.theta[-1] == 10.0
+
+
+def test_extended_jacobian_keeps_h_constant(runs):
+    aug = pc.eq28_augmenter()
+    for problem in "12":
+        h = aug.value(runs[problem, "eq28"].x)[:, 0]
+        assert np.max(np.abs(h - h[0])) < 1e-8
+
+
+def test_discrete_algorithm(polycrank_task):
+    p = pc.PROBLEM_1
+    traj = solve(polycrank_task, PseudoInverse(), p.x0, p.target, discrete=True)
+    assert traj.status == "completed" and traj.discrete
+    assert traj.x.shape == (11, 7) and traj.theta[-1] == 10
+    assert traj.final_task_error < 1e-12  # γ = 1, Δθ = 1: Newton's method
+    small = solve(polycrank_task, PseudoInverse(), p.x0, p.target, discrete=True, step=0.01)
+    # with a small step the discrete algorithm approaches the continuous one
+    assert abs(small.velocity_norm / pc.TABLE1["1"]["pinv"] - 1) < 2e-2
+
+
+# ------------------------------------------------------------------------ repeatability
+
+
+@pytest.fixture(scope="module")
+def loops(polycrank_task):
+    x0 = pc.PROBLEM_1.x0
+    path = CirclePath(polycrank_task.value(x0), radius=0.05, period=10.0)
+    out = {}
+    for inv in (PseudoInverse(), ExtendedJacobian(pc.eq28_augmenter())):
+        out[inv.name] = solve(polycrank_task, inv, x0, path, theta_max=50.0, n_samples=501)
+    return out
+
+
+def _returns(traj, x0):
+    return [np.linalg.norm(traj.x[np.argmin(np.abs(traj.theta - 10 * k))] - x0) for k in range(1, 6)]
+
+
+def test_extended_jacobian_is_repeatable(loops):
+    traj = loops["eq28"]
+    assert traj.status == "completed"
+    assert max(_returns(traj, pc.PROBLEM_1.x0)) <= 1e-6
+    assert traj.error_norm.max() < 1e-8  # the circle is tracked
+
+
+def test_pseudo_inverse_drifts(loops):
+    traj = loops["pinv"]
+    assert traj.status == "completed" and traj.error_norm.max() < 1e-8
+    drift = _returns(traj, pc.PROBLEM_1.x0)
+    assert drift[0] > 1e-2 and all(b > a for a, b in zip(drift, drift[1:]))
+
+
+# ------------------------------------------------------------------------ singularities
+
+
+def test_running_into_an_algorithmic_singularity_stops_cleanly(polycrank_task):
+    p = pc.PROBLEM_1
+    inv = nonoptimal(seed=2)  # this random map's extended Jacobian turns singular on the way
+    traj = solve(polycrank_task, inv, p.x0, p.target)
+    assert traj.status == "singular"
+    s = traj.singularity
+    assert s.kind == "algorithmic" and 0 < s.theta < 10 and s.condition >= inv.cond_max * 0.99
+    assert np.all(np.isfinite(traj.x)) and np.all(np.isfinite(traj.dx)) and np.isfinite(traj.velocity_norm)
+    assert traj.theta[-1] == pytest.approx(s.theta)
+    assert "algorithmic singularity" in traj.message and "theta = " in traj.message
+    disc = solve(polycrank_task, inv, p.x0, p.target, discrete=True, step=0.01)
+    assert disc.status == "singular" and disc.singularity.kind == "algorithmic"
+    assert "changed sign" in disc.message and abs(disc.singularity.theta - s.theta) < 0.05
+    assert np.all(np.isfinite(disc.x))
+
+
+def test_start_at_a_kinematic_singularity_is_refused(polycrank_task):
+    x0 = np.array(pc.PROBLEM_1.x0)
+    x0[3] = x0[4] = 0.0
+    with pytest.raises(SingularityError, match="kinematic singularity at x") as err:
+        solve(polycrank_task, PseudoInverse(), x0, pc.PROBLEM_1.target)
+    assert err.value.theta == 0.0
+
+
+def test_start_at_an_algorithmic_singularity_is_refused(polycrank_task):
+    aug = PolynomialAugmenter(MonomialBasis.from_names(["x3"], 7), [1.0], DesignInfo("polycrank", "tool"))
+    with pytest.raises(SingularityError, match="algorithmic singularity"):
+        solve(polycrank_task, ExtendedJacobian(aug), pc.PROBLEM_1.x0, pc.PROBLEM_1.target)
+
+
+# ----------------------------------------------------------------------------- bad input
+
+
+@pytest.mark.parametrize("kwargs, error, fragment", [
+    ({"x0": np.zeros(6)}, ShapeError, "x0: expected 7 values, got 6"),
+    ({"target": np.zeros(5)}, ShapeError, "target: expected 6 values, got 5"),
+    ({"x0": np.r_[np.nan, np.zeros(6)]}, InvalidValueError, "x0: all values must be finite"),
+    ({"target": np.r_[np.inf, np.zeros(5)]}, InvalidValueError, "target: all values must be finite"),
+    ({"gamma": -1.0}, InvalidValueError, "gamma must be positive and finite, got -1.0"),
+    ({"gamma": 0.0}, InvalidValueError, "gamma must be positive"),
+    ({"theta_max": -10.0}, InvalidValueError, "theta_max must be positive"),
+    ({"theta_max": np.nan}, InvalidValueError, "theta_max must be positive and finite"),
+])
+def test_bad_input(polycrank_task, kwargs, error, fragment):
+    args = {"x0": pc.PROBLEM_1.x0, "target": pc.PROBLEM_1.target}
+    args.update(kwargs)
+    with pytest.raises(error, match=fragment):
+        solve(polycrank_task, PseudoInverse(), **args)
+
+
+def test_summary_is_json_ready(runs):
+    import json
+
+    s = runs["2", "eq28"].summary()
+    assert json.loads(json.dumps(s))["status"] == "completed"
+    assert set(s) >= {"method", "velocity_norm", "final_task_error", "x_final", "theta_max", "gamma", "status"}
