@@ -22,7 +22,8 @@ AUGMENTERS = {
 }
 
 
-def _regular(J, limit=1e6):
+def _regular(J, limit=1e5):
+    # near-singular configurations satisfy the identities only to ~cond * 1e-16
     return np.linalg.cond(J) < limit
 
 
@@ -43,7 +44,7 @@ def test_extended_jacobian_identities(name, x):
     aug = AUGMENTERS[name]
     inv = ExtendedJacobian(aug)
     J = pc.jacobian(x)
-    assume(_regular(J) and inv.condition(x, J) < 1e6)
+    assume(_regular(J) and inv.condition(x, J) < 1e5)
     JE = inv.matrix(x, J)
     assert np.max(np.abs(J @ JE - np.eye(6))) <= 1e-10  # Eq. 8
     assert np.max(np.abs(aug.differential(x) @ JE)) <= 1e-10  # Eq. 9

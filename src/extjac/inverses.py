@@ -105,14 +105,16 @@ class PseudoInverse(RightInverse):
     def __repr__(self) -> str:
         return "PseudoInverse()"
 
+    # Through a QR factorisation Jᵀ = Q R, J^{P#} = Q R^{-T}: forming J Jᵀ would square
+    # the condition number and lose J J^{P#} = I near singularities.
     def apply(self, x, J, v):
-        JJt = J @ np.swapaxes(J, -1, -2)
-        w = np.linalg.solve(JJt, v[..., None])[..., 0]
-        return np.einsum("...ij,...i->...j", J, w)
+        Q, R = np.linalg.qr(np.swapaxes(J, -1, -2))
+        w = np.linalg.solve(np.swapaxes(R, -1, -2), v[..., None])
+        return (Q @ w)[..., 0]
 
     def matrix(self, x, J):
-        JJt = J @ np.swapaxes(J, -1, -2)
-        return np.swapaxes(np.linalg.solve(JJt, J), -1, -2)
+        Q, R = np.linalg.qr(np.swapaxes(J, -1, -2))
+        return np.swapaxes(np.linalg.solve(R, np.swapaxes(Q, -1, -2)), -1, -2)
 
     def condition(self, x, J):
         return _condition(J)
