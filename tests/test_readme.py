@@ -11,11 +11,13 @@ README = Path(__file__).resolve().parents[1] / "README.md"
 def test_readme_python_example_runs(capsys):
     blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
     assert blocks, "the README has a Python example"
-    for block in blocks:
-        exec(compile(block, str(README), "exec"), {})
+    namespace: dict = {}
+    for block in blocks:  # later examples build on earlier ones
+        exec(compile(block, str(README), "exec"), namespace)
     out = capsys.readouterr().out.split("\n")
     assert out[0] == "True" and out[1] == "True"  # Eq. 24 agrees; J ω = 0
     assert out[2] == "1 (6, 7)"
+    assert out[3] == "pinv completed 0.3874" and out[4] == "eq28 completed 0.3965"
 
 
 def test_readme_has_exactly_two_setup_commands():
