@@ -180,3 +180,13 @@ def test_summary_is_json_ready(runs):
     s = runs["2", "eq28"].summary()
     assert json.loads(json.dumps(s))["status"] == "completed"
     assert set(s) >= {"method", "velocity_norm", "final_task_error", "x_final", "theta_max", "gamma", "status"}
+
+
+def test_paper_singular_set_is_not_a_kinematic_singularity(polycrank_task):
+    """x5 = π is 'singular' in the paper because ω of Eq. 26 blows up there; J keeps
+    full rank, so the pseudo-inverse starts there without complaint."""
+    x0 = np.array(pc.PROBLEM_1.x0)
+    x0[4] = np.pi
+    assert pc.omega_singular(x0)
+    traj = solve(polycrank_task, PseudoInverse(), x0, pc.PROBLEM_1.target)
+    assert traj.status == "completed" and traj.final_task_error < 1e-4
