@@ -200,6 +200,93 @@ def cmd_solve(args) -> int:
     return 0
 
 
+def _interval(text: str) -> tuple[float, float]:
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"expected lo,hi for one coordinate, got {text!r}")
+    return number(parts[0]), number(parts[1])
+
+
+def _fit_region(args, robot):
+    """The region of a fit: --region, or D for POLYCRANK, or a box around a configuration."""
+    from . import polycrank as pc
+    from .errors import InvalidValueError
+    from .quadrature import Region
+
+    if args.region is not None:
+        if len(args.region) != robot.nx:
+            raise InvalidValueError(
+                f"--region: expected {robot.nx} intervals lo,hi (one per joint coordinate), got {len(args.region)}"
+            )
+        lo, hi = zip(*args.region)
+        return Region(lo, hi)
+    if robot.name == "polycrank" and args.center is None:
+        return pc.region_d()
+    center = robot.x_reference if args.center is None else np.asarray(args.center, dtype=float)
+    if center.shape != (robot.nx,):
+        raise InvalidValueError(f"--center: expected {robot.nx} values, got {center.size}")
+    limits = (robot.lower_limits, robot.upper_limits) if robot.joint_map.is_identity else (None, None)
+    return Region.around(center, args.half_width, *limits)
+
+
+def cmd_fit(args) -> int:
+    """Fit an augmenting map by the variational (Ritz) method and save it."""
+    from pathlib import Path
+
+    from . import polycrank as pc
+    from .augmenters.polynomial import MonomialBasis
+    from .augmenters.variational import fit_variational
+    from .codistribution import TaskCodistribution
+    from .errors import InvalidValueError, OutputError
+    from .quadrature import get_rule
+
+    out_path = Path(args.out)
+    if not out_path.parent.is_dir():
+        raise OutputError(f"--out {args.out}: directory {out_path.parent} does not exist")
+    robot, task = _load_task_map(args)
+    region = _fit_region(args, robot)
+    if args.degree < 1:
+        raise InvalidValueError(f"--degree must be at least 1, got {args.degree}")
+    basis = MonomialBasis.full(robot.nx, args.degree, coordinates=args.basis_coordinates)
+    leaf = None if args.leaf is None else [j - 1 for j in args.leaf]
+    closed = robot.name == "polycrank" and task.frame == "tool" and task.redundancy == 1
+    use_closed = args.omega == "closed-form" or (args.omega == "auto" and closed and leaf in (None, [3]))
+    if use_closed and not closed:
+        raise InvalidValueError("--omega closed-form is Eq. 26, for POLYCRANK's tool frame with a 6-D task only")
+    codist = pc.codistribution() if use_closed else TaskCodistribution(task, leaf=leaf)
+    rule = get_rule(args.rule, args.points)
+    fit = fit_variational(task, region, basis, rule, codistribution=codist, progress=True)
+    fit.augmenter.save(out_path)
+    summary = {"robot": robot.name, "frame": task.frame, "degree": args.degree, "out": str(out_path),
+               "omega": "Eq. 26 (closed form)" if use_closed else "from the task Jacobian",
+               "leaf": [j + 1 for j in codist.leaf]}
+    summary.update(fit.summary())
+    if args.json:
+        print(json.dumps(_jsonable(summary)))
+        return 0
+    print(f"fitted {len(basis)} monomials of degree <= {args.degree} for robot {robot.name!r}, frame {task.frame!r}")
+    print(f"region     {region}")
+    print(f"rule       {fit.system.rule}, {fit.system.n_points} points, {fit.wall_time:.2f} s")
+    print(f"E(h)       {fit.error:.6g}  (relative to the integral of |omega|^2: {fit.relative_error:.6g})")
+    print(f"cond(M)    {fit.condition:.3g}")
+    coefficients = fit.augmenter.coefficients_by_name()
+    paper = pc.EQ28_COEFFICIENTS if (robot.name == "polycrank" and args.degree == 2 and args.region is None
+                                     and args.center is None and use_closed) else None
+    header = f"{'monomial':>10s} {'coefficient':>14s}" + (f" {'Eq. 28':>12s} {'rel. diff':>10s}" if paper else "")
+    print(header)
+    for name, value in coefficients.items():
+        if isinstance(value, list):
+            print(f"{name:>10s} " + " ".join(f"{v:14.6g}" for v in value))
+            continue
+        line = f"{name:>10s} {value:14.6g}"
+        if paper:
+            ref = paper.get(name)
+            line += f" {ref:12.6g} {value / ref - 1:10.2e}" if ref else f" {0:12g} {'':>10s}"
+        print(line)
+    print(f"saved      {out_path}")
+    return 0
+
+
 def get_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``extjac`` command."""
     from . import __version__
@@ -236,6 +323,26 @@ def get_parser() -> argparse.ArgumentParser:
     p.add_argument("--cond-max", type=number, default=1e8, help="condition number counted as singular")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_solve)
+
+    p = sub.add_parser("fit", help="fit an augmenting map by the variational (Ritz) method")
+    _add_robot_options(p)
+    p.add_argument("--degree", type=int, default=2, help="highest degree of the monomial basis (default 2)")
+    p.add_argument("--basis-coordinates", type=int, nargs="+", default=None, metavar="J",
+                   help="1-based coordinates the monomials use (default all)")
+    p.add_argument("--region", type=_interval, nargs="+", default=None, metavar="LO,HI",
+                   help="the box of joint space, one lo,hi per coordinate (default: D for polycrank)")
+    p.add_argument("--center", type=number, nargs="+", default=None, metavar="X",
+                   help="centre of the default box (default: the robot's reference configuration)")
+    p.add_argument("--half-width", type=number, default=0.5, help="half-width of the default box (rad, default 0.5)")
+    p.add_argument("--rule", choices=["graded", "sobol", "gauss"], default="graded", help="quadrature rule")
+    p.add_argument("--points", type=int, default=None, help="points of the sobol rule (or gauss size)")
+    p.add_argument("--leaf", type=int, nargs="+", default=None, metavar="J",
+                   help="1-based leaf coordinates normalising omega (default: x4 for polycrank, else automatic)")
+    p.add_argument("--omega", choices=["auto", "closed-form", "task"], default="auto",
+                   help="omega from Eq. 26 (polycrank) or from the task Jacobian (default auto)")
+    p.add_argument("--out", required=True, help="where to save the augmenter (JSON)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_fit)
     return parser
 
 

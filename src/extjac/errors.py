@@ -25,6 +25,9 @@ __all__ = [
     "SingularityError",
     "AugmenterError",
     "OutputError",
+    "CodistributionError",
+    "RegionError",
+    "FitError",
 ]
 
 
@@ -180,3 +183,15 @@ class AugmenterError(ExtjacError, ValueError):
 
 class OutputError(ExtjacError):
     """An output file or directory cannot be written."""
+
+
+class CodistributionError(ExtjacError, ValueError):
+    """The null-space forms cannot be normalised on the chosen leaf coordinates."""
+
+
+class RegionError(ExtjacError, ValueError):
+    """A region of joint space is empty, inverted, not finite, or touches a singularity."""
+
+
+class FitError(ExtjacError):
+    """A variational fit cannot be solved (e.g. a singular Ritz matrix)."""

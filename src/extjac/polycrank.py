@@ -273,3 +273,18 @@ def eq28_augmenter():
         label="eq28",
         metadata={"source": "Karpinska, Tchon, Janiak 2012, Eq. 28 (printed coefficients)"},
     )
+
+
+def codistribution():
+    """Eq. 26 as a closed-form, vectorised :class:`~extjac.codistribution.Codistribution`
+    (leaf coordinate x4)."""
+    from .codistribution import FunctionCodistribution
+
+    return FunctionCodistribution(omega, N_JOINTS, REDUNDANCY, (LEAF_COORDINATE,), name="Eq. 26")
+
+
+def region_d():
+    """The region D of Section 5.2 as a :class:`~extjac.quadrature.Region`."""
+    from .quadrature import Region
+
+    return Region(REGION_D_LOWER, REGION_D_UPPER)

@@ -9,6 +9,7 @@ from .polynomial import (
     load_augmenter,
     random_polynomial_augmenter,
 )
+from .variational import RitzSystem, VariationalFit, assemble_ritz, fit_variational, inspect_region
 
 __all__ = [
     "Augmenter",
@@ -17,6 +18,11 @@ __all__ = [
     "FORMAT_VERSION",
     "MonomialBasis",
     "PolynomialAugmenter",
+    "RitzSystem",
+    "VariationalFit",
+    "assemble_ritz",
+    "fit_variational",
+    "inspect_region",
     "load_augmenter",
     "random_polynomial_augmenter",
 ]

@@ -1,0 +1,207 @@
+r"""The null-space codistribution: 1-forms ω(x) annihilating Jᵀ.
+
+The pseudo-inverse's codistribution is spanned by r = n − m row vectors ω_i(x) with
+J(x) ω_iᵀ = 0. They are normalised so that their block on r chosen *leaf
+coordinates* L is the identity, ω[:, L] = I_r, which makes them restrict to dz on
+leaves of a foliation along those coordinates. With O the other m coordinates,
+
+.. math::  J_O\,\omega_O^T + J_L\,\omega_L^T = 0 \;\Rightarrow\; \omega_O^T = -J_O^{-1} J_L,
+
+which exists exactly where the leaf block of the null space is invertible. For
+POLYCRANK with L = {x4} this is Eq. 26 (:func:`extjac.polycrank.omega`, also
+available as the closed-form :func:`extjac.polycrank.codistribution`).
+
+ω does not depend on the task's orientation chart; for a
+:class:`~extjac.task_maps.FrameTaskMap` it is computed from the chart-free Jacobian.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ._validation import as_points
+from .errors import CodistributionError, InvalidValueError
+
+__all__ = ["Codistribution", "FunctionCodistribution", "TaskCodistribution"]
+
+
+class Codistribution:
+    """ω(x) ∈ R^{r×n}, batched, normalised on leaf coordinates.
+
+    Attributes:
+        n: Joint coordinates.
+        r: Number of forms.
+        leaf: The 0-based leaf coordinates (r of them).
+        singular_tol: |det| of the leaf block of the orthonormal null basis below
+            which a configuration counts as singular for this normalisation.
+    """
+
+    n: int
+    r: int
+    leaf: tuple[int, ...]
+    singular_tol: float = 1e-9
+
+    def value(self, x: ArrayLike) -> np.ndarray:
+        """ω(x), shape (r, n) or (N, r, n)."""
+        pts, single = as_points(x, self.n, "x")
+        w = self._evaluate(pts)
+        return w[0] if single else w
+
+    def _evaluate(self, pts: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def leaf_determinant(self, x: ArrayLike) -> np.ndarray:
+        """|det| of the leaf block of an orthonormal basis of the null space, shape (N,).
+
+        1 means the leaves are transverse to the null space at their best; 0 that the
+        normalisation ω[:, L] = I is impossible (ω blows up). For r = 1 it is the
+        |component| of the unit null vector along the leaf coordinate.
+        """
+        pts, _ = as_points(x, self.n, "x")
+        w = self._evaluate(pts)  # rows span the null space, leaf block I
+        # Orthonormalise the rows: Q = W^T (W W^T)^{-1/2}; leaf block of Q^T is G^{-1/2}.
+        with np.errstate(invalid="ignore", over="ignore"):
+            gram = w @ np.swapaxes(w, -1, -2)
+            det = np.linalg.det(gram)
+            out = 1.0 / np.sqrt(det)
+        out[~np.isfinite(out)] = 0.0
+        return out
+
+    def depends_on(self, lower: np.ndarray, upper: np.ndarray, samples: int = 24, seed: int = 0) -> np.ndarray:
+        """Which coordinates ω depends on over the box [lower, upper], shape (n,) bool.
+
+        Checked numerically: at ``samples`` random points each coordinate is moved
+        across a third of its range; a coordinate whose moves never change ω (to
+        1e-12 relative) is reported independent, and can be integrated exactly.
+        """
+        rng = np.random.default_rng(seed)
+        lo, hi = np.asarray(lower, float), np.asarray(upper, float)
+        X = lo + (hi - lo) * rng.uniform(0.1, 0.9, size=(samples, self.n))
+        base = self._evaluate(X)
+        scale = 1e-12 * (1.0 + np.abs(base))
+        dep = np.zeros(self.n, dtype=bool)
+        for j in range(self.n):
+            Y = X.copy()
+            Y[:, j] = lo[j] + np.mod(Y[:, j] - lo[j] + (hi[j] - lo[j]) / 3.0, hi[j] - lo[j])
+            dep[j] = bool(np.any(np.abs(self._evaluate(Y) - base) > scale))
+        return dep
+
+
+class TaskCodistribution(Codistribution):
+    """ω from a task map's Jacobian: works for any robot.
+
+    Args:
+        task_map: The task map (a FrameTaskMap's chart-free Jacobian is used).
+        leaf: 0-based leaf coordinates, r of them. Default: for each form, the
+            coordinate along which the null space is most transverse at
+            ``reference`` (greedy on the orthonormal null basis).
+        reference: Configuration used to choose default leaf coordinates (default:
+            the robot's reference configuration, or zeros).
+        singular_tol: See :class:`Codistribution`.
+
+    Raises:
+        CodistributionError: The task has no redundancy, or bad leaf coordinates.
+    """
+
+    def __init__(
+        self,
+        task_map,
+        leaf: Sequence[int] | None = None,
+        reference: ArrayLike | None = None,
+        singular_tol: float = 1e-9,
+    ):
+        self.task_map = task_map
+        self.n = task_map.n
+        self.r = task_map.redundancy
+        self.singular_tol = singular_tol
+        if self.r < 1:
+            raise CodistributionError(f"the task has no redundancy (n = {self.n}, m = {task_map.m}): no null space")
+        jac = getattr(task_map, "spatial_jacobian", None)
+        self._jacobian = jac if jac is not None else task_map.jacobian
+        if leaf is None:
+            if reference is None:
+                robot = getattr(task_map, "robot", None)
+                reference = robot.x_reference if robot is not None else np.zeros(self.n)
+            leaf = self._default_leaf(np.asarray(reference, dtype=float))
+        self.leaf = _check_leaf(leaf, self.n, self.r)
+        self.others = tuple(j for j in range(self.n) if j not in self.leaf)
+
+    def _default_leaf(self, x: np.ndarray) -> tuple[int, ...]:
+        import scipy.linalg
+
+        null = scipy.linalg.null_space(self._jacobian(x))  # (n, r)
+        chosen: list[int] = []
+        for _ in range(self.r):
+            scores = np.abs(null).max(axis=1)
+            scores[chosen] = -1.0
+            j = int(np.argmax(scores))
+            chosen.append(j)
+            # remove the chosen direction from the remaining null vectors
+            k = int(np.argmax(np.abs(null[j])))
+            pivot = null[:, k] / null[j, k]
+            null = np.delete(null - np.outer(pivot, null[j]), k, axis=1)
+        return tuple(sorted(chosen))
+
+    def __repr__(self) -> str:
+        return f"TaskCodistribution({self.task_map!r}, leaf={tuple(j + 1 for j in self.leaf)} (1-based))"
+
+    def _evaluate(self, pts: np.ndarray) -> np.ndarray:
+        J = self._jacobian(pts)  # (N, m, n)
+        JO = J[:, :, list(self.others)]
+        JL = J[:, :, list(self.leaf)]
+        N = pts.shape[0]
+        w = np.zeros((N, self.r, self.n))
+        try:
+            sol = np.linalg.solve(JO, -JL)  # (N, m, r)
+        except np.linalg.LinAlgError:  # some block exactly singular: mark those points inf
+            sol = np.empty((N, len(self.others), self.r))
+            for i in range(N):
+                try:
+                    sol[i] = np.linalg.solve(JO[i], -JL[i])
+                except np.linalg.LinAlgError:
+                    sol[i] = np.inf
+        w[:, :, list(self.others)] = np.swapaxes(sol, 1, 2)
+        w[:, np.arange(self.r), list(self.leaf)] = 1.0
+        return w
+
+
+class FunctionCodistribution(Codistribution):
+    """ω from a vectorised closed form, e.g. Eq. 26 for POLYCRANK.
+
+    Args:
+        function: x (N, n) ↦ ω (N, n) for r = 1, or (N, r, n).
+        n: Joint coordinates.
+        r: Number of forms.
+        leaf: 0-based leaf coordinates.
+        name: For reports.
+    """
+
+    def __init__(self, function: Callable[[np.ndarray], np.ndarray], n: int, r: int, leaf: Sequence[int], name: str = ""):
+        self.function = function
+        self.n, self.r = int(n), int(r)
+        self.leaf = _check_leaf(leaf, self.n, self.r)
+        self.name = name
+
+    def __repr__(self) -> str:
+        return f"FunctionCodistribution({self.name or self.function!r})"
+
+    def _evaluate(self, pts):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            w = np.asarray(self.function(pts), dtype=float)
+        return w.reshape(pts.shape[0], self.r, self.n)
+
+
+def _check_leaf(leaf: Sequence[int], n: int, r: int) -> tuple[int, ...]:
+    try:
+        out = tuple(int(j) for j in np.atleast_1d(leaf))
+    except (TypeError, ValueError):
+        raise InvalidValueError(f"leaf coordinates must be integers, got {leaf!r}") from None
+    if len(out) != r or len(set(out)) != r:
+        raise CodistributionError(f"need {r} distinct leaf coordinate(s) (the redundancy), got {list(out)}")
+    bad = [j for j in out if not 0 <= j < n]
+    if bad:
+        raise CodistributionError(f"leaf coordinates must be in 0..{n - 1} (0-based), got {bad}")
+    return out
