@@ -288,3 +288,12 @@ def region_d():
     from .quadrature import Region
 
     return Region(REGION_D_LOWER, REGION_D_UPPER)
+
+
+def eq28_augmenter_coefficients_on(basis) -> np.ndarray:
+    """The printed Eq. 28 coefficients laid out on ``basis`` (zeros elsewhere), shape (1, K)."""
+    names = basis.names
+    F = np.zeros((1, len(names)))
+    for name, value in EQ28_COEFFICIENTS.items():
+        F[0, names.index(name)] = value
+    return F

@@ -141,16 +141,18 @@ class MonomialBasis:
         return np.prod(x[:, None, :] ** self.exponents[None, :, :], axis=2)
 
     def gradient(self, x: np.ndarray) -> np.ndarray:
-        """∂φ_k/∂x_j, shape (N, K, n), for points x of shape (N, n)."""
+        """∂φ_k/∂x_j, shape (N, K, n), for points x of shape (N, n).
+
+        ∂_j φ_k = e_kj x_j^(e_kj − 1) Π_{i<j} x_i^e_ki Π_{i>j} x_i^e_ki, the two products
+        from exclusive cumulative products (no division, so x_j = 0 is fine).
+        """
         E = self.exponents
         powers = x[:, None, :] ** E[None, :, :]  # (N, K, n)
-        grad = np.empty(powers.shape)
-        lowered = np.maximum(E - 1, 0)
-        for j in range(self.n):  # n is small; vectorised over N and K
-            factors = powers.copy()
-            factors[:, :, j] = E[None, :, j] * x[:, None, j] ** lowered[None, :, j]
-            grad[:, :, j] = np.prod(factors, axis=2)
-        return grad
+        ones = np.ones(powers.shape[:2] + (1,))
+        left = np.cumprod(np.concatenate([ones, powers[:, :, :-1]], axis=2), axis=2)
+        right = np.cumprod(np.concatenate([ones, powers[:, :, :0:-1]], axis=2), axis=2)[:, :, ::-1]
+        lowered = x[:, None, :] ** np.maximum(E - 1, 0)[None, :, :]
+        return E[None, :, :] * lowered * left * right
 
 
 def _monomial_name(e: np.ndarray) -> str:

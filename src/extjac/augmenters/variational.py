@@ -170,7 +170,8 @@ def inspect_region(
 
 
 def _unit(W: np.ndarray) -> np.ndarray:
-    return (W / np.linalg.norm(W, axis=2, keepdims=True)).reshape(W.shape[0], -1)
+    with np.errstate(invalid="ignore", divide="ignore"):  # inf forms at a singularity
+        return (W / np.linalg.norm(W, axis=2, keepdims=True)).reshape(W.shape[0], -1)
 
 
 def _jump_between(codistribution: Codistribution, A: np.ndarray, B: np.ndarray, steps: int = 60):

@@ -1,0 +1,92 @@
+"""Null-space forms ω: closed form vs Pinocchio, normalisation, dependence, errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import extjac
+from extjac import polycrank as pc
+from extjac.codistribution import FunctionCodistribution, TaskCodistribution
+from extjac.errors import CodistributionError
+
+
+@pytest.fixture(scope="module")
+def pin_omega(polycrank_task):
+    return TaskCodistribution(polycrank_task, leaf=(3,))
+
+
+@pytest.fixture(scope="module")
+def points_in_d():
+    D = pc.region_d()
+    return D.lower + D.widths * np.random.default_rng(2012).uniform(size=(1000, 7))
+
+
+def test_closed_form_and_pinocchio_omega_agree(pin_omega, points_in_d):
+    """Near the faces of D, |omega| reaches ~10^3 (1/sin of 1e-3): there the agreement
+    is relative to |omega|; where |omega| <= 10 it is absolute."""
+    w_pin = pin_omega.value(points_in_d)
+    assert w_pin.shape == (1000, 1, 7)
+    w = pc.omega(points_in_d)
+    scale = np.maximum(1.0, np.linalg.norm(w, axis=1))
+    diff = np.max(np.abs(w_pin[:, 0] - w), axis=1)
+    assert np.max(diff / scale) <= 1e-10
+    moderate = scale <= 10
+    assert moderate.sum() > 500 and np.max(diff[moderate]) <= 1e-10
+    assert np.max(np.abs(pc.codistribution().value(points_in_d)[:, 0] - pc.omega(points_in_d))) == 0
+
+
+def test_default_leaf_for_polycrank_is_x4(polycrank_task):
+    assert TaskCodistribution(polycrank_task).leaf == (3,)
+
+
+def test_omega_annihilates_j_and_is_chart_independent(polycrank_robot, points_in_d):
+    for chart in ("zxz", "zyx", "xyz"):
+        task = extjac.FrameTaskMap(polycrank_robot, "tool", chart)
+        w = TaskCodistribution(task, leaf=(3,)).value(points_in_d[:50])
+        assert np.allclose(w[:, 0], pc.omega(points_in_d[:50]), rtol=1e-10, atol=1e-10)
+
+
+def test_redundancy_four_on_panda(panda_robot):
+    task = extjac.FrameTaskMap(panda_robot, "panda_hand", "position")
+    codist = TaskCodistribution(task)
+    assert codist.r == 4 and len(codist.leaf) == 4
+    X = np.random.default_rng(0).uniform(panda_robot.lower_limits, panda_robot.upper_limits, size=(30, 7))
+    W = codist.value(X)
+    J = task.jacobian(X)
+    assert np.max(np.abs(np.einsum("nij,nrj->nri", J, W))) <= 1e-10 * np.max(np.abs(W))
+    assert np.allclose(W[:, :, list(codist.leaf)], np.eye(4))
+
+
+def test_leaf_determinant(pin_omega):
+    x = np.array(pc.PROBLEM_1.x0)
+    w = pc.omega(x)
+    assert np.isclose(pin_omega.leaf_determinant(x)[0], 1 / np.linalg.norm(w))
+    near = x.copy()
+    near[4] = np.pi - 1e-7
+    assert pin_omega.leaf_determinant(near)[0] < 1e-6
+
+
+def test_dependence_detection(pin_omega):
+    D = pc.region_d()
+    assert pin_omega.depends_on(D.lower, D.upper).tolist() == [True] * 5 + [False] * 2
+    assert pc.codistribution().depends_on(D.lower, D.upper).tolist() == [True] * 5 + [False] * 2
+
+
+def test_bad_leaf_coordinates(polycrank_task, panda_robot):
+    with pytest.raises(CodistributionError, match="need 1 distinct leaf coordinate"):
+        TaskCodistribution(polycrank_task, leaf=(3, 4))
+    with pytest.raises(CodistributionError, match=r"in 0..6 \(0-based\), got \[7\]"):
+        TaskCodistribution(polycrank_task, leaf=(7,))
+    with pytest.raises(CodistributionError, match="no redundancy"):
+        TaskCodistribution(extjac.FrameTaskMap(extjac.load_robot("ur5"), "tool0"))
+    with pytest.raises(CodistributionError, match="distinct"):
+        FunctionCodistribution(pc.omega, 7, 2, (3, 3))
+
+
+def test_leaf_where_omega_vanishes_gives_infinite_forms(polycrank_task):
+    """x3 is not a valid leaf coordinate: the null space has no x3 component."""
+    codist = TaskCodistribution(polycrank_task, leaf=(2,))
+    w = codist.value(pc.PROBLEM_1.x0)
+    assert not np.all(np.isfinite(w)) or np.max(np.abs(w)) > 1e12
+    assert codist.leaf_determinant(pc.PROBLEM_1.x0)[0] < 1e-9
