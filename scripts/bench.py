@@ -6,7 +6,10 @@ Reports medians over repeats measured in one run (the machine is shared and nois
   (Pinocchio placement, Jacobian, ZXZ chart) plus the right inverse, for the
   pseudo-inverse and the extended Jacobian with Eq. 28; and its parts;
 * the wall time of each Table 1 column that exists (both problems, γ = 1, θmax = 10)
-  and of the whole table (pinv + Eq. 28: the target is under 2 s).
+  and of the whole table (pinv + Eq. 28: the target is under 2 s);
+* the variational fits: Eq. 28 over D with the closed-form ω and the default graded
+  rule (target ≤ 5 s), and a degree-2 fit for Panda through Pinocchio with 2^17 Sobol
+  points (target ≤ 30 s), with points per second for both.
 
 Usage::
 
@@ -24,7 +27,9 @@ import numpy as np
 
 import extjac
 from extjac import polycrank as pc
+from extjac.augmenters import MonomialBasis, fit_variational
 from extjac.inverses import ExtendedJacobian, PseudoInverse
+from extjac.quadrature import Region, SobolRule
 from extjac.methods import make_inverse
 from extjac.solver import solve
 
@@ -45,6 +50,7 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--inner", type=int, default=500, help="calls per repeat for per-step timings")
     parser.add_argument("--json", action="store_true")
+    parser.add_argument("--skip-fits", action="store_true", help="only the IK core")
     args = parser.parse_args(argv)
 
     robot = extjac.load_robot("polycrank")
@@ -80,6 +86,28 @@ def main(argv=None) -> int:
     results["table1_column_s"] = columns
     results["table1_pinv_eq28_s"] = columns["pinv"] + columns["eq28"]
 
+    if not args.skip_fits:
+        fits = {}
+        basis = MonomialBasis.full(7, 2)
+        times, points = [], 0
+        for _ in range(3):
+            fit = fit_variational(task, pc.region_d(), basis, codistribution=pc.codistribution())
+            times.append(fit.wall_time)
+            points = fit.system.n_points
+        fits["eq28_closed_form"] = {"seconds": statistics.median(times), "points": points,
+                                    "points_per_second": points / statistics.median(times)}
+        panda = extjac.load_robot("panda", lock_joints=["panda_finger_joint1", "panda_finger_joint2"])
+        hand = extjac.FrameTaskMap(panda, "panda_hand", "zxz")
+        region = Region.around(panda.x_reference, 0.5, panda.lower_limits, panda.upper_limits)
+        times = []
+        for _ in range(3):
+            fit = fit_variational(hand, region, basis, SobolRule(1 << 17))
+            times.append(fit.wall_time)
+        t = statistics.median(times)
+        fits["panda_pinocchio"] = {"seconds": t, "points": fit.system.n_points,
+                                   "points_per_second": fit.system.n_points / t}
+        results["fits"] = fits
+
     if args.json:
         print(json.dumps(results))
         return 0
@@ -93,6 +121,10 @@ def main(argv=None) -> int:
     for method, t in columns.items():
         print(f"  Table 1 column {method:<11s} (both problems)  {t:6.3f} s")
     print(f"  Table 1, pinv + Eq. 28            {results['table1_pinv_eq28_s']:6.3f} s  (target < 2 s)")
+    for name, f in results.get("fits", {}).items():
+        target = "5" if name.startswith("eq28") else "30"
+        print(f"  fit {name:<18s} {f['seconds']:7.2f} s  {f['points']:>9d} points  "
+              f"{f['points_per_second'] / 1e6:6.2f} M points/s  (target <= {target} s)")
     return 0
 
 

@@ -184,3 +184,62 @@ def test_bad_number_is_an_argparse_error(capsys):
     with pytest.raises(SystemExit) as exc:
         main(["solve", "--gamma", "fast"])
     assert exc.value.code == 2 and "not a number: 'fast'" in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------------------------- fit
+
+
+def test_fit_json_and_solve_with_it(capsys, tmp_path):
+    out = tmp_path / "h.json"
+    argv = ["fit", "--robot", "polycrank", "--degree", "2", "--rule", "graded", "--out", str(out), "--json"]
+    assert main(argv) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert set(doc) >= {"coefficients", "error", "relative_error", "rule", "points", "wall_time"}
+    assert doc["rule"]["rule"] == "graded" and doc["points"] > 10**6 and out.is_file()
+    assert abs(doc["coefficients"]["x5"] / 11.1985 - 1) < 1e-3
+    assert main(["solve", "--problem", "1", "--method", str(out), "--json"]) == 0
+    solved = json.loads(capsys.readouterr().out)
+    assert abs(solved["velocity_norm"] / 0.647332 - 1) < 1e-3
+
+
+def test_fit_text_lists_eq28_beside(capsys, tmp_path):
+    argv = ["fit", "--degree", "1", "--rule", "sobol", "--points", "4096", "--out", str(tmp_path / "h1.json")]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "E(h)" in out and "monomial" in out and "saved" in out
+
+
+def test_fit_panda_position_box_around_reference(capsys, tmp_path):
+    argv = ["fit", "--robot", "panda", "--lock", "panda_finger_joint1", "panda_finger_joint2", "--frame",
+            "panda_hand", "--chart", "position", "--rule", "sobol", "--points", "2048", "--half-width", "0.3",
+            "--out", str(tmp_path / "p.json"), "--json"]
+    assert main(argv) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert len(doc["leaf"]) == 4 and len(doc["coefficients"]["x1"]) == 4
+
+
+@pytest.mark.parametrize(
+    "extra, fragment",
+    [
+        (["--degree", "0"], "--degree must be at least 1, got 0"),
+        (["--region"] + ["1,0"] * 7, "region is inverted in x1"),
+        (["--region", "0,1", "0,1"], "expected 7 intervals lo,hi"),
+        (["--region"] + ["0.1,1.5", "1.6,3.1", "0,3.1", "0.1,1.5", "1.6,3.141592653589793", "0,1", "0,1"],
+         "touches a singularity of omega on"),
+        (["--region"] + ["0.1,1.5", "1.6,3.1", "0,3.1", "0.1,1.5", "2,4", "0,1", "0,1"],
+         "contains a singular configuration"),
+        (["--region"] + ["nan,1"] * 7, "must be finite"),
+        (["--leaf", "9"], "leaf coordinates must be in 0..6"),
+    ],
+)
+def test_fit_bad_input(capsys, tmp_path, extra, fragment):
+    out = tmp_path / "h.json"
+    assert main(["fit", "--rule", "sobol", "--points", "1024", "--out", str(out)] + extra) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and fragment in err[0]
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_fit_out_into_a_missing_directory(capsys, tmp_path):
+    assert main(["fit", "--out", str(tmp_path / "no" / "h.json")]) == 2
+    assert "does not exist" in capsys.readouterr().err

@@ -18,6 +18,7 @@ def test_readme_python_example_runs(capsys):
     assert out[0] == "True" and out[1] == "True"  # Eq. 24 agrees; J ω = 0
     assert out[2] == "1 (6, 7)"
     assert out[3] == "pinv completed 0.3874" and out[4] == "eq28 completed 0.3965"
+    assert out[5] == "11.199"
 
 
 def test_readme_has_exactly_two_setup_commands():
