@@ -84,9 +84,16 @@ def test_bad_leaf_coordinates(polycrank_task, panda_robot):
         FunctionCodistribution(pc.omega, 7, 2, (3, 3))
 
 
-def test_leaf_where_omega_vanishes_gives_infinite_forms(polycrank_task):
+def test_leaf_where_omega_vanishes_is_an_error(polycrank_task):
     """x3 is not a valid leaf coordinate: the null space has no x3 component."""
     codist = TaskCodistribution(polycrank_task, leaf=(2,))
-    w = codist.value(pc.PROBLEM_1.x0)
-    assert not np.all(np.isfinite(w)) or np.max(np.abs(w)) > 1e12
+    with pytest.raises(CodistributionError, match=r"cannot be normalised on leaf coordinate\(s\) \['x3'\] at x = \[0.8"):
+        codist.value(pc.PROBLEM_1.x0)
     assert codist.leaf_determinant(pc.PROBLEM_1.x0)[0] < 1e-9
+
+
+def test_closed_form_at_a_singular_configuration_is_an_error():
+    x = np.array(pc.PROBLEM_1.x0)
+    x[4] = 0.0
+    with pytest.raises(CodistributionError, match="x4"):
+        pc.codistribution().value(x)

@@ -45,9 +45,23 @@ class Codistribution:
     singular_tol: float = 1e-9
 
     def value(self, x: ArrayLike) -> np.ndarray:
-        """ω(x), shape (r, n) or (N, r, n)."""
+        """ω(x), shape (r, n) or (N, r, n).
+
+        Raises:
+            CodistributionError: At a configuration where the leaf block of the null
+                space is singular (ω would be infinite), naming it.
+        """
         pts, single = as_points(x, self.n, "x")
         w = self._evaluate(pts)
+        finite = np.all(np.isfinite(w), axis=(1, 2))
+        if not np.all(finite) or np.any(self._leaf_det(w) < self.singular_tol):
+            det = self._leaf_det(w)
+            i = int(np.argmin(np.where(finite, det, -1.0)))
+            raise CodistributionError(
+                f"omega cannot be normalised on leaf coordinate(s) {[f'x{j + 1}' for j in self.leaf]} at "
+                f"x = {np.round(pts[i], 6).tolist()}: the null space of J has no component there "
+                f"(leaf |det| = {max(det[i], 0.0):.2e} < {self.singular_tol:.0e}); choose other leaf coordinates"
+            )
         return w[0] if single else w
 
     def _evaluate(self, pts: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
@@ -61,12 +75,15 @@ class Codistribution:
         |component| of the unit null vector along the leaf coordinate.
         """
         pts, _ = as_points(x, self.n, "x")
-        w = self._evaluate(pts)  # rows span the null space, leaf block I
-        # Orthonormalise the rows: Q = W^T (W W^T)^{-1/2}; leaf block of Q^T is G^{-1/2}.
-        with np.errstate(invalid="ignore", over="ignore"):
+        return self._leaf_det(self._evaluate(pts))
+
+    @staticmethod
+    def _leaf_det(w: np.ndarray) -> np.ndarray:
+        # Rows of w span the null space with leaf block I. Orthonormal rows are
+        # G^{-1/2} w with G = w wᵀ, whose leaf block G^{-1/2} has |det| = det(G)^{-1/2}.
+        with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
             gram = w @ np.swapaxes(w, -1, -2)
-            det = np.linalg.det(gram)
-            out = 1.0 / np.sqrt(det)
+            out = 1.0 / np.sqrt(np.linalg.det(gram))
         out[~np.isfinite(out)] = 0.0
         return out
 

@@ -40,7 +40,7 @@ import numpy as np
 import scipy.linalg
 
 from ..codistribution import Codistribution, TaskCodistribution
-from ..errors import FitError, RegionError
+from ..errors import CodistributionError, FitError, RegionError
 from ..quadrature import GradedGaussRule, QuadratureRule, Region
 from .base import DesignInfo
 from .polynomial import MonomialBasis, PolynomialAugmenter
@@ -120,7 +120,7 @@ def inspect_region(
     X = np.repeat(region.center[None], int(np.prod([grid] * len(dep))), axis=0)
     for d, j in enumerate(dep):
         X[:, j] = mesh[d].ravel()
-    W = codistribution.value(X)  # (G, r, n)
+    W = codistribution._evaluate(X)  # (G, r, n), unchecked: the checks follow
     det = codistribution.leaf_determinant(X)
     finite = np.all(np.isfinite(W), axis=(1, 2))
     bad = (~finite) | (det < codistribution.singular_tol)
@@ -161,7 +161,7 @@ def inspect_region(
             on_face = X[:, j] == value
             Y = X[on_face].copy()
             Y[:, j] = inward
-            ratio = float(np.max(norms[on_face] / np.linalg.norm(codistribution.value(Y), axis=(1, 2))))
+            ratio = float(np.max(norms[on_face] / np.linalg.norm(codistribution._evaluate(Y), axis=(1, 2))))
             growth[f"x{j + 1} {side}"] = ratio
             if ratio > growth_threshold:
                 graded[j] = "both" if graded.get(j) not in (None, side) else side
@@ -176,14 +176,14 @@ def _unit(W: np.ndarray) -> np.ndarray:
 
 def _jump_between(codistribution: Codistribution, A: np.ndarray, B: np.ndarray, steps: int = 60):
     """A point where ω jumps (flips) on a segment A_i–B_i, or None."""
-    ua, ub = _unit(codistribution.value(A)), _unit(codistribution.value(B))
+    ua, ub = _unit(codistribution._evaluate(A)), _unit(codistribution._evaluate(B))
     live = np.sum(ua * ub, axis=1) < 0
     A, B, ua, ub = A[live], B[live], ua[live], ub[live]
     for _ in range(steps):
         if A.shape[0] == 0:
             return None
         mid = 0.5 * (A + B)
-        um = _unit(codistribution.value(mid))
+        um = _unit(codistribution._evaluate(mid))
         left = np.sum(ua * um, axis=1) < 0
         right = np.sum(um * ub, axis=1) < 0
         keep = left | right  # a continuous turn makes both halves agree: dropped
@@ -364,10 +364,10 @@ def assemble_ritz(
     for pts, w in rule.chunks(region, dep, chunk_size):
         X = np.repeat(base, pts.shape[0], axis=0)
         X[:, dep] = pts
-        W = codistribution.value(X)
-        if not np.all(np.isfinite(W)):
-            i = int(np.argmax(~np.all(np.isfinite(W), axis=(1, 2))))
-            raise RegionError(f"omega is not finite at x = {np.round(X[i], 6).tolist()} inside the region")
+        try:
+            W = codistribution.value(X)
+        except CodistributionError as exc:
+            raise RegionError(f"{exc} (inside the region, between the inspection grid points)") from None
         P = np.prod(pts[:, None, :] ** dep_alphas[None, :, :], axis=2) * w[:, None]  # (N, A)
         G += np.einsum("na,nrj->arj", P, W)
         omega_sq += float(np.sum(w * np.sum(W**2, axis=(1, 2))))
