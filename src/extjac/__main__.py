@@ -164,6 +164,25 @@ def _problem(args, robot, task):
     return name, np.asarray(x0, dtype=float), np.asarray(target, dtype=float)
 
 
+def _delta_omega(robot, task, traj):
+    """‖ω(x(θ_end)) − ω(x0)‖ (the paper's page-closeness measure), or None if ω is undefined."""
+    from . import polycrank as pc
+    from .codistribution import TaskCodistribution
+    from .errors import ExtjacError
+
+    if task.redundancy < 1:
+        return None
+    try:
+        if robot.name == "polycrank" and task.frame == pc.TOOL_FRAME and task.redundancy == 1:
+            codist = pc.codistribution()
+        else:
+            codist = TaskCodistribution(task)
+        w = codist.value(traj.x[[0, -1]])
+    except ExtjacError:
+        return None
+    return float(np.linalg.norm(w[1] - w[0]))
+
+
 def cmd_solve(args) -> int:
     """Solve one inverse-kinematics problem with one method."""
     from . import polycrank as pc
@@ -172,7 +191,10 @@ def cmd_solve(args) -> int:
 
     robot, task = _load_task_map(args)
     name, x0, target = _problem(args, robot, task)
-    inverse = make_inverse(args.method, task, seed=args.seed, cond_max=args.cond_max)
+    inverse = make_inverse(
+        args.method, task, seed=args.seed, cond_max=args.cond_max,
+        leaf=None if args.leaf is None else args.leaf - 1, zero_leaf=args.zero_leaf, dh=args.dh, steps=args.steps,
+    )
     traj = solve(
         task, inverse, x0, target, gamma=args.gamma, theta_max=args.theta_max,
         discrete=args.discrete, step=args.step, rtol=args.rtol,
@@ -180,7 +202,11 @@ def cmd_solve(args) -> int:
     out = {"problem": name, "robot": robot.name, "frame": task.frame, "chart": task.chart.name}
     out.update(traj.summary())
     out["method"] = args.method
-    column = {"pinv": "pinv", "eq28": "variational", "nonoptimal": "nonoptimal"}.get(args.method)
+    delta = _delta_omega(robot, task, traj)
+    if delta is not None:
+        out["delta_omega_norm"] = delta
+    column = {"pinv": "pinv", "eq28": "variational", "nonoptimal": "nonoptimal", "geometric": "geometric"}.get(
+        args.method)
     paper = None
     if (robot.name == "polycrank" and name in pc.TABLE1 and column and not traj.discrete
             and args.gamma == 1.0 and args.theta_max == 10.0):
@@ -195,6 +221,9 @@ def cmd_solve(args) -> int:
     print(f"velocity norm     {traj.velocity_norm:.6f}" + (
         f"   (paper {paper:.6f}, {100 * out['relative_difference']:+.3f} %)" if paper is not None else ""))
     print(f"task error        {traj.initial_task_error:.3e} -> {traj.final_task_error:.3e}")
+    if delta is not None:
+        ref = pc.DELTA_OMEGA_NORM.get(name) if args.method == "geometric" and paper is not None else None
+        print(f"|delta omega|     {delta:.6f}" + (f"   (paper {ref:.6f})" if ref else ""))
     print("x final           " + " ".join(f"{v:.6f}" for v in traj.x_final))
     print(f"wall time         {traj.wall_time:.3f} s ({traj.n_evaluations} evaluations)")
     return 0
@@ -312,7 +341,14 @@ def get_parser() -> argparse.ArgumentParser:
     p.add_argument("--target", type=number, nargs="+", default=None, metavar="Y",
                    help="target task point: position (m), then chart angles (rad)")
     p.add_argument("--method", default="pinv", metavar="METHOD",
-                   help="pinv, eq28, nonoptimal, or an augmenter FILE.json (default pinv)")
+                   help="pinv, eq28, nonoptimal, geometric, or an augmenter FILE.json (default pinv)")
+    p.add_argument("--leaf", type=int, default=None, metavar="J",
+                   help="geometric: 1-based leaf coordinate (default x4 for polycrank, else automatic)")
+    p.add_argument("--zero-leaf", type=number, nargs="+", default=None, metavar="C",
+                   help="geometric: a point of the zero-leaf (default: the paper's for polycrank)")
+    p.add_argument("--dh", choices=["fd", "sensitivity"], default="fd",
+                   help="geometric: Dh by central differences or forward sensitivity (default fd)")
+    p.add_argument("--steps", type=int, default=16, help="geometric: RK4 steps of the characteristic equation")
     p.add_argument("--seed", type=int, default=NONOPTIMAL_SEED,
                    help=f"seed of the nonoptimal random map (default {NONOPTIMAL_SEED})")
     p.add_argument("--gamma", type=number, default=1.0, help="convergence gain (default 1)")

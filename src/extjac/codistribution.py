@@ -67,6 +67,22 @@ class Codistribution:
     def _evaluate(self, pts: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
 
+    def jacobian(self, x: ArrayLike, step: float = 1e-6) -> np.ndarray:
+        """∂ω_ij/∂x_l, shape (r, n, n) or (N, r, n, n): central differences of ω
+        (subclasses with a closed form override this)."""
+        pts, single = as_points(x, self.n, "x")
+        D = self._jacobian(pts, step)
+        return D[0] if single else D
+
+    def _jacobian(self, pts: np.ndarray, step: float = 1e-6) -> np.ndarray:
+        N, n = pts.shape
+        E = np.eye(n) * step
+        plus = (pts[:, None, :] + E[None]).reshape(-1, n)
+        minus = (pts[:, None, :] - E[None]).reshape(-1, n)
+        W = self._evaluate(np.vstack([plus, minus]))  # (2 N n, r, n)
+        Wp, Wm = W[: N * n].reshape(N, n, self.r, n), W[N * n :].reshape(N, n, self.r, n)
+        return np.moveaxis((Wp - Wm) / (2 * step), 1, 3)  # (N, r, n_j, n_l)
+
     def leaf_determinant(self, x: ArrayLike) -> np.ndarray:
         """|det| of the leaf block of an orthonormal basis of the null space, shape (N,).
 
@@ -196,11 +212,28 @@ class FunctionCodistribution(Codistribution):
         name: For reports.
     """
 
-    def __init__(self, function: Callable[[np.ndarray], np.ndarray], n: int, r: int, leaf: Sequence[int], name: str = ""):
+    def __init__(
+        self,
+        function: Callable[[np.ndarray], np.ndarray],
+        n: int,
+        r: int,
+        leaf: Sequence[int],
+        name: str = "",
+        jacobian_function: Callable[[np.ndarray], np.ndarray] | None = None,
+    ):
+        """See the class docstring; ``jacobian_function`` maps x (N, n) to ∂ω (N, [r,] n, n)."""
         self.function = function
+        self.jacobian_function = jacobian_function
         self.n, self.r = int(n), int(r)
         self.leaf = _check_leaf(leaf, self.n, self.r)
         self.name = name
+
+    def _jacobian(self, pts, step=1e-6):
+        if self.jacobian_function is None:
+            return super()._jacobian(pts, step)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            D = np.asarray(self.jacobian_function(pts), dtype=float)
+        return D.reshape(pts.shape[0], self.r, self.n, self.n)
 
     def __repr__(self) -> str:
         return f"FunctionCodistribution({self.name or self.function!r})"

@@ -18,7 +18,7 @@ from .inverses import DEFAULT_COND_MAX, ExtendedJacobian, PseudoInverse, RightIn
 __all__ = ["METHOD_NAMES", "NONOPTIMAL_SEED", "make_inverse"]
 
 #: Method names understood besides augmenter files.
-METHOD_NAMES = ("pinv", "eq28", "nonoptimal")
+METHOD_NAMES = ("pinv", "eq28", "nonoptimal", "geometric")
 
 #: Seed of the default "non-optimal" random map. The paper's random map is not
 #: published; with this seed the map's extended Jacobian stays regular along both
@@ -32,6 +32,10 @@ def make_inverse(
     *,
     seed: int = NONOPTIMAL_SEED,
     cond_max: float = DEFAULT_COND_MAX,
+    leaf: int | None = None,
+    zero_leaf=None,
+    dh: str = "fd",
+    steps: int = 16,
 ) -> RightInverse:
     """The right inverse called ``method`` for ``task_map``.
 
@@ -40,6 +44,10 @@ def make_inverse(
         task_map: The task the inverse will serve (its augmenter must fit it).
         seed: Seed of the ``nonoptimal`` map.
         cond_max: Singularity limit on the condition number.
+        leaf, zero_leaf, dh, steps: Parameters of the ``geometric`` design: 0-based leaf
+            coordinate (default x4 for POLYCRANK, else automatic), zero-leaf point
+            (default the paper's for POLYCRANK, else the robot's reference
+            configuration), Dh method and RK4 steps.
 
     Raises:
         InvalidValueError: Unknown method.
@@ -57,6 +65,8 @@ def make_inverse(
         info = DesignInfo(robot, getattr(task_map, "frame", ""), "")
         aug = random_polynomial_augmenter(task_map.n, 2, seed=seed, r=task_map.redundancy, info=info)
         inverse = ExtendedJacobian(aug, cond_max, name="nonoptimal")
+    elif text == "geometric":
+        inverse = ExtendedJacobian(_geometric(task_map, leaf, zero_leaf, dh, steps), cond_max)
     elif text.endswith(".json") or Path(text).is_file():
         aug = load_augmenter(text)
         inverse = ExtendedJacobian(aug, cond_max)
@@ -66,3 +76,24 @@ def make_inverse(
         )
     inverse.check_task(task_map)
     return inverse
+
+
+def _geometric(task_map, leaf, zero_leaf, dh, steps):
+    from . import polycrank as pc
+    from .augmenters.geometric import GeometricAugmenter
+
+    robot = getattr(task_map, "robot", None)
+    paper = (
+        robot is not None and robot.name == "polycrank" and task_map.frame == pc.TOOL_FRAME
+        and task_map.redundancy == 1 and leaf in (None, pc.LEAF_COORDINATE)
+    )
+    if paper:
+        aug = pc.geometric_augmenter(steps=steps, dh=dh)
+        if zero_leaf is not None:
+            aug = GeometricAugmenter(aug.codistribution, zero_leaf, aug.k, steps, dh, info=aug.info)
+        return aug
+    if zero_leaf is None:
+        zero_leaf = robot.x_reference if robot is not None else None
+    if zero_leaf is None:
+        raise InvalidValueError("the geometric design needs a zero-leaf point for this task")
+    return GeometricAugmenter(task_map, zero_leaf, leaf, steps, dh)

@@ -51,6 +51,7 @@ __all__ = [
     "kinematics",
     "jacobian",
     "omega",
+    "omega_jacobian",
     "omega_singular",
 ]
 
@@ -247,6 +248,42 @@ def omega(x: ArrayLike) -> np.ndarray:
     return w[0] if single else w
 
 
+def omega_jacobian(x: ArrayLike) -> np.ndarray:
+    """∂ω_j/∂x_l of Eq. 26, analytic, shape (7, 7) or (N, 7, 7) (row j, column l).
+
+    With A = s54/s5, B1 = s32/s21, B2 = s31/s21: ω1 = −(l4/l1) A B1,
+    ω2 = (l4/l2) A B2, ω5 = −(l4/l5) s4/s5, and
+    ∂A/∂x4 = −c54/s5, ∂A/∂x5 = s4/s5²; ∂B1/∂(x1, x2, x3) = (s32 c21, −s31, c32 s21)/s21²;
+    ∂B2/∂(x1, x2, x3) = (s32, −s31 c21, c31 s21)/s21².
+    """
+    pts, single = as_points(x, N_JOINTS, "x")
+    x1, x2, x3, x4, x5 = (pts[:, i] for i in range(5))
+    s5, c5, s4, c4 = np.sin(x5), np.cos(x5), np.sin(x4), np.cos(x4)
+    s21, c21 = np.sin(x2 - x1), np.cos(x2 - x1)
+    s31, c31 = np.sin(x3 - x1), np.cos(x3 - x1)
+    s32, c32 = np.sin(x3 - x2), np.cos(x3 - x2)
+    s54, c54 = np.sin(x5 - x4), np.cos(x5 - x4)
+    A = s54 / s5
+    dA = {3: -c54 / s5, 4: s4 / s5**2}
+    q = s21**2
+    B1, B2 = s32 / s21, s31 / s21
+    dB1 = {0: s32 * c21 / q, 1: -s31 / q, 2: c32 * s21 / q}
+    dB2 = {0: s32 / q, 1: -s31 * c21 / q, 2: c31 * s21 / q}
+    D = np.zeros((pts.shape[0], N_JOINTS, N_JOINTS))
+    k1, k2, k5 = -L4 / L1, L4 / L2, -L4 / L5
+    for l, d in dB1.items():
+        D[:, 0, l] = k1 * A * d
+    for l, d in dA.items():
+        D[:, 0, l] = k1 * d * B1
+    for l, d in dB2.items():
+        D[:, 1, l] = k2 * A * d
+    for l, d in dA.items():
+        D[:, 1, l] = k2 * d * B2
+    D[:, 4, 3] = k5 * c4 / s5
+    D[:, 4, 4] = -k5 * s4 * c5 / s5**2
+    return D[0] if single else D
+
+
 def omega_singular(x: ArrayLike, tol: float = 1e-9) -> np.ndarray | bool:
     """Whether x is (within ``tol``) one of the paper's singular configurations.
 
@@ -280,7 +317,9 @@ def codistribution():
     (leaf coordinate x4)."""
     from .codistribution import FunctionCodistribution
 
-    return FunctionCodistribution(omega, N_JOINTS, REDUNDANCY, (LEAF_COORDINATE,), name="Eq. 26")
+    return FunctionCodistribution(
+        omega, N_JOINTS, REDUNDANCY, (LEAF_COORDINATE,), name="Eq. 26", jacobian_function=omega_jacobian
+    )
 
 
 def region_d():
@@ -297,3 +336,14 @@ def eq28_augmenter_coefficients_on(basis) -> np.ndarray:
     for name, value in EQ28_COEFFICIENTS.items():
         F[0, names.index(name)] = value
     return F
+
+
+def geometric_augmenter(steps: int = 16, dh: str = "fd", a: float = ZERO_LEAF_A, b: float = ZERO_LEAF_B, c: float = ZERO_LEAF_C):
+    """The geometric design of Section 5.1: leaf coordinate x4, zero-leaf (a, b, 0, ·, c, 0, 0), Eq. 26."""
+    from .augmenters.base import DesignInfo
+    from .augmenters.geometric import GeometricAugmenter
+
+    return GeometricAugmenter(
+        codistribution(), zero_leaf_point(a, b, c), LEAF_COORDINATE, steps=steps, dh=dh,
+        info=DesignInfo("polycrank", TOOL_FRAME, "zxz"),
+    )
