@@ -243,3 +243,21 @@ def test_fit_bad_input(capsys, tmp_path, extra, fragment):
 def test_fit_out_into_a_missing_directory(capsys, tmp_path):
     assert main(["fit", "--out", str(tmp_path / "no" / "h.json")]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_solve_geometric_json(capsys):
+    assert main(["solve", "--problem", "1", "--method", "geometric", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["status"] == "completed" and abs(out["velocity_norm"] / 0.645883 - 1) < 1e-3
+    assert abs(out["delta_omega_norm"] - 0.490342) < 1e-4 and out["paper_velocity_norm"] == 0.645883
+
+
+def test_solve_geometric_bad_input(capsys):
+    argv = ["solve", "--robot", "panda", "--lock", "panda_finger_joint1", "panda_finger_joint2", "--frame",
+            "panda_hand", "--chart", "position", "--method", "geometric", "--target", "0.4", "0.1", "0.5"]
+    assert main(argv) == 2
+    assert "needs redundancy r = 1; this task has r = 4" in capsys.readouterr().err
+    assert main(["solve", "--method", "geometric", "--zero-leaf", "1", "2"]) == 2
+    assert "zero_leaf: expected 7 values, got 2" in capsys.readouterr().err
+    assert main(["solve", "--method", "geometric", "--leaf", "3"]) == 2
+    assert "x3" in capsys.readouterr().err

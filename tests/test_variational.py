@@ -162,3 +162,16 @@ def test_basis_for_another_dimension(polycrank_task):
 def test_region_of_the_wrong_dimension(polycrank_task):
     with pytest.raises(RegionError, match="region has 2 coordinates, the robot 7"):
         fit_variational(polycrank_task, Region([0, 0], [1, 1]), MonomialBasis.full(7, 1), CHEAP)
+
+
+def test_approximation_error_matches_the_ritz_functional():
+    """Direct quadrature of E(h) (any augmenter) equals the Ritz quadratic form."""
+    from extjac.augmenters.variational import approximation_error
+
+    D = pc.region_d()
+    rule = GradedGaussRule(order=3, layers=3, ratio=0.3, smooth_order=3)
+    system = assemble_ritz(pc.codistribution(), D, MonomialBasis.full(7, 2), rule)
+    direct = approximation_error(pc.eq28_augmenter(), pc.codistribution(), D, rule)
+    assert abs(direct.error / system.error(pc.eq28_augmenter_coefficients_on(system.basis)) - 1) < 1e-9
+    assert abs(direct.omega_norm_sq / system.omega_norm_sq - 1) < 1e-12
+    assert direct.rule["faces"] == {"x1": "both", "x2": "both", "x5": "upper"}

@@ -25,7 +25,30 @@ from numpy.typing import ArrayLike
 from ._validation import as_points
 from .errors import CodistributionError, InvalidValueError
 
-__all__ = ["Codistribution", "FunctionCodistribution", "TaskCodistribution"]
+__all__ = ["Codistribution", "FunctionCodistribution", "TaskCodistribution", "coordinate_dependence"]
+
+
+def coordinate_dependence(
+    function: Callable[[np.ndarray], np.ndarray], lower: ArrayLike, upper: ArrayLike, samples: int = 24, seed: int = 0
+) -> np.ndarray:
+    """Which coordinates a batched function of x depends on over a box, shape (n,) bool.
+
+    Checked numerically: at ``samples`` random points each coordinate is moved across
+    a third of its range; a coordinate whose moves never change the function (to
+    1e-12 relative) is reported independent, so that it can be integrated exactly.
+    """
+    rng = np.random.default_rng(seed)
+    lo, hi = np.asarray(lower, float), np.asarray(upper, float)
+    n = lo.size
+    X = lo + (hi - lo) * rng.uniform(0.1, 0.9, size=(samples, n))
+    base = function(X)
+    scale = 1e-12 * (1.0 + np.abs(base))
+    dep = np.zeros(n, dtype=bool)
+    for j in range(n):
+        Y = X.copy()
+        Y[:, j] = lo[j] + np.mod(Y[:, j] - lo[j] + (hi[j] - lo[j]) / 3.0, hi[j] - lo[j])
+        dep[j] = bool(np.any(np.abs(function(Y) - base) > scale))
+    return dep
 
 
 class Codistribution:
@@ -104,23 +127,9 @@ class Codistribution:
         return out
 
     def depends_on(self, lower: np.ndarray, upper: np.ndarray, samples: int = 24, seed: int = 0) -> np.ndarray:
-        """Which coordinates ω depends on over the box [lower, upper], shape (n,) bool.
-
-        Checked numerically: at ``samples`` random points each coordinate is moved
-        across a third of its range; a coordinate whose moves never change ω (to
-        1e-12 relative) is reported independent, and can be integrated exactly.
-        """
-        rng = np.random.default_rng(seed)
-        lo, hi = np.asarray(lower, float), np.asarray(upper, float)
-        X = lo + (hi - lo) * rng.uniform(0.1, 0.9, size=(samples, self.n))
-        base = self._evaluate(X)
-        scale = 1e-12 * (1.0 + np.abs(base))
-        dep = np.zeros(self.n, dtype=bool)
-        for j in range(self.n):
-            Y = X.copy()
-            Y[:, j] = lo[j] + np.mod(Y[:, j] - lo[j] + (hi[j] - lo[j]) / 3.0, hi[j] - lo[j])
-            dep[j] = bool(np.any(np.abs(self._evaluate(Y) - base) > scale))
-        return dep
+        """Which coordinates ω depends on over the box [lower, upper], shape (n,) bool
+        (see :func:`coordinate_dependence`)."""
+        return coordinate_dependence(self._evaluate, lower, upper, samples, seed)
 
 
 class TaskCodistribution(Codistribution):
@@ -153,7 +162,7 @@ class TaskCodistribution(Codistribution):
         if self.r < 1:
             raise CodistributionError(f"the task has no redundancy (n = {self.n}, m = {task_map.m}): no null space")
         jac = getattr(task_map, "spatial_jacobian", None)
-        self._jacobian = jac if jac is not None else task_map.jacobian
+        self._task_jacobian = jac if jac is not None else task_map.jacobian
         if leaf is None:
             if reference is None:
                 robot = getattr(task_map, "robot", None)
@@ -165,7 +174,7 @@ class TaskCodistribution(Codistribution):
     def _default_leaf(self, x: np.ndarray) -> tuple[int, ...]:
         import scipy.linalg
 
-        null = scipy.linalg.null_space(self._jacobian(x))  # (n, r)
+        null = scipy.linalg.null_space(self._task_jacobian(x))  # (n, r)
         chosen: list[int] = []
         for _ in range(self.r):
             scores = np.abs(null).max(axis=1)
@@ -182,7 +191,7 @@ class TaskCodistribution(Codistribution):
         return f"TaskCodistribution({self.task_map!r}, leaf={tuple(j + 1 for j in self.leaf)} (1-based))"
 
     def _evaluate(self, pts: np.ndarray) -> np.ndarray:
-        J = self._jacobian(pts)  # (N, m, n)
+        J = self._task_jacobian(pts)  # (N, m, n)
         JO = J[:, :, list(self.others)]
         JL = J[:, :, list(self.leaf)]
         N = pts.shape[0]

@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg
 
-from ..codistribution import Codistribution, TaskCodistribution
+from ..codistribution import Codistribution, TaskCodistribution, coordinate_dependence
 from ..errors import CodistributionError, FitError, RegionError
 from ..quadrature import GradedGaussRule, QuadratureRule, Region
 from .base import DesignInfo
@@ -53,6 +53,8 @@ __all__ = [
     "assemble_ritz",
     "fit_variational",
     "box_moments",
+    "approximation_error",
+    "ApproximationError",
 ]
 
 
@@ -455,3 +457,71 @@ def fit_variational(
         },
     )
     return VariationalFit(aug, error, error / system.omega_norm_sq, system, system.condition, wall)
+
+
+@dataclass(frozen=True)
+class ApproximationError:
+    """E(h) = Σ_i ∫ ‖Dh_i − ω_i‖² of any augmenter, by direct quadrature.
+
+    Attributes:
+        error: E(h).
+        relative_error: E(h) / ∫ ‖ω‖².
+        omega_norm_sq: ∫ ‖ω‖² with the same rule.
+        rule: The rule's description (with the faces it graded toward).
+        points: Quadrature points evaluated.
+        wall_time: Seconds.
+    """
+
+    error: float
+    relative_error: float
+    omega_norm_sq: float
+    rule: dict
+    points: int
+    wall_time: float
+
+
+def approximation_error(
+    augmenter,
+    codistribution: Codistribution,
+    region: Region,
+    rule: QuadratureRule | None = None,
+    *,
+    chunk_size: int = 1 << 13,
+) -> ApproximationError:
+    """The variational functional E(h) for any augmenter (e.g. the geometric design),
+    so that designs can be compared on one number.
+
+    The rule runs over the coordinates that ω or Dh depend on (both detected
+    numerically); the others contribute their width exactly. With a
+    :class:`~extjac.quadrature.GradedGaussRule` without faces, it grades toward the
+    near-singular faces of ω. The default rule is a small graded one (about 6e4
+    points on POLYCRANK's D): a geometric design evaluates Dh by integrating an ODE
+    at every point.
+    """
+    started = time.perf_counter()
+    if augmenter.n != codistribution.n or augmenter.r != codistribution.r:
+        raise FitError(
+            f"augmenter (n = {augmenter.n}, r = {augmenter.r}) and omega (n = {codistribution.n}, "
+            f"r = {codistribution.r}) do not match"
+        )
+    report = inspect_region(codistribution, region)
+    rule = rule or GradedGaussRule(order=3, layers=3, ratio=0.3, smooth_order=3)
+    if isinstance(rule, GradedGaussRule) and rule.faces is None:
+        rule = rule.with_faces(report.graded_faces)
+    dh_dep = coordinate_dependence(lambda X: augmenter.differential(X), region.lower, region.upper, samples=8)
+    dep = [j for j in range(region.n) if j in report.dependent or dh_dep[j]]
+    ind = [j for j in range(region.n) if j not in dep]
+    vol_ind = float(np.prod(region.widths[ind])) if ind else 1.0
+    total = omega_sq = 0.0
+    count = 0
+    for pts, w in rule.chunks(region, dep, chunk_size):
+        X = np.repeat(region.center[None], pts.shape[0], axis=0)
+        X[:, dep] = pts
+        W = codistribution.value(X)
+        D = augmenter.differential(X)
+        total += float(np.sum(w * np.sum((D - W) ** 2, axis=(1, 2))))
+        omega_sq += float(np.sum(w * np.sum(W**2, axis=(1, 2))))
+        count += pts.shape[0]
+    total *= vol_ind
+    omega_sq *= vol_ind
+    return ApproximationError(total, total / omega_sq, omega_sq, rule.describe(), count, time.perf_counter() - started)
