@@ -72,9 +72,14 @@ def main(argv=None) -> int:
         "eq28_step_us": 1e6 * _median_time(lambda: step(ext), args.repeats, args.inner),
     }
     results["eq28_over_pinv_step"] = results["eq28_step_us"] / results["pinv_step_us"]
+    # the geometric design: one IK step needs Dh, i.e. the characteristic ODE at 2n
+    # points (fd) or with its variational equation (sensitivity); paper: 19.6 / 7.8 ms
+    for dh in ("fd", "sensitivity"):
+        geo = ExtendedJacobian(pc.geometric_augmenter(dh=dh))
+        results[f"geometric_{dh}_step_us"] = 1e6 * _median_time(lambda: step(geo), args.repeats, max(5, args.inner // 20))
 
     columns = {}
-    for method in ("pinv", "eq28", "nonoptimal"):
+    for method in ("pinv", "geometric", "eq28", "nonoptimal"):
         times = []
         for _ in range(max(3, args.repeats // 2)):
             t0 = time.perf_counter()
@@ -118,6 +123,8 @@ def main(argv=None) -> int:
     print(f"  one IK step, pinv                 {results['pinv_step_us']:8.1f} us")
     print(f"  one IK step, Eq. 28               {results['eq28_step_us']:8.1f} us  "
           f"({results['eq28_over_pinv_step']:.2f} x pinv)")
+    for dh in ("fd", "sensitivity"):
+        print(f"  one IK step, geometric ({dh:<11s}) {results[f'geometric_{dh}_step_us'] / 1e3:8.2f} ms")
     for method, t in columns.items():
         print(f"  Table 1 column {method:<11s} (both problems)  {t:6.3f} s")
     print(f"  Table 1, pinv + Eq. 28            {results['table1_pinv_eq28_s']:6.3f} s  (target < 2 s)")
