@@ -186,15 +186,20 @@ def _delta_omega(robot, task, traj):
 def cmd_solve(args) -> int:
     """Solve one inverse-kinematics problem with one method."""
     from . import polycrank as pc
-    from .methods import make_inverse
     from .solver import solve
 
+    for option in ("plot", "animate"):
+        target_file = getattr(args, option)
+        if target_file is not None:
+            from pathlib import Path
+
+            from .errors import OutputError
+
+            if not Path(target_file).expanduser().resolve().parent.is_dir():
+                raise OutputError(f"--{option} {target_file}: directory {Path(target_file).parent} does not exist")
     robot, task = _load_task_map(args)
     name, x0, target = _problem(args, robot, task)
-    inverse = make_inverse(
-        args.method, task, seed=args.seed, cond_max=args.cond_max,
-        leaf=None if args.leaf is None else args.leaf - 1, zero_leaf=args.zero_leaf, dh=args.dh, steps=args.steps,
-    )
+    inverse = _inverse_for(args, args.method, task)
     traj = solve(
         task, inverse, x0, target, gamma=args.gamma, theta_max=args.theta_max,
         discrete=args.discrete, step=args.step, rtol=args.rtol,
@@ -213,6 +218,15 @@ def cmd_solve(args) -> int:
         paper = pc.TABLE1[name][column]
         out["paper_velocity_norm"] = paper
         out["relative_difference"] = traj.velocity_norm / paper - 1.0
+    if args.plot:
+        from .viz.plots import plot_trajectories
+
+        out["plot"] = str(plot_trajectories({args.method: traj}, args.plot,
+                                            title=f"{robot.name}, problem {name}: {args.method}"))
+    if args.animate:
+        from .viz.meshcat import write_animation_html
+
+        out["animation"] = str(write_animation_html(robot, {args.method: traj}, args.animate, frame=task.frame))
     if args.json:
         print(json.dumps(_jsonable(out)))
         return 0
@@ -226,6 +240,9 @@ def cmd_solve(args) -> int:
         print(f"|delta omega|     {delta:.6f}" + (f"   (paper {ref:.6f})" if ref else ""))
     print("x final           " + " ".join(f"{v:.6f}" for v in traj.x_final))
     print(f"wall time         {traj.wall_time:.3f} s ({traj.n_evaluations} evaluations)")
+    for key in ("plot", "animation"):
+        if key in out:
+            print(f"{key:<17s} {out[key]}")
     return 0
 
 
@@ -316,6 +333,102 @@ def cmd_fit(args) -> int:
     return 0
 
 
+def _progress_printer(enabled: bool = True):
+    """Progress lines on stderr ("[  3.2 s] fitting ..."), so stdout stays clean for --json."""
+    import time
+
+    started = time.perf_counter()
+
+    def say(message: str) -> None:
+        if enabled:
+            print(f"[{time.perf_counter() - started:6.1f} s] {message}", file=sys.stderr, flush=True)
+
+    return say
+
+
+def cmd_reproduce(args) -> int:
+    """The paper's experiments on POLYCRANK: Table 1, Eq. 28, figures, animation."""
+    from .paper import format_report, reproduce
+
+    results = reproduce(args.out, animation=not args.no_animation, progress=_progress_printer(not args.quiet))
+    if args.json:
+        print(json.dumps(_jsonable(results)))
+    else:
+        print(format_report(results))
+    return 0
+
+
+def cmd_animate(args) -> int:
+    """Solve one problem with several methods and animate them (static HTML or live)."""
+    from ._io import ensure_directory
+    from .errors import InvalidValueError
+    from .solver import solve
+    from .viz.meshcat import serve_animation, write_animation_html
+
+    if not args.serve and args.out is None:
+        raise InvalidValueError("give --out FILE.html for a static page, or --serve for a live viewer")
+    robot, task = _load_task_map(args)
+    name, x0, target = _problem(args, robot, task)
+    trajectories = {}
+    for method in args.methods:
+        inverse = _inverse_for(args, method, task)
+        trajectories[method] = solve(task, inverse, x0, target, gamma=args.gamma, theta_max=args.theta_max)
+    options = {"frame": task.frame, "layout": args.layout}
+    if args.serve:
+        scene = serve_animation(robot, trajectories, **options)
+        print(f"meshcat viewer at {scene.url} (Ctrl-C to stop)", flush=True)
+        try:
+            import time
+
+            time.sleep(args.serve_seconds if args.serve_seconds is not None else 1e9)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            scene.close()
+        return 0
+    from pathlib import Path
+
+    ensure_directory(Path(args.out).parent)
+    path = write_animation_html(robot, trajectories, args.out, **options)
+    summary = {"problem": name, "out": str(path), "methods": list(trajectories),
+               "status": {k: t.status for k, t in trajectories.items()}}
+    print(json.dumps(summary) if args.json else f"wrote {path}")
+    return 0
+
+
+def _inverse_for(args, method, task):
+    from .methods import make_inverse
+
+    return make_inverse(
+        method, task, seed=args.seed, cond_max=args.cond_max,
+        leaf=None if args.leaf is None else args.leaf - 1, zero_leaf=args.zero_leaf, dh=args.dh, steps=args.steps,
+    )
+
+
+def _add_method_options(p) -> None:
+    p.add_argument("--leaf", type=int, default=None, metavar="J",
+                   help="geometric: 1-based leaf coordinate (default x4 for polycrank, else automatic)")
+    p.add_argument("--zero-leaf", type=number, nargs="+", default=None, metavar="C",
+                   help="geometric: a point of the zero-leaf (default: the paper's for polycrank)")
+    p.add_argument("--dh", choices=["fd", "sensitivity"], default="fd",
+                   help="geometric: Dh by central differences or forward sensitivity (default fd)")
+    p.add_argument("--steps", type=int, default=16, help="geometric: RK4 steps of the characteristic equation")
+    from .methods import NONOPTIMAL_SEED
+
+    p.add_argument("--seed", type=int, default=NONOPTIMAL_SEED,
+                   help=f"seed of the nonoptimal random map (default {NONOPTIMAL_SEED})")
+    p.add_argument("--cond-max", type=number, default=1e8, help="condition number counted as singular")
+
+
+def _add_problem_options(p) -> None:
+    p.add_argument("--problem", choices=["1", "2"], default=None, help="the paper's POLYCRANK problem (default 1)")
+    p.add_argument("--x0", type=number, nargs="+", default=None, metavar="X", help="initial configuration (rad)")
+    p.add_argument("--target", type=number, nargs="+", default=None, metavar="Y",
+                   help="target task point: position (m), then chart angles (rad)")
+    p.add_argument("--gamma", type=number, default=1.0, help="convergence gain (default 1)")
+    p.add_argument("--theta-max", type=number, default=10.0, help="length of the run in theta (default 10)")
+
+
 def get_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``extjac`` command."""
     from . import __version__
@@ -336,27 +449,15 @@ def get_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("solve", help="solve an inverse-kinematics problem with one method")
     _add_robot_options(p)
-    p.add_argument("--problem", choices=["1", "2"], default=None, help="the paper's POLYCRANK problem (default 1)")
-    p.add_argument("--x0", type=number, nargs="+", default=None, metavar="X", help="initial configuration (rad)")
-    p.add_argument("--target", type=number, nargs="+", default=None, metavar="Y",
-                   help="target task point: position (m), then chart angles (rad)")
+    _add_problem_options(p)
     p.add_argument("--method", default="pinv", metavar="METHOD",
                    help="pinv, eq28, nonoptimal, geometric, or an augmenter FILE.json (default pinv)")
-    p.add_argument("--leaf", type=int, default=None, metavar="J",
-                   help="geometric: 1-based leaf coordinate (default x4 for polycrank, else automatic)")
-    p.add_argument("--zero-leaf", type=number, nargs="+", default=None, metavar="C",
-                   help="geometric: a point of the zero-leaf (default: the paper's for polycrank)")
-    p.add_argument("--dh", choices=["fd", "sensitivity"], default="fd",
-                   help="geometric: Dh by central differences or forward sensitivity (default fd)")
-    p.add_argument("--steps", type=int, default=16, help="geometric: RK4 steps of the characteristic equation")
-    p.add_argument("--seed", type=int, default=NONOPTIMAL_SEED,
-                   help=f"seed of the nonoptimal random map (default {NONOPTIMAL_SEED})")
-    p.add_argument("--gamma", type=number, default=1.0, help="convergence gain (default 1)")
-    p.add_argument("--theta-max", type=number, default=10.0, help="length of the run in theta (default 10)")
+    _add_method_options(p)
     p.add_argument("--discrete", action="store_true", help="use the discrete algorithm (Eq. 3)")
     p.add_argument("--step", type=number, default=1.0, help="theta step of the discrete algorithm (default 1)")
     p.add_argument("--rtol", type=number, default=1e-10, help="relative tolerance of the ODE solver")
-    p.add_argument("--cond-max", type=number, default=1e8, help="condition number counted as singular")
+    p.add_argument("--plot", default=None, metavar="FILE.png", help="also draw the joint trajectories")
+    p.add_argument("--animate", default=None, metavar="FILE.html", help="also write a static meshcat animation")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_solve)
 
@@ -379,6 +480,27 @@ def get_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="where to save the augmenter (JSON)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_fit)
+
+    p = sub.add_parser("reproduce", help="the paper's experiments: Table 1, Eq. 28, figures, animation")
+    p.add_argument("--out", default="extjac-out", help="output directory (default ./extjac-out)")
+    p.add_argument("--no-animation", action="store_true", help="skip the meshcat animation pages")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser("animate", help="animate several methods on one problem with meshcat")
+    _add_robot_options(p)
+    _add_problem_options(p)
+    p.add_argument("--methods", nargs="+", default=["pinv", "eq28"], metavar="METHOD",
+                   help="methods to show (default: pinv eq28)")
+    _add_method_options(p)
+    p.add_argument("--layout", choices=["overlay", "side-by-side"], default="overlay",
+                   help="semi-transparent copies in one place, or copies side by side")
+    p.add_argument("--out", default=None, metavar="FILE.html", help="write a self-contained static page")
+    p.add_argument("--serve", action="store_true", help="start a meshcat server on 127.0.0.1 and play")
+    p.add_argument("--serve-seconds", type=number, default=None, help=argparse.SUPPRESS)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_animate)
     return parser
 
 

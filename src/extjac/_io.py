@@ -17,6 +17,15 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
     Raises:
         OutputError: The folder does not exist or cannot be written.
     """
+    return write_bytes_atomic(path, text.encode("utf-8"))
+
+
+def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
+    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename.
+
+    Raises:
+        OutputError: The folder does not exist or cannot be written.
+    """
     path = Path(path)
     folder = path.parent
     if not folder.is_dir():
@@ -26,8 +35,8 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
     except OSError as exc:
         raise OutputError(f"cannot write {path}: {exc.strerror or exc}") from None
     try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
         os.replace(tmp, path)
     except BaseException as exc:
         try:
@@ -43,3 +52,15 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
 def write_json_atomic(path: str | os.PathLike, doc: Any) -> Path:
     """Write ``doc`` as indented JSON to ``path`` atomically."""
     return write_text_atomic(path, json.dumps(doc, indent=1) + "\n")
+
+
+def ensure_directory(path: str | os.PathLike) -> Path:
+    """Create an output directory (and its parents) or raise :class:`OutputError`."""
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"cannot create output directory {path}: {exc.strerror or exc}") from None
+    if not os.access(path, os.W_OK):
+        raise OutputError(f"output directory {path} is not writable")
+    return path

@@ -1,0 +1,1 @@
+"""Visualisation: matplotlib figures and meshcat animations (optional heavy imports inside)."""

@@ -1,0 +1,247 @@
+"""meshcat animations of trajectories on a robot's visual model.
+
+Several algorithms are shown at once — semi-transparent copies of the robot in one
+place (``layout="overlay"``) or side by side (``"side-by-side"``) — each with a trace
+of its tool path. The robot is drawn through Pinocchio's MeshcatVisualizer and
+animated with meshcat's Animation, so it works for any robot :func:`load_robot`
+loads, meshes included.
+
+Two outputs:
+
+* :func:`write_animation_html` — a self-contained static HTML page (meshcat's
+  static export: viewer code, geometry and animation inline) that opens in a
+  browser with no server;
+* :func:`serve_animation` — a live meshcat server on 127.0.0.1 playing the
+  animation; returns the visualizer and its URL.
+
+The meshcat server (a subprocess) always binds to the loopback address.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._io import write_text_atomic
+from ..errors import ExtjacError
+
+__all__ = ["AnimationScene", "build_animation", "write_animation_html", "serve_animation", "hex_to_rgba"]
+
+LAYOUTS = ("overlay", "side-by-side")
+
+
+class ViewerError(ExtjacError):
+    """The meshcat viewer could not be started or used."""
+
+
+def hex_to_rgba(color: str, alpha: float = 1.0) -> list[float]:
+    """'#rrggbb' → [r, g, b, alpha] in 0..1."""
+    c = color.lstrip("#")
+    return [int(c[i : i + 2], 16) / 255 for i in (0, 2, 4)] + [float(alpha)]
+
+
+@dataclass
+class AnimationScene:
+    """A meshcat visualizer holding an animated scene.
+
+    Attributes:
+        vis: The ``meshcat.Visualizer`` (its server runs on 127.0.0.1).
+        url: The viewer's web address.
+        frames: Number of animation frames.
+        labels: The algorithms shown, in order.
+    """
+
+    vis: Any
+    url: str
+    frames: int
+    labels: list[str]
+
+    def close(self) -> None:
+        """Stop the meshcat server subprocess."""
+        proc = getattr(self.vis.window, "server_proc", None)
+        if proc is not None and proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        with contextlib.suppress(Exception):
+            self.vis.window.zmq_socket.close(linger=0)
+
+
+def _start_visualizer():
+    try:
+        import meshcat
+    except ImportError as exc:  # pragma: no cover - a declared dependency
+        raise ViewerError(f"meshcat is not importable: {exc}") from None
+    with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL
+        try:
+            # 127.0.0.1 explicitly: the server must only listen on loopback
+            vis = meshcat.Visualizer(zmq_url=None, server_args=[])
+        except Exception as exc:
+            raise ViewerError(f"cannot start the meshcat server: {exc}") from None
+    return vis
+
+
+def _resample(traj, theta: np.ndarray) -> np.ndarray:
+    """x(θ) of a trajectory at the given θ, holding its last configuration after it ends."""
+    t = np.clip(theta, traj.theta[0], traj.theta[-1])
+    return np.stack([np.interp(t, traj.theta, traj.x[:, j]) for j in range(traj.x.shape[1])], axis=1)
+
+
+def build_animation(
+    robot,
+    trajectories: Mapping[str, object],
+    *,
+    frame: str | None = None,
+    layout: str = "overlay",
+    colors: Mapping[str, str] | None = None,
+    fps: int = 30,
+    seconds: float = 6.0,
+    alpha: float = 0.55,
+    trace_points: int = 60,
+) -> AnimationScene:
+    """Load one robot copy per trajectory into a new meshcat scene and animate them.
+
+    Args:
+        robot: The :class:`~extjac.robot.Robot`.
+        trajectories: {label: :class:`~extjac.solver.Trajectory`} in x coordinates.
+        frame: The tool frame whose path is traced (default: the robot's default).
+        layout: ``"overlay"`` (semi-transparent copies in one place) or
+            ``"side-by-side"`` (copies spaced along y, opaque).
+        colors: {label: '#rrggbb'} (default: the figures' colours).
+        fps, seconds: Frame rate and length of the animation (the θ range of the
+            longest trajectory is mapped onto it).
+        alpha: Opacity of the copies in the overlay layout.
+        trace_points: Number of markers along each tool path.
+
+    Returns:
+        The :class:`AnimationScene` (close it to stop the server).
+    """
+    import meshcat.geometry as g
+    import pinocchio as pin
+    from meshcat.animation import Animation
+    from pinocchio.visualize import MeshcatVisualizer
+
+    from ..task_maps import FrameTaskMap
+    from .plots import color_of
+
+    if layout not in LAYOUTS:
+        raise ExtjacError(f"unknown layout {layout!r}; expected one of {', '.join(LAYOUTS)}")
+    if not trajectories:
+        raise ExtjacError("nothing to animate: no trajectories given")
+    labels = list(trajectories)
+    tool = FrameTaskMap(robot, frame, "position")
+    n_frames = max(2, int(round(fps * seconds)))
+    theta_end = max(float(t.theta[-1]) for t in trajectories.values())
+    theta = np.linspace(0.0, theta_end, n_frames)
+
+    vis = _start_visualizer()
+    scene = AnimationScene(vis, vis.url(), n_frames, labels)
+    try:
+        spacing = _spacing(robot, tool, trajectories)
+        anim = Animation(default_framerate=fps)
+        vizs = []
+        for k, label in enumerate(labels):
+            root = f"extjac/{_safe(label)}"
+            colour = (colors or {}).get(label) or color_of(label, k)
+            viz = MeshcatVisualizer(robot.model, robot.collision_model, robot.visual_model)
+            viz.initViewer(viewer=vis)
+            a = alpha if layout == "overlay" and len(labels) > 1 else 1.0
+            with contextlib.redirect_stderr(io.StringIO()):
+                viz.loadViewerModel(rootNodeName=root, visual_color=hex_to_rgba(colour, a))
+            offset = np.eye(4)
+            if layout == "side-by-side":
+                offset[1, 3] = spacing * (k - (len(labels) - 1) / 2)
+            vis[root].set_transform(offset)
+            X = _resample(trajectories[label], theta)
+            Q = robot.q_from_x(X)
+            # the tool path, as a line and markers, in the copy's frame
+            path_xyz = tool.kinematics(trajectories[label].x).position
+            rgb = np.array(hex_to_rgba(colour)[:3])
+            vis[f"{root}/trace/line"].set_object(
+                g.Line(g.PointsGeometry(path_xyz.T, color=np.repeat(rgb[:, None], len(path_xyz), axis=1)),
+                       g.LineBasicMaterial(vertexColors=True, linewidth=3))
+            )
+            marks = path_xyz[np.linspace(0, len(path_xyz) - 1, min(trace_points, len(path_xyz))).astype(int)]
+            sphere = g.Sphere(0.018)
+            material = g.MeshLambertMaterial(color=int(colour.lstrip("#"), 16))
+            for i, p in enumerate(marks):
+                node = vis[f"{root}/trace/marker{i:03d}"]
+                node.set_object(sphere, material)
+                T = np.eye(4)
+                T[:3, 3] = p
+                node.set_transform(T)
+            vizs.append((viz, Q))
+            viz.display(Q[0])
+        for f in range(n_frames):
+            with anim.at_frame(vis, f) as frame_vis:
+                for viz, Q in vizs:
+                    live = viz.viewer
+                    viz.viewer = frame_vis
+                    try:
+                        viz.display(Q[f])
+                    finally:
+                        viz.viewer = live
+        _place_camera(vis, tool, trajectories, spacing if layout == "side-by-side" else 0.0, len(labels))
+        vis.set_animation(anim, play=True, repetitions=1000)
+    except Exception:
+        scene.close()
+        raise
+    return scene
+
+
+def _safe(label: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_" else "_" for c in label) or "robot"
+
+
+def _spacing(robot, tool, trajectories) -> float:
+    """Distance between side-by-side copies: the reach of the tool plus a margin."""
+    x = next(iter(trajectories.values())).x[0]
+    reach = float(np.linalg.norm(tool.kinematics(x).position[0][:2]))
+    return max(0.6, 2.2 * reach)
+
+
+def _place_camera(vis, tool, trajectories, spacing: float, count: int) -> None:
+    """Frame the robots: meshcat 0.3's camera orbits the world origin, so the scene is
+    shifted to put the middle of the motion there (the floor grid, which would not
+    follow, is hidden)."""
+    points = np.vstack([tool.kinematics(t.x[[0, -1]]).position for t in trajectories.values()])
+    target = points.mean(axis=0)
+    target[2] *= 0.55
+    reach = float(np.max(np.linalg.norm(points, axis=1)))
+    span = max(1.2, 1.6 * reach, 0.8 * spacing * count)
+    shift = _translation(-target)
+    vis["extjac"].set_transform(shift)
+    vis["/Grid"].set_property("visible", False)
+    vis["/Axes"].set_property("visible", False)
+    # the camera's frame is y-up: (a, b, c) here is (a, -c, b) in the world
+    vis["/Cameras/default/rotated/<object>"].set_property("position", [0.4 * span, 0.5 * span, 0.5 * span])
+
+
+def _translation(p) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, 3] = p
+    return T
+
+
+def write_animation_html(robot, trajectories: Mapping[str, object], path: str | os.PathLike, **options) -> Path:
+    """Write a self-contained static HTML animation (no server needed to view it).
+
+    Takes the options of :func:`build_animation`. The page is written atomically.
+    """
+    scene = build_animation(robot, trajectories, **options)
+    try:
+        html = scene.vis.static_html()
+    finally:
+        scene.close()
+    return write_text_atomic(path, html)
+
+
+def serve_animation(robot, trajectories: Mapping[str, object], **options) -> AnimationScene:
+    """Start a meshcat server on 127.0.0.1 playing the animation; the caller closes it."""
+    return build_animation(robot, trajectories, **options)

@@ -1,0 +1,128 @@
+"""Figures with matplotlib (Agg backend, PNG; no display needed).
+
+* :func:`plot_trajectories` — the layout of the paper's Figs 3–4: one panel per joint
+  with every algorithm's x_i(θ), and a panel with ‖dx/dθ‖²(θ).
+* :func:`plot_repeatability` — joint-space distance from the start after each cycle
+  of a closed task path, on a log scale.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .._io import write_bytes_atomic
+
+__all__ = ["plot_trajectories", "plot_repeatability", "COLORS", "color_of"]
+
+#: Colours of the paper's four algorithms (and a cycle for others).
+COLORS = {
+    "pinv": "#1f4e9c",
+    "geometric": "#e07b00",
+    "variational": "#2a9d3a",
+    "eq28": "#2a9d3a",
+    "nonoptimal": "#c0282d",
+}
+_CYCLE = ["#6a3d9a", "#17becf", "#8c564b", "#e377c2", "#7f7f7f"]
+
+
+def color_of(label: str, index: int = 0) -> str:
+    """The colour of an algorithm's curves."""
+    return COLORS.get(label, _CYCLE[index % len(_CYCLE)])
+
+
+def _figure(figsize):
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=figsize, dpi=100, layout="constrained")
+
+
+def _save(fig, path: str | os.PathLike) -> Path:
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
+    return write_bytes_atomic(path, buf.getvalue())
+
+
+def plot_trajectories(
+    trajectories: Mapping[str, object],
+    path: str | os.PathLike,
+    title: str = "",
+    joint_names: Sequence[str] | None = None,
+) -> Path:
+    """Joint trajectories and squared joint speed of several algorithms, Figs 3–4 style.
+
+    Args:
+        trajectories: {label: :class:`~extjac.solver.Trajectory`}.
+        path: PNG file to write (1200 × 620 px).
+        title: Figure title.
+        joint_names: Names for the panels (default x1..xn).
+
+    Returns:
+        The path written.
+    """
+    items = list(trajectories.items())
+    n = items[0][1].x.shape[1]
+    cols = 4
+    rows = int(np.ceil((n + 1) / cols))
+    fig = _figure((12, 3.1 * rows))
+    axes = fig.subplots(rows, cols, squeeze=False).ravel()
+    names = list(joint_names) if joint_names else [f"x{i + 1}" for i in range(n)]
+    for i in range(n):
+        ax = axes[i]
+        for k, (label, traj) in enumerate(items):
+            ax.plot(traj.theta, traj.x[:, i], color=color_of(label, k), lw=1.6, label=label)
+        ax.set_title(names[i], fontsize=10)
+        ax.set_xlabel("θ")
+        ax.set_ylabel(f"{names[i]} [rad]")
+        ax.ticklabel_format(axis="y", useOffset=False)
+        ax.grid(alpha=0.3)
+    ax = axes[n]
+    for k, (label, traj) in enumerate(items):
+        ax.plot(traj.theta, traj.speed_squared, color=color_of(label, k), lw=1.6, label=label)
+    ax.set_title("squared joint speed", fontsize=10)
+    ax.set_xlabel("θ")
+    ax.set_ylabel("‖dx/dθ‖² [rad²]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper right")
+    for ax in axes[n + 1 :]:
+        ax.set_visible(False)
+    if title:
+        fig.suptitle(title, fontsize=12)
+    return _save(fig, path)
+
+
+def plot_repeatability(
+    drifts: Mapping[str, Sequence[float]],
+    path: str | os.PathLike,
+    title: str = "Repeatability on a closed task path",
+) -> Path:
+    """Joint-space distance from the start after each cycle, log scale.
+
+    Args:
+        drifts: {label: distances ‖x(k P) − x0‖ (rad) for cycles k = 1..N}.
+        path: PNG file to write (800 × 500 px).
+        title: Figure title.
+    """
+    fig = _figure((8, 5))
+    ax = fig.subplots()
+    floor = 1e-16
+    for k, (label, d) in enumerate(drifts.items()):
+        d = np.maximum(np.asarray(d, dtype=float), floor)
+        ax.semilogy(np.arange(1, d.size + 1), d, "o-", color=color_of(label, k), lw=1.8, label=label)
+    from matplotlib.ticker import MaxNLocator
+
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_xlabel("cycle")
+    ax.set_ylabel("‖x − x0‖ after the cycle [rad]")
+    ax.set_title(title)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend()
+    return _save(fig, path)
