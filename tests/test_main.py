@@ -261,3 +261,38 @@ def test_solve_geometric_bad_input(capsys):
     assert "zero_leaf: expected 7 values, got 2" in capsys.readouterr().err
     assert main(["solve", "--method", "geometric", "--leaf", "3"]) == 2
     assert "x3" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------------ plot / animate
+
+
+def test_solve_with_plot_and_animation(capsys, tmp_path):
+    png, html = tmp_path / "s.png", tmp_path / "s.html"
+    assert main(["solve", "--problem", "1", "--method", "eq28", "--plot", str(png), "--animate", str(html),
+                 "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["plot"] == str(png) and png.stat().st_size > 10_000
+    assert out["animation"] == str(html) and html.stat().st_size > 500_000
+
+
+def test_solve_plot_into_a_missing_directory(capsys, tmp_path):
+    assert main(["solve", "--plot", str(tmp_path / "no" / "s.png")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+
+
+def test_animate_static_page(capsys, tmp_path):
+    html = tmp_path / "a.html"
+    assert main(["animate", "--problem", "2", "--methods", "pinv", "geometric", "--layout", "side-by-side",
+                 "--out", str(html), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["methods"] == ["pinv", "geometric"] and html.is_file()
+
+
+def test_animate_serve_prints_a_loopback_url(capsys):
+    assert main(["animate", "--methods", "pinv", "--serve", "--serve-seconds", "0"]) == 0
+    assert "meshcat viewer at http://127.0.0.1:" in capsys.readouterr().out
+
+
+def test_animate_needs_an_output(capsys):
+    assert main(["animate"]) == 2
+    assert "--out FILE.html" in capsys.readouterr().err

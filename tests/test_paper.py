@@ -1,0 +1,102 @@
+"""The main job, in process: `extjac reproduce --out TMP --json`."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from extjac import polycrank as pc
+from extjac.__main__ import main
+
+# Tolerances of the earlier issues, per problem and algorithm.
+TOLERANCE = {
+    ("1", "pinv"): 1e-5, ("2", "pinv"): 1e-2,
+    ("1", "variational"): 1e-3, ("2", "variational"): 1e-2,
+    ("1", "geometric"): 1e-3, ("2", "geometric"): 1e-2,
+}
+
+
+@pytest.fixture(scope="module")
+def reproduced(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce")
+    capture = pytest.MonkeyPatch()
+    import io
+    import sys
+
+    buf = io.StringIO()
+    capture.setattr(sys, "stdout", buf)
+    try:
+        code = main(["reproduce", "--out", str(out), "--json", "--quiet"])
+    finally:
+        capture.undo()
+    return code, json.loads(buf.getvalue()), out
+
+
+def test_exit_code_and_files(reproduced):
+    code, results, out = reproduced
+    assert code == 0
+    expected = {"problem1.png", "problem2.png", "repeatability.png", "animation_problem1.html",
+                "animation_problem2.html", "results.json", "variational.json"}
+    assert expected <= {p.name for p in out.iterdir()}
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temporaries left
+    on_disk = json.loads((out / "results.json").read_text())
+    assert on_disk["table1"] == results["table1"]
+
+
+@pytest.mark.parametrize("key", sorted(TOLERANCE))
+def test_table1_within_tolerance(reproduced, key):
+    problem, algorithm = key
+    row = reproduced[1]["table1"][problem][algorithm]
+    assert row["status"] == "completed"
+    assert abs(row["velocity_norm"] / pc.TABLE1[problem][algorithm] - 1) <= TOLERANCE[key]
+
+
+def test_nonoptimal_is_clearly_worse(reproduced):
+    for problem in "12":
+        row = reproduced[1]["table1"][problem]
+        assert row["nonoptimal"]["velocity_norm"] > 1.25 * row["pinv"]["velocity_norm"]
+
+
+def test_fitted_eq28_and_delta_omega(reproduced):
+    results = reproduced[1]
+    for name, printed in pc.EQ28_COEFFICIENTS.items():
+        assert abs(results["eq28"][name]["fitted"] / printed - 1) <= 1e-3
+    assert abs(results["delta_omega_norm"]["1"]["geometric"] - 0.490342) < 1e-4
+    errors = results["approximation_error"]
+    assert errors["variational"]["over_D"]["error"] > 0
+    assert errors["geometric"]["over_middle_of_D"]["error"] < errors["variational"]["over_middle_of_D"]["error"]
+
+
+def test_repeatability_in_the_report(reproduced):
+    rep = reproduced[1]["repeatability"]
+    assert max(rep["variational"]["drift"]) < 1e-6 and max(rep["geometric"]["drift"]) < 1e-6
+    assert rep["pinv"]["drift"][0] > 1e-2
+
+
+@pytest.mark.parametrize("name, size", [("problem1.png", (1200, 620)), ("problem2.png", (1200, 620)),
+                                        ("repeatability.png", (800, 500))])
+def test_pngs_open_and_are_not_blank(reproduced, name, size):
+    with Image.open(reproduced[2] / name) as img:
+        assert img.size == size
+        px = np.asarray(img.convert("RGB")).astype(int)
+    background = np.median(px.reshape(-1, 3), axis=0)
+    assert np.mean(np.abs(px - background).sum(axis=2) > 30) > 0.03
+
+
+def test_text_report(reproduced):
+    from extjac.paper import format_report
+
+    text = format_report(reproduced[1])
+    assert "Table 1" in text and "Problem 1" in text and "0.645166" in text and "Total wall time" in text
+    assert "x5^2" in text and "Repeatability" in text and "animation_problem1" in text
+
+
+def test_reproduce_into_an_unwritable_place(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a directory")
+    assert main(["reproduce", "--out", str(blocker / "out"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cannot create output directory" in err[0]
