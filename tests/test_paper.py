@@ -100,3 +100,15 @@ def test_reproduce_into_an_unwritable_place(tmp_path, capsys):
     assert main(["reproduce", "--out", str(blocker / "out"), "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "cannot create output directory" in err[0]
+
+
+def test_readme_shows_this_table(reproduced):
+    """The Table 1 block in the README is what reproduce prints (to its 6 digits)."""
+    from pathlib import Path
+
+    from extjac.paper import format_report
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    printed = [line for line in format_report(reproduced[1]).splitlines() if line.startswith("Problem ")][:2]
+    for line in printed:
+        assert line in readme

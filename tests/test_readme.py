@@ -26,5 +26,6 @@ def test_readme_has_exactly_two_setup_commands():
     setup = text.split("## Set up", 1)[1].split("\n## ", 1)[0]
     commands = re.findall(r"```sh\n(.*?)```", setup, flags=re.S)
     assert len(commands) == 2
+    assert commands[0].strip().endswith("extjac reproduce")  # the main job
     ci = (README.parent / ".ci" / "run").read_text()
     assert commands[1].strip() in ci  # CI runs the README's test command

@@ -1,0 +1,29 @@
+"""Regenerate the figure shown in the README (scripts/readme/repeatability.png).
+
+    python scripts/make_readme_figure.py
+
+It runs ``extjac reproduce`` into a temporary directory and copies its
+repeatability figure here.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+from pathlib import Path
+
+from extjac.paper import reproduce
+
+HERE = Path(__file__).resolve().parent / "readme"
+
+
+def main() -> int:
+    with tempfile.TemporaryDirectory() as tmp:
+        results = reproduce(tmp, animation=False)
+        shutil.copy(results["files"]["figure_repeatability"], HERE / "repeatability.png")
+    print(f"wrote {HERE / 'repeatability.png'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
