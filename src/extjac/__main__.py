@@ -429,6 +429,59 @@ def _add_problem_options(p) -> None:
     p.add_argument("--theta-max", type=number, default=10.0, help="length of the run in theta (default 10)")
 
 
+def cmd_repeat(args) -> int:
+    """Track a closed task-space path several times and report the joint drift per cycle."""
+    from . import polycrank as pc
+    from .cyclic import circle, repeat
+    from .errors import InvalidValueError
+
+    for option in ("plot",):
+        target_file = getattr(args, option)
+        if target_file is not None:
+            from pathlib import Path
+
+            from .errors import OutputError
+
+            if not Path(target_file).expanduser().resolve().parent.is_dir():
+                raise OutputError(f"--{option} {target_file}: directory {Path(target_file).parent} does not exist")
+    robot, task = _load_task_map(args)
+    if args.x0 is not None:
+        x0 = np.asarray(args.x0, dtype=float)
+    elif robot.name == "polycrank":
+        x0 = np.array(pc.PROBLEM_1.x0)
+    else:
+        x0 = robot.x_reference
+    if args.path != "circle":  # argparse restricts the choices; kept for the error text
+        raise InvalidValueError(f"unknown path {args.path!r}; paths: circle")
+    if x0.shape != (task.n,):
+        from .errors import ShapeError
+
+        raise ShapeError("x0", f"{task.n} values", x0.shape)
+    path = circle(task, x0, args.radius, args.period, args.normal)
+    results = {}
+    for method in args.method:
+        results[method] = repeat(task, _inverse_for(args, method, task), x0, path, args.cycles, gamma=args.gamma)
+    out = {"robot": robot.name, "frame": task.frame, "chart": task.chart.name, "path": args.path,
+           "radius": args.radius, "period": args.period, "cycles": args.cycles, "x0": x0.tolist(),
+           "methods": {m: r.summary() for m, r in results.items()}}
+    if args.plot:
+        from .viz.plots import plot_repeatability
+
+        out["plot"] = str(plot_repeatability({m: r.drift for m, r in results.items()}, args.plot,
+                                             title=f"{robot.name}: drift after each loop of a {args.radius:g} m circle"))
+    if args.json:
+        print(json.dumps(_jsonable(out)))
+        return 0
+    print(f"robot {robot.name}, frame {task.frame!r}: {args.cycles} loops of a {args.radius:g} m circle "
+          f"(period {args.period:g})")
+    print(f"{'method':<14s} {'status':<10s} {'velocity norm':>14s}  distance from the start after each cycle (rad)")
+    for m, r in results.items():
+        print(f"{m:<14s} {r.status:<10s} {r.velocity_norm:14.6f}  " + " ".join(f"{d:.2e}" for d in r.drift))
+    if "plot" in out:
+        print(f"plot {out['plot']}")
+    return 0
+
+
 def get_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``extjac`` command."""
     from . import __version__
@@ -487,6 +540,24 @@ def get_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser("repeat", help="track a closed task path several times and report the joint drift")
+    _add_robot_options(p)
+    p.add_argument("--path", choices=["circle"], default="circle", help="the closed task path (default circle)")
+    p.add_argument("--radius", type=number, default=0.05, help="circle radius (m, default 0.05)")
+    p.add_argument("--period", type=number, default=10.0, help="theta-length of one loop (default 10)")
+    p.add_argument("--normal", type=number, nargs=3, default=(0.0, 0.0, 1.0), metavar=("NX", "NY", "NZ"),
+                   help="normal of the circle's plane (default 0 0 1: horizontal)")
+    p.add_argument("--cycles", type=int, default=5, help="number of loops (default 5)")
+    p.add_argument("--x0", type=number, nargs="+", default=None, metavar="X",
+                   help="start configuration (default: Problem 1's for polycrank, else the reference)")
+    p.add_argument("--gamma", type=number, default=1.0, help="gain of the error feedback (default 1)")
+    p.add_argument("--method", nargs="+", default=["pinv"], metavar="METHOD",
+                   help="one or more of pinv, eq28, nonoptimal, geometric, FILE.json (default pinv)")
+    _add_method_options(p)
+    p.add_argument("--plot", default=None, metavar="FILE.png", help="draw the drift per cycle")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_repeat)
 
     p = sub.add_parser("animate", help="animate several methods on one problem with meshcat")
     _add_robot_options(p)

@@ -24,7 +24,7 @@ from scipy.spatial.transform import Rotation
 
 from .errors import ChartError
 
-__all__ = ["Chart", "PositionChart", "EulerChart", "get_chart", "CHART_NAMES"]
+__all__ = ["Chart", "PositionChart", "EulerChart", "LogChart", "get_chart", "CHART_NAMES"]
 
 _TWO_PI = 2.0 * np.pi
 
@@ -45,8 +45,12 @@ class Chart(ABC):
         """Angles of rotations (N, 3, 3) → (N, n_angles), nearest to ``reference``."""
 
     @abstractmethod
-    def rate_matrix(self, angles: np.ndarray) -> np.ndarray:
-        """E(angles), shape (N, n_angles, 3): angle rates = E · ω (world axes)."""
+    def rate_matrix(self, angles: np.ndarray, rotations=None, reference=None) -> np.ndarray:
+        """E, shape (N, n_angles, 3): angle rates = E · ω (world axes).
+
+        Euler charts need only the angles; charts centred on a reference rotation
+        (:class:`LogChart`) also use the rotations and the reference.
+        """
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.name!r})"
@@ -61,7 +65,7 @@ class PositionChart(Chart):
     def angles(self, rotations, reference=None):
         return np.zeros((np.shape(rotations)[0], 0))
 
-    def rate_matrix(self, angles):
+    def rate_matrix(self, angles, rotations=None, reference=None):
         return np.zeros((np.shape(angles)[0], 0, 3))
 
 
@@ -138,7 +142,7 @@ class EulerChart(Chart):
         B[:, :, 2] = both @ self._axes[2]
         return B
 
-    def rate_matrix(self, angles: np.ndarray) -> np.ndarray:
+    def rate_matrix(self, angles: np.ndarray, rotations=None, reference=None) -> np.ndarray:
         """E = B⁻¹, shape (N, 3, 3).
 
         Raises:
@@ -170,9 +174,64 @@ def _axis_rotation(axis: str, angle: np.ndarray) -> np.ndarray:
     return R
 
 
+class LogChart(Chart):
+    r"""Orientation by the SO(3) logarithm relative to a reference (e.g. the target).
+
+    φ(R) = a_ref + Log(Exp(a_ref)ᵀ R), with a_ref the reference's rotation vector
+    (world axes): at the reference rotation φ = a_ref, and k(x) − y_d has the angular
+    part Log(R_dᵀ R), the usual SO(3) error of point-to-point regulation. It is
+    regular everywhere except where the rotation relative to the reference is π (the
+    far side of SO(3)) — no gimbal lock. Without a reference, a_ref = 0: φ = Log(R).
+
+    d φ/dt = J_r⁻¹(φ − a_ref) Rᵀ ω with J_r⁻¹(v) = I + ½[v]× + (1/θ² − (1 + cos θ)/(2θ sin θ))[v]×²,
+    θ = ‖v‖.
+    """
+
+    name = "log"
+    n_angles = 3
+
+    def __init__(self, singular_margin: float = 1e-6):
+        self.singular_margin = singular_margin
+
+    @staticmethod
+    def _reference(reference, n):
+        if reference is None:
+            return np.zeros((n, 3))
+        return np.array(np.broadcast_to(np.asarray(reference, dtype=float), (n, 3)))
+
+    def angles(self, rotations, reference=None):
+        R = np.asarray(rotations, dtype=float)
+        ref = self._reference(reference, R.shape[0])
+        R_ref = Rotation.from_rotvec(ref).as_matrix()
+        rel = Rotation.from_matrix(np.swapaxes(R_ref, 1, 2) @ R, assume_valid=True).as_rotvec()
+        return ref + rel
+
+    def rate_matrix(self, angles, rotations=None, reference=None):
+        if rotations is None:
+            raise ChartError("the log chart needs the rotations to form its rate matrix")
+        a = np.atleast_2d(np.asarray(angles, dtype=float))
+        v = a - self._reference(reference, a.shape[0])
+        theta = np.linalg.norm(v, axis=1)
+        if np.any(theta > np.pi - self.singular_margin):
+            i = int(np.argmax(theta))
+            raise ChartError(
+                f"chart 'log' is singular: the rotation is {theta[i]:.6f} rad (about pi) away from its "
+                "reference; regulate toward a nearer orientation"
+            )
+        K = np.zeros((a.shape[0], 3, 3))
+        K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -v[:, 2], v[:, 1], -v[:, 0]
+        K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = v[:, 2], -v[:, 1], v[:, 0]
+        small = theta < 1e-4
+        safe = np.where(small, 1.0, theta)
+        coef = np.where(small, 1.0 / 12.0 + theta**2 / 720.0,
+                        1.0 / safe**2 - (1 + np.cos(safe)) / (2 * safe * np.sin(safe)))
+        Jr_inv = np.eye(3) + 0.5 * K + coef[:, None, None] * (K @ K)
+        return Jr_inv @ np.swapaxes(np.asarray(rotations, dtype=float), 1, 2)
+
+
 _EULER = ["zxz", "xyz", "xzy", "yxz", "yzx", "zxy", "zyx", "xyx", "xzx", "yxy", "yzy", "zyz"]
 #: Names accepted by :func:`get_chart`.
-CHART_NAMES = ("position", *_EULER)
+CHART_NAMES = ("position", *_EULER, "log")
 
 
 def get_chart(chart: str | Chart) -> Chart:
@@ -190,4 +249,6 @@ def get_chart(chart: str | Chart) -> Chart:
         return PositionChart()
     if name in _EULER:
         return EulerChart(name)
+    if name == "log":
+        return LogChart()
     raise ChartError(f"unknown chart {chart!r}; valid charts: {', '.join(CHART_NAMES)}")

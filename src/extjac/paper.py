@@ -31,23 +31,12 @@ def repeatability(task, inverses: dict, x0, radius: float = 0.05, period: float 
     """Track a horizontal circle of the tool ``cycles`` times from x0 with each inverse.
 
     Returns:
-        {label: {"drift": [‖x(kP) − x0‖ for k = 1..cycles], "trajectory": Trajectory}}.
+        {label: :class:`~extjac.cyclic.RepeatResult`}.
     """
-    from .paths import CirclePath
-    from .solver import solve
+    from .cyclic import circle, repeat
 
-    path = CirclePath(task.value(x0), radius=radius, period=period)
-    out = {}
-    for label, inverse in inverses.items():
-        traj = solve(task, inverse, x0, path, theta_max=period * cycles, n_samples=50 * cycles + 1)
-        idx = [int(np.argmin(np.abs(traj.theta - period * k))) for k in range(1, cycles + 1)]
-        out[label] = {
-            "drift": [float(np.linalg.norm(traj.x[i] - x0)) for i in idx],
-            "status": traj.status,
-            "max_tracking_error": float(traj.error_norm.max()),
-            "trajectory": traj,
-        }
-    return out
+    path = circle(task, x0, radius, period)
+    return {label: repeat(task, inverse, x0, path, cycles, samples_per_cycle=50) for label, inverse in inverses.items()}
 
 
 def _geometric_error_over(aug, region, rule) -> dict:
@@ -168,7 +157,7 @@ def reproduce(
         plot_trajectories(trajs, path, title=f"Problem {name}: joint trajectories and squared joint speed (γ = 1)")
         files[f"figure_problem{name}"] = str(path)
     path = out / "repeatability.png"
-    plot_repeatability({k: v["drift"] for k, v in rep.items()}, path,
+    plot_repeatability({k: v.drift for k, v in rep.items()}, path,
                        title="Repeatability: joint drift after each loop of a 5 cm circle (POLYCRANK)")
     files["figure_repeatability"] = str(path)
 
@@ -190,7 +179,7 @@ def reproduce(
         },
         "approximation_error": errors,
         "fit": {k: v for k, v in fit.summary().items() if k != "coefficients"},
-        "repeatability": {k: {kk: vv for kk, vv in v.items() if kk != "trajectory"} for k, v in rep.items()},
+        "repeatability": {k: v.summary() for k, v in rep.items()},
         "files": files,
     }
     results["wall_time"] = time.perf_counter() - started

@@ -173,10 +173,11 @@ class FrameTaskMap(TaskMap):
         single = np.ndim(x) == 1
         kin = self.kinematics(x)
         N = kin.position.shape[0]
-        angles = self.chart.angles(kin.rotation, self._reference_angles(reference, N))
+        ref = self._reference_angles(reference, N)
+        angles = self.chart.angles(kin.rotation, ref)
         k = np.concatenate([kin.position, angles], axis=1)
         if self.chart.n_angles:
-            E = self.chart.rate_matrix(angles)
+            E = self.chart.rate_matrix(angles, kin.rotation, ref)
             J = np.concatenate([kin.linear, E @ kin.angular], axis=1)
         else:
             J = kin.linear

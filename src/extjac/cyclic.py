@@ -1,0 +1,119 @@
+r"""Cyclic tasks: track a closed task-space path many times and measure the drift.
+
+The users' pain this answers: a redundant arm repeating a closed path with the
+pseudo-inverse drifts in its null space, cycle after cycle. An extended Jacobian
+is repeatable: every cycle brings the joints back to where they started.
+:func:`repeat` tracks a path of period P for N cycles from the same start,
+
+.. math::  \frac{dx}{d\theta} = J^{\#}(x)\Big(\frac{dy_d}{d\theta} - \gamma\,(k(x) - y_d(\theta))\Big),
+
+and reports ‖x(kP) − x0‖ for k = 1..N. Paths: :class:`~extjac.paths.CirclePath`, or
+any user callable θ ↦ (y_d(θ), dy_d/dθ) through :class:`~extjac.paths.FunctionPath`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .errors import InvalidValueError
+from .paths import CirclePath, TaskPath
+from .solver import Trajectory, solve
+
+__all__ = ["RepeatResult", "repeat", "circle"]
+
+
+@dataclass(frozen=True, eq=False)
+class RepeatResult:
+    """The outcome of a cyclic task.
+
+    Attributes:
+        method: Name of the right inverse.
+        period: θ-length of one cycle.
+        drift: ‖x(kP) − x0‖ (rad) after each completed cycle k = 1..N, shape (N,).
+        trajectory: The whole motion.
+        velocity_norm: ∫ ‖dx/dθ‖² dθ over all cycles.
+        max_tracking_error: Largest ‖k(x) − y_d‖ along the motion.
+        status: The solver's status (``"completed"`` or where it stopped).
+    """
+
+    method: str
+    period: float
+    drift: np.ndarray
+    trajectory: Trajectory
+    velocity_norm: float
+    max_tracking_error: float
+    status: str
+
+    @property
+    def drift_per_cycle(self) -> np.ndarray:
+        """Increase of the distance from the start in each cycle (first: the first distance)."""
+        return np.diff(np.concatenate([[0.0], self.drift]))
+
+    def summary(self) -> dict:
+        """The numbers, JSON-ready."""
+        return {
+            "method": self.method,
+            "period": self.period,
+            "cycles": int(self.drift.size),
+            "drift": self.drift.tolist(),
+            "velocity_norm": self.velocity_norm,
+            "velocity_norm_per_cycle": self.velocity_norm / max(1, self.drift.size),
+            "max_tracking_error": self.max_tracking_error,
+            "status": self.status,
+            "message": self.trajectory.message,
+        }
+
+
+def circle(task_map, x0: ArrayLike, radius: float, period: float = 10.0, normal: ArrayLike = (0, 0, 1)) -> CirclePath:
+    """A circle of the tool position through k(x0), orientation held (see CirclePath)."""
+    return CirclePath(task_map.value(np.asarray(x0, dtype=float)), radius=radius, period=period, normal=normal)
+
+
+def repeat(
+    task_map,
+    inverse,
+    x0: ArrayLike,
+    path: TaskPath,
+    cycles: int = 5,
+    *,
+    gamma: float = 1.0,
+    samples_per_cycle: int = 100,
+) -> RepeatResult:
+    """Track a closed path ``cycles`` times from x0 and measure the joint drift.
+
+    Args:
+        task_map: The task.
+        inverse: The right inverse (PseudoInverse, ExtendedJacobian(h), ...).
+        x0: Start configuration (rad); the path should start at k(x0).
+        path: A closed :class:`~extjac.paths.TaskPath` with a ``period``.
+        cycles: Number of cycles N ≥ 1.
+        gamma: Gain of the error feedback.
+        samples_per_cycle: Trajectory samples per cycle (cycle ends are samples).
+
+    Raises:
+        InvalidValueError: No period, or fewer than one cycle.
+    """
+    period = getattr(path, "period", None)
+    if period is None or not np.isfinite(period) or period <= 0:
+        raise InvalidValueError("the path has no period: give a closed path (e.g. CirclePath, or FunctionPath(..., period=P))")
+    if int(cycles) < 1:
+        raise InvalidValueError(f"cycles must be at least 1, got {cycles}")
+    cycles = int(cycles)
+    x0 = np.asarray(x0, dtype=float)
+    traj = solve(task_map, inverse, x0, path, gamma=gamma, theta_max=period * cycles,
+                 n_samples=samples_per_cycle * cycles + 1)
+    done = int(np.floor(traj.theta[-1] / period + 1e-9))
+    idx = [int(np.argmin(np.abs(traj.theta - period * k))) for k in range(1, done + 1)]
+    drift = np.array([np.linalg.norm(traj.x[i] - x0) for i in idx])
+    return RepeatResult(
+        method=inverse.name,
+        period=float(period),
+        drift=drift,
+        trajectory=traj,
+        velocity_norm=traj.velocity_norm,
+        max_tracking_error=float(traj.error_norm.max()),
+        status=traj.status,
+    )
