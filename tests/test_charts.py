@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from extjac.charts import CHART_NAMES, EulerChart, PositionChart, get_chart
+from extjac.charts import CHART_NAMES, EulerChart, LogChart, PositionChart, get_chart
 from extjac.errors import ChartError
 
-EULER = [c for c in CHART_NAMES if c != "position"]
+EULER = [c for c in CHART_NAMES if c not in ("position", "log")]
 
 
 def _regular_angles(chart: EulerChart, n: int, seed: int) -> np.ndarray:
@@ -91,3 +91,44 @@ def test_get_chart_passes_charts_through_and_ignores_case():
     chart = EulerChart("xyz")
     assert get_chart(chart) is chart
     assert get_chart("ZXZ").name == "zxz"
+
+
+def test_log_chart_is_the_so3_error_relative_to_the_reference():
+    chart = get_chart("log")
+    assert isinstance(chart, LogChart)
+    rng = np.random.default_rng(8)
+    ref = rng.normal(size=(20, 3))
+    ref *= 2.5 / np.linalg.norm(ref, axis=1, keepdims=True)  # large rotations: no gimbal lock anywhere
+    R_ref = Rotation.from_rotvec(ref)
+    err = rng.normal(scale=0.3, size=(20, 3))
+    R = (R_ref * Rotation.from_rotvec(err)).as_matrix()
+    a = chart.angles(R, reference=ref)
+    assert np.allclose(a - ref, err, atol=1e-12)  # Log(R_ref^T R)
+    assert np.allclose(chart.angles(R_ref.as_matrix(), reference=ref), ref, atol=1e-12)
+
+
+def test_log_chart_rate_matrix_against_finite_differences():
+    chart = get_chart("log")
+    rng = np.random.default_rng(9)
+    h = 1e-6
+    for _ in range(10):
+        ref = rng.normal(size=3)
+        R0 = Rotation.from_rotvec(ref) * Rotation.from_rotvec(rng.normal(scale=0.8, size=3))
+        w = rng.normal(size=3)
+        Rp = (Rotation.from_rotvec(h * w) * R0).as_matrix()[None]
+        Rm = (Rotation.from_rotvec(-h * w) * R0).as_matrix()[None]
+        rate_fd = (chart.angles(Rp, ref) - chart.angles(Rm, ref))[0] / (2 * h)
+        a = chart.angles(R0.as_matrix()[None], ref)
+        E = chart.rate_matrix(a, R0.as_matrix()[None], ref)[0]
+        assert np.allclose(E @ w, rate_fd, atol=1e-7)
+
+
+def test_log_chart_is_singular_only_on_the_far_side():
+    chart = get_chart("log")
+    R = Rotation.from_rotvec([0, 0, np.pi - 1e-9]).as_matrix()[None]
+    a = chart.angles(R, reference=[0, 0, 0])
+    with pytest.raises(ChartError, match="about pi"):
+        chart.rate_matrix(a, R, np.zeros(3))
+    # at the Euler charts' gimbal lock (ZXZ with beta = 0) it is regular
+    R = Rotation.from_euler("ZXZ", [0.3, 0.0, 0.2]).as_matrix()[None]
+    assert np.all(np.isfinite(chart.rate_matrix(chart.angles(R), R)))

@@ -132,7 +132,8 @@ def cmd_info(args) -> int:
             print("             " + " ".join(f"{v:4g}" for v in row))
     print(f"frames     {len(info['frames'])}: " + ", ".join(info["frames"]))
     print(f"task       frame {task.frame!r}, chart {task.chart.name!r}: m = {task.m}")
-    print(f"redundancy r = n - m = {robot.nx} - {task.m} = {task.redundancy}")
+    print(f"redundancy r = n - m = {robot.nx} - {task.m} = {task.redundancy}"
+          + ("  (no redundancy: every method is the plain inverse)" if task.redundancy == 0 else ""))
     return 0
 
 
@@ -577,10 +578,22 @@ def get_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit code (0 success, 2 bad input)."""
+    import warnings
+
+    from .errors import ExtjacWarning
+
     parser = get_parser()
     args = parser.parse_args(argv)
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        text = " ".join(str(message).split())
+        print(f"extjac: warning: {text}", file=sys.stderr)
+
     try:
-        return args.func(args)
+        with warnings.catch_warnings():
+            warnings.simplefilter("once", ExtjacWarning)
+            warnings.showwarning = show
+            return args.func(args)
     except ExtjacError as exc:
         message = " ".join(str(exc).split())
         print(f"extjac: error: {message}", file=sys.stderr)

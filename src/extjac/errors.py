@@ -28,6 +28,7 @@ __all__ = [
     "CodistributionError",
     "RegionError",
     "FitError",
+    "ExtjacWarning",
 ]
 
 
@@ -195,3 +196,8 @@ class RegionError(ExtjacError, ValueError):
 
 class FitError(ExtjacError):
     """A variational fit cannot be solved (e.g. a singular Ritz matrix)."""
+
+
+class ExtjacWarning(UserWarning):
+    """Something worth knowing that does not stop the computation (e.g. a motion
+    leaving the region an augmenter was fitted on)."""

@@ -54,6 +54,11 @@ def make_inverse(
         AugmenterError: The augmenter file is malformed or made for another task.
     """
     text = str(method)
+    if text != "pinv" and task_map.redundancy < 1:
+        raise InvalidValueError(
+            f"the task has no redundancy (n = {task_map.n} joints, task dimension {task_map.m}): "
+            f"there is nothing to augment, so {text!r} does not apply; pinv is the plain inverse here"
+        )
     if text == "pinv":
         inverse: RightInverse = PseudoInverse(cond_max)
     elif text == "eq28":

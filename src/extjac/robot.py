@@ -31,6 +31,7 @@ from numpy.typing import ArrayLike
 from . import polycrank as _pc
 from ._validation import as_points, check_finite
 from .errors import (
+    InvalidValueError,
     RobotLoadError,
     ShapeError,
     UnknownFrameError,
@@ -245,6 +246,21 @@ class Robot:
         v[:, vi[ub]] = np.arctan2(pts[:, qi[ub] + 1], pts[:, qi[ub]])
         x = self.joint_map.to_x(v)
         return x[0] if single else x
+
+    def check_limits(self, x: ArrayLike, name: str = "x", tol: float = 1e-9) -> None:
+        """Raise :class:`InvalidValueError` if x is outside the joint limits, naming the joint."""
+        pts, _ = as_points(x, self.nx, name)
+        v = self.joint_map.to_v(pts)
+        lo, hi = self.lower_limits, self.upper_limits
+        names = self.joint_names
+        for row in v:
+            for j in range(self.nx):
+                if row[j] < lo[j] - tol or row[j] > hi[j] + tol:
+                    side, bound = ("below its lower", lo[j]) if row[j] < lo[j] else ("above its upper", hi[j])
+                    raise InvalidValueError(
+                        f"{name} is outside the joint limits: joint {names[j]!r} would be {row[j]:.6g}, "
+                        f"{side} limit {bound:.6g} by {abs(row[j] - bound):.3g}"
+                    )
 
     def __repr__(self) -> str:
         return f"Robot(name={self.name!r}, nx={self.nx}, source={self.source!r})"

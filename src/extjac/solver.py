@@ -21,6 +21,7 @@ A start at a singular configuration is refused with a
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -29,7 +30,7 @@ from numpy.typing import ArrayLike
 from scipy.integrate import solve_ivp
 
 from ._validation import as_points
-from .errors import ChartError, InvalidValueError
+from .errors import ChartError, ExtjacWarning, InvalidValueError
 from .inverses import RightInverse
 from .paths import ConstantTarget, TaskPath
 from .task_maps import TaskMap
@@ -230,6 +231,9 @@ def solve(
     gamma = _positive(gamma, "gamma")
     theta_max = _positive(theta_max, "theta_max")
     inverse.check_task(task_map)
+    robot = getattr(task_map, "robot", None)
+    if robot is not None:
+        robot.check_limits(x_start, "x0")
     system = _System(task_map, inverse, path, gamma)
 
     y0, _ = path(0.0)
@@ -241,7 +245,32 @@ def solve(
     else:
         traj = _solve_continuous(system, x_start, theta_max, rtol, atol, int(n_samples))
     object.__setattr__(traj, "wall_time", time.perf_counter() - started)
+    _warn_outside_region(inverse, traj)
     return traj
+
+
+def _warn_outside_region(inverse: RightInverse, traj: Trajectory) -> None:
+    """Warn once if the motion leaves the region its augmenter was fitted on."""
+    region = getattr(getattr(inverse, "augmenter", None), "metadata", {}).get("region")
+    if not region:
+        return
+    lo, hi = np.asarray(region["lower"], float), np.asarray(region["upper"], float)
+    if lo.shape != (traj.x.shape[1],):
+        return
+    below = np.maximum(lo - traj.x, 0.0)
+    above = np.maximum(traj.x - hi, 0.0)
+    excess = np.maximum(below, above)
+    if np.max(excess) <= 1e-9:
+        return
+    i, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
+    side = "below its lower" if below[i, j] > 0 else "above its upper"
+    bound = lo[j] if below[i, j] > 0 else hi[j]
+    message = (
+        f"the motion leaves the region {inverse.name} was fitted on: x{j + 1} = {traj.x[i, j]:.6g} at theta = "
+        f"{traj.theta[i]:.4g}, {side} bound {bound:.6g} by {excess[i, j]:.3g} rad; the map is an extrapolation there"
+    )
+    traj.extra["outside_region"] = {"coordinate": int(j + 1), "by": float(excess[i, j]), "theta": float(traj.theta[i])}
+    warnings.warn(message, ExtjacWarning, stacklevel=3)
 
 
 def _singularity_at(system: _System, theta: float, x: np.ndarray) -> Singularity:

@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike
 
 from ._validation import as_points
 from .charts import Chart, get_chart
-from .errors import ShapeError
+from .errors import InvalidValueError, ShapeError
 from .robot import Robot
 
 __all__ = ["TaskMap", "FrameTaskMap", "FrameKinematics"]
@@ -115,6 +115,17 @@ class FrameTaskMap(TaskMap):
         self.chart = get_chart(chart)
         self.n = robot.nx
         self.m = 3 + self.chart.n_angles
+        if robot.model.frames[self.frame_id].parentJoint == 0:
+            moving = [f.name for f in robot.model.frames if f.parentJoint != 0]
+            raise InvalidValueError(
+                f"frame {self.frame!r} is fixed to the base of {robot.name!r}: no joint moves it; "
+                f"frames that move: {', '.join(moving[-8:])}"
+            )
+        if self.m > self.n:
+            raise InvalidValueError(
+                f"the task has dimension {self.m} ({self.chart.name} chart) but {robot.name!r} has only "
+                f"{self.n} joints: it cannot be tracked; use a smaller task (e.g. --chart position)"
+            )
         self._data = robot.model.createData()
         self._pin = pin
 
