@@ -12,7 +12,11 @@ from extjac._validation import as_points
 
 def test_every_error_derives_from_the_base():
     for name in errors.__all__:
-        assert issubclass(getattr(errors, name), errors.ExtjacError)
+        cls = getattr(errors, name)
+        if name.endswith("Warning"):
+            assert issubclass(cls, UserWarning)
+        else:
+            assert issubclass(cls, errors.ExtjacError)
 
 
 def test_value_errors_are_also_value_errors():

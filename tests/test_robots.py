@@ -252,3 +252,18 @@ _TINYBOT = (
     + '<joint name="tipj" type="fixed"><parent link="l4"/><child link="tip"/><origin xyz="0.2 0 0"/></joint>'
     + '<link name="tip"/></robot>'
 )
+
+
+def test_worked_example_script(tmp_path, capsys):
+    import importlib.util
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "scripts" / "panda_pick_and_place.py"
+    spec = importlib.util.spec_from_file_location("panda_pick_and_place", script)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.main(["--out", str(tmp_path), "--cycles", "2"]) == 0
+    out = capsys.readouterr().out
+    rows = {line.split()[0]: line.split() for line in out.splitlines() if line.split()[:1] in (["pinv"], ["fitted"])}
+    assert float(rows["fitted"][-2]) < 1e-8 < 1e-3 < float(rows["pinv"][-2])  # drift after the last cycle (rad)
+    assert {p.name for p in tmp_path.iterdir()} >= {"panda_loop.json", "panda_drift.png", "panda_loop.html"}
