@@ -267,3 +267,23 @@ def test_worked_example_script(tmp_path, capsys):
     rows = {line.split()[0]: line.split() for line in out.splitlines() if line.split()[:1] in (["pinv"], ["fitted"])}
     assert float(rows["fitted"][-2]) < 1e-8 < 1e-3 < float(rows["pinv"][-2])  # drift after the last cycle (rad)
     assert {p.name for p in tmp_path.iterdir()} >= {"panda_loop.json", "panda_drift.png", "panda_loop.html"}
+
+
+def test_ur5_position_only_from_the_command_line(tmp_path, capsys):
+    robot = ["--robot", "ur5", "--frame", "tool0", "--chart", "position"]
+    x0 = ["0", "-1.0", "1.5", "-0.5", "1.2", "0.3"]
+    assert main(["info"] + robot + ["--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["redundancy"] == 3
+    h = tmp_path / "ur5.json"
+    assert main(["fit"] + robot + ["--center"] + x0 + ["--half-width", "0.3", "--rule", "gauss", "--points",
+                                                       "256", "--out", str(h), "--json"]) == 0
+    assert len(json.loads(capsys.readouterr().out)["leaf"]) == 3
+    target = ["--target", "0.3", "0.2", "0.5"]
+    for method in ("pinv", str(h)):
+        assert main(["solve"] + robot + ["--x0"] + x0 + target + ["--method", method, "--json"]) == 0
+        assert json.loads(capsys.readouterr().out)["status"] == "completed"
+    page = tmp_path / "ur5.html"
+    assert main(["animate"] + robot + ["--x0"] + x0 + target + ["--methods", "pinv", str(h), "--out", str(page)]) == 0
+    assert page.stat().st_size > 1_000_000
+    assert main(["solve"] + robot + ["--x0"] + x0 + target + ["--method", "geometric"]) == 2
+    assert "r = 1" in capsys.readouterr().err
