@@ -45,12 +45,8 @@ def changed(a, b):
 
 
 @pytest.fixture(scope="module")
-def problem1(polycrank_task):
-    p = pc.PROBLEM_1
-    return {
-        "pinv": solve(polycrank_task, PseudoInverse(), p.x0, p.target, n_samples=201),
-        "eq28": solve(polycrank_task, ExtendedJacobian(pc.eq28_augmenter()), p.x0, p.target, n_samples=201),
-    }
+def problem1(problem1_trajectories):
+    return problem1_trajectories
 
 
 @pytest.fixture(scope="module")

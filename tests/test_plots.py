@@ -23,12 +23,8 @@ def assert_real_png(path, size):
 
 
 @pytest.fixture(scope="module")
-def trajectories(polycrank_task):
-    p = pc.PROBLEM_1
-    return {
-        "pinv": solve(polycrank_task, PseudoInverse(), p.x0, p.target, n_samples=201),
-        "eq28": solve(polycrank_task, ExtendedJacobian(pc.eq28_augmenter()), p.x0, p.target, n_samples=201),
-    }
+def trajectories(problem1_trajectories):
+    return problem1_trajectories
 
 
 def test_trajectory_figure(trajectories, tmp_path):

@@ -165,6 +165,18 @@ def _problem(args, robot, task):
     return name, np.asarray(x0, dtype=float), np.asarray(target, dtype=float)
 
 
+def _check_output_files(args, *options: str) -> None:
+    """Refuse, before any work, output files whose directory does not exist."""
+    from pathlib import Path
+
+    from .errors import OutputError
+
+    for option in options:
+        target_file = getattr(args, option)
+        if target_file is not None and not Path(target_file).expanduser().resolve().parent.is_dir():
+            raise OutputError(f"--{option} {target_file}: directory {Path(target_file).parent} does not exist")
+
+
 def _delta_omega(robot, task, traj):
     """‖ω(x(θ_end)) − ω(x0)‖ (the paper's page-closeness measure), or None if ω is undefined."""
     from . import polycrank as pc
@@ -189,15 +201,7 @@ def cmd_solve(args) -> int:
     from . import polycrank as pc
     from .solver import solve
 
-    for option in ("plot", "animate"):
-        target_file = getattr(args, option)
-        if target_file is not None:
-            from pathlib import Path
-
-            from .errors import OutputError
-
-            if not Path(target_file).expanduser().resolve().parent.is_dir():
-                raise OutputError(f"--{option} {target_file}: directory {Path(target_file).parent} does not exist")
+    _check_output_files(args, "plot", "animate")
     robot, task = _load_task_map(args)
     name, x0, target = _problem(args, robot, task)
     inverse = _inverse_for(args, args.method, task)
@@ -436,15 +440,7 @@ def cmd_repeat(args) -> int:
     from .cyclic import circle, repeat
     from .errors import InvalidValueError
 
-    for option in ("plot",):
-        target_file = getattr(args, option)
-        if target_file is not None:
-            from pathlib import Path
-
-            from .errors import OutputError
-
-            if not Path(target_file).expanduser().resolve().parent.is_dir():
-                raise OutputError(f"--{option} {target_file}: directory {Path(target_file).parent} does not exist")
+    _check_output_files(args, "plot")
     robot, task = _load_task_map(args)
     if args.x0 is not None:
         x0 = np.asarray(args.x0, dtype=float)

@@ -94,7 +94,18 @@ class UnsupportedJointError(RobotLoadError):
         )
 
 
-class UnknownFrameError(ExtjacError, LookupError):
+class _UnknownName(ExtjacError, LookupError):
+    """A name (of a frame, a joint, ...) that the model does not have."""
+
+    kind = "name"
+
+    def __init__(self, name: str, names: Sequence[str], robot: str = ""):
+        self.names = list(names)
+        where = f" of robot {robot!r}" if robot else ""
+        super().__init__(f"unknown {self.kind} {name!r}{where}; {self.kind}s are: {_preview(self.names, 40)}")
+
+
+class UnknownFrameError(_UnknownName):
     """A frame name is not in the model.
 
     Attributes:
@@ -102,25 +113,23 @@ class UnknownFrameError(ExtjacError, LookupError):
         frames: The model's frame names.
     """
 
+    kind = "frame"
+
     def __init__(self, frame: str, frames: Sequence[str], robot: str = ""):
         self.frame = frame
         self.frames = list(frames)
-        where = f" of robot {robot!r}" if robot else ""
-        super().__init__(
-            f"unknown frame {frame!r}{where}; frames are: {_preview(self.frames, 40)}"
-        )
+        super().__init__(frame, frames, robot)
 
 
-class UnknownJointError(ExtjacError, LookupError):
+class UnknownJointError(_UnknownName):
     """A joint name is not in the model."""
+
+    kind = "joint"
 
     def __init__(self, joint: str, joints: Sequence[str], robot: str = ""):
         self.joint = joint
         self.joints = list(joints)
-        where = f" of robot {robot!r}" if robot else ""
-        super().__init__(
-            f"unknown joint {joint!r}{where}; joints are: {_preview(self.joints, 40)}"
-        )
+        super().__init__(joint, joints, robot)
 
 
 class ChartError(ExtjacError, ValueError):
