@@ -23,7 +23,6 @@ import json
 import statistics
 import time
 
-import numpy as np
 
 import extjac
 from extjac import polycrank as pc

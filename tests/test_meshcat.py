@@ -14,7 +14,7 @@ from PIL import Image
 
 import extjac
 from extjac import polycrank as pc
-from extjac.inverses import ExtendedJacobian, PseudoInverse
+from extjac.inverses import PseudoInverse
 from extjac.solver import solve
 from extjac.viz.meshcat import build_animation, serve_animation, write_animation_html
 

@@ -6,9 +6,6 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from extjac import polycrank as pc
-from extjac.inverses import ExtendedJacobian, PseudoInverse
-from extjac.solver import solve
 from extjac.viz.plots import plot_repeatability, plot_trajectories
 
 

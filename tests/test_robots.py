@@ -60,7 +60,7 @@ def test_panda_fitted_map_is_close_to_pinv_and_random_maps_are_not(panda_loops):
     for seed in (3, 4, 5):
         r = panda_loops[f"random{seed}"]
         # a random map either runs into an algorithmic singularity or moves much more
-        assert r.status == "singular" or r.velocity_norm > 1.25 * pinv
+        assert r.status == "algorithmic_singularity" or r.velocity_norm > 1.25 * pinv
 
 
 def test_panda_fit_uses_the_symmetries(panda_fit):

@@ -128,14 +128,14 @@ def test_running_into_an_algorithmic_singularity_stops_cleanly(polycrank_task):
     p = pc.PROBLEM_1
     inv = nonoptimal(seed=2)  # this random map's extended Jacobian turns singular on the way
     traj = solve(polycrank_task, inv, p.x0, p.target)
-    assert traj.status == "singular"
+    assert traj.status == "algorithmic_singularity"
     s = traj.singularity
     assert s.kind == "algorithmic" and 0 < s.theta < 10 and s.condition >= inv.cond_max * 0.99
     assert np.all(np.isfinite(traj.x)) and np.all(np.isfinite(traj.dx)) and np.isfinite(traj.velocity_norm)
     assert traj.theta[-1] == pytest.approx(s.theta)
     assert "algorithmic singularity" in traj.message and "theta = " in traj.message
     disc = solve(polycrank_task, inv, p.x0, p.target, discrete=True, step=0.01)
-    assert disc.status == "singular" and disc.singularity.kind == "algorithmic"
+    assert disc.status == "algorithmic_singularity" and disc.singularity.kind == "algorithmic"
     assert "changed sign" in disc.message and abs(disc.singularity.theta - s.theta) < 0.05
     assert np.all(np.isfinite(disc.x))
 

@@ -9,7 +9,7 @@ import pytest
 
 import extjac
 from extjac import polycrank as pc
-from extjac.augmenters import MonomialBasis, PolynomialAugmenter, fit_variational, inspect_region
+from extjac.augmenters import MonomialBasis, fit_variational, inspect_region
 from extjac.augmenters.variational import assemble_ritz, box_moments
 from extjac.codistribution import TaskCodistribution
 from extjac.errors import FitError, RegionError

@@ -18,7 +18,12 @@ import numpy as np
 
 from .errors import ExtjacError
 
-__all__ = ["get_parser", "main"]
+__all__ = ["get_parser", "main", "EXIT_BAD_INPUT", "EXIT_INCOMPLETE"]
+
+#: Exit codes: bad input (nothing computed), and a computation that stopped early
+#: (a singularity, a step or time limit) whose results are still printed.
+EXIT_BAD_INPUT = 2
+EXIT_INCOMPLETE = 3
 
 
 def _add_robot_options(parser: argparse.ArgumentParser) -> None:
@@ -207,7 +212,7 @@ def cmd_solve(args) -> int:
     inverse = _inverse_for(args, args.method, task)
     traj = solve(
         task, inverse, x0, target, gamma=args.gamma, theta_max=args.theta_max,
-        discrete=args.discrete, step=args.step, rtol=args.rtol,
+        discrete=args.discrete, step=args.step, rtol=args.rtol, **_limits(args),
     )
     out = {"problem": name, "robot": robot.name, "frame": task.frame, "chart": task.chart.name}
     out.update(traj.summary())
@@ -232,9 +237,12 @@ def cmd_solve(args) -> int:
         from .viz.meshcat import write_animation_html
 
         out["animation"] = str(write_animation_html(robot, {args.method: traj}, args.animate, frame=task.frame))
+    code = 0 if traj.status == "completed" else EXIT_INCOMPLETE
+    if code:
+        print(f"extjac: stopped early: {traj.message}", file=sys.stderr)
     if args.json:
         print(json.dumps(_jsonable(out)))
-        return 0
+        return code
     print(f"robot {robot.name}, frame {task.frame!r}, chart {task.chart.name!r}; problem {name}; method {args.method}")
     print(f"status            {traj.status}: {traj.message}")
     print(f"velocity norm     {traj.velocity_norm:.6f}" + (
@@ -248,7 +256,7 @@ def cmd_solve(args) -> int:
     for key in ("plot", "animation"):
         if key in out:
             print(f"{key:<17s} {out[key]}")
-    return 0
+    return code
 
 
 def _interval(text: str) -> tuple[float, float]:
@@ -407,7 +415,12 @@ def _inverse_for(args, method, task):
     return make_inverse(
         method, task, seed=args.seed, cond_max=args.cond_max,
         leaf=None if args.leaf is None else args.leaf - 1, zero_leaf=args.zero_leaf, dh=args.dh, steps=args.steps,
+        damping=args.damping,
     )
+
+
+def _limits(args) -> dict:
+    return {"max_steps": args.max_steps, "time_budget": args.time_budget}
 
 
 def _add_method_options(p) -> None:
@@ -423,6 +436,10 @@ def _add_method_options(p) -> None:
     p.add_argument("--seed", type=int, default=NONOPTIMAL_SEED,
                    help=f"seed of the nonoptimal random map (default {NONOPTIMAL_SEED})")
     p.add_argument("--cond-max", type=number, default=1e8, help="condition number counted as singular")
+    p.add_argument("--damping", type=number, default=0.0,
+                   help="pinv: damped least squares with this lambda (default 0: off; breaks J J# = I)")
+    p.add_argument("--max-steps", type=int, default=100_000, help="largest number of solver steps")
+    p.add_argument("--time-budget", type=number, default=600.0, help="wall-clock budget of a solve (s)")
 
 
 def _add_problem_options(p) -> None:
@@ -457,7 +474,8 @@ def cmd_repeat(args) -> int:
     path = circle(task, x0, args.radius, args.period, args.normal)
     results = {}
     for method in args.method:
-        results[method] = repeat(task, _inverse_for(args, method, task), x0, path, args.cycles, gamma=args.gamma)
+        results[method] = repeat(task, _inverse_for(args, method, task), x0, path, args.cycles, gamma=args.gamma,
+                                 **_limits(args))
     out = {"robot": robot.name, "frame": task.frame, "chart": task.chart.name, "path": args.path,
            "radius": args.radius, "period": args.period, "cycles": args.cycles, "x0": x0.tolist(),
            "methods": {m: r.summary() for m, r in results.items()}}
@@ -466,9 +484,13 @@ def cmd_repeat(args) -> int:
 
         out["plot"] = str(plot_repeatability({m: r.drift for m, r in results.items()}, args.plot,
                                              title=f"{robot.name}: drift after each loop of a {args.radius:g} m circle"))
+    code = 0 if all(r.status == "completed" for r in results.values()) else EXIT_INCOMPLETE
+    for m, r in results.items():
+        if r.status != "completed":
+            print(f"extjac: stopped early ({m}): {r.trajectory.message}", file=sys.stderr)
     if args.json:
         print(json.dumps(_jsonable(out)))
-        return 0
+        return code
     print(f"robot {robot.name}, frame {task.frame!r}: {args.cycles} loops of a {args.radius:g} m circle "
           f"(period {args.period:g})")
     print(f"{'method':<14s} {'status':<10s} {'velocity norm':>14s}  distance from the start after each cycle (rad)")
@@ -476,13 +498,12 @@ def cmd_repeat(args) -> int:
         print(f"{m:<14s} {r.status:<10s} {r.velocity_norm:14.6f}  " + " ".join(f"{d:.2e}" for d in r.drift))
     if "plot" in out:
         print(f"plot {out['plot']}")
-    return 0
+    return code
 
 
 def get_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``extjac`` command."""
     from . import __version__
-    from .methods import NONOPTIMAL_SEED
 
     parser = argparse.ArgumentParser(
         prog="extjac",
@@ -593,7 +614,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ExtjacError as exc:
         message = " ".join(str(exc).split())
         print(f"extjac: error: {message}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
 
 
 if __name__ == "__main__":

@@ -81,6 +81,7 @@ def repeat(
     *,
     gamma: float = 1.0,
     samples_per_cycle: int = 100,
+    **limits,
 ) -> RepeatResult:
     """Track a closed path ``cycles`` times from x0 and measure the joint drift.
 
@@ -92,6 +93,7 @@ def repeat(
         cycles: Number of cycles N ≥ 1.
         gamma: Gain of the error feedback.
         samples_per_cycle: Trajectory samples per cycle (cycle ends are samples).
+        **limits: ``max_steps`` and ``time_budget`` of :func:`~extjac.solver.solve`.
 
     Raises:
         InvalidValueError: No period, or fewer than one cycle.
@@ -104,7 +106,7 @@ def repeat(
     cycles = int(cycles)
     x0 = np.asarray(x0, dtype=float)
     traj = solve(task_map, inverse, x0, path, gamma=gamma, theta_max=period * cycles,
-                 n_samples=samples_per_cycle * cycles + 1)
+                 n_samples=samples_per_cycle * cycles + 1, **limits)
     done = int(np.floor(traj.theta[-1] / period + 1e-9))
     idx = [int(np.argmin(np.abs(traj.theta - period * k))) for k in range(1, done + 1)]
     drift = np.array([np.linalg.norm(traj.x[i] - x0) for i in idx])

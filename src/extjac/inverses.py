@@ -93,30 +93,49 @@ class PseudoInverse(RightInverse):
 
     Args:
         cond_max: Condition number of J above which x counts as singular.
+        damping: λ ≥ 0 for damped least squares, Jᵀ (J Jᵀ + λ² I)⁻¹. Off (0) by
+            default: damping keeps the motion bounded through singularities but breaks
+            J J# = I, so the task error no longer decays exactly as e^{−γθ}. With
+            λ > 0 the condition checked is that of J Jᵀ + λ² I (square-rooted).
     """
 
-    def __init__(self, cond_max: float = DEFAULT_COND_MAX):
+    def __init__(self, cond_max: float = DEFAULT_COND_MAX, damping: float = 0.0):
         self.cond_max = float(cond_max)
+        if not (np.isfinite(damping) and damping >= 0):
+            from .errors import InvalidValueError
+
+            raise InvalidValueError(f"damping must be a non-negative number, got {damping}")
+        self.damping = float(damping)
 
     @property
     def name(self) -> str:
-        return "pinv"
+        return "pinv" if self.damping == 0 else "dls"
 
     def __repr__(self) -> str:
-        return "PseudoInverse()"
+        return "PseudoInverse()" if self.damping == 0 else f"PseudoInverse(damping={self.damping:g})"
+
+    def _damped(self, J):
+        m = J.shape[-2]
+        return J @ np.swapaxes(J, -1, -2) + self.damping**2 * np.eye(m)
 
     # Through a QR factorisation Jᵀ = Q R, J^{P#} = Q R^{-T}: forming J Jᵀ would square
     # the condition number and lose J J^{P#} = I near singularities.
     def apply(self, x, J, v):
+        if self.damping:
+            return np.einsum("...ij,...i->...j", J, np.linalg.solve(self._damped(J), v[..., None])[..., 0])
         Q, R = np.linalg.qr(np.swapaxes(J, -1, -2))
         w = np.linalg.solve(np.swapaxes(R, -1, -2), v[..., None])
         return (Q @ w)[..., 0]
 
     def matrix(self, x, J):
+        if self.damping:
+            return np.swapaxes(np.linalg.solve(self._damped(J), J), -1, -2)
         Q, R = np.linalg.qr(np.swapaxes(J, -1, -2))
         return np.swapaxes(np.linalg.solve(R, np.swapaxes(Q, -1, -2)), -1, -2)
 
     def condition(self, x, J):
+        if self.damping:
+            return np.sqrt(_condition(self._damped(J)))
         return _condition(J)
 
     def classify(self, x, J):

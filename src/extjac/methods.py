@@ -36,6 +36,7 @@ def make_inverse(
     zero_leaf=None,
     dh: str = "fd",
     steps: int = 16,
+    damping: float = 0.0,
 ) -> RightInverse:
     """The right inverse called ``method`` for ``task_map``.
 
@@ -48,6 +49,7 @@ def make_inverse(
             coordinate (default x4 for POLYCRANK, else automatic), zero-leaf point
             (default the paper's for POLYCRANK, else the robot's reference
             configuration), Dh method and RK4 steps.
+        damping: Damped least squares for ``pinv`` (0: off).
 
     Raises:
         InvalidValueError: Unknown method.
@@ -60,7 +62,7 @@ def make_inverse(
             f"there is nothing to augment, so {text!r} does not apply; pinv is the plain inverse here"
         )
     if text == "pinv":
-        inverse: RightInverse = PseudoInverse(cond_max)
+        inverse: RightInverse = PseudoInverse(cond_max, damping=damping)
     elif text == "eq28":
         from .polycrank import eq28_augmenter
 

@@ -455,7 +455,7 @@ def load_robot(
         collision = collision_model if collision_model is not None else pin.GeometryModel()
         robot_name = name or model.name or "model"
         source = "pinocchio.Model"
-    elif hasattr(spec, "model") and isinstance(getattr(spec, "model"), pin.Model):
+    elif hasattr(spec, "model") and isinstance(spec.model, pin.Model):
         model = spec.model
         visual = getattr(spec, "visual_model", None) or pin.GeometryModel()
         collision = getattr(spec, "collision_model", None) or pin.GeometryModel()

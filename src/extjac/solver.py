@@ -1,6 +1,6 @@
 r"""The inverse-kinematics solver: one loop for every right inverse.
 
-Continuous system (Eq. 2), integrated with scipy's ``solve_ivp`` (DOP853, tight
+Continuous system (Eq. 2), integrated with scipy's DOP853 stepper (tight
 tolerances, dense output):
 
 .. math::  \frac{dx}{d\theta} = J^{\#}(x)\Big(\frac{dy_d}{d\theta} - \gamma\,(k(x) - y_d(\theta))\Big),
@@ -12,7 +12,8 @@ is as accurate as the trajectory itself.
 Discrete algorithm (Eq. 3): x_{k+1} = x_k + Δθ J#(x_k)(dy_d/dθ − γ (k(x_k) − y_d(θ_k))),
 Δθ = 1 by default, with velocity norm Σ ‖Δx/Δθ‖² Δθ.
 
-Both stop with status ``"singular"`` — not NaN — when the condition number of the
+Both stop with status ``"kinematic_singularity"`` or ``"algorithmic_singularity"``
+— not NaN — when the condition number of the
 inverted matrix (J, or [J; Dh]) crosses the inverse's ``cond_max``, and report where.
 A start at a singular configuration is refused with a
 :class:`~extjac.errors.SingularityError`.
@@ -27,7 +28,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.integrate import solve_ivp
 
 from ._validation import as_points
 from .errors import ChartError, ExtjacWarning, InvalidValueError
@@ -66,12 +66,14 @@ class Trajectory:
         dx: Joint velocities dx/dθ (rad per unit θ), shape (K, n).
         task_error: k(x(θ)) − y_d(θ), shape (K, m).
         velocity_norm: ∫₀^θend ‖dx/dθ‖² dθ.
-        status: ``"completed"`` (reached θmax), ``"singular"`` or ``"failed"``.
+        status: ``"completed"`` (reached θmax), ``"kinematic_singularity"``,
+            ``"algorithmic_singularity"``, ``"chart_singularity"``, ``"max_steps"``,
+            ``"timeout"`` or ``"failed"``.
         message: A human-readable account of the status.
         gamma: The gain γ.
         theta_max: The requested θmax.
         discrete: Whether the discrete algorithm (Eq. 3) was used.
-        singularity: Where it stopped, for status ``"singular"``.
+        singularity: Where it stopped, for the singularity statuses.
         n_evaluations: Number of right-hand-side evaluations (continuous) or steps.
         wall_time: Seconds spent in :func:`solve`.
     """
@@ -195,6 +197,8 @@ def solve(
     rtol: float = 1e-10,
     atol: float = 1e-12,
     n_samples: int = 1001,
+    max_steps: int = 100_000,
+    time_budget: float = 600.0,
 ) -> Trajectory:
     """Solve an inverse-kinematics problem with a right inverse.
 
@@ -210,11 +214,15 @@ def solve(
         step: Δθ of the discrete algorithm (Eq. 3 has Δθ = 1).
         rtol, atol: Tolerances of the ODE integration.
         n_samples: Number of θ samples returned by the continuous solver.
+        max_steps: Largest number of integrator (or discrete) steps.
+        time_budget: Wall-clock budget in seconds.
 
     Returns:
-        The :class:`Trajectory`. Its status is ``"singular"`` if the inverse became
-        singular on the way (the trajectory ends there) and ``"failed"`` if the
-        integrator failed for another reason.
+        The :class:`Trajectory`. Its status is ``"completed"``, or
+        ``"kinematic_singularity"`` / ``"algorithmic_singularity"`` /
+        ``"chart_singularity"`` if the inverse became singular on the way (the
+        trajectory ends there), ``"max_steps"`` or ``"timeout"`` when a limit was hit,
+        ``"failed"`` if the integrator failed for another reason.
 
     Raises:
         ShapeError, InvalidValueError: Bad x0, target, gamma, theta_max or step.
@@ -240,10 +248,12 @@ def solve(
     J0 = task_map.jacobian(x_start, reference=y0)
     inverse.check(x_start, J0, theta=0.0)
 
+    max_steps = int(_positive(max_steps, "max_steps"))
+    time_budget = _positive(time_budget, "time_budget")
     if discrete:
-        traj = _solve_discrete(system, x_start, theta_max, _positive(step, "step"))
+        traj = _solve_discrete(system, x_start, theta_max, _positive(step, "step"), max_steps, time_budget)
     else:
-        traj = _solve_continuous(system, x_start, theta_max, rtol, atol, int(n_samples))
+        traj = _solve_continuous(system, x_start, theta_max, rtol, atol, int(n_samples), max_steps, time_budget)
     object.__setattr__(traj, "wall_time", time.perf_counter() - started)
     _warn_outside_region(inverse, traj)
     return traj
@@ -283,7 +293,16 @@ def _singularity_at(system: _System, theta: float, x: np.ndarray) -> Singularity
     return Singularity(float(theta), x.copy(), cond, system.inverse.classify(x, J))
 
 
-def _solve_continuous(system: _System, x0, theta_max, rtol, atol, n_samples) -> Trajectory:
+def _status_of(singularity: Singularity) -> str:
+    return f"{singularity.kind}_singularity"
+
+
+def _solve_continuous(system: _System, x0, theta_max, rtol, atol, n_samples, max_steps, time_budget) -> Trajectory:
+    """DOP853 stepped by hand: after every step the conditioning is checked (and a
+    crossing of ``cond_max`` located on the step's dense output), and the step count
+    and wall-clock budget are enforced, so a solve never hangs."""
+    from scipy.integrate import DOP853
+
     n = x0.shape[0]
     inverse = system.inverse
     log_limit = np.log(inverse.cond_max)
@@ -292,58 +311,84 @@ def _solve_continuous(system: _System, x0, theta_max, rtol, atol, n_samples) -> 
         dx, _, _ = system.velocity(theta, z[:n])
         return np.append(dx, dx @ dx)
 
-    def near_singular(theta, z):
+    def margin(theta, x):
+        """log(cond_max) − log(cond): negative past the limit."""
         try:
-            cond = system.condition(theta, z[:n])
+            cond = system.condition(theta, x)
         except ChartError:
             return -1.0
         return log_limit - np.log(cond) if np.isfinite(cond) and cond > 0 else -1.0
 
-    near_singular.terminal = True
-    near_singular.direction = -1
+    started = time.perf_counter()
+    stepper = DOP853(rhs, 0.0, np.append(x0, 0.0), theta_max, rtol=rtol, atol=atol)
+    knots, pieces = [0.0], []
+    status, singularity, message = "completed", None, ""
+    steps = 0
+    while stepper.status == "running":
+        if steps >= max_steps:
+            status = "max_steps"
+            break
+        if time.perf_counter() - started > time_budget:
+            status = "timeout"
+            break
+        t_old = stepper.t
+        stepper.step()
+        steps += 1
+        if stepper.status == "failed" or not np.all(np.isfinite(stepper.y)):
+            status = "failed"
+            message = stepper.message or "the integration produced non-finite values"
+            break
+        dense = stepper.dense_output()
+        if margin(stepper.t, stepper.y[:n]) < 0:
+            # locate the crossing on this step's dense output (bisection)
+            lo, hi = t_old, stepper.t
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if margin(mid, dense(mid)[:n]) >= 0 else (lo, mid)
+            knots.append(hi)
+            pieces.append(dense)
+            singularity = _singularity_at(system, hi, dense(hi)[:n])
+            status = _status_of(singularity)
+            break
+        knots.append(stepper.t)
+        pieces.append(dense)
+    if status == "failed":
+        s = _singularity_at(system, knots[-1], (pieces[-1](knots[-1]) if pieces else np.append(x0, 0.0))[:n])
+        if not s.condition <= inverse.cond_max:
+            singularity, status = s, _status_of(s)
 
-    try:
-        sol = solve_ivp(
-            rhs,
-            (0.0, theta_max),
-            np.append(x0, 0.0),
-            method="DOP853",
-            rtol=rtol,
-            atol=atol,
-            dense_output=True,
-            events=near_singular,
-        )
-    except ChartError as exc:  # the orientation chart hit its gimbal lock on the way
-        raise ChartError(f"{exc} (reached while solving with {inverse.name})") from None
+    theta_end = knots[-1]
+    knots_arr = np.array(knots)
 
-    theta_end = float(sol.t[-1])
-    singularity = None
-    if sol.status == 1 and sol.t_events[0].size:
-        status = "singular"
-        singularity = _singularity_at(system, float(sol.t_events[0][0]), sol.y_events[0][0][:n])
-    elif sol.status == 0:
-        status = "completed"
-    else:
-        singularity = _singularity_at(system, theta_end, sol.y[:n, -1])
-        status = "singular" if not singularity.condition <= inverse.cond_max else "failed"
-        if status == "failed":
-            singularity = None
+    def evaluate(theta):
+        if not pieces:
+            return np.repeat(np.append(x0, 0.0)[:, None], np.size(theta), axis=1)
+        idx = np.clip(np.searchsorted(knots_arr, theta, side="right") - 1, 0, len(pieces) - 1)
+        out = np.empty((n + 1, np.size(theta)))
+        for k in np.unique(idx):
+            mask = idx == k
+            out[:, mask] = pieces[k](theta[mask])
+        return out
 
     theta = np.linspace(0.0, theta_end, max(2, n_samples)) if theta_end > 0 else np.zeros(1)
-    Z = sol.sol(theta) if theta_end > 0 else sol.y[:, :1]
+    Z = evaluate(theta)
     X = Z[:n].T.copy()
     dX, E = system.sample(theta, X)
-    velocity_norm = float(sol.y[n, -1])
+    velocity_norm = float(evaluate(np.array([theta_end]))[n, 0])
     if status == "completed":
         message = f"reached theta = {theta_max:g}"
-    elif status == "singular":
+    elif singularity is not None:
         s = singularity
         message = (
             f"stopped at theta = {s.theta:.6g}: {s.kind} singularity at x = {np.round(s.x, 6).tolist()} "
-            f"(condition number {s.condition:.3g} > {inverse.cond_max:.3g})"
+            f"(condition number {s.condition:.3g}, limit {inverse.cond_max:.3g})"
         )
+    elif status == "max_steps":
+        message = f"stopped at theta = {theta_end:.6g} after the maximum of {max_steps} steps"
+    elif status == "timeout":
+        message = f"stopped at theta = {theta_end:.6g}: the wall-clock budget of {time_budget:g} s ran out"
     else:
-        message = f"integration failed at theta = {theta_end:.6g}: {sol.message}"
+        message = f"integration failed at theta = {theta_end:.6g}: {message}"
     return Trajectory(
         method=inverse.name,
         theta=theta,
@@ -361,7 +406,8 @@ def _solve_continuous(system: _System, x0, theta_max, rtol, atol, n_samples) -> 
     )
 
 
-def _solve_discrete(system: _System, x0, theta_max, step) -> Trajectory:
+def _solve_discrete(system: _System, x0, theta_max, step, max_steps, time_budget) -> Trajectory:
+    started = time.perf_counter()
     n_steps = int(np.ceil(theta_max / step - 1e-12))
     inverse = system.inverse
     xs, dxs, errs, thetas = [x0.copy()], [], [], [0.0]
@@ -370,14 +416,20 @@ def _solve_discrete(system: _System, x0, theta_max, step) -> Trajectory:
     sign = None
     crossed = False
     for k in range(n_steps):
+        if k >= max_steps:
+            status = "max_steps"
+            break
+        if time.perf_counter() - started > time_budget:
+            status = "timeout"
+            break
         theta = k * step
         dx, J, e = system.velocity(theta, x)
         cond = float(inverse.condition(x, J))
         new_sign = inverse.orientation(x, J)
         crossed = sign is not None and new_sign is not None and new_sign != sign
         if crossed or not cond <= inverse.cond_max or not np.all(np.isfinite(dx)):
-            status = "singular"
             singularity = Singularity(theta, x.copy(), cond, inverse.classify(x, J))
+            status = _status_of(singularity)
             break
         sign = new_sign
         dxs.append(dx)
@@ -387,13 +439,16 @@ def _solve_discrete(system: _System, x0, theta_max, step) -> Trajectory:
         thetas.append((k + 1) * step)
     # velocity and error at the last point
     dx_last, _, e_last = system.velocity(thetas[-1], xs[-1])
-    dxs.append(dx_last if status == "completed" else np.full(x0.shape, np.nan))
+    dxs.append(dx_last if singularity is None else np.full(x0.shape, np.nan))
     errs.append(e_last)
     dX = np.array(dxs)
     steps = dX[:-1]
     velocity_norm = float(np.sum(steps**2) * step)
-    if status == "completed":
-        message = f"reached theta = {thetas[-1]:g} in {len(steps)} steps of {step:g}"
+    if singularity is None:
+        message = (
+            f"reached theta = {thetas[-1]:g} in {len(steps)} steps of {step:g}" if status == "completed"
+            else f"stopped at theta = {thetas[-1]:g} ({status}) after {len(steps)} steps"
+        )
         dX_out = dX
     else:
         s = singularity

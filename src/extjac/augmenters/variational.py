@@ -155,7 +155,7 @@ def inspect_region(
     graded: dict[int, str] = {}
     growth: dict[str, float] = {}
     norms = np.linalg.norm(W, axis=(1, 2))
-    for d, j in enumerate(dep):
+    for j in dep:
         for side, value, inward in (
             ("lower", region.lower[j], region.lower[j] + 0.1 * region.widths[j]),
             ("upper", region.upper[j], region.upper[j] - 0.1 * region.widths[j]),

@@ -123,7 +123,6 @@ def build_animation(
         The :class:`AnimationScene` (close it to stop the server).
     """
     import meshcat.geometry as g
-    import pinocchio as pin
     from meshcat.animation import Animation
     from pinocchio.visualize import MeshcatVisualizer
 
