@@ -112,3 +112,39 @@ def test_readme_shows_this_table(reproduced):
     printed = [line for line in format_report(reproduced[1]).splitlines() if line.startswith("Problem ")][:2]
     for line in printed:
         assert line in readme
+
+
+def test_interrupted_reproduce_keeps_earlier_outputs(reproduced, monkeypatch, capsys):
+    """Ctrl-C half way: earlier results stay as they were; the message says what is missing."""
+    import shutil
+
+    import extjac.viz.plots as plots
+
+    out = reproduced[2].parent / "interrupted"
+    shutil.copytree(reproduced[2], out)
+    before = (out / "results.json").read_bytes()
+
+    def interrupt(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(plots, "plot_repeatability", interrupt)
+    assert main(["reproduce", "--out", str(out), "--quiet", "--no-animation"]) == 130
+    err = [line for line in capsys.readouterr().err.strip().splitlines() if not line.startswith("extjac: warning")]
+    assert len(err) == 1 and "interrupted during extjac reproduce (figures)" in err[0]
+    assert "not written (earlier versions untouched): repeatability.png, results.json" in err[0]
+    assert "written: problem1.png, problem2.png, variational.json" in err[0]
+    assert (out / "results.json").read_bytes() == before
+    assert not [p for p in out.iterdir() if p.name.startswith(".")]
+
+
+def test_interrupted_fit_says_the_file_was_not_written(monkeypatch, tmp_path, capsys):
+    import extjac.augmenters.variational as variational
+
+    def interrupt(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(variational, "assemble_ritz", interrupt)
+    out = tmp_path / "h.json"
+    assert main(["fit", "--out", str(out)]) == 130
+    assert "interrupted during extjac fit; not written" in capsys.readouterr().err
+    assert not out.exists()

@@ -24,6 +24,7 @@ __all__ = ["get_parser", "main", "EXIT_BAD_INPUT", "EXIT_INCOMPLETE"]
 #: (a singularity, a step or time limit) whose results are still printed.
 EXIT_BAD_INPUT = 2
 EXIT_INCOMPLETE = 3
+EXIT_INTERRUPTED = 130
 
 
 def _add_robot_options(parser: argparse.ArgumentParser) -> None:
@@ -314,7 +315,12 @@ def cmd_fit(args) -> int:
         raise InvalidValueError("--omega closed-form is Eq. 26, for POLYCRANK's tool frame with a 6-D task only")
     codist = pc.codistribution() if use_closed else TaskCodistribution(task, leaf=leaf)
     rule = get_rule(args.rule, args.points)
-    fit = fit_variational(task, region, basis, rule, codistribution=codist, progress=True)
+    try:
+        fit = fit_variational(task, region, basis, rule, codistribution=codist, progress=True)
+    except KeyboardInterrupt:
+        from .errors import Interrupted
+
+        raise Interrupted("extjac fit", not_written=[str(out_path)]) from None
     fit.augmenter.save(out_path)
     summary = {"robot": robot.name, "frame": task.frame, "degree": args.degree, "out": str(out_path),
                "omega": "Eq. 26 (closed form)" if use_closed else "from the task Jacobian",
@@ -612,9 +618,17 @@ def main(argv: Sequence[str] | None = None) -> int:
             warnings.showwarning = show
             return args.func(args)
     except ExtjacError as exc:
+        from .errors import Interrupted
+
         message = " ".join(str(exc).split())
+        if isinstance(exc, Interrupted):
+            print(f"extjac: {message}", file=sys.stderr)
+            return EXIT_INTERRUPTED
         print(f"extjac: error: {message}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("extjac: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -29,6 +29,7 @@ __all__ = [
     "RegionError",
     "FitError",
     "ExtjacWarning",
+    "Interrupted",
 ]
 
 
@@ -210,3 +211,22 @@ class FitError(ExtjacError):
 class ExtjacWarning(UserWarning):
     """Something worth knowing that does not stop the computation (e.g. a motion
     leaving the region an augmenter was fitted on)."""
+
+
+class Interrupted(ExtjacError):
+    """The user interrupted a long computation (Ctrl-C); says what was and was not written.
+
+    Attributes:
+        written: Files completed before the interruption (intact, written atomically).
+        not_written: Files that were not written (earlier versions, if any, are intact).
+    """
+
+    def __init__(self, what: str, written=(), not_written=()):
+        self.written = list(written)
+        self.not_written = list(not_written)
+        parts = [f"interrupted during {what}"]
+        if self.written:
+            parts.append(f"written: {', '.join(self.written)}")
+        if self.not_written:
+            parts.append(f"not written (earlier versions untouched): {', '.join(self.not_written)}")
+        super().__init__("; ".join(parts))

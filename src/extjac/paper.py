@@ -71,7 +71,33 @@ def reproduce(
 
     Returns:
         Every number reported, as written to ``results.json`` (plus ``files``).
+
+    Raises:
+        Interrupted: On Ctrl-C, naming the files written and not written; every file
+            is written atomically, so earlier outputs are never half-overwritten.
     """
+    from .errors import Interrupted
+
+    files: dict[str, str] = {}
+    expected = ["variational.json", "problem1.png", "problem2.png", "repeatability.png"]
+    expected += ["animation_problem1.html", "animation_problem2.html"] if animation else []
+    expected.append("results.json")
+    stage = ["starting"]
+
+    def say(message: str) -> None:
+        stage[0] = message
+        if progress is not None:
+            progress(message)
+
+    try:
+        return _reproduce(Path(out_dir), animation, say, files)
+    except KeyboardInterrupt:
+        done = {Path(p).name for p in files.values()}
+        raise Interrupted(f"extjac reproduce ({stage[0]})", sorted(done),
+                          [name for name in expected if name not in done]) from None
+
+
+def _reproduce(out_dir: Path, animation: bool, say: Callable[[str], None], files: dict[str, str]) -> dict[str, Any]:
     from .augmenters.polynomial import MonomialBasis
     from .augmenters.variational import approximation_error, fit_variational
     from .inverses import ExtendedJacobian, PseudoInverse
@@ -83,9 +109,7 @@ def reproduce(
     from .viz.plots import plot_repeatability, plot_trajectories
 
     started = time.perf_counter()
-    say = progress or (lambda message: None)
     out = ensure_directory(out_dir)
-    files: dict[str, str] = {}
 
     robot = load_robot("polycrank")
     task = FrameTaskMap(robot, pc.TOOL_FRAME, "zxz")
@@ -183,8 +207,8 @@ def reproduce(
         "files": files,
     }
     results["wall_time"] = time.perf_counter() - started
-    files["results"] = str(out / "results.json")
     write_json_atomic(out / "results.json", _jsonable(results))
+    files["results"] = str(out / "results.json")
     return results
 
 
