@@ -32,11 +32,12 @@ def as_points(x: ArrayLike, n: int, name: str = "x") -> tuple[np.ndarray, bool]:
     if single:
         if arr.shape[0] != n:
             raise ShapeError(name, f"{n} values", arr.shape)
-        arr = arr[None, :]
-    elif arr.ndim != 2 or arr.shape[1] != n:
+        check_finite(arr, name)
+        return arr[None, :], True
+    if arr.ndim != 2 or arr.shape[1] != n:
         raise ShapeError(name, f"shape ({n},) or (N, {n})", arr.shape)
     check_finite(arr, name)
-    return arr, single
+    return arr, False
 
 
 def check_finite(arr: np.ndarray, name: str) -> None:
