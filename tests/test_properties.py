@@ -9,7 +9,6 @@ from __future__ import annotations
 import json
 
 import numpy as np
-import pytest
 import yourdfpy
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st

@@ -16,6 +16,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ._io import to_jsonable
 from .errors import ExtjacError
 
 __all__ = ["get_parser", "main", "EXIT_BAD_INPUT", "EXIT_INCOMPLETE"]
@@ -62,18 +63,6 @@ def _load_task_map(args):
 
     robot = load_robot(args.robot, lock_joints=args.lock, package_dirs=args.package_dir)
     return robot, FrameTaskMap(robot, args.frame, args.chart)
-
-
-def _jsonable(value):
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, (np.floating, np.integer)):
-        return value.item()
-    if isinstance(value, dict):
-        return {k: _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    return value
 
 
 def _finite_or_none(values: np.ndarray) -> list:
@@ -123,7 +112,7 @@ def cmd_info(args) -> int:
         "redundancy": task.redundancy,
     }
     if args.json:
-        print(json.dumps(_jsonable(info)))
+        print(json.dumps(to_jsonable(info)))
         return 0
     print(f"robot      {info['robot']}  ({info['source']})")
     print(f"dof        {info['dof']} (nq = {info['nq']})")
@@ -242,7 +231,7 @@ def cmd_solve(args) -> int:
     if code:
         print(f"extjac: stopped early: {traj.message}", file=sys.stderr)
     if args.json:
-        print(json.dumps(_jsonable(out)))
+        print(json.dumps(to_jsonable(out)))
         return code
     print(f"robot {robot.name}, frame {task.frame!r}, chart {task.chart.name!r}; problem {name}; method {args.method}")
     print(f"status            {traj.status}: {traj.message}")
@@ -327,7 +316,7 @@ def cmd_fit(args) -> int:
                "leaf": [j + 1 for j in codist.leaf]}
     summary.update(fit.summary())
     if args.json:
-        print(json.dumps(_jsonable(summary)))
+        print(json.dumps(to_jsonable(summary)))
         return 0
     print(f"fitted {len(basis)} monomials of degree <= {args.degree} for robot {robot.name!r}, frame {task.frame!r}")
     print(f"region     {region}")
@@ -371,7 +360,7 @@ def cmd_reproduce(args) -> int:
 
     results = reproduce(args.out, animation=not args.no_animation, progress=_progress_printer(not args.quiet))
     if args.json:
-        print(json.dumps(_jsonable(results)))
+        print(json.dumps(to_jsonable(results)))
     else:
         print(format_report(results))
     return 0
@@ -495,7 +484,7 @@ def cmd_repeat(args) -> int:
         if r.status != "completed":
             print(f"extjac: stopped early ({m}): {r.trajectory.message}", file=sys.stderr)
     if args.json:
-        print(json.dumps(_jsonable(out)))
+        print(json.dumps(to_jsonable(out)))
         return code
     print(f"robot {robot.name}, frame {task.frame!r}: {args.cycles} loops of a {args.radius:g} m circle "
           f"(period {args.period:g})")

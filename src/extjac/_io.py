@@ -8,7 +8,22 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .errors import OutputError
+
+
+def to_jsonable(value: Any) -> Any:
+    """Numpy arrays and scalars (nested in dicts, lists, tuples) as plain JSON values."""
+    if isinstance(value, dict):
+        return {str(k): to_jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [to_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (np.floating, np.integer, np.bool_)):
+        return value.item()
+    return value
 
 
 def _umask() -> int:

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from . import polycrank as pc
-from ._io import ensure_directory, write_json_atomic
+from ._io import ensure_directory, to_jsonable, write_json_atomic
 
 __all__ = ["ALGORITHMS", "reproduce", "repeatability", "format_report"]
 
@@ -207,25 +207,13 @@ def _reproduce(out_dir: Path, animation: bool, say: Callable[[str], None], files
         "files": files,
     }
     results["wall_time"] = time.perf_counter() - started
-    write_json_atomic(out / "results.json", _jsonable(results))
+    write_json_atomic(out / "results.json", to_jsonable(results))
     files["results"] = str(out / "results.json")
     return results
 
 
 def _as_dict(err) -> dict:
     return {"error": err.error, "relative_error": err.relative_error, "points": err.points}
-
-
-def _jsonable(value):
-    if isinstance(value, dict):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, (np.floating, np.integer, np.bool_)):
-        return value.item()
-    return value
 
 
 def format_report(results: dict[str, Any]) -> str:
