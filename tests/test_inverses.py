@@ -14,7 +14,8 @@ from extjac.errors import SingularityError
 from extjac.inverses import ExtendedJacobian, PseudoInverse
 
 angles = st.lists(st.floats(-np.pi, np.pi, allow_nan=False), min_size=7, max_size=7).map(np.array)
-SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+SETTINGS = settings(max_examples=150, deadline=None,
+                    suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.filter_too_much])
 
 AUGMENTERS = {
     "eq28": pc.eq28_augmenter(),

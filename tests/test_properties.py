@@ -22,7 +22,8 @@ from extjac.inverses import ExtendedJacobian, PseudoInverse
 from extjac.quadrature import GaussRule, Region
 from helpers import central_difference, wrap_angle
 
-FAST = dict(deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+FAST = dict(deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow,
+                                                  HealthCheck.filter_too_much])
 angles7 = st.lists(st.floats(-np.pi, np.pi, allow_nan=False), min_size=7, max_size=7).map(np.array)
 unit7 = st.lists(st.floats(0.0, 1.0), min_size=7, max_size=7).map(np.array)
 
@@ -40,14 +41,20 @@ def panda_x(u):
     return PANDA_BOX.lower + PANDA_BOX.widths * u
 
 
+# yourdfpy drops joint rotations below ~1e-9 rad (an epsilon of its own), which shows
+# as a 1e-9 difference: the joint angles q are drawn with tiny non-zero values pushed
+# to 1e-6, and x = T q.
+joint_angles = st.lists(
+    st.floats(-np.pi, np.pi, allow_nan=False).map(lambda v: v if v == 0 or abs(v) > 1e-6 else np.copysign(1e-6, v)),
+    min_size=7, max_size=7,
+).map(np.array)
+
+
 @settings(max_examples=200, **FAST)
-@given(x=angles7)
-def test_pinocchio_equals_closed_form_equals_yourdfpy(x):
+@given(q=joint_angles)
+def test_pinocchio_equals_closed_form_equals_yourdfpy(q):
+    x = pc.T @ q
     assume(abs(np.sin(x[5])) > 1e-3)
-    q = ROBOT.q_from_x(x)
-    # yourdfpy drops joint rotations below ~1e-9 rad (an epsilon of its own), which
-    # shows as a 1e-9 difference: such tiny, non-zero joint angles are left out
-    assume(np.all((q == 0) | (np.abs(q) > 1e-6)))
     closed = pc.kinematics(x)
     k = TASK.value(x, reference=closed)
     assert np.max(np.abs(k - closed)) <= 1e-12
