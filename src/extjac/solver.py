@@ -176,6 +176,15 @@ class _System:
         J = self.task_map.jacobian(x, reference=y)
         return float(self.inverse.condition(x, J))
 
+    def trajectory(self, theta, x, dx, task_error, velocity_norm, status, message, theta_max, discrete,
+                   singularity) -> Trajectory:
+        """The :class:`Trajectory` of this system's inverse, gain and evaluation count."""
+        return Trajectory(
+            method=self.inverse.name, theta=theta, x=x, dx=dx, task_error=task_error,
+            velocity_norm=velocity_norm, status=status, message=message, gamma=self.gamma,
+            theta_max=theta_max, discrete=discrete, singularity=singularity, n_evaluations=self.evaluations,
+        )
+
     def sample(self, theta: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """dx/dθ and task errors at many samples, batched."""
         Y, dY = self.path.sample(theta)
@@ -389,21 +398,7 @@ def _solve_continuous(system: _System, x0, theta_max, rtol, atol, n_samples, max
         message = f"stopped at theta = {theta_end:.6g}: the wall-clock budget of {time_budget:g} s ran out"
     else:
         message = f"integration failed at theta = {theta_end:.6g}: {message}"
-    return Trajectory(
-        method=inverse.name,
-        theta=theta,
-        x=X,
-        dx=dX,
-        task_error=E,
-        velocity_norm=velocity_norm,
-        status=status,
-        message=message,
-        gamma=system.gamma,
-        theta_max=theta_max,
-        discrete=False,
-        singularity=singularity,
-        n_evaluations=system.evaluations,
-    )
+    return system.trajectory(theta, X, dX, E, velocity_norm, status, message, theta_max, False, singularity)
 
 
 def _solve_discrete(system: _System, x0, theta_max, step, max_steps, time_budget) -> Trajectory:
@@ -462,18 +457,7 @@ def _solve_discrete(system: _System, x0, theta_max, step, max_steps, time_budget
             f"{np.round(s.x, 6).tolist()} ({why})"
         )
         dX_out = np.vstack([steps, np.zeros((1, x0.shape[0]))]) if len(steps) else np.zeros((1, x0.shape[0]))
-    return Trajectory(
-        method=inverse.name,
-        theta=np.array(thetas),
-        x=np.array(xs),
-        dx=dX_out,
-        task_error=np.array(errs),
-        velocity_norm=velocity_norm,
-        status=status,
-        message=message,
-        gamma=system.gamma,
-        theta_max=theta_max,
-        discrete=True,
-        singularity=singularity,
-        n_evaluations=system.evaluations,
+    return system.trajectory(
+        np.array(thetas), np.array(xs), dX_out, np.array(errs), velocity_norm, status, message, theta_max, True,
+        singularity,
     )
