@@ -286,12 +286,11 @@ def cmd_fit(args) -> int:
     from .augmenters.polynomial import MonomialBasis
     from .augmenters.variational import fit_variational
     from .codistribution import TaskCodistribution
-    from .errors import InvalidValueError, OutputError
+    from .errors import InvalidValueError
     from .quadrature import get_rule
 
     out_path = Path(args.out)
-    if not out_path.parent.is_dir():
-        raise OutputError(f"--out {args.out}: directory {out_path.parent} does not exist")
+    _check_output_files(args, "out")
     robot, task = _load_task_map(args)
     region = _fit_region(args, robot)
     if args.degree < 1:
@@ -449,8 +448,8 @@ def _add_problem_options(p) -> None:
 def cmd_repeat(args) -> int:
     """Track a closed task-space path several times and report the joint drift per cycle."""
     from . import polycrank as pc
+    from ._validation import as_points
     from .cyclic import circle, repeat
-    from .errors import InvalidValueError
 
     _check_output_files(args, "plot")
     robot, task = _load_task_map(args)
@@ -460,12 +459,7 @@ def cmd_repeat(args) -> int:
         x0 = np.array(pc.PROBLEM_1.x0)
     else:
         x0 = robot.x_reference
-    if args.path != "circle":  # argparse restricts the choices; kept for the error text
-        raise InvalidValueError(f"unknown path {args.path!r}; paths: circle")
-    if x0.shape != (task.n,):
-        from .errors import ShapeError
-
-        raise ShapeError("x0", f"{task.n} values", x0.shape)
+    as_points(x0, task.n, "x0")  # checked here, before circle() evaluates k(x0)
     path = circle(task, x0, args.radius, args.period, args.normal)
     results = {}
     for method in args.method:

@@ -302,6 +302,15 @@ def _singularity_at(system: _System, theta: float, x: np.ndarray) -> Singularity
     return Singularity(float(theta), x.copy(), cond, system.inverse.classify(x, J))
 
 
+def _limit_reached(steps: int, started: float, max_steps: int, time_budget: float) -> str | None:
+    """``"max_steps"`` or ``"timeout"`` once a solve has used up a limit, else None."""
+    if steps >= max_steps:
+        return "max_steps"
+    if time.perf_counter() - started > time_budget:
+        return "timeout"
+    return None
+
+
 def _status_of(singularity: Singularity) -> str:
     return f"{singularity.kind}_singularity"
 
@@ -334,11 +343,9 @@ def _solve_continuous(system: _System, x0, theta_max, rtol, atol, n_samples, max
     status, singularity, message = "completed", None, ""
     steps = 0
     while stepper.status == "running":
-        if steps >= max_steps:
-            status = "max_steps"
-            break
-        if time.perf_counter() - started > time_budget:
-            status = "timeout"
+        limit = _limit_reached(steps, started, max_steps, time_budget)
+        if limit:
+            status = limit
             break
         t_old = stepper.t
         stepper.step()
@@ -411,11 +418,9 @@ def _solve_discrete(system: _System, x0, theta_max, step, max_steps, time_budget
     sign = None
     crossed = False
     for k in range(n_steps):
-        if k >= max_steps:
-            status = "max_steps"
-            break
-        if time.perf_counter() - started > time_budget:
-            status = "timeout"
+        limit = _limit_reached(k, started, max_steps, time_budget)
+        if limit:
+            status = limit
             break
         theta = k * step
         dx, J, e = system.velocity(theta, x)
