@@ -132,3 +132,29 @@ def test_log_chart_is_singular_only_on_the_far_side():
     # at the Euler charts' gimbal lock (ZXZ with beta = 0) it is regular
     R = Rotation.from_euler("ZXZ", [0.3, 0.0, 0.2]).as_matrix()[None]
     assert np.all(np.isfinite(chart.rate_matrix(chart.angles(R), R)))
+
+
+@pytest.mark.parametrize("name", EULER)
+def test_closed_form_one_point_angles_and_rows_equal_scipys(name):
+    """Chart.one (the hot path, closed form) against the batched scipy-based chart."""
+    chart = get_chart(name)
+    a = _regular_angles(chart, 100, seed=5)
+    R = Rotation.from_euler(name.upper(), a).as_matrix()
+    rng = np.random.default_rng(6)
+    Jw = rng.normal(size=(len(a), 3, 7))
+    for ref in (None, a + rng.normal(scale=0.5, size=a.shape)):
+        batch = chart.angles(R, ref)
+        rows = chart.rate_matrix(batch, R, ref) @ Jw
+        for i in range(len(a)):
+            ai, rows_i = chart.one(R[i], Jw[i], None if ref is None else ref[i])
+            assert np.allclose(ai, batch[i], rtol=0, atol=1e-12)
+            assert np.allclose(rows_i, rows[i], rtol=0, atol=1e-9 * max(1.0, np.abs(rows[i]).max()))
+
+
+def test_one_point_gimbal_lock_and_log_far_side_are_errors():
+    R = Rotation.from_euler("ZXZ", [0.3, 0.0, 0.2]).as_matrix()
+    with pytest.raises(ChartError, match="chart 'zxz' is singular at angles .*gimbal lock"):
+        get_chart("zxz").one(R, np.eye(3))
+    far = Rotation.from_rotvec([0, 0, np.pi - 1e-9]).as_matrix()
+    with pytest.raises(ChartError, match="about pi"):
+        LogChart().one(far, np.eye(3), np.zeros(3))

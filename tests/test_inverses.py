@@ -118,3 +118,40 @@ def test_names():
     assert PseudoInverse().name == "pinv"
     assert ExtendedJacobian(pc.eq28_augmenter()).name == "eq28"
     assert ExtendedJacobian(pc.eq28_augmenter(), name="mine").name == "mine"
+
+
+@pytest.mark.parametrize("inverse", [PseudoInverse(), ExtendedJacobian(pc.eq28_augmenter()),
+                                     ExtendedJacobian(AUGMENTERS["random"])], ids=["pinv", "eq28", "random"])
+def test_one_point_lapack_path_equals_the_batched_one(inverse):
+    rng = np.random.default_rng(8)
+    for _ in range(100):
+        x = rng.uniform(-3, 3, 7)
+        J = pc.jacobian(x)
+        if not _regular(J):
+            continue
+        v = rng.normal(size=6)
+        one = inverse.apply_one(x, J, v)
+        exact = float(inverse.condition(x, J))
+        assert np.allclose(one.dx, inverse.apply(x, J, v), rtol=1e-9, atol=1e-12)
+        # the screen is a 1-norm estimate: within n of the 2-norm condition number
+        assert exact / 7 <= one.condition * (1 + 1e-9) and one.condition <= 7 * exact * (1 + 1e-9)
+        assert one.sign == inverse.orientation(x, J)
+
+
+def test_one_point_condition_is_exact_near_the_limit():
+    """Close to cond_max the screen hands over to the SVD: the reported value is exact."""
+    x = np.array(pc.PROBLEM_1.x0)
+    x[3] = 1e-7  # x4 -> 0 with x5 = 0 is a kinematic singularity
+    x[4] = 1e-7
+    J = pc.jacobian(x)
+    inv = PseudoInverse(cond_max=1e6)
+    exact = float(inv.condition(x, J))
+    assert exact > 1e6 / 3000
+    assert np.isclose(inv.apply_one(x, J, np.ones(6)).condition, exact, rtol=1e-12)
+
+
+def test_one_point_exactly_singular_matrix_is_infinite_not_nan():
+    aug = PolynomialAugmenter(MonomialBasis.from_names(["x3"], 7), [1.0], DesignInfo("polycrank", "tool"))
+    x = np.array(pc.PROBLEM_1.x0)
+    one = ExtendedJacobian(aug).apply_one(x, pc.jacobian(x), np.ones(6))
+    assert not one.condition <= 1e8

@@ -169,3 +169,11 @@ def test_bad_coefficients():
         PolynomialAugmenter(basis, [1.0, np.nan])
     with pytest.raises(AugmenterError, match="expected shape"):
         PolynomialAugmenter(basis, [1.0, 2.0, 3.0])
+
+
+@pytest.mark.parametrize("degree", [1, 2, 3])
+def test_one_point_differential_equals_the_batched_one(degree):
+    aug = random_polynomial_augmenter(7, degree, seed=3, r=2)
+    rng = np.random.default_rng(2)
+    for x in rng.uniform(-2, 2, size=(30, 7)):
+        assert np.allclose(aug.differential_one(x), aug.differential(x), rtol=1e-12, atol=1e-12)

@@ -45,8 +45,31 @@ def test_batched_equals_one_at_a_time(panda_robot, panda_configs):
     assert k.shape == (12, 6) and J.shape == (12, 6, 7)
     for i, x in enumerate(panda_configs):
         ki, Ji = task.value_and_jacobian(x)
-        assert np.array_equal(ki, k[i]) and np.array_equal(Ji, J[i])
-        assert np.array_equal(task.value(x), k[i]) and np.array_equal(task.jacobian(x), J[i])
+        # one point takes the hot path (closed-form angles, one Pinocchio call)
+        assert np.allclose(ki, k[i], rtol=0, atol=1e-12) and np.allclose(Ji, J[i], rtol=0, atol=1e-12)
+        assert np.array_equal(task.value(x), k[i]) and np.allclose(task.jacobian(x), J[i], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("chart", ["zxz", "xyz", "zyx", "yxy", "log", "position"])
+def test_one_point_path_equals_the_batch_with_a_reference(chart):
+    robot = extjac.load_robot("polycrank")
+    task = extjac.FrameTaskMap(robot, "tool", chart)
+    rng = np.random.default_rng(4)
+    X = rng.uniform(-3, 3, size=(40, 7))
+    Y = task.value(X) + rng.normal(scale=0.3, size=(40, task.m))  # references near, not at, k(x)
+    k, J = task.value_and_jacobian(X, reference=Y)
+    for i in range(len(X)):
+        ki, Ji = task.value_and_jacobian(X[i], reference=Y[i])
+        assert np.allclose(ki, k[i], rtol=0, atol=1e-11)
+        assert np.allclose(Ji, J[i], rtol=0, atol=1e-9 * max(1.0, np.abs(J[i]).max()))
+
+
+def test_one_point_path_rejects_bad_values():
+    task = extjac.FrameTaskMap(extjac.load_robot("polycrank"), "tool", "zxz")
+    with pytest.raises(extjac.errors.InvalidValueError, match="x: all values must be finite, got nan at index 2"):
+        task.value_and_jacobian(np.array([0.1, 0.2, np.nan, 0.4, 0.5, 0.6, 0.7]))
+    with pytest.raises(extjac.errors.ShapeError, match="reference"):
+        task.value_and_jacobian(np.full(7, 0.3), reference=np.zeros(5))
 
 
 def test_null_space_does_not_depend_on_the_chart(panda_robot, panda_configs):

@@ -17,9 +17,11 @@ Problem 2 (which starts at x3 = π and targets y4 = π) sees π rather than −�
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 
 import numpy as np
+from scipy.linalg import lapack
 from scipy.spatial.transform import Rotation
 
 from .errors import ChartError
@@ -52,6 +54,20 @@ class Chart(ABC):
         (:class:`LogChart`) also use the rotations and the reference.
         """
 
+    def one(
+        self, rotation: np.ndarray, angular: np.ndarray, reference: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """One rotation: its angles (n_angles,) and the task Jacobian's angle rows E·J_ω.
+
+        The solvers' hot path. Args: ``rotation`` (3, 3); ``angular`` the frame's
+        world angular Jacobian (3, n); ``reference`` (n_angles,) or None. The default
+        goes through the batched :meth:`angles` and :meth:`rate_matrix`.
+        """
+        ref = None if reference is None else np.asarray(reference, dtype=float)[None]
+        a = self.angles(rotation[None], ref)
+        E = self.rate_matrix(a, rotation[None], ref)[0]
+        return a[0], E @ angular
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.name!r})"
 
@@ -67,6 +83,9 @@ class PositionChart(Chart):
 
     def rate_matrix(self, angles, rotations=None, reference=None):
         return np.zeros((np.shape(angles)[0], 0, 3))
+
+    def one(self, rotation, angular, reference=None):
+        return np.zeros(0), np.zeros((0, angular.shape[1]))
 
 
 class EulerChart(Chart):
@@ -91,6 +110,17 @@ class EulerChart(Chart):
         self.singular_tol = singular_tol
         axes = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}
         self._axes = [axes[a] for a in seq]
+        # for the one-point closed form: axis indices i, j (and k, the third axis),
+        # the parity s of (i, j, k), and e_a × e_b for the second column of B
+        i, j = "xyz".index(seq[0]), "xyz".index(seq[1])
+        k = 3 - i - j
+        self._ijk = (i, j, k, self._axis_index(seq[2]))
+        self._parity = 1.0 if (i, j, k) in ((0, 1, 2), (1, 2, 0), (2, 0, 1)) else -1.0
+        self._cross_ab = np.cross(self._axes[0], self._axes[1])
+
+    @staticmethod
+    def _axis_index(letter: str) -> int:
+        return "xyz".index(letter)
 
     def _alternative(self, a: np.ndarray) -> np.ndarray:
         """The other angle triple of the same rotation."""
@@ -141,6 +171,53 @@ class EulerChart(Chart):
         B[:, :, 1] = first @ self._axes[1]
         B[:, :, 2] = both @ self._axes[2]
         return B
+
+    def _angles_one(self, R: np.ndarray) -> tuple[float, float, float]:
+        """Closed-form intrinsic Euler angles of one rotation.
+
+        scipy's Rotation costs ~13 µs for one matrix against ~2 µs here (measured), and
+        this runs at every solver step; the batched :meth:`angles` keeps scipy, and
+        the tests check the two agree for all 12 sequences.
+        Tait–Bryan R = R_i(α) R_j(β) R_k(γ): sin β = s R_ik, α = atan2(−s R_jk, R_kk),
+        γ = atan2(−s R_ij, R_ii). Proper R = R_i(α) R_j(β) R_i(γ): cos β = R_ii,
+        α = atan2(R_ji, −s R_ki), γ = atan2(R_ij, s R_ik). s: parity of (i, j, k).
+        """
+        i, j, k, _ = self._ijk
+        s = self._parity
+        if self.proper:
+            beta = math.atan2(math.hypot(R[i, j], R[i, k]), R[i, i])
+            return math.atan2(R[j, i], -s * R[k, i]), beta, math.atan2(R[i, j], s * R[i, k])
+        beta = math.atan2(s * R[i, k], math.hypot(R[i, i], R[i, j]))
+        return math.atan2(-s * R[j, k], R[k, k]), beta, math.atan2(-s * R[i, j], R[i, i])
+
+    def one(self, rotation, angular, reference=None):
+        a0, a1, a2 = self._angles_one(rotation)
+        if reference is not None:
+            r0, r1, r2 = (float(v) for v in reference)
+            best, best_d = None, math.inf
+            alt1 = -a1 if self.proper else math.pi - a1
+            for c0, c1, c2 in ((a0, a1, a2), (a0 + math.pi, alt1, a2 + math.pi)):
+                c0 += _TWO_PI * round((r0 - c0) / _TWO_PI)
+                c1 += _TWO_PI * round((r1 - c1) / _TWO_PI)
+                c2 += _TWO_PI * round((r2 - c2) / _TWO_PI)
+                d = (c0 - r0) ** 2 + (c1 - r1) ** 2 + (c2 - r2) ** 2
+                if d < best_d:
+                    best, best_d = (c0, c1, c2), d
+            a0, a1, a2 = best
+        # B = [e_a, R_a(α) e_b, R_a(α) R_b(β) e_c]; the last column is R e_c because
+        # R_c(γ) e_c = e_c, the middle one cos α e_b + sin α (e_a × e_b) as e_b ⊥ e_a.
+        B = np.empty((3, 3))
+        B[:, 0] = self._axes[0]
+        B[:, 1] = math.cos(a0) * self._axes[1] + math.sin(a0) * self._cross_ab
+        B[:, 2] = rotation[:, self._ijk[3]]
+        lu, piv, rows, info = lapack.dgesv(B, angular)
+        det = abs(lu[0, 0] * lu[1, 1] * lu[2, 2])
+        if info != 0 or det < self.singular_tol:
+            raise ChartError(
+                f"chart {self.name!r} is singular at angles {np.round([a0, a1, a2], 6).tolist()} "
+                f"(|det| = {det:.2e}, gimbal lock); use another chart for this orientation"
+            )
+        return np.array([a0, a1, a2]), rows
 
     def rate_matrix(self, angles: np.ndarray, rotations=None, reference=None) -> np.ndarray:
         """E = B⁻¹, shape (N, 3, 3).
@@ -227,6 +304,24 @@ class LogChart(Chart):
                         1.0 / safe**2 - (1 + np.cos(safe)) / (2 * safe * np.sin(safe)))
         Jr_inv = np.eye(3) + 0.5 * K + coef[:, None, None] * (K @ K)
         return Jr_inv @ np.swapaxes(np.asarray(rotations, dtype=float), 1, 2)
+
+    def one(self, rotation, angular, reference=None):
+        # Pinocchio's log3 and Jlog3 (J_r⁻¹ of the log) in C++: ~1 µs for one rotation.
+        import pinocchio as pin
+
+        if reference is None:
+            ref, rel = np.zeros(3), rotation
+        else:
+            ref = np.asarray(reference, dtype=float)
+            rel = pin.exp3(ref).T @ rotation
+        v = pin.log3(rel)
+        theta = math.sqrt(v @ v)
+        if theta > np.pi - self.singular_margin:
+            raise ChartError(
+                f"chart 'log' is singular: the rotation is {theta:.6f} rad (about pi) away from its "
+                "reference; regulate toward a nearer orientation"
+            )
+        return ref + v, pin.Jlog3(rel) @ (rotation.T @ angular)
 
 
 _EULER = ["zxz", "xyz", "xzy", "yxz", "yzx", "zxy", "zyx", "xyx", "xzx", "yxy", "yzy", "zyz"]

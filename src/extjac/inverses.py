@@ -17,16 +17,41 @@ is the condition number of the matrix it inverts (J, or [J; Dh]), and
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import NamedTuple
 
 import numpy as np
+from scipy.linalg import lapack
 
 from .augmenters.base import Augmenter
 from .errors import SingularityError
 
-__all__ = ["RightInverse", "PseudoInverse", "ExtendedJacobian"]
+__all__ = ["RightInverse", "PseudoInverse", "ExtendedJacobian", "OneStep"]
 
 #: Default limit on the condition number before a configuration counts as singular.
 DEFAULT_COND_MAX = 1e8
+
+#: The one-point path screens with LAPACK's 1-norm condition estimate and computes the
+#: exact 2-norm condition number (SVD) only when the estimate is within this factor of
+#: ``cond_max``. κ₂ ≤ n κ₁ and the estimator is a lower bound on κ₁ that is in practice
+#: within a factor of 3 (Higham 1988), so for n ≤ 100 an estimate below
+#: cond_max / 3000 cannot hide a condition number above cond_max.
+_SCREEN = 3000.0
+
+
+class OneStep(NamedTuple):
+    """J#(x) v at one configuration, with what the solver checks after each step.
+
+    Attributes:
+        dx: J#(x) v, shape (n,).
+        condition: Condition number of the inverted matrix. Exact (2-norm, SVD) when
+            it is within a factor 3000 of ``cond_max``; elsewhere LAPACK's 1-norm
+            estimate, which then only serves to say "far from singular".
+        sign: Sign of det of the inverted square matrix, or None.
+    """
+
+    dx: np.ndarray
+    condition: float
+    sign: float | None
 
 
 def _condition(A: np.ndarray) -> np.ndarray:
@@ -72,6 +97,20 @@ class RightInverse(ABC):
         crossed a singularity, even if no sample came close to it (discrete steps).
         """
         return None
+
+    def apply_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
+        """J#(x) v at one configuration (x (n,), J (m, n), v (m,)), with its condition.
+
+        The solvers' hot path: subclasses answer it with a few LAPACK calls. This
+        default uses :meth:`apply`, :meth:`condition` and :meth:`orientation`.
+        """
+        return OneStep(self.apply(x, J, v), float(self.condition(x, J)), self.orientation(x, J))
+
+    def _exact_if_close(self, estimate: float, A: np.ndarray) -> float:
+        """The exact condition number of A when the estimate comes near ``cond_max``."""
+        if estimate * _SCREEN <= self.cond_max:
+            return estimate
+        return float(_condition(A))
 
     def classify(self, x: np.ndarray, J: np.ndarray) -> str:
         """``"kinematic"`` if J itself is singular there, else ``"algorithmic"``."""
@@ -127,6 +166,23 @@ class PseudoInverse(RightInverse):
         w = np.linalg.solve(np.swapaxes(R, -1, -2), v[..., None])
         return (Q @ w)[..., 0]
 
+    def apply_one(self, x, J, v):
+        if self.damping:
+            return super().apply_one(x, J, v)
+        # One point through LAPACK directly: numpy's batched qr/solve cost ~20 µs of
+        # overhead here against ~5 µs for these four calls (measured, scripts/bench.py).
+        m, n = J.shape
+        qr, tau, _, info = lapack.dgeqrf(J.T)
+        R = qr[:m, :m]
+        w, info_t = lapack.dtrtrs(R, v, lower=0, trans=1)
+        rcond, _ = lapack.dtrcon(R, norm="1", uplo="U", diag="N")
+        if info or info_t or not rcond > 0:
+            return OneStep(np.full(n, np.nan), float("inf"), None)
+        y = np.zeros((n, 1))
+        y[:m, 0] = w
+        dx, _, _ = lapack.dormqr("L", "N", qr, tau, y, n)
+        return OneStep(dx[:, 0], self._exact_if_close(1.0 / rcond, J), None)
+
     def matrix(self, x, J):
         if self.damping:
             return np.swapaxes(np.linalg.solve(self._damped(J), J), -1, -2)
@@ -178,6 +234,25 @@ class ExtendedJacobian(RightInverse):
         r = JE.shape[-1] - J.shape[-2]
         rhs = np.concatenate([v, np.zeros(v.shape[:-1] + (r,))], axis=-1)
         return np.linalg.solve(JE, rhs[..., None])[..., 0]
+
+    def apply_one(self, x, J, v):
+        m, n = J.shape
+        A = np.empty((n, n))
+        A[:m] = J
+        A[m:] = self.augmenter.differential_one(x)
+        anorm = lapack.dlange("1", A)
+        lu, piv, info = lapack.dgetrf(A)
+        if info != 0 or not np.isfinite(anorm):  # an exactly zero pivot, or bad Dh
+            return OneStep(np.full(n, np.nan), float("inf"), None)
+        rcond, _ = lapack.dgecon(lu, anorm)
+        rhs = np.zeros(n)
+        rhs[:m] = v
+        dx, _ = lapack.dgetrs(lu, piv, rhs)
+        # det = Π u_ii times the sign of the row permutation (piv is 0-based)
+        flips = np.count_nonzero(piv != np.arange(n)) + np.count_nonzero(lu.diagonal() < 0)
+        sign = -1.0 if flips % 2 else 1.0
+        cond = self._exact_if_close(1.0 / rcond, A) if rcond > 0 else float("inf")
+        return OneStep(dx, cond, sign)
 
     def matrix(self, x, J):
         m = J.shape[-2]

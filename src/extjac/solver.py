@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike
 
 from ._validation import as_points
 from .errors import ChartError, ExtjacWarning, InvalidValueError
-from .inverses import RightInverse
+from .inverses import OneStep, RightInverse
 from .paths import ConstantTarget, TaskPath
 from .task_maps import TaskMap
 
@@ -159,17 +159,17 @@ class _System:
         self.task_map, self.inverse, self.path, self.gamma = task_map, inverse, path, gamma
         self.evaluations = 0
 
-    def velocity(self, theta: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(dx/dθ, J, task error) at one configuration."""
+    def velocity(self, theta: float, x: np.ndarray) -> tuple[OneStep, np.ndarray, np.ndarray]:
+        """(the step dx/dθ with its condition, J, task error) at one configuration."""
         self.evaluations += 1
         y, dy = self.path(theta)
         k, J = self.task_map.value_and_jacobian(x, reference=y)
         e = k - y
         try:
-            dx = self.inverse.apply(x, J, dy - self.gamma * e)
+            step = self.inverse.apply_one(x, J, dy - self.gamma * e)
         except np.linalg.LinAlgError:
-            dx = np.full(x.shape, np.nan)
-        return dx, J, e
+            step = OneStep(np.full(x.shape, np.nan), float("inf"), None)
+        return step, J, e
 
     def condition(self, theta: float, x: np.ndarray) -> float:
         y, _ = self.path(theta)
@@ -326,7 +326,7 @@ def _solve_continuous(system: _System, x0, theta_max, rtol, atol, n_samples, max
     log_limit = np.log(inverse.cond_max)
 
     def rhs(theta, z):
-        dx, _, _ = system.velocity(theta, z[:n])
+        dx = system.velocity(theta, z[:n])[0].dx
         return np.append(dx, dx @ dx)
 
     def margin(theta, x):
@@ -423,9 +423,8 @@ def _solve_discrete(system: _System, x0, theta_max, step, max_steps, time_budget
             status = limit
             break
         theta = k * step
-        dx, J, e = system.velocity(theta, x)
-        cond = float(inverse.condition(x, J))
-        new_sign = inverse.orientation(x, J)
+        one, J, e = system.velocity(theta, x)
+        dx, cond, new_sign = one
         crossed = sign is not None and new_sign is not None and new_sign != sign
         if crossed or not cond <= inverse.cond_max or not np.all(np.isfinite(dx)):
             singularity = Singularity(theta, x.copy(), cond, inverse.classify(x, J))
@@ -438,7 +437,8 @@ def _solve_discrete(system: _System, x0, theta_max, step, max_steps, time_budget
         xs.append(x.copy())
         thetas.append((k + 1) * step)
     # velocity and error at the last point
-    dx_last, _, e_last = system.velocity(thetas[-1], xs[-1])
+    last, _, e_last = system.velocity(thetas[-1], xs[-1])
+    dx_last = last.dx
     dxs.append(dx_last if singularity is None else np.full(x0.shape, np.nan))
     errs.append(e_last)
     dX = np.array(dxs)

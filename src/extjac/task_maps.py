@@ -128,6 +128,12 @@ class FrameTaskMap(TaskMap):
             )
         self._data = robot.model.createData()
         self._pin = pin
+        # one-point hot path: q = q_neutral + T⁻¹ (x − c) when every joint has one
+        # angle coordinate (no unbounded joints stored as cos/sin)
+        jm = robot.joint_map
+        self._linear_q = not np.any(robot._unbounded) and np.array_equal(robot._q_index, robot._v_index)
+        self._identity_map = jm.is_identity
+        self._Tinv, self._c, self._q0 = jm.inverse_matrix, jm.offset, np.array(robot._neutral)
 
     def __repr__(self) -> str:
         return f"FrameTaskMap(robot={self.robot.name!r}, frame={self.frame!r}, chart={self.chart.name!r})"
@@ -180,7 +186,59 @@ class FrameTaskMap(TaskMap):
             raise ShapeError("reference", f"shape ({self.m},) or ({N}, {self.m})", ref.shape)
         return ref[..., 3:]
 
+    def _one(self, x: np.ndarray, reference) -> tuple[np.ndarray, np.ndarray]:
+        """k(x) and J(x) at one validated configuration: one Pinocchio call.
+
+        pin.computeFrameJacobian runs the forward kinematics and updates the frame's
+        placement as well, so nothing else is asked of Pinocchio.
+        """
+        if not self._linear_q:
+            q = self.robot.q_from_x(x)
+        elif self._identity_map:
+            q = self._q0 + x
+        else:
+            q = self._q0 + self._Tinv @ (x - self._c)
+        J6 = self._pin.computeFrameJacobian(
+            self.robot.model, self._data, q, self.frame_id, self._pin.LOCAL_WORLD_ALIGNED
+        )
+        if not self._identity_map:
+            J6 = J6 @ self._Tinv
+        placement = self._data.oMf[self.frame_id]
+        m = self.m
+        k = np.empty(m)
+        J = np.empty((m, self.n))
+        k[:3] = placement.translation
+        J[:3] = J6[:3]
+        if m > 3:
+            ref = None if reference is None else reference[3:]
+            k[3:], J[3:] = self.chart.one(placement.rotation, J6[3:], ref)
+        return k, J
+
+    def target(self, placement) -> np.ndarray:
+        """The task point y_d of a frame placement: position, then chart angles.
+
+        Args:
+            placement: A ``pinocchio.SE3`` or a 4 × 4 homogeneous matrix (world frame).
+
+        Returns:
+            Shape (m,). With the ``log`` chart the angles are the rotation vector.
+        """
+        H = placement.homogeneous if hasattr(placement, "homogeneous") else np.asarray(placement, dtype=float)
+        if H.shape != (4, 4) or not np.all(np.isfinite(H)):
+            raise ShapeError("placement", "a pinocchio.SE3 or a finite 4 x 4 matrix", np.shape(H))
+        R = H[:3, :3]
+        if not np.allclose(R.T @ R, np.eye(3), atol=1e-9) or np.linalg.det(R) <= 0:
+            raise InvalidValueError("placement: the rotation block is not a rotation matrix")
+        return np.concatenate([H[:3, 3], self.chart.angles(R[None])[0]])
+
     def value_and_jacobian(self, x, reference=None):
+        if type(x) is np.ndarray and x.shape == (self.n,) and x.dtype == np.float64:
+            # the solvers' hot path: skip the batch machinery for one finite point
+            if reference is not None and np.shape(reference) != (self.m,):
+                raise ShapeError("reference", f"shape ({self.m},)", np.shape(reference))
+            if not np.isfinite(x).all():
+                as_points(x, self.n, "x")  # raises, naming the bad entry
+            return self._one(x, None if reference is None else np.asarray(reference, dtype=float))
         single = np.ndim(x) == 1
         kin = self.kinematics(x)
         N = kin.position.shape[0]

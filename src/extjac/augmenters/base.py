@@ -72,6 +72,14 @@ class Augmenter(ABC):
     def differential(self, x: ArrayLike) -> np.ndarray:
         """Dh(x), shape (r, n) or (N, r, n)."""
 
+    def differential_one(self, x: np.ndarray) -> np.ndarray:
+        """Dh(x) at one validated configuration x of shape (n,): the solvers' hot path.
+
+        Subclasses may answer it without the batch machinery; by default it is
+        :meth:`differential`.
+        """
+        return self.differential(x)
+
     def check_compatible(self, task_map) -> None:
         """Refuse to serve a task it was not made for.
 

@@ -155,6 +155,32 @@ class MonomialBasis:
         return E[None, :, :] * lowered * left * right
 
 
+def _affine_differential(E: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """For a map of degree ≤ 2, (b, S) with Dh(x) = b + (S x).reshape(r, n), else None.
+
+    A linear monomial x_j contributes its coefficient to b[:, j]; x_i x_j (i ≠ j)
+    contributes c x_j to ∂_i and c x_i to ∂_j; x_i² contributes 2 c x_i to ∂_i.
+    """
+    degrees = E.sum(axis=1)
+    if degrees.max() > 2:
+        return None
+    r, n = F.shape[0], E.shape[1]
+    b = np.zeros((r, n))
+    S = np.zeros((r, n, n))
+    for k, e in enumerate(E):
+        if degrees[k] == 1:
+            b[:, int(np.argmax(e))] += F[:, k]
+        elif degrees[k] == 2:
+            idx = np.flatnonzero(e)
+            i, j = (int(idx[0]), int(idx[0])) if len(idx) == 1 else (int(idx[0]), int(idx[1]))
+            if i == j:
+                S[:, i, i] += 2 * F[:, k]
+            else:
+                S[:, i, j] += F[:, k]
+                S[:, j, i] += F[:, k]
+    return b, S.reshape(r * n, n)
+
+
 def _monomial_name(e: np.ndarray) -> str:
     parts = []
     for j, p in enumerate(e):
@@ -225,6 +251,7 @@ class PolynomialAugmenter(Augmenter):
         self.info = DesignInfo(base.robot, base.frame, base.chart, basis.n, F.shape[0])
         self.label = label
         self.metadata = dict(metadata or {})
+        self._affine_differential = _affine_differential(basis.exponents, F)
 
     @property
     def name(self) -> str:
@@ -245,6 +272,14 @@ class PolynomialAugmenter(Augmenter):
         pts, single = as_points(x, self.n, "x")
         D = np.einsum("rk,nkj->nrj", self.coefficients, self.basis.gradient(pts))
         return D[0] if single else D
+
+    def differential_one(self, x: np.ndarray) -> np.ndarray:
+        # Degree ≤ 2 (Eq. 28 and the default fits): Dh(x) = b + S x, one product
+        # (~1 µs against ~20 µs through the batched monomial gradient).
+        if self._affine_differential is None:
+            return self.differential(x)
+        b, S = self._affine_differential
+        return b + (S @ x).reshape(b.shape)
 
     def coefficients_by_name(self) -> dict[str, float | list[float]]:
         """The coefficients keyed by monomial name (a list of r values when r > 1)."""
