@@ -86,10 +86,46 @@ def test_dh_agrees_with_omega_on_the_leaf_and_the_homotopy_field(geo, points):
     assert np.allclose(np.sum(w * X, axis=1), b * np.sum(Dh * X, axis=1), rtol=1e-7, atol=1e-8)
 
 
-def test_two_dh_methods_agree(geo, points):
-    fd = geo.with_dh("fd").differential(points)
-    sens = geo.with_dh("sensitivity").differential(points)
-    assert np.max(np.abs(fd - sens)) <= 1e-6
+@pytest.mark.parametrize("integrator, tol", [("rk4", 1e-6), ("collocation", 1e-9)])
+def test_two_dh_methods_agree(geo, points, integrator, tol):
+    g = geo.with_integrator(integrator)
+    fd = g.with_dh("fd").differential(points)
+    sens = g.with_dh("sensitivity").differential(points)
+    assert np.max(np.abs(fd - sens)) <= tol
+
+
+def test_chebyshev_integration_matrix_is_exact_on_polynomials():
+    from extjac.augmenters.geometric import chebyshev_integration
+
+    t, S = chebyshev_integration(12)
+    assert t[0] == 0.0 and np.isclose(t[-1], 1.0) and np.all(np.diff(t) > 0)
+    for degree in range(12):
+        p = np.polynomial.Polynomial(np.random.default_rng(degree).normal(size=degree + 1))
+        exact = p.integ()(1.0) - p.integ()(t)  # ∫_t^1 p
+        assert np.allclose(S @ p(t), exact, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("dh", ["fd", "sensitivity"])
+def test_collocation_against_a_fine_rk4_reference(geo, points, dh):
+    """The one-batch collocation (the default for small batches) against RK4 with
+    1024 steps: h to 1e-11, Dh to 1e-9 on the middle of D (RK4 with 16 steps: 1.6e-6)."""
+    ref = geo.with_dh("sensitivity").with_steps(1024)
+    col = geo.with_dh(dh).with_integrator("collocation")
+    assert np.max(np.abs(col.value(points) - ref.value(points))) <= 1e-11
+    assert np.max(np.abs(col.differential(points) - ref.differential(points))) <= 1e-9
+
+
+def test_points_that_do_not_converge_fall_back_to_rk4(geo, points):
+    one_sweep = geo._replace(integrator="collocation", max_sweeps=1)
+    rk4 = geo.with_steps(geo.steps)
+    assert np.array_equal(one_sweep.value(points[:5]), rk4.value(points[:5]))
+
+
+def test_auto_uses_collocation_for_small_batches_and_rk4_for_large(geo, points):
+    x = points[0]
+    assert np.array_equal(geo.value(x), geo.with_integrator("collocation").value(x))
+    big = np.repeat(points, 2, axis=0)  # 80 points > AUTO_COLLOCATION_MAX
+    assert np.array_equal(geo.value(big), geo.with_steps(geo.steps).value(big))
 
 
 def test_sensitivity_with_finite_difference_domega_from_pinocchio(polycrank_task, geo, points):

@@ -21,6 +21,7 @@ import math
 from abc import ABC, abstractmethod
 
 import numpy as np
+import pinocchio as pin
 from scipy.linalg import lapack
 from scipy.spatial.transform import Rotation
 
@@ -307,13 +308,10 @@ class LogChart(Chart):
 
     def one(self, rotation, angular, reference=None):
         # Pinocchio's log3 and Jlog3 (J_r⁻¹ of the log) in C++: ~1 µs for one rotation.
-        import pinocchio as pin
-
         if reference is None:
-            ref, rel = np.zeros(3), rotation
+            rel = rotation
         else:
-            ref = np.asarray(reference, dtype=float)
-            rel = pin.exp3(ref).T @ rotation
+            rel = pin.exp3(reference).T @ rotation
         v = pin.log3(rel)
         theta = math.sqrt(v @ v)
         if theta > np.pi - self.singular_margin:
@@ -321,7 +319,7 @@ class LogChart(Chart):
                 f"chart 'log' is singular: the rotation is {theta:.6f} rad (about pi) away from its "
                 "reference; regulate toward a nearer orientation"
             )
-        return ref + v, pin.Jlog3(rel) @ (rotation.T @ angular)
+        return (v if reference is None else reference + v), pin.Jlog3(rel) @ (rotation.T @ angular)
 
 
 _EULER = ["zxz", "xyz", "xzy", "yxz", "yzx", "zxy", "zyx", "xyx", "xzx", "yxy", "yzy", "zyz"]

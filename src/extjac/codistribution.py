@@ -75,17 +75,22 @@ class Codistribution:
                 space is singular (ω would be infinite), naming it.
         """
         pts, single = as_points(x, self.n, "x")
+        w = self._checked(pts)
+        return w[0] if single else w
+
+    def _checked(self, pts: np.ndarray) -> np.ndarray:
+        """ω at validated points (N, n), shape (N, r, n), with the singularity check."""
         w = self._evaluate(pts)
-        finite = np.all(np.isfinite(w), axis=(1, 2))
-        if not np.all(finite) or np.any(self._leaf_det(w) < self.singular_tol):
-            det = self._leaf_det(w)
+        det = self._leaf_det(w)  # 0 where w is not finite
+        if np.any(det < self.singular_tol):
+            finite = np.all(np.isfinite(w), axis=(1, 2))
             i = int(np.argmin(np.where(finite, det, -1.0)))
             raise CodistributionError(
                 f"omega cannot be normalised on leaf coordinate(s) {[f'x{j + 1}' for j in self.leaf]} at "
                 f"x = {np.round(pts[i], 6).tolist()}: the null space of J has no component there "
                 f"(leaf |det| = {max(det[i], 0.0):.2e} < {self.singular_tol:.0e}); choose other leaf coordinates"
             )
-        return w[0] if single else w
+        return w
 
     def _evaluate(self, pts: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -121,8 +126,11 @@ class Codistribution:
         # Rows of w span the null space with leaf block I. Orthonormal rows are
         # G^{-1/2} w with G = w wᵀ, whose leaf block G^{-1/2} has |det| = det(G)^{-1/2}.
         with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-            gram = w @ np.swapaxes(w, -1, -2)
-            out = 1.0 / np.sqrt(np.linalg.det(gram))
+            if w.shape[-2] == 1:  # r = 1: G = ‖ω‖², without the batched det (~20x slower)
+                out = 1.0 / np.sqrt(np.einsum("...ij,...ij->...", w, w))
+            else:
+                gram = w @ np.swapaxes(w, -1, -2)
+                out = 1.0 / np.sqrt(np.linalg.det(gram))
         out[~np.isfinite(out)] = 0.0
         return out
 
@@ -220,6 +228,10 @@ class FunctionCodistribution(Codistribution):
         leaf: 0-based leaf coordinates.
         name: For reports.
     """
+
+    #: ω is one vectorised numpy expression: a call costs about the same for 1 or 200
+    #: points (the geometric design's collocation relies on it).
+    vectorised = True
 
     def __init__(
         self,

@@ -236,16 +236,37 @@ def omega(x: ArrayLike) -> np.ndarray:
         Row vectors, shape (7,) or (N, 7), dimensionless.
     """
     pts, single = as_points(x, N_JOINTS, "x")
-    x1, x2, x3, x4, x5 = (pts[:, i] for i in range(5))
-    s5 = np.sin(x5)
-    s21 = np.sin(x2 - x1)
-    s54 = np.sin(x5 - x4)
-    w = np.zeros_like(pts)
-    w[:, 0] = -L4 * s54 * np.sin(x3 - x2) / (L1 * s5 * s21)
-    w[:, 1] = L4 * s54 * np.sin(x3 - x1) / (L2 * s5 * s21)
-    w[:, 3] = 1.0
-    w[:, 4] = -L4 * np.sin(x4) / (L5 * s5)
+    w = _omega_rows(pts)
     return w[0] if single else w
+
+
+def _omega_rows(pts: np.ndarray) -> np.ndarray:
+    """Eq. 26 at validated points (N, 7)."""
+    # the six sines in one product and one np.sin: this runs at every sweep of the
+    # geometric design's collocation, where the number of numpy calls sets the cost
+    s5, s21, s54, s32, s31, s4 = np.sin(pts @ _OMEGA_ANGLES).T
+    common = L4 * s54 / (s5 * s21)
+    w = np.zeros_like(pts)
+    w[:, 0] = (-1.0 / L1) * common * s32
+    w[:, 1] = (1.0 / L2) * common * s31
+    w[:, 3] = 1.0
+    w[:, 4] = (-L4 / L5) * s4 / s5
+    return w
+
+
+# columns: x5, x2 − x1, x5 − x4, x3 − x2, x3 − x1, x4 (the angles of Eq. 26's sines)
+_OMEGA_ANGLES = np.array(
+    [
+        [0, -1, 0, 0, -1, 0],
+        [0, 1, 0, -1, 0, 0],
+        [0, 0, 0, 1, 1, 0],
+        [0, 0, -1, 0, 0, 1],
+        [1, 0, 1, 0, 0, 0],
+        [0, 0, 0, 0, 0, 0],
+        [0, 0, 0, 0, 0, 0],
+    ],
+    dtype=float,
+)
 
 
 def omega_jacobian(x: ArrayLike) -> np.ndarray:
@@ -318,7 +339,7 @@ def codistribution():
     from .codistribution import FunctionCodistribution
 
     return FunctionCodistribution(
-        omega, N_JOINTS, REDUNDANCY, (LEAF_COORDINATE,), name="Eq. 26", jacobian_function=omega_jacobian
+        _omega_rows, N_JOINTS, REDUNDANCY, (LEAF_COORDINATE,), name="Eq. 26", jacobian_function=omega_jacobian
     )
 
 

@@ -87,7 +87,7 @@ def regulate(
     orientation_tolerance: float | None = None,
     max_iterations: int = 100,
     gain: float = 1.0,
-    respect_limits: bool = True,
+    limits: str = "report",
 ) -> Regulation:
     """Drive k(x) to a fixed target with the discrete algorithm (Eq. 3).
 
@@ -102,8 +102,12 @@ def regulate(
         orientation_tolerance: Bound on the angle error (rad); default ``tolerance``.
         max_iterations: Largest number of steps.
         gain: γ in (0, 2); 1 is Newton's step.
-        respect_limits: Report ``"outside_limits"`` when the answer is outside the
-            robot's joint limits (a ``FrameTaskMap``'s robot) instead of converged.
+        limits: What to do with the task map's ``joint_limits`` (a
+            ``FrameTaskMap``'s robot): ``"report"`` (default) iterates freely and
+            reports ``"outside_limits"`` if the answer is outside them; ``"clamp"``
+            projects every iterate onto the limits (as KDL's joint-limited Newton
+            solver does), which keeps the answer inside but leaves the leaf of h
+            at the steps where a joint is clamped; ``"ignore"`` does neither.
 
     Returns:
         A :class:`Regulation`; never NaN: a singular step stops with the singularity
@@ -114,53 +118,66 @@ def regulate(
         AugmenterError: The inverse's augmenter was made for another task.
     """
     n, m = task_map.n, task_map.m
-    x, _ = as_points(x0, n, "x0")
-    x = x[0].copy()
-    y = task_map._check_target(target)
-    if y.ndim != 1:
-        raise InvalidValueError(f"target: expected one task point of {m} values, got shape {y.shape}")
+    x = _one_point(x0, n, "x0").copy()
+    y = _one_point(target, m, "target")
     tol_p = _positive(tolerance, "tolerance")
     tol_o = tol_p if orientation_tolerance is None else _positive(orientation_tolerance, "orientation_tolerance")
-    gain = _positive(gain, "gain")
-    if gain >= 2:
-        raise InvalidValueError(f"gain must be in (0, 2) for the iteration to converge, got {gain}")
+    if gain != 1.0:
+        gain = _positive(gain, "gain")
+        if gain >= 2:
+            raise InvalidValueError(f"gain must be in (0, 2) for the iteration to converge, got {gain}")
     if int(max_iterations) < 0:
         raise InvalidValueError(f"max_iterations must be non-negative, got {max_iterations}")
     inverse.check_task(task_map)
-    robot = getattr(task_map, "robot", None)
+    if limits not in ("report", "clamp", "ignore"):
+        raise InvalidValueError(f"limits must be 'report', 'clamp' or 'ignore', got {limits!r}")
+    box = getattr(task_map, "joint_limits", None) if limits != "ignore" else None
+    clamp = box.clamp if box is not None and limits == "clamp" else None
     cond_max = inverse.cond_max
     p_rows = min(3, m)
 
     status, cond, sign, k_iter = "max_iterations", math.inf, None, 0
     err_p = err_o = math.inf
+    kinematics, apply_one = task_map.value_and_jacobian_one, inverse.apply_one
     while True:
         try:
-            k, J = task_map.value_and_jacobian(x, reference=y)
+            k, J = kinematics(x, y)
         except ChartError:
             status = "chart_singularity"
             break
         e = k - y
-        ep, eo = e[:p_rows], e[p_rows:]
-        err_p, err_o = math.sqrt(ep @ ep), math.sqrt(eo @ eo)
+        err = e.tolist()  # plain floats: cheaper than numpy slices for a handful of values
+        err_p, err_o = math.hypot(*err[:p_rows]), math.hypot(*err[p_rows:])
         if err_p <= tol_p and err_o <= tol_o:
             status = "converged"
             break
         if k_iter >= max_iterations:
             break
-        step = inverse.apply_one(x, J, e)
+        step = apply_one(x, J, e)
         cond = step.condition
         crossed = sign is not None and step.sign is not None and step.sign != sign
         if crossed or not cond <= cond_max:
             status = f"{inverse.classify(x, J)}_singularity" if not crossed else "algorithmic_singularity"
             break
         sign = step.sign
-        x -= gain * step.dx
+        if gain == 1.0:
+            x -= step.dx
+        else:
+            x -= gain * step.dx
+        if clamp is not None:
+            x = clamp(x)
         k_iter += 1
-    if status == "converged" and respect_limits and robot is not None and not _within_limits(robot, x):
+    if status == "converged" and box is not None and not box.contains(x):
         status = "outside_limits"
     return Regulation(x, status, k_iter, float(err_p), float(err_o), float(cond))
 
 
-def _within_limits(robot, x: np.ndarray, tol: float = 1e-9) -> bool:
-    v = robot.joint_map.to_v(x)
-    return bool(np.all(v >= robot.lower_limits - tol) and np.all(v <= robot.upper_limits + tol))
+def _one_point(value: ArrayLike, size: int, name: str) -> np.ndarray:
+    """One finite point of ``size`` values (quick for a float array, else checked)."""
+    if type(value) is np.ndarray and value.shape == (size,) and value.dtype == np.float64:
+        if math.isfinite(value @ value):
+            return value
+    pts, single = as_points(value, size, name)
+    if not single:
+        raise InvalidValueError(f"{name}: expected one point of {size} values, got shape {np.shape(value)}")
+    return pts[0]

@@ -163,7 +163,7 @@ class _System:
         """(the step dx/dθ with its condition, J, task error) at one configuration."""
         self.evaluations += 1
         y, dy = self.path(theta)
-        k, J = self.task_map.value_and_jacobian(x, reference=y)
+        k, J = self.task_map.value_and_jacobian_one(x, y)
         e = k - y
         try:
             step = self.inverse.apply_one(x, J, dy - self.gamma * e)

@@ -16,6 +16,7 @@ frame's linear and angular Jacobians in world axes, and E the chart's rate matri
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from typing import NamedTuple
 
@@ -27,7 +28,35 @@ from .charts import Chart, get_chart
 from .errors import InvalidValueError, ShapeError
 from .robot import Robot
 
-__all__ = ["TaskMap", "FrameTaskMap", "FrameKinematics"]
+__all__ = ["TaskMap", "FrameTaskMap", "FrameKinematics", "JointLimits"]
+
+
+class JointLimits(NamedTuple):
+    """Box limits on x, as bounds on v = T⁻¹ (x − c) (±inf for unbounded joints).
+
+    Attributes:
+        lower: Lower bounds on v (rad), shape (n,).
+        upper: Upper bounds on v (rad), shape (n,).
+        inverse: T⁻¹, or None when x = v.
+        offset: c.
+    """
+
+    lower: np.ndarray
+    upper: np.ndarray
+    inverse: np.ndarray | None
+    offset: np.ndarray
+
+    def contains(self, x: np.ndarray, tol: float = 1e-9) -> bool:
+        """Whether one configuration x (n,) is within the limits (up to ``tol``)."""
+        v = x if self.inverse is None else self.inverse @ (x - self.offset)
+        return bool(np.all(v >= self.lower - tol) and np.all(v <= self.upper + tol))
+
+    def clamp(self, x: np.ndarray) -> np.ndarray:
+        """The nearest point of the box in v coordinates, as x (n,)."""
+        if self.inverse is None:
+            return np.clip(x, self.lower, self.upper)
+        v = np.clip(self.inverse @ (x - self.offset), self.lower, self.upper)
+        return np.linalg.solve(self.inverse, v) + self.offset
 
 
 class TaskMap(ABC):
@@ -65,6 +94,16 @@ class TaskMap(ABC):
     ) -> tuple[np.ndarray, np.ndarray]:
         """k(x) and J(x) together (subclasses may share the work)."""
         return self.value(x, reference), self.jacobian(x, reference)
+
+    def value_and_jacobian_one(
+        self, x: np.ndarray, reference: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """k(x), J(x) at one validated configuration (n,): the solvers' hot path.
+
+        Maps may answer it without their batch checks; by default it is
+        :meth:`value_and_jacobian`.
+        """
+        return self.value_and_jacobian(x, reference)
 
     def error(self, x: ArrayLike, target: ArrayLike) -> np.ndarray:
         """k(x) − y_d with the angles of k(x) on the branch nearest the target."""
@@ -134,6 +173,10 @@ class FrameTaskMap(TaskMap):
         self._linear_q = not np.any(robot._unbounded) and np.array_equal(robot._q_index, robot._v_index)
         self._identity_map = jm.is_identity
         self._Tinv, self._c, self._q0 = jm.inverse_matrix, jm.offset, np.array(robot._neutral)
+        #: The robot's joint limits (checked by :func:`extjac.regulate.regulate`).
+        self.joint_limits = JointLimits(
+            robot.lower_limits, robot.upper_limits, None if self._identity_map else jm.inverse_matrix, jm.offset
+        )
 
     def __repr__(self) -> str:
         return f"FrameTaskMap(robot={self.robot.name!r}, frame={self.frame!r}, chart={self.chart.name!r})"
@@ -186,11 +229,14 @@ class FrameTaskMap(TaskMap):
             raise ShapeError("reference", f"shape ({self.m},) or ({N}, {self.m})", ref.shape)
         return ref[..., 3:]
 
-    def _one(self, x: np.ndarray, reference) -> tuple[np.ndarray, np.ndarray]:
-        """k(x) and J(x) at one validated configuration: one Pinocchio call.
+    def value_and_jacobian_one(self, x: np.ndarray, reference: np.ndarray | None = None):
+        """k(x) and J(x) at one configuration: one Pinocchio call, no batch machinery.
 
+        The solvers' hot path. ``x`` must be a finite float array of shape (n,) and
+        ``reference`` None or of shape (m,): nothing is checked here (the public
+        :meth:`value_and_jacobian` checks, then comes here for one point).
         pin.computeFrameJacobian runs the forward kinematics and updates the frame's
-        placement as well, so nothing else is asked of Pinocchio.
+        placement too, so nothing else is asked of Pinocchio.
         """
         if not self._linear_q:
             q = self.robot.q_from_x(x)
@@ -198,21 +244,15 @@ class FrameTaskMap(TaskMap):
             q = self._q0 + x
         else:
             q = self._q0 + self._Tinv @ (x - self._c)
-        J6 = self._pin.computeFrameJacobian(
-            self.robot.model, self._data, q, self.frame_id, self._pin.LOCAL_WORLD_ALIGNED
-        )
+        pin = self._pin
+        J6 = pin.computeFrameJacobian(self.robot.model, self._data, q, self.frame_id, pin.LOCAL_WORLD_ALIGNED)
         if not self._identity_map:
             J6 = J6 @ self._Tinv
         placement = self._data.oMf[self.frame_id]
-        m = self.m
-        k = np.empty(m)
-        J = np.empty((m, self.n))
-        k[:3] = placement.translation
-        J[:3] = J6[:3]
-        if m > 3:
-            ref = None if reference is None else reference[3:]
-            k[3:], J[3:] = self.chart.one(placement.rotation, J6[3:], ref)
-        return k, J
+        if self.m == 3:
+            return placement.translation.copy(), J6[:3]
+        a, rows = self.chart.one(placement.rotation, J6[3:], None if reference is None else reference[3:])
+        return np.concatenate((placement.translation, a)), np.concatenate((J6[:3], rows))
 
     def target(self, placement) -> np.ndarray:
         """The task point y_d of a frame placement: position, then chart angles.
@@ -236,9 +276,9 @@ class FrameTaskMap(TaskMap):
             # the solvers' hot path: skip the batch machinery for one finite point
             if reference is not None and np.shape(reference) != (self.m,):
                 raise ShapeError("reference", f"shape ({self.m},)", np.shape(reference))
-            if not np.isfinite(x).all():
+            if not math.isfinite(x @ x):
                 as_points(x, self.n, "x")  # raises, naming the bad entry
-            return self._one(x, None if reference is None else np.asarray(reference, dtype=float))
+            return self.value_and_jacobian_one(x, None if reference is None else np.asarray(reference, dtype=float))
         single = np.ndim(x) == 1
         kin = self.kinematics(x)
         N = kin.position.shape[0]

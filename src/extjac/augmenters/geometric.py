@@ -19,6 +19,20 @@ fixed-step classical RK4 from t = 1 back to t = 0 is accurate (16 steps: ~2e-10 
 POLYCRANK), and all points — e.g. the 2n perturbed points of a finite difference —
 are integrated together as one batch.
 
+Two integrators. A solver step needs Dh at one configuration, i.e. the ODE at 2n + 1
+points or with its sensitivity: a small batch, where numpy's per-call overhead and
+not arithmetic sets the cost. ``"collocation"`` therefore puts all time nodes in
+one batch: z is represented on M Chebyshev–Lobatto nodes of [0, 1] and the
+integral equation z(t_i) = z(1) − Σ_j S_ij f(t_j, z_j) (S the spectral integration
+matrix) is solved by Picard iteration, one batched ω evaluation per sweep; the
+error decays exponentially in M and the sweeps converge like (L)^k / k! (L the
+Lipschitz constant of f in z on [0, 1]). Points that do not converge in
+``max_sweeps`` are integrated by RK4 instead. ``"rk4"`` is the classical fixed-step
+RK4 over ``steps`` steps, cheaper for large batches (e.g. the error E(h) over D).
+``"auto"`` (default) picks collocation for batches of at most
+``AUTO_COLLOCATION_MAX`` points when ω is a vectorised closed form (Eq. 26), and
+RK4 otherwise (ω through Pinocchio costs per point, so fewer points win).
+
 Dh two ways: central finite differences of h, or forward sensitivity: the
 variational equation of the characteristic ODE, integrated with the same RK4,
 
@@ -39,10 +53,28 @@ from ..codistribution import Codistribution, TaskCodistribution
 from ..errors import AugmenterError, InvalidValueError
 from .base import Augmenter, DesignInfo
 
-__all__ = ["GeometricAugmenter", "DH_METHODS"]
+__all__ = ["GeometricAugmenter", "DH_METHODS", "INTEGRATORS"]
 
 #: How the differential of a geometric augmenter can be computed.
 DH_METHODS = ("fd", "sensitivity")
+#: How the characteristic equation can be integrated.
+INTEGRATORS = ("auto", "collocation", "rk4")
+#: "auto" uses collocation up to this batch size: above it RK4 does less arithmetic
+#: (4·steps evaluations of N points against M·sweeps of N points) and wins.
+AUTO_COLLOCATION_MAX = 64
+
+
+def chebyshev_integration(M: int) -> tuple[np.ndarray, np.ndarray]:
+    """Chebyshev–Lobatto nodes t (ascending, t_0 = 0, t_{M−1} = 1) and the matrix S
+    with ∫_{t_i}^1 p(τ) dτ = Σ_j S_ij p(t_j) for every polynomial p of degree < M."""
+    from numpy.polynomial import chebyshev as C
+
+    u = -np.cos(np.pi * np.arange(M) / (M - 1))  # nodes in [−1, 1], ascending
+    coef = np.linalg.inv(C.chebvander(u, M - 1))  # column j: Chebyshev coefficients of ℓ_j
+    anti = C.chebint(coef, axis=0)  # antiderivatives in u
+    at_nodes = C.chebvander(u, M) @ anti
+    at_one = C.chebvander(np.array([1.0]), M) @ anti
+    return (u + 1.0) / 2.0, 0.5 * (at_one - at_nodes)  # dt = du / 2
 
 
 class GeometricAugmenter(Augmenter):
@@ -60,6 +92,10 @@ class GeometricAugmenter(Augmenter):
             favour one wide evaluation of ω over the extra work for ∂ω).
         fd_step: Step of the central differences (rad).
         info: What the map was designed for (taken from a task map when given one).
+        integrator: ``"auto"``, ``"collocation"`` or ``"rk4"`` (module docstring).
+        nodes: Chebyshev nodes M of the collocation (16: h to ~1e-12, Dh to ~4e-11
+            on the middle of POLYCRANK's D, against 2e-10 for 16 RK4 steps).
+        max_sweeps: Picard sweeps before a point falls back to RK4.
 
     Raises:
         AugmenterError: r ≠ 1, a zero-leaf of the wrong length, unknown ``dh``.
@@ -76,6 +112,9 @@ class GeometricAugmenter(Augmenter):
         dh: str = "fd",
         fd_step: float = 1e-5,
         info: DesignInfo | None = None,
+        integrator: str = "auto",
+        nodes: int = 16,
+        max_sweeps: int = 60,
     ):
         task_info = None
         if not isinstance(codistribution, Codistribution):
@@ -105,6 +144,12 @@ class GeometricAugmenter(Augmenter):
             raise AugmenterError(f"unknown Dh method {dh!r}; expected one of {', '.join(DH_METHODS)}")
         if not (np.isfinite(fd_step) and fd_step > 0):
             raise InvalidValueError(f"fd_step must be positive, got {fd_step}")
+        if integrator not in INTEGRATORS:
+            raise AugmenterError(f"unknown integrator {integrator!r}; expected one of {', '.join(INTEGRATORS)}")
+        if int(nodes) < 3 or int(max_sweeps) < 1:
+            raise InvalidValueError(f"nodes must be at least 3 and max_sweeps at least 1, got {nodes}, {max_sweeps}")
+        self.integrator, self.nodes, self.max_sweeps = integrator, int(nodes), int(max_sweeps)
+        self._t_nodes, self._S = chebyshev_integration(self.nodes)
         self.codistribution = codistribution
         self.k = int(codistribution.leaf[0])
         c = c[0].copy()
@@ -184,13 +229,13 @@ class GeometricAugmenter(Augmenter):
     # ------------------------------------------------------------ the contract
     def value(self, x: ArrayLike) -> np.ndarray:
         pts, single = as_points(x, self.n, "x")
-        h = self._rk4(pts, with_sensitivity=False)[0][:, None]
+        h = self._integrate(pts, with_sensitivity=False)[0][:, None]
         return h[0] if single else h
 
     def differential(self, x: ArrayLike) -> np.ndarray:
         pts, single = as_points(x, self.n, "x")
         if self.dh == "sensitivity":
-            D = self._rk4(pts, with_sensitivity=True)[1][:, None, :]
+            D = self._integrate(pts, with_sensitivity=True)[1][:, None, :]
         else:
             D = self._finite_difference(pts)
         return D[0] if single else D
@@ -199,14 +244,97 @@ class GeometricAugmenter(Augmenter):
         N, n = pts.shape
         E = np.eye(n) * self.fd_step
         batch = np.concatenate([(pts[:, None, :] + E).reshape(-1, n), (pts[:, None, :] - E).reshape(-1, n)])
-        h = self._rk4(batch, with_sensitivity=False)[0]  # all 2 n N points at once
+        h = self._integrate(batch, with_sensitivity=False)[0]  # all 2 n N points at once
         hp, hm = h[: N * n].reshape(N, n), h[N * n :].reshape(N, n)
         return ((hp - hm) / (2 * self.fd_step))[:, None, :]
 
+    def _replace(self, **changes) -> GeometricAugmenter:
+        args = dict(codistribution=self.codistribution, zero_leaf=self.zero_leaf, leaf=self.k, steps=self.steps,
+                    dh=self.dh, fd_step=self.fd_step, info=self.info, integrator=self.integrator,
+                    nodes=self.nodes, max_sweeps=self.max_sweeps)
+        args.update(changes)
+        return GeometricAugmenter(**args)
+
     def with_dh(self, dh: str) -> GeometricAugmenter:
         """The same design with another way of computing Dh."""
-        return GeometricAugmenter(self.codistribution, self.zero_leaf, self.k, self.steps, dh, self.fd_step, self.info)
+        return self._replace(dh=dh)
 
     def with_steps(self, steps: int) -> GeometricAugmenter:
-        """The same design with another number of RK4 steps."""
-        return GeometricAugmenter(self.codistribution, self.zero_leaf, self.k, steps, self.dh, self.fd_step, self.info)
+        """The same design with another number of RK4 steps (and RK4 as its integrator)."""
+        return self._replace(steps=steps, integrator="rk4")
+
+    def with_integrator(self, integrator: str, nodes: int | None = None) -> GeometricAugmenter:
+        """The same design with another integrator (and number of collocation nodes)."""
+        return self._replace(integrator=integrator, nodes=self.nodes if nodes is None else nodes)
+
+    # ------------------------------------------------------------- collocation
+    def _integrate(self, x: np.ndarray, with_sensitivity: bool):
+        """(h, Dh or None) for a batch, by the integrator the design asks for."""
+        use = self.integrator
+        if use == "auto":
+            # collocation evaluates ω at ~M·sweeps·N points against RK4's 4·steps·N:
+            # it wins only where the per-call overhead, not the per-point cost, sets the
+            # price — a vectorised closed form on a small batch, not Pinocchio's loop
+            vectorised = getattr(self.codistribution, "vectorised", False)
+            use = "collocation" if vectorised and x.shape[0] <= AUTO_COLLOCATION_MAX else "rk4"
+        if use == "rk4":
+            return self._rk4(x, with_sensitivity)
+        return self._collocation(x, with_sensitivity)
+
+    def _omega_at(self, P: np.ndarray) -> np.ndarray:
+        """ω (r = 1) at points P (..., n), the codistribution's checks included."""
+        # the points are built here from validated input: skip the public shape checks
+        return self.codistribution._checked(P.reshape(-1, P.shape[-1]))[:, 0].reshape(P.shape)
+
+    def _collocation(self, x: np.ndarray, with_sensitivity: bool):
+        t, S = self._t_nodes, self._S
+        B, n = x.shape
+        k = self.k
+        Xt = self._tilde_x(x)  # (B, n)
+        z1 = x[:, k].copy()
+        # Φ_t(y, ·) at every node: the transverse part does not depend on z
+        P = t[:, None, None] * x[None] + (1.0 - t)[:, None, None] * self.zero_leaf[None, None]
+        Z = np.repeat(z1[None], self.nodes, axis=0)  # (M, B)
+        tol = 1e-12 * (1.0 + np.abs(z1))  # the nodes' own accuracy
+        limit = float(tol.min())
+        evaluate = self.codistribution._evaluate
+        flat = P.reshape(-1, n)  # a view: writing P's leaf column updates it
+        with np.errstate(all="ignore"):
+            for _ in range(self.max_sweeps):
+                P[:, :, k] = Z
+                # unchecked ω inside the sweeps: a non-finite sweep ends the loop and
+                # those points go to RK4, which raises at a singularity; the converged
+                # nodes are checked below
+                F = -np.einsum("mbn,bn->mb", evaluate(flat)[:, 0].reshape(P.shape), Xt)
+                Z_new = z1[None] - S @ F
+                diff = np.abs(Z_new - Z)
+                Z = Z_new
+                worst = diff.max()
+                if worst <= limit or not worst < np.inf:  # one reduction a sweep
+                    break
+        converged = diff.max(axis=0) <= tol  # NaN compares False
+        h = Z[0].copy()
+        Dh = None
+        P[:, :, k] = Z
+        if np.any(converged):
+            self._omega_at(P[:, converged])  # the singularity check of the answers
+        if with_sensitivity:
+            with np.errstate(all="ignore"):  # non-converged points are replaced below
+                w = evaluate(flat)[:, 0].reshape(P.shape)
+                Dw = self.codistribution._jacobian(flat)[:, 0].reshape(self.nodes, B, n, n)
+            wX = np.einsum("bj,mbjl->mbl", Xt, Dw)
+            a = -wX[:, :, k]  # (M, B)
+            g = -(t[:, None, None] * wX + w)
+            g[:, :, k] = 0.0
+            # s_i = e_k − Σ_j S_ij (a_j s_j + g_j): linear in s, one M × M solve per point
+            A = np.eye(self.nodes)[None] + S[None] * np.moveaxis(a, 0, 1)[:, None, :]  # (B, M, M)
+            rhs = -np.einsum("ij,bjl->bil", S, np.moveaxis(g, 0, 1))
+            rhs[:, :, k] += 1.0
+            Dh = np.linalg.solve(A, rhs)[:, 0, :]  # node 0 is t = 0
+        if not np.all(converged):  # e.g. near the faces of D, where characteristics blow up
+            bad = ~converged
+            hb, Db = self._rk4(x[bad], with_sensitivity)
+            h[bad] = hb
+            if with_sensitivity:
+                Dh[bad] = Db
+        return h, Dh
