@@ -579,7 +579,29 @@ def get_parser() -> argparse.ArgumentParser:
     p.add_argument("--serve-seconds", type=number, default=None, help=argparse.SUPPRESS)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_animate)
+
+    from .bench.run import build_parser as bench_parser
+
+    p = sub.add_parser("bench", help="benchmark against TRAC-IK, the Robotics Toolbox, pink, IKPy, Pinocchio")
+    bench_parser(p)
+    p.set_defaults(func=cmd_bench)
     return parser
+
+
+def cmd_bench(args) -> int:
+    """``extjac bench``: the benchmarks of extjac.bench.run (needs the ``bench`` extra)."""
+    import warnings
+
+    from ._io import to_jsonable, write_json_atomic
+    from .bench.run import format_report, run
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the peers' deprecation notes are not ours
+        results = run(args)
+    print(format_report(results))
+    write_json_atomic(args.json, to_jsonable(results))
+    print(f"wrote {args.json}", file=sys.stderr)
+    return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:

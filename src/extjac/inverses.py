@@ -36,6 +36,7 @@ DEFAULT_COND_MAX = 1e8
 #: within a factor of 3 (Higham 1988), so for n ≤ 100 an estimate below
 #: cond_max / 3000 cannot hide a condition number above cond_max.
 _SCREEN = 3000.0
+_RANGE = np.arange(64, dtype=np.int32)  # LAPACK's 0-based pivots of the identity permutation
 
 
 class OneStep(NamedTuple):
@@ -238,9 +239,7 @@ class ExtendedJacobian(RightInverse):
 
     def apply_one(self, x, J, v):
         m, n = J.shape
-        A = np.empty((n, n))
-        A[:m] = J
-        A[m:] = self.augmenter.differential_one(x)
+        A = np.concatenate((J, self.augmenter.differential_one(x)))
         anorm = lapack.dlange("1", A)
         lu, piv, info = lapack.dgetrf(A)
         if info != 0 or not np.isfinite(anorm):  # an exactly zero pivot, or bad Dh
@@ -250,7 +249,8 @@ class ExtendedJacobian(RightInverse):
         rhs[:m] = v
         dx, _ = lapack.dgetrs(lu, piv, rhs)
         # det = Π u_ii times the sign of the row permutation (piv is 0-based)
-        flips = np.count_nonzero(piv != np.arange(n)) + np.count_nonzero(lu.diagonal() < 0)
+        flips = np.count_nonzero(piv != _RANGE[:n] if n <= _RANGE.size else piv != np.arange(n))
+        flips += np.count_nonzero(lu.diagonal() < 0)
         sign = -1.0 if flips % 2 else 1.0
         cond = self._exact_if_close(1.0 / rcond, A) if rcond > 0 else float("inf")
         return OneStep(dx, cond, sign)

@@ -1,0 +1,162 @@
+"""Per-step and design costs, each with its ratio to a baseline measured in the same run.
+
+Per-step costs: one step of the solvers' loop, dx = J#(x)(−(k(x) − y_d)) — the task
+map at one configuration (one Pinocchio call, the chart) and the right inverse —
+for the pseudo-inverse, an extended Jacobian with a polynomial h, and the geometric
+design with both ways of computing Dh. The baseline is a minimal hand-written
+Pinocchio step: the frame Jacobian, the placement error (position, log3) and
+Jᵀ (J Jᵀ)⁻¹ e with numpy — what a Pinocchio user writes first, with no checks.
+
+Timings are medians over repeats of the mean of many calls (the machine is shared).
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from typing import Callable
+
+import numpy as np
+
+__all__ = ["median_time", "step_costs", "design_costs", "table1_costs"]
+
+
+def median_time(fn: Callable[[], object], repeats: int = 7, inner: int = 200) -> float:
+    """Median over ``repeats`` of the mean wall time of ``inner`` calls (s)."""
+    fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(inner):
+            fn()
+        times.append((time.perf_counter() - t0) / inner)
+    return statistics.median(times)
+
+
+def _minimal_pinocchio_step(robot, frame_id: int, q: np.ndarray, target) -> Callable[[], np.ndarray]:
+    """The baseline: frame Jacobian + placement error + numpy solve."""
+    import pinocchio as pin
+
+    model, data = robot.model, robot.model.createData()
+    p_d, R_d = target.translation.copy(), target.rotation.copy()
+    LWA = pin.LOCAL_WORLD_ALIGNED
+
+    def step():
+        J = pin.computeFrameJacobian(model, data, q, frame_id, LWA)
+        M = data.oMf[frame_id]
+        e = np.concatenate([M.translation - p_d, pin.log3(R_d.T @ M.rotation)])
+        return -J.T @ np.linalg.solve(J @ J.T, e)
+
+    return step
+
+
+def _extjac_step(task, inverse, x: np.ndarray, y: np.ndarray) -> Callable[[], np.ndarray]:
+    def step():
+        k, J = task.value_and_jacobian_one(x, y)
+        return inverse.apply_one(x, J, y - k).dx
+
+    return step
+
+
+def step_costs(robot, frame: str, chart: str, x: np.ndarray, y_goal: np.ndarray, polynomial, geometric: dict,
+               repeats: int = 7, inner: int = 300) -> dict:
+    """Median cost of one step of each algorithm and its ratio to the minimal step.
+
+    Args:
+        robot: The robot.
+        frame: Tool frame.
+        chart: The task's chart (POLYCRANK: the paper's ``zxz``; Panda: ``log``).
+        x: The configuration of the step (rad).
+        y_goal: The task target y_d.
+        polynomial: A polynomial augmenter for the extended-Jacobian step.
+        geometric: {"fd": augmenter, "sensitivity": augmenter} for the geometric steps.
+        repeats, inner: Timing repeats and calls per repeat (geometric: inner / 20).
+
+    Returns:
+        {"minimal_pinocchio_us", "<name>_us", "<name>_ratio", ...}.
+    """
+    from ..inverses import ExtendedJacobian, PseudoInverse
+    from ..task_maps import FrameTaskMap
+
+    task = FrameTaskMap(robot, frame, chart)
+    q = robot.q_from_x(x)
+    target = _se3_of_target(task, y_goal)  # the baseline regulates toward the same placement
+    out = {"minimal_pinocchio_us": 1e6 * median_time(_minimal_pinocchio_step(robot, task.frame_id, q, target),
+                                                     repeats, inner)}
+    steps = {"pinv": (PseudoInverse(), inner), "extended_polynomial": (ExtendedJacobian(polynomial), inner)}
+    for dh, aug in geometric.items():
+        steps[f"geometric_{dh}"] = (ExtendedJacobian(aug), max(3, inner // 20))
+    for name, (inverse, calls) in steps.items():
+        t = median_time(_extjac_step(task, inverse, x, y_goal), repeats, calls)
+        out[f"{name}_us"] = 1e6 * t
+        out[f"{name}_ratio"] = out[f"{name}_us"] / out["minimal_pinocchio_us"]
+    out["geometric_over_pinv"] = {dh: out[f"geometric_{dh}_us"] / out["pinv_us"] for dh in geometric}
+    return out
+
+
+def _se3_of_target(task, y):
+    """The placement whose task coordinates are y (position, then the chart's angles)."""
+    import pinocchio as pin
+    from scipy.spatial.transform import Rotation
+
+    chart = task.chart
+    if chart.name == "log":
+        R = pin.exp3(np.asarray(y[3:], float))
+    elif chart.n_angles:
+        R = Rotation.from_euler(chart.name.upper(), y[3:]).as_matrix()
+    else:
+        R = np.eye(3)
+    return pin.SE3(R, np.asarray(y[:3], float))
+
+
+def design_costs(repeats: int = 3) -> dict:
+    """The Eq. 28 fit (closed-form ω, default graded rule) and a Panda degree-2 fit
+    through Pinocchio (2^17 Sobol points): median seconds and points per second."""
+    from .. import polycrank as pc
+    from ..augmenters import MonomialBasis, fit_variational
+    from ..quadrature import Region, SobolRule
+    from ..robot import load_robot
+    from ..task_maps import FrameTaskMap
+
+    out = {}
+    basis = MonomialBasis.full(7, 2)
+    task = FrameTaskMap(load_robot("polycrank"), "tool", "zxz")
+    times, points = [], 0
+    for _ in range(repeats):
+        fit = fit_variational(task, pc.region_d(), basis, codistribution=pc.codistribution())
+        times.append(fit.wall_time)
+        points = fit.system.n_points
+    t = statistics.median(times)
+    out["eq28_fit"] = {"seconds": t, "points": points, "points_per_second": points / t}
+    panda = load_robot("panda", lock_joints=["panda_finger_joint1", "panda_finger_joint2"])
+    hand = FrameTaskMap(panda, "panda_hand", "zxz")
+    region = Region.around(panda.x_reference, 0.5, panda.lower_limits, panda.upper_limits)
+    times = []
+    for _ in range(repeats):
+        fit = fit_variational(hand, region, basis, SobolRule(1 << 17))
+        times.append(fit.wall_time)
+    t = statistics.median(times)
+    out["panda_degree2_fit"] = {"seconds": t, "points": fit.system.n_points,
+                                "points_per_second": fit.system.n_points / t}
+    return out
+
+
+def table1_costs(repeats: int = 3) -> dict:
+    """Wall time (s) of each Table 1 column, both problems, median of repeats."""
+    from .. import polycrank as pc
+    from ..methods import make_inverse
+    from ..robot import load_robot
+    from ..solver import solve
+    from ..task_maps import FrameTaskMap
+
+    task = FrameTaskMap(load_robot("polycrank"), "tool", "zxz")
+    out = {}
+    for method in ("pinv", "eq28", "geometric", "nonoptimal"):
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for p in pc.PROBLEMS.values():
+                solve(task, make_inverse(method, task), p.x0, p.target)
+            times.append(time.perf_counter() - t0)
+        out[method] = statistics.median(times)
+    return out

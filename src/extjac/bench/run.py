@@ -1,0 +1,263 @@
+"""``extjac bench`` (and ``scripts/bench.py``): every measurement in one run.
+
+Prints a table and writes JSON (``--json``): the local and global IK scenarios on
+the Panda against the peers, per-step costs on POLYCRANK and the Panda with their
+ratios to a minimal Pinocchio step, design costs, Table 1 wall times and the whole
+``extjac reproduce``; then each target of the performance issue, met or missed,
+from the ratios of this run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .peers import EXTJAC_NAMES, PEER_NAMES, PeerUnavailable, make_solver
+from .problems import make_problems
+from .scenarios import run_scenario
+
+__all__ = ["main", "build_parser", "fitted_panda_map", "PANDA_LOCKED", "WORKING_HALF_WIDTH"]
+
+#: The Panda's finger joints are locked: the task is the hand's placement (n = 7).
+PANDA_LOCKED = ("panda_finger_joint1", "panda_finger_joint2")
+#: Half-width (rad) of the box around the Panda's home posture the map is fitted on
+#: (and the local scenario's working box): a wider box contains configurations
+#: where the automatic leaf normalisation of ω is singular, which the fit refuses.
+WORKING_HALF_WIDTH = 1.0
+
+
+def _log(message: str) -> None:
+    print(message, file=sys.stderr, flush=True)
+
+
+def fitted_panda_map(robot, points: int = 1 << 16):
+    """A degree-2 variational map for the Panda hand on the working box; (map, seconds)."""
+    from ..augmenters import MonomialBasis, fit_variational
+    from ..quadrature import Region, SobolRule
+    from ..task_maps import FrameTaskMap
+
+    task = FrameTaskMap(robot, "panda_hand", "log")
+    region = Region.around(robot.x_reference, WORKING_HALF_WIDTH, robot.lower_limits, robot.upper_limits)
+    t0 = time.perf_counter()
+    fit = fit_variational(task, region, MonomialBasis.full(7, 2), SobolRule(points))
+    return fit.augmenter, region, time.perf_counter() - t0
+
+
+def _machine() -> dict:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {
+        "date": datetime.date.today().isoformat(),
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "system": f"{platform.system()} {platform.release()}",
+    }
+
+
+def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
+    """The options of ``extjac bench`` (also used by ``scripts/bench.py``)."""
+    p = parser or argparse.ArgumentParser(prog="extjac bench", description=__doc__.splitlines()[0])
+    p.add_argument("--problems", type=int, default=200, help="problems per scenario (default 200)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the problem sets")
+    p.add_argument("--scenarios", nargs="*", default=["local", "global"], choices=["local", "global"])
+    p.add_argument("--solvers", nargs="*", default=list(EXTJAC_NAMES + PEER_NAMES),
+                   help=f"solvers to compare (default all: {', '.join(EXTJAC_NAMES + PEER_NAMES)})")
+    p.add_argument("--skip-steps", action="store_true", help="no per-step costs")
+    p.add_argument("--skip-design", action="store_true", help="no fit timings and no Table 1 timings")
+    p.add_argument("--skip-reproduce", action="store_true", help="do not time the whole 'extjac reproduce'")
+    p.add_argument("--json", metavar="FILE", default="bench.json", help="where to write the results (bench.json)")
+    return p
+
+
+def _check_args(args) -> None:
+    from ..errors import InvalidValueError
+
+    if args.problems < 1:
+        raise InvalidValueError(f"--problems must be at least 1, got {args.problems}")
+    unknown = [s for s in args.solvers if s not in EXTJAC_NAMES + PEER_NAMES]
+    if unknown:
+        raise InvalidValueError(
+            f"unknown solver {unknown[0]!r}; solvers: {', '.join(EXTJAC_NAMES + PEER_NAMES)}"
+        )
+    out = Path(args.json)
+    if not out.parent.exists():
+        raise InvalidValueError(f"--json {args.json}: directory {out.parent} does not exist")
+
+
+def run(args) -> dict:
+    """Run what ``args`` asks for; returns the JSON-ready results."""
+    from .. import polycrank as pc
+    from ..augmenters.geometric import GeometricAugmenter
+    from ..robot import load_robot
+    from ..task_maps import FrameTaskMap
+    from . import costs
+
+    _check_args(args)
+    results: dict = {"machine": _machine(), "scenarios": {}, "skipped": {}}
+    panda = load_robot("panda", lock_joints=list(PANDA_LOCKED))
+    _log("fitting the Panda's degree-2 map on the working box ...")
+    fitted, region, fit_seconds = fitted_panda_map(panda)
+    results["panda_map"] = {"half_width": WORKING_HALF_WIDTH, "fit_seconds": fit_seconds,
+                            "lower": region.lower.tolist(), "upper": region.upper.tolist()}
+
+    if args.scenarios:
+        with tempfile.TemporaryDirectory(prefix="extjac-bench-") as workdir:
+            solvers = []
+            for name in args.solvers:
+                try:
+                    solvers.append(make_solver(name, panda, "panda_hand", 1e-6, workdir, fitted))
+                except PeerUnavailable as exc:
+                    results["skipped"][name] = str(exc)
+                    _log(f"skipping {name}: {exc}")
+            for scenario in args.scenarios:
+                problems = make_problems(panda, "panda_hand", scenario, args.problems, args.seed,
+                                         working_box=(region.lower, region.upper))
+                _log(f"{scenario}: {problems.description}")
+                runs = run_scenario(problems, solvers, progress=_log)
+                results["scenarios"][scenario] = {
+                    "description": problems.description,
+                    "tolerance": problems.tolerance,
+                    "runs": [r.summary() for r in runs],
+                }
+
+    if not args.skip_steps:
+        _log("per-step costs ...")
+        polycrank = load_robot("polycrank")
+        p1 = pc.PROBLEM_1
+        results["steps"] = {
+            "polycrank": costs.step_costs(
+                polycrank, "tool", "zxz", np.array(p1.x0), np.array(p1.target), pc.eq28_augmenter(),
+                {dh: pc.geometric_augmenter(dh=dh) for dh in ("fd", "sensitivity")},
+            )
+        }
+        hand = FrameTaskMap(panda, "panda_hand", "log")
+        x = panda.x_reference + 0.1
+        y = hand.value(panda.x_reference + 0.3)
+        geo = {dh: GeometricAugmenter(hand, panda.x_reference, dh=dh) for dh in ("fd", "sensitivity")}
+        results["steps"]["panda"] = costs.step_costs(panda, "panda_hand", "log", x, y, fitted, geo, inner=100)
+
+    if not args.skip_design:
+        _log("design costs and Table 1 ...")
+        results["design"] = costs.design_costs()
+        results["table1_seconds"] = costs.table1_costs()
+
+    if not args.skip_reproduce:
+        _log("the whole 'extjac reproduce' ...")
+        with tempfile.TemporaryDirectory(prefix="extjac-reproduce-") as out:
+            t0 = time.perf_counter()
+            done = subprocess.run([sys.executable, "-m", "extjac", "reproduce", "--out", out],
+                                  capture_output=True, text=True)
+            results["reproduce"] = {"seconds": time.perf_counter() - t0, "exit_code": done.returncode}
+
+    results["targets"] = targets(results)
+    return results
+
+
+def _run_of(results, scenario, name):
+    for r in results.get("scenarios", {}).get(scenario, {}).get("runs", []):
+        if r["solver"] == name:
+            return r
+    return None
+
+
+def targets(results: dict) -> list[dict]:
+    """Each target of the performance issue: the measured value, the bound, met or not."""
+    out = []
+
+    def add(what, value, bound, met, unit=""):
+        out.append({"target": what, "measured": value, "bound": bound, "met": bool(met), "unit": unit})
+
+    trac = _run_of(results, "local", "trac-ik")
+    for name in EXTJAC_NAMES:
+        mine = _run_of(results, "local", name)
+        if mine is None:
+            continue
+        add(f"local: {name} success", mine["success_rate"], 1.0, mine["success_rate"] == 1.0)
+        if trac:
+            ratio = mine["median_us"] / trac["median_us"]
+            add(f"local: {name} median / trac-ik median", ratio, 0.5, ratio <= 0.5, "x")
+        for peer in ("ikpy", "pink"):
+            other = _run_of(results, "local", peer)
+            if other:
+                speedup = other["median_us"] / mine["median_us"]
+                add(f"local: {peer} median / {name} median", speedup, 10.0, speedup >= 10.0, "x")
+    for robot, st in results.get("steps", {}).items():
+        for name in ("pinv", "extended_polynomial"):
+            add(f"{robot}: {name} step / minimal Pinocchio step", st[f"{name}_ratio"], 1.5,
+                st[f"{name}_ratio"] <= 1.5, "x")
+        if robot == "polycrank":
+            for dh, ratio in st["geometric_over_pinv"].items():
+                add(f"polycrank: geometric ({dh}) step", st[f"geometric_{dh}_us"] / 1e3, 0.5,
+                    st[f"geometric_{dh}_us"] <= 500.0, "ms")
+                add(f"polycrank: geometric ({dh}) step / pinv step", ratio, 10.0, ratio <= 10.0, "x")
+    design = results.get("design")
+    if design:
+        t = design["eq28_fit"]["seconds"]
+        add("Eq. 28 fit", t, 5.0, t <= 5.0, "s")
+    rep = results.get("reproduce")
+    if rep:
+        add("extjac reproduce", rep["seconds"], 60.0, rep["seconds"] <= 60.0 and rep["exit_code"] == 0, "s")
+    return out
+
+
+def format_report(results: dict) -> str:
+    """The printed tables."""
+    m = results["machine"]
+    lines = [f"extjac bench — {m['date']}, {m['cpu']}, {m['cores']} cores, Python {m['python']}, {m['system']}"]
+    for scenario, data in results.get("scenarios", {}).items():
+        runs = data["runs"]
+        trac = next((r for r in runs if r["solver"] == "trac-ik"), None)
+        lines += ["", f"{scenario} scenario: {data['description']}",
+                  f"tolerance {data['tolerance']:g} m and rad, every answer checked with Pinocchio",
+                  f"  {'solver':<17s} {'median':>10s} {'p90':>10s} {'success':>8s} {'vs trac-ik':>10s}  library"]
+        for r in runs:
+            rel = f"{r['median_us'] / trac['median_us']:9.2f}x" if trac else "         -"
+            lines.append(f"  {r['solver']:<17s} {r['median_us']:8.1f}us {r['p90_us']:8.1f}us "
+                         f"{100 * r['success_rate']:7.1f}% {rel}  {r['library']}")
+    for robot, st in results.get("steps", {}).items():
+        lines += ["", f"one step on {robot} (median; ratio to the minimal Pinocchio step)",
+                  f"  minimal Pinocchio step       {st['minimal_pinocchio_us']:9.1f} us"]
+        for name in ("pinv", "extended_polynomial", "geometric_fd", "geometric_sensitivity"):
+            lines.append(f"  {name:<28s} {st[name + '_us']:9.1f} us  {st[name + '_ratio']:7.2f}x")
+    if "design" in results:
+        d = results["design"]
+        lines += ["", "design costs (median of 3)"]
+        for name, f in d.items():
+            lines.append(f"  {name:<20s} {f['seconds']:7.2f} s  {f['points']:>9d} points  "
+                         f"{f['points_per_second'] / 1e6:6.2f} M points/s")
+        lines.append("  Table 1 columns (both problems): " + ", ".join(
+            f"{k} {v:.3f} s" for k, v in results["table1_seconds"].items()))
+    if "reproduce" in results:
+        lines.append(f"  extjac reproduce (whole job): {results['reproduce']['seconds']:.1f} s "
+                     f"(exit {results['reproduce']['exit_code']})")
+    if results.get("skipped"):
+        lines += ["", "skipped: " + "; ".join(f"{k}: {v}" for k, v in results["skipped"].items())]
+    if results.get("targets"):
+        lines += ["", "targets (from this run)"]
+        for t in results["targets"]:
+            lines.append(f"  [{'met' if t['met'] else 'MISSED'}] {t['target']}: {t['measured']:.3g}{t['unit']} "
+                         f"(bound {t['bound']:g}{t['unit']})")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    """Entry point of ``scripts/bench.py``: the same as ``extjac bench``."""
+    from ..__main__ import main as cli
+
+    return cli(["bench", *(sys.argv[1:] if argv is None else argv)])

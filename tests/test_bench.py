@@ -1,0 +1,208 @@
+"""The benchmark harness: problem sets, the Pinocchio check, every peer on a few
+problems (answers re-checked here with yourdfpy's forward kinematics), the CLI.
+No timing is asserted."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pinocchio as pin
+import pytest
+import yourdfpy
+
+import extjac
+from extjac.bench.peers import EXTJAC_NAMES, PEER_NAMES, PeerUnavailable, Solver, make_solver
+from extjac.bench.problems import make_problems, verify
+from extjac.bench.run import PANDA_LOCKED, fitted_panda_map, targets
+from extjac.bench.scenarios import run_scenario
+from extjac.errors import InvalidValueError
+
+TOL = 1e-6
+
+
+@pytest.fixture(scope="module")
+def panda():
+    return extjac.load_robot("panda", lock_joints=list(PANDA_LOCKED))
+
+
+@pytest.fixture(scope="module")
+def fitted(panda):
+    aug, region, _ = fitted_panda_map(panda, points=1 << 12)
+    return aug, region
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory):
+    return tmp_path_factory.mktemp("bench")
+
+
+def _yourdfpy_placement(robot, q):
+    """The hand's placement by yourdfpy: an FK independent of Pinocchio."""
+    urdf = yourdfpy.URDF.load(robot.source, load_meshes=False, build_collision_scene_graph=False,
+                              build_scene_graph=True)
+    names = [j for j in urdf.actuated_joint_names if j not in PANDA_LOCKED]
+    cfg = dict(zip(names, q))
+    cfg.update({j: 0.0 for j in PANDA_LOCKED})
+    urdf.update_cfg(cfg)
+    return urdf.get_transform("panda_hand", urdf.base_link)
+
+
+def test_problem_sets_are_seeded_reachable_and_within_limits(panda, fitted):
+    _, region = fitted
+    a = make_problems(panda, "panda_hand", "local", 30, seed=3, working_box=(region.lower, region.upper))
+    b = make_problems(panda, "panda_hand", "local", 30, seed=3, working_box=(region.lower, region.upper))
+    assert np.array_equal(a.targets, b.targets) and np.array_equal(a.seeds, b.seeds)
+    lo, hi = panda.model.lowerPositionLimit, panda.model.upperPositionLimit
+    assert np.all(a.seeds >= lo) and np.all(a.seeds <= hi)
+    assert np.max(np.abs(a.seeds - a.reaching)) <= 0.3
+    assert np.all(a.reaching >= region.lower) and np.all(a.reaching <= region.upper)
+    fid = panda.frame_id("panda_hand")
+    for q, T in zip(a.reaching, a.targets):
+        assert verify(panda, fid, q, T, 1e-12).success  # each target is reached by its configuration
+    g = make_problems(panda, "panda_hand", "global", 10)
+    assert np.allclose(g.seeds, (lo + hi) / 2) and np.all(g.reaching >= lo) and np.all(g.reaching <= hi)
+
+
+@pytest.mark.parametrize(
+    "kwargs, fragment",
+    [
+        ({"scenario": "regional"}, "unknown scenario 'regional'"),
+        ({"count": 0}, "count must be at least 1"),
+        ({"working_box": (np.zeros(7), np.full(7, 0.1))}, "nothing 0.3 rad inside the limits"),
+    ],
+)
+def test_bad_problem_requests(panda, kwargs, fragment):
+    args = {"scenario": "local", "count": 5, **kwargs}
+    with pytest.raises(InvalidValueError, match=fragment):
+        make_problems(panda, "panda_hand", **args)
+
+
+def test_verify_counts_wrong_answers_as_failures(panda):
+    fid = panda.frame_id("panda_hand")
+    problems = make_problems(panda, "panda_hand", "local", 1)
+    q, T = problems.reaching[0], problems.targets[0]
+    assert verify(panda, fid, q, T, TOL).success
+    wrong = verify(panda, fid, q + 1e-4, T, TOL)
+    assert not wrong.success and wrong.reason == "error above tolerance" and wrong.position_error > TOL
+    assert verify(panda, fid, None, T, TOL).reason == "no solution reported"
+    assert "malformed" in verify(panda, fid, np.zeros(3), T, TOL).reason
+    outside = q.copy()
+    outside[0] = 3.5  # beyond joint 1's limit; its own placement as the target
+    data = panda.model.createData()
+    pin.framesForwardKinematics(panda.model, data, outside)
+    verdict = verify(panda, fid, outside, data.oMf[fid].homogeneous, TOL)
+    assert not verdict.success and verdict.reason == "outside the joint limits"
+
+
+class _Liar(Solver):
+    """Says it succeeded and returns the seed."""
+
+    name, library = "liar", "test"
+
+    def __init__(self, robot):
+        self.robot, self.data = robot, robot.model.createData()
+
+    def solve(self, prepared, seed):
+        return seed
+
+    def fk(self, q):
+        pin.framesForwardKinematics(self.robot.model, self.data, q)
+        return self.data.oMf[self.robot.frame_id("panda_hand")].homogeneous
+
+
+class _Crasher(_Liar):
+    name = "crasher"
+
+    def solve(self, prepared, seed):
+        raise RuntimeError("solver blew up")
+
+
+class _OtherFrame(_Liar):
+    name = "other-frame"
+
+    def fk(self, q):
+        pin.framesForwardKinematics(self.robot.model, self.data, q)
+        return self.data.oMf[self.robot.frame_id("panda_hand_tcp")].homogeneous
+
+
+def test_a_solver_that_lies_or_raises_fails_and_one_with_another_fk_is_refused(panda):
+    problems = make_problems(panda, "panda_hand", "local", 4)
+    liar, crasher = run_scenario(problems, [_Liar(panda), _Crasher(panda)])
+    assert liar.success_rate == 0.0 and set(liar.reasons) == {"error above tolerance"}
+    assert crasher.success_rate == 0.0 and set(crasher.reasons) == {"raised RuntimeError"}
+    with pytest.raises(PeerUnavailable, match="differs from Pinocchio's"):
+        run_scenario(problems, [_OtherFrame(panda)])
+
+
+@pytest.mark.parametrize("name", EXTJAC_NAMES + PEER_NAMES)
+def test_every_solver_on_a_few_problems_checked_independently(panda, fitted, workdir, name):
+    """Each solver's verdicts agree with yourdfpy's FK of its answers, and on the local
+    problems (the easy ones) every solver succeeds."""
+    aug, region = fitted
+    solver = make_solver(name, panda, "panda_hand", TOL, workdir, aug)
+    for scenario, count in (("local", 3), ("global", 2)):
+        problems = make_problems(panda, "panda_hand", scenario, count, seed=11,
+                                 working_box=(region.lower, region.upper))
+        (run,) = run_scenario(problems, [solver])
+        assert run.fk_difference <= 1e-9
+        lo, hi = panda.model.lowerPositionLimit, panda.model.upperPositionLimit
+        for q, T, ok in zip(run.answers, problems.targets, run.success):
+            if np.all(np.isnan(q)):
+                assert not ok
+                continue
+            H = _yourdfpy_placement(panda, q)
+            pos = np.linalg.norm(H[:3, 3] - T[:3, 3])
+            ang = np.linalg.norm(pin.log3(T[:3, :3].T @ H[:3, :3]))
+            inside = np.all(q >= lo - 1e-9) and np.all(q <= hi + 1e-9)
+            assert ok == bool(pos <= TOL + 1e-9 and ang <= TOL + 1e-9 and inside)
+        if scenario == "local" and name != "ikpy":
+            assert run.success_rate == 1.0, run.reasons
+
+
+def test_unknown_solver_is_named(panda, workdir):
+    with pytest.raises(InvalidValueError, match="unknown solver 'tracik'; solvers: extjac-pinv"):
+        make_solver("tracik", panda, "panda_hand", TOL, workdir)
+
+
+def test_targets_are_judged_from_the_measured_ratios():
+    runs = [{"solver": "extjac-pinv", "median_us": 40.0, "success_rate": 1.0},
+            {"solver": "trac-ik", "median_us": 100.0, "success_rate": 1.0},
+            {"solver": "pink", "median_us": 300.0, "success_rate": 1.0}]
+    out = {t["target"]: t for t in targets({"scenarios": {"local": {"runs": runs}}})}
+    assert out["local: extjac-pinv median / trac-ik median"]["met"]  # 0.4 <= 0.5
+    assert out["local: extjac-pinv median / trac-ik median"]["measured"] == pytest.approx(0.4)
+    assert not out["local: pink median / extjac-pinv median"]["met"]  # 7.5 < 10
+
+
+def test_cli_writes_json_and_a_table(tmp_path):
+    out = tmp_path / "b.json"
+    done = subprocess.run(
+        [sys.executable, "-m", "extjac", "bench", "--problems", "2", "--scenarios", "local",
+         "--solvers", "extjac-pinv", "trac-ik", "--skip-steps", "--skip-design", "--skip-reproduce",
+         "--json", str(out)],
+        capture_output=True, text=True, timeout=600,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "local scenario" in done.stdout and "trac-ik" in done.stdout and "targets" in done.stdout
+    doc = json.loads(out.read_text())
+    runs = {r["solver"]: r for r in doc["scenarios"]["local"]["runs"]}
+    assert set(runs) == {"extjac-pinv", "trac-ik"} and runs["extjac-pinv"]["problems"] == 2
+
+
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (["--solvers", "tracik"], "unknown solver 'tracik'"),
+        (["--problems", "0"], "--problems must be at least 1, got 0"),
+        (["--json", "/nonexistent/dir/b.json"], "directory /nonexistent/dir does not exist"),
+    ],
+)
+def test_cli_bad_input_is_one_line_exit_2(args, fragment):
+    done = subprocess.run([sys.executable, "-m", "extjac", "bench", *args, "--skip-steps", "--skip-design",
+                           "--skip-reproduce"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and fragment in lines[0] and "Traceback" not in done.stderr
