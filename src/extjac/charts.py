@@ -22,7 +22,6 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg import lapack
 from scipy.spatial.transform import Rotation
 
 from .errors import ChartError
@@ -118,6 +117,8 @@ class EulerChart(Chart):
         self._ijk = (i, j, k, self._axis_index(seq[2]))
         self._parity = 1.0 if (i, j, k) in ((0, 1, 2), (1, 2, 0), (2, 0, 1)) else -1.0
         self._cross_ab = np.cross(self._axes[0], self._axes[1])
+        self._axes_list = [tuple(float(v) for v in a) for a in self._axes]
+        self._cross_list = tuple(float(v) for v in self._cross_ab)
 
     @staticmethod
     def _axis_index(letter: str) -> int:
@@ -173,10 +174,10 @@ class EulerChart(Chart):
         B[:, :, 2] = both @ self._axes[2]
         return B
 
-    def _angles_one(self, R: np.ndarray) -> tuple[float, float, float]:
-        """Closed-form intrinsic Euler angles of one rotation.
+    def _angles_one(self, R) -> tuple[float, float, float]:
+        """Closed-form intrinsic Euler angles of one rotation (R as nested lists or an array).
 
-        scipy's Rotation costs ~13 µs for one matrix against ~2 µs here (measured), and
+        scipy's Rotation costs ~13 µs for one matrix against ~1 µs here (measured), and
         this runs at every solver step; the batched :meth:`angles` keeps scipy, and
         the tests check the two agree for all 12 sequences.
         Tait–Bryan R = R_i(α) R_j(β) R_k(γ): sin β = s R_ik, α = atan2(−s R_jk, R_kk),
@@ -185,40 +186,52 @@ class EulerChart(Chart):
         """
         i, j, k, _ = self._ijk
         s = self._parity
+        Ri, Rj, Rk = R[i], R[j], R[k]
         if self.proper:
-            beta = math.atan2(math.hypot(R[i, j], R[i, k]), R[i, i])
-            return math.atan2(R[j, i], -s * R[k, i]), beta, math.atan2(R[i, j], s * R[i, k])
-        beta = math.atan2(s * R[i, k], math.hypot(R[i, i], R[i, j]))
-        return math.atan2(-s * R[j, k], R[k, k]), beta, math.atan2(-s * R[i, j], R[i, i])
+            beta = math.atan2(math.hypot(Ri[j], Ri[k]), Ri[i])
+            return math.atan2(Rj[i], -s * Rk[i]), beta, math.atan2(Ri[j], s * Ri[k])
+        beta = math.atan2(s * Ri[k], math.hypot(Ri[i], Ri[j]))
+        return math.atan2(-s * Rj[k], Rk[k]), beta, math.atan2(-s * Ri[j], Ri[i])
 
     def one(self, rotation, angular, reference=None):
-        a0, a1, a2 = self._angles_one(rotation)
+        R = rotation.tolist()  # plain floats: numpy scalars cost ~10x more to index
+        a0, a1, a2 = self._angles_one(R)
         if reference is not None:
-            r0, r1, r2 = (float(v) for v in reference)
-            best, best_d = None, math.inf
-            alt1 = -a1 if self.proper else math.pi - a1
-            for c0, c1, c2 in ((a0, a1, a2), (a0 + math.pi, alt1, a2 + math.pi)):
-                c0 += _TWO_PI * round((r0 - c0) / _TWO_PI)
-                c1 += _TWO_PI * round((r1 - c1) / _TWO_PI)
-                c2 += _TWO_PI * round((r2 - c2) / _TWO_PI)
-                d = (c0 - r0) ** 2 + (c1 - r1) ** 2 + (c2 - r2) ** 2
-                if d < best_d:
-                    best, best_d = (c0, c1, c2), d
-            a0, a1, a2 = best
+            r0, r1, r2 = reference.tolist()
+            tw = _TWO_PI
+            # the nearer of the two triples describing R, each shifted by turns of 2π
+            b0 = a0 + tw * round((r0 - a0) / tw)
+            b1 = a1 + tw * round((r1 - a1) / tw)
+            b2 = a2 + tw * round((r2 - a2) / tw)
+            c0, c1, c2 = a0 + math.pi, (-a1 if self.proper else math.pi - a1), a2 + math.pi
+            c0 += tw * round((r0 - c0) / tw)
+            c1 += tw * round((r1 - c1) / tw)
+            c2 += tw * round((r2 - c2) / tw)
+            if (c0 - r0) ** 2 + (c1 - r1) ** 2 + (c2 - r2) ** 2 < (b0 - r0) ** 2 + (b1 - r1) ** 2 + (b2 - r2) ** 2:
+                a0, a1, a2 = c0, c1, c2
+            else:
+                a0, a1, a2 = b0, b1, b2
         # B = [e_a, R_a(α) e_b, R_a(α) R_b(β) e_c]; the last column is R e_c because
         # R_c(γ) e_c = e_c, the middle one cos α e_b + sin α (e_a × e_b) as e_b ⊥ e_a.
-        B = np.empty((3, 3))
-        B[:, 0] = self._axes[0]
-        B[:, 1] = math.cos(a0) * self._axes[1] + math.sin(a0) * self._cross_ab
-        B[:, 2] = rotation[:, self._ijk[3]]
-        lu, piv, rows, info = lapack.dgesv(B, angular)
-        det = abs(lu[0, 0] * lu[1, 1] * lu[2, 2])
-        if info != 0 or det < self.singular_tol:
+        # E = B⁻¹ by cross products (rows b2×b3, b3×b1, b1×b2 over det B) in plain
+        # floats: numpy's small-array calls cost more than the arithmetic here.
+        e1 = self._axes_list[0]
+        ca, sa = math.cos(a0), math.sin(a0)
+        eb, eab = self._axes_list[1], self._cross_list
+        e2 = (ca * eb[0] + sa * eab[0], ca * eb[1] + sa * eab[1], ca * eb[2] + sa * eab[2])
+        c = self._ijk[3]
+        e3 = (R[0][c], R[1][c], R[2][c])
+        r1, r2, r3 = _cross(e2, e3), _cross(e3, e1), _cross(e1, e2)
+        det = e1[0] * r1[0] + e1[1] * r1[1] + e1[2] * r1[2]
+        if not abs(det) >= self.singular_tol:
             raise ChartError(
                 f"chart {self.name!r} is singular at angles {np.round([a0, a1, a2], 6).tolist()} "
-                f"(|det| = {det:.2e}, gimbal lock); use another chart for this orientation"
+                f"(|det| = {abs(det):.2e}, gimbal lock); use another chart for this orientation"
             )
-        return np.array([a0, a1, a2]), rows
+        w = 1.0 / det
+        E = np.array(((r1[0] * w, r1[1] * w, r1[2] * w), (r2[0] * w, r2[1] * w, r2[2] * w),
+                      (r3[0] * w, r3[1] * w, r3[2] * w)))
+        return np.array((a0, a1, a2)), E @ angular
 
     def rate_matrix(self, angles: np.ndarray, rotations=None, reference=None) -> np.ndarray:
         """E = B⁻¹, shape (N, 3, 3).
@@ -236,6 +249,11 @@ class EulerChart(Chart):
                 f"(|det| = {abs(det[i]):.2e}, gimbal lock); use another chart for this orientation"
             )
         return np.linalg.inv(B)
+
+
+def _cross(u, v):
+    """u × v for 3-tuples of floats."""
+    return (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
 
 
 def _axis_rotation(axis: str, angle: np.ndarray) -> np.ndarray:

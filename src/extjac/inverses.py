@@ -36,7 +36,6 @@ DEFAULT_COND_MAX = 1e8
 #: within a factor of 3 (Higham 1988), so for n ≤ 100 an estimate below
 #: cond_max / 3000 cannot hide a condition number above cond_max.
 _SCREEN = 3000.0
-_RANGE = np.arange(64, dtype=np.int32)  # LAPACK's 0-based pivots of the identity permutation
 
 
 class OneStep(NamedTuple):
@@ -249,8 +248,13 @@ class ExtendedJacobian(RightInverse):
         rhs[:m] = v
         dx, _ = lapack.dgetrs(lu, piv, rhs)
         # det = Π u_ii times the sign of the row permutation (piv is 0-based)
-        flips = np.count_nonzero(piv != _RANGE[:n] if n <= _RANGE.size else piv != np.arange(n))
-        flips += np.count_nonzero(lu.diagonal() < 0)
+        flips = 0  # plain-list loops: cheaper than numpy reductions for n of about 7
+        for i, p in enumerate(piv.tolist()):
+            if p != i:
+                flips += 1
+        for d in lu.diagonal().tolist():
+            if d < 0:
+                flips += 1
         sign = -1.0 if flips % 2 else 1.0
         cond = self._exact_if_close(1.0 / rcond, A) if rcond > 0 else float("inf")
         return OneStep(dx, cond, sign)

@@ -153,17 +153,18 @@ def regulate(
             break
         if k_iter >= max_iterations:
             break
-        step = apply_one(x, J, e)
-        cond = step.condition
-        crossed = sign is not None and step.sign is not None and step.sign != sign
-        if crossed or not cond <= cond_max:
-            status = f"{inverse.classify(x, J)}_singularity" if not crossed else "algorithmic_singularity"
+        dx, cond, new_sign = apply_one(x, J, e)
+        if not cond <= cond_max:
+            status = f"{inverse.classify(x, J)}_singularity"
             break
-        sign = step.sign
+        if new_sign != sign and sign is not None and new_sign is not None:
+            status = "algorithmic_singularity"  # det changed sign: the step jumped over one
+            break
+        sign = new_sign
         if gain == 1.0:
-            x -= step.dx
+            x -= dx
         else:
-            x -= gain * step.dx
+            x -= gain * dx
         if clamp is not None:
             x = clamp(x)
         k_iter += 1

@@ -49,7 +49,8 @@ class JointLimits(NamedTuple):
     def contains(self, x: np.ndarray, tol: float = 1e-9) -> bool:
         """Whether one configuration x (n,) is within the limits (up to ``tol``)."""
         v = x if self.inverse is None else self.inverse @ (x - self.offset)
-        return bool(np.all(v >= self.lower - tol) and np.all(v <= self.upper + tol))
+        lo, hi = self.lower.tolist(), self.upper.tolist()
+        return all(a - tol <= u <= b + tol for a, u, b in zip(lo, v.tolist(), hi))
 
     def clamp(self, x: np.ndarray) -> np.ndarray:
         """The nearest point of the box in v coordinates, as x (n,)."""
@@ -173,6 +174,7 @@ class FrameTaskMap(TaskMap):
         self._linear_q = not np.any(robot._unbounded) and np.array_equal(robot._q_index, robot._v_index)
         self._identity_map = jm.is_identity
         self._Tinv, self._c, self._q0 = jm.inverse_matrix, jm.offset, np.array(robot._neutral)
+        self._q0_zero, self._c_zero = not np.any(self._q0), not np.any(self._c)
         #: The robot's joint limits (checked by :func:`extjac.regulate.regulate`).
         self.joint_limits = JointLimits(
             robot.lower_limits, robot.upper_limits, None if self._identity_map else jm.inverse_matrix, jm.offset
@@ -241,7 +243,9 @@ class FrameTaskMap(TaskMap):
         if not self._linear_q:
             q = self.robot.q_from_x(x)
         elif self._identity_map:
-            q = self._q0 + x
+            q = x if self._q0_zero else self._q0 + x
+        elif self._q0_zero and self._c_zero:
+            q = self._Tinv @ x
         else:
             q = self._q0 + self._Tinv @ (x - self._c)
         pin = self._pin
