@@ -424,7 +424,8 @@ def _add_method_options(p) -> None:
                    help="geometric: a point of the zero-leaf (default: the paper's for polycrank)")
     p.add_argument("--dh", choices=["fd", "sensitivity"], default="fd",
                    help="geometric: Dh by central differences or forward sensitivity (default fd)")
-    p.add_argument("--steps", type=int, default=16, help="geometric: RK4 steps of the characteristic equation")
+    p.add_argument("--steps", type=int, default=16, help="geometric: RK4 steps of the characteristic equation where RK4 is used (large "
+                        "batches; one solver step uses Chebyshev collocation)")
     from .methods import NONOPTIMAL_SEED
 
     p.add_argument("--seed", type=int, default=NONOPTIMAL_SEED,

@@ -256,7 +256,8 @@ class FrameTaskMap(TaskMap):
         if self.m == 3:
             return placement.translation.copy(), J6[:3]
         a, rows = self.chart.one(placement.rotation, J6[3:], None if reference is None else reference[3:])
-        return np.concatenate((placement.translation, a)), np.concatenate((J6[:3], rows))
+        J6[3:] = rows  # J6 is Pinocchio's fresh copy: its angular rows become the chart's
+        return np.concatenate((placement.translation, a)), J6
 
     def target(self, placement) -> np.ndarray:
         """The task point y_d of a frame placement: position, then chart angles.

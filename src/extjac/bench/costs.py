@@ -12,6 +12,7 @@ Timings are medians over repeats of the mean of many calls (the machine is share
 
 from __future__ import annotations
 
+import gc
 import statistics
 import time
 from typing import Callable
@@ -22,14 +23,20 @@ __all__ = ["median_time", "step_costs", "design_costs", "table1_costs"]
 
 
 def median_time(fn: Callable[[], object], repeats: int = 7, inner: int = 200) -> float:
-    """Median over ``repeats`` of the mean wall time of ``inner`` calls (s)."""
+    """Median over ``repeats`` of the mean wall time of ``inner`` calls (s), with the
+    garbage collector off during the calls, as timeit does."""
     fn()
     times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(inner):
-            fn()
-        times.append((time.perf_counter() - t0) / inner)
+    gc.collect()
+    gc.disable()
+    try:
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            for _ in range(inner):
+                fn()
+            times.append((time.perf_counter() - t0) / inner)
+    finally:
+        gc.enable()
     return statistics.median(times)
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -77,52 +78,76 @@ def run_scenario(
     problems: ProblemSet,
     solvers: list[Solver],
     progress: Callable[[str], None] | None = None,
+    block: int = 25,
 ) -> list[SolverRun]:
     """Time each solver on every problem and verify every answer with Pinocchio.
 
-    Each solver first passes :func:`check_forward_kinematics`, then solves one
-    problem untimed (warm-up: imports, caches, JIT), then all of them timed. Only
-    the solve call is timed; the target's conversion to the library's input is not.
+    Each solver first passes :func:`check_forward_kinematics` and solves one problem
+    untimed (warm-up: imports, caches, JIT); then the problems are solved in blocks of
+    ``block``, each block by every solver in turn. Only the solve call is timed; the
+    target's conversion to the library's input is not.
     """
     robot, fid = problems.robot, problems.robot.frame_id(problems.frame)
     data = robot.model.createData()
-    runs = []
+    N, S = len(problems), len(solvers)
+    fk_diffs, prepared = [], []
     for solver in solvers:
-        fk_diff = check_forward_kinematics(solver, robot, problems.frame)
-        prepared = [solver.prepare(t) for t in problems.targets]
+        fk_diffs.append(check_forward_kinematics(solver, robot, problems.frame))
+        prepared.append([solver.prepare(t) for t in problems.targets])
         try:  # warm-up (imports, caches); a failure here shows again in the timed runs
-            solver.solve(prepared[0], problems.seeds[0].copy())
+            solver.solve(prepared[-1][0], problems.seeds[0].copy())
         except Exception:
             pass
-        N = len(problems)
-        times = np.empty(N)
-        answers, errors = [], []
-        for i in range(N):
-            seed = problems.seeds[i].copy()
-            raised = ""
-            t0 = time.perf_counter()
-            try:
-                q = solver.solve(prepared[i], seed)
-            except Exception as exc:  # a peer's own failure is a failed solve, not a crash
-                q, raised = None, f"raised {type(exc).__name__}"
-            times[i] = time.perf_counter() - t0
-            answers.append(None if q is None else np.array(q, dtype=float))
-            errors.append(raised)
+    times = np.empty((S, N))
+    answers: list[list] = [[None] * N for _ in range(S)]
+    errors: list[list] = [[""] * N for _ in range(S)]
+    # In blocks of problems, every solver in turn on each block (the order rotating
+    # from block to block): a burst of load on this shared machine hits all solvers
+    # alike, while each solver still runs warm (one problem each, in turn, would time
+    # every solver with its caches evicted by the others: 2-4x slower, measured). As
+    # timeit does, no garbage collection inside the timed calls.
+    gc.collect()
+    gc.disable()
+    try:
+        for b, start in enumerate(range(0, N, block)):
+            for j in range(S):
+                s = (b + j) % S
+                for i in range(start, min(N, start + block)):
+                    times[s, i], answers[s][i], errors[s][i] = _timed(solvers[s], prepared[s][i],
+                                                                      problems.seeds[i])
+    finally:
+        gc.enable()
+    runs = []
+    for s, solver in enumerate(solvers):
         verdicts = [verify(robot, fid, q, problems.targets[i], problems.tolerance, data)
-                    for i, q in enumerate(answers)]
-        for v, raised in zip(verdicts, errors):
+                    for i, q in enumerate(answers[s])]
+        for v, raised in zip(verdicts, errors[s]):
             if raised:
                 v.reason = raised
         run = SolverRun(
-            solver.name, solver.library, times,
+            solver.name, solver.library, times[s],
             np.array([v.success for v in verdicts]),
             np.array([v.position_error for v in verdicts]),
             np.array([v.orientation_error for v in verdicts]),
-            [v.reason for v in verdicts], fk_diff,
-            np.array([np.full(robot.nq, np.nan) if q is None or q.shape != (robot.nq,) else q for q in answers]),
+            [v.reason for v in verdicts], fk_diffs[s],
+            np.array([np.full(robot.nq, np.nan) if q is None or q.shape != (robot.nq,) else q
+                      for q in answers[s]]),
         )
         runs.append(run)
         if progress:
             progress(f"{problems.name}: {solver.name:<17s} median {1e6 * run.median:9.1f} us  "
                      f"success {100 * run.success_rate:5.1f} %")
     return runs
+
+
+def _timed(solver: Solver, prepared, seed: np.ndarray):
+    """(seconds, answer or None, "" or why it raised) of one timed solve."""
+    seed = seed.copy()
+    raised = ""
+    t0 = time.perf_counter()
+    try:
+        q = solver.solve(prepared, seed)
+    except Exception as exc:  # a peer's own failure is a failed solve, not a crash
+        q, raised = None, f"raised {type(exc).__name__}"
+    elapsed = time.perf_counter() - t0
+    return elapsed, (None if q is None else np.array(q, dtype=float)), raised
