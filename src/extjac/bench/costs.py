@@ -19,7 +19,7 @@ from typing import Callable
 
 import numpy as np
 
-__all__ = ["median_time", "step_costs", "design_costs", "table1_costs"]
+__all__ = ["median_time", "interleaved_times", "step_costs", "design_costs", "table1_costs"]
 
 
 def median_time(fn: Callable[[], object], repeats: int = 7, inner: int = 200) -> float:
@@ -66,7 +66,7 @@ def _extjac_step(task, inverse, x: np.ndarray, y: np.ndarray) -> Callable[[], np
 
 
 def step_costs(robot, frame: str, chart: str, x: np.ndarray, y_goal: np.ndarray, polynomial, geometric: dict,
-               repeats: int = 7, inner: int = 300) -> dict:
+               repeats: int = 21, inner: int = 200) -> dict:
     """Median cost of one step of each algorithm and its ratio to the minimal step.
 
     Args:
@@ -77,7 +77,8 @@ def step_costs(robot, frame: str, chart: str, x: np.ndarray, y_goal: np.ndarray,
         y_goal: The task target y_d.
         polynomial: A polynomial augmenter for the extended-Jacobian step.
         geometric: {"fd": augmenter, "sensitivity": augmenter} for the geometric steps.
-        repeats, inner: Timing repeats and calls per repeat (geometric: inner / 20).
+        repeats, inner: Timing repeats and calls per repeat (geometric: inner / 40);
+            the functions are timed in turn within each repeat (:func:`interleaved_times`).
 
     Returns:
         {"minimal_pinocchio_us", "<name>_us", "<name>_ratio", ...}.
@@ -88,17 +89,42 @@ def step_costs(robot, frame: str, chart: str, x: np.ndarray, y_goal: np.ndarray,
     task = FrameTaskMap(robot, frame, chart)
     q = robot.q_from_x(x)
     target = _se3_of_target(task, y_goal)  # the baseline regulates toward the same placement
-    out = {"minimal_pinocchio_us": 1e6 * median_time(_minimal_pinocchio_step(robot, task.frame_id, q, target),
-                                                     repeats, inner)}
-    steps = {"pinv": (PseudoInverse(), inner), "extended_polynomial": (ExtendedJacobian(polynomial), inner)}
+    fns = {"minimal_pinocchio": (_minimal_pinocchio_step(robot, task.frame_id, q, target), inner),
+           "pinv": (_extjac_step(task, PseudoInverse(), x, y_goal), inner),
+           "extended_polynomial": (_extjac_step(task, ExtendedJacobian(polynomial), x, y_goal), inner)}
     for dh, aug in geometric.items():
-        steps[f"geometric_{dh}"] = (ExtendedJacobian(aug), max(3, inner // 20))
-    for name, (inverse, calls) in steps.items():
-        t = median_time(_extjac_step(task, inverse, x, y_goal), repeats, calls)
-        out[f"{name}_us"] = 1e6 * t
-        out[f"{name}_ratio"] = out[f"{name}_us"] / out["minimal_pinocchio_us"]
-    out["geometric_over_pinv"] = {dh: out[f"geometric_{dh}_us"] / out["pinv_us"] for dh in geometric}
+        fns[f"geometric_{dh}"] = (_extjac_step(task, ExtendedJacobian(aug), x, y_goal), max(3, inner // 40))
+    samples = interleaved_times(fns, repeats)
+    base = samples["minimal_pinocchio"]
+    out = {"minimal_pinocchio_us": 1e6 * statistics.median(base)}
+    for name in list(fns)[1:]:
+        out[f"{name}_us"] = 1e6 * statistics.median(samples[name])
+        # the ratio of each repeat, then the median: a burst of load shifts both
+        out[f"{name}_ratio"] = statistics.median(t / b for t, b in zip(samples[name], base))
+    out["geometric_over_pinv"] = {
+        dh: statistics.median(t / p for t, p in zip(samples[f"geometric_{dh}"], samples["pinv"])) for dh in geometric
+    }
     return out
+
+
+def interleaved_times(fns: dict, repeats: int) -> dict:
+    """{name: [mean seconds of its calls, one per repeat]}: each repeat times every
+    function in turn (calls given per function), so they share the machine's state."""
+    for fn, _ in fns.values():
+        fn()
+    samples = {name: [] for name in fns}
+    gc.collect()
+    gc.disable()
+    try:
+        for _ in range(repeats):
+            for name, (fn, calls) in fns.items():
+                t0 = time.perf_counter()
+                for _ in range(calls):
+                    fn()
+                samples[name].append((time.perf_counter() - t0) / calls)
+    finally:
+        gc.enable()
+    return samples
 
 
 def _se3_of_target(task, y):

@@ -150,7 +150,7 @@ def run(args) -> dict:
         x = panda.x_reference + 0.1
         y = hand.value(panda.x_reference + 0.3)
         geo = {dh: GeometricAugmenter(hand, panda.x_reference, dh=dh) for dh in ("fd", "sensitivity")}
-        results["steps"]["panda"] = costs.step_costs(panda, "panda_hand", "log", x, y, fitted, geo, inner=100)
+        results["steps"]["panda"] = costs.step_costs(panda, "panda_hand", "log", x, y, fitted, geo, inner=120)
 
     if not args.skip_design:
         _log("design costs and Table 1 ...")
