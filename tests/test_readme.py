@@ -19,9 +19,11 @@ def test_readme_python_example_runs(capsys):
     assert out[2] == "1 (6, 7)"
     assert out[3] == "pinv completed 0.3874" and out[4] == "eq28 completed 0.3965"
     assert out[5] == "11.199"
-    name, drift = out[6].split()
-    assert name == "pinv" and 0.1 < float(drift) < 0.25
+    status, iterations = out[6].split()
+    assert status == "converged" and 1 <= int(iterations) <= 6  # Newton from 0.2 rad
     name, drift = out[7].split()
+    assert name == "pinv" and 0.1 < float(drift) < 0.25
+    name, drift = out[8].split()
     assert name == "variational" and float(drift) < 1e-8
 
 
