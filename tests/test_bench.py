@@ -206,3 +206,36 @@ def test_cli_bad_input_is_one_line_exit_2(args, fragment):
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and fragment in lines[0] and "Traceback" not in done.stderr
+
+
+def test_step_costs_report_every_step_and_the_baseline_is_a_newton_step(panda):
+    """Structure only (no timing is asserted); the baseline must be a real IK step:
+    applied once from near the goal it shrinks the placement error quadratically."""
+    import pinocchio as pin
+
+    from extjac import polycrank as pc
+    from extjac.bench import costs
+
+    robot = extjac.load_robot("polycrank")
+    p1 = pc.PROBLEM_1
+    out = costs.step_costs(robot, "tool", "zxz", np.array(p1.x0), np.array(p1.target), pc.eq28_augmenter(),
+                           {"fd": pc.geometric_augmenter(dh="fd")}, repeats=2, inner=2)
+    for name in ("pinv", "extended_polynomial", "geometric_fd"):
+        assert out[f"{name}_us"] > 0 and out[f"{name}_ratio"] > 0
+    assert set(out["geometric_over_pinv"]) == {"fd"}
+
+    task = extjac.FrameTaskMap(panda, "panda_hand", "log")
+    goal = panda.x_reference + 0.2
+    target = costs._se3_of_target(task, task.value(goal))
+    fid = task.frame_id
+    data = panda.model.createData()
+
+    def error(q):
+        pin.framesForwardKinematics(panda.model, data, q)
+        M = data.oMf[fid]
+        return np.linalg.norm(M.translation - target.translation) + np.linalg.norm(
+            pin.log3(target.rotation.T @ M.rotation))
+
+    q = goal + 1e-2
+    step = costs._minimal_pinocchio_step(panda, fid, q, target)
+    assert error(q + step()) < 0.05 * error(q)

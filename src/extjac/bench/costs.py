@@ -5,7 +5,8 @@ map at one configuration (one Pinocchio call, the chart) and the right inverse �
 for the pseudo-inverse, an extended Jacobian with a polynomial h, and the geometric
 design with both ways of computing Dh. The baseline is a minimal hand-written
 Pinocchio step: the frame Jacobian, the placement error (position, log3) and
-Jᵀ (J Jᵀ)⁻¹ e with numpy — what a Pinocchio user writes first, with no checks.
+Jᵀ (J Jᵀ)⁻¹ e with numpy — what a Pinocchio user writes first, with no checks (a
+test checks that it is a Newton step).
 
 Timings are medians over repeats of the mean of many calls (the machine is shared).
 """
@@ -51,7 +52,8 @@ def _minimal_pinocchio_step(robot, frame_id: int, q: np.ndarray, target) -> Call
     def step():
         J = pin.computeFrameJacobian(model, data, q, frame_id, LWA)
         M = data.oMf[frame_id]
-        e = np.concatenate([M.translation - p_d, pin.log3(R_d.T @ M.rotation)])
+        # world-frame error log3(R R_dᵀ), matching the world-aligned Jacobian's rows
+        e = np.concatenate([M.translation - p_d, pin.log3(M.rotation @ R_d.T)])
         return -J.T @ np.linalg.solve(J @ J.T, e)
 
     return step
