@@ -75,7 +75,8 @@ def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.Argu
     p = parser or argparse.ArgumentParser(prog="extjac bench", description=__doc__.splitlines()[0])
     p.add_argument("--problems", type=int, default=200, help="problems per scenario (default 200)")
     p.add_argument("--seed", type=int, default=0, help="seed of the problem sets")
-    p.add_argument("--scenarios", nargs="*", default=["local", "global"], choices=["local", "global"])
+    p.add_argument("--scenarios", nargs="*", default=["local", "global"], choices=["local", "global"],
+                   help="IK scenarios on the Panda (default both; none: only the costs)")
     p.add_argument("--solvers", nargs="*", default=list(EXTJAC_NAMES + PEER_NAMES),
                    help=f"solvers to compare (default all: {', '.join(EXTJAC_NAMES + PEER_NAMES)})")
     p.add_argument("--skip-steps", action="store_true", help="no per-step costs")
