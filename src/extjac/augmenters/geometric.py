@@ -299,6 +299,7 @@ class GeometricAugmenter(Augmenter):
         limit = float(tol.min())
         evaluate = self.codistribution._evaluate
         flat = P.reshape(-1, n)  # a view: writing P's leaf column updates it
+        previous = 0.0  # no ratio before the second sweep
         with np.errstate(all="ignore"):
             for _ in range(self.max_sweeps):
                 P[:, :, k] = Z
@@ -310,17 +311,27 @@ class GeometricAugmenter(Augmenter):
                 diff = np.abs(Z_new - Z)
                 Z = Z_new
                 worst = diff.max()
-                if worst <= limit or not worst < np.inf:  # one reduction a sweep
+                # the sweeps contract faster and faster (like L^k / k!): the error left
+                # after this sweep is about worst * (worst / previous), which saves the
+                # last sweep when it is already below the nodes' accuracy
+                rate = min(1.0, worst / previous) if previous > 0 else 1.0
+                if worst * rate <= limit or not worst < np.inf:  # one reduction a sweep
                     break
-        converged = diff.max(axis=0) <= tol  # NaN compares False
+                previous = worst
+        rate = min(1.0, worst / previous) if previous > 0 and worst < np.inf else 1.0
+        converged = diff.max(axis=0) * rate <= tol  # NaN compares False
         h = Z[0].copy()
         Dh = None
         P[:, :, k] = Z
-        if np.any(converged):
-            self._omega_at(P[:, converged])  # the singularity check of the answers
+        all_converged = bool(np.all(converged))
+        if all_converged:
+            w = self._omega_at(P)  # the singularity check of the answers
+        elif np.any(converged):
+            self._omega_at(P[:, converged])
         if with_sensitivity:
             with np.errstate(all="ignore"):  # non-converged points are replaced below
-                w = evaluate(flat)[:, 0].reshape(P.shape)
+                if not all_converged:
+                    w = evaluate(flat)[:, 0].reshape(P.shape)
                 Dw = self.codistribution._jacobian(flat)[:, 0].reshape(self.nodes, B, n, n)
             wX = np.einsum("bj,mbjl->mbl", Xt, Dw)
             a = -wX[:, :, k]  # (M, B)
@@ -331,7 +342,7 @@ class GeometricAugmenter(Augmenter):
             rhs = -np.einsum("ij,bjl->bil", S, np.moveaxis(g, 0, 1))
             rhs[:, :, k] += 1.0
             Dh = np.linalg.solve(A, rhs)[:, 0, :]  # node 0 is t = 0
-        if not np.all(converged):  # e.g. near the faces of D, where characteristics blow up
+        if not all_converged:  # e.g. near the faces of D, where characteristics blow up
             bad = ~converged
             hb, Db = self._rk4(x[bad], with_sensitivity)
             h[bad] = hb
