@@ -173,10 +173,13 @@ def regulate(
     return Regulation(x, status, k_iter, float(err_p), float(err_o), float(cond))
 
 
+_FLOAT64 = np.dtype(np.float64)
+
+
 def _one_point(value: ArrayLike, size: int, name: str) -> np.ndarray:
     """One finite point of ``size`` values (quick for a float array, else checked)."""
-    if type(value) is np.ndarray and value.shape == (size,) and value.dtype == np.float64:
-        if math.isfinite(value @ value):
+    if type(value) is np.ndarray and value.dtype is _FLOAT64 and value.shape == (size,):
+        if math.isfinite(value.dot(value)):  # NaN and inf propagate into the sum
             return value
     pts, single = as_points(value, size, name)
     if not single:

@@ -175,6 +175,9 @@ class FrameTaskMap(TaskMap):
         self._identity_map = jm.is_identity
         self._Tinv, self._c, self._q0 = jm.inverse_matrix, jm.offset, np.array(robot._neutral)
         self._q0_zero, self._c_zero = not np.any(self._q0), not np.any(self._c)
+        # looked up once: attribute chains cost a visible share of a ~10 µs step
+        self._model, self._oMf = robot.model, self._data.oMf
+        self._frame_jacobian, self._rf = pin.computeFrameJacobian, pin.LOCAL_WORLD_ALIGNED
         #: The robot's joint limits (checked by :func:`extjac.regulate.regulate`).
         self.joint_limits = JointLimits(
             robot.lower_limits, robot.upper_limits, None if self._identity_map else jm.inverse_matrix, jm.offset
@@ -248,11 +251,10 @@ class FrameTaskMap(TaskMap):
             q = self._Tinv @ x
         else:
             q = self._q0 + self._Tinv @ (x - self._c)
-        pin = self._pin
-        J6 = pin.computeFrameJacobian(self.robot.model, self._data, q, self.frame_id, pin.LOCAL_WORLD_ALIGNED)
+        J6 = self._frame_jacobian(self._model, self._data, q, self.frame_id, self._rf)
         if not self._identity_map:
             J6 = J6 @ self._Tinv
-        placement = self._data.oMf[self.frame_id]
+        placement = self._oMf[self.frame_id]
         if self.m == 3:
             return placement.translation.copy(), J6[:3]
         a, rows = self.chart.one(placement.rotation, J6[3:], None if reference is None else reference[3:])
