@@ -116,7 +116,8 @@ def test_answer_outside_the_limits_is_reported_or_clamped(hand, panda_robot):
         ({"tolerance": 0.0}, InvalidValueError, "tolerance must be positive and finite, got 0.0"),
         ({"orientation_tolerance": float("nan")}, InvalidValueError, "orientation_tolerance must be positive"),
         ({"gain": 2.5}, InvalidValueError, r"gain must be in \(0, 2\)"),
-        ({"max_iterations": -1}, InvalidValueError, "max_iterations must be non-negative"),
+        ({"max_iterations": -1}, InvalidValueError, "max_iterations must be a non-negative integer, got -1"),
+        ({"max_iterations": "ten"}, InvalidValueError, "max_iterations must be a non-negative integer, got 'ten'"),
         ({"limits": "soft"}, InvalidValueError, "limits must be 'report', 'clamp' or 'ignore', got 'soft'"),
         ({"x0": np.zeros(6)}, ShapeError, "x0: expected 7 values"),
         ({"target": [0.1, 0.2, np.nan, 0, 0, 0]}, InvalidValueError, "target: all values must be finite"),
@@ -136,6 +137,8 @@ def test_target_of_a_placement(hand, panda_robot):
     assert np.allclose(hand.target(M.homogeneous), y)
     with pytest.raises(ShapeError, match="placement"):
         hand.target(np.eye(3))
+    with pytest.raises(InvalidValueError, match="placement: all values must be finite"):
+        hand.target(np.full((4, 4), np.nan))
     bad = M.homogeneous.copy()
     bad[:3, :3] *= 2
     with pytest.raises(InvalidValueError, match="not a rotation matrix"):

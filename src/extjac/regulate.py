@@ -126,8 +126,8 @@ def regulate(
         gain = _positive(gain, "gain")
         if gain >= 2:
             raise InvalidValueError(f"gain must be in (0, 2) for the iteration to converge, got {gain}")
-    if int(max_iterations) < 0:
-        raise InvalidValueError(f"max_iterations must be non-negative, got {max_iterations}")
+    if not isinstance(max_iterations, (int, np.integer)) or max_iterations < 0:
+        raise InvalidValueError(f"max_iterations must be a non-negative integer, got {max_iterations!r}")
     inverse.check_task(task_map)
     if limits not in ("report", "clamp", "ignore"):
         raise InvalidValueError(f"limits must be 'report', 'clamp' or 'ignore', got {limits!r}")

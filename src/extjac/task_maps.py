@@ -23,7 +23,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import as_points
+from ._validation import as_points, check_finite
 from .charts import Chart, get_chart
 from .errors import InvalidValueError, ShapeError
 from .robot import Robot
@@ -271,8 +271,9 @@ class FrameTaskMap(TaskMap):
             Shape (m,). With the ``log`` chart the angles are the rotation vector.
         """
         H = placement.homogeneous if hasattr(placement, "homogeneous") else np.asarray(placement, dtype=float)
-        if H.shape != (4, 4) or not np.all(np.isfinite(H)):
-            raise ShapeError("placement", "a pinocchio.SE3 or a finite 4 x 4 matrix", np.shape(H))
+        if H.shape != (4, 4):
+            raise ShapeError("placement", "a pinocchio.SE3 or a 4 x 4 matrix", np.shape(H))
+        check_finite(H, "placement")
         R = H[:3, :3]
         if not np.allclose(R.T @ R, np.eye(3), atol=1e-9) or np.linalg.det(R) <= 0:
             raise InvalidValueError("placement: the rotation block is not a rotation matrix")
