@@ -239,3 +239,20 @@ def test_step_costs_report_every_step_and_the_baseline_is_a_newton_step(panda):
     q = goal + 1e-2
     step = costs._minimal_pinocchio_step(panda, fid, q, target)
     assert error(q + step()) < 0.05 * error(q)
+
+
+def test_a_missing_peer_is_skipped_with_a_note(tmp_path):
+    """Without the bench extra (here: pytracik made unimportable) the run goes on."""
+    out = tmp_path / "b.json"
+    code = (
+        "import sys; sys.modules['pytracik'] = None\n"
+        "from extjac.__main__ import main\n"
+        f"raise SystemExit(main(['bench', '--problems', '1', '--scenarios', 'local', '--solvers', 'extjac-pinv',"
+        f" 'trac-ik', '--skip-steps', '--skip-design', '--skip-reproduce', '--json', {str(out)!r}]))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    doc = json.loads(out.read_text())
+    assert "trac-ik needs pytracik" in doc["skipped"]["trac-ik"]
+    assert [r["solver"] for r in doc["scenarios"]["local"]["runs"]] == ["extjac-pinv"]
+    assert "skipped: trac-ik" in done.stdout
