@@ -131,3 +131,15 @@ def test_bad_target(polycrank_task):
         polycrank_task.error(pc.PROBLEM_1.x0, [0.0, 0.0, 1.0])
     with pytest.raises(ShapeError, match="reference"):
         polycrank_task.value(pc.PROBLEM_1.x0, reference=np.zeros(4))
+
+
+@pytest.mark.parametrize("chart", ["position", "log"])
+def test_one_point_path_with_unbounded_joints_equals_the_batch(chart):
+    """Kinova: three unbounded joints stored as (cos, sin), so q is not affine in x."""
+    kinova = extjac.load_robot("kinova")
+    task = extjac.FrameTaskMap(kinova, chart=chart)
+    X = np.random.default_rng(9).uniform(-2.5, 2.5, size=(15, kinova.nx))
+    k, J = task.value_and_jacobian(X)
+    for i, x in enumerate(X):
+        ki, Ji = task.value_and_jacobian(x)
+        assert np.allclose(ki, k[i], rtol=0, atol=1e-12) and np.allclose(Ji, J[i], rtol=0, atol=1e-10)
