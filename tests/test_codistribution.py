@@ -97,3 +97,29 @@ def test_closed_form_at_a_singular_configuration_is_an_error():
     x[4] = 0.0
     with pytest.raises(CodistributionError, match="x4"):
         pc.codistribution().value(x)
+
+
+def test_leaf_sweep_of_eq26_equals_omega_with_the_leaf_coordinate_set():
+    """The closed form's sweep precomputes the sines that do not involve x4."""
+    cod = pc.codistribution()
+    rng = np.random.default_rng(12)
+    points = rng.uniform(-3, 3, size=(30, 7))
+    sweep = cod.leaf_sweep(points, pc.LEAF_COORDINATE)
+    for _ in range(3):
+        z = rng.uniform(-3, 3, size=30)
+        moved = points.copy()
+        moved[:, pc.LEAF_COORDINATE] = z
+        assert np.allclose(sweep(z), pc.omega(moved), rtol=1e-13, atol=1e-13)
+    other = cod.leaf_sweep(points, 2)  # any other coordinate: the generic sweep
+    moved = points.copy()
+    moved[:, 2] = 0.5
+    assert np.allclose(other(np.full(30, 0.5)), pc.omega(moved), rtol=1e-13, atol=1e-13)
+
+
+def test_default_leaf_sweep_through_pinocchio(polycrank_task):
+    cod = TaskCodistribution(polycrank_task, leaf=(3,))
+    points = pc.PROBLEM_1.x0 + np.random.default_rng(2).uniform(-0.2, 0.2, size=(5, 7))
+    z = points[:, 3] + 0.1
+    moved = points.copy()
+    moved[:, 3] = z
+    assert np.allclose(cod.leaf_sweep(points, 3)(z), cod.value(moved)[:, 0], atol=1e-12)

@@ -92,6 +92,27 @@ class Codistribution:
             )
         return w
 
+    def leaf_sweep(self, points: np.ndarray, leaf: int) -> Callable[[np.ndarray], np.ndarray]:
+        """ω at fixed points whose leaf coordinate alone changes, for r = 1.
+
+        The geometric design evaluates ω again and again at the same transverse
+        coordinates (the homotopy's nodes) with a new leaf coordinate z each sweep.
+        Returns ``f`` with ``f(z)`` = ω at ``points`` with column ``leaf`` set to z,
+        shape (N, n), unchecked (non-finite where ω is singular). Closed forms may
+        precompute what does not depend on z; by default it re-evaluates ω.
+
+        Args:
+            points: Validated points (N, n); only their other columns are used.
+            leaf: The 0-based leaf coordinate.
+        """
+        P = np.array(points, dtype=float)
+
+        def sweep(z: np.ndarray) -> np.ndarray:
+            P[:, leaf] = z
+            return self._evaluate(P)[:, 0]
+
+        return sweep
+
     def _evaluate(self, pts: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
 
@@ -227,6 +248,11 @@ class FunctionCodistribution(Codistribution):
         r: Number of forms.
         leaf: 0-based leaf coordinates.
         name: For reports.
+        jacobian_function: x (N, n) ↦ ∂ω (N, [r,] n, n), analytic (optional).
+        leaf_function: For r = 1, (points (N, n), leaf) ↦ a function of z (N,)
+            giving ω there with the leaf coordinate set to z, (N, n) — a closed form
+            that precomputes what does not depend on z (see
+            :meth:`Codistribution.leaf_sweep`); optional.
     """
 
     #: ω is one vectorised numpy expression: a call costs about the same for 1 or 200
@@ -241,10 +267,12 @@ class FunctionCodistribution(Codistribution):
         leaf: Sequence[int],
         name: str = "",
         jacobian_function: Callable[[np.ndarray], np.ndarray] | None = None,
+        leaf_function: Callable[[np.ndarray, int], Callable[[np.ndarray], np.ndarray]] | None = None,
     ):
-        """See the class docstring; ``jacobian_function`` maps x (N, n) to ∂ω (N, [r,] n, n)."""
+        """See the class docstring."""
         self.function = function
         self.jacobian_function = jacobian_function
+        self.leaf_function = leaf_function
         self.n, self.r = int(n), int(r)
         self.leaf = _check_leaf(leaf, self.n, self.r)
         self.name = name
@@ -255,6 +283,11 @@ class FunctionCodistribution(Codistribution):
         with np.errstate(divide="ignore", invalid="ignore"):
             D = np.asarray(self.jacobian_function(pts), dtype=float)
         return D.reshape(pts.shape[0], self.r, self.n, self.n)
+
+    def leaf_sweep(self, points, leaf):
+        if self.leaf_function is None or self.r != 1:
+            return super().leaf_sweep(points, leaf)
+        return self.leaf_function(np.asarray(points, dtype=float), int(leaf))
 
     def __repr__(self) -> str:
         return f"FunctionCodistribution({self.name or self.function!r})"

@@ -254,6 +254,34 @@ def _omega_rows(pts: np.ndarray) -> np.ndarray:
     return w
 
 
+def _omega_leaf_sweep(points: np.ndarray, leaf: int):
+    """Eq. 26 with x4 (the leaf coordinate) alone changing: of its six sines only
+    sin(x5 − x4) and sin x4 depend on x4, so the others are computed once here."""
+    if leaf != LEAF_COORDINATE:
+        from .codistribution import Codistribution
+
+        return Codistribution.leaf_sweep(codistribution(), points, leaf)
+    P = np.asarray(points, dtype=float)
+    s5, s21 = np.sin(P[:, 4]), np.sin(P[:, 1] - P[:, 0])
+    x5 = P[:, 4].copy()
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a1 = (-L4 / L1) * np.sin(P[:, 2] - P[:, 1]) / (s5 * s21)  # ω1 = a1 · sin(x5 − x4)
+        a2 = (L4 / L2) * np.sin(P[:, 2] - P[:, 0]) / (s5 * s21)  # ω2 = a2 · sin(x5 − x4)
+        a5 = (-L4 / L5) / s5  # ω5 = a5 · sin x4
+    w = np.zeros_like(P)
+    w[:, 3] = 1.0
+
+    def sweep(z: np.ndarray) -> np.ndarray:
+        s54 = np.sin(x5 - z)
+        out = w.copy()
+        out[:, 0] = a1 * s54
+        out[:, 1] = a2 * s54
+        out[:, 4] = a5 * np.sin(z)
+        return out
+
+    return sweep
+
+
 # columns: x5, x2 − x1, x5 − x4, x3 − x2, x3 − x1, x4 (the angles of Eq. 26's sines)
 _OMEGA_ANGLES = np.array(
     [
@@ -339,7 +367,8 @@ def codistribution():
     from .codistribution import FunctionCodistribution
 
     return FunctionCodistribution(
-        _omega_rows, N_JOINTS, REDUNDANCY, (LEAF_COORDINATE,), name="Eq. 26", jacobian_function=omega_jacobian
+        _omega_rows, N_JOINTS, REDUNDANCY, (LEAF_COORDINATE,), name="Eq. 26", jacobian_function=omega_jacobian,
+        leaf_function=_omega_leaf_sweep,
     )
 
 

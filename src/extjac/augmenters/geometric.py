@@ -301,12 +301,14 @@ class GeometricAugmenter(Augmenter):
         flat = P.reshape(-1, n)  # a view: writing P's leaf column updates it
         previous = 0.0  # no ratio before the second sweep
         with np.errstate(all="ignore"):
+            # only the leaf coordinate changes from sweep to sweep: a closed form
+            # precomputes the rest (Eq. 26: four of its six sines)
+            sweep = self.codistribution.leaf_sweep(flat, k)
             for _ in range(self.max_sweeps):
-                P[:, :, k] = Z
                 # unchecked ω inside the sweeps: a non-finite sweep ends the loop and
                 # those points go to RK4, which raises at a singularity; the converged
                 # nodes are checked below
-                F = -np.einsum("mbn,bn->mb", evaluate(flat)[:, 0].reshape(P.shape), Xt)
+                F = -np.einsum("mbn,bn->mb", sweep(Z.reshape(-1)).reshape(P.shape), Xt)
                 Z_new = z1[None] - S @ F
                 diff = np.abs(Z_new - Z)
                 Z = Z_new
