@@ -80,7 +80,10 @@ class Codistribution:
 
     def _checked(self, pts: np.ndarray) -> np.ndarray:
         """ω at validated points (N, n), shape (N, r, n), with the singularity check."""
-        w = self._evaluate(pts)
+        return self._check(pts, self._evaluate(pts))
+
+    def _check(self, pts: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """Raise :class:`CodistributionError` where ω (N, r, n) at pts is singular; w."""
         det = self._leaf_det(w)  # 0 where w is not finite
         if np.any(det < self.singular_tol):
             finite = np.all(np.isfinite(w), axis=(1, 2))

@@ -326,8 +326,8 @@ class GeometricAugmenter(Augmenter):
         Dh = None
         P[:, :, k] = Z
         all_converged = bool(np.all(converged))
-        if all_converged:
-            w = self._omega_at(P)  # the singularity check of the answers
+        if all_converged:  # the singularity check of the answers, on the sweep's ω
+            w = self.codistribution._check(flat, sweep(Z.reshape(-1))[:, None, :])[:, 0].reshape(P.shape)
         elif np.any(converged):
             self._omega_at(P[:, converged])
         if with_sensitivity:
