@@ -48,3 +48,29 @@ def check_finite(arr: np.ndarray, name: str) -> None:
             f"{name}: all values must be finite, got {np.atleast_1d(arr)[tuple(bad)]} "
             f"at index {tuple(int(i) for i in bad) if len(bad) > 1 else int(bad[0])}"
         )
+
+
+def positive(value: float, name: str) -> float:
+    """``value`` as a float, or :class:`InvalidValueError` unless it is positive and finite."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InvalidValueError(f"{name} must be a number, got {value!r}") from None
+    if not np.isfinite(v) or v <= 0:
+        raise InvalidValueError(f"{name} must be positive and finite, got {value}")
+    return v
+
+
+_FLOAT64 = np.dtype(np.float64)
+
+
+def plain_vector(value: ArrayLike, size: int) -> np.ndarray | None:
+    """``value`` itself if it is a finite float64 array of shape (size,), else None.
+
+    The hot paths' quick test: a None answer sends the value through
+    :func:`as_points`, which converts it or names what is wrong.
+    """
+    if type(value) is np.ndarray and value.dtype is _FLOAT64 and value.shape == (size,):
+        if np.isfinite(value.dot(value)):  # NaN and inf propagate into the sum
+            return value
+    return None

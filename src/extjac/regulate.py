@@ -26,7 +26,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import as_points
+from ._validation import as_points, plain_vector
+from ._validation import positive as _positive
 from .errors import ChartError, InvalidValueError
 from .inverses import RightInverse
 from .task_maps import TaskMap
@@ -68,13 +69,6 @@ class Regulation(NamedTuple):
     def success(self) -> bool:
         """Whether the task error is within tolerance (and x within the limits)."""
         return self.status == "converged"
-
-
-def _positive(value: float, name: str) -> float:
-    v = float(value)
-    if not math.isfinite(v) or v <= 0:
-        raise InvalidValueError(f"{name} must be positive and finite, got {value}")
-    return v
 
 
 def regulate(
@@ -173,14 +167,11 @@ def regulate(
     return Regulation(x, status, k_iter, float(err_p), float(err_o), float(cond))
 
 
-_FLOAT64 = np.dtype(np.float64)
-
-
 def _one_point(value: ArrayLike, size: int, name: str) -> np.ndarray:
     """One finite point of ``size`` values (quick for a float array, else checked)."""
-    if type(value) is np.ndarray and value.dtype is _FLOAT64 and value.shape == (size,):
-        if math.isfinite(value.dot(value)):  # NaN and inf propagate into the sum
-            return value
+    quick = plain_vector(value, size)
+    if quick is not None:
+        return quick
     pts, single = as_points(value, size, name)
     if not single:
         raise InvalidValueError(f"{name}: expected one point of {size} values, got shape {np.shape(value)}")

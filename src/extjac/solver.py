@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._validation import as_points
+from ._validation import positive as _positive
 from .errors import ChartError, ExtjacWarning, InvalidValueError
 from .inverses import OneStep, RightInverse
 from .paths import ConstantTarget, TaskPath
@@ -140,16 +141,6 @@ class Trajectory:
             s = self.singularity
             out["singularity"] = {"theta": s.theta, "x": s.x.tolist(), "condition": s.condition, "kind": s.kind}
         return out
-
-
-def _positive(value: float, name: str) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise InvalidValueError(f"{name} must be a number, got {value!r}") from None
-    if not np.isfinite(v) or v <= 0:
-        raise InvalidValueError(f"{name} must be positive and finite, got {value}")
-    return v
 
 
 class _System:

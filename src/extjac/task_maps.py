@@ -16,14 +16,13 @@ frame's linear and angular Jacobians in world axes, and E the chart's rate matri
 
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import as_points, check_finite
+from ._validation import as_points, check_finite, plain_vector
 from .charts import Chart, get_chart
 from .errors import InvalidValueError, ShapeError
 from .robot import Robot
@@ -280,12 +279,10 @@ class FrameTaskMap(TaskMap):
         return np.concatenate([H[:3, 3], self.chart.angles(R[None])[0]])
 
     def value_and_jacobian(self, x, reference=None):
-        if type(x) is np.ndarray and x.shape == (self.n,) and x.dtype == np.float64:
+        if plain_vector(x, self.n) is not None:
             # the solvers' hot path: skip the batch machinery for one finite point
             if reference is not None and np.shape(reference) != (self.m,):
                 raise ShapeError("reference", f"shape ({self.m},)", np.shape(reference))
-            if not math.isfinite(x @ x):
-                as_points(x, self.n, "x")  # raises, naming the bad entry
             return self.value_and_jacobian_one(x, None if reference is None else np.asarray(reference, dtype=float))
         single = np.ndim(x) == 1
         kin = self.kinematics(x)
