@@ -596,6 +596,7 @@ def cmd_bench(args) -> int:
     from ._io import to_jsonable, write_json_atomic
     from .bench.run import format_report, run
 
+    _check_output_files(args, "json")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the peers' deprecation notes are not ours
         results = run(args)

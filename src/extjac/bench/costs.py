@@ -20,25 +20,7 @@ from typing import Callable
 
 import numpy as np
 
-__all__ = ["median_time", "interleaved_times", "step_costs", "design_costs", "table1_costs"]
-
-
-def median_time(fn: Callable[[], object], repeats: int = 7, inner: int = 200) -> float:
-    """Median over ``repeats`` of the mean wall time of ``inner`` calls (s), with the
-    garbage collector off during the calls, as timeit does."""
-    fn()
-    times = []
-    gc.collect()
-    gc.disable()
-    try:
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            for _ in range(inner):
-                fn()
-            times.append((time.perf_counter() - t0) / inner)
-    finally:
-        gc.enable()
-    return statistics.median(times)
+__all__ = ["interleaved_times", "step_costs", "design_costs", "table1_costs"]
 
 
 def _minimal_pinocchio_step(robot, frame_id: int, q: np.ndarray, target) -> Callable[[], np.ndarray]:

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import tempfile
 import warnings
 import xml.etree.ElementTree as ET
 from abc import ABC, abstractmethod
@@ -429,9 +428,4 @@ def check_forward_kinematics(solver: Solver, robot: Robot, frame: str, count: in
                 f"at q = {np.round(q, 4).tolist()}; it is not solving the same problem"
             )
     return worst
-
-
-def temporary_workdir() -> tempfile.TemporaryDirectory:
-    """A temporary directory for the peers' URDF copy."""
-    return tempfile.TemporaryDirectory(prefix="extjac-bench-")
 

@@ -96,9 +96,6 @@ def _check_args(args) -> None:
         raise InvalidValueError(
             f"unknown solver {unknown[0]!r}; solvers: {', '.join(EXTJAC_NAMES + PEER_NAMES)}"
         )
-    out = Path(args.json)
-    if not out.parent.exists():
-        raise InvalidValueError(f"--json {args.json}: directory {out.parent} does not exist")
 
 
 def run(args) -> dict:
