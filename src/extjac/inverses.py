@@ -182,10 +182,7 @@ class PseudoInverse(RightInverse):
         y = np.zeros((n, 1))
         y[:m, 0] = w
         dx, _, _ = lapack.dormqr("L", "N", qr, tau, y, n)
-        cond = 1.0 / rcond
-        if cond * _SCREEN > self.cond_max:  # near the limit: the exact 2-norm value decides
-            cond = float(_condition(J))
-        return OneStep(dx[:, 0], cond, None)
+        return OneStep(dx[:, 0], self._exact_if_close(1.0 / rcond, J), None)
 
     def matrix(self, x, J):
         if self.damping:
