@@ -114,15 +114,10 @@ class EulerChart(Chart):
         # the parity s of (i, j, k), and e_a × e_b for the second column of B
         i, j = "xyz".index(seq[0]), "xyz".index(seq[1])
         k = 3 - i - j
-        self._ijk = (i, j, k, self._axis_index(seq[2]))
+        self._ijk = (i, j, k, "xyz".index(seq[2]))
         self._parity = 1.0 if (i, j, k) in ((0, 1, 2), (1, 2, 0), (2, 0, 1)) else -1.0
-        self._cross_ab = np.cross(self._axes[0], self._axes[1])
         self._axes_list = [tuple(float(v) for v in a) for a in self._axes]
-        self._cross_list = tuple(float(v) for v in self._cross_ab)
-
-    @staticmethod
-    def _axis_index(letter: str) -> int:
-        return "xyz".index(letter)
+        self._cross_list = tuple(float(v) for v in np.cross(self._axes[0], self._axes[1]))
 
     def _alternative(self, a: np.ndarray) -> np.ndarray:
         """The other angle triple of the same rotation."""

@@ -171,11 +171,11 @@ def _affine_differential(E: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.n
         if degrees[k] == 1:
             b[:, int(np.argmax(e))] += F[:, k]
         elif degrees[k] == 2:
-            idx = np.flatnonzero(e)
-            i, j = (int(idx[0]), int(idx[0])) if len(idx) == 1 else (int(idx[0]), int(idx[1]))
-            if i == j:
-                S[:, i, i] += 2 * F[:, k]
-            else:
+            idx = [int(i) for i in np.flatnonzero(e)]
+            if len(idx) == 1:  # x_i²
+                S[:, idx[0], idx[0]] += 2 * F[:, k]
+            else:  # x_i x_j
+                i, j = idx
                 S[:, i, j] += F[:, k]
                 S[:, j, i] += F[:, k]
     return b, S.reshape(r * n, n)
