@@ -255,7 +255,8 @@ class FunctionCodistribution(Codistribution):
         leaf_function: For r = 1, (points (N, n), leaf) ↦ a function of z (N,)
             giving ω there with the leaf coordinate set to z, (N, n) — a closed form
             that precomputes what does not depend on z (see
-            :meth:`Codistribution.leaf_sweep`); optional.
+            :meth:`Codistribution.leaf_sweep`), or None for a leaf it has no
+            shortcut for; optional.
     """
 
     #: ω is one vectorised numpy expression: a call costs about the same for 1 or 200
@@ -288,9 +289,10 @@ class FunctionCodistribution(Codistribution):
         return D.reshape(pts.shape[0], self.r, self.n, self.n)
 
     def leaf_sweep(self, points, leaf):
-        if self.leaf_function is None or self.r != 1:
-            return super().leaf_sweep(points, leaf)
-        return self.leaf_function(np.asarray(points, dtype=float), int(leaf))
+        sweep = None
+        if self.leaf_function is not None and self.r == 1:
+            sweep = self.leaf_function(np.asarray(points, dtype=float), int(leaf))
+        return super().leaf_sweep(points, leaf) if sweep is None else sweep
 
     def __repr__(self) -> str:
         return f"FunctionCodistribution({self.name or self.function!r})"

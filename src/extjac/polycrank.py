@@ -258,9 +258,7 @@ def _omega_leaf_sweep(points: np.ndarray, leaf: int):
     """Eq. 26 with x4 (the leaf coordinate) alone changing: of its six sines only
     sin(x5 − x4) and sin x4 depend on x4, so the others are computed once here."""
     if leaf != LEAF_COORDINATE:
-        from .codistribution import Codistribution
-
-        return Codistribution.leaf_sweep(codistribution(), points, leaf)
+        return None  # no shortcut: the generic sweep re-evaluates ω
     P = np.asarray(points, dtype=float)
     s5, s21 = np.sin(P[:, 4]), np.sin(P[:, 1] - P[:, 0])
     x5 = P[:, 4].copy()

@@ -281,11 +281,6 @@ class GeometricAugmenter(Augmenter):
             return self._rk4(x, with_sensitivity)
         return self._collocation(x, with_sensitivity)
 
-    def _omega_at(self, P: np.ndarray) -> np.ndarray:
-        """ω (r = 1) at points P (..., n), the codistribution's checks included."""
-        # the points are built here from validated input: skip the public shape checks
-        return self.codistribution._checked(P.reshape(-1, P.shape[-1]))[:, 0].reshape(P.shape)
-
     def _collocation(self, x: np.ndarray, with_sensitivity: bool):
         t, S = self._t_nodes, self._S
         B, n = x.shape
@@ -297,7 +292,6 @@ class GeometricAugmenter(Augmenter):
         Z = np.repeat(z1[None], self.nodes, axis=0)  # (M, B)
         tol = 1e-12 * (1.0 + np.abs(z1))  # the nodes' own accuracy
         limit = float(tol.min())
-        evaluate = self.codistribution._evaluate
         flat = P.reshape(-1, n)  # a view: writing P's leaf column updates it
         previous = 0.0  # no ratio before the second sweep
         with np.errstate(all="ignore"):
@@ -325,15 +319,12 @@ class GeometricAugmenter(Augmenter):
         h = Z[0].copy()
         Dh = None
         P[:, :, k] = Z
-        all_converged = bool(np.all(converged))
-        if all_converged:  # the singularity check of the answers, on the sweep's ω
-            w = self.codistribution._check(flat, sweep(Z.reshape(-1))[:, None, :])[:, 0].reshape(P.shape)
-        elif np.any(converged):
-            self._omega_at(P[:, converged])
+        with np.errstate(all="ignore"):  # non-converged points are replaced below
+            w = sweep(Z.reshape(-1)).reshape(P.shape)
+        if np.any(converged):  # the singularity check of the answers
+            self.codistribution._check(P[:, converged].reshape(-1, n), w[:, converged].reshape(-1, 1, n))
         if with_sensitivity:
-            with np.errstate(all="ignore"):  # non-converged points are replaced below
-                if not all_converged:
-                    w = evaluate(flat)[:, 0].reshape(P.shape)
+            with np.errstate(all="ignore"):
                 Dw = self.codistribution._jacobian(flat)[:, 0].reshape(self.nodes, B, n, n)
             wX = np.einsum("bj,mbjl->mbl", Xt, Dw)
             a = -wX[:, :, k]  # (M, B)
@@ -344,7 +335,7 @@ class GeometricAugmenter(Augmenter):
             rhs = -np.einsum("ij,bjl->bil", S, np.moveaxis(g, 0, 1))
             rhs[:, :, k] += 1.0
             Dh = np.linalg.solve(A, rhs)[:, 0, :]  # node 0 is t = 0
-        if not all_converged:  # e.g. near the faces of D, where characteristics blow up
+        if not np.all(converged):  # e.g. near the faces of D, where characteristics blow up
             bad = ~converged
             hb, Db = self._rk4(x[bad], with_sensitivity)
             h[bad] = hb
