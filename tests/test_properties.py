@@ -76,6 +76,15 @@ def test_panda_jacobian_matches_finite_differences(u):
     assert np.max(np.abs(J - central_difference(lambda y: HAND.value(y, reference=ref), x))) <= 1e-7
 
 
+def _assert_extended_identities(augmenter, x, J):
+    """J J^{E#} = I (Eq. 8) and Dh J^{E#} = 0 (Eq. 9) where [J; Dh] is regular."""
+    inv = ExtendedJacobian(augmenter)
+    assume(inv.condition(x, J) < 1e5)
+    JE = inv.matrix(x, J)
+    assert np.max(np.abs(J @ JE - np.eye(6))) <= 1e-10
+    assert np.max(np.abs(augmenter.differential(x) @ JE)) <= 1e-10
+
+
 @settings(max_examples=200, **FAST)
 @given(u=unit7)
 def test_panda_right_inverses(u):
@@ -83,11 +92,7 @@ def test_panda_right_inverses(u):
     J = HAND.jacobian(x)
     assume(np.linalg.cond(J) < 1e5)
     assert np.max(np.abs(J @ PseudoInverse().matrix(x, J) - np.eye(6))) <= 1e-10
-    inv = ExtendedJacobian(PANDA_FIT)
-    assume(inv.condition(x, J) < 1e5)
-    JE = inv.matrix(x, J)
-    assert np.max(np.abs(J @ JE - np.eye(6))) <= 1e-10
-    assert np.max(np.abs(PANDA_FIT.differential(x) @ JE)) <= 1e-10
+    _assert_extended_identities(PANDA_FIT, x, J)
 
 
 @settings(max_examples=60, **FAST)
@@ -95,12 +100,7 @@ def test_panda_right_inverses(u):
 def test_geometric_extended_jacobian(u):
     D = pc.region_d()
     x = D.lower + D.widths * u
-    J = pc.jacobian(x)
-    inv = ExtendedJacobian(GEOMETRIC)
-    assume(inv.condition(x, J) < 1e5)
-    JE = inv.matrix(x, J)
-    assert np.max(np.abs(J @ JE - np.eye(6))) <= 1e-10
-    assert np.max(np.abs(GEOMETRIC.differential(x) @ JE)) <= 1e-10
+    _assert_extended_identities(GEOMETRIC, x, pc.jacobian(x))
 
 
 @settings(max_examples=150, **FAST)
