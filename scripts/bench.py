@@ -7,7 +7,9 @@ The same as ``extjac bench`` (see ``extjac bench --help`` and
     python scripts/bench.py [--problems 200] [--json bench.json]
 """
 
-from extjac.bench.run import main
+import sys
+
+from extjac.cli import main
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(main(["bench", *sys.argv[1:]]))

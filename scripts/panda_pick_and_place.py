@@ -25,7 +25,7 @@ import extjac
 from extjac.augmenters import MonomialBasis, fit_variational
 from extjac.cyclic import repeat
 from extjac.inverses import ExtendedJacobian, PseudoInverse
-from extjac.methods import make_inverse
+from extjac.methods import MethodOptions, make_inverse
 from extjac.paths import FunctionPath
 from extjac.quadrature import GaussRule, Region
 from extjac.viz.meshcat import write_animation_html
@@ -80,7 +80,7 @@ def main(argv=None) -> int:
     methods = {
         "pinv": PseudoInverse(),
         "fitted": ExtendedJacobian(fit.augmenter, name="fitted"),
-        "nonoptimal": make_inverse("nonoptimal", task, seed=3),
+        "nonoptimal": make_inverse("nonoptimal", task, MethodOptions(seed=3)),
     }
     results = {name: repeat(task, inv, x0, loop, args.cycles) for name, inv in methods.items()}
 

@@ -18,11 +18,11 @@ import pytest
 import extjac
 from extjac import errors
 from extjac import polycrank as pc
-from extjac.__main__ import main
+from extjac.cli import main
 from extjac.augmenters import DesignInfo, MonomialBasis, fit_variational, random_polynomial_augmenter
 from extjac.augmenters.geometric import GeometricAugmenter
 from extjac.inverses import PseudoInverse
-from extjac.methods import make_inverse
+from extjac.methods import MethodOptions, make_inverse
 from extjac.quadrature import Region
 from extjac.solver import solve
 
@@ -173,7 +173,7 @@ CASES = [
          lambda t: GeometricAugmenter(task(chart="position"), pc.zero_leaf_point()),
          lambda t: ["solve", "--chart", "position", "--method", "geometric", "--target", "0.3", "0.5", "1.6"]),
     Case("leaf coordinate where omega vanishes", errors.CodistributionError, "cannot be normalised on leaf",
-         lambda t: solve(task(), make_inverse("geometric", task(), leaf=2), P1.x0, P1.target),
+         lambda t: solve(task(), make_inverse("geometric", task(), MethodOptions(leaf=2)), P1.x0, P1.target),
          lambda t: ["solve", "--method", "geometric", "--leaf", "3"]),
     Case("negative gamma", errors.InvalidValueError, "gamma must be positive and finite, got -1",
          lambda t: solve(task(), PseudoInverse(), P1.x0, P1.target, gamma=-1.0),
@@ -187,7 +187,7 @@ CASES = [
          lambda t: solve(task(), PseudoInverse(), np.r_[20.0, P1.x0[1:]], P1.target),
          lambda t: ["solve", "--x0", "20"] + X0[1:] + ["--target"] + TARGET),
     Case("output into a directory that cannot be written", errors.OutputError, "cannot create output directory",
-         lambda t: extjac.paper.reproduce(write(t / "file", "x") / "out"),
+         lambda t: extjac.paper.experiments.reproduce(write(t / "file", "x") / "out"),
          lambda t: ["reproduce", "--quiet", "--out", str(write(t / "file", "x") / "out")]),
     Case("output into a missing directory", errors.OutputError, "does not exist",
          lambda t: pc.eq28_augmenter().save(t / "missing" / "h.json"),
@@ -201,7 +201,7 @@ def _files(folder: Path) -> set[str]:
 
 @pytest.fixture(autouse=True, scope="module")
 def _imports():
-    import extjac.paper  # noqa: F401  (used by the reproduce case)
+    import extjac.paper.experiments  # noqa: F401  (used by the reproduce case)
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.name for c in CASES])
@@ -243,7 +243,7 @@ def test_singular_ritz_matrix(names):
 
 def test_path_through_an_algorithmic_singularity(tmp_path, capsys):
     """Not an input error: the solve stops there, says so, and keeps what it computed."""
-    traj = solve(task(), make_inverse("nonoptimal", task(), seed=2), P1.x0, P1.target)
+    traj = solve(task(), make_inverse("nonoptimal", task(), MethodOptions(seed=2)), P1.x0, P1.target)
     assert traj.status == "algorithmic_singularity" and np.all(np.isfinite(traj.x))
     assert main(["solve", "--method", "nonoptimal", "--seed", "2", "--json"]) == 3
     captured = capsys.readouterr()

@@ -44,7 +44,7 @@ def _yourdfpy_placement(robot, q):
     urdf = yourdfpy.URDF.load(robot.source, load_meshes=False, build_collision_scene_graph=False,
                               build_scene_graph=True)
     names = [j for j in urdf.actuated_joint_names if j not in PANDA_LOCKED]
-    cfg = dict(zip(names, q))
+    cfg = dict(zip(names, q, strict=True))
     cfg.update({j: 0.0 for j in PANDA_LOCKED})
     urdf.update_cfg(cfg)
     return urdf.get_transform("panda_hand", urdf.base_link)
@@ -60,7 +60,7 @@ def test_problem_sets_are_seeded_reachable_and_within_limits(panda, fitted):
     assert np.max(np.abs(a.seeds - a.reaching)) <= 0.3
     assert np.all(a.reaching >= region.lower) and np.all(a.reaching <= region.upper)
     fid = panda.frame_id("panda_hand")
-    for q, T in zip(a.reaching, a.targets):
+    for q, T in zip(a.reaching, a.targets, strict=True):
         assert verify(panda, fid, q, T, 1e-12).success  # each target is reached by its configuration
     g = make_problems(panda, "panda_hand", "global", 10)
     assert np.allclose(g.seeds, (lo + hi) / 2) and np.all(g.reaching >= lo) and np.all(g.reaching <= hi)
@@ -149,7 +149,7 @@ def test_every_solver_on_a_few_problems_checked_independently(panda, fitted, wor
         (run,) = run_scenario(problems, [solver])
         assert run.fk_difference <= 1e-9
         lo, hi = panda.model.lowerPositionLimit, panda.model.upperPositionLimit
-        for q, T, ok in zip(run.answers, problems.targets, run.success):
+        for q, T, ok in zip(run.answers, problems.targets, run.success, strict=True):
             if np.all(np.isnan(q)):
                 assert not ok
                 continue
@@ -246,7 +246,7 @@ def test_a_missing_peer_is_skipped_with_a_note(tmp_path):
     out = tmp_path / "b.json"
     code = (
         "import sys; sys.modules['pytracik'] = None\n"
-        "from extjac.__main__ import main\n"
+        "from extjac.cli import main\n"
         f"raise SystemExit(main(['bench', '--problems', '1', '--scenarios', 'local', '--solvers', 'extjac-pinv',"
         f" 'trac-ik', '--skip-steps', '--skip-design', '--skip-reproduce', '--json', {str(out)!r}]))\n"
     )

@@ -153,7 +153,7 @@ def test_closed_form_one_point_angles_and_rows_equal_scipys(name):
 
 def test_one_point_gimbal_lock_and_log_far_side_are_errors():
     R = Rotation.from_euler("ZXZ", [0.3, 0.0, 0.2]).as_matrix()
-    with pytest.raises(ChartError, match="chart 'zxz' is singular at angles .*gimbal lock"):
+    with pytest.raises(ChartError, match=r"chart 'zxz' is singular at angles .*gimbal lock"):
         get_chart("zxz").one(R, np.eye(3))
     far = Rotation.from_rotvec([0, 0, np.pi - 1e-9]).as_matrix()
     with pytest.raises(ChartError, match="about pi"):

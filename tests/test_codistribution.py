@@ -87,9 +87,28 @@ def test_bad_leaf_coordinates(polycrank_task, panda_robot):
 def test_leaf_where_omega_vanishes_is_an_error(polycrank_task):
     """x3 is not a valid leaf coordinate: the null space has no x3 component."""
     codist = TaskCodistribution(polycrank_task, leaf=(2,))
-    with pytest.raises(CodistributionError, match=r"cannot be normalised on leaf coordinate\(s\) \['x3'\] at x = \[0.8"):
+    message = r"cannot be normalised on leaf coordinate\(s\) \['x3'\] at x = \[0.8"
+    with pytest.raises(CodistributionError, match=message):
         codist.value(pc.PROBLEM_1.x0)
     assert codist.leaf_determinant(pc.PROBLEM_1.x0)[0] < 1e-9
+
+
+def test_unchecked_evaluation_is_not_finite_where_the_check_refuses():
+    cod = pc.codistribution()
+    x = np.array([pc.PROBLEM_1.x0, pc.PROBLEM_1.x0])
+    x[1, 4] = 0.0  # the closed form divides by sin(x5)
+    w = cod.evaluate_unchecked(x)
+    assert w.shape == (2, 1, 7)
+    assert np.all(np.isfinite(w[0])) and not np.all(np.isfinite(w[1]))
+    assert np.array_equal(cod.check(x[:1], w[:1]), w[:1])
+    with pytest.raises(CodistributionError, match="x4"):
+        cod.check(x, w)
+
+
+def test_unchecked_jacobian_is_the_public_one_on_validated_points(pin_omega, points_in_d):
+    X = points_in_d[:4]
+    assert np.array_equal(pin_omega.jacobian_unchecked(X), pin_omega.jacobian(X))
+    assert np.array_equal(pc.codistribution().jacobian_unchecked(X), pc.codistribution().jacobian(X))
 
 
 def test_closed_form_at_a_singular_configuration_is_an_error():

@@ -21,7 +21,7 @@ def test_repeat_on_polycrank(polycrank_task):
     assert np.max(ext.drift) < 1e-8
     assert ext.trajectory.theta[-1] == 30.0 and ext.max_tracking_error < 1e-8
     assert np.allclose(np.cumsum(pinv.drift_per_cycle), pinv.drift)
-    s = ext.summary()
+    s = ext.to_dict()
     assert s["cycles"] == 3 and s["method"] == "eq28" and s["status"] == "completed"
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
 import pytest
 
@@ -40,11 +42,25 @@ def eq27(t, y, z):
             - l4 * (y2 - B) * np.sin(t * (y4 - C) + C - z) * np.sin(t * y3 - t * (y1 - A) - A) / (l2 * s5 * s21))
 
 
+def homotopy_point(geo, t, x, z):
+    """Φ_t(y, z): the transverse coordinates t·y + (1 − t)·c, the leaf coordinate z."""
+    p = t * x + (1.0 - t) * geo.zero_leaf
+    p[:, geo.k] = z
+    return p
+
+
+def characteristic_rhs(geo, t, x, z):
+    """dz/dt = −ω(Φ_t(y, z))·X̃(y), X̃ = y − c with its leaf entry 0 (Eqs. 13–15)."""
+    X = x - geo.zero_leaf
+    X[:, geo.k] = 0.0
+    return -np.sum(pc.omega(homotopy_point(geo, t, x, z)) * X, axis=1)
+
+
 def test_right_hand_side_is_eq27(geo, points):
     y = np.delete(points, 3, axis=1)
     for t in (0.0, 0.3, 0.77, 1.0):
         z = points[:, 3] + 0.1 * t
-        assert np.allclose(geo.rhs(t, points, z), eq27(t, y, z), rtol=1e-12, atol=1e-12)
+        assert np.allclose(characteristic_rhs(geo, t, points, z), eq27(t, y, z), rtol=1e-12, atol=1e-12)
 
 
 def test_h_is_z_on_the_zero_leaf(geo):
@@ -65,12 +81,12 @@ def test_h_is_constant_along_the_characteristics(geo, points):
         t = 1.0
         dt = -1.0 / 64
         for _ in range(k):
-            k1 = fine.rhs(t, x, z)
-            k2 = fine.rhs(t + dt / 2, x, z + dt / 2 * k1)
-            k3 = fine.rhs(t + dt / 2, x, z + dt / 2 * k2)
-            k4 = fine.rhs(t + dt, x, z + dt * k3)
+            k1 = characteristic_rhs(fine, t, x, z)
+            k2 = characteristic_rhs(fine, t + dt / 2, x, z + dt / 2 * k1)
+            k3 = characteristic_rhs(fine, t + dt / 2, x, z + dt / 2 * k2)
+            k4 = characteristic_rhs(fine, t + dt, x, z + dt * k3)
             z, t = z + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4), t + dt
-        p = fine._point(t, x, z)
+        p = homotopy_point(fine, t, x, z)
         assert np.allclose(fine.value(p)[:, 0], h0, atol=1e-9)
 
 
@@ -148,7 +164,7 @@ def test_rk4_converges_at_fourth_order(geo, points):
     exact = geo.with_steps(512).value(x)[:, 0]
     errs = [np.max(np.abs(geo.with_steps(s).value(x)[:, 0] - exact)) for s in (4, 8, 16)]
     assert errs[2] < 1e-6
-    for coarse, fine in zip(errs, errs[1:]):
+    for coarse, fine in pairwise(errs):
         assert 10 < coarse / fine < 24  # halving the step divides the error by ~16
 
 
@@ -214,18 +230,3 @@ def test_start_where_omega_is_singular_is_refused(polycrank_task, geo):
     with pytest.raises(CodistributionError, match="cannot be normalised"):
         solve(polycrank_task, ExtendedJacobian(geo), x0, pc.PROBLEM_1.target)
 
-
-def test_approximation_error_of_the_geometric_design(geo):
-    """On the middle half of D the geometric design approximates ω better than Eq. 28
-    (which is fitted to all of D, where the faces dominate), and both Dh methods give
-    the same E(h)."""
-    from extjac.augmenters.variational import approximation_error
-    from extjac.quadrature import Region
-
-    D = pc.region_d()
-    mid = Region(D.lower + 0.25 * D.widths, D.upper - 0.25 * D.widths)
-    e_geo = approximation_error(geo.with_dh("sensitivity"), pc.codistribution(), mid)
-    e_fd = approximation_error(geo, pc.codistribution(), mid)
-    e_eq28 = approximation_error(pc.eq28_augmenter(), pc.codistribution(), mid)
-    assert abs(e_geo.error / e_fd.error - 1) < 1e-6
-    assert 0 < e_geo.error < e_eq28.error

@@ -9,7 +9,7 @@ import sys
 
 import pytest
 
-from extjac.__main__ import get_parser, main
+from extjac.cli import get_parser, main
 
 
 def test_info_polycrank_text(capsys):

@@ -16,7 +16,7 @@ import extjac
 from extjac import polycrank as pc
 from extjac.inverses import PseudoInverse
 from extjac.solver import solve
-from extjac.viz.meshcat import build_animation, serve_animation, write_animation_html
+from extjac.viz.meshcat import build_animation, write_animation_html
 
 
 def chromium():
@@ -105,7 +105,7 @@ def test_browser_shows_the_robot_and_its_motion(pages, tmp_path):
 def test_animation_of_a_mesh_robot(panda_robot, pages, tmp_path):
     task = extjac.FrameTaskMap(panda_robot, "panda_hand", "position")
     x0 = panda_robot.x_reference
-    traj = solve(task, PseudoInverse(), x0, task.value(x0) + [0.05, 0.05, -0.05], theta_max=4.0, n_samples=41)
+    traj = solve(task, PseudoInverse(), x0, task.value(x0) + np.array([0.05, 0.05, -0.05]), theta_max=4.0, n_samples=41)
     page = write_animation_html(panda_robot, {"pinv": traj, "copy": traj}, tmp_path / "panda.html",
                                 frame="panda_hand", layout="side-by-side", seconds=1.0)
     # the meshes travel inside the page: much bigger than POLYCRANK's primitives
@@ -113,7 +113,7 @@ def test_animation_of_a_mesh_robot(panda_robot, pages, tmp_path):
 
 
 def test_live_server_binds_to_loopback(polycrank_robot, problem1):
-    scene = serve_animation(polycrank_robot, problem1, seconds=1.0)
+    scene = build_animation(polycrank_robot, problem1, seconds=1.0)
     try:
         assert scene.url.startswith("http://127.0.0.1:")
         assert "127.0.0.1" in scene.vis.window.zmq_url

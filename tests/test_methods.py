@@ -8,7 +8,8 @@ import extjac
 from extjac import polycrank as pc
 from extjac.errors import AugmenterError, InvalidValueError
 from extjac.inverses import ExtendedJacobian, PseudoInverse
-from extjac.methods import NONOPTIMAL_SEED, make_inverse
+from extjac.methods import MethodOptions, make_inverse
+from extjac.paper.polycrank import NONOPTIMAL_SEED
 
 
 def test_named_methods(polycrank_task):
@@ -17,12 +18,12 @@ def test_named_methods(polycrank_task):
     assert isinstance(eq28, ExtendedJacobian) and eq28.name == "eq28"
     non = make_inverse("nonoptimal", polycrank_task)
     assert non.name == "nonoptimal" and non.augmenter.metadata["seed"] == NONOPTIMAL_SEED
-    assert make_inverse("nonoptimal", polycrank_task, seed=3).augmenter.metadata["seed"] == 3
+    assert make_inverse("nonoptimal", polycrank_task, MethodOptions(seed=3)).augmenter.metadata["seed"] == 3
 
 
 def test_augmenter_file(polycrank_task, tmp_path):
     path = pc.eq28_augmenter().save(tmp_path / "h.json")
-    inv = make_inverse(str(path), polycrank_task, cond_max=1e6)
+    inv = make_inverse(str(path), polycrank_task, MethodOptions(cond_max=1e6))
     assert inv.augmenter.coefficients_by_name() == pc.EQ28_COEFFICIENTS and inv.cond_max == 1e6
 
 

@@ -9,7 +9,7 @@ import pytest
 from PIL import Image
 
 from extjac import polycrank as pc
-from extjac.__main__ import main
+from extjac.cli import main
 
 # Tolerances of the earlier issues, per problem and algorithm.
 TOLERANCE = {
@@ -87,7 +87,7 @@ def test_pngs_open_and_are_not_blank(reproduced, name, size):
 
 
 def test_text_report(reproduced):
-    from extjac.paper import format_report
+    from extjac.paper.report import format_report
 
     text = format_report(reproduced[1])
     assert "Table 1" in text and "Problem 1" in text and "0.645166" in text and "Total wall time" in text
@@ -106,7 +106,7 @@ def test_readme_shows_this_table(reproduced):
     """The Table 1 block in the README is what reproduce prints (to its 6 digits)."""
     from pathlib import Path
 
-    from extjac.paper import format_report
+    from extjac.paper.report import format_report
 
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     printed = [line for line in format_report(reproduced[1]).splitlines() if line.startswith("Problem ")][:2]

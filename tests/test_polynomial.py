@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -38,8 +39,14 @@ def test_full_quadratic_basis_has_35_monomials():
     assert basis.names[:8] == ["x1", "x2", "x3", "x4", "x5", "x6", "x7", "x1^2"]
     assert basis.names[8] == "x1*x2" and basis.names[-1] == "x7^2"
     assert len(MonomialBasis.full(7, 3)) == 119
-    assert MonomialBasis.full(7, 2, coordinates=[1, 2, 5]).names == [
+    assert MonomialBasis.full(7, 2, coordinates=[0, 1, 4]).names == [
         "x1", "x2", "x5", "x1^2", "x1*x2", "x1*x5", "x2^2", "x2*x5", "x5^2"]
+
+
+@pytest.mark.parametrize("coordinates, bad", [([7], "[7]"), ([0, -1], "[-1]")])
+def test_basis_coordinates_are_0_based(coordinates, bad):
+    with pytest.raises(AugmenterError, match=re.escape(f"coordinates must be 0-based indices in 0..6, got {bad}")):
+        MonomialBasis.full(7, 2, coordinates=coordinates)
 
 
 def test_names_round_trip():
@@ -125,7 +132,7 @@ def test_bad_augmenter_files(tmp_path):
         load_augmenter(_saved(tmp_path, type="neural"))
     with pytest.raises(AugmenterError, match=r"expected shape \(r, 16\)"):
         load_augmenter(_saved(tmp_path, coefficients=[[1.0, 2.0]]))
-    with pytest.raises(AugmenterError, match="coordinate x7 is not in x1..x6"):
+    with pytest.raises(AugmenterError, match=r"coordinate x7 is not in x1..x6"):
         load_augmenter(_saved(tmp_path, n=6, basis=["x7"] * 16))
     with pytest.raises(AugmenterError, match="r = 2 but"):
         load_augmenter(_saved(tmp_path, r=2))
@@ -146,7 +153,8 @@ def test_compatibility_with_the_task(polycrank_task, panda_robot):
     aug.check_compatible(polycrank_task)
     other_chart = extjac.FrameTaskMap(polycrank_task.robot, "tool", "zyx")
     aug.check_compatible(other_chart)  # h does not depend on the chart
-    with pytest.raises(AugmenterError, match=r"made for robot 'polycrank', frame 'tool'.*robot 'panda'.*robot, frame differ"):
+    with pytest.raises(AugmenterError,
+                       match=r"made for robot 'polycrank', frame 'tool'.*robot 'panda'.*robot, frame differ"):
         aug.check_compatible(extjac.FrameTaskMap(panda_robot, "panda_hand"))
     with pytest.raises(AugmenterError, match="frame differ"):
         aug.check_compatible(extjac.FrameTaskMap(polycrank_task.robot, "link7"))

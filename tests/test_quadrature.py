@@ -54,7 +54,7 @@ def test_graded_rule_resolves_a_near_singularity(toward):
     eps = 1e-3
     nodes, weights = graded_gauss_legendre(0.0, 1.0, 4, 7, 0.35, toward)
     assert np.isclose(weights.sum(), 1.0) and np.all(np.diff(nodes) > 0)
-    assert 0 < nodes.min() and nodes.max() < 1
+    assert nodes.min() > 0 and nodes.max() < 1
     f = {"lower": lambda x: 1 / (x + eps), "upper": lambda x: 1 / (1 - x + eps),
          "both": lambda x: 1 / (x + eps) + 1 / (1 - x + eps)}[toward]
     exact = np.log((1 + eps) / eps) * (2 if toward == "both" else 1)
@@ -72,7 +72,9 @@ def test_graded_rule_bad_parameters():
         graded_gauss_legendre(0, 1, 4, 3, 0.3, "middle")
 
 
-@pytest.mark.parametrize("rule", [GaussRule(3, pieces=2), GradedGaussRule(faces={0: "both", 2: "upper"}), SobolRule(1000)])
+@pytest.mark.parametrize(
+    "rule", [GaussRule(3, pieces=2), GradedGaussRule(faces={0: "both", 2: "upper"}), SobolRule(1000)]
+)
 def test_chunks_cover_the_rule_once(rule):
     R = Region([0, 1, -1], [1, 3, 2])
     coords = [0, 1, 2]

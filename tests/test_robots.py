@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 
 import extjac
-from extjac.__main__ import main
+from extjac.cli import main
 from extjac.augmenters import MonomialBasis, fit_variational
 from extjac.codistribution import TaskCodistribution
 from extjac.cyclic import circle, repeat
 from extjac.errors import ExtjacWarning, InvalidValueError, URDFError
 from extjac.inverses import ExtendedJacobian, PseudoInverse
-from extjac.methods import make_inverse
+from extjac.methods import MethodOptions, make_inverse
 from extjac.quadrature import GaussRule, Region
 from extjac.solver import solve
 from helpers import central_difference
@@ -43,7 +43,7 @@ def panda_loops(panda_robot, panda_task, panda_fit):
     out = {"pinv": repeat(panda_task, PseudoInverse(), x0, path, 10),
            "fitted": repeat(panda_task, ExtendedJacobian(panda_fit.augmenter), x0, path, 10)}
     for seed in (3, 4, 5):
-        out[f"random{seed}"] = repeat(panda_task, make_inverse("nonoptimal", panda_task, seed=seed), x0, path, 10)
+        out[f"random{seed}"] = repeat(panda_task, make_inverse("nonoptimal", panda_task, MethodOptions(seed=seed)), x0, path, 10)
     return out
 
 
@@ -200,7 +200,7 @@ def test_leaving_the_fitted_region_warns_once(panda_robot, panda_task, panda_fit
         traj = solve(panda_task, ExtendedJacobian(panda_fit.augmenter), x0, far)
     mine = [w for w in caught if issubclass(w.category, ExtjacWarning)]
     assert len(mine) == 1 and "leaves the region" in str(mine[0].message) and "rad" in str(mine[0].message)
-    assert traj.extra["outside_region"]["by"] > 0
+    assert traj.outside_region["by"] > 0
 
 
 def test_urdf_with_package_meshes(tmp_path):

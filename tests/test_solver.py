@@ -9,7 +9,7 @@ from extjac import polycrank as pc
 from extjac.augmenters import DesignInfo, MonomialBasis, PolynomialAugmenter, random_polynomial_augmenter
 from extjac.errors import InvalidValueError, ShapeError, SingularityError
 from extjac.inverses import ExtendedJacobian, PseudoInverse
-from extjac.methods import NONOPTIMAL_SEED
+from extjac.paper.polycrank import NONOPTIMAL_SEED
 from extjac.paths import CirclePath
 from extjac.solver import solve
 
@@ -177,7 +177,7 @@ def test_bad_input(polycrank_task, kwargs, error, fragment):
 def test_summary_is_json_ready(runs):
     import json
 
-    s = runs["2", "eq28"].summary()
+    s = runs["2", "eq28"].to_dict()
     assert json.loads(json.dumps(s))["status"] == "completed"
     assert set(s) >= {"method", "velocity_norm", "final_task_error", "x_final", "theta_max", "gamma", "status"}
 

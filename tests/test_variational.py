@@ -1,4 +1,8 @@
-"""The variational design: Eq. 28 reproduced, Table 1 with the fitted map, convergence, r > 1, bad input."""
+"""The variational design: Eq. 28 reproduced, Table 1 with the fitted map, convergence, r > 1, bad input.
+
+The region inspection is tested in test_region_check.py, E(h) of any augmenter in
+test_approximation.py.
+"""
 
 from __future__ import annotations
 
@@ -9,9 +13,8 @@ import pytest
 
 import extjac
 from extjac import polycrank as pc
-from extjac.augmenters import MonomialBasis, fit_variational, inspect_region
-from extjac.augmenters.variational import assemble_ritz, box_moments
-from extjac.codistribution import TaskCodistribution
+from extjac.augmenters.polynomial import MonomialBasis
+from extjac.augmenters.variational import assemble_ritz, box_moments, fit_variational
 from extjac.errors import FitError, RegionError
 from extjac.inverses import ExtendedJacobian
 from extjac.quadrature import GradedGaussRule, Region, SobolRule
@@ -48,6 +51,12 @@ def test_table1_with_the_fitted_map(polycrank_task, eq28_fit, problem, tol):
     traj = solve(polycrank_task, ExtendedJacobian(eq28_fit.augmenter), p.x0, p.target)
     assert traj.status == "completed"
     assert abs(traj.velocity_norm / pc.TABLE1[problem]["variational"] - 1) <= tol
+
+
+def test_fit_to_dict_is_json_ready(eq28_fit):
+    doc = json.loads(json.dumps(eq28_fit.to_dict()))
+    assert doc["coefficients"] == eq28_fit.augmenter.coefficients_by_name()
+    assert doc["error"] == eq28_fit.error and doc["inspection"]["dependent"] == ["x1", "x2", "x3", "x4", "x5"]
 
 
 def test_saved_fit_round_trips(eq28_fit, tmp_path):
@@ -132,21 +141,6 @@ def test_region_touching_a_singularity_names_the_face(polycrank_task):
                         codistribution=pc.codistribution())
 
 
-def test_region_containing_a_singularity(polycrank_task):
-    lower = np.array(pc.REGION_D_LOWER)
-    upper = np.array(pc.REGION_D_UPPER)
-    lower[4], upper[4] = 2.0, 4.0  # contains x5 = π
-    with pytest.raises(RegionError, match="contains a singular configuration of omega near x = .*crossed along x5"):
-        inspect_region(pc.codistribution(), Region(lower, upper))
-    with pytest.raises(RegionError, match="contains a singular configuration"):
-        inspect_region(TaskCodistribution(polycrank_task, leaf=(3,)), Region(lower, upper))
-
-
-def test_regular_region_passes_inspection():
-    report = inspect_region(pc.codistribution(), pc.region_d())
-    assert 1e-7 < report.min_leaf_determinant < 1e-5  # the corner of D nearest to both singularities
-
-
 @pytest.mark.parametrize("names", [["x1", "x1", "x2"], ["1", "x1", "x2"]])
 def test_singular_ritz_matrix(polycrank_task, names):
     basis = MonomialBasis.from_names(names, 7)
@@ -163,15 +157,3 @@ def test_region_of_the_wrong_dimension(polycrank_task):
     with pytest.raises(RegionError, match="region has 2 coordinates, the robot 7"):
         fit_variational(polycrank_task, Region([0, 0], [1, 1]), MonomialBasis.full(7, 1), CHEAP)
 
-
-def test_approximation_error_matches_the_ritz_functional():
-    """Direct quadrature of E(h) (any augmenter) equals the Ritz quadratic form."""
-    from extjac.augmenters.variational import approximation_error
-
-    D = pc.region_d()
-    rule = GradedGaussRule(order=3, layers=3, ratio=0.3, smooth_order=3)
-    system = assemble_ritz(pc.codistribution(), D, MonomialBasis.full(7, 2), rule)
-    direct = approximation_error(pc.eq28_augmenter(), pc.codistribution(), D, rule)
-    assert abs(direct.error / system.error(pc.eq28_augmenter_coefficients_on(system.basis)) - 1) < 1e-9
-    assert abs(direct.omega_norm_sq / system.omega_norm_sq - 1) < 1e-12
-    assert direct.rule["faces"] == {"x1": "both", "x2": "both", "x5": "upper"}

@@ -5,49 +5,112 @@ Jacobian pseudo-inverse (Karpińska, Tchoń, Janiak 2012), for any URDF through
 Pinocchio.
 """
 
-from . import polycrank
-from .charts import CHART_NAMES, Chart, EulerChart, PositionChart, get_chart
+from .augmenters import (
+    Augmenter,
+    GeometricAugmenter,
+    MonomialBasis,
+    PolynomialAugmenter,
+    fit_variational,
+    load_augmenter,
+)
+from .charts import CHART_NAMES, Chart, EulerChart, LogChart, PositionChart, get_chart
+from .codistribution import Codistribution, TaskCodistribution
+from .cyclic import RepeatResult, circle, repeat
 from .errors import (
+    AugmenterError,
     ChartError,
+    CodistributionError,
     ExtjacError,
+    ExtjacWarning,
+    FitError,
+    Interrupted,
     InvalidValueError,
+    OutputError,
+    RegionError,
     RobotLoadError,
     ShapeError,
+    SingularityError,
     UnknownFrameError,
     UnknownJointError,
     UnknownRobotError,
     UnsupportedJointError,
     URDFError,
 )
-from .robot import JointMap, Robot, known_robot_names, load_robot, polycrank_urdf_path
-from .task_maps import FrameKinematics, FrameTaskMap, TaskMap
+from .inverses import ExtendedJacobian, PseudoInverse, RightInverse
+from .methods import MethodOptions, make_inverse
+from .paper import polycrank
+from .paths import CirclePath, ConstantTarget, FunctionPath, TaskPath
+from .quadrature import Region
+from .regulate import Regulation, regulate
+from .robot import JointLimits, JointMap, Robot, known_robot_names, load_robot, polycrank_urdf_path
+from .solver import Trajectory, solve
+from .status import Singularity, Status
+from .task_maps import FrameKinematics, FrameTaskMap, TaskIdentity, TaskMap
 
 __version__ = "0.1.0"
 
 __all__ = [
     "CHART_NAMES",
+    "Augmenter",
+    "AugmenterError",
     "Chart",
     "ChartError",
+    "CirclePath",
+    "Codistribution",
+    "CodistributionError",
+    "ConstantTarget",
     "EulerChart",
+    "ExtendedJacobian",
     "ExtjacError",
+    "ExtjacWarning",
+    "FitError",
     "FrameKinematics",
     "FrameTaskMap",
+    "FunctionPath",
+    "GeometricAugmenter",
+    "Interrupted",
     "InvalidValueError",
+    "JointLimits",
     "JointMap",
+    "LogChart",
+    "MethodOptions",
+    "MonomialBasis",
+    "OutputError",
+    "PolynomialAugmenter",
     "PositionChart",
+    "PseudoInverse",
+    "Region",
+    "RegionError",
+    "Regulation",
+    "RepeatResult",
+    "RightInverse",
     "Robot",
     "RobotLoadError",
     "ShapeError",
+    "Singularity",
+    "SingularityError",
+    "Status",
+    "TaskCodistribution",
+    "TaskIdentity",
     "TaskMap",
+    "TaskPath",
+    "Trajectory",
     "URDFError",
     "UnknownFrameError",
     "UnknownJointError",
     "UnknownRobotError",
     "UnsupportedJointError",
     "__version__",
+    "circle",
+    "fit_variational",
     "get_chart",
     "known_robot_names",
+    "load_augmenter",
     "load_robot",
+    "make_inverse",
     "polycrank",
     "polycrank_urdf_path",
+    "regulate",
+    "repeat",
+    "solve",
 ]

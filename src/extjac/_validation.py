@@ -70,7 +70,11 @@ def plain_vector(value: ArrayLike, size: int) -> np.ndarray | None:
     The hot paths' quick test: a None answer sends the value through
     :func:`as_points`, which converts it or names what is wrong.
     """
-    if type(value) is np.ndarray and value.dtype is _FLOAT64 and value.shape == (size,):
-        if np.isfinite(value.dot(value)):  # NaN and inf propagate into the sum
-            return value
+    if (
+        type(value) is np.ndarray
+        and value.dtype is _FLOAT64
+        and value.shape == (size,)
+        and np.isfinite(value.dot(value))  # NaN and inf propagate into the sum
+    ):
+        return value
     return None

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -26,7 +27,7 @@ from scipy.spatial.transform import Rotation
 
 from .errors import ChartError
 
-__all__ = ["Chart", "PositionChart", "EulerChart", "LogChart", "get_chart", "CHART_NAMES"]
+__all__ = ["CHART_NAMES", "Chart", "EulerChart", "LogChart", "PositionChart", "get_chart"]
 
 _TWO_PI = 2.0 * np.pi
 
@@ -47,7 +48,9 @@ class Chart(ABC):
         """Angles of rotations (N, 3, 3) → (N, n_angles), nearest to ``reference``."""
 
     @abstractmethod
-    def rate_matrix(self, angles: np.ndarray, rotations=None, reference=None) -> np.ndarray:
+    def rate_matrix(
+        self, angles: np.ndarray, rotations: np.ndarray | None = None, reference: np.ndarray | None = None
+    ) -> np.ndarray:
         """E, shape (N, n_angles, 3): angle rates = E · ω (world axes).
 
         Euler charts need only the angles; charts centred on a reference rotation
@@ -78,13 +81,17 @@ class PositionChart(Chart):
     name = "position"
     n_angles = 0
 
-    def angles(self, rotations, reference=None):
+    def angles(self, rotations: np.ndarray, reference: np.ndarray | None = None) -> np.ndarray:
         return np.zeros((np.shape(rotations)[0], 0))
 
-    def rate_matrix(self, angles, rotations=None, reference=None):
+    def rate_matrix(
+        self, angles: np.ndarray, rotations: np.ndarray | None = None, reference: np.ndarray | None = None
+    ) -> np.ndarray:
         return np.zeros((np.shape(angles)[0], 0, 3))
 
-    def one(self, rotation, angular, reference=None):
+    def one(
+        self, rotation: np.ndarray, angular: np.ndarray, reference: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         return np.zeros(0), np.zeros((0, angular.shape[1]))
 
 
@@ -135,23 +142,15 @@ class EulerChart(Chart):
         the two triples describing R, each shifted by multiples of 2π, the nearest.
         """
         # Pinocchio's rotations are orthonormal: assume_valid skips scipy's projection
-        # onto SO(3), which measured 4x slower than the conversion itself.
+        # onto SO(3), which costs more than the conversion itself.
         rot = Rotation.from_matrix(np.asarray(rotations, dtype=float), assume_valid=True)
         a = np.atleast_2d(rot.as_euler(self._scipy_seq))
         if reference is None:
             return a
         ref = np.broadcast_to(np.asarray(reference, dtype=float), a.shape)
-        best, best_dist = None, None
-        for cand in (a, self._alternative(a)):
-            cand = cand + _TWO_PI * np.round((ref - cand) / _TWO_PI)
-            dist = np.sum((cand - ref) ** 2, axis=1)
-            if best is None:
-                best, best_dist = cand, dist
-            else:
-                better = dist < best_dist
-                best = np.where(better[:, None], cand, best)
-                best_dist = np.minimum(dist, best_dist)
-        return best
+        first, other = (c + _TWO_PI * np.round((ref - c) / _TWO_PI) for c in (a, self._alternative(a)))
+        better = np.sum((other - ref) ** 2, axis=1) < np.sum((first - ref) ** 2, axis=1)
+        return np.where(better[:, None], other, first)
 
     def angular_velocity_matrix(self, angles: np.ndarray) -> np.ndarray:
         """B(angles), shape (N, 3, 3): ω = B · d(angles)/dt (world axes).
@@ -159,8 +158,8 @@ class EulerChart(Chart):
         Columns: e_a, R_a(α) e_b, R_a(α) R_b(β) e_c.
         """
         ang = np.atleast_2d(np.asarray(angles, dtype=float))
-        # Elementary rotations in numpy: building them through scipy's Rotation measured
-        # ~8x slower per call, and this runs at every step of the solver.
+        # Elementary rotations in numpy: building them through scipy's Rotation is
+        # slower per call, and this runs at every step of the solver.
         first = _axis_rotation(self.name[0], ang[:, 0])
         both = first @ _axis_rotation(self.name[1], ang[:, 1])
         B = np.empty((ang.shape[0], 3, 3))
@@ -169,12 +168,12 @@ class EulerChart(Chart):
         B[:, :, 2] = both @ self._axes[2]
         return B
 
-    def _angles_one(self, R) -> tuple[float, float, float]:
+    def _angles_one(self, R: Sequence[Sequence[float]] | np.ndarray) -> tuple[float, float, float]:
         """Closed-form intrinsic Euler angles of one rotation (R as nested lists or an array).
 
-        scipy's Rotation costs ~13 µs for one matrix against ~1 µs here (measured), and
-        this runs at every solver step; the batched :meth:`angles` keeps scipy, and
-        the tests check the two agree for all 12 sequences.
+        scipy's Rotation has a large per-call overhead for a single matrix, and this
+        runs at every solver step; the batched :meth:`angles` keeps scipy, and the
+        tests check the two agree for all 12 sequences.
         Tait–Bryan R = R_i(α) R_j(β) R_k(γ): sin β = s R_ik, α = atan2(−s R_jk, R_kk),
         γ = atan2(−s R_ij, R_ii). Proper R = R_i(α) R_j(β) R_i(γ): cos β = R_ii,
         α = atan2(R_ji, −s R_ki), γ = atan2(R_ij, s R_ik). s: parity of (i, j, k).
@@ -188,8 +187,10 @@ class EulerChart(Chart):
         beta = math.atan2(s * Ri[k], math.hypot(Ri[i], Ri[j]))
         return math.atan2(-s * Rj[k], Rk[k]), beta, math.atan2(-s * Ri[j], Ri[i])
 
-    def one(self, rotation, angular, reference=None):
-        R = rotation.tolist()  # plain floats: numpy scalars cost ~10x more to index
+    def one(
+        self, rotation: np.ndarray, angular: np.ndarray, reference: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        R = rotation.tolist()  # plain floats: numpy scalars cost much more to index
         a0, a1, a2 = self._angles_one(R)
         if reference is not None:
             r0, r1, r2 = reference.tolist()
@@ -228,7 +229,9 @@ class EulerChart(Chart):
                       (r3[0] * w, r3[1] * w, r3[2] * w)))
         return np.array((a0, a1, a2)), E @ angular
 
-    def rate_matrix(self, angles: np.ndarray, rotations=None, reference=None) -> np.ndarray:
+    def rate_matrix(
+        self, angles: np.ndarray, rotations: np.ndarray | None = None, reference: np.ndarray | None = None
+    ) -> np.ndarray:
         """E = B⁻¹, shape (N, 3, 3).
 
         Raises:
@@ -246,7 +249,7 @@ class EulerChart(Chart):
         return np.linalg.inv(B)
 
 
-def _cross(u, v):
+def _cross(u: Sequence[float], v: Sequence[float]) -> tuple[float, float, float]:
     """u × v for 3-tuples of floats."""
     return (u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0])
 
@@ -285,19 +288,21 @@ class LogChart(Chart):
         self.singular_margin = singular_margin
 
     @staticmethod
-    def _reference(reference, n):
+    def _reference(reference: np.ndarray | None, n: int) -> np.ndarray:
         if reference is None:
             return np.zeros((n, 3))
         return np.array(np.broadcast_to(np.asarray(reference, dtype=float), (n, 3)))
 
-    def angles(self, rotations, reference=None):
+    def angles(self, rotations: np.ndarray, reference: np.ndarray | None = None) -> np.ndarray:
         R = np.asarray(rotations, dtype=float)
         ref = self._reference(reference, R.shape[0])
         R_ref = Rotation.from_rotvec(ref).as_matrix()
         rel = Rotation.from_matrix(np.swapaxes(R_ref, 1, 2) @ R, assume_valid=True).as_rotvec()
         return ref + rel
 
-    def rate_matrix(self, angles, rotations=None, reference=None):
+    def rate_matrix(
+        self, angles: np.ndarray, rotations: np.ndarray | None = None, reference: np.ndarray | None = None
+    ) -> np.ndarray:
         if rotations is None:
             raise ChartError("the log chart needs the rotations to form its rate matrix")
         a = np.atleast_2d(np.asarray(angles, dtype=float))
@@ -319,12 +324,11 @@ class LogChart(Chart):
         Jr_inv = np.eye(3) + 0.5 * K + coef[:, None, None] * (K @ K)
         return Jr_inv @ np.swapaxes(np.asarray(rotations, dtype=float), 1, 2)
 
-    def one(self, rotation, angular, reference=None):
-        # Pinocchio's log3 and Jlog3 (J_r⁻¹ of the log) in C++: ~1 µs for one rotation.
-        if reference is None:
-            rel = rotation
-        else:
-            rel = pin.exp3(reference).T @ rotation
+    def one(
+        self, rotation: np.ndarray, angular: np.ndarray, reference: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        # Pinocchio's log3 and Jlog3 (J_r⁻¹ of the log) in C++: cheap for one rotation.
+        rel = rotation if reference is None else pin.exp3(reference).T @ rotation
         v = pin.log3(rel)
         theta = math.sqrt(v @ v)
         if theta > np.pi - self.singular_margin:

@@ -17,13 +17,18 @@ available as the closed-form :func:`extjac.polycrank.codistribution`).
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ._validation import as_points
 from .errors import CodistributionError, InvalidValueError
+
+if TYPE_CHECKING:
+    from .task_maps import TaskMap
 
 __all__ = ["Codistribution", "FunctionCodistribution", "TaskCodistribution", "coordinate_dependence"]
 
@@ -51,8 +56,11 @@ def coordinate_dependence(
     return dep
 
 
-class Codistribution:
+class Codistribution(ABC):
     """ω(x) ∈ R^{r×n}, batched, normalised on leaf coordinates.
+
+    Subclasses set ``n``, ``r`` and ``leaf`` and implement :meth:`evaluate_unchecked`;
+    the checked :meth:`value`, the Jacobian and the leaf determinant derive from it.
 
     Attributes:
         n: Joint coordinates.
@@ -66,6 +74,10 @@ class Codistribution:
     r: int
     leaf: tuple[int, ...]
     singular_tol: float = 1e-9
+    #: Whether ω is one vectorised expression, costing about the same for 1 or 200
+    #: points (the geometric design's collocation relies on it); False for ω
+    #: through a per-point loop such as Pinocchio's.
+    vectorised: bool = False
 
     def value(self, x: ArrayLike) -> np.ndarray:
         """ω(x), shape (r, n) or (N, r, n).
@@ -75,22 +87,48 @@ class Codistribution:
                 space is singular (ω would be infinite), naming it.
         """
         pts, single = as_points(x, self.n, "x")
-        w = self._checked(pts)
+        w = self.check(pts, self.evaluate_unchecked(pts))
         return w[0] if single else w
 
-    def _checked(self, pts: np.ndarray) -> np.ndarray:
-        """ω at validated points (N, n), shape (N, r, n), with the singularity check."""
-        return self._check(pts, self._evaluate(pts))
+    @abstractmethod
+    def evaluate_unchecked(self, points: np.ndarray) -> np.ndarray:
+        """ω at validated points, without the singularity check.
 
-    def _check(self, pts: np.ndarray, w: np.ndarray) -> np.ndarray:
-        """Raise :class:`CodistributionError` where ω (N, r, n) at pts is singular; w."""
+        For callers that check themselves (the region inspection, the geometric
+        design's sweeps): where the leaf block of the null space is singular the
+        result is non-finite (inf or NaN) instead of an error.
+
+        Args:
+            points: Configurations x, shape (N, n), already validated.
+
+        Returns:
+            ω, shape (N, r, n).
+        """
+
+    def check(self, points: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """Raise where ω's normalisation is singular; return ``w`` otherwise.
+
+        A configuration counts as singular where ω is not finite or the leaf block
+        of an orthonormal null basis has |det| < ``singular_tol`` (see
+        :meth:`leaf_determinant`).
+
+        Args:
+            points: Configurations x, shape (N, n) (named in the error).
+            w: ω at ``points`` from :meth:`evaluate_unchecked`, shape (N, r, n).
+
+        Returns:
+            ``w`` itself.
+
+        Raises:
+            CodistributionError: At the worst such configuration, naming it.
+        """
         det = self._leaf_det(w)  # 0 where w is not finite
         if np.any(det < self.singular_tol):
             finite = np.all(np.isfinite(w), axis=(1, 2))
             i = int(np.argmin(np.where(finite, det, -1.0)))
             raise CodistributionError(
                 f"omega cannot be normalised on leaf coordinate(s) {[f'x{j + 1}' for j in self.leaf]} at "
-                f"x = {np.round(pts[i], 6).tolist()}: the null space of J has no component there "
+                f"x = {np.round(points[i], 6).tolist()}: the null space of J has no component there "
                 f"(leaf |det| = {max(det[i], 0.0):.2e} < {self.singular_tol:.0e}); choose other leaf coordinates"
             )
         return w
@@ -112,26 +150,28 @@ class Codistribution:
 
         def sweep(z: np.ndarray) -> np.ndarray:
             P[:, leaf] = z
-            return self._evaluate(P)[:, 0]
+            return self.evaluate_unchecked(P)[:, 0]
 
         return sweep
-
-    def _evaluate(self, pts: np.ndarray) -> np.ndarray:  # pragma: no cover - abstract
-        raise NotImplementedError
 
     def jacobian(self, x: ArrayLike, step: float = 1e-6) -> np.ndarray:
         """∂ω_ij/∂x_l, shape (r, n, n) or (N, r, n, n): central differences of ω
         (subclasses with a closed form override this)."""
         pts, single = as_points(x, self.n, "x")
-        D = self._jacobian(pts, step)
+        D = self.jacobian_unchecked(pts, step)
         return D[0] if single else D
 
-    def _jacobian(self, pts: np.ndarray, step: float = 1e-6) -> np.ndarray:
-        N, n = pts.shape
+    def jacobian_unchecked(self, points: np.ndarray, step: float = 1e-6) -> np.ndarray:
+        """∂ω_ij/∂x_l at validated points (N, n), shape (N, r, n, n), without checks.
+
+        Central differences of :meth:`evaluate_unchecked` with ``step`` (rad), so
+        non-finite near a singularity of ω; subclasses with a closed form override it.
+        """
+        N, n = points.shape
         E = np.eye(n) * step
-        plus = (pts[:, None, :] + E[None]).reshape(-1, n)
-        minus = (pts[:, None, :] - E[None]).reshape(-1, n)
-        W = self._evaluate(np.vstack([plus, minus]))  # (2 N n, r, n)
+        plus = (points[:, None, :] + E[None]).reshape(-1, n)
+        minus = (points[:, None, :] - E[None]).reshape(-1, n)
+        W = self.evaluate_unchecked(np.vstack([plus, minus]))  # (2 N n, r, n)
         Wp, Wm = W[: N * n].reshape(N, n, self.r, n), W[N * n :].reshape(N, n, self.r, n)
         return np.moveaxis((Wp - Wm) / (2 * step), 1, 3)  # (N, r, n_j, n_l)
 
@@ -143,14 +183,14 @@ class Codistribution:
         |component| of the unit null vector along the leaf coordinate.
         """
         pts, _ = as_points(x, self.n, "x")
-        return self._leaf_det(self._evaluate(pts))
+        return self._leaf_det(self.evaluate_unchecked(pts))
 
     @staticmethod
     def _leaf_det(w: np.ndarray) -> np.ndarray:
         # Rows of w span the null space with leaf block I. Orthonormal rows are
         # G^{-1/2} w with G = w wᵀ, whose leaf block G^{-1/2} has |det| = det(G)^{-1/2}.
         with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-            if w.shape[-2] == 1:  # r = 1: G = ‖ω‖², without the batched det (~20x slower)
+            if w.shape[-2] == 1:  # r = 1: G = ‖ω‖², no batched determinant needed
                 out = 1.0 / np.sqrt(np.einsum("...ij,...ij->...", w, w))
             else:
                 gram = w @ np.swapaxes(w, -1, -2)
@@ -161,19 +201,19 @@ class Codistribution:
     def depends_on(self, lower: np.ndarray, upper: np.ndarray, samples: int = 24, seed: int = 0) -> np.ndarray:
         """Which coordinates ω depends on over the box [lower, upper], shape (n,) bool
         (see :func:`coordinate_dependence`)."""
-        return coordinate_dependence(self._evaluate, lower, upper, samples, seed)
+        return coordinate_dependence(self.evaluate_unchecked, lower, upper, samples, seed)
 
 
 class TaskCodistribution(Codistribution):
     """ω from a task map's Jacobian: works for any robot.
 
     Args:
-        task_map: The task map (a FrameTaskMap's chart-free Jacobian is used).
+        task_map: The task map (its chart-free ``spatial_jacobian`` is used).
         leaf: 0-based leaf coordinates, r of them. Default: for each form, the
             coordinate along which the null space is most transverse at
             ``reference`` (greedy on the orthonormal null basis).
         reference: Configuration used to choose default leaf coordinates (default:
-            the robot's reference configuration, or zeros).
+            the task's reference configuration).
         singular_tol: See :class:`Codistribution`.
 
     Raises:
@@ -182,23 +222,21 @@ class TaskCodistribution(Codistribution):
 
     def __init__(
         self,
-        task_map,
+        task_map: TaskMap,
         leaf: Sequence[int] | None = None,
         reference: ArrayLike | None = None,
         singular_tol: float = 1e-9,
-    ):
+    ) -> None:
+        """See the class docstring."""
         self.task_map = task_map
         self.n = task_map.n
         self.r = task_map.redundancy
         self.singular_tol = singular_tol
         if self.r < 1:
             raise CodistributionError(f"the task has no redundancy (n = {self.n}, m = {task_map.m}): no null space")
-        jac = getattr(task_map, "spatial_jacobian", None)
-        self._task_jacobian = jac if jac is not None else task_map.jacobian
+        self._task_jacobian = task_map.spatial_jacobian
         if leaf is None:
-            if reference is None:
-                robot = getattr(task_map, "robot", None)
-                reference = robot.x_reference if robot is not None else np.zeros(self.n)
+            reference = task_map.reference if reference is None else reference
             leaf = self._default_leaf(np.asarray(reference, dtype=float))
         self.leaf = _check_leaf(leaf, self.n, self.r)
         self.others = tuple(j for j in range(self.n) if j not in self.leaf)
@@ -222,11 +260,12 @@ class TaskCodistribution(Codistribution):
     def __repr__(self) -> str:
         return f"TaskCodistribution({self.task_map!r}, leaf={tuple(j + 1 for j in self.leaf)} (1-based))"
 
-    def _evaluate(self, pts: np.ndarray) -> np.ndarray:
-        J = self._task_jacobian(pts)  # (N, m, n)
+    def evaluate_unchecked(self, points: np.ndarray) -> np.ndarray:
+        """ω_O = −(J_O⁻¹ J_L)ᵀ, ω_L = I from the chart-free Jacobian; inf where J_O is singular."""
+        J = self._task_jacobian(points)  # (N, m, n)
         JO = J[:, :, list(self.others)]
         JL = J[:, :, list(self.leaf)]
-        N = pts.shape[0]
+        N = points.shape[0]
         w = np.zeros((N, self.r, self.n))
         try:
             sol = np.linalg.solve(JO, -JL)  # (N, m, r)
@@ -259,8 +298,6 @@ class FunctionCodistribution(Codistribution):
             shortcut for; optional.
     """
 
-    #: ω is one vectorised numpy expression: a call costs about the same for 1 or 200
-    #: points (the geometric design's collocation relies on it).
     vectorised = True
 
     def __init__(
@@ -271,8 +308,8 @@ class FunctionCodistribution(Codistribution):
         leaf: Sequence[int],
         name: str = "",
         jacobian_function: Callable[[np.ndarray], np.ndarray] | None = None,
-        leaf_function: Callable[[np.ndarray, int], Callable[[np.ndarray], np.ndarray]] | None = None,
-    ):
+        leaf_function: Callable[[np.ndarray, int], Callable[[np.ndarray], np.ndarray] | None] | None = None,
+    ) -> None:
         """See the class docstring."""
         self.function = function
         self.jacobian_function = jacobian_function
@@ -281,14 +318,16 @@ class FunctionCodistribution(Codistribution):
         self.leaf = _check_leaf(leaf, self.n, self.r)
         self.name = name
 
-    def _jacobian(self, pts, step=1e-6):
+    def jacobian_unchecked(self, points: np.ndarray, step: float = 1e-6) -> np.ndarray:
+        """∂ω from ``jacobian_function`` when given (``step`` unused), else differences."""
         if self.jacobian_function is None:
-            return super()._jacobian(pts, step)
+            return super().jacobian_unchecked(points, step)
         with np.errstate(divide="ignore", invalid="ignore"):
-            D = np.asarray(self.jacobian_function(pts), dtype=float)
-        return D.reshape(pts.shape[0], self.r, self.n, self.n)
+            D = np.asarray(self.jacobian_function(points), dtype=float)
+        return D.reshape(points.shape[0], self.r, self.n, self.n)
 
-    def leaf_sweep(self, points, leaf):
+    def leaf_sweep(self, points: np.ndarray, leaf: int) -> Callable[[np.ndarray], np.ndarray]:
+        """The closed form's ``leaf_function`` sweep where it has one, else the default."""
         sweep = None
         if self.leaf_function is not None and self.r == 1:
             sweep = self.leaf_function(np.asarray(points, dtype=float), int(leaf))
@@ -297,10 +336,11 @@ class FunctionCodistribution(Codistribution):
     def __repr__(self) -> str:
         return f"FunctionCodistribution({self.name or self.function!r})"
 
-    def _evaluate(self, pts):
+    def evaluate_unchecked(self, points: np.ndarray) -> np.ndarray:
+        """The closed form at ``points``, shape (N, r, n); its divisions by zero give inf."""
         with np.errstate(divide="ignore", invalid="ignore"):
-            w = np.asarray(self.function(pts), dtype=float)
-        return w.reshape(pts.shape[0], self.r, self.n)
+            w = np.asarray(self.function(points), dtype=float)
+        return w.reshape(points.shape[0], self.r, self.n)
 
 
 def _check_leaf(leaf: Sequence[int], n: int, r: int) -> tuple[int, ...]:

@@ -14,13 +14,17 @@ any user callable θ ↦ (y_d(θ), dy_d/dθ) through :class:`~extjac.paths.Funct
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .errors import InvalidValueError
+from .inverses import RightInverse
 from .paths import CirclePath, TaskPath
 from .solver import Trajectory, solve
+from .status import Status
+from .task_maps import TaskMap
 
 __all__ = ["RepeatResult", "repeat", "circle"]
 
@@ -36,7 +40,7 @@ class RepeatResult:
         trajectory: The whole motion.
         velocity_norm: ∫ ‖dx/dθ‖² dθ over all cycles.
         max_tracking_error: Largest ‖k(x) − y_d‖ along the motion.
-        status: The solver's status (``"completed"`` or where it stopped).
+        status: The solver's status (``COMPLETED``, or why it stopped).
     """
 
     method: str
@@ -45,14 +49,14 @@ class RepeatResult:
     trajectory: Trajectory
     velocity_norm: float
     max_tracking_error: float
-    status: str
+    status: Status
 
     @property
     def drift_per_cycle(self) -> np.ndarray:
         """Increase of the distance from the start in each cycle (first: the first distance)."""
         return np.diff(np.concatenate([[0.0], self.drift]))
 
-    def summary(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """The numbers, JSON-ready."""
         return {
             "method": self.method,
@@ -62,26 +66,29 @@ class RepeatResult:
             "velocity_norm": self.velocity_norm,
             "velocity_norm_per_cycle": self.velocity_norm / max(1, self.drift.size),
             "max_tracking_error": self.max_tracking_error,
-            "status": self.status,
+            "status": self.status.value,
             "message": self.trajectory.message,
         }
 
 
-def circle(task_map, x0: ArrayLike, radius: float, period: float = 10.0, normal: ArrayLike = (0, 0, 1)) -> CirclePath:
+def circle(
+    task_map: TaskMap, x0: ArrayLike, radius: float, period: float = 10.0, normal: ArrayLike = (0, 0, 1)
+) -> CirclePath:
     """A circle of the tool position through k(x0), orientation held (see CirclePath)."""
     return CirclePath(task_map.value(np.asarray(x0, dtype=float)), radius=radius, period=period, normal=normal)
 
 
 def repeat(
-    task_map,
-    inverse,
+    task_map: TaskMap,
+    inverse: RightInverse,
     x0: ArrayLike,
     path: TaskPath,
     cycles: int = 5,
     *,
     gamma: float = 1.0,
     samples_per_cycle: int = 100,
-    **limits,
+    max_steps: int = 100_000,
+    time_budget: float = 600.0,
 ) -> RepeatResult:
     """Track a closed path ``cycles`` times from x0 and measure the joint drift.
 
@@ -93,12 +100,12 @@ def repeat(
         cycles: Number of cycles N ≥ 1.
         gamma: Gain of the error feedback.
         samples_per_cycle: Trajectory samples per cycle (cycle ends are samples).
-        **limits: ``max_steps`` and ``time_budget`` of :func:`~extjac.solver.solve`.
+        max_steps, time_budget: The limits of :func:`~extjac.solver.solve`.
 
     Raises:
         InvalidValueError: No period, or fewer than one cycle.
     """
-    period = getattr(path, "period", None)
+    period = path.period
     if period is None or not np.isfinite(period) or period <= 0:
         raise InvalidValueError("the path has no period: give a closed path (e.g. CirclePath, or FunctionPath(..., period=P))")
     if int(cycles) < 1:
@@ -106,7 +113,7 @@ def repeat(
     cycles = int(cycles)
     x0 = np.asarray(x0, dtype=float)
     traj = solve(task_map, inverse, x0, path, gamma=gamma, theta_max=period * cycles,
-                 n_samples=samples_per_cycle * cycles + 1, **limits)
+                 n_samples=samples_per_cycle * cycles + 1, max_steps=max_steps, time_budget=time_budget)
     done = int(np.floor(traj.theta[-1] / period + 1e-9))
     idx = [int(np.argmin(np.abs(traj.theta - period * k))) for k in range(1, done + 1)]
     drift = np.array([np.linalg.norm(traj.x[i] - x0) for i in idx])

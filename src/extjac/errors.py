@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 
+from .status import Singularity
+
 __all__ = [
     "ExtjacError",
     "RobotLoadError",
@@ -164,28 +166,19 @@ class SingularityError(ExtjacError):
     """A right inverse cannot be formed: the matrix to invert is (nearly) singular.
 
     Attributes:
-        x: The configuration (rad), or None.
-        condition: The condition number found.
-        kind: ``"kinematic"`` (J loses rank) or ``"algorithmic"`` (J has full rank
-            but the extended Jacobian [J; Dh] is singular).
-        theta: Where along a trajectory, if known.
+        singularity: The :class:`~extjac.status.Singularity` record (kind, condition
+            number, configuration, limit, θ), also reachable as ``x``,
+            ``condition``, ``kind``, ``limit`` and ``theta``.
     """
 
-    def __init__(self, x, condition: float, kind: str, limit: float, theta: float | None = None):
-        import numpy as np
-
-        self.x = None if x is None else np.asarray(x, dtype=float)
-        self.condition = float(condition)
-        self.kind = kind
-        self.limit = limit
-        self.theta = theta
-        what = "J" if kind == "kinematic" else "the extended Jacobian [J; Dh]"
-        where = "" if self.x is None else f" at x = {np.round(self.x, 6).tolist()}"
-        when = "" if theta is None else f" (theta = {theta:.6g})"
-        super().__init__(
-            f"{kind} singularity{where}{when}: condition number of {what} is {self.condition:.3g}, "
-            f"above the limit {limit:.3g}"
-        )
+    def __init__(self, singularity: Singularity):
+        self.singularity = singularity
+        self.x = singularity.x
+        self.condition = singularity.condition
+        self.kind = singularity.kind
+        self.limit = singularity.limit
+        self.theta = singularity.theta
+        super().__init__(str(singularity))
 
 
 class AugmenterError(ExtjacError, ValueError):
@@ -221,7 +214,7 @@ class Interrupted(ExtjacError):
         not_written: Files that were not written (earlier versions, if any, are intact).
     """
 
-    def __init__(self, what: str, written=(), not_written=()):
+    def __init__(self, what: str, written: Iterable[str] = (), not_written: Iterable[str] = ()):
         self.written = list(written)
         self.not_written = list(not_written)
         parts = [f"interrupted during {what}"]

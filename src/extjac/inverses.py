@@ -23,7 +23,9 @@ import numpy as np
 from scipy.linalg import lapack
 
 from .augmenters.base import Augmenter
-from .errors import SingularityError
+from .errors import InvalidValueError, SingularityError
+from .status import Singularity
+from .task_maps import TaskMap
 
 __all__ = ["RightInverse", "PseudoInverse", "ExtendedJacobian", "OneStep"]
 
@@ -75,8 +77,13 @@ class RightInverse(ABC):
     def name(self) -> str:
         """A short name for reports (``"pinv"``, ``"eq28"``, ...)."""
 
-    def check_task(self, task_map) -> None:
+    def check_task(self, task_map: TaskMap) -> None:  # noqa: B027 - accepting every task is the default
         """Refuse a task this inverse cannot serve (default: accept any)."""
+
+    @property
+    def fitted_region(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The box of x this inverse was designed for (its augmenter's), or None."""
+        return None
 
     @abstractmethod
     def apply(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -124,7 +131,7 @@ class RightInverse(ABC):
             i = int(np.argmax(bad))
             xi = np.atleast_2d(x)[i]
             Ji = J if J.ndim == 2 else J[i]
-            raise SingularityError(xi, cond[i], self.classify(xi, Ji), self.cond_max, theta)
+            raise SingularityError(Singularity(self.classify(xi, Ji), cond[i], xi, self.cond_max, theta))
 
 
 class PseudoInverse(RightInverse):
@@ -141,8 +148,6 @@ class PseudoInverse(RightInverse):
     def __init__(self, cond_max: float = DEFAULT_COND_MAX, damping: float = 0.0):
         self.cond_max = float(cond_max)
         if not (np.isfinite(damping) and damping >= 0):
-            from .errors import InvalidValueError
-
             raise InvalidValueError(f"damping must be a non-negative number, got {damping}")
         self.damping = float(damping)
 
@@ -203,8 +208,7 @@ class ExtendedJacobian(RightInverse):
     """The extended Jacobian inverse J^{E#} = ([J; Dh]⁻¹)[:, :m] (Eq. 7).
 
     Args:
-        augmenter: Any object with ``value(x)`` ∈ R^r and ``differential(x)`` ∈ R^{r×n},
-            batched (an :class:`~extjac.augmenters.base.Augmenter`).
+        augmenter: The augmenting map h (an :class:`~extjac.augmenters.base.Augmenter`).
         cond_max: Condition number of [J; Dh] above which x counts as singular.
         name: Name for reports (default: the augmenter's).
     """
@@ -216,15 +220,17 @@ class ExtendedJacobian(RightInverse):
 
     @property
     def name(self) -> str:
-        return self._name or getattr(self.augmenter, "name", "extended")
+        return self._name or self.augmenter.name
 
     def __repr__(self) -> str:
         return f"ExtendedJacobian({self.augmenter!r})"
 
-    def check_task(self, task_map) -> None:
-        check = getattr(self.augmenter, "check_compatible", None)
-        if check is not None:
-            check(task_map)
+    def check_task(self, task_map: TaskMap) -> None:
+        self.augmenter.check_compatible(task_map)
+
+    @property
+    def fitted_region(self) -> tuple[np.ndarray, np.ndarray] | None:
+        return self.augmenter.fitted_region
 
     def extended(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
         """[J; Dh(x)], shape (n, n) or (N, n, n)."""

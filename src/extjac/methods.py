@@ -1,82 +1,93 @@
-"""Named inverse-kinematics methods: how a name on the command line becomes a right inverse.
+"""Named inverse-kinematics methods: how a method's name becomes a right inverse.
 
 ``pinv`` is the pseudo-inverse; ``eq28`` the extended Jacobian with the paper's printed
-Eq. 28 (POLYCRANK only); ``nonoptimal`` the extended Jacobian with a seeded random
-quadratic map (the paper's "non-optimal" column); a path to a ``.json`` file an
-augmenter saved by extjac (e.g. by a fit).
+Eq. 28 (POLYCRANK's tool frame only); ``nonoptimal`` the extended Jacobian with a
+seeded random quadratic map (the paper's "non-optimal" column); ``geometric`` the
+differential-geometric design; a path to a ``.json`` file an augmenter saved by
+extjac (e.g. by a fit).
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+from numpy.typing import ArrayLike
+
 from .augmenters.base import DesignInfo
+from .augmenters.geometric import DH_METHODS, GeometricAugmenter
 from .augmenters.polynomial import load_augmenter, random_polynomial_augmenter
 from .errors import InvalidValueError
 from .inverses import DEFAULT_COND_MAX, ExtendedJacobian, PseudoInverse, RightInverse
+from .paper import polycrank
+from .task_maps import TaskMap
 
-__all__ = ["METHOD_NAMES", "NONOPTIMAL_SEED", "make_inverse"]
+__all__ = ["METHOD_NAMES", "MethodOptions", "make_inverse"]
 
 #: Method names understood besides augmenter files.
 METHOD_NAMES = ("pinv", "eq28", "nonoptimal", "geometric")
 
-#: Seed of the default "non-optimal" random map. The paper's random map is not
-#: published; with this seed the map's extended Jacobian stays regular along both
-#: of the paper's problems (several seeds in 0..7 run into algorithmic singularities).
-NONOPTIMAL_SEED = 6
+
+@dataclass(frozen=True)
+class MethodOptions:
+    """The settings of the named methods.
+
+    Attributes:
+        seed: Seed of the ``nonoptimal`` random map (default: one that stays regular
+            on the paper's problems, :data:`extjac.polycrank.NONOPTIMAL_SEED`).
+        cond_max: Condition number counted as singular.
+        leaf: ``geometric``: 0-based leaf coordinate (default x4 for the paper's task,
+            else chosen automatically).
+        zero_leaf: ``geometric``: a point of the zero-leaf (default: the paper's for
+            its task, else the task's reference configuration).
+        dh: ``geometric``: how Dh is computed, one of ``DH_METHODS``.
+        steps: ``geometric``: RK4 steps of the characteristic equation where RK4 is used.
+        damping: ``pinv``: damped least squares with this λ (0: off).
+    """
+
+    seed: int = polycrank.NONOPTIMAL_SEED
+    cond_max: float = DEFAULT_COND_MAX
+    leaf: int | None = None
+    zero_leaf: tuple[float, ...] | None = None
+    dh: str = DH_METHODS[0]
+    steps: int = 16
+    damping: float = 0.0
 
 
-def make_inverse(
-    method: str,
-    task_map,
-    *,
-    seed: int = NONOPTIMAL_SEED,
-    cond_max: float = DEFAULT_COND_MAX,
-    leaf: int | None = None,
-    zero_leaf=None,
-    dh: str = "fd",
-    steps: int = 16,
-    damping: float = 0.0,
-) -> RightInverse:
+def make_inverse(method: str, task_map: TaskMap, options: MethodOptions | None = None) -> RightInverse:
     """The right inverse called ``method`` for ``task_map``.
 
     Args:
-        method: ``"pinv"``, ``"eq28"``, ``"nonoptimal"`` or the path of an augmenter JSON.
+        method: One of :data:`METHOD_NAMES` or the path of an augmenter JSON file.
         task_map: The task the inverse will serve (its augmenter must fit it).
-        seed: Seed of the ``nonoptimal`` map.
-        cond_max: Singularity limit on the condition number.
-        leaf, zero_leaf, dh, steps: Parameters of the ``geometric`` design: 0-based leaf
-            coordinate (default x4 for POLYCRANK, else automatic), zero-leaf point
-            (default the paper's for POLYCRANK, else the robot's reference
-            configuration), Dh method and RK4 steps.
-        damping: Damped least squares for ``pinv`` (0: off).
+        options: The methods' settings (default :class:`MethodOptions`).
 
     Raises:
-        InvalidValueError: Unknown method.
+        InvalidValueError: Unknown method, or a method that needs redundancy on a task
+            without it.
         AugmenterError: The augmenter file is malformed or made for another task.
     """
+    opts = MethodOptions() if options is None else options
     text = str(method)
     if text != "pinv" and task_map.redundancy < 1:
         raise InvalidValueError(
             f"the task has no redundancy (n = {task_map.n} joints, task dimension {task_map.m}): "
             f"there is nothing to augment, so {text!r} does not apply; pinv is the plain inverse here"
         )
+    inverse: RightInverse
     if text == "pinv":
-        inverse: RightInverse = PseudoInverse(cond_max, damping=damping)
+        inverse = PseudoInverse(opts.cond_max, damping=opts.damping)
     elif text == "eq28":
-        from .polycrank import eq28_augmenter
-
-        inverse = ExtendedJacobian(eq28_augmenter(), cond_max)
+        inverse = ExtendedJacobian(polycrank.eq28_augmenter(), opts.cond_max)
     elif text == "nonoptimal":
-        robot = getattr(getattr(task_map, "robot", None), "name", "")
-        info = DesignInfo(robot, getattr(task_map, "frame", ""), "")
-        aug = random_polynomial_augmenter(task_map.n, 2, seed=seed, r=task_map.redundancy, info=info)
-        inverse = ExtendedJacobian(aug, cond_max, name="nonoptimal")
+        aug = random_polynomial_augmenter(task_map.n, 2, seed=opts.seed, r=task_map.redundancy,
+                                          info=DesignInfo.of_task(task_map))
+        inverse = ExtendedJacobian(aug, opts.cond_max, name="nonoptimal")
     elif text == "geometric":
-        inverse = ExtendedJacobian(_geometric(task_map, leaf, zero_leaf, dh, steps), cond_max)
+        inverse = ExtendedJacobian(geometric_augmenter(task_map, opts), opts.cond_max)
     elif text.endswith(".json") or Path(text).is_file():
-        aug = load_augmenter(text)
-        inverse = ExtendedJacobian(aug, cond_max)
+        inverse = ExtendedJacobian(load_augmenter(text), opts.cond_max)
     else:
         raise InvalidValueError(
             f"unknown method {text!r}: expected one of {', '.join(METHOD_NAMES)} or an augmenter .json file"
@@ -85,22 +96,17 @@ def make_inverse(
     return inverse
 
 
-def _geometric(task_map, leaf, zero_leaf, dh, steps):
-    from . import polycrank as pc
-    from .augmenters.geometric import GeometricAugmenter
+def geometric_augmenter(task_map: TaskMap, options: MethodOptions | None = None) -> GeometricAugmenter:
+    """The differential-geometric design for ``task_map`` (r = 1).
 
-    robot = getattr(task_map, "robot", None)
-    paper = (
-        robot is not None and robot.name == "polycrank" and task_map.frame == pc.TOOL_FRAME
-        and task_map.redundancy == 1 and leaf in (None, pc.LEAF_COORDINATE)
-    )
-    if paper:
-        aug = pc.geometric_augmenter(steps=steps, dh=dh)
-        if zero_leaf is not None:
-            aug = GeometricAugmenter(aug.codistribution, zero_leaf, aug.k, steps, dh, info=aug.info)
-        return aug
-    if zero_leaf is None:
-        zero_leaf = robot.x_reference if robot is not None else None
-    if zero_leaf is None:
-        raise InvalidValueError("the geometric design needs a zero-leaf point for this task")
-    return GeometricAugmenter(task_map, zero_leaf, leaf, steps, dh)
+    On the paper's task with its leaf coordinate it is Section 5.1's design (Eq. 26 in
+    closed form, the paper's zero-leaf); elsewhere ω comes from the task Jacobian and
+    the zero-leaf passes through the task's reference configuration.
+    """
+    opts = MethodOptions() if options is None else options
+    codist = polycrank.paper_codistribution(task_map, opts.leaf)
+    if codist is not None:
+        zero_leaf: ArrayLike = polycrank.zero_leaf_point() if opts.zero_leaf is None else opts.zero_leaf
+        return GeometricAugmenter(codist, zero_leaf, steps=opts.steps, dh=opts.dh, info=DesignInfo.of_task(task_map))
+    zero_leaf = task_map.reference if opts.zero_leaf is None else np.asarray(opts.zero_leaf, dtype=float)
+    return GeometricAugmenter(task_map, zero_leaf, opts.leaf, opts.steps, opts.dh)

@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike
 from ._validation import as_points, check_finite
 from .errors import InvalidValueError, ShapeError
 
-__all__ = ["TaskPath", "ConstantTarget", "CirclePath", "FunctionPath"]
+__all__ = ["CirclePath", "ConstantTarget", "FunctionPath", "TaskPath"]
 
 
 class TaskPath(ABC):
@@ -40,7 +40,7 @@ class TaskPath(ABC):
 
     def sample(self, theta: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """y_d and dy_d/dθ at many θ, each of shape (K, m)."""
-        ys, dys = zip(*(self(float(t)) for t in np.atleast_1d(theta)))
+        ys, dys = zip(*(self(float(t)) for t in np.atleast_1d(theta)), strict=True)
         return np.array(ys), np.array(dys)
 
 
@@ -55,10 +55,10 @@ class ConstantTarget(TaskPath):
         self.y = y
         self.m = y.shape[0]
 
-    def __call__(self, theta):
+    def __call__(self, theta: float) -> tuple[np.ndarray, np.ndarray]:
         return self.y, np.zeros(self.m)
 
-    def sample(self, theta):
+    def sample(self, theta: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         K = np.size(theta)
         return np.repeat(self.y[None], K, axis=0), np.zeros((K, self.m))
 
@@ -76,6 +76,8 @@ class CirclePath(TaskPath):
         normal: Normal of the circle's plane (default: z, a horizontal circle).
     """
 
+    period: float
+
     def __init__(self, start: ArrayLike, radius: float, period: float = 10.0, normal: ArrayLike = (0, 0, 1)):
         y0 = np.array(start, dtype=float).reshape(-1)
         check_finite(y0, "start")
@@ -87,7 +89,7 @@ class CirclePath(TaskPath):
             raise InvalidValueError(f"period must be positive and finite, got {period}")
         nrm = np.array(normal, dtype=float)
         if nrm.shape != (3,) or not np.all(np.isfinite(nrm)) or np.linalg.norm(nrm) == 0:
-            raise InvalidValueError(f"normal must be a non-zero 3-vector, got {normal}")
+            raise InvalidValueError(f"normal must be a non-zero 3-vector, got {normal!s}")
         nrm = nrm / np.linalg.norm(nrm)
         seed = np.eye(3)[int(np.argmin(np.abs(nrm)))]
         u = np.cross(nrm, seed)
@@ -98,7 +100,7 @@ class CirclePath(TaskPath):
         self.u, self.v = u, np.cross(nrm, u)
         self.m = y0.shape[0]
 
-    def sample(self, theta):
+    def sample(self, theta: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         th = np.atleast_1d(np.asarray(theta, dtype=float))
         w = 2 * np.pi / self.period
         phi = w * th
@@ -108,7 +110,7 @@ class CirclePath(TaskPath):
         dy[:, :3] = self.radius * w * (np.outer(-np.sin(phi), self.u) + np.outer(np.cos(phi), self.v))
         return y, dy
 
-    def __call__(self, theta):
+    def __call__(self, theta: float) -> tuple[np.ndarray, np.ndarray]:
         y, dy = self.sample(theta)
         return y[0], dy[0]
 
@@ -127,7 +129,7 @@ class FunctionPath(TaskPath):
         self.m = int(m)
         self.period = period
 
-    def __call__(self, theta):
+    def __call__(self, theta: float) -> tuple[np.ndarray, np.ndarray]:
         y, dy = self.function(theta)
         y_arr, _ = as_points(y, self.m, "path value y_d(theta)")
         dy_arr, _ = as_points(dy, self.m, "path derivative dy_d/dtheta")

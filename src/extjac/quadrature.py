@@ -17,6 +17,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -24,15 +25,15 @@ from numpy.typing import ArrayLike
 from .errors import InvalidValueError, RegionError
 
 __all__ = [
-    "Region",
-    "QuadratureRule",
-    "SobolRule",
+    "RULE_NAMES",
     "GaussRule",
     "GradedGaussRule",
+    "QuadratureRule",
+    "Region",
+    "SobolRule",
     "gauss_legendre",
-    "graded_gauss_legendre",
     "get_rule",
-    "RULE_NAMES",
+    "graded_gauss_legendre",
 ]
 
 
@@ -49,7 +50,7 @@ class Region:
     upper: np.ndarray
     _: None = field(default=None, repr=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         try:
             lo = np.array(self.lower, dtype=float).reshape(-1)
             hi = np.array(self.upper, dtype=float).reshape(-1)
@@ -74,7 +75,13 @@ class Region:
             object.__setattr__(self, name, value)
 
     @classmethod
-    def around(cls, center: ArrayLike, half_width: float | ArrayLike, lower_limits=None, upper_limits=None) -> Region:
+    def around(
+        cls,
+        center: ArrayLike,
+        half_width: float | ArrayLike,
+        lower_limits: ArrayLike | None = None,
+        upper_limits: ArrayLike | None = None,
+    ) -> Region:
         """The box center ± half_width, clipped to joint limits if given."""
         c = np.asarray(center, dtype=float)
         lo, hi = c - half_width, c + half_width
@@ -106,8 +113,8 @@ class Region:
 
     def contains(self, x: ArrayLike) -> np.ndarray | bool:
         """Whether points lie in the box (inclusive)."""
-        X = np.asarray(x, float)
-        inside = np.all((X >= self.lower) & (X <= self.upper), axis=-1)
+        pts = np.asarray(x, float)
+        inside = np.all((pts >= self.lower) & (pts <= self.upper), axis=-1)
         return bool(inside) if np.ndim(inside) == 0 else inside
 
     def face(self, j: int, side: str) -> str:
@@ -115,11 +122,11 @@ class Region:
         value = self.lower[j] if side == "lower" else self.upper[j]
         return f"x{j + 1} = {value:.6g} ({side} face)"
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         return {"lower": self.lower.tolist(), "upper": self.upper.tolist()}
 
     def __repr__(self) -> str:
-        pairs = ", ".join(f"[{a:.4g}, {b:.4g}]" for a, b in zip(self.lower, self.upper))
+        pairs = ", ".join(f"[{a:.4g}, {b:.4g}]" for a, b in zip(self.lower, self.upper, strict=True))
         return f"Region({pairs})"
 
 
@@ -188,7 +195,7 @@ class QuadratureRule(ABC):
         The weights sum to the volume of the box restricted to ``coords``.
         """
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
         """Parameters, JSON-ready."""
         return {"rule": self.name}
 
@@ -199,10 +206,12 @@ class _TensorRule(QuadratureRule):
     def one_dimensional(self, region: Region, j: int) -> tuple[np.ndarray, np.ndarray]:
         raise NotImplementedError
 
-    def size(self, region, coords):
+    def size(self, region: Region, coords: Sequence[int]) -> int:
         return int(np.prod([self.one_dimensional(region, j)[0].size for j in coords]))
 
-    def chunks(self, region, coords, chunk_size=1 << 16):
+    def chunks(
+        self, region: Region, coords: Sequence[int], chunk_size: int = 1 << 16
+    ) -> Iterator[tuple[np.ndarray, np.ndarray]]:
         rules = [self.one_dimensional(region, j) for j in coords]
         shape = tuple(r[0].size for r in rules)
         total = int(np.prod(shape))
@@ -226,10 +235,10 @@ class GaussRule(_TensorRule):
             raise InvalidValueError(f"order and pieces must be at least 1, got {order}, {pieces}")
         self.order, self.pieces = int(order), int(pieces)
 
-    def one_dimensional(self, region, j):
+    def one_dimensional(self, region: Region, j: int) -> tuple[np.ndarray, np.ndarray]:
         return gauss_legendre(region.lower[j], region.upper[j], self.order, self.pieces)
 
-    def describe(self):
+    def describe(self) -> dict[str, Any]:
         return {"rule": self.name, "order": self.order, "pieces": self.pieces}
 
 
@@ -278,7 +287,7 @@ class GradedGaussRule(_TensorRule):
         """The same rule grading toward ``faces``."""
         return GradedGaussRule(self.order, self.layers, self.ratio, self.pieces, faces, self.smooth_order)
 
-    def one_dimensional(self, region, j):
+    def one_dimensional(self, region: Region, j: int) -> tuple[np.ndarray, np.ndarray]:
         side = (self.faces or {}).get(j)
         if side is None:
             return gauss_legendre(region.lower[j], region.upper[j], self.smooth_order)
@@ -286,7 +295,7 @@ class GradedGaussRule(_TensorRule):
             region.lower[j], region.upper[j], self.order, self.layers, self.ratio, side, self.pieces
         )
 
-    def describe(self):
+    def describe(self) -> dict[str, Any]:
         return {
             "rule": self.name,
             "order": self.order,
@@ -314,16 +323,18 @@ class SobolRule(QuadratureRule):
         self.points = 1 << int(np.ceil(np.log2(int(points))))
         self.seed = int(seed)
 
-    def size(self, region, coords):
+    def size(self, region: Region, coords: Sequence[int]) -> int:
         return self.points
 
-    def chunks(self, region, coords, chunk_size=1 << 16):
+    def chunks(
+        self, region: Region, coords: Sequence[int], chunk_size: int = 1 << 16
+    ) -> Iterator[tuple[np.ndarray, np.ndarray]]:
         from scipy.stats import qmc
 
-        coords = list(coords)
-        lo, hi = region.lower[coords], region.upper[coords]
+        cols = list(coords)
+        lo, hi = region.lower[cols], region.upper[cols]
         volume = float(np.prod(hi - lo))
-        sampler = qmc.Sobol(d=len(coords), scramble=True, seed=self.seed)
+        sampler = qmc.Sobol(d=len(cols), scramble=True, seed=self.seed)
         done = 0
         step = 1 << max(0, int(np.floor(np.log2(max(1, int(chunk_size))))))
         while done < self.points:
@@ -332,7 +343,7 @@ class SobolRule(QuadratureRule):
             yield lo + (hi - lo) * u, np.full(count, volume / self.points)
             done += count
 
-    def describe(self):
+    def describe(self) -> dict[str, Any]:
         return {"rule": self.name, "points": self.points, "seed": self.seed}
 
 
@@ -349,7 +360,7 @@ def get_rule(name: str, points: int | None = None) -> QuadratureRule:
     if name == "graded":
         return GradedGaussRule()
     if name == "gauss":
-        order = 8 if points is None else max(2, int(round(points ** (1 / 5))))
+        order = 8 if points is None else max(2, round(points ** (1 / 5)))
         return GaussRule(order)
     if name == "sobol":
         return SobolRule(1 << 16 if points is None else points)

@@ -21,7 +21,7 @@ tolerance is an angle (rad); with an Euler chart it bounds the angle differences
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -30,18 +30,19 @@ from ._validation import as_points, plain_vector
 from ._validation import positive as _positive
 from .errors import ChartError, InvalidValueError
 from .inverses import RightInverse
+from .status import Status
 from .task_maps import TaskMap
 
-__all__ = ["Regulation", "regulate", "STATUSES"]
+__all__ = ["STATUSES", "Regulation", "regulate"]
 
 #: What :attr:`Regulation.status` can be.
 STATUSES = (
-    "converged",
-    "max_iterations",
-    "kinematic_singularity",
-    "algorithmic_singularity",
-    "chart_singularity",
-    "outside_limits",
+    Status.CONVERGED,
+    Status.MAX_STEPS,
+    Status.KINEMATIC_SINGULARITY,
+    Status.ALGORITHMIC_SINGULARITY,
+    Status.CHART_SINGULARITY,
+    Status.OUTSIDE_LIMITS,
 )
 
 
@@ -50,7 +51,8 @@ class Regulation(NamedTuple):
 
     Attributes:
         x: The last configuration (rad), shape (n,).
-        status: One of :data:`STATUSES`; only ``"converged"`` is a solution.
+        status: One of :data:`STATUSES`; only ``CONVERGED`` is a solution
+            (``MAX_STEPS``: ``max_iterations`` steps did not reach the tolerance).
         iterations: Steps taken.
         position_error: ‖position part of k(x) − y_d‖ at ``x`` (m).
         orientation_error: ‖angle part of k(x) − y_d‖ at ``x`` (rad).
@@ -59,7 +61,7 @@ class Regulation(NamedTuple):
     """
 
     x: np.ndarray
-    status: str
+    status: Status
     iterations: int
     position_error: float
     orientation_error: float
@@ -68,7 +70,18 @@ class Regulation(NamedTuple):
     @property
     def success(self) -> bool:
         """Whether the task error is within tolerance (and x within the limits)."""
-        return self.status == "converged"
+        return self.status is Status.CONVERGED
+
+    def to_dict(self) -> dict[str, Any]:
+        """The answer, JSON-ready."""
+        return {
+            "x": self.x.tolist(),
+            "status": self.status.value,
+            "iterations": self.iterations,
+            "position_error": self.position_error,
+            "orientation_error": self.orientation_error,
+            "condition": self.condition,
+        }
 
 
 def regulate(
@@ -96,8 +109,7 @@ def regulate(
         orientation_tolerance: Bound on the angle error (rad); default ``tolerance``.
         max_iterations: Largest number of steps.
         gain: γ in (0, 2); 1 is Newton's step.
-        limits: What to do with the task map's ``joint_limits`` (a
-            ``FrameTaskMap``'s robot): ``"report"`` (default) iterates freely and
+        limits: What to do with the task map's ``joint_limits``: ``"report"`` (default) iterates freely and
             reports ``"outside_limits"`` if the answer is outside them; ``"clamp"``
             projects every iterate onto the limits (as KDL's joint-limited Newton
             solver does), which keeps the answer inside but leaves the leaf of h
@@ -125,34 +137,34 @@ def regulate(
     inverse.check_task(task_map)
     if limits not in ("report", "clamp", "ignore"):
         raise InvalidValueError(f"limits must be 'report', 'clamp' or 'ignore', got {limits!r}")
-    box = getattr(task_map, "joint_limits", None) if limits != "ignore" else None
+    box = task_map.joint_limits if limits != "ignore" else None
     clamp = box.clamp if box is not None and limits == "clamp" else None
     cond_max = inverse.cond_max
     p_rows = min(3, m)
 
-    status, cond, sign, k_iter = "max_iterations", math.inf, None, 0
+    status, cond, sign, k_iter = Status.MAX_STEPS, math.inf, None, 0
     err_p = err_o = math.inf
     kinematics, apply_one = task_map.value_and_jacobian_one, inverse.apply_one
     while True:
         try:
             k, J = kinematics(x, y)
         except ChartError:
-            status = "chart_singularity"
+            status = Status.CHART_SINGULARITY
             break
         e = k - y
         err = e.tolist()  # plain floats: cheaper than numpy slices for a handful of values
         err_p, err_o = math.hypot(*err[:p_rows]), math.hypot(*err[p_rows:])
         if err_p <= tol_p and err_o <= tol_o:
-            status = "converged"
+            status = Status.CONVERGED
             break
         if k_iter >= max_iterations:
             break
         dx, cond, new_sign = apply_one(x, J, e)
         if not cond <= cond_max:
-            status = f"{inverse.classify(x, J)}_singularity"
+            status = Status.of_singularity(inverse.classify(x, J))
             break
         if new_sign != sign and sign is not None and new_sign is not None:
-            status = "algorithmic_singularity"  # det changed sign: the step jumped over one
+            status = Status.ALGORITHMIC_SINGULARITY  # det changed sign: the step jumped over one
             break
         sign = new_sign
         if gain == 1.0:
@@ -162,8 +174,8 @@ def regulate(
         if clamp is not None:
             x = clamp(x)
         k_iter += 1
-    if status == "converged" and box is not None and not box.contains(x):
-        status = "outside_limits"
+    if status is Status.CONVERGED and box is not None and not box.contains(x):
+        status = Status.OUTSIDE_LIMITS
     return Regulation(x, status, k_iter, float(err_p), float(err_o), float(cond))
 
 

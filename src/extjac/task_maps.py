@@ -25,55 +25,62 @@ from numpy.typing import ArrayLike
 from ._validation import as_points, check_finite, plain_vector
 from .charts import Chart, get_chart
 from .errors import InvalidValueError, ShapeError
-from .robot import Robot
+from .robot import JointLimits, Robot
 
-__all__ = ["TaskMap", "FrameTaskMap", "FrameKinematics", "JointLimits"]
+__all__ = ["FrameKinematics", "FrameTaskMap", "TaskIdentity", "TaskMap"]
 
 
-class JointLimits(NamedTuple):
-    """Box limits on x, as bounds on v = T⁻¹ (x − c) (±inf for unbounded joints).
+class TaskIdentity(NamedTuple):
+    """What a task is: the robot, the frame and the chart ("" where a map has none).
 
-    Attributes:
-        lower: Lower bounds on v (rad), shape (n,).
-        upper: Upper bounds on v (rad), shape (n,).
-        inverse: T⁻¹, or None when x = v.
-        offset: c.
+    Augmenters record it when they are designed and refuse to serve another task.
     """
 
-    lower: np.ndarray
-    upper: np.ndarray
-    inverse: np.ndarray | None
-    offset: np.ndarray
-
-    def contains(self, x: np.ndarray, tol: float = 1e-9) -> bool:
-        """Whether one configuration x (n,) is within the limits (up to ``tol``)."""
-        v = x if self.inverse is None else self.inverse @ (x - self.offset)
-        lo, hi = self.lower.tolist(), self.upper.tolist()
-        return all(a - tol <= u <= b + tol for a, u, b in zip(lo, v.tolist(), hi))
-
-    def clamp(self, x: np.ndarray) -> np.ndarray:
-        """The nearest point of the box in v coordinates, as x (n,)."""
-        if self.inverse is None:
-            return np.clip(x, self.lower, self.upper)
-        v = np.clip(self.inverse @ (x - self.offset), self.lower, self.upper)
-        return np.linalg.solve(self.inverse, v) + self.offset
+    robot: str = ""
+    frame: str = ""
+    chart: str = ""
 
 
 class TaskMap(ABC):
     """A task map k: R^n → R^m with Jacobian J = Dk, batched over configurations.
 
+    The contract every design, solver and report relies on. Subclasses set ``n`` and
+    ``m`` and implement :meth:`value` and :meth:`jacobian`; they override the rest
+    where they know better (a robot's task knows its limits, reference configuration,
+    identity, and a chart-free Jacobian).
+
     Attributes:
         n: Joint-space dimension.
         m: Task-space dimension.
+        identity: What the task is (robot, frame, chart); empty by default.
     """
 
     n: int
     m: int
+    identity: TaskIdentity = TaskIdentity()
 
     @property
     def redundancy(self) -> int:
         """r = n − m."""
         return self.n - self.m
+
+    @property
+    def joint_limits(self) -> JointLimits:
+        """The joint limits, in x (default: none)."""
+        return JointLimits.unbounded(self.n)
+
+    @property
+    def reference(self) -> np.ndarray:
+        """A regular reference configuration x (rad), shape (n,) (default: zeros)."""
+        return np.zeros(self.n)
+
+    def spatial_jacobian(self, x: ArrayLike) -> np.ndarray:
+        """A Jacobian with the null space of J that is defined wherever k is regular
+        (no chart singularity), shape (m, n) or (N, m, n): the null-space forms use it.
+
+        By default :meth:`jacobian` itself.
+        """
+        return self.jacobian(x)
 
     @abstractmethod
     def value(self, x: ArrayLike, reference: ArrayLike | None = None) -> np.ndarray:
@@ -165,22 +172,29 @@ class FrameTaskMap(TaskMap):
                 f"the task has dimension {self.m} ({self.chart.name} chart) but {robot.name!r} has only "
                 f"{self.n} joints: it cannot be tracked; use a smaller task (e.g. --chart position)"
             )
+        self.identity = TaskIdentity(robot.name, self.frame, self.chart.name)
         self._data = robot.model.createData()
         self._pin = pin
         # one-point hot path: q = q_neutral + T⁻¹ (x − c) when every joint has one
         # angle coordinate (no unbounded joints stored as cos/sin)
         jm = robot.joint_map
-        self._linear_q = not np.any(robot._unbounded) and np.array_equal(robot._q_index, robot._v_index)
+        self._linear_q = robot.q_is_affine_in_x
         self._identity_map = jm.is_identity
-        self._Tinv, self._c, self._q0 = jm.inverse_matrix, jm.offset, np.array(robot._neutral)
+        self._Tinv, self._c, self._q0 = jm.inverse_matrix, jm.offset, np.array(robot.q_neutral)
         self._q0_zero, self._c_zero = not np.any(self._q0), not np.any(self._c)
-        # looked up once: attribute chains cost a visible share of a ~10 µs step
+        # looked up once: attribute chains cost a visible share of a step
         self._model, self._oMf = robot.model, self._data.oMf
         self._frame_jacobian, self._rf = pin.computeFrameJacobian, pin.LOCAL_WORLD_ALIGNED
-        #: The robot's joint limits (checked by :func:`extjac.regulate.regulate`).
-        self.joint_limits = JointLimits(
-            robot.lower_limits, robot.upper_limits, None if self._identity_map else jm.inverse_matrix, jm.offset
-        )
+
+    @property
+    def joint_limits(self) -> JointLimits:
+        """The robot's joint limits, in x."""
+        return self.robot.joint_limits
+
+    @property
+    def reference(self) -> np.ndarray:
+        """The robot's reference configuration, in x."""
+        return self.robot.x_reference
 
     def __repr__(self) -> str:
         return f"FrameTaskMap(robot={self.robot.name!r}, frame={self.frame!r}, chart={self.chart.name!r})"

@@ -1,6 +1,9 @@
-"""Augmenting maps h for the extended Jacobian: the contract and its designs."""
+"""Augmenting maps h for the extended Jacobian: the contract (:class:`Augmenter`) and
+its designs: polynomial maps, the variational (Ritz) fit, the geometric design."""
 
+from .approximation import ApproximationError, approximation_error
 from .base import Augmenter, DesignInfo
+from .geometric import GeometricAugmenter
 from .polynomial import (
     FORMAT_NAME,
     FORMAT_VERSION,
@@ -9,17 +12,22 @@ from .polynomial import (
     load_augmenter,
     random_polynomial_augmenter,
 )
-from .variational import RitzSystem, VariationalFit, assemble_ritz, fit_variational, inspect_region
+from .region_check import RegionReport, inspect_region
+from .variational import RitzSystem, VariationalFit, assemble_ritz, fit_variational
 
 __all__ = [
-    "Augmenter",
-    "DesignInfo",
     "FORMAT_NAME",
     "FORMAT_VERSION",
+    "ApproximationError",
+    "Augmenter",
+    "DesignInfo",
+    "GeometricAugmenter",
     "MonomialBasis",
     "PolynomialAugmenter",
+    "RegionReport",
     "RitzSystem",
     "VariationalFit",
+    "approximation_error",
     "assemble_ritz",
     "fit_variational",
     "inspect_region",

@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import AugmenterError
+from ..task_maps import TaskIdentity, TaskMap
 
 __all__ = ["Augmenter", "DesignInfo"]
 
@@ -38,6 +39,12 @@ class DesignInfo:
     chart: str = ""
     n: int = 0
     r: int = 1
+
+    @classmethod
+    def of_task(cls, task_map: TaskMap) -> DesignInfo:
+        """What a map designed for ``task_map`` serves: its identity, n and r."""
+        identity: TaskIdentity = task_map.identity
+        return cls(identity.robot, identity.frame, identity.chart, task_map.n, task_map.redundancy)
 
 
 class Augmenter(ABC):
@@ -64,6 +71,12 @@ class Augmenter(ABC):
         """A short name for reports."""
         return type(self).__name__
 
+    @property
+    def fitted_region(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The box (lower, upper) of x the map was designed on, or None (no region:
+        the default). Outside it the map is an extrapolation."""
+        return None
+
     @abstractmethod
     def value(self, x: ArrayLike) -> np.ndarray:
         """h(x), shape (r,) or (N, r)."""
@@ -80,20 +93,19 @@ class Augmenter(ABC):
         """
         return self.differential(x)
 
-    def check_compatible(self, task_map) -> None:
+    def check_compatible(self, task_map: TaskMap) -> None:
         """Refuse to serve a task it was not made for.
 
         The joint count and redundancy must match; the robot and frame must match
-        when both are known (a FrameTaskMap knows them). The chart need not.
+        when both are known (the task's ``identity``). The chart need not.
 
         Raises:
             AugmenterError: naming what the map was made for and what it was given.
         """
-        robot = getattr(getattr(task_map, "robot", None), "name", "")
-        frame = getattr(task_map, "frame", "")
+        robot, frame = task_map.identity.robot, task_map.identity.frame
         made = f"robot {self.info.robot or '?'!r}, frame {self.info.frame or '?'!r}, n = {self.n}, r = {self.r}"
         given = f"robot {robot or '?'!r}, frame {frame or '?'!r}, n = {task_map.n}, r = {task_map.redundancy}"
-        problems = []
+        problems: list[str] = []
         if self.n != task_map.n:
             problems.append("joint count")
         if self.r != task_map.redundancy:

@@ -45,15 +45,19 @@ which needs ∂ω/∂x (analytic for Eq. 26, finite differences of ω otherwise)
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any, Literal, overload
+
 import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validation import as_points
 from ..codistribution import Codistribution, TaskCodistribution
 from ..errors import AugmenterError, InvalidValueError
+from ..task_maps import TaskMap
 from .base import Augmenter, DesignInfo
 
-__all__ = ["GeometricAugmenter", "DH_METHODS", "INTEGRATORS"]
+__all__ = ["DH_METHODS", "INTEGRATORS", "GeometricAugmenter"]
 
 #: How the differential of a geometric augmenter can be computed.
 DH_METHODS = ("fd", "sensitivity")
@@ -88,8 +92,8 @@ class GeometricAugmenter(Augmenter):
         steps: RK4 steps from t = 1 to t = 0.
         dh: ``"fd"`` (central differences, the 2n points in one batch) or
             ``"sensitivity"`` (forward sensitivity). They agree to ~1e-10 on POLYCRANK;
-            "fd" is the default because it measured ~1.8x faster here (numpy batches
-            favour one wide evaluation of ω over the extra work for ∂ω).
+            "fd" is the default: numpy batches favour one wide evaluation of ω over
+            the extra work for ∂ω.
         fd_step: Step of the central differences (rad).
         info: What the map was designed for (taken from a task map when given one).
         integrator: ``"auto"``, ``"collocation"`` or ``"rk4"`` (module docstring).
@@ -105,7 +109,7 @@ class GeometricAugmenter(Augmenter):
 
     def __init__(
         self,
-        codistribution,
+        codistribution: Codistribution | TaskMap,
         zero_leaf: ArrayLike,
         leaf: int | None = None,
         steps: int = 16,
@@ -115,18 +119,16 @@ class GeometricAugmenter(Augmenter):
         integrator: str = "auto",
         nodes: int = 16,
         max_sweeps: int = 60,
-    ):
+    ) -> None:
+        """See the class docstring."""
         task_info = None
-        if not isinstance(codistribution, Codistribution):
+        if isinstance(codistribution, TaskMap):
             task = codistribution
-            r = getattr(task, "redundancy", None)
-            if r != 1:
-                raise AugmenterError(f"the geometric design needs redundancy r = 1; this task has r = {r}")
-            task_info = DesignInfo(
-                getattr(getattr(task, "robot", None), "name", ""),
-                getattr(task, "frame", ""),
-                getattr(getattr(task, "chart", None), "name", ""),
-            )
+            if task.redundancy != 1:
+                raise AugmenterError(
+                    f"the geometric design needs redundancy r = 1; this task has r = {task.redundancy}"
+                )
+            task_info = DesignInfo.of_task(task)
             codistribution = TaskCodistribution(task, leaf=None if leaf is None else (leaf,))
         if codistribution.r != 1:
             raise AugmenterError(
@@ -166,6 +168,7 @@ class GeometricAugmenter(Augmenter):
 
     @property
     def name(self) -> str:
+        """``"geometric"``."""
         return "geometric"
 
     def __repr__(self) -> str:
@@ -186,53 +189,51 @@ class GeometricAugmenter(Augmenter):
         X[:, self.k] = 0.0
         return X
 
-    def rhs(self, t: float, x: np.ndarray, z: np.ndarray) -> np.ndarray:
-        """dz/dt = −ω(Φ_t(y, z))·X̃(y) for a batch: x (B, n), z (B,)."""
-        w = self.codistribution.value(self._point(t, x, z))[:, 0]
-        return -np.sum(w * self._tilde_x(x), axis=1)
+    def _characteristic(self, t: float, x: np.ndarray, Xt: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """dz/dt = −ω(Φ_t(y, z))·X̃(y), shape (B,)."""
+        w = self.codistribution.value(self._point(t, x, z))[:, 0]  # (B, n)
+        return -np.sum(w * Xt, axis=1)
 
-    def _rk4(self, x: np.ndarray, with_sensitivity: bool):
-        """Integrate from t = 1 (z = x_k) to t = 0; optionally the sensitivity s = ∂z/∂x."""
-        B, n = x.shape
+    def _characteristic_and_sensitivity(self, t: float, x: np.ndarray, Xt: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """d(z, s)/dt for the state u = (z, s) of shape (B, 1 + n), s = ∂z/∂x.
+
+        ds/dt = a s + g with a = −∂_k ω·X̃ and g_i = −(t ∂_i ω·X̃ + ω_i) off the leaf
+        coordinate (module docstring).
+        """
+        z, s = u[:, 0], u[:, 1:]
+        p = self._point(t, x, z)
+        w = self.codistribution.value(p)[:, 0]  # (B, n)
+        dz = -np.sum(w * Xt, axis=1)
+        Dw = self.codistribution.jacobian(p)[:, 0]  # (B, n_j, n_l)
+        wX = np.einsum("bj,bjl->bl", Xt, Dw)  # Σ_j X̃_j ∂ω_j/∂x_l
+        a = -wX[:, self.k]
+        g = -(t * wX + w)
+        g[:, ~self._transverse] = 0.0
+        return np.concatenate([dz[:, None], a[:, None] * s + g], axis=1)
+
+    def _rk4(self, x: np.ndarray, with_sensitivity: bool) -> tuple[np.ndarray, np.ndarray | None]:
+        """Integrate from t = 1 (z = x_k) to t = 0: (h, Dh) with Dh = s(0), s(1) = e_k,
+        if ``with_sensitivity``, else (h, None)."""
         Xt = self._tilde_x(x)
-        z = x[:, self.k].copy()
-        s = np.zeros((B, n))
-        s[:, self.k] = 1.0
-        dt = -1.0 / self.steps
-        mask = self._transverse
-
-        def f(t, z, s):
-            p = self._point(t, x, z)
-            w = self.codistribution.value(p)[:, 0]  # (B, n)
-            dz = -np.sum(w * Xt, axis=1)
-            if not with_sensitivity:
-                return dz, None
-            Dw = self.codistribution.jacobian(p)[:, 0]  # (B, n_j, n_l)
-            wX = np.einsum("bj,bjl->bl", Xt, Dw)  # Σ_j X̃_j ∂ω_j/∂x_l
-            a = -wX[:, self.k]
-            g = -(t * wX + w)
-            g[:, ~mask] = 0.0
-            return dz, a[:, None] * s + g
-
-        t = 1.0
-        for _ in range(self.steps):
-            k1z, k1s = f(t, z, s)
-            k2z, k2s = f(t + dt / 2, z + dt / 2 * k1z, None if k1s is None else s + dt / 2 * k1s)
-            k3z, k3s = f(t + dt / 2, z + dt / 2 * k2z, None if k2s is None else s + dt / 2 * k2s)
-            k4z, k4s = f(t + dt, z + dt * k3z, None if k3s is None else s + dt * k3s)
-            z = z + dt / 6 * (k1z + 2 * k2z + 2 * k3z + k4z)
-            if with_sensitivity:
-                s = s + dt / 6 * (k1s + 2 * k2s + 2 * k3s + k4s)
-            t += dt
-        return z, s
+        if not with_sensitivity:
+            z = _rk4_backward(lambda t, z: self._characteristic(t, x, Xt, z), x[:, self.k].copy(), self.steps)
+            return z, None
+        B, n = x.shape
+        u = np.zeros((B, 1 + n))
+        u[:, 0] = x[:, self.k]
+        u[:, 1 + self.k] = 1.0
+        u = _rk4_backward(lambda t, u: self._characteristic_and_sensitivity(t, x, Xt, u), u, self.steps)
+        return u[:, 0], u[:, 1:]
 
     # ------------------------------------------------------------ the contract
     def value(self, x: ArrayLike) -> np.ndarray:
+        """h(x) = z(0) on the characteristic through x, shape (1,) or (N, 1)."""
         pts, single = as_points(x, self.n, "x")
         h = self._integrate(pts, with_sensitivity=False)[0][:, None]
         return h[0] if single else h
 
     def differential(self, x: ArrayLike) -> np.ndarray:
+        """Dh(x) by ``dh`` (finite differences or sensitivity), shape (1, n) or (N, 1, n)."""
         pts, single = as_points(x, self.n, "x")
         if self.dh == "sensitivity":
             D = self._integrate(pts, with_sensitivity=True)[1][:, None, :]
@@ -241,17 +242,21 @@ class GeometricAugmenter(Augmenter):
         return D[0] if single else D
 
     def _finite_difference(self, pts: np.ndarray) -> np.ndarray:
+        """Central differences of h, all 2 n N perturbed points in one batch, shape (N, 1, n)."""
         N, n = pts.shape
         E = np.eye(n) * self.fd_step
         batch = np.concatenate([(pts[:, None, :] + E).reshape(-1, n), (pts[:, None, :] - E).reshape(-1, n)])
-        h = self._integrate(batch, with_sensitivity=False)[0]  # all 2 n N points at once
+        h = self._integrate(batch, with_sensitivity=False)[0]
         hp, hm = h[: N * n].reshape(N, n), h[N * n :].reshape(N, n)
         return ((hp - hm) / (2 * self.fd_step))[:, None, :]
 
-    def _replace(self, **changes) -> GeometricAugmenter:
-        args = dict(codistribution=self.codistribution, zero_leaf=self.zero_leaf, leaf=self.k, steps=self.steps,
-                    dh=self.dh, fd_step=self.fd_step, info=self.info, integrator=self.integrator,
-                    nodes=self.nodes, max_sweeps=self.max_sweeps)
+    def _replace(self, **changes: Any) -> GeometricAugmenter:
+        """The same design with some constructor arguments changed."""
+        args: dict[str, Any] = dict(
+            codistribution=self.codistribution, zero_leaf=self.zero_leaf, leaf=self.k, steps=self.steps,
+            dh=self.dh, fd_step=self.fd_step, info=self.info, integrator=self.integrator,
+            nodes=self.nodes, max_sweeps=self.max_sweeps,
+        )
         args.update(changes)
         return GeometricAugmenter(**args)
 
@@ -268,41 +273,77 @@ class GeometricAugmenter(Augmenter):
         return self._replace(integrator=integrator, nodes=self.nodes if nodes is None else nodes)
 
     # ------------------------------------------------------------- collocation
-    def _integrate(self, x: np.ndarray, with_sensitivity: bool):
-        """(h, Dh or None) for a batch, by the integrator the design asks for."""
+    @overload
+    def _integrate(self, x: np.ndarray, with_sensitivity: Literal[False]) -> tuple[np.ndarray, None]: ...
+    @overload
+    def _integrate(self, x: np.ndarray, with_sensitivity: Literal[True]) -> tuple[np.ndarray, np.ndarray]: ...
+
+    def _integrate(self, x: np.ndarray, with_sensitivity: bool) -> tuple[np.ndarray, np.ndarray | None]:
+        """(h (B,), Dh (B, n) or None) for a batch, by the integrator the design asks for."""
         use = self.integrator
         if use == "auto":
             # collocation evaluates ω at ~M·sweeps·N points against RK4's 4·steps·N:
             # it wins only where the per-call overhead, not the per-point cost, sets the
             # price — a vectorised closed form on a small batch, not Pinocchio's loop
-            vectorised = getattr(self.codistribution, "vectorised", False)
-            use = "collocation" if vectorised and x.shape[0] <= AUTO_COLLOCATION_MAX else "rk4"
+            use = "collocation" if self.codistribution.vectorised and x.shape[0] <= AUTO_COLLOCATION_MAX else "rk4"
         if use == "rk4":
             return self._rk4(x, with_sensitivity)
         return self._collocation(x, with_sensitivity)
 
-    def _collocation(self, x: np.ndarray, with_sensitivity: bool):
-        t, S = self._t_nodes, self._S
-        B, n = x.shape
-        k = self.k
+    def _collocation(self, x: np.ndarray, with_sensitivity: bool) -> tuple[np.ndarray, np.ndarray | None]:
+        """(h, Dh or None) by Chebyshev collocation in t (module docstring); points whose
+        Picard sweeps do not converge are integrated by RK4 instead."""
         Xt = self._tilde_x(x)  # (B, n)
-        z1 = x[:, k].copy()
+        z1 = x[:, self.k].copy()
+        t = self._t_nodes
         # Φ_t(y, ·) at every node: the transverse part does not depend on z
         P = t[:, None, None] * x[None] + (1.0 - t)[:, None, None] * self.zero_leaf[None, None]
-        Z = np.repeat(z1[None], self.nodes, axis=0)  # (M, B)
-        tol = 1e-12 * (1.0 + np.abs(z1))  # the nodes' own accuracy
-        limit = float(tol.min())
-        flat = P.reshape(-1, n)  # a view: writing P's leaf column updates it
-        previous = 0.0  # no ratio before the second sweep
         with np.errstate(all="ignore"):
             # only the leaf coordinate changes from sweep to sweep: a closed form
             # precomputes the rest (Eq. 26: four of its six sines)
-            sweep = self.codistribution.leaf_sweep(flat, k)
+            sweep = self.codistribution.leaf_sweep(P.reshape(-1, x.shape[1]), self.k)
+        Z, converged = self._picard(sweep, P.shape, Xt, z1)
+        h = Z[0].copy()
+        P[:, :, self.k] = Z
+        w = self._checked_forms(sweep, P, Z, converged)
+        Dh = self._collocation_sensitivity(P, Xt, w) if with_sensitivity else None
+        if not np.all(converged):  # e.g. near the faces of D, where characteristics blow up
+            bad = ~converged
+            hb, Db = self._rk4(x[bad], with_sensitivity)
+            h[bad] = hb
+            if Dh is not None:
+                Dh[bad] = Db
+        return h, Dh
+
+    def _picard(
+        self,
+        sweep: Callable[[np.ndarray], np.ndarray],
+        shape: tuple[int, ...],
+        Xt: np.ndarray,
+        z1: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Picard sweeps of z(t_i) = z(1) − Σ_j S_ij f(t_j, z_j) on the nodes.
+
+        Args:
+            sweep: ω at the nodes with a new leaf coordinate (:meth:`Codistribution.leaf_sweep`).
+            shape: (M, B, n), the nodes of every point.
+            Xt: X̃(y), shape (B, n).
+            z1: z(1) = x_k, shape (B,).
+
+        Returns:
+            (Z, shape (M, B), node 0 is t = 0; converged, shape (B,) bool).
+        """
+        S = self._S
+        Z = np.repeat(z1[None], self.nodes, axis=0)  # (M, B)
+        tol = 1e-12 * (1.0 + np.abs(z1))  # the nodes' own accuracy
+        limit = float(tol.min())
+        previous = 0.0  # no ratio before the second sweep
+        with np.errstate(all="ignore"):
             for _ in range(self.max_sweeps):
                 # unchecked ω inside the sweeps: a non-finite sweep ends the loop and
                 # those points go to RK4, which raises at a singularity; the converged
-                # nodes are checked below
-                F = -np.einsum("mbn,bn->mb", sweep(Z.reshape(-1)).reshape(P.shape), Xt)
+                # nodes are checked afterwards
+                F = -np.einsum("mbn,bn->mb", sweep(Z.reshape(-1)).reshape(shape), Xt)
                 Z_new = z1[None] - S @ F
                 diff = np.abs(Z_new - Z)
                 Z = Z_new
@@ -316,29 +357,53 @@ class GeometricAugmenter(Augmenter):
                 previous = worst
         rate = min(1.0, worst / previous) if previous > 0 and worst < np.inf else 1.0
         converged = diff.max(axis=0) * rate <= tol  # NaN compares False
-        h = Z[0].copy()
-        Dh = None
-        P[:, :, k] = Z
-        with np.errstate(all="ignore"):  # non-converged points are replaced below
+        return Z, converged
+
+    def _checked_forms(
+        self, sweep: Callable[[np.ndarray], np.ndarray], P: np.ndarray, Z: np.ndarray, converged: np.ndarray
+    ) -> np.ndarray:
+        """ω at the nodes P (M, B, n) with leaf coordinate Z, shape (M, B, n); the
+        converged points' nodes pass the singularity check."""
+        n = P.shape[2]
+        with np.errstate(all="ignore"):  # non-converged points are replaced by RK4's
             w = sweep(Z.reshape(-1)).reshape(P.shape)
-        if np.any(converged):  # the singularity check of the answers
-            self.codistribution._check(P[:, converged].reshape(-1, n), w[:, converged].reshape(-1, 1, n))
-        if with_sensitivity:
-            with np.errstate(all="ignore"):
-                Dw = self.codistribution._jacobian(flat)[:, 0].reshape(self.nodes, B, n, n)
-            wX = np.einsum("bj,mbjl->mbl", Xt, Dw)
-            a = -wX[:, :, k]  # (M, B)
-            g = -(t[:, None, None] * wX + w)
-            g[:, :, k] = 0.0
-            # s_i = e_k − Σ_j S_ij (a_j s_j + g_j): linear in s, one M × M solve per point
-            A = np.eye(self.nodes)[None] + S[None] * np.moveaxis(a, 0, 1)[:, None, :]  # (B, M, M)
-            rhs = -np.einsum("ij,bjl->bil", S, np.moveaxis(g, 0, 1))
-            rhs[:, :, k] += 1.0
-            Dh = np.linalg.solve(A, rhs)[:, 0, :]  # node 0 is t = 0
-        if not np.all(converged):  # e.g. near the faces of D, where characteristics blow up
-            bad = ~converged
-            hb, Db = self._rk4(x[bad], with_sensitivity)
-            h[bad] = hb
-            if with_sensitivity:
-                Dh[bad] = Db
-        return h, Dh
+        if np.any(converged):
+            self.codistribution.check(P[:, converged].reshape(-1, n), w[:, converged].reshape(-1, 1, n))
+        return w
+
+    def _collocation_sensitivity(self, P: np.ndarray, Xt: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """Dh = s(0) from the collocated variational equation, shape (B, n).
+
+        s_i = e_k − Σ_j S_ij (a_j s_j + g_j) is linear in s: one M × M solve per point.
+
+        Args:
+            P: The converged nodes Φ_t(y, z(t)), shape (M, B, n).
+            Xt: X̃(y), shape (B, n).
+            w: ω at the nodes, shape (M, B, n).
+        """
+        t, S, k = self._t_nodes, self._S, self.k
+        M, B, n = P.shape
+        with np.errstate(all="ignore"):
+            Dw = self.codistribution.jacobian_unchecked(P.reshape(-1, n))[:, 0].reshape(M, B, n, n)
+        wX = np.einsum("bj,mbjl->mbl", Xt, Dw)
+        a = -wX[:, :, k]  # (M, B)
+        g = -(t[:, None, None] * wX + w)
+        g[:, :, k] = 0.0
+        A = np.eye(M)[None] + S[None] * np.moveaxis(a, 0, 1)[:, None, :]  # (B, M, M)
+        rhs = -np.einsum("ij,bjl->bil", S, np.moveaxis(g, 0, 1))
+        rhs[:, :, k] += 1.0
+        return np.linalg.solve(A, rhs)[:, 0, :]  # node 0 is t = 0
+
+
+def _rk4_backward(rhs: Callable[[float, np.ndarray], np.ndarray], y: np.ndarray, steps: int) -> np.ndarray:
+    """Classical RK4 for dy/dt = rhs(t, y) from y(1) = y to t = 0 in ``steps`` equal steps; y(0)."""
+    dt = -1.0 / steps
+    t = 1.0
+    for _ in range(steps):
+        k1 = rhs(t, y)
+        k2 = rhs(t + dt / 2, y + dt / 2 * k1)
+        k3 = rhs(t + dt / 2, y + dt / 2 * k2)
+        k4 = rhs(t + dt, y + dt * k3)
+        y = y + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        t += dt
+    return y

@@ -4,8 +4,9 @@ r"""Polynomial augmenting maps over a named monomial basis.
            \varphi_k(x) = \prod_j x_j^{e_{kj}},\qquad
            \frac{\partial \varphi_k}{\partial x_j} = e_{kj}\, x_j^{e_{kj}-1}\prod_{l\ne j} x_l^{e_{kl}}.
 
-Monomials are named ``x1``, ``x1^2``, ``x1*x2``, ``x1^2*x3`` (1-based coordinates,
-factors in increasing order), ``1`` for the constant. The paper's Eq. 28 is one
+Monomials are named ``x1``, ``x1^2``, ``x1*x2``, ``x1^2*x3`` (1-based display names,
+factors in increasing order), ``1`` for the constant; the Python API indexes
+coordinates from 0 (``x1`` is coordinate 0). The paper's Eq. 28 is one
 instance (:func:`extjac.polycrank.eq28_augmenter`); :func:`random_polynomial_augmenter`
 is its "non-optimal" algorithm with random coefficients; the variational design
 fits the coefficients.
@@ -81,24 +82,29 @@ class MonomialBasis:
         Args:
             n: Number of coordinates.
             degree: Highest total degree (≥ 1).
-            coordinates: 1-based coordinates to use (default all n).
+            coordinates: 0-based indices 0..n−1 of the coordinates to use (default
+                all n); e.g. ``[0, 2]`` gives monomials in x1 and x3.
             min_degree: Lowest total degree (default 1: no constant).
 
         Returns:
-            The basis, ordered by degree, then lexicographically (x1 first).
+            The basis, ordered by degree, then lexicographically (x1 first). The
+            monomial names stay 1-based (``x1`` is coordinate 0).
+
+        Raises:
+            AugmenterError: ``degree`` < 1, or a coordinate outside 0..n−1.
         """
         if int(degree) < 1:
             raise AugmenterError(f"degree must be at least 1, got {degree}")
-        coords = list(range(1, n + 1)) if coordinates is None else [int(c) for c in coordinates]
-        bad = [c for c in coords if not 1 <= c <= n]
+        coords = list(range(n)) if coordinates is None else [int(c) for c in coordinates]
+        bad = [c for c in coords if not 0 <= c < n]
         if bad:
-            raise AugmenterError(f"coordinates must be in 1..{n}, got {bad}")
+            raise AugmenterError(f"coordinates must be 0-based indices in 0..{n - 1}, got {bad}")
         rows = []
         for d in range(max(0, int(min_degree)), int(degree) + 1):
             for combo in itertools.combinations_with_replacement(sorted(set(coords)), d):
                 e = np.zeros(n, dtype=int)
                 for c in combo:
-                    e[c - 1] += 1
+                    e[c] += 1
                 rows.append(e)
         return cls(np.array(rows))
 
@@ -129,7 +135,7 @@ class MonomialBasis:
         """Highest total degree."""
         return int(self.exponents.sum(axis=1).max())
 
-    def __eq__(self, other) -> bool:
+    def __eq__(self, other: object) -> bool:
         return isinstance(other, MonomialBasis) and np.array_equal(self.exponents, other.exponents)
 
     def __repr__(self) -> str:
@@ -148,7 +154,7 @@ class MonomialBasis:
         """
         E = self.exponents
         powers = x[:, None, :] ** E[None, :, :]  # (N, K, n)
-        ones = np.ones(powers.shape[:2] + (1,))
+        ones = np.ones((*powers.shape[:2], 1))
         left = np.cumprod(np.concatenate([ones, powers[:, :, :-1]], axis=2), axis=2)
         right = np.cumprod(np.concatenate([ones, powers[:, :, :0:-1]], axis=2), axis=2)[:, :, ::-1]
         lowered = x[:, None, :] ** np.maximum(E - 1, 0)[None, :, :]
@@ -274,12 +280,20 @@ class PolynomialAugmenter(Augmenter):
         return D[0] if single else D
 
     def differential_one(self, x: np.ndarray) -> np.ndarray:
-        # Degree ≤ 2 (Eq. 28 and the default fits): Dh(x) = b + S x, one product
-        # (~1 µs against ~20 µs through the batched monomial gradient).
+        # Degree ≤ 2 (Eq. 28 and the default fits): Dh(x) = b + S x, one product,
+        # much cheaper than the batched monomial gradient for a single point.
         if self._affine_differential is None:
             return self.differential(x)
         b, S = self._affine_differential
         return b + (S @ x).reshape(b.shape)
+
+    @property
+    def fitted_region(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The box a fit recorded in the metadata (``region``), or None."""
+        region = self.metadata.get("region")
+        if not region:
+            return None
+        return np.asarray(region["lower"], dtype=float), np.asarray(region["upper"], dtype=float)
 
     def coefficients_by_name(self) -> dict[str, float | list[float]]:
         """The coefficients keyed by monomial name (a list of r values when r > 1)."""
@@ -335,10 +349,13 @@ def _check_header(doc: Any, source: str) -> None:
     if not isinstance(doc, dict):
         raise AugmenterError(f"{source}: expected a JSON object, got {type(doc).__name__}")
     if doc.get("format") != FORMAT_NAME:
-        raise AugmenterError(f"{source}: not an extjac augmenter (format {doc.get('format')!r}, expected {FORMAT_NAME!r})")
+        raise AugmenterError(
+            f"{source}: not an extjac augmenter (format {doc.get('format')!r}, expected {FORMAT_NAME!r})"
+        )
     if doc.get("version") != FORMAT_VERSION:
         raise AugmenterError(
-            f"{source}: format version {doc.get('version')!r} is not supported (this extjac reads version {FORMAT_VERSION})"
+            f"{source}: format version {doc.get('version')!r} is not supported "
+            f"(this extjac reads version {FORMAT_VERSION})"
         )
 
 

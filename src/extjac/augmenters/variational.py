@@ -21,185 +21,60 @@ How the integrals are done (accuracy is the whole difficulty, see PAPER_NOTES):
   coordinates (an exact moment) and a part in the dependent ones, and the
   quadrature rule runs only over the dependent coordinates, accumulating the
   moments G_a = ∫ x_dep^{α_a} ω dx_dep in chunks (memory bounded).
-* Before integrating, the region is inspected on a grid that includes its faces:
-  a singular normalisation of ω on the region (non-finite ω, or ω flipping sign
-  between neighbouring grid points) is an error naming where; faces toward which ω
-  grows sharply are reported, and a :class:`~extjac.quadrature.GradedGaussRule`
-  with ``faces=None`` grades toward exactly those.
+* Before integrating, the region is inspected
+  (:func:`~extjac.augmenters.region_check.inspect_region`): a singular
+  normalisation of ω on it is an error naming where, and a
+  :class:`~extjac.quadrature.GradedGaussRule` with ``faces=None`` grades toward the
+  faces where ω grows sharply.
+
+E(h) of any other augmenter, by direct quadrature, is
+:func:`~extjac.augmenters.approximation.approximation_error`.
 """
 
 from __future__ import annotations
 
-import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import scipy.linalg
 
-from ..codistribution import Codistribution, TaskCodistribution, coordinate_dependence
+from .._progress import stderr_progress
+from ..codistribution import Codistribution, TaskCodistribution
 from ..errors import CodistributionError, FitError, RegionError
 from ..quadrature import GradedGaussRule, QuadratureRule, Region
+from ..task_maps import TaskMap
+from .approximation import ApproximationError as ApproximationError  # re-exported while callers import it here
+from .approximation import approximation_error as approximation_error  # likewise
 from .base import DesignInfo
 from .polynomial import MonomialBasis, PolynomialAugmenter
+from .region_check import RegionReport, inspect_region
 
 __all__ = [
-    "RegionReport",
     "RitzSystem",
     "VariationalFit",
-    "inspect_region",
     "assemble_ritz",
-    "fit_variational",
     "box_moments",
-    "approximation_error",
-    "ApproximationError",
+    "fit_variational",
 ]
 
 
 def box_moments(exponents: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """∫_box Π_j x_j^{a_j} dx for exponent rows a (..., n) ≥ 0, exactly."""
+    r"""Exact monomial moments over a box, :math:`\int_{[l, u]} \prod_j x_j^{a_j}\, dx
+    = \prod_j (u_j^{a_j + 1} - l_j^{a_j + 1}) / (a_j + 1)`.
+
+    Args:
+        exponents: Exponent rows a ≥ 0, shape (..., n).
+        lower, upper: The box, shape (n,).
+
+    Returns:
+        The moments, shape (...).
+    """
     a = np.asarray(exponents, dtype=float)
     p = a + 1.0
     return np.prod((upper**p - lower**p) / p, axis=-1)
-
-
-@dataclass(frozen=True)
-class RegionReport:
-    """What the inspection of a region found.
-
-    Attributes:
-        dependent: Coordinates ω depends on, 0-based.
-        graded_faces: {coordinate: "lower" | "upper" | "both"} where ω grows sharply.
-        face_growth: {"x5 upper": ratio of ‖ω‖ on the face to ‖ω‖ 10 % inside}.
-        min_leaf_determinant: Smallest leaf |det| seen on the inspection grid (1 is
-            best, 0 singular) and where.
-    """
-
-    dependent: tuple[int, ...]
-    graded_faces: dict[int, str]
-    face_growth: dict[str, float]
-    min_leaf_determinant: float
-    min_leaf_determinant_at: tuple[float, ...]
-
-    def to_dict(self) -> dict:
-        return {
-            "dependent": [f"x{j + 1}" for j in self.dependent],
-            "graded_faces": {f"x{j + 1}": s for j, s in sorted(self.graded_faces.items())},
-            "face_growth": self.face_growth,
-            "min_leaf_determinant": self.min_leaf_determinant,
-            "min_leaf_determinant_at": list(self.min_leaf_determinant_at),
-        }
-
-
-def inspect_region(
-    codistribution: Codistribution,
-    region: Region,
-    grid: int = 5,
-    growth_threshold: float = 3.0,
-) -> RegionReport:
-    """Check that ω is regular on the region and find its near-singular faces.
-
-    Args:
-        codistribution: ω.
-        region: The box.
-        grid: Grid points per dependent coordinate (faces included).
-        growth_threshold: A face is near-singular if ‖ω‖ there exceeds ‖ω‖ at the
-            same points moved 10 % of the width inward by this factor.
-
-    Raises:
-        RegionError: ω is not finite, or its leaf block singular, somewhere on the
-            grid; or ω flips sign between neighbouring grid points, so that a
-            singular configuration lies inside the region.
-    """
-    n = codistribution.n
-    if region.n != n:
-        raise RegionError(f"region has {region.n} coordinates, the robot {n}")
-    dep = np.flatnonzero(codistribution.depends_on(region.lower, region.upper))
-    axes = [np.linspace(region.lower[j], region.upper[j], grid) for j in dep]
-    mesh = np.meshgrid(*axes, indexing="ij") if len(dep) else []
-    X = np.repeat(region.center[None], int(np.prod([grid] * len(dep))), axis=0)
-    for d, j in enumerate(dep):
-        X[:, j] = mesh[d].ravel()
-    W = codistribution._evaluate(X)  # (G, r, n), unchecked: the checks follow
-    det = codistribution.leaf_determinant(X)
-    finite = np.all(np.isfinite(W), axis=(1, 2))
-    bad = (~finite) | (det < codistribution.singular_tol)
-    if np.any(bad):
-        i = int(np.argmax(bad))
-        faces = [region.face(j, "lower") for j in range(n) if X[i, j] == region.lower[j]]
-        faces += [region.face(j, "upper") for j in range(n) if X[i, j] == region.upper[j]]
-        where = f" on {', '.join(faces)}" if faces else " inside the region"
-        raise RegionError(
-            f"the region touches a singularity of omega{where}: at x = {np.round(X[i], 6).tolist()} "
-            f"the leaf block of the null space is singular (|det| = {det[i]:.2e}, smallest seen "
-            f"{det.min():.2e}); shrink the region or choose other leaf coordinates"
-        )
-    # A singular set inside the region: ω blows up there and comes back with all its
-    # non-leaf components flipped. Where the unit forms of grid neighbours point apart,
-    # bisect; a continuous turn of ω ends the bisection, a jump persists to the end.
-    shape = (grid,) * len(dep)
-    for d, j in enumerate(dep):
-        flat = np.arange(X.shape[0]).reshape(shape)
-        a_idx = np.take(flat, range(grid - 1), axis=d).ravel()
-        b_idx = np.take(flat, range(1, grid), axis=d).ravel()
-        hit = _jump_between(codistribution, X[a_idx], X[b_idx])
-        if hit is not None:
-            raise RegionError(
-                f"the region contains a singular configuration of omega near x = {np.round(hit, 6).tolist()} "
-                f"(crossed along x{j + 1}): the normalisation on leaf coordinate(s) "
-                f"{[f'x{c + 1}' for c in codistribution.leaf]} is singular there; shrink the region"
-            )
-    # near-singular faces: growth of ‖ω‖ toward each face
-    graded: dict[int, str] = {}
-    growth: dict[str, float] = {}
-    norms = np.linalg.norm(W, axis=(1, 2))
-    for j in dep:
-        for side, value, inward in (
-            ("lower", region.lower[j], region.lower[j] + 0.1 * region.widths[j]),
-            ("upper", region.upper[j], region.upper[j] - 0.1 * region.widths[j]),
-        ):
-            on_face = X[:, j] == value
-            Y = X[on_face].copy()
-            Y[:, j] = inward
-            ratio = float(np.max(norms[on_face] / np.linalg.norm(codistribution._evaluate(Y), axis=(1, 2))))
-            growth[f"x{j + 1} {side}"] = ratio
-            if ratio > growth_threshold:
-                graded[j] = "both" if graded.get(j) not in (None, side) else side
-    i = int(np.argmin(det))
-    return RegionReport(tuple(int(j) for j in dep), graded, growth, float(det[i]), tuple(float(v) for v in X[i]))
-
-
-def _unit(W: np.ndarray) -> np.ndarray:
-    with np.errstate(invalid="ignore", divide="ignore"):  # inf forms at a singularity
-        return (W / np.linalg.norm(W, axis=2, keepdims=True)).reshape(W.shape[0], -1)
-
-
-def _jump_between(codistribution: Codistribution, A: np.ndarray, B: np.ndarray, steps: int = 60):
-    """A point where ω jumps (flips) on a segment A_i–B_i, or None."""
-    ua, ub = _unit(codistribution._evaluate(A)), _unit(codistribution._evaluate(B))
-    live = np.sum(ua * ub, axis=1) < 0
-    A, B, ua, ub = A[live], B[live], ua[live], ub[live]
-    for _ in range(steps):
-        if A.shape[0] == 0:
-            return None
-        mid = 0.5 * (A + B)
-        um = _unit(codistribution._evaluate(mid))
-        left = np.sum(ua * um, axis=1) < 0
-        right = np.sum(um * ub, axis=1) < 0
-        keep = left | right  # a continuous turn makes both halves agree: dropped
-        go_left = left[keep]
-        A, B, ua, ub, mid, um = A[keep], B[keep], ua[keep], ub[keep], mid[keep], um[keep]
-        B = np.where(go_left[:, None], mid, B)
-        ub = np.where(go_left[:, None], um, ub)
-        A = np.where(go_left[:, None], A, mid)
-        ua = np.where(go_left[:, None], ua, um)
-    if A.shape[0] == 0:
-        return None
-    det = codistribution.leaf_determinant(0.5 * (A + B))
-    i = int(np.argmin(det))
-    return 0.5 * (A[i] + B[i]) if det[i] < 1e-6 else None
 
 
 @dataclass(frozen=True, eq=False)
@@ -222,7 +97,7 @@ class RitzSystem:
     N: np.ndarray
     omega_norm_sq: float
     region: Region
-    rule: dict
+    rule: dict[str, Any]
     n_points: int
     report: RegionReport
 
@@ -272,8 +147,8 @@ class VariationalFit:
     condition: float
     wall_time: float
 
-    def summary(self) -> dict[str, Any]:
-        """The numbers, JSON-ready."""
+    def to_dict(self) -> dict[str, Any]:
+        """The numbers, JSON-ready (wall time included)."""
         return {
             "coefficients": self.augmenter.coefficients_by_name(),
             "error": self.error,
@@ -288,31 +163,6 @@ class VariationalFit:
         }
 
 
-def _stderr_progress(min_seconds: float = 2.0) -> Callable[[int, int], None] | None:
-    """A progress bar on a terminal's stderr, shown once a fit has run ``min_seconds``.
-
-    None when stderr is not a terminal (logs and pipes stay clean).
-    """
-    if not (hasattr(sys.stderr, "isatty") and sys.stderr.isatty()):
-        return None
-    started = time.perf_counter()
-    shown = {"any": False}
-
-    def report(done: int, total: int) -> None:
-        if time.perf_counter() - started < min_seconds and done < total:
-            return
-        if done >= total and not shown["any"]:
-            return
-        shown["any"] = True
-        width = 30
-        filled = int(width * done / max(1, total))
-        end = "\n" if done >= total else ""
-        sys.stderr.write(f"\rfit [{'#' * filled}{'.' * (width - filled)}] {done}/{total} points{end}")
-        sys.stderr.flush()
-
-    return report
-
-
 def assemble_ritz(
     codistribution: Codistribution,
     region: Region,
@@ -323,6 +173,19 @@ def assemble_ritz(
     progress: Callable[[int, int], None] | None = None,
 ) -> RitzSystem:
     """Assemble M (exact), N and ∫‖ω‖² (quadrature over the dependent coordinates).
+
+    Args:
+        codistribution: ω.
+        region: The box D.
+        basis: The monomials φ, in ω's n coordinates.
+        rule: Quadrature over the coordinates ω depends on; a
+            :class:`~extjac.quadrature.GradedGaussRule` without faces grades toward
+            the near-singular faces the inspection finds.
+        chunk_size: Points evaluated at once (bounds the memory).
+        progress: Called with (points done, total) after every chunk, or None.
+
+    Returns:
+        The :class:`RitzSystem`.
 
     Raises:
         RegionError: The region does not match, or touches a singularity of ω.
@@ -337,34 +200,84 @@ def assemble_ritz(
     dep = list(report.dependent)
     ind = [j for j in range(n) if j not in dep]
     lo, hi = region.lower, region.upper
+    M = _exact_stiffness(basis.exponents, lo, hi)
+    terms = _gradient_terms(basis.exponents, dep, ind, lo, hi)
+    G, omega_sq, done = _dependent_moments(codistribution, region, rule, dep, terms.dep_alphas, chunk_size, progress)
+    vol_ind = float(np.prod(hi[ind] - lo[ind])) if ind else 1.0
+    N = _load_vector(terms, G, codistribution.r, len(basis))
+    return RitzSystem(basis, M, N, omega_sq * vol_ind, region, rule.describe(), done, report)
 
-    E = basis.exponents  # (K, n)
-    K = len(basis)
-    # M exactly: Σ_j E_kj E_lj ∫ x^(E_k + E_l − 2 e_j)
+
+def _exact_stiffness(E: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """M_kl = ∫ ∇φ_k·∇φ_l = Σ_j E_kj E_lj ∫ x^(E_k + E_l − 2 e_j), exactly, shape (K, K).
+
+    Args:
+        E: The basis exponents, shape (K, n).
+        lo, hi: The box.
+    """
+    K, n = E.shape
     M = np.zeros((K, K))
     for j in range(n):
         c = E[:, j].astype(float)
         lowered = E.copy()
-        lowered[:, j] = np.maximum(lowered[:, j] - 1, 0)
+        lowered[:, j] = np.maximum(lowered[:, j] - 1, 0)  # where E_kj = 0 the coefficient c_k = 0 anyway
         pair = lowered[:, None, :] + lowered[None, :, :]
         M += np.outer(c, c) * box_moments(pair, lo, hi)
+    return M
 
-    # gradient terms (k, j): coefficient E_kj, monomial x^(E_k − e_j), split dep / ind
+
+class _GradientTerms(NamedTuple):
+    """The nonzero terms ∂φ_k/∂x_j = E_kj x^(E_k − e_j) of the basis gradients.
+
+    Each monomial factors into the independent coordinates (integrated exactly) and
+    the dependent ones (a moment of ω by quadrature, shared by equal exponents).
+    """
+
+    k: np.ndarray  #: (T,) basis function of each term
+    j: np.ndarray  #: (T,) coordinate it is differentiated along
+    coefficient: np.ndarray  #: (T,) E_kj
+    ind_moment: np.ndarray  #: (T,) exact integral of its independent part
+    dep_alphas: np.ndarray  #: (A, len(dep)) distinct exponents of the dependent parts
+    which: np.ndarray  #: (T,) row of ``dep_alphas`` of each term
+
+
+def _gradient_terms(
+    E: np.ndarray, dep: Sequence[int], ind: Sequence[int], lo: np.ndarray, hi: np.ndarray
+) -> _GradientTerms:
+    """The gradient terms of the basis with exponents E (K, n), split dep / ind."""
     terms_k, terms_j = np.nonzero(E > 0)
     alphas = E[terms_k].copy()
     alphas[np.arange(terms_k.size), terms_j] -= 1
     ind_moment = box_moments(alphas[:, ind], lo[ind], hi[ind]) if ind else np.ones(terms_k.size)
     dep_alphas, which = np.unique(alphas[:, dep], axis=0, return_inverse=True)
     which = np.asarray(which).reshape(-1)
+    return _GradientTerms(terms_k, terms_j, E[terms_k, terms_j], ind_moment, dep_alphas, which)
 
-    r = codistribution.r
-    G = np.zeros((dep_alphas.shape[0], r, n))
+
+def _dependent_moments(
+    codistribution: Codistribution,
+    region: Region,
+    rule: QuadratureRule,
+    dep: list[int],
+    dep_alphas: np.ndarray,
+    chunk_size: int,
+    progress: Callable[[int, int], None] | None,
+) -> tuple[np.ndarray, float, int]:
+    """G_a = ∫ x_dep^{α_a} ω dx_dep and ∫ ‖ω‖² dx_dep over the dependent coordinates,
+    the others at the centre (ω does not depend on them), in chunks.
+
+    Returns:
+        (G of shape (A, r, n), ∫ ‖ω‖², number of points evaluated).
+
+    Raises:
+        RegionError: ω is singular at a quadrature point (between the inspection grid points).
+    """
+    G = np.zeros((dep_alphas.shape[0], codistribution.r, codistribution.n))
     omega_sq = 0.0
     total = rule.size(region, dep)
     done = 0
-    base = np.repeat(region.center[None], 1, axis=0)
     for pts, w in rule.chunks(region, dep, chunk_size):
-        X = np.repeat(base, pts.shape[0], axis=0)
+        X = np.repeat(region.center[None], pts.shape[0], axis=0)
         X[:, dep] = pts
         try:
             W = codistribution.value(X)
@@ -376,22 +289,31 @@ def assemble_ritz(
         done += pts.shape[0]
         if progress is not None:
             progress(done, total)
-    vol_ind = float(np.prod(hi[ind] - lo[ind])) if ind else 1.0
+    return G, omega_sq, done
 
+
+def _load_vector(terms: _GradientTerms, G: np.ndarray, r: int, K: int) -> np.ndarray:
+    """N_ik = ∫ ∇φ_k·ω_i = Σ_j E_kj (∫ x_ind^{α_ind}) G_{a(k, j), i, j}, shape (r, K).
+
+    Args:
+        terms: The gradient terms.
+        G: The dependent moments of ω, shape (A, r, n).
+        r, K: Forms and basis size.
+    """
     N = np.zeros((r, K))
-    contrib = E[terms_k, terms_j][:, None] * ind_moment[:, None] * G[which, :, terms_j]  # (T, r)
-    np.add.at(N.T, terms_k, contrib)
-    return RitzSystem(basis, M, N, omega_sq * vol_ind, region, rule.describe(), done, report)
+    contrib = terms.coefficient[:, None] * terms.ind_moment[:, None] * G[terms.which, :, terms.j]  # (T, r)
+    np.add.at(N.T, terms.k, contrib)
+    return N
 
 
 def fit_variational(
-    task_map,
+    task_map: TaskMap,
     region: Region,
     basis: MonomialBasis,
     rule: QuadratureRule | None = None,
     *,
     codistribution: Codistribution | None = None,
-    leaf=None,
+    leaf: Sequence[int] | None = None,
     chunk_size: int = 1 << 16,
     progress: Callable[[int, int], None] | bool | None = None,
     cond_max: float = 1e12,
@@ -406,7 +328,7 @@ def fit_variational(
         rule: Quadrature over the dependent coordinates (default: graded
             Gauss–Legendre toward the near-singular faces it finds).
         codistribution: ω (default: from the task map's Jacobian, normalised on
-            ``leaf``); e.g. :func:`extjac.polycrank.codistribution` for Eq. 26.
+            ``leaf``); e.g. :func:`extjac.paper.polycrank.codistribution` for Eq. 26.
         leaf: 0-based leaf coordinates for the default codistribution.
         chunk_size: Points evaluated at once (bounds the memory).
         progress: A callable (done, total), ``True`` for a bar on stderr after 2 s,
@@ -428,100 +350,22 @@ def fit_variational(
             f"the codistribution has r = {codistribution.r}, n = {codistribution.n}; "
             f"the task r = {task_map.redundancy}, n = {task_map.n}"
         )
-    if progress is True:
-        progress = _stderr_progress()
-    system = assemble_ritz(
-        codistribution, region, basis, rule or GradedGaussRule(), chunk_size=chunk_size, progress=progress or None
-    )
+    report = stderr_progress() if progress is True else progress if callable(progress) else None
+    rule = rule or GradedGaussRule()
+    system = assemble_ritz(codistribution, region, basis, rule, chunk_size=chunk_size, progress=report)
     F = system.solve(cond_max)
     error = system.error(F)
-    info = DesignInfo(
-        getattr(getattr(task_map, "robot", None), "name", ""),
-        getattr(task_map, "frame", ""),
-        getattr(getattr(task_map, "chart", None), "name", ""),
-    )
+    info = DesignInfo.of_task(task_map)
     wall = time.perf_counter() - started
-    aug = PolynomialAugmenter(
-        basis,
-        F,
-        info,
-        label=label,
-        metadata={
-            "design": "variational",
-            "region": region.to_dict(),
-            "rule": system.rule,
-            "points": system.n_points,
-            "leaf": [j + 1 for j in codistribution.leaf],
-            "error": error,
-            "relative_error": error / system.omega_norm_sq,
-        },
-    )
+    metadata = {
+        "design": "variational",
+        "region": region.to_dict(),
+        "rule": system.rule,
+        "points": system.n_points,
+        "leaf": [j + 1 for j in codistribution.leaf],
+        "error": error,
+        "relative_error": error / system.omega_norm_sq,
+    }
+    aug = PolynomialAugmenter(basis, F, info, label=label, metadata=metadata)
     return VariationalFit(aug, error, error / system.omega_norm_sq, system, system.condition, wall)
 
-
-@dataclass(frozen=True)
-class ApproximationError:
-    """E(h) = Σ_i ∫ ‖Dh_i − ω_i‖² of any augmenter, by direct quadrature.
-
-    Attributes:
-        error: E(h).
-        relative_error: E(h) / ∫ ‖ω‖².
-        omega_norm_sq: ∫ ‖ω‖² with the same rule.
-        rule: The rule's description (with the faces it graded toward).
-        points: Quadrature points evaluated.
-        wall_time: Seconds.
-    """
-
-    error: float
-    relative_error: float
-    omega_norm_sq: float
-    rule: dict
-    points: int
-    wall_time: float
-
-
-def approximation_error(
-    augmenter,
-    codistribution: Codistribution,
-    region: Region,
-    rule: QuadratureRule | None = None,
-    *,
-    chunk_size: int = 1 << 13,
-) -> ApproximationError:
-    """The variational functional E(h) for any augmenter (e.g. the geometric design),
-    so that designs can be compared on one number.
-
-    The rule runs over the coordinates that ω or Dh depend on (both detected
-    numerically); the others contribute their width exactly. With a
-    :class:`~extjac.quadrature.GradedGaussRule` without faces, it grades toward the
-    near-singular faces of ω. The default rule is a small graded one (about 6e4
-    points on POLYCRANK's D): a geometric design evaluates Dh by integrating an ODE
-    at every point.
-    """
-    started = time.perf_counter()
-    if augmenter.n != codistribution.n or augmenter.r != codistribution.r:
-        raise FitError(
-            f"augmenter (n = {augmenter.n}, r = {augmenter.r}) and omega (n = {codistribution.n}, "
-            f"r = {codistribution.r}) do not match"
-        )
-    report = inspect_region(codistribution, region)
-    rule = rule or GradedGaussRule(order=3, layers=3, ratio=0.3, smooth_order=3)
-    if isinstance(rule, GradedGaussRule) and rule.faces is None:
-        rule = rule.with_faces(report.graded_faces)
-    dh_dep = coordinate_dependence(lambda X: augmenter.differential(X), region.lower, region.upper, samples=8)
-    dep = [j for j in range(region.n) if j in report.dependent or dh_dep[j]]
-    ind = [j for j in range(region.n) if j not in dep]
-    vol_ind = float(np.prod(region.widths[ind])) if ind else 1.0
-    total = omega_sq = 0.0
-    count = 0
-    for pts, w in rule.chunks(region, dep, chunk_size):
-        X = np.repeat(region.center[None], pts.shape[0], axis=0)
-        X[:, dep] = pts
-        W = codistribution.value(X)
-        D = augmenter.differential(X)
-        total += float(np.sum(w * np.sum((D - W) ** 2, axis=(1, 2))))
-        omega_sq += float(np.sum(w * np.sum(W**2, axis=(1, 2))))
-        count += pts.shape[0]
-    total *= vol_ind
-    omega_sq *= vol_ind
-    return ApproximationError(total, total / omega_sq, omega_sq, rule.describe(), count, time.perf_counter() - started)

@@ -16,14 +16,23 @@ from __future__ import annotations
 import gc
 import statistics
 import time
-from typing import Callable
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-__all__ = ["interleaved_times", "step_costs", "design_costs", "table1_costs"]
+if TYPE_CHECKING:
+    import pinocchio as pin
+
+    from ..augmenters import Augmenter
+    from ..inverses import RightInverse
+    from ..robot import Robot
+    from ..task_maps import FrameTaskMap, TaskMap
+
+__all__ = ["design_costs", "interleaved_times", "step_costs", "table1_costs"]
 
 
-def _minimal_pinocchio_step(robot, frame_id: int, q: np.ndarray, target) -> Callable[[], np.ndarray]:
+def _minimal_pinocchio_step(robot: Robot, frame_id: int, q: np.ndarray, target: pin.SE3) -> Callable[[], np.ndarray]:
     """The baseline: frame Jacobian + placement error + numpy solve."""
     import pinocchio as pin
 
@@ -31,7 +40,7 @@ def _minimal_pinocchio_step(robot, frame_id: int, q: np.ndarray, target) -> Call
     p_d, R_d = target.translation.copy(), target.rotation.copy()
     LWA = pin.LOCAL_WORLD_ALIGNED
 
-    def step():
+    def step() -> np.ndarray:
         J = pin.computeFrameJacobian(model, data, q, frame_id, LWA)
         M = data.oMf[frame_id]
         # world-frame error log3(R R_dᵀ), matching the world-aligned Jacobian's rows
@@ -41,16 +50,16 @@ def _minimal_pinocchio_step(robot, frame_id: int, q: np.ndarray, target) -> Call
     return step
 
 
-def _extjac_step(task, inverse, x: np.ndarray, y: np.ndarray) -> Callable[[], np.ndarray]:
-    def step():
+def _extjac_step(task: TaskMap, inverse: RightInverse, x: np.ndarray, y: np.ndarray) -> Callable[[], np.ndarray]:
+    def step() -> np.ndarray:
         k, J = task.value_and_jacobian_one(x, y)
         return inverse.apply_one(x, J, y - k).dx
 
     return step
 
 
-def step_costs(robot, frame: str, chart: str, x: np.ndarray, y_goal: np.ndarray, polynomial, geometric: dict,
-               repeats: int = 21, inner: int = 200) -> dict:
+def step_costs(robot: Robot, frame: str, chart: str, x: np.ndarray, y_goal: np.ndarray, polynomial: Augmenter,
+               geometric: dict[str, Augmenter], repeats: int = 21, inner: int = 200) -> dict[str, Any]:
     """Median cost of one step of each algorithm and its ratio to the minimal step.
 
     Args:
@@ -73,30 +82,33 @@ def step_costs(robot, frame: str, chart: str, x: np.ndarray, y_goal: np.ndarray,
     task = FrameTaskMap(robot, frame, chart)
     q = robot.q_from_x(x)
     target = _se3_of_target(task, y_goal)  # the baseline regulates toward the same placement
-    fns = {"minimal_pinocchio": (_minimal_pinocchio_step(robot, task.frame_id, q, target), inner),
-           "pinv": (_extjac_step(task, PseudoInverse(), x, y_goal), inner),
-           "extended_polynomial": (_extjac_step(task, ExtendedJacobian(polynomial), x, y_goal), inner)}
+    fns: dict[str, tuple[Callable[[], object], int]] = {
+        "minimal_pinocchio": (_minimal_pinocchio_step(robot, task.frame_id, q, target), inner),
+        "pinv": (_extjac_step(task, PseudoInverse(), x, y_goal), inner),
+        "extended_polynomial": (_extjac_step(task, ExtendedJacobian(polynomial), x, y_goal), inner),
+    }
     for dh, aug in geometric.items():
         fns[f"geometric_{dh}"] = (_extjac_step(task, ExtendedJacobian(aug), x, y_goal), max(3, inner // 40))
     samples = interleaved_times(fns, repeats)
     base = samples["minimal_pinocchio"]
-    out = {"minimal_pinocchio_us": 1e6 * statistics.median(base)}
+    out: dict[str, Any] = {"minimal_pinocchio_us": 1e6 * statistics.median(base)}
     for name in list(fns)[1:]:
         out[f"{name}_us"] = 1e6 * statistics.median(samples[name])
         # the ratio of each repeat, then the median: a burst of load shifts both
-        out[f"{name}_ratio"] = statistics.median(t / b for t, b in zip(samples[name], base))
+        out[f"{name}_ratio"] = statistics.median(t / b for t, b in zip(samples[name], base, strict=True))
     out["geometric_over_pinv"] = {
-        dh: statistics.median(t / p for t, p in zip(samples[f"geometric_{dh}"], samples["pinv"])) for dh in geometric
+        dh: statistics.median(t / p for t, p in zip(samples[f"geometric_{dh}"], samples["pinv"], strict=True))
+        for dh in geometric
     }
     return out
 
 
-def interleaved_times(fns: dict, repeats: int) -> dict:
+def interleaved_times(fns: dict[str, tuple[Callable[[], object], int]], repeats: int) -> dict[str, list[float]]:
     """{name: [mean seconds of its calls, one per repeat]}: each repeat times every
     function in turn (calls given per function), so they share the machine's state."""
     for fn, _ in fns.values():
         fn()
-    samples = {name: [] for name in fns}
+    samples: dict[str, list[float]] = {name: [] for name in fns}
     gc.collect()
     gc.disable()
     try:
@@ -111,7 +123,7 @@ def interleaved_times(fns: dict, repeats: int) -> dict:
     return samples
 
 
-def _se3_of_target(task, y):
+def _se3_of_target(task: FrameTaskMap, y: np.ndarray) -> pin.SE3:
     """The placement whose task coordinates are y (position, then the chart's angles)."""
     import pinocchio as pin
     from scipy.spatial.transform import Rotation
@@ -126,16 +138,17 @@ def _se3_of_target(task, y):
     return pin.SE3(R, np.asarray(y[:3], float))
 
 
-def design_costs(repeats: int = 3) -> dict:
+def design_costs(repeats: int = 3) -> dict[str, dict[str, float]]:
     """The Eq. 28 fit (closed-form ω, default graded rule) and a Panda degree-2 fit
     through Pinocchio (2^17 Sobol points): median seconds and points per second."""
-    from .. import polycrank as pc
     from ..augmenters import MonomialBasis, fit_variational
+    from ..paper import polycrank as pc
     from ..quadrature import Region, SobolRule
     from ..robot import load_robot
     from ..task_maps import FrameTaskMap
+    from .problems import PANDA_LOCKED
 
-    out = {}
+    out: dict[str, dict[str, float]] = {}
     basis = MonomialBasis.full(7, 2)
     task = FrameTaskMap(load_robot("polycrank"), "tool", "zxz")
     times, points = [], 0
@@ -145,7 +158,7 @@ def design_costs(repeats: int = 3) -> dict:
         points = fit.system.n_points
     t = statistics.median(times)
     out["eq28_fit"] = {"seconds": t, "points": points, "points_per_second": points / t}
-    panda = load_robot("panda", lock_joints=["panda_finger_joint1", "panda_finger_joint2"])
+    panda = load_robot("panda", lock_joints=list(PANDA_LOCKED))
     hand = FrameTaskMap(panda, "panda_hand", "zxz")
     region = Region.around(panda.x_reference, 0.5, panda.lower_limits, panda.upper_limits)
     times = []
@@ -158,16 +171,16 @@ def design_costs(repeats: int = 3) -> dict:
     return out
 
 
-def table1_costs(repeats: int = 3) -> dict:
+def table1_costs(repeats: int = 3) -> dict[str, float]:
     """Wall time (s) of each Table 1 column, both problems, median of repeats."""
-    from .. import polycrank as pc
     from ..methods import make_inverse
+    from ..paper import polycrank as pc
     from ..robot import load_robot
     from ..solver import solve
     from ..task_maps import FrameTaskMap
 
     task = FrameTaskMap(load_robot("polycrank"), "tool", "zxz")
-    out = {}
+    out: dict[str, float] = {}
     for method in ("pinv", "eq28", "geometric", "nonoptimal"):
         times = []
         for _ in range(repeats):

@@ -29,8 +29,9 @@ import os
 import warnings
 import xml.etree.ElementTree as ET
 from abc import ABC, abstractmethod
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -38,14 +39,17 @@ from ..errors import ExtjacError
 from ..regulate import regulate
 from ..robot import Robot
 
+if TYPE_CHECKING:
+    from ..augmenters import Augmenter
+
 __all__ = [
-    "Solver",
-    "PEER_NAMES",
     "EXTJAC_NAMES",
-    "make_solver",
-    "kinematic_urdf",
-    "check_forward_kinematics",
+    "PEER_NAMES",
     "PeerUnavailable",
+    "Solver",
+    "check_forward_kinematics",
+    "kinematic_urdf",
+    "make_solver",
 ]
 
 EXTJAC_NAMES = ("extjac-pinv", "extjac-fitted")
@@ -89,7 +93,7 @@ class Solver(ABC):
 
 
 @contextlib.contextmanager
-def _quiet_fds():
+def _quiet_fds() -> Iterator[None]:
     """Silence what C++ code prints on file descriptors 1 and 2 (e.g. KDL's parser)."""
     saved = [os.dup(1), os.dup(2)]
     with open(os.devnull, "w") as null:
@@ -125,10 +129,18 @@ def kinematic_urdf(robot: Robot, directory: str | os.PathLike) -> Path:
 
 def _root_link(urdf: Path) -> str:
     root = ET.parse(urdf).getroot()
-    links = {link.get("name") for link in root.iter("link")}
-    children = {joint.find("child").get("link") for joint in root.iter("joint")}
+    links = {link.get("name", "") for link in root.iter("link")}
+    children = {_child_link(joint) for joint in root.iter("joint")}
     roots = sorted(links - children)
     return roots[0]
+
+
+def _child_link(joint: ET.Element) -> str:
+    """The name of a URDF joint's child link."""
+    child = joint.find("child")
+    if child is None:
+        raise PeerUnavailable(f"joint {joint.get('name')!r} of the URDF has no <child> element")
+    return child.get("link", "")
 
 
 def _version(module: str) -> str:
@@ -144,7 +156,9 @@ def _version(module: str) -> str:
 class ExtjacSolver(Solver):
     """extjac's discrete algorithm (Eq. 3, Δθ = γ = 1) in the log chart, via :func:`regulate`."""
 
-    def __init__(self, robot: Robot, frame: str, tol: float, augmenter=None, max_iterations: int = 100):
+    def __init__(
+        self, robot: Robot, frame: str, tol: float, augmenter: Augmenter | None = None, max_iterations: int = 100
+    ):
         from ..inverses import ExtendedJacobian, PseudoInverse
         from ..task_maps import FrameTaskMap
 
@@ -156,15 +170,15 @@ class ExtjacSolver(Solver):
         self.tol, self.max_iterations = tol, max_iterations
         self._data = robot.model.createData()
 
-    def prepare(self, target):
+    def prepare(self, target: np.ndarray) -> np.ndarray:
         return self.task.target(target)
 
-    def solve(self, prepared, seed):
+    def solve(self, prepared: np.ndarray, seed: np.ndarray) -> np.ndarray | None:
         res = regulate(self.task, self.inverse, seed, prepared, tolerance=self.tol,
                        max_iterations=self.max_iterations)
         return res.x if res.success else None
 
-    def fk(self, q):
+    def fk(self, q: np.ndarray) -> np.ndarray:
         import pinocchio as pin
 
         pin.framesForwardKinematics(self.robot.model, self._data, q)
@@ -184,10 +198,10 @@ class PinocchioCLIK(Solver):
         self.eps, self.dt, self.damp, self.max_iterations = tol / 2, dt, 1e-12, max_iterations
         self.name, self.library = name, f"pin {pin.__version__}"
 
-    def prepare(self, target):
+    def prepare(self, target: np.ndarray) -> Any:
         return self.pin.SE3(target[:3, :3].copy(), target[:3, 3].copy())
 
-    def solve(self, oMdes, seed):
+    def solve(self, oMdes: Any, seed: np.ndarray) -> np.ndarray | None:
         pin, model, data, fid = self.pin, self.model, self.data, self.fid
         q = seed.copy()
         eye = np.eye(6)
@@ -204,7 +218,7 @@ class PinocchioCLIK(Solver):
             q = pin.integrate(model, q, v * self.dt)
         return None
 
-    def fk(self, q):
+    def fk(self, q: np.ndarray) -> np.ndarray:
         self.pin.framesForwardKinematics(self.model, self.data, q)
         return self.data.oMf[self.fid].homogeneous
 
@@ -231,18 +245,18 @@ class TracIK(Solver):
                                   list(robot.model.upperPositionLimit))
         self.name, self.library = "trac-ik", f"pytracik {_version('pytracik')}"
 
-    def prepare(self, target):
+    def prepare(self, target: np.ndarray) -> tuple[float, float, float, float, float, float, float]:
         from scipy.spatial.transform import Rotation
 
         qx, qy, qz, qw = Rotation.from_matrix(target[:3, :3]).as_quat()
         p = target[:3, 3]
         return (float(p[0]), float(p[1]), float(p[2]), float(qx), float(qy), float(qz), float(qw))
 
-    def solve(self, prepared, seed):
+    def solve(self, prepared: tuple[float, ...], seed: np.ndarray) -> np.ndarray | None:
         r = self.pytracik.ik(self.solver, seed, *prepared)
         return r[1:] if r[0] >= 0 else None
 
-    def fk(self, q):
+    def fk(self, q: np.ndarray) -> np.ndarray:
         return np.asarray(self.pytracik.fk(self.solver, np.asarray(q, float)))
 
 
@@ -268,17 +282,17 @@ class RoboticsToolbox(Solver):
         self.name = "rtb-ikine_LM" if python else "rtb-ik_LM"
         self.library = f"roboticstoolbox-python {_version('roboticstoolbox-python')}"
 
-    def prepare(self, target):
+    def prepare(self, target: np.ndarray) -> Any:
         return self.SE3(target, check=False) if self.python else np.array(target)
 
-    def solve(self, prepared, seed):
+    def solve(self, prepared: Any, seed: np.ndarray) -> np.ndarray | None:
         if self.python:
             sol = self.rtb_robot.ikine_LM(prepared, end=self.end, q0=seed, tol=self.tol)
         else:
             sol = self.rtb_robot.ik_LM(prepared, end=self.end, q0=seed, tol=self.tol)
         return np.asarray(sol.q, float) if sol.success else None
 
-    def fk(self, q):
+    def fk(self, q: np.ndarray) -> np.ndarray:
         return np.asarray(self.rtb_robot.fkine(np.asarray(q, float), end=self.end).A)
 
 
@@ -299,12 +313,12 @@ class Pink(Solver):
         self.eps, self.max_iterations = tol / 2, max_iterations
         self.name, self.library = "pink", f"pin-pink {_version('pin-pink')} + daqp {_version('daqp')}"
 
-    def prepare(self, target):
+    def prepare(self, target: np.ndarray) -> Any:
         import pinocchio as pin
 
         return pin.SE3(target[:3, :3].copy(), target[:3, 3].copy())
 
-    def solve(self, prepared, seed):
+    def solve(self, prepared: Any, seed: np.ndarray) -> np.ndarray | None:
         pink = self.pink
         configuration = pink.Configuration(self.model, self.data, seed.copy())
         self.task.set_target(prepared)
@@ -315,7 +329,7 @@ class Pink(Solver):
             configuration.integrate_inplace(velocity, 1.0)
         return None
 
-    def fk(self, q):
+    def fk(self, q: np.ndarray) -> np.ndarray:
         import pinocchio as pin
 
         pin.framesForwardKinematics(self.model, self.data, q)
@@ -332,7 +346,7 @@ class IKPy(Solver):
         except ImportError as exc:
             raise PeerUnavailable(f"ikpy is not installed: {exc}") from None
         root = ET.parse(urdf).getroot()
-        parent_joint = {j.find("child").get("link"): j.get("name") for j in root.iter("joint")}
+        parent_joint = {_child_link(j): j.get("name") for j in root.iter("joint")}
         if frame not in parent_joint:
             raise PeerUnavailable(f"ikpy: frame {frame!r} is not a child link of a joint in {urdf.name}")
         with warnings.catch_warnings():
@@ -351,12 +365,12 @@ class IKPy(Solver):
         self.size = len(links)
         self.name, self.library = "ikpy", f"ikpy {_version('ikpy')}"
 
-    def _full(self, q):
+    def _full(self, q: np.ndarray) -> np.ndarray:
         full = np.zeros(self.size)
         full[self.active] = q
         return full
 
-    def solve(self, prepared, seed):
+    def solve(self, prepared: np.ndarray, seed: np.ndarray) -> np.ndarray | None:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             full = self.chain.inverse_kinematics_frame(prepared, initial_position=self._full(seed),
@@ -364,12 +378,12 @@ class IKPy(Solver):
         # IKPy returns its last iterate without a convergence flag: verification decides
         return np.asarray(full, float)[self.active]
 
-    def fk(self, q):
+    def fk(self, q: np.ndarray) -> np.ndarray:
         return np.asarray(self.chain.forward_kinematics(self._full(q)))
 
 
 def make_solver(name: str, robot: Robot, frame: str, tol: float, workdir: str | os.PathLike,
-                augmenter=None) -> Solver:
+                augmenter: Augmenter | None = None) -> Solver:
     """Build one solver by name (see :data:`EXTJAC_NAMES` and :data:`PEER_NAMES`).
 
     Raises:

@@ -20,13 +20,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..errors import InvalidValueError
 from ..robot import Robot
 
-__all__ = ["ProblemSet", "Verdict", "make_problems", "verify"]
+__all__ = ["PANDA_LOCKED", "ProblemSet", "Verdict", "make_problems", "verify"]
+
+#: The Panda's finger joints, locked in every benchmark: the task is the hand's
+#: placement on the 7 arm joints.
+PANDA_LOCKED = ("panda_finger_joint1", "panda_finger_joint2")
 
 
 @dataclass(frozen=True, eq=False)
@@ -60,9 +66,11 @@ class ProblemSet:
 class Verdict:
     """The Pinocchio check of one answer: errors, limits and whether it is a success."""
 
-    __slots__ = ("position_error", "orientation_error", "within_limits", "success", "reason")
+    __slots__ = ("orientation_error", "position_error", "reason", "success", "within_limits")
 
-    def __init__(self, position_error, orientation_error, within_limits, success, reason):
+    def __init__(
+        self, position_error: float, orientation_error: float, within_limits: bool, success: bool, reason: str
+    ) -> None:
         self.position_error = position_error
         self.orientation_error = orientation_error
         self.within_limits = within_limits
@@ -126,7 +134,10 @@ def make_problems(
         seeds = np.repeat(((lo + hi) / 2)[None], int(count), axis=0)
         text = f"{count} targets from configurations uniform in the joint limits; every solve from mid-limits"
     else:
-        a, b = (lo, hi) if working_box is None else (np.asarray(working_box[0], float), np.asarray(working_box[1], float))
+        if working_box is None:
+            a, b = lo, hi
+        else:
+            a, b = np.asarray(working_box[0], float), np.asarray(working_box[1], float)
         a, b = np.maximum(a, lo + seed_radius), np.minimum(b, hi - seed_radius)
         if np.any(a >= b):
             j = int(np.argmax(a >= b))
@@ -137,13 +148,16 @@ def make_problems(
         seeds = reaching + rng.uniform(-seed_radius, seed_radius, size=reaching.shape)
         text = (
             f"{count} targets from configurations uniform in the working box "
-            f"[{', '.join(f'{u:.2f}..{v:.2f}' for u, v in zip(a, b))}]; seeds within {seed_radius} rad of them"
+            f"[{', '.join(f'{u:.2f}..{v:.2f}' for u, v in zip(a, b, strict=True))}]; "
+            f"seeds within {seed_radius} rad of them"
         )
     return ProblemSet(scenario, robot, frame, _placements(robot, fid, reaching), seeds, reaching,
                       float(tolerance), text)
 
 
-def verify(robot: Robot, frame_id: int, q, target: np.ndarray, tolerance: float, data=None) -> Verdict:
+def verify(
+    robot: Robot, frame_id: int, q: ArrayLike | None, target: np.ndarray, tolerance: float, data: Any = None
+) -> Verdict:
     """Check one answer with Pinocchio.
 
     Args:

@@ -9,7 +9,6 @@ from the ratios of this run.
 
 from __future__ import annotations
 
-import argparse
 import datetime
 import os
 import platform
@@ -17,18 +16,28 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from ..augmenters import Augmenter, MonomialBasis, fit_variational
+from ..augmenters.geometric import DH_METHODS, GeometricAugmenter
+from ..errors import InvalidValueError
+from ..paper import polycrank as pc
+from ..quadrature import Region, SobolRule
+from ..robot import Robot, load_robot
+from ..task_maps import FrameTaskMap
+from . import costs
 from .peers import EXTJAC_NAMES, PEER_NAMES, PeerUnavailable, make_solver
-from .problems import make_problems
+from .problems import PANDA_LOCKED, make_problems
 from .scenarios import run_scenario
 
-__all__ = ["main", "build_parser", "fitted_panda_map", "PANDA_LOCKED", "WORKING_HALF_WIDTH"]
+__all__ = ["PANDA_LOCKED", "SCENARIOS", "WORKING_HALF_WIDTH", "BenchConfig", "fitted_panda_map", "run"]
 
-#: The Panda's finger joints are locked: the task is the hand's placement (n = 7).
-PANDA_LOCKED = ("panda_finger_joint1", "panda_finger_joint2")
+#: The IK scenarios on the Panda.
+SCENARIOS = ("local", "global")
 #: Half-width (rad) of the box around the Panda's home posture the map is fitted on
 #: (and the local scenario's working box): a wider box contains configurations
 #: where the automatic leaf normalisation of ω is singular, which the fit refuses.
@@ -39,12 +48,8 @@ def _log(message: str) -> None:
     print(message, file=sys.stderr, flush=True)
 
 
-def fitted_panda_map(robot, points: int = 1 << 16):
-    """A degree-2 variational map for the Panda hand on the working box; (map, seconds)."""
-    from ..augmenters import MonomialBasis, fit_variational
-    from ..quadrature import Region, SobolRule
-    from ..task_maps import FrameTaskMap
-
+def fitted_panda_map(robot: Robot, points: int = 1 << 16) -> tuple[Augmenter, Region, float]:
+    """A degree-2 variational map for the Panda hand on the working box; (map, box, seconds)."""
     task = FrameTaskMap(robot, "panda_hand", "log")
     region = Region.around(robot.x_reference, WORKING_HALF_WIDTH, robot.lower_limits, robot.upper_limits)
     t0 = time.perf_counter()
@@ -52,7 +57,7 @@ def fitted_panda_map(robot, points: int = 1 << 16):
     return fit.augmenter, region, time.perf_counter() - t0
 
 
-def _machine() -> dict:
+def _machine() -> dict[str, Any]:
     cpu = platform.processor() or platform.machine()
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
@@ -70,101 +75,107 @@ def _machine() -> dict:
     }
 
 
-def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
-    """The options of ``extjac bench`` (also used by ``scripts/bench.py``)."""
-    p = parser or argparse.ArgumentParser(prog="extjac bench", description=__doc__.splitlines()[0])
-    p.add_argument("--problems", type=int, default=200, help="problems per scenario (default 200)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the problem sets")
-    p.add_argument("--scenarios", nargs="*", default=["local", "global"], choices=["local", "global"],
-                   help="IK scenarios on the Panda (default both; none: only the costs)")
-    p.add_argument("--solvers", nargs="*", default=list(EXTJAC_NAMES + PEER_NAMES),
-                   help=f"solvers to compare (default all: {', '.join(EXTJAC_NAMES + PEER_NAMES)})")
-    p.add_argument("--skip-steps", action="store_true", help="no per-step costs")
-    p.add_argument("--skip-design", action="store_true", help="no fit timings and no Table 1 timings")
-    p.add_argument("--skip-reproduce", action="store_true", help="do not time the whole 'extjac reproduce'")
-    p.add_argument("--json", metavar="FILE", default="bench.json", help="where to write the results (bench.json)")
-    return p
+@dataclass(frozen=True)
+class BenchConfig:
+    """What one ``extjac bench`` run measures.
+
+    Attributes:
+        problems: Problems per scenario.
+        seed: Seed of the problem sets.
+        scenarios: IK scenarios on the Panda (``SCENARIOS``; empty: only the costs).
+        solvers: Solvers to compare (``EXTJAC_NAMES + PEER_NAMES``).
+        steps: Measure the per-step costs.
+        design: Measure the fits and Table 1.
+        reproduce: Time the whole ``extjac reproduce``.
+    """
+
+    problems: int = 200
+    seed: int = 0
+    scenarios: tuple[str, ...] = SCENARIOS
+    solvers: tuple[str, ...] = EXTJAC_NAMES + PEER_NAMES
+    steps: bool = True
+    design: bool = True
+    reproduce: bool = True
+
+    def __post_init__(self) -> None:
+        if self.problems < 1:
+            raise InvalidValueError(f"--problems must be at least 1, got {self.problems}")
+        unknown = [s for s in self.solvers if s not in EXTJAC_NAMES + PEER_NAMES]
+        if unknown:
+            raise InvalidValueError(
+                f"unknown solver {unknown[0]!r}; solvers: {', '.join(EXTJAC_NAMES + PEER_NAMES)}"
+            )
 
 
-def _check_args(args) -> None:
-    from ..errors import InvalidValueError
-
-    if args.problems < 1:
-        raise InvalidValueError(f"--problems must be at least 1, got {args.problems}")
-    unknown = [s for s in args.solvers if s not in EXTJAC_NAMES + PEER_NAMES]
-    if unknown:
-        raise InvalidValueError(
-            f"unknown solver {unknown[0]!r}; solvers: {', '.join(EXTJAC_NAMES + PEER_NAMES)}"
-        )
-
-
-def run(args) -> dict:
-    """Run what ``args`` asks for; returns the JSON-ready results."""
-    from .. import polycrank as pc
-    from ..augmenters.geometric import GeometricAugmenter
-    from ..robot import load_robot
-    from ..task_maps import FrameTaskMap
-    from . import costs
-
-    _check_args(args)
-    results: dict = {"machine": _machine(), "scenarios": {}, "skipped": {}}
+def run(config: BenchConfig) -> dict[str, Any]:
+    """Run what ``config`` asks for; returns the JSON-ready results."""
+    results: dict[str, Any] = {"machine": _machine(), "scenarios": {}, "skipped": {}}
     panda = load_robot("panda", lock_joints=list(PANDA_LOCKED))
     _log("fitting the Panda's degree-2 map on the working box ...")
     fitted, region, fit_seconds = fitted_panda_map(panda)
     results["panda_map"] = {"half_width": WORKING_HALF_WIDTH, "fit_seconds": fit_seconds,
                             "lower": region.lower.tolist(), "upper": region.upper.tolist()}
-
-    if args.scenarios:
-        with tempfile.TemporaryDirectory(prefix="extjac-bench-") as workdir:
-            solvers = []
-            for name in args.solvers:
-                try:
-                    solvers.append(make_solver(name, panda, "panda_hand", 1e-6, workdir, fitted))
-                except PeerUnavailable as exc:
-                    results["skipped"][name] = str(exc)
-                    _log(f"skipping {name}: {exc}")
-            for scenario in args.scenarios:
-                problems = make_problems(panda, "panda_hand", scenario, args.problems, args.seed,
-                                         working_box=(region.lower, region.upper))
-                _log(f"{scenario}: {problems.description}")
-                runs = run_scenario(problems, solvers, progress=_log)
-                results["scenarios"][scenario] = {
-                    "description": problems.description,
-                    "tolerance": problems.tolerance,
-                    "runs": [r.summary() for r in runs],
-                }
-
-    if not args.skip_steps:
+    if config.scenarios:
+        _run_scenarios(config, panda, fitted, region, results)
+    if config.steps:
         _log("per-step costs ...")
-        polycrank = load_robot("polycrank")
-        p1 = pc.PROBLEM_1
-        results["steps"] = {
-            "polycrank": costs.step_costs(
-                polycrank, "tool", "zxz", np.array(p1.x0), np.array(p1.target), pc.eq28_augmenter(),
-                {dh: pc.geometric_augmenter(dh=dh) for dh in ("fd", "sensitivity")},
-            )
-        }
-        hand = FrameTaskMap(panda, "panda_hand", "log")
-        x = panda.x_reference + 0.1
-        y = hand.value(panda.x_reference + 0.3)
-        geo = {dh: GeometricAugmenter(hand, panda.x_reference, dh=dh) for dh in ("fd", "sensitivity")}
-        results["steps"]["panda"] = costs.step_costs(panda, "panda_hand", "log", x, y, fitted, geo, inner=120)
-
-    if not args.skip_design:
+        results["steps"] = _step_costs(panda, fitted)
+    if config.design:
         _log("design costs and Table 1 ...")
         results["design"] = costs.design_costs()
         results["table1_seconds"] = costs.table1_costs()
-
-    if not args.skip_reproduce:
+    if config.reproduce:
         _log("the whole 'extjac reproduce' ...")
-        with tempfile.TemporaryDirectory(prefix="extjac-reproduce-") as out:
-            t0 = time.perf_counter()
-            done = subprocess.run([sys.executable, "-m", "extjac", "reproduce", "--out", out],
-                                  capture_output=True, text=True)
-            results["reproduce"] = {"seconds": time.perf_counter() - t0, "exit_code": done.returncode}
-
+        results["reproduce"] = _time_reproduce()
     results["targets"] = targets(results)
     return results
+
+
+def _run_scenarios(config: BenchConfig, panda: Robot, fitted: Augmenter, region: Region,
+                   results: dict[str, Any]) -> None:
+    with tempfile.TemporaryDirectory(prefix="extjac-bench-") as workdir:
+        solvers = []
+        for name in config.solvers:
+            try:
+                solvers.append(make_solver(name, panda, "panda_hand", 1e-6, workdir, fitted))
+            except PeerUnavailable as exc:
+                results["skipped"][name] = str(exc)
+                _log(f"skipping {name}: {exc}")
+        for scenario in config.scenarios:
+            problems = make_problems(panda, "panda_hand", scenario, config.problems, config.seed,
+                                     working_box=(region.lower, region.upper))
+            _log(f"{scenario}: {problems.description}")
+            runs = run_scenario(problems, solvers, progress=_log)
+            results["scenarios"][scenario] = {
+                "description": problems.description,
+                "tolerance": problems.tolerance,
+                "runs": [r.to_dict() for r in runs],
+            }
+
+
+def _step_costs(panda: Robot, fitted: Augmenter) -> dict[str, Any]:
+    polycrank = load_robot("polycrank")
+    p1 = pc.PROBLEM_1
+    steps = {
+        "polycrank": costs.step_costs(
+            polycrank, "tool", "zxz", np.array(p1.x0), np.array(p1.target), pc.eq28_augmenter(),
+            {dh: pc.geometric_augmenter(dh=dh) for dh in DH_METHODS},
+        )
+    }
+    hand = FrameTaskMap(panda, "panda_hand", "log")
+    x = panda.x_reference + 0.1
+    y = hand.value(panda.x_reference + 0.3)
+    geo: dict[str, Augmenter] = {dh: GeometricAugmenter(hand, panda.x_reference, dh=dh) for dh in DH_METHODS}
+    steps["panda"] = costs.step_costs(panda, "panda_hand", "log", x, y, fitted, geo, inner=120)
+    return steps
+
+
+def _time_reproduce() -> dict[str, Any]:
+    with tempfile.TemporaryDirectory(prefix="extjac-reproduce-") as out:
+        t0 = time.perf_counter()
+        done = subprocess.run([sys.executable, "-m", "extjac", "reproduce", "--out", out],
+                              capture_output=True, text=True, check=False)
+        return {"seconds": time.perf_counter() - t0, "exit_code": done.returncode}
 
 
 def _run_of(results, scenario, name):
@@ -252,10 +263,3 @@ def format_report(results: dict) -> str:
             lines.append(f"  [{'met' if t['met'] else 'MISSED'}] {t['target']}: {t['measured']:.3g}{t['unit']} "
                          f"(bound {t['bound']:g}{t['unit']})")
     return "\n".join(lines)
-
-
-def main(argv=None) -> int:
-    """Entry point of ``scripts/bench.py``: the same as ``extjac bench``."""
-    from ..__main__ import main as cli
-
-    return cli(["bench", *(sys.argv[1:] if argv is None else argv)])

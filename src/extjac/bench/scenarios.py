@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Any
 
 import numpy as np
 
@@ -56,7 +58,7 @@ class SolverRun:
         """Fraction of verified successes."""
         return float(np.mean(self.success))
 
-    def summary(self) -> dict:
+    def summary(self) -> dict[str, Any]:
         """JSON-ready statistics."""
         failures: dict[str, int] = {}
         for r in self.reasons:
@@ -90,21 +92,21 @@ def run_scenario(
     robot, fid = problems.robot, problems.robot.frame_id(problems.frame)
     data = robot.model.createData()
     N, S = len(problems), len(solvers)
-    fk_diffs, prepared = [], []
+    fk_diffs: list[float] = []
+    prepared: list[list[Any]] = []
     for solver in solvers:
         fk_diffs.append(check_forward_kinematics(solver, robot, problems.frame))
         prepared.append([solver.prepare(t) for t in problems.targets])
-        try:  # warm-up (imports, caches); a failure here shows again in the timed runs
+        # warm-up (imports, caches); a failure here shows again in the timed runs
+        with contextlib.suppress(Exception):
             solver.solve(prepared[-1][0], problems.seeds[0].copy())
-        except Exception:
-            pass
     times = np.empty((S, N))
-    answers: list[list] = [[None] * N for _ in range(S)]
-    errors: list[list] = [[""] * N for _ in range(S)]
+    answers: list[list[np.ndarray | None]] = [[None] * N for _ in range(S)]
+    errors: list[list[str]] = [[""] * N for _ in range(S)]
     # In blocks of problems, every solver in turn on each block (the order rotating
     # from block to block): a burst of load on this shared machine hits all solvers
     # alike, while each solver still runs warm (one problem each, in turn, would time
-    # every solver with its caches evicted by the others: 2-4x slower, measured). As
+    # every solver with its caches evicted by the others, which is slower). As
     # timeit does, no garbage collection inside the timed calls.
     gc.collect()
     gc.disable()
@@ -121,7 +123,7 @@ def run_scenario(
     for s, solver in enumerate(solvers):
         verdicts = [verify(robot, fid, q, problems.targets[i], problems.tolerance, data)
                     for i, q in enumerate(answers[s])]
-        for v, raised in zip(verdicts, errors[s]):
+        for v, raised in zip(verdicts, errors[s], strict=True):
             if raised:
                 v.reason = raised
         run = SolverRun(
@@ -140,7 +142,7 @@ def run_scenario(
     return runs
 
 
-def _timed(solver: Solver, prepared, seed: np.ndarray):
+def _timed(solver: Solver, prepared: Any, seed: np.ndarray) -> tuple[float, np.ndarray | None, str]:
     """(seconds, answer or None, "" or why it raised) of one timed solve."""
     seed = seed.copy()
     raised = ""

@@ -11,8 +11,8 @@ Two outputs:
 * :func:`write_animation_html` — a self-contained static HTML page (meshcat's
   static export: viewer code, geometry and animation inline) that opens in a
   browser with no server;
-* :func:`serve_animation` — a live meshcat server on 127.0.0.1 playing the
-  animation; returns the visualizer and its URL.
+* :func:`build_animation` — a live meshcat server on 127.0.0.1 playing the
+  animation; returns the :class:`AnimationScene` (its URL; close it to stop).
 
 The meshcat server (a subprocess) always binds to the loopback address.
 """
@@ -25,14 +25,20 @@ import os
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._io import write_text_atomic
 from ..errors import ExtjacError
 
-__all__ = ["AnimationScene", "build_animation", "write_animation_html", "serve_animation", "hex_to_rgba"]
+if TYPE_CHECKING:
+    from ..robot import Robot
+    from ..solver import Trajectory
+    from ..task_maps import FrameTaskMap
+
+__all__ = ["AnimationScene", "build_animation", "hex_to_rgba", "write_animation_html"]
 
 LAYOUTS = ("overlay", "side-by-side")
 
@@ -47,7 +53,7 @@ def hex_to_rgba(color: str, alpha: float = 1.0) -> list[float]:
     return [int(c[i : i + 2], 16) / 255 for i in (0, 2, 4)] + [float(alpha)]
 
 
-@dataclass
+@dataclass(frozen=True)
 class AnimationScene:
     """A meshcat visualizer holding an animated scene.
 
@@ -73,7 +79,8 @@ class AnimationScene:
             self.vis.window.zmq_socket.close(linger=0)
 
 
-def _start_visualizer():
+def _start_visualizer() -> Any:
+    """A new ``meshcat.Visualizer`` with its own server subprocess on loopback."""
     try:
         import meshcat
     except ImportError as exc:  # pragma: no cover - a declared dependency
@@ -87,15 +94,15 @@ def _start_visualizer():
     return vis
 
 
-def _resample(traj, theta: np.ndarray) -> np.ndarray:
+def _resample(traj: Trajectory, theta: np.ndarray) -> np.ndarray:
     """x(θ) of a trajectory at the given θ, holding its last configuration after it ends."""
     t = np.clip(theta, traj.theta[0], traj.theta[-1])
     return np.stack([np.interp(t, traj.theta, traj.x[:, j]) for j in range(traj.x.shape[1])], axis=1)
 
 
 def build_animation(
-    robot,
-    trajectories: Mapping[str, object],
+    robot: Robot,
+    trajectories: Mapping[str, Trajectory],
     *,
     frame: str | None = None,
     layout: str = "overlay",
@@ -106,6 +113,8 @@ def build_animation(
     trace_points: int = 60,
 ) -> AnimationScene:
     """Load one robot copy per trajectory into a new meshcat scene and animate them.
+
+    The scene is served live by a meshcat server on 127.0.0.1 until it is closed.
 
     Args:
         robot: The :class:`~extjac.robot.Robot`.
@@ -121,10 +130,12 @@ def build_animation(
 
     Returns:
         The :class:`AnimationScene` (close it to stop the server).
+
+    Raises:
+        ExtjacError: An unknown layout, or no trajectories.
+        ViewerError: The meshcat server cannot be started.
     """
-    import meshcat.geometry as g
     from meshcat.animation import Animation
-    from pinocchio.visualize import MeshcatVisualizer
 
     from ..task_maps import FrameTaskMap
     from .plots import color_of
@@ -135,57 +146,31 @@ def build_animation(
         raise ExtjacError("nothing to animate: no trajectories given")
     labels = list(trajectories)
     tool = FrameTaskMap(robot, frame, "position")
-    n_frames = max(2, int(round(fps * seconds)))
+    n_frames = max(2, round(fps * seconds))
     theta_end = max(float(t.theta[-1]) for t in trajectories.values())
     theta = np.linspace(0.0, theta_end, n_frames)
 
     vis = _start_visualizer()
     scene = AnimationScene(vis, vis.url(), n_frames, labels)
     try:
-        spacing = _spacing(robot, tool, trajectories)
-        anim = Animation(default_framerate=fps)
-        vizs = []
+        spacing = _spacing(tool, trajectories)
+        copies = []
         for k, label in enumerate(labels):
-            root = f"extjac/{_safe(label)}"
-            colour = (colors or {}).get(label) or color_of(label, k)
-            viz = MeshcatVisualizer(robot.model, robot.collision_model, robot.visual_model)
-            viz.initViewer(viewer=vis)
-            a = alpha if layout == "overlay" and len(labels) > 1 else 1.0
-            with contextlib.redirect_stderr(io.StringIO()):
-                viz.loadViewerModel(rootNodeName=root, visual_color=hex_to_rgba(colour, a))
-            offset = np.eye(4)
-            if layout == "side-by-side":
-                offset[1, 3] = spacing * (k - (len(labels) - 1) / 2)
-            vis[root].set_transform(offset)
-            X = _resample(trajectories[label], theta)
-            Q = robot.q_from_x(X)
-            # the tool path, as a line and markers, in the copy's frame
-            path_xyz = tool.kinematics(trajectories[label].x).position
-            rgb = np.array(hex_to_rgba(colour)[:3])
-            vis[f"{root}/trace/line"].set_object(
-                g.Line(g.PointsGeometry(path_xyz.T, color=np.repeat(rgb[:, None], len(path_xyz), axis=1)),
-                       g.LineBasicMaterial(vertexColors=True, linewidth=3))
+            copy = _add_copy(
+                vis,
+                robot,
+                tool,
+                trajectories[label],
+                theta,
+                root=f"extjac/{_safe(label)}",
+                colour=(colors or {}).get(label) or color_of(label, k),
+                opacity=alpha if layout == "overlay" and len(labels) > 1 else 1.0,
+                offset=spacing * (k - (len(labels) - 1) / 2) if layout == "side-by-side" else 0.0,
+                trace_points=trace_points,
             )
-            marks = path_xyz[np.linspace(0, len(path_xyz) - 1, min(trace_points, len(path_xyz))).astype(int)]
-            sphere = g.Sphere(0.018)
-            material = g.MeshLambertMaterial(color=int(colour.lstrip("#"), 16))
-            for i, p in enumerate(marks):
-                node = vis[f"{root}/trace/marker{i:03d}"]
-                node.set_object(sphere, material)
-                T = np.eye(4)
-                T[:3, 3] = p
-                node.set_transform(T)
-            vizs.append((viz, Q))
-            viz.display(Q[0])
-        for f in range(n_frames):
-            with anim.at_frame(vis, f) as frame_vis:
-                for viz, Q in vizs:
-                    live = viz.viewer
-                    viz.viewer = frame_vis
-                    try:
-                        viz.display(Q[f])
-                    finally:
-                        viz.viewer = live
+            copies.append(copy)
+        anim = Animation(default_framerate=fps)
+        _record_frames(vis, anim, copies, n_frames)
         _place_camera(vis, tool, trajectories, spacing if layout == "side-by-side" else 0.0, len(labels))
         vis.set_animation(anim, play=True, repetitions=1000)
     except Exception:
@@ -194,18 +179,88 @@ def build_animation(
     return scene
 
 
+def _add_copy(
+    vis: Any,
+    robot: Robot,
+    tool: FrameTaskMap,
+    trajectory: Trajectory,
+    theta: np.ndarray,
+    *,
+    root: str,
+    colour: str,
+    opacity: float,
+    offset: float,
+    trace_points: int,
+) -> tuple[Any, np.ndarray]:
+    """One robot copy under ``root``, shifted by ``offset`` along y, with the trace of
+    its tool path; shown at its first configuration.
+
+    Returns:
+        (its Pinocchio ``MeshcatVisualizer``, its configurations q at the frames' θ).
+    """
+    from pinocchio.visualize import MeshcatVisualizer
+
+    viz = MeshcatVisualizer(robot.model, robot.collision_model, robot.visual_model)
+    viz.initViewer(viewer=vis)
+    with contextlib.redirect_stderr(io.StringIO()):
+        viz.loadViewerModel(rootNodeName=root, visual_color=hex_to_rgba(colour, opacity))
+    vis[root].set_transform(_translation([0.0, offset, 0.0]))
+    Q = robot.q_from_x(_resample(trajectory, theta))
+    _add_trace(vis, root, tool.kinematics(trajectory.x).position, colour, trace_points)
+    viz.display(Q[0])
+    return viz, Q
+
+
+def _add_trace(vis: Any, root: str, path_xyz: np.ndarray, colour: str, trace_points: int) -> None:
+    """The tool path (K, 3), as a line and markers, in the copy's frame."""
+    import meshcat.geometry as g
+
+    rgb = np.array(hex_to_rgba(colour)[:3])
+    vis[f"{root}/trace/line"].set_object(
+        g.Line(g.PointsGeometry(path_xyz.T, color=np.repeat(rgb[:, None], len(path_xyz), axis=1)),
+               g.LineBasicMaterial(vertexColors=True, linewidth=3))
+    )
+    marks = path_xyz[np.linspace(0, len(path_xyz) - 1, min(trace_points, len(path_xyz))).astype(int)]
+    sphere = g.Sphere(0.018)
+    material = g.MeshLambertMaterial(color=int(colour.lstrip("#"), 16))
+    for i, p in enumerate(marks):
+        node = vis[f"{root}/trace/marker{i:03d}"]
+        node.set_object(sphere, material)
+        node.set_transform(_translation(p))
+
+
+def _record_frames(vis: Any, anim: Any, copies: list[tuple[Any, np.ndarray]], n_frames: int) -> None:
+    """Every copy's configuration in every animation frame.
+
+    Pinocchio's visualizer draws into its ``viewer``; pointing it at the frame's
+    recorder for one call records the display instead of sending it.
+    """
+    for f in range(n_frames):
+        with anim.at_frame(vis, f) as frame_vis:
+            for viz, Q in copies:
+                live = viz.viewer
+                viz.viewer = frame_vis
+                try:
+                    viz.display(Q[f])
+                finally:
+                    viz.viewer = live
+
+
 def _safe(label: str) -> str:
+    """A label as a meshcat path component."""
     return "".join(c if c.isalnum() or c in "-_" else "_" for c in label) or "robot"
 
 
-def _spacing(robot, tool, trajectories) -> float:
+def _spacing(tool: FrameTaskMap, trajectories: Mapping[str, Trajectory]) -> float:
     """Distance between side-by-side copies: the reach of the tool plus a margin."""
     x = next(iter(trajectories.values())).x[0]
     reach = float(np.linalg.norm(tool.kinematics(x).position[0][:2]))
     return max(0.6, 2.2 * reach)
 
 
-def _place_camera(vis, tool, trajectories, spacing: float, count: int) -> None:
+def _place_camera(
+    vis: Any, tool: FrameTaskMap, trajectories: Mapping[str, Trajectory], spacing: float, count: int
+) -> None:
     """Frame the robots: meshcat 0.3's camera orbits the world origin, so the scene is
     shifted to put the middle of the motion there (the floor grid, which would not
     follow, is hidden)."""
@@ -222,16 +277,23 @@ def _place_camera(vis, tool, trajectories, spacing: float, count: int) -> None:
     vis["/Cameras/default/rotated/<object>"].set_property("position", [0.4 * span, 0.5 * span, 0.5 * span])
 
 
-def _translation(p) -> np.ndarray:
+def _translation(p: ArrayLike) -> np.ndarray:
+    """The 4 × 4 homogeneous transform of a translation p (m)."""
     T = np.eye(4)
     T[:3, 3] = p
     return T
 
 
-def write_animation_html(robot, trajectories: Mapping[str, object], path: str | os.PathLike, **options) -> Path:
+def write_animation_html(
+    robot: Robot, trajectories: Mapping[str, Trajectory], path: str | os.PathLike[str], **options: Any
+) -> Path:
     """Write a self-contained static HTML animation (no server needed to view it).
 
-    Takes the options of :func:`build_animation`. The page is written atomically.
+    Takes the options of :func:`build_animation`; its server is stopped once the page
+    is exported. The page is written atomically.
+
+    Returns:
+        The path written.
     """
     scene = build_animation(robot, trajectories, **options)
     try:
@@ -240,7 +302,3 @@ def write_animation_html(robot, trajectories: Mapping[str, object], path: str | 
         scene.close()
     return write_text_atomic(path, html)
 
-
-def serve_animation(robot, trajectories: Mapping[str, object], **options) -> AnimationScene:
-    """Start a meshcat server on 127.0.0.1 playing the animation; the caller closes it."""
-    return build_animation(robot, trajectories, **options)

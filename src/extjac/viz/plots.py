@@ -11,12 +11,18 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .._io import write_bytes_atomic
 
-__all__ = ["plot_trajectories", "plot_repeatability", "COLORS", "color_of"]
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from ..solver import Trajectory
+
+__all__ = ["COLORS", "color_of", "plot_repeatability", "plot_trajectories"]
 
 #: Colours of the paper's four algorithms (and a cycle for others).
 COLORS = {
@@ -34,7 +40,7 @@ def color_of(label: str, index: int = 0) -> str:
     return COLORS.get(label, _CYCLE[index % len(_CYCLE)])
 
 
-def _figure(figsize):
+def _figure(figsize: tuple[float, float]) -> Figure:
     import matplotlib
 
     matplotlib.use("Agg", force=True)
@@ -43,7 +49,7 @@ def _figure(figsize):
     return Figure(figsize=figsize, dpi=100, layout="constrained")
 
 
-def _save(fig, path: str | os.PathLike) -> Path:
+def _save(fig: Figure, path: str | os.PathLike) -> Path:
     import io
 
     buf = io.BytesIO()
@@ -52,7 +58,7 @@ def _save(fig, path: str | os.PathLike) -> Path:
 
 
 def plot_trajectories(
-    trajectories: Mapping[str, object],
+    trajectories: Mapping[str, Trajectory],
     path: str | os.PathLike,
     title: str = "",
     joint_names: Sequence[str] | None = None,
@@ -69,7 +75,7 @@ def plot_trajectories(
         The path written.
     """
     items = list(trajectories.items())
-    n = items[0][1].x.shape[1]
+    n: int = items[0][1].x.shape[1]
     cols = 4
     rows = int(np.ceil((n + 1) / cols))
     fig = _figure((12, 3.1 * rows))

@@ -16,12 +16,19 @@ x1 = q1, x2 = q1+q2, x3 = q1+q2+q3, x4 = q4, x5 = q4+q5, x6 = q4+q5+q6, x7 = q7.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import as_points
+from .._validation import as_points
+from ..augmenters.base import DesignInfo
+from ..augmenters.geometric import GeometricAugmenter
+from ..augmenters.polynomial import MonomialBasis, PolynomialAugmenter
+from ..codistribution import FunctionCodistribution
+from ..quadrature import Region
+from ..task_maps import TaskMap
 
 __all__ = [
     "L1",
@@ -30,7 +37,6 @@ __all__ = [
     "L4",
     "L5",
     "L6",
-    "LINK_LENGTHS",
     "N_JOINTS",
     "T",
     "TOOL_FRAME",
@@ -53,6 +59,13 @@ __all__ = [
     "omega",
     "omega_jacobian",
     "omega_singular",
+    "is_paper_task",
+    "paper_codistribution",
+    "NONOPTIMAL_SEED",
+    "eq28_augmenter",
+    "codistribution",
+    "region_d",
+    "geometric_augmenter",
 ]
 
 #: Link lengths of Section 5 (m).
@@ -62,7 +75,6 @@ L3 = 1.552
 L4 = 0.16
 L5 = 0.16
 L6 = 0.2562
-LINK_LENGTHS = {"l1": L1, "l2": L2, "l3": L3, "l4": L4, "l5": L5, "l6": L6}
 
 #: Number of joints, task dimension and redundancy.
 N_JOINTS = 7
@@ -159,6 +171,11 @@ TABLE1 = {
     "2": {"pinv": 0.386821, "geometric": 0.398132, "variational": 0.393712, "nonoptimal": 1.830005},
 }
 
+#: Seed of the "non-optimal" random map. The paper's random map is not published;
+#: with this seed the map's extended Jacobian stays regular along both of the
+#: paper's problems (several seeds in 0..7 run into algorithmic singularities).
+NONOPTIMAL_SEED = 6
+
 #: ‖ω(x(θmax)) − ω(x0)‖ along the geometric design's trajectory (Section 5.3).
 DELTA_OMEGA_NORM = {"1": 0.490342, "2": 0.62882}
 
@@ -254,7 +271,7 @@ def _omega_rows(pts: np.ndarray) -> np.ndarray:
     return w
 
 
-def _omega_leaf_sweep(points: np.ndarray, leaf: int):
+def _omega_leaf_sweep(points: np.ndarray, leaf: int) -> Callable[[np.ndarray], np.ndarray] | None:
     """Eq. 26 with x4 (the leaf coordinate) alone changing: of its six sines only
     sin(x5 − x4) and sin x4 depend on x4, so the others are computed once here."""
     if leaf != LEAF_COORDINATE:
@@ -344,11 +361,8 @@ def omega_singular(x: ArrayLike, tol: float = 1e-9) -> np.ndarray | bool:
     return bool(sing[0]) if single else sing
 
 
-def eq28_augmenter():
+def eq28_augmenter() -> PolynomialAugmenter:
     """The printed Eq. 28 as a :class:`~extjac.augmenters.polynomial.PolynomialAugmenter`."""
-    from .augmenters.base import DesignInfo
-    from .augmenters.polynomial import MonomialBasis, PolynomialAugmenter
-
     basis = MonomialBasis.from_names(EQ28_COEFFICIENTS, N_JOINTS)
     return PolynomialAugmenter(
         basis,
@@ -359,25 +373,21 @@ def eq28_augmenter():
     )
 
 
-def codistribution():
+def codistribution() -> FunctionCodistribution:
     """Eq. 26 as a closed-form, vectorised :class:`~extjac.codistribution.Codistribution`
     (leaf coordinate x4)."""
-    from .codistribution import FunctionCodistribution
-
     return FunctionCodistribution(
         _omega_rows, N_JOINTS, REDUNDANCY, (LEAF_COORDINATE,), name="Eq. 26", jacobian_function=omega_jacobian,
         leaf_function=_omega_leaf_sweep,
     )
 
 
-def region_d():
+def region_d() -> Region:
     """The region D of Section 5.2 as a :class:`~extjac.quadrature.Region`."""
-    from .quadrature import Region
-
     return Region(REGION_D_LOWER, REGION_D_UPPER)
 
 
-def eq28_augmenter_coefficients_on(basis) -> np.ndarray:
+def eq28_augmenter_coefficients_on(basis: MonomialBasis) -> np.ndarray:
     """The printed Eq. 28 coefficients laid out on ``basis`` (zeros elsewhere), shape (1, K)."""
     names = basis.names
     F = np.zeros((1, len(names)))
@@ -386,12 +396,26 @@ def eq28_augmenter_coefficients_on(basis) -> np.ndarray:
     return F
 
 
-def geometric_augmenter(steps: int = 16, dh: str = "fd", a: float = ZERO_LEAF_A, b: float = ZERO_LEAF_B, c: float = ZERO_LEAF_C):
+def geometric_augmenter(
+    steps: int = 16, dh: str = "fd", a: float = ZERO_LEAF_A, b: float = ZERO_LEAF_B, c: float = ZERO_LEAF_C
+) -> GeometricAugmenter:
     """The geometric design of Section 5.1: leaf coordinate x4, zero-leaf (a, b, 0, ·, c, 0, 0), Eq. 26."""
-    from .augmenters.base import DesignInfo
-    from .augmenters.geometric import GeometricAugmenter
-
     return GeometricAugmenter(
         codistribution(), zero_leaf_point(a, b, c), LEAF_COORDINATE, steps=steps, dh=dh,
         info=DesignInfo("polycrank", TOOL_FRAME, "zxz"),
     )
+
+
+def is_paper_task(task: TaskMap) -> bool:
+    """Whether ``task`` is the paper's: POLYCRANK's tool frame with a 6-D task (r = 1),
+    where Eq. 26, Eq. 28, Table 1 and the geometric design of Section 5.1 apply."""
+    return task.identity.robot == "polycrank" and task.identity.frame == TOOL_FRAME and task.redundancy == REDUNDANCY
+
+
+def paper_codistribution(task: TaskMap, leaf: int | Sequence[int] | None = None) -> FunctionCodistribution | None:
+    """Eq. 26 in closed form where it applies: the paper's task, normalised on the
+    paper's leaf coordinate x4 (``leaf`` None, 3 or (3,), 0-based); None elsewhere."""
+    leaves = None if leaf is None else tuple(np.atleast_1d(leaf).tolist())
+    if is_paper_task(task) and leaves in (None, (LEAF_COORDINATE,)):
+        return codistribution()
+    return None

@@ -1,0 +1,44 @@
+"""A minimal progress bar for long computations run from a terminal."""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+
+__all__ = ["stderr_progress"]
+
+
+def stderr_progress(min_seconds: float = 2.0, label: str = "fit") -> Callable[[int, int], None] | None:
+    """A progress bar on a terminal's stderr, shown once a computation has run ``min_seconds``.
+
+    The returned ``report(done, total)`` redraws ``label [####....] done/total points``
+    in place and ends the line when ``done >= total``. A computation that finishes
+    before ``min_seconds`` prints nothing.
+
+    Args:
+        min_seconds: Delay before the bar first appears (s).
+        label: The word in front of the bar.
+
+    Returns:
+        The callback, or None when stderr is not a terminal (logs and pipes stay clean).
+    """
+    if not (hasattr(sys.stderr, "isatty") and sys.stderr.isatty()):
+        return None
+    started = time.perf_counter()
+    shown = False
+
+    def report(done: int, total: int) -> None:
+        nonlocal shown
+        if time.perf_counter() - started < min_seconds and done < total:
+            return
+        if done >= total and not shown:
+            return
+        shown = True
+        width = 30
+        filled = int(width * done / max(1, total))
+        end = "\n" if done >= total else ""
+        sys.stderr.write(f"\r{label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total} points{end}")
+        sys.stderr.flush()
+
+    return report

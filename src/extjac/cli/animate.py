@@ -1,0 +1,76 @@
+"""``extjac animate``: several methods on one problem, as a static page or a live viewer."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from .._io import ensure_directory
+from ..errors import InvalidValueError
+from ..methods import make_inverse
+from ..solver import Trajectory, solve
+from .options import (
+    add_method_options,
+    add_problem_options,
+    add_robot_options,
+    load_task,
+    method_help,
+    method_options,
+    number,
+)
+from .solve import problem_of
+
+__all__ = ["register"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``animate`` subcommand."""
+    from ..viz.meshcat import LAYOUTS
+
+    p = sub.add_parser("animate", help="animate several methods on one problem with meshcat")
+    add_robot_options(p)
+    add_problem_options(p)
+    p.add_argument("--methods", nargs="+", default=["pinv", "eq28"], metavar="METHOD",
+                   help="methods to show: " + method_help("pinv eq28"))
+    add_method_options(p)
+    p.add_argument("--layout", choices=LAYOUTS, default=LAYOUTS[0],
+                   help="semi-transparent copies in one place, or copies side by side")
+    p.add_argument("--out", default=None, metavar="FILE.html", help="write a self-contained static page")
+    p.add_argument("--serve", action="store_true", help="start a meshcat server on 127.0.0.1 and play")
+    p.add_argument("--serve-seconds", type=number, default=None, help=argparse.SUPPRESS)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Solve one problem with several methods and animate them (static HTML or live)."""
+    from ..viz.meshcat import build_animation, write_animation_html
+
+    if not args.serve and args.out is None:
+        raise InvalidValueError("give --out FILE.html for a static page, or --serve for a live viewer")
+    robot, task = load_task(args)
+    problem = problem_of(args, robot, task)
+    options = method_options(args)
+    trajectories: dict[str, Trajectory] = {}
+    for method in args.methods:
+        inverse = make_inverse(method, task, options)
+        trajectories[method] = solve(task, inverse, problem.x0, problem.target, gamma=args.gamma,
+                                     theta_max=args.theta_max)
+    if args.serve:
+        scene = build_animation(robot, trajectories, frame=task.frame, layout=args.layout)
+        print(f"meshcat viewer at {scene.url} (Ctrl-C to stop)", flush=True)
+        try:
+            time.sleep(args.serve_seconds if args.serve_seconds is not None else 1e9)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            scene.close()
+        return 0
+    ensure_directory(Path(args.out).parent)
+    path = write_animation_html(robot, trajectories, args.out, frame=task.frame, layout=args.layout)
+    summary = {"problem": problem.name, "out": str(path), "methods": list(trajectories),
+               "status": {k: t.status.value for k, t in trajectories.items()}}
+    print(json.dumps(summary) if args.json else f"wrote {path}")
+    return 0

@@ -1,0 +1,13 @@
+"""Exit codes of the ``extjac`` command."""
+
+#: Everything completed.
+EXIT_OK = 0
+#: Bad input: nothing was computed or written.
+EXIT_BAD_INPUT = 2
+#: A computation stopped early (a singularity, a step or time limit); its results
+#: are still printed.
+EXIT_INCOMPLETE = 3
+#: Interrupted by the user (Ctrl-C).
+EXIT_INTERRUPTED = 130
+
+__all__ = ["EXIT_BAD_INPUT", "EXIT_INCOMPLETE", "EXIT_INTERRUPTED", "EXIT_OK"]

@@ -1,0 +1,176 @@
+"""Options shared by the subcommands, and their conversion into the library's typed values.
+
+The defaults and choices come from the library's own constants; this is the only
+place that reads an argparse Namespace for more than one command. The command line
+is 1-based for joints and coordinates; the values handed to the library are 0-based.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import operator
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from ..augmenters.geometric import DH_METHODS
+from ..errors import OutputError
+from ..inverses import DEFAULT_COND_MAX
+from ..methods import METHOD_NAMES, MethodOptions
+from ..paper import polycrank
+from ..robot import Robot, load_robot
+from ..task_maps import FrameTaskMap
+
+__all__ = [
+    "add_method_options",
+    "add_problem_options",
+    "add_robot_options",
+    "check_output_files",
+    "default_start",
+    "interval",
+    "load_task",
+    "method_options",
+    "number",
+]
+
+_OPS: dict[type, Callable[[float, float], float]] = {
+    ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul, ast.Div: operator.truediv,
+}
+_NAMES = {"pi": np.pi, "nan": np.nan, "inf": np.inf}
+
+
+def number(text: str) -> float:
+    """A float from the command line; accepts ``pi`` and arithmetic such as ``3*pi/4``."""
+
+    def ev(node: ast.expr) -> float:
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
+            return float(node.value)
+        if isinstance(node, ast.Name) and node.id in _NAMES:
+            return float(_NAMES[node.id])
+        if isinstance(node, ast.BinOp) and type(node.op) in _OPS:
+            return _OPS[type(node.op)](ev(node.left), ev(node.right))
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+            return -ev(node.operand) if isinstance(node.op, ast.USub) else ev(node.operand)
+        raise ValueError(text)
+
+    try:
+        return ev(ast.parse(text.strip(), mode="eval").body)
+    except (SyntaxError, ValueError, ZeroDivisionError):
+        raise argparse.ArgumentTypeError(f"not a number: {text!r} (numbers, pi and + - * / are accepted)") from None
+
+
+def interval(text: str) -> tuple[float, float]:
+    """``lo,hi`` for one coordinate."""
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"expected lo,hi for one coordinate, got {text!r}")
+    return number(parts[0]), number(parts[1])
+
+
+def add_robot_options(parser: argparse.ArgumentParser) -> None:
+    """--robot, --frame, --chart, --lock, --package-dir."""
+    parser.add_argument(
+        "--robot",
+        default="polycrank",
+        metavar="SPEC",
+        help="'polycrank', an example-robot-data name (panda, ur5, ...) or a URDF path (default: polycrank)",
+    )
+    parser.add_argument("--frame", default=None, help="task frame (default: 'tool' or the model's last frame)")
+    parser.add_argument(
+        "--chart",
+        default="zxz",
+        help="orientation chart: position, zxz (the paper's), or another intrinsic Euler sequence",
+    )
+    parser.add_argument(
+        "--lock",
+        nargs="+",
+        default=(),
+        metavar="JOINT",
+        help="joints to lock at the reference configuration (e.g. Panda's fingers)",
+    )
+    parser.add_argument(
+        "--package-dir",
+        action="append",
+        default=None,
+        metavar="DIR",
+        help="directory for package:// URIs of a URDF (repeatable)",
+    )
+
+
+def load_task(args: argparse.Namespace) -> tuple[Robot, FrameTaskMap]:
+    """The robot and the task the robot options describe."""
+    robot = load_robot(args.robot, lock_joints=args.lock, package_dirs=args.package_dir)
+    return robot, FrameTaskMap(robot, args.frame, args.chart)
+
+
+def default_start(robot: Robot) -> np.ndarray:
+    """Where a run starts without --x0: Problem 1's x0 on POLYCRANK, else the robot's
+    reference configuration."""
+    if robot.name == "polycrank":
+        return np.array(polycrank.PROBLEM_1.x0)
+    return robot.x_reference
+
+
+def add_problem_options(p: argparse.ArgumentParser) -> None:
+    """--problem, --x0, --target, --gamma, --theta-max."""
+    p.add_argument("--problem", choices=sorted(polycrank.PROBLEMS), default=None,
+                   help="the paper's POLYCRANK problem (default 1)")
+    p.add_argument("--x0", type=number, nargs="+", default=None, metavar="X", help="initial configuration (rad)")
+    p.add_argument("--target", type=number, nargs="+", default=None, metavar="Y",
+                   help="target task point: position (m), then chart angles (rad)")
+    p.add_argument("--gamma", type=number, default=1.0, help="convergence gain (default 1)")
+    p.add_argument("--theta-max", type=number, default=10.0, help="length of the run in theta (default 10)")
+
+
+def add_method_options(p: argparse.ArgumentParser) -> None:
+    """The settings of the named methods (:class:`~extjac.methods.MethodOptions`) and
+    the solver's limits."""
+    defaults = MethodOptions()
+    p.add_argument("--leaf", type=int, default=None, metavar="J",
+                   help="geometric: 1-based leaf coordinate (default x4 for polycrank, else automatic)")
+    p.add_argument("--zero-leaf", type=number, nargs="+", default=None, metavar="C",
+                   help="geometric: a point of the zero-leaf (default: the paper's for polycrank)")
+    p.add_argument("--dh", choices=DH_METHODS, default=defaults.dh,
+                   help=f"geometric: Dh by central differences or forward sensitivity (default {defaults.dh})")
+    p.add_argument("--steps", type=int, default=defaults.steps,
+                   help="geometric: RK4 steps of the characteristic equation where RK4 is used (large "
+                        "batches; one solver step uses Chebyshev collocation)")
+    p.add_argument("--seed", type=int, default=defaults.seed,
+                   help=f"seed of the nonoptimal random map (default {defaults.seed})")
+    p.add_argument("--cond-max", type=number, default=DEFAULT_COND_MAX, help="condition number counted as singular")
+    p.add_argument("--damping", type=number, default=defaults.damping,
+                   help="pinv: damped least squares with this lambda (default 0: off; breaks J J# = I)")
+    p.add_argument("--max-steps", type=int, default=100_000, help="largest number of solver steps")
+    p.add_argument("--time-budget", type=number, default=600.0, help="wall-clock budget of a solve (s)")
+
+
+def method_help(default: str) -> str:
+    """The help of a --method option."""
+    return f"{', '.join(METHOD_NAMES)}, or an augmenter FILE.json (default {default})"
+
+
+def method_options(args: argparse.Namespace) -> MethodOptions:
+    """The :class:`~extjac.methods.MethodOptions` of the method options (0-based leaf)."""
+    return MethodOptions(
+        seed=args.seed,
+        cond_max=args.cond_max,
+        leaf=None if args.leaf is None else args.leaf - 1,
+        zero_leaf=None if args.zero_leaf is None else tuple(args.zero_leaf),
+        dh=args.dh,
+        steps=args.steps,
+        damping=args.damping,
+    )
+
+
+def check_output_files(**files: str | None) -> None:
+    """Refuse, before any work, output files whose directory does not exist.
+
+    Args:
+        files: {option name with underscores: path or None}.
+    """
+    for option, target_file in files.items():
+        if target_file is not None and not Path(target_file).expanduser().resolve().parent.is_dir():
+            flag = option.replace("_", "-")
+            raise OutputError(f"--{flag} {target_file}: directory {Path(target_file).parent} does not exist")

@@ -1,0 +1,168 @@
+"""``extjac solve``: one inverse-kinematics problem with one method."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from .._io import to_jsonable
+from ..codistribution import Codistribution, TaskCodistribution
+from ..errors import ExtjacError, InvalidValueError
+from ..methods import make_inverse
+from ..paper import polycrank
+from ..robot import Robot
+from ..solver import Trajectory, solve
+from ..task_maps import FrameTaskMap, TaskMap
+from .codes import EXIT_INCOMPLETE, EXIT_OK
+from .options import (
+    add_method_options,
+    add_problem_options,
+    add_robot_options,
+    check_output_files,
+    default_start,
+    load_task,
+    method_help,
+    method_options,
+    number,
+)
+
+__all__ = ["Problem", "problem_of", "register"]
+
+#: The Table 1 column of each named method.
+_TABLE1_COLUMN = {"pinv": "pinv", "eq28": "variational", "nonoptimal": "nonoptimal", "geometric": "geometric"}
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``solve`` subcommand."""
+    p = sub.add_parser("solve", help="solve an inverse-kinematics problem with one method")
+    add_robot_options(p)
+    add_problem_options(p)
+    p.add_argument("--method", default="pinv", metavar="METHOD", help=method_help("pinv"))
+    add_method_options(p)
+    p.add_argument("--discrete", action="store_true", help="use the discrete algorithm (Eq. 3)")
+    p.add_argument("--step", type=number, default=1.0, help="theta step of the discrete algorithm (default 1)")
+    p.add_argument("--rtol", type=number, default=1e-10, help="relative tolerance of the ODE solver")
+    p.add_argument("--plot", default=None, metavar="FILE.png", help="also draw the joint trajectories")
+    p.add_argument("--animate", default=None, metavar="FILE.html", help="also write a static meshcat animation")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+class Problem(NamedTuple):
+    """A problem as the command line states it: a name, x0 and the target."""
+
+    name: str
+    x0: np.ndarray
+    target: np.ndarray
+
+
+def problem_of(args: argparse.Namespace, robot: Robot, task: TaskMap) -> Problem:
+    """The problem of --problem / --x0 / --target: one of the paper's on POLYCRANK
+    (Problem 1 by default there), possibly modified, else a custom one."""
+    if args.problem is not None and robot.name != "polycrank":
+        raise InvalidValueError(
+            f"--problem is one of the paper's POLYCRANK problems; robot is {robot.name!r}: give --x0 and --target")
+    if args.problem is None and (args.x0 is not None or args.target is not None or robot.name != "polycrank"):
+        if args.target is None:
+            raise InvalidValueError(f"--target is required (task dimension {task.m}: position, then "
+                                    f"{task.identity.chart} angles)")
+        x0 = default_start(robot) if args.x0 is None else args.x0
+        return Problem("custom", np.asarray(x0, dtype=float), np.asarray(args.target, dtype=float))
+    paper = polycrank.PROBLEMS[args.problem or "1"]
+    modified = args.x0 is not None or args.target is not None
+    x0 = paper.x0 if args.x0 is None else args.x0
+    target = paper.target if args.target is None else args.target
+    name = f"{paper.name} (modified)" if modified else paper.name
+    return Problem(name, np.asarray(x0, dtype=float), np.asarray(target, dtype=float))
+
+
+def delta_omega(task: TaskMap, traj: Trajectory) -> float | None:
+    """‖ω(x(θ_end)) − ω(x0)‖ (the paper's page-closeness measure), or None if ω is undefined."""
+    if task.redundancy < 1:
+        return None
+    try:
+        codist: Codistribution = polycrank.paper_codistribution(task) or TaskCodistribution(task)
+        w = codist.value(traj.x[[0, -1]])
+    except ExtjacError:
+        return None
+    return float(np.linalg.norm(w[1] - w[0]))
+
+
+def paper_velocity_norm(args: argparse.Namespace, task: TaskMap, problem: Problem, traj: Trajectory) -> float | None:
+    """Table 1's velocity norm of the same problem and method, where the run is the paper's."""
+    column = _TABLE1_COLUMN.get(args.method)
+    if (polycrank.is_paper_task(task) and problem.name in polycrank.TABLE1 and column and not traj.discrete
+            and args.gamma == 1.0 and args.theta_max == 10.0):
+        return polycrank.TABLE1[problem.name][column]
+    return None
+
+
+def run(args: argparse.Namespace) -> int:
+    """Solve one inverse-kinematics problem with one method."""
+    check_output_files(plot=args.plot, animate=args.animate)
+    robot, task = load_task(args)
+    problem = problem_of(args, robot, task)
+    inverse = make_inverse(args.method, task, method_options(args))
+    traj = solve(
+        task, inverse, problem.x0, problem.target, gamma=args.gamma, theta_max=args.theta_max,
+        discrete=args.discrete, step=args.step, rtol=args.rtol, max_steps=args.max_steps,
+        time_budget=args.time_budget,
+    )
+    out: dict[str, Any] = {"problem": problem.name, "robot": robot.name, "frame": task.frame,
+                           "chart": task.chart.name}
+    out.update(traj.to_dict())
+    out["method"] = args.method
+    delta = delta_omega(task, traj)
+    if delta is not None:
+        out["delta_omega_norm"] = delta
+    paper = paper_velocity_norm(args, task, problem, traj)
+    if paper is not None:
+        out["paper_velocity_norm"] = paper
+        out["relative_difference"] = traj.velocity_norm / paper - 1.0
+    out.update(_write_pictures(args, robot, task, problem, traj))
+    code = EXIT_OK if traj.status.success else EXIT_INCOMPLETE
+    if code:
+        print(f"extjac: stopped early: {traj.message}", file=sys.stderr)
+    if args.json:
+        print(json.dumps(to_jsonable(out)))
+    else:
+        _print_text(args, robot, task, problem, traj, out)
+    return code
+
+
+def _write_pictures(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, problem: Problem,
+                    traj: Trajectory) -> dict[str, str]:
+    out = {}
+    if args.plot:
+        from ..viz.plots import plot_trajectories
+
+        out["plot"] = str(plot_trajectories({args.method: traj}, args.plot,
+                                            title=f"{robot.name}, problem {problem.name}: {args.method}"))
+    if args.animate:
+        from ..viz.meshcat import write_animation_html
+
+        out["animation"] = str(write_animation_html(robot, {args.method: traj}, args.animate, frame=task.frame))
+    return out
+
+
+def _print_text(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, problem: Problem, traj: Trajectory,
+                out: dict[str, Any]) -> None:
+    paper = out.get("paper_velocity_norm")
+    print(f"robot {robot.name}, frame {task.frame!r}, chart {task.chart.name!r}; problem {problem.name}; "
+          f"method {args.method}")
+    print(f"status            {traj.status}: {traj.message}")
+    print(f"velocity norm     {traj.velocity_norm:.6f}" + (
+        f"   (paper {paper:.6f}, {100 * out['relative_difference']:+.3f} %)" if paper is not None else ""))
+    print(f"task error        {traj.initial_task_error:.3e} -> {traj.final_task_error:.3e}")
+    if "delta_omega_norm" in out:
+        ref = polycrank.DELTA_OMEGA_NORM.get(problem.name) if args.method == "geometric" and paper is not None else None
+        print(f"|delta omega|     {out['delta_omega_norm']:.6f}" + (f"   (paper {ref:.6f})" if ref else ""))
+    print("x final           " + " ".join(f"{v:.6f}" for v in traj.x_final))
+    print(f"wall time         {traj.wall_time:.3f} s ({traj.n_evaluations} evaluations)")
+    for key in ("plot", "animation"):
+        if key in out:
+            print(f"{key:<17s} {out[key]}")

@@ -1,0 +1,204 @@
+r"""A fixed-base robot: its Pinocchio models and the map to the coordinates x.
+
+.. math::  x = T\, v(q) + c,
+
+where :math:`v(q)` is the displacement of ``q`` from the model's neutral
+configuration (``pinocchio.difference``; for revolute and prismatic joints simply
+``q``, for unbounded revolute joints the angle). ``T`` is the identity unless the
+robot's description says otherwise (POLYCRANK's is the paper's absolute-angle map).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .._validation import as_points
+from ..errors import InvalidValueError, ShapeError, UnknownFrameError, UnsupportedJointError
+from .joint_map import JointMap
+from .limits import JointLimits
+
+__all__ = ["Robot"]
+
+
+@dataclass(frozen=True, eq=False)
+class Robot:
+    """A fixed-base robot: Pinocchio models and the joint-coordinate map.
+
+    Attributes:
+        name: A short name ("polycrank", "panda", or the URDF's robot name).
+        model: The Pinocchio model (locked joints already removed).
+        visual_model: Pinocchio geometry model for display.
+        collision_model: Pinocchio geometry model for collisions.
+        joint_map: x = T v(q) + c.
+        source: Where the model came from (a URDF path, or a description).
+        package_dirs: Directories searched for ``package://`` resources.
+        q_reference: A reference configuration (SRDF posture or neutral), shape (nq,).
+        locked_joints: Names of the joints locked when loading.
+    """
+
+    name: str
+    model: Any
+    visual_model: Any
+    collision_model: Any
+    joint_map: JointMap
+    source: str = ""
+    package_dirs: tuple[str, ...] = ()
+    q_reference: np.ndarray | None = None
+    locked_joints: tuple[str, ...] = ()
+    _q_index: np.ndarray = field(init=False, repr=False)
+    _v_index: np.ndarray = field(init=False, repr=False)
+    _unbounded: np.ndarray = field(init=False, repr=False)
+    _neutral: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        import pinocchio as pin
+
+        model = self.model
+        q_index, v_index, unbounded = [], [], []
+        for jid in range(1, model.njoints):
+            joint = model.joints[jid]
+            if joint.nv != 1 or joint.nq not in (1, 2):
+                raise UnsupportedJointError(model.names[jid], joint.shortname())
+            q_index.append(joint.idx_q)
+            v_index.append(joint.idx_v)
+            unbounded.append(joint.nq == 2)
+        if self.joint_map.n != model.nv:
+            raise ShapeError(
+                "JointMap", f"{model.nv} coordinates (the model's velocity dimension)", (self.joint_map.n,)
+            )
+        neutral = pin.neutral(model)
+        q_ref = neutral if self.q_reference is None else np.asarray(self.q_reference, float)
+        for name, value in (
+            ("_q_index", np.array(q_index, dtype=int)),
+            ("_v_index", np.array(v_index, dtype=int)),
+            ("_unbounded", np.array(unbounded, dtype=bool)),
+            ("_neutral", neutral),
+            ("q_reference", q_ref),
+        ):
+            value.setflags(write=False)
+            object.__setattr__(self, name, value)
+
+    # ------------------------------------------------------------------ sizes and names
+    @property
+    def nx(self) -> int:
+        """Dimension n of the joint coordinates x (= the model's nv)."""
+        return self.model.nv
+
+    @property
+    def nq(self) -> int:
+        """Dimension of Pinocchio's configuration vector."""
+        return self.model.nq
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Names of the joints, in the order of the coordinates x."""
+        order = np.argsort(self._v_index)
+        names = [self.model.names[j] for j in range(1, self.model.njoints)]
+        return [names[i] for i in order]
+
+    @property
+    def frame_names(self) -> list[str]:
+        """Names of all the model's frames."""
+        return [f.name for f in self.model.frames]
+
+    @property
+    def default_frame(self) -> str:
+        """The frame used when none is given: ``tool`` if it exists, else the last frame."""
+        names = self.frame_names
+        return "tool" if "tool" in names else names[-1]
+
+    def frame_id(self, frame: str) -> int:
+        """Pinocchio id of a frame, or :class:`UnknownFrameError` listing the frames."""
+        if not isinstance(frame, str) or not self.model.existFrame(frame):
+            raise UnknownFrameError(str(frame), self.frame_names, self.name)
+        return self.model.getFrameId(frame)
+
+    @property
+    def x_reference(self) -> np.ndarray:
+        """The reference configuration in x coordinates."""
+        return self.x_from_q(self.q_reference)
+
+    @property
+    def q_neutral(self) -> np.ndarray:
+        """Pinocchio's neutral configuration, shape (nq,): v(q) is measured from it."""
+        return self._neutral
+
+    @property
+    def q_is_affine_in_x(self) -> bool:
+        """Whether q = q_neutral + T⁻¹ (x − c) exactly: every joint has one angle or
+        length coordinate (no unbounded joint stored as cos, sin) in x's order."""
+        return not np.any(self._unbounded) and bool(np.array_equal(self._q_index, self._v_index))
+
+    @cached_property
+    def joint_limits(self) -> JointLimits:
+        """The joint limits, asked about in x (see :class:`JointLimits`)."""
+        return JointLimits(
+            self.joint_map,
+            self._v_limits(self.model.lowerPositionLimit, -np.inf),
+            self._v_limits(self.model.upperPositionLimit, np.inf),
+            tuple(self.joint_names),
+        )
+
+    @property
+    def lower_limits(self) -> np.ndarray:
+        """Lower corner of the smallest x box containing the joint limits, shape (n,)
+        (−inf for unbounded joints; the limits themselves when x = v)."""
+        return self.joint_limits.lower
+
+    @property
+    def upper_limits(self) -> np.ndarray:
+        """Upper corner of the smallest x box containing the joint limits, shape (n,)."""
+        return self.joint_limits.upper
+
+    def _v_limits(self, q_limits: np.ndarray, unbounded_value: float) -> np.ndarray:
+        lim = np.full(self.nx, unbounded_value)
+        bounded = ~self._unbounded
+        lim[self._v_index[bounded]] = np.asarray(q_limits)[self._q_index[bounded]] - self._neutral[
+            self._q_index[bounded]
+        ]
+        return lim
+
+    # -------------------------------------------------------------- coordinate changes
+    def q_from_x(self, x: ArrayLike) -> np.ndarray:
+        """Pinocchio configurations q for joint coordinates x.
+
+        Args:
+            x: Shape (n,) or (N, n).
+
+        Returns:
+            Shape (nq,) or (N, nq).
+        """
+        pts, single = as_points(x, self.nx, "x")
+        v = self.joint_map.to_v(pts)
+        q = np.repeat(self._neutral[None, :], pts.shape[0], axis=0)
+        vi, qi, ub = self._v_index, self._q_index, self._unbounded
+        q[:, qi[~ub]] += v[:, vi[~ub]]
+        q[:, qi[ub]] = np.cos(v[:, vi[ub]])
+        q[:, qi[ub] + 1] = np.sin(v[:, vi[ub]])
+        return q[0] if single else q
+
+    def x_from_q(self, q: ArrayLike) -> np.ndarray:
+        """Joint coordinates x of Pinocchio configurations q, shape (nq,) or (N, nq)."""
+        pts, single = as_points(q, self.nq, "q")
+        v = np.empty((pts.shape[0], self.nx))
+        vi, qi, ub = self._v_index, self._q_index, self._unbounded
+        v[:, vi[~ub]] = pts[:, qi[~ub]] - self._neutral[qi[~ub]]
+        v[:, vi[ub]] = np.arctan2(pts[:, qi[ub] + 1], pts[:, qi[ub]])
+        x = self.joint_map.to_x(v)
+        return x[0] if single else x
+
+    def check_limits(self, x: ArrayLike, name: str = "x", tol: float = 1e-9) -> None:
+        """Raise :class:`InvalidValueError` if x is outside the joint limits, naming the joint."""
+        pts, _ = as_points(x, self.nx, name)
+        for row in pts:
+            problem = self.joint_limits.violation(row, tol)
+            if problem is not None:
+                raise InvalidValueError(f"{name} is outside the joint limits: {problem}")
+
+    def __repr__(self) -> str:
+        return f"Robot(name={self.name!r}, nx={self.nx}, source={self.source!r})"

@@ -1,0 +1,145 @@
+r"""The inverse-kinematics solver: one loop for every right inverse.
+
+Continuous system (Eq. 2), integrated with scipy's DOP853 stepper (tight
+tolerances, dense output):
+
+.. math::  \frac{dx}{d\theta} = J^{\#}(x)\Big(\frac{dy_d}{d\theta} - \gamma\,(k(x) - y_d(\theta))\Big),
+
+which for a constant target is dx/dθ = −γ J#(x)(k(x) − y_d). The velocity norm
+∫₀^θmax ‖dx/dθ‖² dθ (Table 1) is integrated as one more state of the same ODE, so it
+is as accurate as the trajectory itself.
+
+Discrete algorithm (Eq. 3): x_{k+1} = x_k + Δθ J#(x_k)(dy_d/dθ − γ (k(x_k) − y_d(θ_k))),
+Δθ = 1 by default, with velocity norm Σ ‖Δx/Δθ‖² Δθ.
+
+Both stop with status ``"kinematic_singularity"`` or ``"algorithmic_singularity"``
+— not NaN — when the condition number of the
+inverted matrix (J, or [J; Dh]) crosses the inverse's ``cond_max``, and report where.
+A start at a singular configuration is refused with a
+:class:`~extjac.errors.SingularityError`.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .._validation import as_points
+from .._validation import positive as _positive
+from ..errors import ExtjacWarning, InvalidValueError
+from ..inverses import RightInverse
+from ..paths import ConstantTarget, TaskPath
+from ..task_maps import TaskMap
+from .continuous import run_continuous
+from .discrete import run_discrete
+from .system import IKSystem, Run
+from .trajectory import Trajectory
+
+__all__ = ["solve"]
+
+
+def solve(
+    task_map: TaskMap,
+    inverse: RightInverse,
+    x0: ArrayLike,
+    target: ArrayLike | TaskPath,
+    gamma: float = 1.0,
+    theta_max: float = 10.0,
+    *,
+    discrete: bool = False,
+    step: float = 1.0,
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    n_samples: int = 1001,
+    max_steps: int = 100_000,
+    time_budget: float = 600.0,
+) -> Trajectory:
+    """Solve an inverse-kinematics problem with a right inverse.
+
+    Args:
+        task_map: k(x) and J(x).
+        inverse: The right inverse (``PseudoInverse()``, ``ExtendedJacobian(h)``, ...).
+        x0: Initial configuration (rad), shape (n,).
+        target: A task point y_d, shape (m,) (regulation), or a :class:`TaskPath`
+            (tracking, e.g. a closed loop for a cyclic task).
+        gamma: Convergence gain γ > 0: the task error decays as e^{−γθ}.
+        theta_max: Length of the run in θ (> 0).
+        discrete: Use the discrete algorithm (Eq. 3) instead of the ODE (Eq. 2).
+        step: Δθ of the discrete algorithm (Eq. 3 has Δθ = 1).
+        rtol, atol: Tolerances of the ODE integration.
+        n_samples: Number of θ samples returned by the continuous solver.
+        max_steps: Largest number of integrator (or discrete) steps.
+        time_budget: Wall-clock budget in seconds.
+
+    Returns:
+        The :class:`Trajectory`. Its status is ``"completed"``, or
+        ``"kinematic_singularity"`` / ``"algorithmic_singularity"`` /
+        ``"chart_singularity"`` if the inverse became singular on the way (the
+        trajectory ends there), ``"max_steps"`` or ``"timeout"`` when a limit was hit,
+        ``"failed"`` if the integrator failed for another reason.
+
+    Raises:
+        ShapeError, InvalidValueError: Bad x0, target, gamma, theta_max or step.
+        SingularityError: x0 itself is a singular configuration of the inverse.
+        AugmenterError: The inverse's augmenter was made for another task.
+    """
+    started = time.perf_counter()
+    n = task_map.n
+    x_start, _ = as_points(x0, n, "x0")
+    x_start = x_start[0]
+    path = target if isinstance(target, TaskPath) else ConstantTarget(target, task_map.m)
+    if path.m != task_map.m:
+        raise InvalidValueError(f"target path has dimension {path.m}, the task has {task_map.m}")
+    gamma = _positive(gamma, "gamma")
+    theta_max = _positive(theta_max, "theta_max")
+    inverse.check_task(task_map)
+    problem = task_map.joint_limits.violation(x_start)
+    if problem is not None:
+        raise InvalidValueError(f"x0 is outside the joint limits: {problem}")
+    system = IKSystem(task_map, inverse, path, gamma)
+
+    y0, _ = path(0.0)
+    J0 = task_map.jacobian(x_start, reference=y0)
+    inverse.check(x_start, J0, theta=0.0)
+
+    max_steps = int(_positive(max_steps, "max_steps"))
+    time_budget = _positive(time_budget, "time_budget")
+    if discrete:
+        run = run_discrete(system, x_start, theta_max, _positive(step, "step"), max_steps, time_budget)
+    else:
+        run = run_continuous(system, x_start, theta_max, rtol, atol, int(n_samples), max_steps, time_budget)
+    outside = _outside_region(inverse, run)
+    return Trajectory(
+        method=inverse.name, theta=run.theta, x=run.x, dx=run.dx, task_error=run.task_error,
+        velocity_norm=run.velocity_norm, status=run.status, message=run.message, gamma=gamma, theta_max=theta_max,
+        discrete=discrete, singularity=run.singularity, n_evaluations=system.evaluations,
+        wall_time=time.perf_counter() - started, outside_region=outside,
+    )
+
+
+def _outside_region(inverse: RightInverse, run: Run) -> dict[str, float] | None:
+    """Where the motion leaves most the region its augmenter was fitted on (and a
+    warning, once), or None if it stays inside or the map has no such region."""
+    region = inverse.fitted_region
+    if region is None:
+        return None
+    lo, hi = region
+    if lo.shape != (run.x.shape[1],):
+        return None
+    below = np.maximum(lo - run.x, 0.0)
+    above = np.maximum(run.x - hi, 0.0)
+    excess = np.maximum(below, above)
+    if np.max(excess) <= 1e-9:
+        return None
+    i, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
+    side = "below its lower" if below[i, j] > 0 else "above its upper"
+    bound = lo[j] if below[i, j] > 0 else hi[j]
+    message = (
+        f"the motion leaves the region {inverse.name} was fitted on: x{j + 1} = {run.x[i, j]:.6g} at theta = "
+        f"{run.theta[i]:.4g}, {side} bound {bound:.6g} by {excess[i, j]:.3g} rad; the map is an extrapolation there"
+    )
+    warnings.warn(message, ExtjacWarning, stacklevel=3)
+    return {"coordinate": int(j + 1), "by": float(excess[i, j]), "theta": float(run.theta[i])}

@@ -1,0 +1,105 @@
+"""How a run ended: one :class:`Status` vocabulary for solve, regulate and repeat, and
+the :class:`Singularity` record of where a run met a singularity."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+from typing import Any
+
+import numpy as np
+
+__all__ = ["SINGULARITY_KINDS", "Singularity", "Status"]
+
+
+class Status(str, Enum):
+    """How a solve, a regulation or a cyclic task ended.
+
+    A ``str`` enum: a status compares equal to its value (``Status.CONVERGED ==
+    "converged"``) and is written as that value in JSON and text.
+    """
+
+    #: A trajectory (solve, repeat) reached its θmax.
+    COMPLETED = "completed"
+    #: A regulation reached its tolerance, inside the joint limits.
+    CONVERGED = "converged"
+    #: The step (iteration) limit was used up first.
+    MAX_STEPS = "max_steps"
+    #: The wall-clock budget ran out first.
+    TIMEOUT = "timeout"
+    #: J lost rank: the task Jacobian is singular.
+    KINEMATIC_SINGULARITY = "kinematic_singularity"
+    #: J has full rank but the extended Jacobian [J; Dh] is singular.
+    ALGORITHMIC_SINGULARITY = "algorithmic_singularity"
+    #: The orientation chart is singular (e.g. an Euler gimbal lock).
+    CHART_SINGULARITY = "chart_singularity"
+    #: The answer is outside the joint limits.
+    OUTSIDE_LIMITS = "outside_limits"
+    #: The integrator failed for another reason.
+    FAILED = "failed"
+
+    def __str__(self) -> str:
+        return self.value
+
+    def __format__(self, spec: str) -> str:
+        return format(self.value, spec)
+
+    @property
+    def success(self) -> bool:
+        """Whether the run did what was asked (completed, or converged)."""
+        return self in (Status.COMPLETED, Status.CONVERGED)
+
+    @classmethod
+    def of_singularity(cls, kind: str) -> Status:
+        """The status of a singularity of ``kind`` (one of :data:`SINGULARITY_KINDS`)."""
+        return cls(f"{kind}_singularity")
+
+
+#: What a singularity can be: of J, of the extended Jacobian, or of the chart.
+SINGULARITY_KINDS = ("kinematic", "algorithmic", "chart")
+
+
+@dataclass(frozen=True, eq=False)
+class Singularity:
+    """Where a run met a singularity.
+
+    Attributes:
+        kind: ``"kinematic"`` (J loses rank), ``"algorithmic"`` (J has full rank but
+            [J; Dh] is singular) or ``"chart"`` (the orientation chart is singular).
+        condition: Condition number of the inverted matrix there (inf if singular).
+        x: The configuration (rad), shape (n,).
+        limit: The condition number counted as singular.
+        theta: Where along a trajectory (θ), or None.
+    """
+
+    kind: str
+    condition: float
+    x: np.ndarray
+    limit: float
+    theta: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in SINGULARITY_KINDS:
+            raise ValueError(f"singularity kind must be one of {SINGULARITY_KINDS}, got {self.kind!r}")
+        x = np.array(self.x, dtype=float)
+        x.setflags(write=False)
+        object.__setattr__(self, "x", x)
+        object.__setattr__(self, "condition", float(self.condition))
+
+    @property
+    def status(self) -> Status:
+        """The run's status: ``Status.<KIND>_SINGULARITY``."""
+        return Status.of_singularity(self.kind)
+
+    def __str__(self) -> str:
+        """One sentence: what, where, and the condition number against the limit."""
+        what = {"kinematic": "J", "algorithmic": "the extended Jacobian [J; Dh]", "chart": "the chart"}[self.kind]
+        when = "" if self.theta is None else f" (theta = {self.theta:.6g})"
+        return (
+            f"{self.kind} singularity at x = {np.round(self.x, 6).tolist()}{when}: condition number of {what} "
+            f"is {self.condition:.3g}, above the limit {self.limit:.3g}"
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The record, JSON-ready."""
+        return {"theta": self.theta, "x": self.x.tolist(), "condition": self.condition, "kind": self.kind}
