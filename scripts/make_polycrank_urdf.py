@@ -1,13 +1,15 @@
-"""Write ``polycrank_description/urdf/polycrank.urdf`` from the paper's parameters.
+"""Write ``polycrank_description/urdf/polycrank.urdf`` and ``config/joint_map.json``
+from the paper's parameters.
 
-The URDF is committed; this script is how it was made, and ``tests/test_polycrank.py``
-checks that the committed file is what this script writes for the parameters in
-``extjac.polycrank``. Run it after changing the geometry::
+Both files are committed; this script is how they were made, and
+``tests/test_polycrank.py`` checks that the committed files are what this script
+writes for the parameters in ``extjac.polycrank`` (the joint map is x = T q, the
+paper's absolute angles). Run it after changing the geometry::
 
     python scripts/make_polycrank_urdf.py            # rewrite the file
     python scripts/make_polycrank_urdf.py --check    # exit 1 if the file is stale
 
-The kinematic chain is the one of PAPER_NOTES.md: three revolute joints with parallel
+The kinematic chain is the one of the paper's Section 5: three revolute joints with parallel
 vertical axes (the cranks l1, l2, l6 at the top of a column of height l3), two
 revolute joints about the last crank's x axis (links l4, l5 along local z), a third
 x-axis joint at the end of l5 and a z-axis wrist joint at the same point, where the
@@ -18,13 +20,16 @@ arm is recognisable; they do not affect the kinematics.
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 from pathlib import Path
 
 from extjac import polycrank as pc
 
-OUT = Path(__file__).resolve().parents[1] / "polycrank_description" / "urdf" / "polycrank.urdf"
+DESCRIPTION = Path(__file__).resolve().parents[1] / "polycrank_description"
+OUT = DESCRIPTION / "urdf" / "polycrank.urdf"
+JOINT_MAP = DESCRIPTION / "config" / "joint_map.json"
 LIMIT = 2 * math.pi  # generous joint limits (rad): POLYCRANK's joints are practically unlimited
 
 COLORS = {
@@ -191,18 +196,28 @@ def urdf_text() -> str:
     return "\n".join(parts) + "\n"
 
 
+def joint_map_text() -> str:
+    """The description's joint map x = T q + c: the paper's absolute angles."""
+    rows = ",\n".join("  " + json.dumps([int(v) for v in row]) for row in pc.T)
+    return (
+        '{\n "description": "x = T v + c, from the URDF\'s relative joint angles v to the paper\'s absolute angles x",\n'
+        f' "matrix": [\n{rows}\n ],\n "offset": {json.dumps([0] * pc.N_JOINTS)}\n}}\n'
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--check", action="store_true", help="only check the committed file")
+    parser.add_argument("--check", action="store_true", help="only check the committed files")
     args = parser.parse_args(argv)
-    text = urdf_text()
+    files = {OUT: urdf_text(), JOINT_MAP: joint_map_text()}
     if args.check:
-        if OUT.read_text() != text:
-            print(f"{OUT} is stale: run scripts/make_polycrank_urdf.py", file=sys.stderr)
-            return 1
-        return 0
-    OUT.write_text(text)
-    print(f"wrote {OUT}")
+        stale = [path for path, text in files.items() if path.read_text() != text]
+        for path in stale:
+            print(f"{path} is stale: run scripts/make_polycrank_urdf.py", file=sys.stderr)
+        return 1 if stale else 0
+    for path, text in files.items():
+        path.write_text(text)
+        print(f"wrote {path}")
     return 0
 
 

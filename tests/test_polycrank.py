@@ -137,3 +137,12 @@ def test_committed_urdf_is_what_the_generator_writes():
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     assert module.main(["--check"]) == 0
+
+
+def test_the_description_declares_the_papers_joint_map(polycrank_robot):
+    """load_robot('polycrank') takes x = T q from the description package, and it is
+    the paper's absolute-angle map: x2 = q1 + q2, x6 = q4 + q5 + q6, ..."""
+    assert np.array_equal(polycrank_robot.joint_map.matrix, pc.T) and not np.any(polycrank_robot.joint_map.offset)
+    q = np.array([0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7])
+    x = polycrank_robot.x_from_q(q)
+    assert np.allclose(x, [0.1, 0.3, 0.6, 0.4, 0.9, 1.5, 0.7], atol=1e-15)
