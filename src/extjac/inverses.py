@@ -158,20 +158,20 @@ class PseudoInverse(RightInverse):
     def __repr__(self) -> str:
         return "PseudoInverse()" if self.damping == 0 else f"PseudoInverse(damping={self.damping:g})"
 
-    def _damped(self, J):
+    def _damped(self, J: np.ndarray) -> np.ndarray:
         m = J.shape[-2]
         return J @ np.swapaxes(J, -1, -2) + self.damping**2 * np.eye(m)
 
     # Through a QR factorisation Jᵀ = Q R, J^{P#} = Q R^{-T}: forming J Jᵀ would square
     # the condition number and lose J J^{P#} = I near singularities.
-    def apply(self, x, J, v):
+    def apply(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> np.ndarray:
         if self.damping:
             return np.einsum("...ij,...i->...j", J, np.linalg.solve(self._damped(J), v[..., None])[..., 0])
         Q, R = np.linalg.qr(np.swapaxes(J, -1, -2))
         w = np.linalg.solve(np.swapaxes(R, -1, -2), v[..., None])
         return (Q @ w)[..., 0]
 
-    def apply_one(self, x, J, v):
+    def apply_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
         if self.damping:
             return super().apply_one(x, J, v)
         # One point through LAPACK directly: numpy's batched qr and solve cost ~20 µs
@@ -189,18 +189,18 @@ class PseudoInverse(RightInverse):
         dx, _, _ = lapack.dormqr("L", "N", qr, tau, y, n)
         return OneStep(dx[:, 0], self._exact_if_close(1.0 / rcond, J), None)
 
-    def matrix(self, x, J):
+    def matrix(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
         if self.damping:
             return np.swapaxes(np.linalg.solve(self._damped(J), J), -1, -2)
         Q, R = np.linalg.qr(np.swapaxes(J, -1, -2))
         return np.swapaxes(np.linalg.solve(R, np.swapaxes(Q, -1, -2)), -1, -2)
 
-    def condition(self, x, J):
+    def condition(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
         if self.damping:
             return np.sqrt(_condition(self._damped(J)))
         return _condition(J)
 
-    def classify(self, x, J):
+    def classify(self, x: np.ndarray, J: np.ndarray) -> str:
         return "kinematic"
 
 
@@ -236,13 +236,13 @@ class ExtendedJacobian(RightInverse):
         """[J; Dh(x)], shape (n, n) or (N, n, n)."""
         return np.concatenate([J, self.augmenter.differential(x)], axis=-2)
 
-    def apply(self, x, J, v):
+    def apply(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> np.ndarray:
         JE = self.extended(x, J)
         r = JE.shape[-1] - J.shape[-2]
         rhs = np.concatenate([v, np.zeros(v.shape[:-1] + (r,))], axis=-1)
         return np.linalg.solve(JE, rhs[..., None])[..., 0]
 
-    def apply_one(self, x, J, v):
+    def apply_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
         m, n = J.shape
         A = np.concatenate((J, self.augmenter.differential_one(x)))
         anorm = lapack.dlange("1", A)
@@ -265,12 +265,12 @@ class ExtendedJacobian(RightInverse):
         cond = self._exact_if_close(1.0 / rcond, A) if rcond > 0 else float("inf")
         return OneStep(dx, cond, sign)
 
-    def matrix(self, x, J):
+    def matrix(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
         m = J.shape[-2]
         return np.linalg.inv(self.extended(x, J))[..., :, :m]
 
-    def condition(self, x, J):
+    def condition(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
         return _condition(self.extended(x, J))
 
-    def orientation(self, x, J):
+    def orientation(self, x: np.ndarray, J: np.ndarray) -> float | None:
         return float(np.sign(np.linalg.det(self.extended(x, J))))

@@ -17,7 +17,7 @@ frame's linear and angular Jacobians in world axes, and E the chart's rate matri
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -26,6 +26,9 @@ from ._validation import as_points, check_finite, plain_vector
 from .charts import Chart, get_chart
 from .errors import InvalidValueError, ShapeError
 from .robot import JointLimits, Robot
+
+if TYPE_CHECKING:
+    import pinocchio as pin
 
 __all__ = ["FrameKinematics", "FrameTaskMap", "TaskIdentity", "TaskMap"]
 
@@ -239,7 +242,7 @@ class FrameTaskMap(TaskMap):
         J = kin.linear if self.chart.n_angles == 0 else np.concatenate([kin.linear, kin.angular], axis=1)
         return J[0] if single else J
 
-    def _reference_angles(self, reference, N):
+    def _reference_angles(self, reference: ArrayLike | None, N: int) -> np.ndarray | None:
         if reference is None or self.chart.n_angles == 0:
             return None
         ref = np.asarray(reference, dtype=float)
@@ -247,7 +250,9 @@ class FrameTaskMap(TaskMap):
             raise ShapeError("reference", f"shape ({self.m},) or ({N}, {self.m})", ref.shape)
         return ref[..., 3:]
 
-    def value_and_jacobian_one(self, x: np.ndarray, reference: np.ndarray | None = None):
+    def value_and_jacobian_one(
+        self, x: np.ndarray, reference: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """k(x) and J(x) at one configuration: one Pinocchio call, no batch machinery.
 
         The solvers' hot path. ``x`` must be a finite float array of shape (n,) and
@@ -274,7 +279,7 @@ class FrameTaskMap(TaskMap):
         J6[3:] = rows  # J6 is Pinocchio's fresh copy: its angular rows become the chart's
         return np.concatenate((placement.translation, a)), J6
 
-    def target(self, placement) -> np.ndarray:
+    def target(self, placement: pin.SE3 | ArrayLike) -> np.ndarray:
         """The task point y_d of a frame placement: position, then chart angles.
 
         Args:
@@ -283,7 +288,7 @@ class FrameTaskMap(TaskMap):
         Returns:
             Shape (m,). With the ``log`` chart the angles are the rotation vector.
         """
-        H = placement.homogeneous if hasattr(placement, "homogeneous") else np.asarray(placement, dtype=float)
+        H = placement.homogeneous if isinstance(placement, self._pin.SE3) else np.asarray(placement, dtype=float)
         if H.shape != (4, 4):
             raise ShapeError("placement", "a pinocchio.SE3 or a 4 x 4 matrix", np.shape(H))
         check_finite(H, "placement")
@@ -292,12 +297,15 @@ class FrameTaskMap(TaskMap):
             raise InvalidValueError("placement: the rotation block is not a rotation matrix")
         return np.concatenate([H[:3, 3], self.chart.angles(R[None])[0]])
 
-    def value_and_jacobian(self, x, reference=None):
-        if plain_vector(x, self.n) is not None:
+    def value_and_jacobian(
+        self, x: ArrayLike, reference: ArrayLike | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        point = plain_vector(x, self.n)
+        if point is not None:
             # the solvers' hot path: skip the batch machinery for one finite point
             if reference is not None and np.shape(reference) != (self.m,):
                 raise ShapeError("reference", f"shape ({self.m},)", np.shape(reference))
-            return self.value_and_jacobian_one(x, None if reference is None else np.asarray(reference, dtype=float))
+            return self.value_and_jacobian_one(point, None if reference is None else np.asarray(reference, dtype=float))
         single = np.ndim(x) == 1
         kin = self.kinematics(x)
         N = kin.position.shape[0]
@@ -311,7 +319,7 @@ class FrameTaskMap(TaskMap):
             J = kin.linear
         return (k[0], J[0]) if single else (k, J)
 
-    def value(self, x, reference=None):
+    def value(self, x: ArrayLike, reference: ArrayLike | None = None) -> np.ndarray:
         single = np.ndim(x) == 1
         kin = self.kinematics(x)
         N = kin.position.shape[0]
@@ -319,5 +327,5 @@ class FrameTaskMap(TaskMap):
         k = np.concatenate([kin.position, angles], axis=1)
         return k[0] if single else k
 
-    def jacobian(self, x, reference=None):
+    def jacobian(self, x: ArrayLike, reference: ArrayLike | None = None) -> np.ndarray:
         return self.value_and_jacobian(x, reference)[1]

@@ -3,7 +3,7 @@
 Prints a table and writes JSON (``--json``): the local and global IK scenarios on
 the Panda against the peers, per-step costs on POLYCRANK and the Panda with their
 ratios to a minimal Pinocchio step, design costs, Table 1 wall times and the whole
-``extjac reproduce``; then each target of the performance issue, met or missed,
+``extjac reproduce``; then each performance target, met or missed,
 from the ratios of this run.
 """
 
@@ -178,18 +178,18 @@ def _time_reproduce() -> dict[str, Any]:
         return {"seconds": time.perf_counter() - t0, "exit_code": done.returncode}
 
 
-def _run_of(results, scenario, name):
+def _run_of(results: dict[str, Any], scenario: str, name: str) -> dict[str, Any] | None:
     for r in results.get("scenarios", {}).get(scenario, {}).get("runs", []):
         if r["solver"] == name:
             return r
     return None
 
 
-def targets(results: dict) -> list[dict]:
-    """Each target of the performance issue: the measured value, the bound, met or not."""
-    out = []
+def targets(results: dict[str, Any]) -> list[dict[str, Any]]:
+    """Each performance target: the measured value, the bound, met or not."""
+    out: list[dict[str, Any]] = []
 
-    def add(what, value, bound, met, unit=""):
+    def add(what: str, value: float, bound: float, met: bool, unit: str = "") -> None:
         out.append({"target": what, "measured": value, "bound": bound, "met": bool(met), "unit": unit})
 
     trac = _run_of(results, "local", "trac-ik")
@@ -225,7 +225,7 @@ def targets(results: dict) -> list[dict]:
     return out
 
 
-def format_report(results: dict) -> str:
+def format_report(results: dict[str, Any]) -> str:
     """The printed tables."""
     m = results["machine"]
     lines = [f"extjac bench — {m['date']}, {m['cpu']}, {m['cores']} cores, Python {m['python']}, {m['system']}"]

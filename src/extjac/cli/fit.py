@@ -56,7 +56,7 @@ def fit_region(args: argparse.Namespace, robot: Robot, task: FrameTaskMap) -> Re
             raise InvalidValueError(
                 f"--region: expected {robot.nx} intervals lo,hi (one per joint coordinate), got {len(args.region)}"
             )
-        lo, hi = zip(*args.region, strict=True)
+        lo, hi = np.array(args.region, dtype=float).T
         return Region(lo, hi)
     if polycrank.is_paper_task(task) and args.center is None:
         return polycrank.region_d()

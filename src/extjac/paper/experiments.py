@@ -142,13 +142,14 @@ def paper_inverses(task: TaskMap, fit: VariationalFit, geometric: GeometricAugme
 def eq28_comparison(fit: VariationalFit) -> dict[str, dict[str, Any]]:
     """Each fitted coefficient beside the printed Eq. 28 (0 where Eq. 28 has none)."""
     printed = pc.EQ28_COEFFICIENTS
+    fitted = dict(zip(fit.augmenter.basis.names, fit.augmenter.coefficients[0].tolist(), strict=True))
     return {
         name: {
             "fitted": value,
             "printed": printed.get(name, 0.0),
             "relative_difference": (value / printed[name] - 1) if name in printed else None,
         }
-        for name, value in fit.augmenter.coefficients_by_name().items()
+        for name, value in fitted.items()
     }
 
 

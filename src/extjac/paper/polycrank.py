@@ -109,7 +109,7 @@ class Problem(NamedTuple):
     target: np.ndarray
 
 
-def _frozen(values) -> np.ndarray:
+def _frozen(values: ArrayLike) -> np.ndarray:
     arr = np.array(values, dtype=float)
     arr.setflags(write=False)
     return arr

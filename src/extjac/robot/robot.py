@@ -121,7 +121,7 @@ class Robot:
     @property
     def x_reference(self) -> np.ndarray:
         """The reference configuration in x coordinates."""
-        return self.x_from_q(self.q_reference)
+        return self.x_from_q(self._neutral if self.q_reference is None else self.q_reference)
 
     @property
     def q_neutral(self) -> np.ndarray:
