@@ -156,7 +156,7 @@ def test_xarm7_end_to_end(tmp_path, capsys):
                                    "--rule", "gauss", "--points", "1024", "--out", str(h)]) == 0
     capsys.readouterr()
     # (the geometric design through Pinocchio integrates the characteristics at every
-    # step, ~10 ms a step: it is exercised on Panda above, not here)
+    # step, which is slow: it is exercised on Panda above, not here)
     assert main(["repeat"] + robot + x0 + ["--method", "pinv", str(h), "--cycles", "2",
                                           "--plot", str(tmp_path / "x.png"), "--json"]) == 0
     rep = json.loads(capsys.readouterr().out)["methods"]

@@ -174,9 +174,9 @@ class PseudoInverse(RightInverse):
     def apply_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
         if self.damping:
             return super().apply_one(x, J, v)
-        # One point through LAPACK directly: numpy's batched qr and solve cost ~20 µs
-        # here against ~6 µs for these four calls; dgelss (SVD, one call) measured
-        # slower still, as it copies J to Fortran order (J.T here needs no copy).
+        # One point through LAPACK directly: numpy's batched qr and solve cost several times
+        # more for one small matrix; dgelss (SVD, one call) is slower too, as it copies J to
+        # Fortran order (J.T here needs no copy).
         m, n = J.shape
         qr, tau, _, info = lapack.dgeqrf(J.T)
         R = qr[:m, :m]

@@ -35,6 +35,9 @@ from .task_maps import TaskMap
 
 __all__ = ["STATUSES", "Regulation", "regulate"]
 
+#: What ``limits`` can be.
+LIMIT_MODES = ("report", "clamp", "ignore")
+
 #: What :attr:`Regulation.status` can be.
 STATUSES = (
     Status.CONVERGED,
@@ -123,24 +126,20 @@ def regulate(
         ShapeError, InvalidValueError: Bad x0, target, tolerances, gain or count.
         AugmenterError: The inverse's augmenter was made for another task.
     """
-    n, m = task_map.n, task_map.m
-    x = _one_point(x0, n, "x0").copy()
-    y = _one_point(target, m, "target")
+    x = _one_point(x0, task_map.n, "x0").copy()
+    y = _one_point(target, task_map.m, "target")
     tol_p = _positive(tolerance, "tolerance")
     tol_o = tol_p if orientation_tolerance is None else _positive(orientation_tolerance, "orientation_tolerance")
-    if gain != 1.0:
-        gain = _positive(gain, "gain")
-        if gain >= 2:
-            raise InvalidValueError(f"gain must be in (0, 2) for the iteration to converge, got {gain}")
+    gain = _gain(gain)
     if not isinstance(max_iterations, (int, np.integer)) or max_iterations < 0:
         raise InvalidValueError(f"max_iterations must be a non-negative integer, got {max_iterations!r}")
     inverse.check_task(task_map)
-    if limits not in ("report", "clamp", "ignore"):
+    if limits not in LIMIT_MODES:
         raise InvalidValueError(f"limits must be 'report', 'clamp' or 'ignore', got {limits!r}")
     box = task_map.joint_limits if limits != "ignore" else None
     clamp = box.clamp if box is not None and limits == "clamp" else None
     cond_max = inverse.cond_max
-    p_rows = min(3, m)
+    p_rows = min(3, task_map.m)
 
     status, cond, sign, k_iter = Status.MAX_STEPS, math.inf, None, 0
     err_p = err_o = math.inf
@@ -177,6 +176,16 @@ def regulate(
     if status is Status.CONVERGED and box is not None and not box.contains(x):
         status = Status.OUTSIDE_LIMITS
     return Regulation(x, status, k_iter, float(err_p), float(err_o), float(cond))
+
+
+def _gain(gain: float) -> float:
+    """γ, checked to lie in (0, 2) (1 needs no check: the common case)."""
+    if gain == 1.0:
+        return gain
+    gain = _positive(gain, "gain")
+    if gain >= 2:
+        raise InvalidValueError(f"gain must be in (0, 2) for the iteration to converge, got {gain}")
+    return gain
 
 
 def _one_point(value: ArrayLike, size: int, name: str) -> np.ndarray:

@@ -219,7 +219,7 @@ class FrameTaskMap(TaskMap):
         rotation = np.empty((N, 3, 3))
         J6 = np.empty((N, 6, self.n))
         rf = pin.LOCAL_WORLD_ALIGNED
-        # Pinocchio has no batched kinematics; this loop is ~1.5 µs a point.
+        # Pinocchio has no batched kinematics: one call a point
         for i in range(N):
             J6[i] = pin.computeFrameJacobian(model, data, q_all[i], fid, rf)
             placement = pin.updateFramePlacement(model, data, fid)

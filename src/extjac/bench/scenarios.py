@@ -58,7 +58,7 @@ class SolverRun:
         """Fraction of verified successes."""
         return float(np.mean(self.success))
 
-    def summary(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready statistics."""
         failures: dict[str, int] = {}
         for r in self.reasons:
