@@ -108,7 +108,7 @@ def load_task(args: argparse.Namespace) -> tuple[Robot, FrameTaskMap]:
 def default_start(robot: Robot) -> np.ndarray:
     """Where a run starts without --x0: Problem 1's x0 on POLYCRANK, else the robot's
     reference configuration."""
-    if robot.name == "polycrank":
+    if polycrank.is_paper_robot(robot):
         return np.array(polycrank.PROBLEM_1.x0)
     return robot.x_reference
 

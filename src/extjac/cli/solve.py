@@ -63,10 +63,10 @@ class Problem(NamedTuple):
 def problem_of(args: argparse.Namespace, robot: Robot, task: TaskMap) -> Problem:
     """The problem of --problem / --x0 / --target: one of the paper's on POLYCRANK
     (Problem 1 by default there), possibly modified, else a custom one."""
-    if args.problem is not None and robot.name != "polycrank":
+    if args.problem is not None and not polycrank.is_paper_robot(robot):
         raise InvalidValueError(
             f"--problem is one of the paper's POLYCRANK problems; robot is {robot.name!r}: give --x0 and --target")
-    if args.problem is None and (args.x0 is not None or args.target is not None or robot.name != "polycrank"):
+    if args.problem is None and (args.x0 is not None or args.target is not None or not polycrank.is_paper_robot(robot)):
         if args.target is None:
             raise InvalidValueError(f"--target is required (task dimension {task.m}: position, then "
                                     f"{task.identity.chart} angles)")

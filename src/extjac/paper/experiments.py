@@ -92,7 +92,7 @@ def reproduce(
 def _reproduce(out_dir: Path, animation: bool, say: Say, files: dict[str, str]) -> dict[str, Any]:
     started = time.perf_counter()
     out = ensure_directory(out_dir)
-    robot = load_robot("polycrank")
+    robot = load_robot(pc.ROBOT_NAME)
     task = FrameTaskMap(robot, pc.TOOL_FRAME, "zxz")
 
     say("fitting the variational design over D (Ritz method, graded Gauss-Legendre)")

@@ -28,6 +28,7 @@ from ..augmenters.geometric import GeometricAugmenter
 from ..augmenters.polynomial import MonomialBasis, PolynomialAugmenter
 from ..codistribution import FunctionCodistribution
 from ..quadrature import Region
+from ..robot import Robot
 from ..task_maps import TaskMap
 
 __all__ = [
@@ -59,7 +60,9 @@ __all__ = [
     "omega",
     "omega_jacobian",
     "omega_singular",
+    "is_paper_robot",
     "is_paper_task",
+    "ROBOT_NAME",
     "paper_codistribution",
     "NONOPTIMAL_SEED",
     "eq28_augmenter",
@@ -80,6 +83,9 @@ L6 = 0.2562
 N_JOINTS = 7
 TASK_DIM = 6
 REDUNDANCY = 1
+
+#: The robot's name, as ``load_robot`` gives it.
+ROBOT_NAME = "polycrank"
 
 #: Name of the tool frame in ``polycrank.urdf``.
 TOOL_FRAME = "tool"
@@ -367,7 +373,7 @@ def eq28_augmenter() -> PolynomialAugmenter:
     return PolynomialAugmenter(
         basis,
         list(EQ28_COEFFICIENTS.values()),
-        DesignInfo("polycrank", TOOL_FRAME, "zxz"),
+        DesignInfo(ROBOT_NAME, TOOL_FRAME, "zxz"),
         label="eq28",
         metadata={"source": "Karpinska, Tchon, Janiak 2012, Eq. 28 (printed coefficients)"},
     )
@@ -402,14 +408,20 @@ def geometric_augmenter(
     """The geometric design of Section 5.1: leaf coordinate x4, zero-leaf (a, b, 0, ·, c, 0, 0), Eq. 26."""
     return GeometricAugmenter(
         codistribution(), zero_leaf_point(a, b, c), LEAF_COORDINATE, steps=steps, dh=dh,
-        info=DesignInfo("polycrank", TOOL_FRAME, "zxz"),
+        info=DesignInfo(ROBOT_NAME, TOOL_FRAME, "zxz"),
     )
+
+
+def is_paper_robot(robot: Robot) -> bool:
+    """Whether ``robot`` is POLYCRANK as ``load_robot("polycrank")`` loads it (the
+    paper's problems and region D are stated in its coordinates)."""
+    return robot.name == ROBOT_NAME
 
 
 def is_paper_task(task: TaskMap) -> bool:
     """Whether ``task`` is the paper's: POLYCRANK's tool frame with a 6-D task (r = 1),
     where Eq. 26, Eq. 28, Table 1 and the geometric design of Section 5.1 apply."""
-    return task.identity.robot == "polycrank" and task.identity.frame == TOOL_FRAME and task.redundancy == REDUNDANCY
+    return task.identity.robot == ROBOT_NAME and task.identity.frame == TOOL_FRAME and task.redundancy == REDUNDANCY
 
 
 def paper_codistribution(task: TaskMap, leaf: int | Sequence[int] | None = None) -> FunctionCodistribution | None:
