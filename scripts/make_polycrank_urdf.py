@@ -200,7 +200,8 @@ def joint_map_text() -> str:
     """The description's joint map x = T q + c: the paper's absolute angles."""
     rows = ",\n".join("  " + json.dumps([int(v) for v in row]) for row in pc.T)
     return (
-        '{\n "description": "x = T v + c, from the URDF\'s relative joint angles v to the paper\'s absolute angles x",\n'
+        '{\n "description": "x = T v + c, from the URDF\'s relative joint angles v to the paper\'s '
+        'absolute angles x",\n'
         f' "matrix": [\n{rows}\n ],\n "offset": {json.dumps([0] * pc.N_JOINTS)}\n}}\n'
     )
 

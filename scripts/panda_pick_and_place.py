@@ -90,7 +90,8 @@ def main(argv=None) -> int:
     pinv_norm = results["pinv"].velocity_norm
     for name, r in results.items():
         last = f"{r.drift[-1]:.2e} rad" if r.drift.size else "-"
-        print(f"{name:<11s} {r.status:<10s} {r.velocity_norm:14.4f} {r.velocity_norm / pinv_norm - 1:+8.1%} {last:>23s}")
+        relative = r.velocity_norm / pinv_norm - 1
+        print(f"{name:<11s} {r.status:<10s} {r.velocity_norm:14.4f} {relative:+8.1%} {last:>23s}")
     plot_repeatability({k: v.drift for k, v in results.items() if v.drift.size}, out / "panda_drift.png",
                        title="Panda pick-and-place: drift after each cycle")
     two = {k: repeat(task, methods[k], x0, loop, 2).trajectory for k in ("pinv", "fitted")}

@@ -8,9 +8,10 @@ is left behind. The table is the documentation: ``CASES`` lists case, inputs, er
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import pytest
@@ -18,9 +19,9 @@ import pytest
 import extjac
 from extjac import errors
 from extjac import polycrank as pc
-from extjac.cli import main
 from extjac.augmenters import DesignInfo, MonomialBasis, fit_variational, random_polynomial_augmenter
 from extjac.augmenters.geometric import GeometricAugmenter
+from extjac.cli import main
 from extjac.inverses import PseudoInverse
 from extjac.methods import MethodOptions, make_inverse
 from extjac.quadrature import Region
@@ -41,7 +42,7 @@ def task(chart="zxz", frame="tool"):
 
 
 def region_args(lower, upper):
-    return ["--region"] + [f"{float(a)!r},{float(b)!r}" for a, b in zip(lower, upper)]
+    return ["--region"] + [f"{float(a)!r},{float(b)!r}" for a, b in zip(lower, upper, strict=True)]
 
 
 def d_with(j, lo=None, hi=None):

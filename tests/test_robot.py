@@ -110,7 +110,7 @@ def test_unbounded_joints_use_the_angle_as_coordinate():
     assert kinova.nx == 6 and kinova.nq == 9
     x = np.random.default_rng(3).uniform(-3, 3, size=(20, 6))
     q = kinova.q_from_x(x)
-    for qi, xi in zip(q, x):
+    for qi, xi in zip(q, x, strict=True):
         assert np.allclose(pin.difference(kinova.model, pin.neutral(kinova.model), qi), xi, atol=1e-12)
     assert np.allclose(kinova.x_from_q(q), x, atol=1e-12)
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import extjac
-from extjac.cli import main
 from extjac.augmenters import MonomialBasis, fit_variational
+from extjac.cli import main
 from extjac.codistribution import TaskCodistribution
 from extjac.cyclic import circle, repeat
 from extjac.errors import ExtjacWarning, InvalidValueError, URDFError
@@ -43,7 +43,8 @@ def panda_loops(panda_robot, panda_task, panda_fit):
     out = {"pinv": repeat(panda_task, PseudoInverse(), x0, path, 10),
            "fitted": repeat(panda_task, ExtendedJacobian(panda_fit.augmenter), x0, path, 10)}
     for seed in (3, 4, 5):
-        out[f"random{seed}"] = repeat(panda_task, make_inverse("nonoptimal", panda_task, MethodOptions(seed=seed)), x0, path, 10)
+        inverse = make_inverse("nonoptimal", panda_task, MethodOptions(seed=seed))
+        out[f"random{seed}"] = repeat(panda_task, inverse, x0, path, 10)
     return out
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -118,7 +120,7 @@ def test_pseudo_inverse_drifts(loops):
     traj = loops["pinv"]
     assert traj.status == "completed" and traj.error_norm.max() < 1e-8
     drift = _returns(traj, pc.PROBLEM_1.x0)
-    assert drift[0] > 1e-2 and all(b > a for a, b in zip(drift, drift[1:]))
+    assert drift[0] > 1e-2 and all(b > a for a, b in itertools.pairwise(drift))
 
 
 # ------------------------------------------------------------------------ singularities

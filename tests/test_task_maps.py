@@ -28,7 +28,7 @@ def test_panda_jacobian_matches_finite_differences(panda_robot, panda_configs, c
             J = task.jacobian(x, reference=ref)
         except extjac.ChartError:
             continue  # this orientation is at the chart's gimbal lock
-        J_fd = central_difference(lambda y: task.value(y, reference=ref), x)
+        J_fd = central_difference(lambda y, ref=ref: task.value(y, reference=ref), x)
         assert np.max(np.abs(J - J_fd)) <= 1e-7
 
 
@@ -75,7 +75,7 @@ def test_one_point_path_rejects_bad_values():
 def test_null_space_does_not_depend_on_the_chart(panda_robot, panda_configs):
     charts = [extjac.FrameTaskMap(panda_robot, "panda_hand", c) for c in ("zxz", "zyx", "xzx")]
     spatial = charts[0].spatial_jacobian(panda_configs)
-    for x, Js in zip(panda_configs, spatial):
+    for x, Js in zip(panda_configs, spatial, strict=True):
         n_ref = scipy.linalg.null_space(Js)[:, 0]
         for task in charts:
             n = scipy.linalg.null_space(task.jacobian(x))[:, 0]

@@ -26,7 +26,7 @@ from .solver import Trajectory, solve
 from .status import Status
 from .task_maps import TaskMap
 
-__all__ = ["RepeatResult", "repeat", "circle"]
+__all__ = ["RepeatResult", "circle", "repeat"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,7 +107,8 @@ def repeat(
     """
     period = path.period
     if period is None or not np.isfinite(period) or period <= 0:
-        raise InvalidValueError("the path has no period: give a closed path (e.g. CirclePath, or FunctionPath(..., period=P))")
+        raise InvalidValueError(
+            "the path has no period: give a closed path (e.g. CirclePath, or FunctionPath(..., period=P))")
     if int(cycles) < 1:
         raise InvalidValueError(f"cycles must be at least 1, got {cycles}")
     cycles = int(cycles)

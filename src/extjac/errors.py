@@ -14,24 +14,24 @@ from collections.abc import Iterable, Sequence
 from .status import Singularity
 
 __all__ = [
+    "AugmenterError",
+    "ChartError",
+    "CodistributionError",
     "ExtjacError",
+    "ExtjacWarning",
+    "FitError",
+    "Interrupted",
+    "InvalidValueError",
+    "OutputError",
+    "RegionError",
     "RobotLoadError",
-    "UnknownRobotError",
+    "ShapeError",
+    "SingularityError",
     "URDFError",
-    "UnsupportedJointError",
     "UnknownFrameError",
     "UnknownJointError",
-    "ChartError",
-    "ShapeError",
-    "InvalidValueError",
-    "SingularityError",
-    "AugmenterError",
-    "OutputError",
-    "CodistributionError",
-    "RegionError",
-    "FitError",
-    "ExtjacWarning",
-    "Interrupted",
+    "UnknownRobotError",
+    "UnsupportedJointError",
 ]
 
 

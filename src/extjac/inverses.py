@@ -27,7 +27,7 @@ from .errors import InvalidValueError, SingularityError
 from .status import Singularity
 from .task_maps import TaskMap
 
-__all__ = ["RightInverse", "PseudoInverse", "ExtendedJacobian", "OneStep"]
+__all__ = ["ExtendedJacobian", "OneStep", "PseudoInverse", "RightInverse"]
 
 #: Default limit on the condition number before a configuration counts as singular.
 DEFAULT_COND_MAX = 1e8

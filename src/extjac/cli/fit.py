@@ -71,7 +71,8 @@ def codistribution_of(args: argparse.Namespace, task: FrameTaskMap) -> tuple[Cod
     leaf = None if args.leaf is None else tuple(j - 1 for j in args.leaf)
     closed = polycrank.paper_codistribution(task, leaf) if args.omega != "task" else None
     if args.omega == "closed-form" and closed is None:
-        raise InvalidValueError("--omega closed-form is Eq. 26: POLYCRANK's tool frame with a 6-D task and leaf x4 only")
+        raise InvalidValueError(
+            "--omega closed-form is Eq. 26: POLYCRANK's tool frame with a 6-D task and leaf x4 only")
     if closed is not None:
         return closed, True
     return TaskCodistribution(task, leaf=leaf), False

@@ -69,8 +69,8 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from ..viz.plots import plot_repeatability
 
-        out["plot"] = str(plot_repeatability({m: r.drift for m, r in results.items()}, args.plot,
-                                             title=f"{robot.name}: drift after each loop of a {args.radius:g} m circle"))
+        title = f"{robot.name}: drift after each loop of a {args.radius:g} m circle"
+        out["plot"] = str(plot_repeatability({m: r.drift for m, r in results.items()}, args.plot, title=title))
     code = EXIT_OK if all(r.status.success for r in results.values()) else EXIT_INCOMPLETE
     for m, r in results.items():
         if not r.status.success:

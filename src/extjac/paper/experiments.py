@@ -20,7 +20,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._io import ensure_directory, to_jsonable, write_json_atomic
-from ..augmenters import ApproximationError, GeometricAugmenter, MonomialBasis, VariationalFit, approximation_error, fit_variational
+from ..augmenters import (
+    ApproximationError,
+    GeometricAugmenter,
+    MonomialBasis,
+    VariationalFit,
+    approximation_error,
+    fit_variational,
+)
 from ..cyclic import RepeatResult, circle, repeat
 from ..errors import Interrupted
 from ..inverses import ExtendedJacobian, PseudoInverse, RightInverse

@@ -32,43 +32,43 @@ from ..robot import Robot
 from ..task_maps import TaskMap
 
 __all__ = [
+    "DELTA_OMEGA_NORM",
+    "EQ28_COEFFICIENTS",
     "L1",
     "L2",
     "L3",
     "L4",
     "L5",
     "L6",
+    "LEAF_COORDINATE",
+    "NONOPTIMAL_SEED",
     "N_JOINTS",
-    "T",
-    "TOOL_FRAME",
-    "Problem",
+    "PROBLEMS",
     "PROBLEM_1",
     "PROBLEM_2",
-    "PROBLEMS",
     "REGION_D_LOWER",
     "REGION_D_UPPER",
+    "ROBOT_NAME",
+    "TABLE1",
+    "TOOL_FRAME",
     "ZERO_LEAF_A",
     "ZERO_LEAF_B",
     "ZERO_LEAF_C",
-    "LEAF_COORDINATE",
-    "zero_leaf_point",
-    "EQ28_COEFFICIENTS",
-    "TABLE1",
-    "DELTA_OMEGA_NORM",
-    "kinematics",
+    "Problem",
+    "T",
+    "codistribution",
+    "eq28_augmenter",
+    "geometric_augmenter",
+    "is_paper_robot",
+    "is_paper_task",
     "jacobian",
+    "kinematics",
     "omega",
     "omega_jacobian",
     "omega_singular",
-    "is_paper_robot",
-    "is_paper_task",
-    "ROBOT_NAME",
     "paper_codistribution",
-    "NONOPTIMAL_SEED",
-    "eq28_augmenter",
-    "codistribution",
     "region_d",
-    "geometric_augmenter",
+    "zero_leaf_point",
 ]
 
 #: Link lengths of Section 5 (m).
@@ -341,14 +341,14 @@ def omega_jacobian(x: ArrayLike) -> np.ndarray:
     dB2 = {0: s32 / q, 1: -s31 * c21 / q, 2: c31 * s21 / q}
     D = np.zeros((pts.shape[0], N_JOINTS, N_JOINTS))
     k1, k2, k5 = -L4 / L1, L4 / L2, -L4 / L5
-    for l, d in dB1.items():
-        D[:, 0, l] = k1 * A * d
-    for l, d in dA.items():
-        D[:, 0, l] = k1 * d * B1
-    for l, d in dB2.items():
-        D[:, 1, l] = k2 * A * d
-    for l, d in dA.items():
-        D[:, 1, l] = k2 * d * B2
+    for col, d in dB1.items():
+        D[:, 0, col] = k1 * A * d
+    for col, d in dA.items():
+        D[:, 0, col] = k1 * d * B1
+    for col, d in dB2.items():
+        D[:, 1, col] = k2 * A * d
+    for col, d in dA.items():
+        D[:, 1, col] = k2 * d * B2
     D[:, 4, 3] = k5 * c4 / s5
     D[:, 4, 4] = -k5 * s4 * c5 / s5**2
     return D[0] if single else D

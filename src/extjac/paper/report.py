@@ -24,7 +24,8 @@ def format_report(results: dict[str, Any]) -> str:
         )
         lines.append(f"Problem {name:2s}" + cells)
     lines.append("(the paper's non-optimal map was random and unpublished: only its order of magnitude compares)")
-    lines += ["", "Eq. 28: fitted (Ritz over D) vs printed coefficients", f"{'monomial':>10s}{'fitted':>14s}{'printed':>12s}{'rel. diff':>11s}"]
+    lines += ["", "Eq. 28: fitted (Ritz over D) vs printed coefficients",
+              f"{'monomial':>10s}{'fitted':>14s}{'printed':>12s}{'rel. diff':>11s}"]
     for name, c in results["eq28"].items():
         rel = "" if c["relative_difference"] is None else f"{c['relative_difference']:11.2e}"
         if c["relative_difference"] is None and abs(c["fitted"]) < 1e-9:

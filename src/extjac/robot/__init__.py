@@ -7,4 +7,12 @@ from .limits import JointLimits
 from .loading import known_robot_names, load_robot
 from .robot import Robot
 
-__all__ = ["BUILTIN_ROBOTS", "JointLimits", "JointMap", "Robot", "known_robot_names", "load_robot", "polycrank_urdf_path"]
+__all__ = [
+    "BUILTIN_ROBOTS",
+    "JointLimits",
+    "JointMap",
+    "Robot",
+    "known_robot_names",
+    "load_robot",
+    "polycrank_urdf_path",
+]

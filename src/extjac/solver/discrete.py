@@ -72,4 +72,5 @@ def _singular_message(s: Singularity, steps: int, step: float, crossed: bool) ->
         if crossed
         else f"condition number {s.condition:.3g} > {s.limit:.3g}"
     )
-    return f"stopped at step {steps} (theta = {s.theta:g}): {s.kind} singularity at x = {np.round(s.x, 6).tolist()} ({why})"
+    where = np.round(s.x, 6).tolist()
+    return f"stopped at step {steps} (theta = {s.theta:g}): {s.kind} singularity at x = {where} ({why})"

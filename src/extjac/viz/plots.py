@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .._io import write_bytes_atomic
 
@@ -106,7 +107,7 @@ def plot_trajectories(
 
 
 def plot_repeatability(
-    drifts: Mapping[str, Sequence[float]],
+    drifts: Mapping[str, ArrayLike],
     path: str | os.PathLike,
     title: str = "Repeatability on a closed task path",
 ) -> Path:
