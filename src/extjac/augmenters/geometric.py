@@ -131,9 +131,7 @@ class GeometricAugmenter(Augmenter):
             task_info = DesignInfo.of_task(task)
             codistribution = TaskCodistribution(task, leaf=None if leaf is None else (leaf,))
         if codistribution.r != 1:
-            raise AugmenterError(
-                f"the geometric design needs redundancy r = 1; this task has r = {codistribution.r}"
-            )
+            raise AugmenterError(f"the geometric design needs redundancy r = 1; this task has r = {codistribution.r}")
         if leaf is not None and (leaf,) != tuple(codistribution.leaf):
             raise AugmenterError(
                 f"leaf coordinate {leaf} (0-based) differs from the codistribution's {codistribution.leaf[0]}"
@@ -162,9 +160,7 @@ class GeometricAugmenter(Augmenter):
         self.fd_step = float(fd_step)
         base = info or task_info or DesignInfo()
         self.info = DesignInfo(base.robot, base.frame, base.chart, n, 1)
-        mask = np.ones(n, dtype=bool)
-        mask[self.k] = False
-        self._transverse = mask
+        self._transverse = np.arange(n) != self.k
 
     @property
     def name(self) -> str:
@@ -185,6 +181,7 @@ class GeometricAugmenter(Augmenter):
         return p
 
     def _tilde_x(self, x: np.ndarray) -> np.ndarray:
+        """X̃(y) = (y − c, 0): the homotopy's field with its leaf entry 0."""
         X = x - self.zero_leaf
         X[:, self.k] = 0.0
         return X

@@ -12,7 +12,8 @@ over h_i = Σ_k f_ik φ_k with a monomial basis φ. The minimiser solves the Rit
 
 and E(h) = Σ_i (f_iᵀ M f_i − 2 f_iᵀ N_i) + ∫_D ‖ω‖².
 
-How the integrals are done (accuracy is the whole difficulty, see PAPER_NOTES):
+How the integrals are done (accuracy is the whole difficulty: ω grows sharply toward
+some faces of D, e.g. POLYCRANK's x5 = π):
 
 * M is a polynomial integral: computed exactly from monomial moments.
 * ω usually depends on only some coordinates (POLYCRANK's not on x6, x7). Those it
@@ -46,8 +47,6 @@ from ..codistribution import Codistribution, TaskCodistribution
 from ..errors import CodistributionError, FitError, RegionError
 from ..quadrature import GradedGaussRule, QuadratureRule, Region
 from ..task_maps import TaskMap
-from .approximation import ApproximationError as ApproximationError  # re-exported while callers import it here
-from .approximation import approximation_error as approximation_error  # likewise
 from .base import DesignInfo
 from .polynomial import MonomialBasis, PolynomialAugmenter
 from .region_check import RegionReport, inspect_region

@@ -153,25 +153,18 @@ def build_animation(
     vis = _start_visualizer()
     scene = AnimationScene(vis, vis.url(), n_frames, labels)
     try:
-        spacing = _spacing(tool, trajectories)
+        spacing = _spacing(tool, trajectories) if layout == "side-by-side" else 0.0
+        opacity = alpha if layout == "overlay" and len(labels) > 1 else 1.0
         copies = []
         for k, label in enumerate(labels):
-            copy = _add_copy(
-                vis,
-                robot,
-                tool,
-                trajectories[label],
-                theta,
-                root=f"extjac/{_safe(label)}",
-                colour=(colors or {}).get(label) or color_of(label, k),
-                opacity=alpha if layout == "overlay" and len(labels) > 1 else 1.0,
-                offset=spacing * (k - (len(labels) - 1) / 2) if layout == "side-by-side" else 0.0,
-                trace_points=trace_points,
-            )
+            colour = (colors or {}).get(label) or color_of(label, k)
+            offset = spacing * (k - (len(labels) - 1) / 2) if layout == "side-by-side" else 0.0
+            root = f"extjac/{_safe(label)}"
+            copy = _add_copy(vis, robot, tool, trajectories[label], theta, root, colour, opacity, offset, trace_points)
             copies.append(copy)
         anim = Animation(default_framerate=fps)
         _record_frames(vis, anim, copies, n_frames)
-        _place_camera(vis, tool, trajectories, spacing if layout == "side-by-side" else 0.0, len(labels))
+        _place_camera(vis, tool, trajectories, spacing, len(labels))
         vis.set_animation(anim, play=True, repetitions=1000)
     except Exception:
         scene.close()
@@ -185,15 +178,15 @@ def _add_copy(
     tool: FrameTaskMap,
     trajectory: Trajectory,
     theta: np.ndarray,
-    *,
     root: str,
     colour: str,
     opacity: float,
     offset: float,
     trace_points: int,
 ) -> tuple[Any, np.ndarray]:
-    """One robot copy under ``root``, shifted by ``offset`` along y, with the trace of
-    its tool path; shown at its first configuration.
+    """One robot copy under ``root`` in ``colour``, shifted by ``offset`` (m) along y,
+    with the trace of its tool path (``trace_points`` markers); shown at its first
+    configuration.
 
     Returns:
         (its Pinocchio ``MeshcatVisualizer``, its configurations q at the frames' θ).
