@@ -195,7 +195,7 @@ class QuadratureRule(ABC):
         The weights sum to the volume of the box restricted to ``coords``.
         """
 
-    def describe(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         """Parameters, JSON-ready."""
         return {"rule": self.name}
 
@@ -238,7 +238,7 @@ class GaussRule(_TensorRule):
     def one_dimensional(self, region: Region, j: int) -> tuple[np.ndarray, np.ndarray]:
         return gauss_legendre(region.lower[j], region.upper[j], self.order, self.pieces)
 
-    def describe(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         return {"rule": self.name, "order": self.order, "pieces": self.pieces}
 
 
@@ -295,7 +295,7 @@ class GradedGaussRule(_TensorRule):
             region.lower[j], region.upper[j], self.order, self.layers, self.ratio, side, self.pieces
         )
 
-    def describe(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         return {
             "rule": self.name,
             "order": self.order,
@@ -343,7 +343,7 @@ class SobolRule(QuadratureRule):
             yield lo + (hi - lo) * u, np.full(count, volume / self.points)
             done += count
 
-    def describe(self) -> dict[str, Any]:
+    def to_dict(self) -> dict[str, Any]:
         return {"rule": self.name, "points": self.points, "seed": self.seed}
 
 

@@ -109,4 +109,4 @@ def approximation_error(
         count += pts.shape[0]
     total *= vol_ind
     omega_sq *= vol_ind
-    return ApproximationError(total, total / omega_sq, omega_sq, rule.describe(), count, time.perf_counter() - started)
+    return ApproximationError(total, total / omega_sq, omega_sq, rule.to_dict(), count, time.perf_counter() - started)

@@ -204,7 +204,7 @@ def assemble_ritz(
     G, omega_sq, done = _dependent_moments(codistribution, region, rule, dep, terms.dep_alphas, chunk_size, progress)
     vol_ind = float(np.prod(hi[ind] - lo[ind])) if ind else 1.0
     N = _load_vector(terms, G, codistribution.r, len(basis))
-    return RitzSystem(basis, M, N, omega_sq * vol_ind, region, rule.describe(), done, report)
+    return RitzSystem(basis, M, N, omega_sq * vol_ind, region, rule.to_dict(), done, report)
 
 
 def _exact_stiffness(E: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:

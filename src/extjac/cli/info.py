@@ -28,7 +28,7 @@ def _finite_or_none(values: np.ndarray) -> list[float | None]:
     return [float(v) if np.isfinite(v) else None for v in values]
 
 
-def describe(robot: Robot, task: FrameTaskMap) -> dict[str, Any]:
+def info_of(robot: Robot, task: FrameTaskMap) -> dict[str, Any]:
     """What ``info`` reports, JSON-ready (limits in x)."""
     return {
         "robot": robot.name,
@@ -51,7 +51,7 @@ def describe(robot: Robot, task: FrameTaskMap) -> dict[str, Any]:
 def run(args: argparse.Namespace) -> int:
     """Describe a robot: dof, joints, frames, and the redundancy of a task."""
     robot, task = load_task(args)
-    info = describe(robot, task)
+    info = info_of(robot, task)
     if args.json:
         print(json.dumps(to_jsonable(info)))
         return 0
