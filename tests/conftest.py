@@ -5,8 +5,7 @@ from __future__ import annotations
 import pytest
 
 import extjac
-
-PANDA_FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
+from helpers import PANDA_FINGERS
 
 
 @pytest.fixture(scope="session")

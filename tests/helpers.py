@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+#: The Panda's finger joints, locked wherever the tests use the Panda's hand (n = 7).
+PANDA_FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
+
 
 def regular_polycrank_configurations(n: int, seed: int, margin: float = 0.05) -> np.ndarray:
     """Random absolute angles away from POLYCRANK's singularities and the ZXZ gimbal lock.

@@ -19,6 +19,12 @@ def test_every_error_derives_from_the_base():
             assert issubclass(cls, errors.ExtjacError)
 
 
+def test_every_error_is_part_of_the_public_api():
+    assert set(errors.__all__) <= set(extjac.__all__)
+    for name in errors.__all__:
+        assert getattr(extjac, name) is getattr(errors, name)
+
+
 def test_value_errors_are_also_value_errors():
     # Callers used to catching ValueError keep working.
     assert issubclass(errors.ShapeError, ValueError)

@@ -125,3 +125,9 @@ def test_every_package_says_what_lives_there():
     for init in PACKAGE.rglob("__init__.py"):
         doc = ast.get_docstring(ast.parse(init.read_text()))
         assert doc, f"{init.relative_to(ROOT)} has no docstring"
+
+
+def test_every_package_docstring_is_two_lines_at_most():
+    for init in PACKAGE.rglob("__init__.py"):
+        doc = ast.get_docstring(ast.parse(init.read_text())) or ""
+        assert len(doc.splitlines()) <= 2, f"{init.relative_to(ROOT)}: {len(doc.splitlines())} lines"

@@ -1,9 +1,5 @@
-"""extjac: repeatable inverse kinematics for redundant robots.
-
-Designs augmenting maps h whose extended Jacobian algorithm approximates the
-Jacobian pseudo-inverse (Karpińska, Tchoń, Janiak 2012), for any URDF through
-Pinocchio.
-"""
+"""extjac: repeatable inverse kinematics for redundant robots, for any URDF through Pinocchio.
+The curated public API: robots, task maps, augmenting-map designs, right inverses, solvers, errors."""
 
 from .augmenters import (
     Augmenter,
@@ -35,6 +31,7 @@ from .errors import (
     UnknownRobotError,
     UnsupportedJointError,
     URDFError,
+    ViewerError,
 )
 from .inverses import ExtendedJacobian, PseudoInverse, RightInverse
 from .methods import MethodOptions, make_inverse
@@ -100,6 +97,7 @@ __all__ = [
     "UnknownJointError",
     "UnknownRobotError",
     "UnsupportedJointError",
+    "ViewerError",
     "__version__",
     "circle",
     "fit_variational",

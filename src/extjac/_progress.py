@@ -23,7 +23,7 @@ def stderr_progress(min_seconds: float = 2.0, label: str = "fit") -> Callable[[i
     Returns:
         The callback, or None when stderr is not a terminal (logs and pipes stay clean).
     """
-    if not (hasattr(sys.stderr, "isatty") and sys.stderr.isatty()):
+    if sys.stderr is None or not sys.stderr.isatty():
         return None
     started = time.perf_counter()
     shown = False

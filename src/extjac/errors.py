@@ -32,6 +32,7 @@ __all__ = [
     "UnknownJointError",
     "UnknownRobotError",
     "UnsupportedJointError",
+    "ViewerError",
 ]
 
 
@@ -199,6 +200,10 @@ class RegionError(ExtjacError, ValueError):
 
 class FitError(ExtjacError):
     """A variational fit cannot be solved (e.g. a singular Ritz matrix)."""
+
+
+class ViewerError(ExtjacError):
+    """The meshcat viewer could not be started or used."""
 
 
 class ExtjacWarning(UserWarning):

@@ -142,4 +142,4 @@ def _outside_region(inverse: RightInverse, run: Run) -> dict[str, float] | None:
         f"{run.theta[i]:.4g}, {side} bound {bound:.6g} by {excess[i, j]:.3g} rad; the map is an extrapolation there"
     )
     warnings.warn(message, ExtjacWarning, stacklevel=3)
-    return {"coordinate": int(j + 1), "by": float(excess[i, j]), "theta": float(run.theta[i])}
+    return {"coordinate": int(j), "by": float(excess[i, j]), "theta": float(run.theta[i])}

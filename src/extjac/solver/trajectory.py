@@ -32,8 +32,8 @@ class Trajectory:
         singularity: Where it stopped, for the singularity statuses.
         n_evaluations: Number of right-hand-side evaluations (continuous) or steps.
         wall_time: Seconds spent in :func:`~extjac.solver.solve`.
-        outside_region: Where the motion first left most the region its augmenter
-            was fitted on (``coordinate`` 1-based, ``by`` rad, ``theta``), or None.
+        outside_region: Where the motion leaves most the region its augmenter was
+            fitted on (``coordinate`` 0-based, ``by`` rad, ``theta``), or None.
     """
 
     method: str

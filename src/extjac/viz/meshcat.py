@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._io import write_text_atomic
-from ..errors import ExtjacError
+from ..errors import InvalidValueError, ViewerError
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -41,10 +41,6 @@ if TYPE_CHECKING:
 __all__ = ["AnimationScene", "build_animation", "hex_to_rgba", "write_animation_html"]
 
 LAYOUTS = ("overlay", "side-by-side")
-
-
-class ViewerError(ExtjacError):
-    """The meshcat viewer could not be started or used."""
 
 
 def hex_to_rgba(color: str, alpha: float = 1.0) -> list[float]:
@@ -71,7 +67,7 @@ class AnimationScene:
 
     def close(self) -> None:
         """Stop the meshcat server subprocess."""
-        proc = getattr(self.vis.window, "server_proc", None)
+        proc = self.vis.window.server_proc  # the server this scene started
         if proc is not None and proc.poll() is None:
             proc.kill()
             proc.wait()
@@ -132,7 +128,7 @@ def build_animation(
         The :class:`AnimationScene` (close it to stop the server).
 
     Raises:
-        ExtjacError: An unknown layout, or no trajectories.
+        InvalidValueError: An unknown layout, or no trajectories.
         ViewerError: The meshcat server cannot be started.
     """
     from meshcat.animation import Animation
@@ -141,9 +137,9 @@ def build_animation(
     from .plots import color_of
 
     if layout not in LAYOUTS:
-        raise ExtjacError(f"unknown layout {layout!r}; expected one of {', '.join(LAYOUTS)}")
+        raise InvalidValueError(f"unknown layout {layout!r}; expected one of {', '.join(LAYOUTS)}")
     if not trajectories:
-        raise ExtjacError("nothing to animate: no trajectories given")
+        raise InvalidValueError("nothing to animate: no trajectories given")
     labels = list(trajectories)
     tool = FrameTaskMap(robot, frame, "position")
     n_frames = max(2, round(fps * seconds))
