@@ -185,3 +185,12 @@ def test_one_point_differential_equals_the_batched_one(degree):
     rng = np.random.default_rng(2)
     for x in rng.uniform(-2, 2, size=(30, 7)):
         assert np.allclose(aug.differential_one(x), aug.differential(x), rtol=1e-12, atol=1e-12)
+
+
+def test_nonoptimal_augmenter_is_the_seeded_quadratic_map_of_the_task(polycrank_task):
+    from extjac.augmenters import nonoptimal_augmenter
+
+    aug = nonoptimal_augmenter(polycrank_task, seed=5)
+    assert np.array_equal(aug.coefficients, random_polynomial_augmenter(7, 2, seed=5).coefficients)
+    assert (aug.info.robot, aug.info.frame, aug.info.chart, aug.n, aug.r) == ("polycrank", "tool", "zxz", 7, 1)
+    assert aug.basis.degree == 2 and aug.metadata["seed"] == 5

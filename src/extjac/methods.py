@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike
 
 from .augmenters.base import DesignInfo
 from .augmenters.geometric import DH_METHODS, GeometricAugmenter
-from .augmenters.polynomial import load_augmenter, random_polynomial_augmenter
+from .augmenters.polynomial import load_augmenter, nonoptimal_augmenter
 from .errors import InvalidValueError
 from .inverses import DEFAULT_COND_MAX, ExtendedJacobian, PseudoInverse, RightInverse
 from .paper import polycrank
@@ -81,9 +81,7 @@ def make_inverse(method: str, task_map: TaskMap, options: MethodOptions | None =
     elif text == "eq28":
         inverse = ExtendedJacobian(polycrank.eq28_augmenter(), opts.cond_max)
     elif text == "nonoptimal":
-        aug = random_polynomial_augmenter(task_map.n, 2, seed=opts.seed, r=task_map.redundancy,
-                                          info=DesignInfo.of_task(task_map))
-        inverse = ExtendedJacobian(aug, opts.cond_max, name="nonoptimal")
+        inverse = ExtendedJacobian(nonoptimal_augmenter(task_map, opts.seed), opts.cond_max, name="nonoptimal")
     elif text == "geometric":
         inverse = ExtendedJacobian(geometric_augmenter(task_map, opts), opts.cond_max)
     elif text.endswith(".json") or Path(text).is_file():

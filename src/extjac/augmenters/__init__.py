@@ -10,6 +10,7 @@ from .polynomial import (
     MonomialBasis,
     PolynomialAugmenter,
     load_augmenter,
+    nonoptimal_augmenter,
     random_polynomial_augmenter,
 )
 from .region_check import RegionReport, inspect_region
@@ -32,5 +33,6 @@ __all__ = [
     "fit_variational",
     "inspect_region",
     "load_augmenter",
+    "nonoptimal_augmenter",
     "random_polynomial_augmenter",
 ]

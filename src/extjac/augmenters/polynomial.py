@@ -23,7 +23,7 @@ import os
 import re
 from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -33,12 +33,16 @@ from .._validation import as_points
 from ..errors import AugmenterError
 from .base import Augmenter, DesignInfo
 
+if TYPE_CHECKING:
+    from ..task_maps import TaskMap
+
 __all__ = [
     "FORMAT_NAME",
     "FORMAT_VERSION",
     "MonomialBasis",
     "PolynomialAugmenter",
     "load_augmenter",
+    "nonoptimal_augmenter",
     "random_polynomial_augmenter",
 ]
 
@@ -401,3 +405,10 @@ def random_polynomial_augmenter(
     basis = MonomialBasis.full(n, degree)
     F = np.random.default_rng(seed).normal(0.0, scale, size=(r, len(basis)))
     return PolynomialAugmenter(basis, F, info, label=f"nonoptimal(seed={seed})", metadata={"seed": seed})
+
+
+def nonoptimal_augmenter(task_map: TaskMap, seed: int) -> PolynomialAugmenter:
+    """The paper's "non-optimal" map for a task: a seeded random quadratic map with one
+    function per redundant coordinate, designed for (and checked against) ``task_map``."""
+    return random_polynomial_augmenter(task_map.n, 2, seed=seed, r=task_map.redundancy,
+                                       info=DesignInfo.of_task(task_map))

@@ -27,11 +27,11 @@ from ..augmenters import (
     VariationalFit,
     approximation_error,
     fit_variational,
+    nonoptimal_augmenter,
 )
 from ..cyclic import RepeatResult, circle, repeat
 from ..errors import Interrupted
 from ..inverses import ExtendedJacobian, PseudoInverse, RightInverse
-from ..methods import make_inverse
 from ..quadrature import GradedGaussRule, QuadratureRule, Region
 from ..robot import Robot, load_robot
 from ..solver import Trajectory, solve
@@ -142,7 +142,7 @@ def paper_inverses(task: TaskMap, fit: VariationalFit, geometric: GeometricAugme
         "pinv": PseudoInverse(),
         "geometric": ExtendedJacobian(geometric),
         "variational": ExtendedJacobian(fit.augmenter, name="variational"),
-        "nonoptimal": make_inverse("nonoptimal", task),
+        "nonoptimal": ExtendedJacobian(nonoptimal_augmenter(task, pc.NONOPTIMAL_SEED), name="nonoptimal"),
     }
 
 
