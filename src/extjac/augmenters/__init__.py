@@ -4,10 +4,10 @@ its designs: polynomial maps, the variational (Ritz) fit, the geometric design."
 from .approximation import ApproximationError, approximation_error
 from .base import Augmenter, DesignInfo
 from .geometric import GeometricAugmenter
+from .monomials import MonomialBasis
 from .polynomial import (
     FORMAT_NAME,
     FORMAT_VERSION,
-    MonomialBasis,
     PolynomialAugmenter,
     load_augmenter,
     nonoptimal_augmenter,
