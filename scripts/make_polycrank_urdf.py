@@ -3,7 +3,7 @@ from the paper's parameters.
 
 Both files are committed; this script is how they were made, and
 ``tests/test_polycrank.py`` checks that the committed files are what this script
-writes for the parameters in ``extjac.polycrank`` (the joint map is x = T q, the
+writes for the parameters in ``extjac.paper.polycrank`` (the joint map is x = T q, the
 paper's absolute angles). Run it after changing the geometry::
 
     python scripts/make_polycrank_urdf.py            # rewrite the file

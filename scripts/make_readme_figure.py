@@ -12,7 +12,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from extjac.paper import reproduce
+from extjac.paper.experiments import reproduce
 
 HERE = Path(__file__).resolve().parent / "readme"
 

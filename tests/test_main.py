@@ -296,3 +296,18 @@ def test_animate_serve_prints_a_loopback_url(capsys):
 def test_animate_needs_an_output(capsys):
     assert main(["animate"]) == 2
     assert "--out FILE.html" in capsys.readouterr().err
+
+
+def test_fit_basis_coordinates_are_checked_as_the_1_based_flag(capsys):
+    assert main(["fit", "--basis-coordinates", "0", "8", "--out", "/tmp/never.json"]) == 2
+    assert "--basis-coordinates: coordinates must be in 1..7, got [0, 8]" in capsys.readouterr().err
+
+
+def test_fit_on_polycrank_defaults_to_region_d_for_any_frame(capsys, tmp_path):
+    from extjac import polycrank as pc
+
+    out = tmp_path / "h.json"
+    argv = ["fit", "--frame", "link7", "--rule", "sobol", "--points", "1024", "--out", str(out), "--json"]
+    assert main(argv) == 0
+    region = json.loads(capsys.readouterr().out)["region"]
+    assert region["lower"] == pc.REGION_D_LOWER.tolist() and region["upper"] == pc.REGION_D_UPPER.tolist()

@@ -131,3 +131,14 @@ def test_every_package_docstring_is_two_lines_at_most():
     for init in PACKAGE.rglob("__init__.py"):
         doc = ast.get_docstring(ast.parse(init.read_text())) or ""
         assert len(doc.splitlines()) <= 2, f"{init.relative_to(ROOT)}: {len(doc.splitlines())} lines"
+
+
+@pytest.mark.parametrize("script", sorted(p.name for p in (ROOT / "scripts").glob("*.py")))
+def test_every_script_imports(script):
+    """The scripts' imports still resolve after the library moved things (their
+    top level only defines; their work runs under ``if __name__ == "__main__"``)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(script.removesuffix(".py"), ROOT / "scripts" / script)
+    assert spec is not None and spec.loader is not None
+    spec.loader.exec_module(importlib.util.module_from_spec(spec))

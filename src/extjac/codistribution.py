@@ -8,8 +8,8 @@ leaves of a foliation along those coordinates. With O the other m coordinates,
 .. math::  J_O\,\omega_O^T + J_L\,\omega_L^T = 0 \;\Rightarrow\; \omega_O^T = -J_O^{-1} J_L,
 
 which exists exactly where the leaf block of the null space is invertible. For
-POLYCRANK with L = {x4} this is Eq. 26 (:func:`extjac.polycrank.omega`, also
-available as the closed-form :func:`extjac.polycrank.codistribution`).
+POLYCRANK with L = {x4} this is Eq. 26 (:func:`extjac.paper.polycrank.omega`, also
+available as the closed-form :func:`extjac.paper.polycrank.codistribution`).
 
 ω does not depend on the task's orientation chart; for a
 :class:`~extjac.task_maps.FrameTaskMap` it is computed from the chart-free Jacobian.
@@ -258,7 +258,7 @@ class TaskCodistribution(Codistribution):
         return tuple(sorted(chosen))
 
     def __repr__(self) -> str:
-        return f"TaskCodistribution({self.task_map!r}, leaf={tuple(j + 1 for j in self.leaf)} (1-based))"
+        return f"TaskCodistribution({self.task_map!r}, leaf={self.leaf})"
 
     def evaluate_unchecked(self, points: np.ndarray) -> np.ndarray:
         """ω_O = −(J_O⁻¹ J_L)ᵀ, ω_L = I from the chart-free Jacobian; inf where J_O is singular."""

@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike
 from .errors import InvalidValueError
 from .inverses import RightInverse
 from .paths import CirclePath, TaskPath
-from .solver import Trajectory, solve
+from .solver import DEFAULT_GAMMA, DEFAULT_MAX_STEPS, DEFAULT_TIME_BUDGET, Trajectory, solve
 from .status import Status
 from .task_maps import TaskMap
 
@@ -85,10 +85,10 @@ def repeat(
     path: TaskPath,
     cycles: int = 5,
     *,
-    gamma: float = 1.0,
+    gamma: float = DEFAULT_GAMMA,
     samples_per_cycle: int = 100,
-    max_steps: int = 100_000,
-    time_budget: float = 600.0,
+    max_steps: int = DEFAULT_MAX_STEPS,
+    time_budget: float = DEFAULT_TIME_BUDGET,
 ) -> RepeatResult:
     """Track a closed path ``cycles`` times from x0 and measure the joint drift.
 

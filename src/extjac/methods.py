@@ -13,9 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import ArrayLike
 
-from .augmenters.base import DesignInfo
 from .augmenters.geometric import DH_METHODS, GeometricAugmenter
 from .augmenters.polynomial import load_augmenter, nonoptimal_augmenter
 from .errors import InvalidValueError
@@ -35,7 +33,7 @@ class MethodOptions:
 
     Attributes:
         seed: Seed of the ``nonoptimal`` random map (default: one that stays regular
-            on the paper's problems, :data:`extjac.polycrank.NONOPTIMAL_SEED`).
+            on the paper's problems, :data:`extjac.paper.polycrank.NONOPTIMAL_SEED`).
         cond_max: Condition number counted as singular.
         leaf: ``geometric``: 0-based leaf coordinate (default x4 for the paper's task,
             else chosen automatically).
@@ -102,9 +100,7 @@ def geometric_augmenter(task_map: TaskMap, options: MethodOptions | None = None)
     the zero-leaf passes through the task's reference configuration.
     """
     opts = MethodOptions() if options is None else options
-    codist = polycrank.paper_codistribution(task_map, opts.leaf)
-    if codist is not None:
-        zero_leaf: ArrayLike = polycrank.zero_leaf_point() if opts.zero_leaf is None else opts.zero_leaf
-        return GeometricAugmenter(codist, zero_leaf, steps=opts.steps, dh=opts.dh, info=DesignInfo.of_task(task_map))
+    if polycrank.paper_codistribution(task_map, opts.leaf) is not None:
+        return polycrank.geometric_augmenter(steps=opts.steps, dh=opts.dh, zero_leaf=opts.zero_leaf)
     zero_leaf = task_map.reference if opts.zero_leaf is None else np.asarray(opts.zero_leaf, dtype=float)
     return GeometricAugmenter(task_map, zero_leaf, opts.leaf, opts.steps, opts.dh)

@@ -1,8 +1,10 @@
 r"""Task maps k(x) and their Jacobians J(x) = Dk(x) in the algorithm's coordinates x.
 
-The contract (:class:`TaskMap`) is small: ``value`` and ``jacobian``, both batched
-over N configurations, plus the sizes ``m`` (task) and ``n`` (joints). Everything
-else (the solver, the null-space forms, the designs) is built on it.
+The contract (:class:`TaskMap`) is what the solvers, the null-space forms, the
+designs and the reports rely on: ``value`` and ``jacobian`` (batched over N
+configurations, and at one point), the sizes ``m`` (task) and ``n`` (joints), the
+joint limits in x, a reference configuration, a chart-free Jacobian with J's null
+space, and the task's identity (robot, frame, chart).
 
 :class:`FrameTaskMap` realises it for any robot through Pinocchio: the placement of
 one frame, its position (m) followed by the angles of an orientation chart (rad),

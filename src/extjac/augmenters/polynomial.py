@@ -7,7 +7,7 @@ r"""Polynomial augmenting maps over a named monomial basis.
 Monomials are named ``x1``, ``x1^2``, ``x1*x2``, ``x1^2*x3`` (1-based display names,
 factors in increasing order), ``1`` for the constant; the Python API indexes
 coordinates from 0 (``x1`` is coordinate 0). The paper's Eq. 28 is one
-instance (:func:`extjac.polycrank.eq28_augmenter`); :func:`random_polynomial_augmenter`
+instance (:func:`extjac.paper.polycrank.eq28_augmenter`); :func:`random_polynomial_augmenter`
 is its "non-optimal" algorithm with random coefficients; the variational design
 fits the coefficients.
 

@@ -9,7 +9,8 @@ import warnings
 
 from .._io import to_jsonable, write_json_atomic
 from ..bench.peers import EXTJAC_NAMES, PEER_NAMES
-from ..bench.run import SCENARIOS, BenchConfig, format_report, run
+from ..bench.run import SCENARIOS, BenchConfig, format_report
+from ..bench.run import run as run_benchmarks
 from .options import check_output_files
 
 __all__ = ["register"]
@@ -33,7 +34,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--skip-design", action="store_true", help="no fit timings and no Table 1 timings")
     p.add_argument("--skip-reproduce", action="store_true", help="do not time the whole 'extjac reproduce'")
     p.add_argument("--json", metavar="FILE", default="bench.json", help="where to write the results (bench.json)")
-    p.set_defaults(func=run_command)
+    p.set_defaults(func=run)
 
 
 def config_of(args: argparse.Namespace) -> BenchConfig:
@@ -43,13 +44,13 @@ def config_of(args: argparse.Namespace) -> BenchConfig:
                        reproduce=not args.skip_reproduce)
 
 
-def run_command(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     """Run the benchmarks, print the tables and write the JSON results."""
     check_output_files(json=args.json)
     config = config_of(args)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the peers' deprecation notes are not ours
-        results = run(config)
+        results = run_benchmarks(config)
     print(format_report(results))
     write_json_atomic(args.json, to_jsonable(results))
     print(f"wrote {args.json}", file=sys.stderr)

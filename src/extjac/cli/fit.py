@@ -18,7 +18,7 @@ from ..paper import polycrank
 from ..quadrature import RULE_NAMES, Region, get_rule
 from ..robot import Robot
 from ..task_maps import FrameTaskMap
-from .options import add_robot_options, check_output_files, interval, load_task, number
+from .options import add_robot_options, check_output_files, interval, load_task, number, one_based
 
 __all__ = ["register"]
 
@@ -48,9 +48,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def fit_region(args: argparse.Namespace, robot: Robot, task: FrameTaskMap) -> Region:
-    """The region of a fit: --region, or D for the paper's task, or a box around a
-    configuration within the joint limits."""
+def fit_region(args: argparse.Namespace, robot: Robot) -> Region:
+    """The region of a fit: --region, or D on POLYCRANK (its region is stated in the
+    robot's coordinates), or a box around a configuration within the joint limits."""
     if args.region is not None:
         if len(args.region) != robot.nx:
             raise InvalidValueError(
@@ -58,7 +58,7 @@ def fit_region(args: argparse.Namespace, robot: Robot, task: FrameTaskMap) -> Re
             )
         lo, hi = np.array(args.region, dtype=float).T
         return Region(lo, hi)
-    if polycrank.is_paper_task(task) and args.center is None:
+    if polycrank.is_paper_robot(robot) and args.center is None:
         return polycrank.region_d()
     center = robot.x_reference if args.center is None else np.asarray(args.center, dtype=float)
     if center.shape != (robot.nx,):
@@ -68,7 +68,7 @@ def fit_region(args: argparse.Namespace, robot: Robot, task: FrameTaskMap) -> Re
 
 def codistribution_of(args: argparse.Namespace, task: FrameTaskMap) -> tuple[Codistribution, bool]:
     """ω for the fit, and whether it is Eq. 26 in closed form."""
-    leaf = None if args.leaf is None else tuple(j - 1 for j in args.leaf)
+    leaf = None if args.leaf is None else tuple(j - 1 for j in args.leaf)  # the codistribution checks them
     closed = polycrank.paper_codistribution(task, leaf) if args.omega != "task" else None
     if args.omega == "closed-form" and closed is None:
         raise InvalidValueError(
@@ -83,10 +83,11 @@ def run(args: argparse.Namespace) -> int:
     out_path = Path(args.out)
     check_output_files(out=args.out)
     robot, task = load_task(args)
-    region = fit_region(args, robot, task)
+    region = fit_region(args, robot)
     if args.degree < 1:
         raise InvalidValueError(f"--degree must be at least 1, got {args.degree}")
-    coordinates = None if args.basis_coordinates is None else [j - 1 for j in args.basis_coordinates]
+    coordinates = None if args.basis_coordinates is None else one_based(args.basis_coordinates, robot.nx,
+                                                                         "--basis-coordinates")
     basis = MonomialBasis.full(robot.nx, args.degree, coordinates=coordinates)
     codist, closed = codistribution_of(args, task)
     rule = get_rule(args.rule, args.points)

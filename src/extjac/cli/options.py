@@ -1,8 +1,8 @@
 """Options shared by the subcommands, and their conversion into the library's typed values.
 
-The defaults and choices come from the library's own constants; this is the only
-place that reads an argparse Namespace for more than one command. The command line
-is 1-based for joints and coordinates; the values handed to the library are 0-based.
+The defaults and choices come from the library's own constants; the Namespace is
+read here and in the command modules only, and the library gets typed values. The
+command line is 1-based for joints and coordinates; the library's values are 0-based.
 """
 
 from __future__ import annotations
@@ -10,17 +10,18 @@ from __future__ import annotations
 import argparse
 import ast
 import operator
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from ..augmenters.geometric import DH_METHODS
-from ..errors import OutputError
+from ..errors import InvalidValueError, OutputError
 from ..inverses import DEFAULT_COND_MAX
 from ..methods import METHOD_NAMES, MethodOptions
 from ..paper import polycrank
 from ..robot import Robot, load_robot
+from ..solver import DEFAULT_GAMMA, DEFAULT_MAX_STEPS, DEFAULT_THETA_MAX, DEFAULT_TIME_BUDGET
 from ..task_maps import FrameTaskMap
 
 __all__ = [
@@ -33,6 +34,7 @@ __all__ = [
     "load_task",
     "method_options",
     "number",
+    "one_based",
 ]
 
 _OPS: dict[type, Callable[[float, float], float]] = {
@@ -120,8 +122,9 @@ def add_problem_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--x0", type=number, nargs="+", default=None, metavar="X", help="initial configuration (rad)")
     p.add_argument("--target", type=number, nargs="+", default=None, metavar="Y",
                    help="target task point: position (m), then chart angles (rad)")
-    p.add_argument("--gamma", type=number, default=1.0, help="convergence gain (default 1)")
-    p.add_argument("--theta-max", type=number, default=10.0, help="length of the run in theta (default 10)")
+    p.add_argument("--gamma", type=number, default=DEFAULT_GAMMA, help=f"convergence gain (default {DEFAULT_GAMMA:g})")
+    p.add_argument("--theta-max", type=number, default=DEFAULT_THETA_MAX,
+                   help=f"length of the run in theta (default {DEFAULT_THETA_MAX:g})")
 
 
 def add_method_options(p: argparse.ArgumentParser) -> None:
@@ -142,8 +145,8 @@ def add_method_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cond-max", type=number, default=DEFAULT_COND_MAX, help="condition number counted as singular")
     p.add_argument("--damping", type=number, default=defaults.damping,
                    help="pinv: damped least squares with this lambda (default 0: off; breaks J J# = I)")
-    p.add_argument("--max-steps", type=int, default=100_000, help="largest number of solver steps")
-    p.add_argument("--time-budget", type=number, default=600.0, help="wall-clock budget of a solve (s)")
+    p.add_argument("--max-steps", type=int, default=DEFAULT_MAX_STEPS, help="largest number of solver steps")
+    p.add_argument("--time-budget", type=number, default=DEFAULT_TIME_BUDGET, help="wall-clock budget of a solve (s)")
 
 
 def method_help(default: str) -> str:
@@ -162,6 +165,18 @@ def method_options(args: argparse.Namespace) -> MethodOptions:
         steps=args.steps,
         damping=args.damping,
     )
+
+
+def one_based(values: Sequence[int], n: int, option: str) -> list[int]:
+    """1-based joint coordinates from the command line as the library's 0-based ones.
+
+    Raises:
+        InvalidValueError: A value outside 1..n, naming the option.
+    """
+    bad = [v for v in values if not 1 <= v <= n]
+    if bad:
+        raise InvalidValueError(f"{option}: coordinates must be in 1..{n}, got {list(values)}")
+    return [v - 1 for v in values]
 
 
 def check_output_files(**files: str | None) -> None:

@@ -13,6 +13,7 @@ from .._io import to_jsonable
 from .._validation import as_points
 from ..cyclic import RepeatResult, circle, repeat
 from ..methods import make_inverse
+from ..solver import DEFAULT_GAMMA
 from .codes import EXIT_INCOMPLETE, EXIT_OK
 from .options import (
     add_method_options,
@@ -40,7 +41,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--cycles", type=int, default=5, help="number of loops (default 5)")
     p.add_argument("--x0", type=number, nargs="+", default=None, metavar="X",
                    help="start configuration (default: Problem 1's for polycrank, else the reference)")
-    p.add_argument("--gamma", type=number, default=1.0, help="gain of the error feedback (default 1)")
+    p.add_argument("--gamma", type=number, default=DEFAULT_GAMMA,
+                   help=f"gain of the error feedback (default {DEFAULT_GAMMA:g})")
     p.add_argument("--method", nargs="+", default=["pinv"], metavar="METHOD",
                    help="one or more of " + method_help("pinv"))
     add_method_options(p)

@@ -15,7 +15,7 @@ from ..errors import ExtjacError, InvalidValueError
 from ..methods import make_inverse
 from ..paper import polycrank
 from ..robot import Robot
-from ..solver import Trajectory, solve
+from ..solver import DEFAULT_RTOL, DEFAULT_STEP, Trajectory, solve
 from ..task_maps import FrameTaskMap, TaskMap
 from .codes import EXIT_INCOMPLETE, EXIT_OK
 from .options import (
@@ -44,8 +44,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--method", default="pinv", metavar="METHOD", help=method_help("pinv"))
     add_method_options(p)
     p.add_argument("--discrete", action="store_true", help="use the discrete algorithm (Eq. 3)")
-    p.add_argument("--step", type=number, default=1.0, help="theta step of the discrete algorithm (default 1)")
-    p.add_argument("--rtol", type=number, default=1e-10, help="relative tolerance of the ODE solver")
+    p.add_argument("--step", type=number, default=DEFAULT_STEP,
+                   help=f"theta step of the discrete algorithm (default {DEFAULT_STEP:g})")
+    p.add_argument("--rtol", type=number, default=DEFAULT_RTOL, help="relative tolerance of the ODE solver")
     p.add_argument("--plot", default=None, metavar="FILE.png", help="also draw the joint trajectories")
     p.add_argument("--animate", default=None, metavar="FILE.html", help="also write a static meshcat animation")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -96,7 +97,7 @@ def paper_velocity_norm(args: argparse.Namespace, task: TaskMap, problem: Proble
     """Table 1's velocity norm of the same problem and method, where the run is the paper's."""
     column = _TABLE1_COLUMN.get(args.method)
     if (polycrank.is_paper_task(task) and problem.name in polycrank.TABLE1 and column and not traj.discrete
-            and args.gamma == 1.0 and args.theta_max == 10.0):
+            and args.gamma == polycrank.TABLE1_GAMMA and args.theta_max == polycrank.TABLE1_THETA_MAX):
         return polycrank.TABLE1[problem.name][column]
     return None
 

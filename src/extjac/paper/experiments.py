@@ -171,7 +171,8 @@ def table1(
         table[problem.name], trajectories[problem.name] = {}, {}
         for label, inverse in inverses.items():
             say(f"Problem {problem.name}: {label}")
-            traj = solve(task, inverse, problem.x0, problem.target, gamma=1.0, theta_max=10.0)
+            traj = solve(task, inverse, problem.x0, problem.target, gamma=pc.TABLE1_GAMMA,
+                         theta_max=pc.TABLE1_THETA_MAX)
             trajectories[problem.name][label] = traj
             w = codist.value(traj.x[[0, -1]])
             paper = pc.TABLE1[problem.name][label]

@@ -50,6 +50,8 @@ __all__ = [
     "REGION_D_UPPER",
     "ROBOT_NAME",
     "TABLE1",
+    "TABLE1_GAMMA",
+    "TABLE1_THETA_MAX",
     "TOOL_FRAME",
     "ZERO_LEAF_A",
     "ZERO_LEAF_B",
@@ -58,6 +60,7 @@ __all__ = [
     "T",
     "codistribution",
     "eq28_augmenter",
+    "eq28_augmenter_coefficients_on",
     "geometric_augmenter",
     "is_paper_robot",
     "is_paper_task",
@@ -170,6 +173,10 @@ EQ28_COEFFICIENTS = {
     "x4*x5": -1.60976,
     "x5^2": -4.09794,
 }
+
+#: The runs of Table 1: the continuous system with γ = 1 over θ in [0, 10].
+TABLE1_GAMMA = 1.0
+TABLE1_THETA_MAX = 10.0
 
 #: Table 1: velocity norms ∫_0^10 ‖dx/dθ‖² dθ with γ = 1, by problem and algorithm.
 TABLE1 = {
@@ -403,12 +410,18 @@ def eq28_augmenter_coefficients_on(basis: MonomialBasis) -> np.ndarray:
 
 
 def geometric_augmenter(
-    steps: int = 16, dh: str = "fd", a: float = ZERO_LEAF_A, b: float = ZERO_LEAF_B, c: float = ZERO_LEAF_C
+    steps: int = 16,
+    dh: str = "fd",
+    a: float = ZERO_LEAF_A,
+    b: float = ZERO_LEAF_B,
+    c: float = ZERO_LEAF_C,
+    zero_leaf: ArrayLike | None = None,
 ) -> GeometricAugmenter:
-    """The geometric design of Section 5.1: leaf coordinate x4, zero-leaf (a, b, 0, ·, c, 0, 0), Eq. 26."""
+    """The geometric design of Section 5.1: leaf coordinate x4, Eq. 26, zero-leaf
+    (a, b, 0, ·, c, 0, 0), or through the point ``zero_leaf`` when given."""
+    point = zero_leaf_point(a, b, c) if zero_leaf is None else zero_leaf
     return GeometricAugmenter(
-        codistribution(), zero_leaf_point(a, b, c), LEAF_COORDINATE, steps=steps, dh=dh,
-        info=DesignInfo(ROBOT_NAME, TOOL_FRAME, "zxz"),
+        codistribution(), point, LEAF_COORDINATE, steps=steps, dh=dh, info=DesignInfo(ROBOT_NAME, TOOL_FRAME, "zxz"),
     )
 
 

@@ -11,7 +11,7 @@ __all__ = ["format_report"]
 
 
 def format_report(results: dict[str, Any]) -> str:
-    """The printed report of :func:`reproduce`."""
+    """The printed report of :func:`extjac.paper.experiments.reproduce`'s results."""
     lines = ["Table 1: velocity norms, integral of |dx/dtheta|^2 over [0, 10] (gamma = 1)", ""]
     head = f"{'':10s}" + "".join(f"{a:>30s}" for a in ALGORITHMS)
     lines.append(head)

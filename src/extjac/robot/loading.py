@@ -37,7 +37,6 @@ def _example_names() -> list[str]:
     return [n for n in _EXAMPLE_NAMES if n in known]
 
 
-
 def _lock(
     model: Any, visual: Any, collision: Any, lock_joints: Iterable[str], q_ref: np.ndarray, name: str
 ) -> tuple[Any, Any, Any, np.ndarray]:

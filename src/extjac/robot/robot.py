@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validation import as_points
-from ..errors import InvalidValueError, ShapeError, UnknownFrameError, UnsupportedJointError
+from ..errors import ShapeError, UnknownFrameError, UnsupportedJointError
 from .joint_map import JointMap
 from .limits import JointLimits
 
@@ -191,14 +191,6 @@ class Robot:
         v[:, vi[ub]] = np.arctan2(pts[:, qi[ub] + 1], pts[:, qi[ub]])
         x = self.joint_map.to_x(v)
         return x[0] if single else x
-
-    def check_limits(self, x: ArrayLike, name: str = "x", tol: float = 1e-9) -> None:
-        """Raise :class:`InvalidValueError` if x is outside the joint limits, naming the joint."""
-        pts, _ = as_points(x, self.nx, name)
-        for row in pts:
-            problem = self.joint_limits.violation(row, tol)
-            if problem is not None:
-                raise InvalidValueError(f"{name} is outside the joint limits: {problem}")
 
     def __repr__(self) -> str:
         return f"Robot(name={self.name!r}, nx={self.nx}, source={self.source!r})"

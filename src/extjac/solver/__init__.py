@@ -1,7 +1,24 @@
 """The inverse-kinematics solver: :func:`solve` runs the continuous (Eq. 2) or discrete
 (Eq. 3) algorithm for any right inverse and returns a :class:`Trajectory`."""
 
-from .solver import solve
+from .solver import (
+    DEFAULT_GAMMA,
+    DEFAULT_MAX_STEPS,
+    DEFAULT_RTOL,
+    DEFAULT_STEP,
+    DEFAULT_THETA_MAX,
+    DEFAULT_TIME_BUDGET,
+    solve,
+)
 from .trajectory import Trajectory
 
-__all__ = ["Trajectory", "solve"]
+__all__ = [
+    "DEFAULT_GAMMA",
+    "DEFAULT_MAX_STEPS",
+    "DEFAULT_RTOL",
+    "DEFAULT_STEP",
+    "DEFAULT_THETA_MAX",
+    "DEFAULT_TIME_BUDGET",
+    "Trajectory",
+    "solve",
+]

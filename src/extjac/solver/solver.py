@@ -38,7 +38,25 @@ from .discrete import run_discrete
 from .system import IKSystem, Run
 from .trajectory import Trajectory
 
-__all__ = ["solve"]
+__all__ = [
+    "DEFAULT_GAMMA",
+    "DEFAULT_MAX_STEPS",
+    "DEFAULT_RTOL",
+    "DEFAULT_STEP",
+    "DEFAULT_THETA_MAX",
+    "DEFAULT_TIME_BUDGET",
+    "solve",
+]
+
+#: The defaults of :func:`solve`: the paper's γ = 1 and θmax = 10 (Table 1), Eq. 3's
+#: Δθ = 1, the integrator's relative tolerance, and the limits that keep a solve from
+#: hanging.
+DEFAULT_GAMMA = 1.0
+DEFAULT_THETA_MAX = 10.0
+DEFAULT_STEP = 1.0
+DEFAULT_RTOL = 1e-10
+DEFAULT_MAX_STEPS = 100_000
+DEFAULT_TIME_BUDGET = 600.0
 
 
 def solve(
@@ -46,16 +64,16 @@ def solve(
     inverse: RightInverse,
     x0: ArrayLike,
     target: ArrayLike | TaskPath,
-    gamma: float = 1.0,
-    theta_max: float = 10.0,
+    gamma: float = DEFAULT_GAMMA,
+    theta_max: float = DEFAULT_THETA_MAX,
     *,
     discrete: bool = False,
-    step: float = 1.0,
-    rtol: float = 1e-10,
+    step: float = DEFAULT_STEP,
+    rtol: float = DEFAULT_RTOL,
     atol: float = 1e-12,
     n_samples: int = 1001,
-    max_steps: int = 100_000,
-    time_budget: float = 600.0,
+    max_steps: int = DEFAULT_MAX_STEPS,
+    time_budget: float = DEFAULT_TIME_BUDGET,
 ) -> Trajectory:
     """Solve an inverse-kinematics problem with a right inverse.
 
