@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import extjac
 from extjac import polycrank as pc
 from extjac.cyclic import circle, repeat
 from extjac.errors import InvalidValueError
@@ -53,3 +54,16 @@ def test_repeat_bad_input(polycrank_task):
         repeat(polycrank_task, PseudoInverse(), x0, open_path)
     with pytest.raises(InvalidValueError, match="cycles must be at least 1, got 0"):
         repeat(polycrank_task, PseudoInverse(), x0, circle(polycrank_task, x0, 0.05), cycles=0)
+
+
+def test_a_cycle_through_the_joint_limits_is_outside_limits(panda_robot):
+    """Joint 4 starts 0.02 rad below its upper limit; a vertical circle pushes it over."""
+    task = extjac.FrameTaskMap(panda_robot, "panda_hand", "log")
+    x0 = panda_robot.x_reference.copy()
+    x0[3] = panda_robot.upper_limits[3] - 0.02
+    res = repeat(task, PseudoInverse(), x0, circle(task, x0, 0.1, normal=(1, 0, 0)), 2)
+    v = res.trajectory.limit_violation
+    assert res.status == "outside_limits" and v.joint == "panda_joint4" and v.by > 0.5
+    doc = res.to_dict()
+    assert doc["limit_violation"]["joint"] == "panda_joint4" and len(doc["x_final"]) == 7
+    assert np.array_equal(res.cycle_ends[-1], res.trajectory.x[-1]) and res.cycle_ends.shape == (2, 7)

@@ -58,3 +58,13 @@ def test_as_points():
 def test_public_api_exports():
     for name in extjac.__all__:
         assert hasattr(extjac, name)
+
+
+def test_unknown_robot_suggests_and_points_to_the_list():
+    e = errors.UnknownRobotError("xarm", ["panda", "ur5"], ["xarm7"])
+    assert (e.spec, e.known, e.close) == ("xarm", ["panda", "ur5"], ["xarm7"])
+    assert str(e).startswith("unknown robot 'xarm': did you mean 'xarm7'? expected 'polycrank'")
+    assert "(e.g. panda, ur5; `extjac robots` lists them all)" in str(e)
+    two = errors.UnknownRobotError("ur", ["panda"], ["ur5", "ur3"])
+    assert "did you mean 'ur5' or 'ur3'?" in str(two)
+    assert "did you mean" not in str(errors.UnknownRobotError("zzz", ["panda"]))

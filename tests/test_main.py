@@ -7,6 +7,7 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from extjac.cli import get_parser, main
@@ -311,3 +312,55 @@ def test_fit_on_polycrank_defaults_to_region_d_for_any_frame(capsys, tmp_path):
     assert main(argv) == 0
     region = json.loads(capsys.readouterr().out)["region"]
     assert region["lower"] == pc.REGION_D_LOWER.tolist() and region["upper"] == pc.REGION_D_UPPER.tolist()
+
+
+@pytest.mark.parametrize("argv, status, fragment", [
+    # the two runs a new user was told had "completed" (exit 0), with the chart they had
+    (["--robot", "kinova", "--frame", "j2s6s200_end_effector", "--x0", "0", "3", "1", "0", "1", "0",
+      "--target", "0.1", "-0.4", "0.5", "0", "0", "0", "--discrete", "--chart", "zxz"], "outside_limits",
+     "above the tolerance 0.001"),
+    (["--robot", "xarm7", "--chart", "log", "--x0", "0.3", "0.2", "0.1", "1.2", "0.2", "-0.6", "0.3",
+      "--target", "0.2", "-0.4", "0.3", "0", "1.5", "0", "--discrete"], "outside_limits",
+     "joint 'joint7' leaves its limits at theta = 2"),
+    (["--robot", "kinova", "--frame", "j2s6s200_end_effector", "--x0", "0", "3", "1", "0", "1", "0",
+      "--target", "0.1", "-0.4", "0.5", "0", "0", "0", "--discrete", "--chart", "zxz", "--limits", "ignore"],
+     "not_converged",
+     "the task error ends at 2.14, above the tolerance 0.001"),
+])
+def test_wrong_answers_are_not_completed(capsys, argv, status, fragment):
+    assert main(["solve", *argv, "--json"]) == 3
+    captured = capsys.readouterr()
+    out = json.loads(captured.out)  # the partial results are printed all the same
+    assert out["status"] == status and fragment in out["message"] and len(out["x_final"]) in (6, 7)
+    assert f"extjac: {status}: " in captured.err
+
+
+@pytest.mark.parametrize("path_args", [
+    ["--path", "figure8", "--radius", "0.04"],
+    ["--path", "polygon", "--waypoints", "0.35", "0.5", "1.6", "0.3", "0.55", "1.62"],
+])
+def test_repeat_other_closed_paths_and_animate(capsys, tmp_path, path_args):
+    page = tmp_path / "loops.html"
+    argv = ["repeat", "--method", "pinv", "eq28", "--cycles", "2", *path_args, "--animate", str(page), "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["path"] == path_args[1] and out["animation"] == str(page) and page.stat().st_size > 100_000
+    eq28, pinv = out["methods"]["eq28"], out["methods"]["pinv"]
+    assert eq28["drift"][-1] < 1e-8 < pinv["drift"][-1] and len(eq28["x_cycle_ends"]) == 2
+    assert eq28["status"] == "completed" and len(eq28["x_final"]) == 7
+
+
+def test_repeat_a_csv_path(capsys, tmp_path):
+    from extjac import polycrank as pc
+
+    start = pc.kinematics(pc.PROBLEM_1.x0)
+    phi = np.linspace(0, 2 * np.pi, 13)[:-1]
+    rows = np.repeat(start[None], phi.size, axis=0)
+    rows[:, 0] += 0.03 * (np.cos(phi) - 1)
+    rows[:, 2] += 0.03 * np.sin(phi)
+    csv = tmp_path / "loop.csv"
+    csv.write_text("\n".join(",".join(f"{v:.12g}" for v in row) for row in rows) + "\n")
+    assert main(["repeat", "--method", "eq28", "--cycles", "2", "--path", "csv", "--csv", str(csv), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["methods"]["eq28"]["drift"][-1] < 1e-8
+    assert main(["repeat", "--path", "polygon", "--waypoints", "1", "2"]) == 2
+    assert "three numbers a corner, got 2" in capsys.readouterr().err

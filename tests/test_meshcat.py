@@ -128,3 +128,92 @@ def test_bad_layout(polycrank_robot, problem1):
         build_animation(polycrank_robot, problem1, layout="stacked")
     with pytest.raises(extjac.ExtjacError, match="nothing to animate"):
         build_animation(polycrank_robot, {})
+
+
+# ------------------------------------------------------------- robots without visual geometry
+
+
+def commands(page):
+    """The meshcat commands a static page replays (msgpack, inline as base64)."""
+    import base64
+    import re
+
+    import umsgpack
+
+    blobs = re.findall(r"octet-binary;base64,([A-Za-z0-9+/=]+)", page.read_text())
+    return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
+
+
+@pytest.fixture(scope="module")
+def bare_robot(polycrank_robot):
+    """POLYCRANK's kinematics with no geometry at all (as when its meshes are missing)."""
+    bare = extjac.load_robot(polycrank_robot.model, joint_map=polycrank_robot.joint_map, name="bare")
+    assert bare.visual_model.ngeoms == 0
+    return bare
+
+
+@pytest.fixture(scope="module")
+def shapes_page(bare_robot, problem1, tmp_path_factory):
+    return write_animation_html(bare_robot, problem1, tmp_path_factory.mktemp("shapes") / "shapes.html")
+
+
+def test_a_robot_without_meshes_is_drawn_as_simple_shapes(bare_robot, problem1, shapes_page, pages):
+    cmds = commands(shapes_page)
+    njoints = bare_robot.model.njoints
+    for label in problem1:
+        root = f"/meshcat/extjac/{label}/shapes/"
+        kinds = [c["object"]["geometries"][0]["type"] for c in cmds
+                 if c["type"] == "set_object" and c["path"].startswith(root)]
+        # a sphere at every joint and the tool, a cylinder from each joint's parent and to the tool
+        assert kinds.count("SphereGeometry") == njoints and kinds.count("CylinderGeometry") == njoints
+    animated = {a["path"] for c in cmds if c["type"] == "set_animation" for a in c["animations"]}
+    assert {f"/meshcat/extjac/pinv/shapes/joint{j:03d}" for j in range(1, njoints)} <= animated
+    assert "/meshcat/extjac/eq28/shapes/link_tool" in animated
+    # the tool's sphere starts where the tool is
+    first = next(c for c in cmds if c["type"] == "set_transform" and c["path"].endswith("pinv/shapes/joint_tool"))
+    tool = extjac.FrameTaskMap(bare_robot, "tool", "position").value(problem1["pinv"].x[0])
+    assert np.allclose(first["matrix"][12:15], tool, atol=1e-12)
+    # a robot with visuals is drawn from them, as before
+    assert not any("/shapes/" in c.get("path", "") for c in commands(pages[0]))
+
+
+def test_browser_shows_the_simple_shapes_moving(shapes_page, pages, tmp_path):
+    exe = chromium()
+    empty = screenshot(exe, pages[2], tmp_path / "empty.png", tmp_path)
+    early = screenshot(exe, shapes_page, tmp_path / "early.png", tmp_path, budget_ms=300)
+    late = screenshot(exe, shapes_page, tmp_path / "late.png", tmp_path, budget_ms=4000)
+    pixels = empty.shape[0] * empty.shape[1]
+    assert changed(late, empty) > 0.005 * pixels  # the arm is drawn
+    assert changed(late, early) > 100  # and moves
+
+
+def test_animation_of_a_urdf_whose_meshes_are_missing(tmp_path):
+    import warnings
+
+    from test_urdf import tinybot
+
+    urdf = tmp_path / "tinybot.urdf"
+    urdf.write_text(tinybot())
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", extjac.ExtjacWarning)
+        robot = extjac.load_robot(urdf)
+    task = extjac.FrameTaskMap(robot, "tip", "position")
+    x0 = np.array([0.2, 0.5, -0.6, 0.4])
+    traj = solve(task, PseudoInverse(), x0, task.value(x0) + np.array([0.02, 0.02, -0.02]), theta_max=2.0,
+                 n_samples=21)
+    page = write_animation_html(robot, {"pinv": traj}, tmp_path / "tiny.html", frame="tip", seconds=0.5)
+    kinds = [c["object"]["geometries"][0]["type"] for c in commands(page) if c["type"] == "set_object"
+             and "/shapes/" in c["path"]]
+    assert kinds.count("SphereGeometry") == 5 and kinds.count("CylinderGeometry") == 5
+
+
+def test_cylinder_rotation_takes_y_to_the_link():
+    from extjac.viz.meshcat import _y_to
+
+    rng = np.random.default_rng(0)
+    directions = [np.array([0.0, 1.0, 0.0]), np.array([0.0, -1.0, 0.0])] + list(rng.normal(size=(20, 3)))
+    for d in directions:
+        d = d / np.linalg.norm(d)
+        R = _y_to(d)
+        assert np.allclose(R @ [0.0, 1.0, 0.0], d, atol=1e-12)
+        assert np.allclose(R.T @ R, np.eye(3), atol=1e-12) and np.isclose(np.linalg.det(R), 1.0)

@@ -91,7 +91,7 @@ def test_chart_singularity_is_a_status():
 def test_max_iterations(hand, panda_robot):
     target = hand.target(_placement(panda_robot, "panda_hand", panda_robot.x_reference + 0.3))
     res = regulate(hand, PseudoInverse(), panda_robot.x_reference, target, max_iterations=1)
-    assert res.status == "max_steps" and res.iterations == 1 and res.position_error > 1e-6
+    assert res.status == "not_converged" and res.iterations == 1 and res.position_error > 1e-6
 
 
 def test_answer_outside_the_limits_is_reported_or_clamped(hand, panda_robot):

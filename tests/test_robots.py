@@ -136,7 +136,7 @@ def test_panda_end_to_end_from_the_command_line(tmp_path, capsys):
     assert main(["fit"] + PANDA + ["--degree", "2", "--rule", "gauss", "--points", "1024", "--half-width", "0.3",
                                    "--out", str(h), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["points"] == 1024
-    target = ["--target", "0.45", "0.1", "0.45", "0.2", "2.9", "0.3"]
+    target = ["--target", "0.45", "0.1", "0.45", "0.2", "2.9", "0.3", "--chart", "zxz"]  # ZXZ angles
     for method in ("pinv", str(h), "geometric"):
         assert main(["solve"] + PANDA + target + ["--method", method, "--json"]) == 0
         out = json.loads(capsys.readouterr().out)
@@ -217,7 +217,7 @@ def test_urdf_with_package_meshes(tmp_path):
     task = extjac.FrameTaskMap(robot, "tip", "position")
     assert task.redundancy == 1
     with pytest.raises(URDFError, match=r"package://tinybot/meshes/box.stl could not be found; searched"):
-        extjac.load_robot(urdf)
+        extjac.load_robot(urdf, meshes="required")
 
 
 _BOX_STL = """solid box

@@ -7,6 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
+import extjac
 from extjac import polycrank as pc
 from extjac.augmenters import DesignInfo, MonomialBasis, PolynomialAugmenter, random_polynomial_augmenter
 from extjac.errors import InvalidValueError, ShapeError, SingularityError
@@ -192,3 +193,61 @@ def test_paper_singular_set_is_not_a_kinematic_singularity(polycrank_task):
     assert pc.omega_singular(x0)
     traj = solve(polycrank_task, PseudoInverse(), x0, pc.PROBLEM_1.target)
     assert traj.status == "completed" and traj.final_task_error < 1e-4
+
+
+# ----------------------------------------------------------- honest statuses
+
+
+@pytest.fixture(scope="module")
+def xarm7_task():
+    return extjac.FrameTaskMap(extjac.load_robot("xarm7"), "link_eef", "log")
+
+
+XARM_X0 = np.array([0.3, 0.2, 0.1, 1.2, 0.2, -0.6, 0.3])
+XARM_TARGET = np.array([0.2, -0.4, 0.3, 0.0, 1.5, 0.0])
+
+
+def test_a_motion_through_the_joint_limits_is_outside_limits(xarm7_task):
+    """Newton's steps reach the target, but joint 7 passes 2π on the way: not a solution."""
+    traj = solve(xarm7_task, PseudoInverse(), XARM_X0, XARM_TARGET, discrete=True)
+    assert traj.final_task_error < 1e-12  # the task is met ...
+    v = traj.limit_violation  # ... by a motion the arm cannot make
+    assert traj.status == "outside_limits" and not traj.status.success
+    assert v.joint == "joint7" and v.coordinate == 6 and v.value > v.bound == pytest.approx(2 * np.pi)
+    assert v.by == pytest.approx(v.value - 2 * np.pi) and v.theta == 2.0
+    assert "joint 'joint7' leaves its limits at theta = 2" in traj.message
+    assert traj.to_dict()["limit_violation"]["joint"] == "joint7"
+
+
+def test_ignoring_the_limits_leaves_the_task_error(xarm7_task):
+    traj = solve(xarm7_task, PseudoInverse(), XARM_X0, XARM_TARGET, limits="ignore", tolerance=1e-4)
+    # the continuous run ends at 1.2e-4 > 1e-4: not converged, whatever the limits
+    assert traj.limit_violation is None and traj.status == "not_converged"
+    assert "above the tolerance 0.0001" in traj.message and traj.final_task_error > 1e-4
+    assert solve(xarm7_task, PseudoInverse(), XARM_X0, XARM_TARGET, limits="ignore").status == "completed"
+
+
+@pytest.mark.parametrize("discrete", [False, True])
+def test_clamped_motions_stay_inside_the_limits(xarm7_task, discrete):
+    from extjac.solver.limit_checks import first_violation
+
+    traj = solve(xarm7_task, PseudoInverse(), XARM_X0, XARM_TARGET, limits="clamp", discrete=discrete)
+    box = xarm7_task.joint_limits
+    assert first_violation(box, traj.x, traj.theta, tol=1e-6 if not discrete else 1e-12) is None
+    # inside the limits the target is out of reach: honest, not "completed"
+    assert traj.status == "not_converged" and traj.final_task_error > 1e-3
+
+
+def test_the_paper_runs_end_within_the_default_tolerance(polycrank_task):
+    from extjac.solver import DEFAULT_TOLERANCE
+
+    traj = solve(polycrank_task, PseudoInverse(), pc.PROBLEM_1.x0, pc.PROBLEM_1.target)
+    assert traj.status == "completed" and traj.final_task_error < DEFAULT_TOLERANCE == traj.tolerance
+    # Eq. 2 divides the error by e^{γ θmax}: a tighter tolerance needs a longer run
+    assert solve(polycrank_task, PseudoInverse(), pc.PROBLEM_1.x0, pc.PROBLEM_1.target,
+                 tolerance=1e-6).status == "not_converged"
+
+
+def test_bad_limit_mode(polycrank_task):
+    with pytest.raises(extjac.InvalidValueError, match="limits must be 'report', 'clamp' or 'ignore', got 'cut'"):
+        solve(polycrank_task, PseudoInverse(), pc.PROBLEM_1.x0, pc.PROBLEM_1.target, limits="cut")

@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike
 from .errors import InvalidValueError
 from .inverses import RightInverse
 from .paths import CirclePath, TaskPath
-from .solver import DEFAULT_GAMMA, DEFAULT_MAX_STEPS, DEFAULT_TIME_BUDGET, Trajectory, solve
+from .solver import DEFAULT_GAMMA, DEFAULT_MAX_STEPS, DEFAULT_TIME_BUDGET, DEFAULT_TOLERANCE, Trajectory, solve
 from .status import Status
 from .task_maps import TaskMap
 
@@ -40,7 +40,8 @@ class RepeatResult:
         trajectory: The whole motion.
         velocity_norm: ∫ ‖dx/dθ‖² dθ over all cycles.
         max_tracking_error: Largest ‖k(x) − y_d‖ along the motion.
-        status: The solver's status (``COMPLETED``, or why it stopped).
+        status: The solver's status (``COMPLETED``, or why it stopped or failed).
+        cycle_ends: x (rad) after each completed cycle, shape (N, n).
     """
 
     method: str
@@ -50,6 +51,7 @@ class RepeatResult:
     velocity_norm: float
     max_tracking_error: float
     status: Status
+    cycle_ends: np.ndarray
 
     @property
     def drift_per_cycle(self) -> np.ndarray:
@@ -68,6 +70,10 @@ class RepeatResult:
             "max_tracking_error": self.max_tracking_error,
             "status": self.status.value,
             "message": self.trajectory.message,
+            "x_cycle_ends": self.cycle_ends.tolist(),
+            "x_final": self.trajectory.x_final.tolist(),
+            "limit_violation": (None if self.trajectory.limit_violation is None
+                                else self.trajectory.limit_violation.to_dict()),
         }
 
 
@@ -89,6 +95,8 @@ def repeat(
     samples_per_cycle: int = 100,
     max_steps: int = DEFAULT_MAX_STEPS,
     time_budget: float = DEFAULT_TIME_BUDGET,
+    tolerance: float = DEFAULT_TOLERANCE,
+    limits: str = "report",
 ) -> RepeatResult:
     """Track a closed path ``cycles`` times from x0 and measure the joint drift.
 
@@ -100,7 +108,9 @@ def repeat(
         cycles: Number of cycles N ≥ 1.
         gamma: Gain of the error feedback.
         samples_per_cycle: Trajectory samples per cycle (cycle ends are samples).
-        max_steps, time_budget: The limits of :func:`~extjac.solver.solve`.
+        max_steps, time_budget, tolerance, limits: As for :func:`~extjac.solver.solve`
+            (the tracking error at the end must be within ``tolerance``; a motion that
+            leaves the joint limits is ``OUTSIDE_LIMITS`` unless ``limits`` says otherwise).
 
     Raises:
         InvalidValueError: No period, or fewer than one cycle.
@@ -114,10 +124,12 @@ def repeat(
     cycles = int(cycles)
     x0 = np.asarray(x0, dtype=float)
     traj = solve(task_map, inverse, x0, path, gamma=gamma, theta_max=period * cycles,
-                 n_samples=samples_per_cycle * cycles + 1, max_steps=max_steps, time_budget=time_budget)
+                 n_samples=samples_per_cycle * cycles + 1, max_steps=max_steps, time_budget=time_budget,
+                 tolerance=tolerance, limits=limits)
     done = int(np.floor(traj.theta[-1] / period + 1e-9))
     idx = [int(np.argmin(np.abs(traj.theta - period * k))) for k in range(1, done + 1)]
-    drift = np.array([np.linalg.norm(traj.x[i] - x0) for i in idx])
+    ends = traj.x[idx].reshape(len(idx), x0.shape[0])
+    drift = np.linalg.norm(ends - x0, axis=1)
     return RepeatResult(
         method=inverse.name,
         period=float(period),
@@ -126,4 +138,5 @@ def repeat(
         velocity_norm=traj.velocity_norm,
         max_tracking_error=float(traj.error_norm.max()),
         status=traj.status,
+        cycle_ends=ends,
     )

@@ -56,17 +56,26 @@ class RobotLoadError(ExtjacError):
 class UnknownRobotError(RobotLoadError, LookupError):
     """A robot specification is neither a known name nor an existing file.
 
+    The message suggests the known names closest to ``spec`` ("did you mean
+    'xarm7'?"), shows a few examples, and points to ``extjac robots`` for the full list.
+
     Attributes:
         spec: The specification as given.
-        known: A few accepted robot names.
+        known: A few accepted robot names (the examples shown).
+        close: The known names closest to ``spec``, best first (may be empty).
     """
 
-    def __init__(self, spec: str, known: Sequence[str]):
+    def __init__(self, spec: str, known: Sequence[str], close: Sequence[str] = ()):
         self.spec = spec
         self.known = list(known)
+        self.close = list(close)
+        hint = ""
+        if self.close:
+            hint = " did you mean " + " or ".join(repr(c) for c in self.close) + "?"
+        examples = ", ".join(self.known[:8])
         super().__init__(
-            f"unknown robot {spec!r}: expected 'polycrank', an example-robot-data name "
-            f"(e.g. {_preview(self.known, 8)}), the path of an existing .urdf file, "
+            f"unknown robot {spec!r}:{hint} expected 'polycrank', an example-robot-data name "
+            f"(e.g. {examples}; `extjac robots` lists them all), the path of an existing .urdf file, "
             "or a pinocchio Model or RobotWrapper"
         )
 

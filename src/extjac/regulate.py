@@ -30,18 +30,16 @@ from ._validation import as_points, plain_vector
 from ._validation import positive as _positive
 from .errors import ChartError, InvalidValueError
 from .inverses import RightInverse
-from .status import Status
+from .solver.limit_checks import check_limit_mode, first_violation
+from .status import LimitViolation, Status
 from .task_maps import TaskMap
 
 __all__ = ["STATUSES", "Regulation", "regulate"]
 
-#: What ``limits`` can be.
-LIMIT_MODES = ("report", "clamp", "ignore")
-
 #: What :attr:`Regulation.status` can be.
 STATUSES = (
     Status.CONVERGED,
-    Status.MAX_STEPS,
+    Status.NOT_CONVERGED,
     Status.KINEMATIC_SINGULARITY,
     Status.ALGORITHMIC_SINGULARITY,
     Status.CHART_SINGULARITY,
@@ -55,7 +53,7 @@ class Regulation(NamedTuple):
     Attributes:
         x: The last configuration (rad), shape (n,).
         status: One of :data:`STATUSES`; only ``CONVERGED`` is a solution
-            (``MAX_STEPS``: ``max_iterations`` steps did not reach the tolerance).
+            (``NOT_CONVERGED``: ``max_iterations`` steps did not reach the tolerance).
         iterations: Steps taken.
         position_error: ‖position part of k(x) − y_d‖ at ``x`` (m).
         orientation_error: ‖angle part of k(x) − y_d‖ at ``x`` (rad).
@@ -69,6 +67,7 @@ class Regulation(NamedTuple):
     position_error: float
     orientation_error: float
     condition: float
+    limit_violation: LimitViolation | None = None
 
     @property
     def success(self) -> bool:
@@ -84,6 +83,7 @@ class Regulation(NamedTuple):
             "position_error": self.position_error,
             "orientation_error": self.orientation_error,
             "condition": self.condition,
+            "limit_violation": None if self.limit_violation is None else self.limit_violation.to_dict(),
         }
 
 
@@ -134,14 +134,12 @@ def regulate(
     if not isinstance(max_iterations, (int, np.integer)) or max_iterations < 0:
         raise InvalidValueError(f"max_iterations must be a non-negative integer, got {max_iterations!r}")
     inverse.check_task(task_map)
-    if limits not in LIMIT_MODES:
-        raise InvalidValueError(f"limits must be 'report', 'clamp' or 'ignore', got {limits!r}")
-    box = task_map.joint_limits if limits != "ignore" else None
+    box = task_map.joint_limits if check_limit_mode(limits) != "ignore" else None
     clamp = box.clamp if box is not None and limits == "clamp" else None
     cond_max = inverse.cond_max
     p_rows = min(3, task_map.m)
 
-    status, cond, sign, k_iter = Status.MAX_STEPS, math.inf, None, 0
+    status, cond, sign, k_iter = Status.NOT_CONVERGED, math.inf, None, 0
     err_p = err_o = math.inf
     kinematics, apply_one = task_map.value_and_jacobian_one, inverse.apply_one
     while True:
@@ -173,9 +171,10 @@ def regulate(
         if clamp is not None:
             x = clamp(x)
         k_iter += 1
+    violation = None
     if status is Status.CONVERGED and box is not None and not box.contains(x):
-        status = Status.OUTSIDE_LIMITS
-    return Regulation(x, status, k_iter, float(err_p), float(err_o), float(cond))
+        status, violation = Status.OUTSIDE_LIMITS, first_violation(box, x[None])
+    return Regulation(x, status, k_iter, float(err_p), float(err_o), float(cond), violation)
 
 
 def _gain(gain: float) -> float:

@@ -1,5 +1,6 @@
-"""How a run ended: one :class:`Status` vocabulary for solve, regulate and repeat, and
-the :class:`Singularity` record of where a run met a singularity."""
+"""How a run ended: one :class:`Status` vocabulary for solve, regulate and repeat, the
+:class:`Singularity` record of where a run met a singularity, and the
+:class:`LimitViolation` record of where it left the joint limits."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["SINGULARITY_KINDS", "Singularity", "Status"]
+__all__ = ["SINGULARITY_KINDS", "LimitViolation", "Singularity", "Status"]
 
 
 class Status(str, Enum):
@@ -23,7 +24,10 @@ class Status(str, Enum):
     COMPLETED = "completed"
     #: A regulation reached its tolerance, inside the joint limits.
     CONVERGED = "converged"
-    #: The step (iteration) limit was used up first.
+    #: The run ended (θmax, or the iteration limit of a regulation) with the task
+    #: error above its tolerance.
+    NOT_CONVERGED = "not_converged"
+    #: The integrator's step limit was used up before θmax.
     MAX_STEPS = "max_steps"
     #: The wall-clock budget ran out first.
     TIMEOUT = "timeout"
@@ -33,7 +37,7 @@ class Status(str, Enum):
     ALGORITHMIC_SINGULARITY = "algorithmic_singularity"
     #: The orientation chart is singular (e.g. an Euler gimbal lock).
     CHART_SINGULARITY = "chart_singularity"
-    #: The answer is outside the joint limits.
+    #: The motion or the answer left the joint limits.
     OUTSIDE_LIMITS = "outside_limits"
     #: The integrator failed for another reason.
     FAILED = "failed"
@@ -48,6 +52,12 @@ class Status(str, Enum):
     def success(self) -> bool:
         """Whether the run did what was asked (completed, or converged)."""
         return self in (Status.COMPLETED, Status.CONVERGED)
+
+    @property
+    def stopped_early(self) -> bool:
+        """Whether the run was cut short (a singularity, a step or time limit, a failed
+        integration) rather than run to its end."""
+        return self not in (Status.COMPLETED, Status.CONVERGED, Status.NOT_CONVERGED, Status.OUTSIDE_LIMITS)
 
     @classmethod
     def of_singularity(cls, kind: str) -> Status:
@@ -103,3 +113,38 @@ class Singularity:
     def to_dict(self) -> dict[str, Any]:
         """The record, JSON-ready."""
         return {"theta": self.theta, "x": self.x.tolist(), "condition": self.condition, "kind": self.kind}
+
+
+@dataclass(frozen=True)
+class LimitViolation:
+    """Where a motion left the joint limits.
+
+    Attributes:
+        joint: The joint that went furthest outside.
+        coordinate: Its 0-based coordinate.
+        theta: Where along the run it first left its limits (θ), or None for one
+            configuration.
+        value: Its largest excursion, in Pinocchio's joint displacement v (rad or m).
+        bound: The limit it passed.
+        by: How far past the limit it went, at most (rad or m).
+    """
+
+    joint: str
+    coordinate: int
+    theta: float | None
+    value: float
+    bound: float
+    by: float
+
+    def __str__(self) -> str:
+        side = "above its upper" if self.value > self.bound else "below its lower"
+        when = "" if self.theta is None else f" at theta = {self.theta:.6g}"
+        return (
+            f"joint {self.joint!r} leaves its limits{when}: it reaches {self.value:.6g}, {side} limit "
+            f"{self.bound:.6g} by {self.by:.3g}"
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """The record, JSON-ready."""
+        return {"joint": self.joint, "coordinate": self.coordinate, "theta": self.theta, "value": self.value,
+                "bound": self.bound, "by": self.by}

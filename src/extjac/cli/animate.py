@@ -10,7 +10,9 @@ from pathlib import Path
 from .._io import ensure_directory
 from ..errors import InvalidValueError
 from ..methods import make_inverse
+from ..paper import polycrank
 from ..solver import Trajectory, solve
+from ..task_maps import TaskMap
 from .options import (
     add_method_options,
     add_problem_options,
@@ -32,8 +34,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("animate", help="animate several methods on one problem with meshcat")
     add_robot_options(p)
     add_problem_options(p)
-    p.add_argument("--methods", nargs="+", default=["pinv", "eq28"], metavar="METHOD",
-                   help="methods to show: " + method_help("pinv eq28"))
+    p.add_argument("--methods", nargs="+", default=None, metavar="METHOD",
+                   help="methods to show: " + method_help("pinv eq28 on the paper's task, pinv nonoptimal "
+                                                          "on a redundant one, pinv otherwise"))
     add_method_options(p)
     p.add_argument("--layout", choices=LAYOUTS, default=LAYOUTS[0],
                    help="semi-transparent copies in one place, or copies side by side")
@@ -42,6 +45,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--serve-seconds", type=number, default=None, help=argparse.SUPPRESS)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
+
+
+def default_methods(task: TaskMap) -> list[str]:
+    """What ``animate`` shows without --methods: the paper's comparison on its task,
+    the pseudo-inverse beside a (random) extended Jacobian where there is redundancy."""
+    if polycrank.is_paper_task(task):
+        return ["pinv", "eq28"]
+    return ["pinv", "nonoptimal"] if task.redundancy > 0 else ["pinv"]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -54,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
     problem = problem_of(args, robot, task)
     options = method_options(args)
     trajectories: dict[str, Trajectory] = {}
-    for method in args.methods:
+    for method in args.methods or default_methods(task):
         inverse = make_inverse(method, task, options)
         trajectories[method] = solve(task, inverse, problem.x0, problem.target, gamma=args.gamma,
                                      theta_max=args.theta_max)

@@ -16,13 +16,13 @@ from typing import TextIO
 
 from .. import __version__
 from ..errors import ExtjacError, ExtjacWarning, Interrupted
-from . import animate, bench, fit, info, repeat, reproduce, solve
+from . import animate, bench, fit, fk, info, repeat, reproduce, robots, solve
 from .codes import EXIT_BAD_INPUT, EXIT_INCOMPLETE, EXIT_INTERRUPTED
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_INCOMPLETE", "EXIT_INTERRUPTED", "get_parser", "main"]
 
 #: The subcommands, in the order ``extjac --help`` lists them.
-COMMANDS = (info, solve, fit, reproduce, repeat, animate, bench)
+COMMANDS = (robots, info, fk, solve, fit, reproduce, repeat, animate, bench)
 
 
 def get_parser() -> argparse.ArgumentParser:

@@ -21,20 +21,25 @@ from ..inverses import DEFAULT_COND_MAX
 from ..methods import METHOD_NAMES, MethodOptions
 from ..paper import polycrank
 from ..robot import Robot, load_robot
-from ..solver import DEFAULT_GAMMA, DEFAULT_MAX_STEPS, DEFAULT_THETA_MAX, DEFAULT_TIME_BUDGET
+from ..solver import DEFAULT_GAMMA, DEFAULT_MAX_STEPS, DEFAULT_THETA_MAX, DEFAULT_TIME_BUDGET, DEFAULT_TOLERANCE
+from ..solver.limit_checks import LIMIT_MODES
 from ..task_maps import FrameTaskMap
 
 __all__ = [
     "add_method_options",
     "add_problem_options",
     "add_robot_options",
+    "add_run_options",
     "check_output_files",
+    "default_chart",
     "default_start",
     "interval",
+    "load_robot_of",
     "load_task",
     "method_options",
     "number",
     "one_based",
+    "task_of",
 ]
 
 _OPS: dict[type, Callable[[float, float], float]] = {
@@ -72,7 +77,7 @@ def interval(text: str) -> tuple[float, float]:
 
 
 def add_robot_options(parser: argparse.ArgumentParser) -> None:
-    """--robot, --frame, --chart, --lock, --package-dir."""
+    """--robot, --frame, --chart, --lock, --package-dir, --tip."""
     parser.add_argument(
         "--robot",
         default="polycrank",
@@ -82,8 +87,9 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--frame", default=None, help="task frame (default: 'tool' or the model's last frame)")
     parser.add_argument(
         "--chart",
-        default="zxz",
-        help="orientation chart: position, zxz (the paper's), or another intrinsic Euler sequence",
+        default=None,
+        help="orientation chart: log (rotation vector), position, zxz (the paper's) or another intrinsic Euler "
+             "sequence (default: zxz for POLYCRANK's tool, the paper's task; log otherwise, singular nowhere)",
     )
     parser.add_argument(
         "--lock",
@@ -99,12 +105,38 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
         metavar="DIR",
         help="directory for package:// URIs of a URDF (repeatable)",
     )
+    parser.add_argument(
+        "--tip",
+        default=None,
+        metavar="FRAME",
+        help="keep only the joints from the base to this frame, lock the others at the reference "
+             "configuration; the default task frame (e.g. baxter's left_gripper)",
+    )
+
+
+def load_robot_of(args: argparse.Namespace) -> Robot:
+    """The robot the robot options describe."""
+    return load_robot(args.robot, tip=args.tip, lock_joints=args.lock, package_dirs=args.package_dir)
+
+
+def task_of(args: argparse.Namespace, robot: Robot) -> FrameTaskMap:
+    """The task the robot options describe, on ``robot``."""
+    chart = default_chart(robot, args.frame) if args.chart is None else args.chart
+    return FrameTaskMap(robot, args.frame, chart)
 
 
 def load_task(args: argparse.Namespace) -> tuple[Robot, FrameTaskMap]:
     """The robot and the task the robot options describe."""
-    robot = load_robot(args.robot, lock_joints=args.lock, package_dirs=args.package_dir)
-    return robot, FrameTaskMap(robot, args.frame, args.chart)
+    robot = load_robot_of(args)
+    return robot, task_of(args, robot)
+
+
+def default_chart(robot: Robot, frame: str | None) -> str:
+    """The chart without --chart: the paper's ZXZ on its task, else ``log``, whose only
+    singularity is at rotations by π from the target (the Euler charts have gimbal
+    locks at common poses, e.g. a tool pointing down)."""
+    paper = polycrank.is_paper_robot(robot) and (frame or robot.default_frame) == polycrank.TOOL_FRAME
+    return "zxz" if paper else "log"
 
 
 def default_start(robot: Robot) -> np.ndarray:
@@ -147,6 +179,14 @@ def add_method_options(p: argparse.ArgumentParser) -> None:
                    help="pinv: damped least squares with this lambda (default 0: off; breaks J J# = I)")
     p.add_argument("--max-steps", type=int, default=DEFAULT_MAX_STEPS, help="largest number of solver steps")
     p.add_argument("--time-budget", type=number, default=DEFAULT_TIME_BUDGET, help="wall-clock budget of a solve (s)")
+
+
+def add_run_options(p: argparse.ArgumentParser) -> None:
+    """--tolerance and --limits: what a run must achieve to be ``completed``."""
+    p.add_argument("--tolerance", type=number, default=DEFAULT_TOLERANCE,
+                   help=f"task error (m and rad) a run must end within (default {DEFAULT_TOLERANCE:g})")
+    p.add_argument("--limits", choices=LIMIT_MODES, default=LIMIT_MODES[0],
+                   help="joint limits: report a motion that leaves them (default), clamp the motion, or ignore them")
 
 
 def method_help(default: str) -> str:

@@ -12,12 +12,16 @@ import numpy as np
 from .._io import to_jsonable
 from .._validation import as_points
 from ..cyclic import RepeatResult, circle, repeat
+from ..errors import InvalidValueError
 from ..methods import make_inverse
+from ..paths import Figure8Path, PolygonPath, SampledPath, TaskPath
 from ..solver import DEFAULT_GAMMA
+from ..task_maps import TaskMap
 from .codes import EXIT_INCOMPLETE, EXIT_OK
 from .options import (
     add_method_options,
     add_robot_options,
+    add_run_options,
     check_output_files,
     default_start,
     load_task,
@@ -26,15 +30,26 @@ from .options import (
     number,
 )
 
-__all__ = ["register"]
+__all__ = ["PATHS", "path_of", "register"]
+
+#: The closed paths ``repeat`` can track.
+PATHS = ("circle", "figure8", "polygon", "csv")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``repeat`` subcommand."""
     p = sub.add_parser("repeat", help="track a closed task path several times and report the joint drift")
     add_robot_options(p)
-    p.add_argument("--path", choices=["circle"], default="circle", help="the closed task path (default circle)")
-    p.add_argument("--radius", type=number, default=0.05, help="circle radius (m, default 0.05)")
+    p.add_argument("--path", choices=PATHS, default=PATHS[0],
+                   help="the closed task path: a circle, a figure eight (both through the start, of size "
+                        "--radius), a polygon through --waypoints, or the task points of a --csv file "
+                        "(default circle)")
+    p.add_argument("--radius", type=number, default=0.05,
+                   help="circle radius, or half the length of the figure eight (m, default 0.05)")
+    p.add_argument("--waypoints", type=number, nargs="+", default=None, metavar="XYZ",
+                   help="polygon: positions x y z of its corners after the start (m), three numbers each")
+    p.add_argument("--csv", default=None, metavar="FILE.csv",
+                   help="csv: one task point a row (position, then chart angles), closed by a periodic spline")
     p.add_argument("--period", type=number, default=10.0, help="theta-length of one loop (default 10)")
     p.add_argument("--normal", type=number, nargs=3, default=(0.0, 0.0, 1.0), metavar=("NX", "NY", "NZ"),
                    help="normal of the circle's plane (default 0 0 1: horizontal)")
@@ -46,23 +61,44 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--method", nargs="+", default=["pinv"], metavar="METHOD",
                    help="one or more of " + method_help("pinv"))
     add_method_options(p)
+    add_run_options(p)
     p.add_argument("--plot", default=None, metavar="FILE.png", help="draw the drift per cycle")
+    p.add_argument("--animate", default=None, metavar="FILE.html",
+                   help="also write a static meshcat animation of the cycles")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
 
+def path_of(args: argparse.Namespace, task: TaskMap, x0: np.ndarray) -> TaskPath:
+    """The closed path --path describes, starting at k(x0)."""
+    start = task.value(x0)
+    if args.path == "circle":
+        return circle(task, x0, args.radius, args.period, args.normal)
+    if args.path == "figure8":
+        return Figure8Path(start, args.radius, args.period, args.normal)
+    if args.path == "polygon":
+        if not args.waypoints or len(args.waypoints) % 3:
+            raise InvalidValueError("--path polygon needs --waypoints x y z [x y z ...]: three numbers a corner, "
+                                    f"got {len(args.waypoints or [])}")
+        return PolygonPath(start, np.reshape(args.waypoints, (-1, 3)), args.period)
+    if args.csv is None:
+        raise InvalidValueError("--path csv needs --csv FILE.csv (one task point a row)")
+    return SampledPath.from_csv(args.csv, task.m, args.period)
+
+
 def run(args: argparse.Namespace) -> int:
     """Track a closed task-space path several times and report the joint drift per cycle."""
-    check_output_files(plot=args.plot)
+    check_output_files(plot=args.plot, animate=args.animate)
     robot, task = load_task(args)
     x0 = default_start(robot) if args.x0 is None else np.asarray(args.x0, dtype=float)
-    as_points(x0, task.n, "x0")  # checked here, before circle() evaluates k(x0)
-    path = circle(task, x0, args.radius, args.period, args.normal)
+    as_points(x0, task.n, "x0")  # checked here, before the path evaluates k(x0)
+    path = path_of(args, task, x0)
     options = method_options(args)
     results: dict[str, RepeatResult] = {}
     for method in args.method:
         results[method] = repeat(task, make_inverse(method, task, options), x0, path, args.cycles, gamma=args.gamma,
-                                 max_steps=args.max_steps, time_budget=args.time_budget)
+                                 max_steps=args.max_steps, time_budget=args.time_budget,
+                                 tolerance=args.tolerance, limits=args.limits)
     out: dict[str, Any] = {
         "robot": robot.name, "frame": task.frame, "chart": task.chart.name, "path": args.path,
         "radius": args.radius, "period": args.period, "cycles": args.cycles, "x0": x0.tolist(),
@@ -73,18 +109,25 @@ def run(args: argparse.Namespace) -> int:
 
         title = f"{robot.name}: drift after each loop of a {args.radius:g} m circle"
         out["plot"] = str(plot_repeatability({m: r.drift for m, r in results.items()}, args.plot, title=title))
+    if args.animate:
+        from ..viz.meshcat import write_animation_html
+
+        trajectories = {m: r.trajectory for m, r in results.items()}
+        out["animation"] = str(write_animation_html(robot, trajectories, args.animate, frame=task.frame))
     code = EXIT_OK if all(r.status.success for r in results.values()) else EXIT_INCOMPLETE
     for m, r in results.items():
         if not r.status.success:
-            print(f"extjac: stopped early ({m}): {r.trajectory.message}", file=sys.stderr)
+            what = "stopped early" if r.status.stopped_early else str(r.status)
+            print(f"extjac: {what} ({m}): {r.trajectory.message}", file=sys.stderr)
     if args.json:
         print(json.dumps(to_jsonable(out)))
         return code
-    print(f"robot {robot.name}, frame {task.frame!r}: {args.cycles} loops of a {args.radius:g} m circle "
-          f"(period {args.period:g})")
+    shape = f"a {args.radius:g} m circle" if args.path == "circle" else f"the {args.path} path"
+    print(f"robot {robot.name}, frame {task.frame!r}: {args.cycles} loops of {shape} (period {args.period:g})")
     print(f"{'method':<14s} {'status':<10s} {'velocity norm':>14s}  distance from the start after each cycle (rad)")
     for m, r in results.items():
         print(f"{m:<14s} {r.status:<10s} {r.velocity_norm:14.6f}  " + " ".join(f"{d:.2e}" for d in r.drift))
-    if "plot" in out:
-        print(f"plot {out['plot']}")
+    for key in ("plot", "animation"):
+        if key in out:
+            print(f"{key} {out[key]}")
     return code

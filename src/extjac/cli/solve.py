@@ -22,6 +22,7 @@ from .options import (
     add_method_options,
     add_problem_options,
     add_robot_options,
+    add_run_options,
     check_output_files,
     default_start,
     load_task,
@@ -43,6 +44,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_problem_options(p)
     p.add_argument("--method", default="pinv", metavar="METHOD", help=method_help("pinv"))
     add_method_options(p)
+    add_run_options(p)
     p.add_argument("--discrete", action="store_true", help="use the discrete algorithm (Eq. 3)")
     p.add_argument("--step", type=number, default=DEFAULT_STEP,
                    help=f"theta step of the discrete algorithm (default {DEFAULT_STEP:g})")
@@ -111,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
     traj = solve(
         task, inverse, problem.x0, problem.target, gamma=args.gamma, theta_max=args.theta_max,
         discrete=args.discrete, step=args.step, rtol=args.rtol, max_steps=args.max_steps,
-        time_budget=args.time_budget,
+        time_budget=args.time_budget, tolerance=args.tolerance, limits=args.limits,
     )
     out: dict[str, Any] = {"problem": problem.name, "robot": robot.name, "frame": task.frame,
                            "chart": task.chart.name}
@@ -127,7 +129,8 @@ def run(args: argparse.Namespace) -> int:
     out.update(_write_pictures(args, robot, task, problem, traj))
     code = EXIT_OK if traj.status.success else EXIT_INCOMPLETE
     if code:
-        print(f"extjac: stopped early: {traj.message}", file=sys.stderr)
+        what = "stopped early" if traj.status.stopped_early else str(traj.status)
+        print(f"extjac: {what}: {traj.message}", file=sys.stderr)
     if args.json:
         print(json.dumps(to_jsonable(out)))
     else:
@@ -158,7 +161,8 @@ def _print_text(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, prob
     print(f"status            {traj.status}: {traj.message}")
     print(f"velocity norm     {traj.velocity_norm:.6f}" + (
         f"   (paper {paper:.6f}, {100 * out['relative_difference']:+.3f} %)" if paper is not None else ""))
-    print(f"task error        {traj.initial_task_error:.3e} -> {traj.final_task_error:.3e}")
+    print(f"task error        {traj.initial_task_error:.3e} -> {traj.final_task_error:.3e}"
+          f"   (tolerance {traj.tolerance:g})")
     if "delta_omega_norm" in out:
         ref = polycrank.DELTA_OMEGA_NORM.get(problem.name) if args.method == "geometric" and paper is not None else None
         print(f"|delta omega|     {out['delta_omega_norm']:.6f}" + (f"   (paper {ref:.6f})" if ref else ""))

@@ -4,15 +4,20 @@ its joint limits in x, and the loaders (built-in names, example-robot-data, URDF
 from .descriptions import BUILTIN_ROBOTS, polycrank_urdf_path
 from .joint_map import JointMap
 from .limits import JointLimits
-from .loading import known_robot_names, load_robot
-from .robot import Robot
+from .loading import chain_joints, close_robot_names, known_robot_names, load_robot
+from .robot import FRAME_TYPE_PREFERENCE, Robot, find_frame, reference_inside_limits
 
 __all__ = [
     "BUILTIN_ROBOTS",
+    "FRAME_TYPE_PREFERENCE",
     "JointLimits",
     "JointMap",
     "Robot",
+    "chain_joints",
+    "close_robot_names",
+    "find_frame",
     "known_robot_names",
     "load_robot",
     "polycrank_urdf_path",
+    "reference_inside_limits",
 ]

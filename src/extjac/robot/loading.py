@@ -1,8 +1,14 @@
-"""Loading robots: POLYCRANK, example-robot-data models, URDF files, Pinocchio models."""
+"""Loading robots: POLYCRANK, example-robot-data models, URDF files, Pinocchio models.
+
+:func:`load_robot` can cut a robot down to the chain that moves one frame
+(``tip="FRAME"``: Baxter's left arm, TIAGo's arm) and lock joints; it loads the
+kinematics of a URDF even when its meshes cannot be found (with a warning).
+"""
 
 from __future__ import annotations
 
 import contextlib
+import difflib
 import os
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -10,13 +16,13 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..errors import RobotLoadError, UnknownJointError, UnknownRobotError, URDFError
+from ..errors import RobotLoadError, UnknownFrameError, UnknownJointError, UnknownRobotError, URDFError
 from .descriptions import BUILTIN_ROBOTS, builtin_joint_map, builtin_urdf_path
 from .joint_map import JointMap
-from .robot import Robot
-from .urdf import build_from_urdf, captured_stderr, default_package_dirs
+from .robot import Robot, find_frame
+from .urdf import build_from_urdf, captured_stderr, package_search_dirs
 
-__all__ = ["known_robot_names", "load_robot"]
+__all__ = ["chain_joints", "close_robot_names", "known_robot_names", "load_robot"]
 
 _EXAMPLE_NAMES = ("panda", "ur5", "ur10", "kinova", "xarm7", "z1", "talos_arm", "baxter", "tiago")
 
@@ -37,13 +43,90 @@ def _example_names() -> list[str]:
     return [n for n in _EXAMPLE_NAMES if n in known]
 
 
+def close_robot_names(spec: str, limit: int = 3) -> list[str]:
+    """The known robot names closest to ``spec`` (difflib, case-insensitive), best first.
+
+    Args:
+        spec: A robot name that is not known (e.g. ``"xarm"``).
+        limit: At most this many names.
+
+    Returns:
+        E.g. ``["xarm7"]`` for ``"xarm"``; empty when nothing is close.
+    """
+    known = known_robot_names()
+    by_lower = {n.lower(): n for n in known}
+    return [by_lower[n] for n in difflib.get_close_matches(spec.lower(), list(by_lower), n=limit, cutoff=0.6)]
+
+
+def chain_joints(model: Any, frame: str, robot: str = "") -> list[str]:
+    """Names of the joints that move a frame: from the base to the frame's parent joint.
+
+    Args:
+        model: A ``pinocchio.Model``.
+        frame: The frame's name (a link's frame is preferred over a joint's of the same
+            name, as in :meth:`Robot.frame_id`).
+        robot: The robot's name, for messages.
+
+    Returns:
+        The joint names, base first.
+
+    Raises:
+        UnknownFrameError: No frame has that name (the message lists the frames).
+        RobotLoadError: The frame is fixed to the base (no joint moves it).
+    """
+    fid = find_frame(model, frame)
+    if fid is None:
+        raise UnknownFrameError(frame, [f.name for f in model.frames], robot)
+    chain = []
+    jid = model.frames[fid].parentJoint
+    while jid > 0:
+        chain.append(str(model.names[jid]))
+        jid = model.parents[jid]
+    if not chain:
+        raise RobotLoadError(f"tip frame {frame!r} of {robot!r} is fixed to the base: no joint moves it")
+    return chain[::-1]
+
+
+def _reduce(model: Any, geometries: list[Any], ids: list[int], q_ref: np.ndarray) -> tuple[Any, list[Any]]:
+    """``pinocchio.buildReducedModel``, also for models whose frames share names.
+
+    Pinocchio refuses to reduce a model where a joint and a link have the same name
+    ("Several frames match the filter"); the duplicates other than the joint's own
+    frame are renamed on a copy for the reduction and named back afterwards.
+    """
+    import pinocchio as pin
+
+    groups: dict[str, list[int]] = {}
+    for i, f in enumerate(model.frames):
+        groups.setdefault(str(f.name), []).append(i)
+    renamed: dict[str, str] = {}
+    work = model
+    for frame_name, fids in groups.items():
+        if len(fids) < 2:
+            continue
+        if work is model:
+            work = pin.Model(model)  # never rename the caller's model
+        keep = next((i for i in fids if model.frames[i].type == pin.FrameType.JOINT), fids[0])
+        for i in fids:
+            if i != keep:
+                temporary = f"{frame_name}#extjac-duplicate-{i}"
+                work.frames[i].name = temporary
+                renamed[temporary] = frame_name
+    reduced, reduced_geometries = pin.buildReducedModel(work, geometries, ids, q_ref)
+    for i in range(reduced.nframes):
+        if reduced.frames[i].name in renamed:
+            reduced.frames[i].name = renamed[reduced.frames[i].name]
+    return reduced, list(reduced_geometries)
+
+
 def _lock(
     model: Any, visual: Any, collision: Any, lock_joints: Iterable[str], q_ref: np.ndarray, name: str
 ) -> tuple[Any, Any, Any, np.ndarray]:
-    """Remove ``lock_joints`` from the models, fixed at their value in ``q_ref``."""
-    import pinocchio as pin
+    """Remove ``lock_joints`` from the models, fixed at their value in ``q_ref``.
 
-    lock = list(lock_joints)
+    A name in ``lock_joints`` is a joint's name (also when a link has the same name).
+    """
+    lock = list(dict.fromkeys(lock_joints))
     if not lock:
         return model, visual, collision, q_ref
     ids = []
@@ -56,19 +139,21 @@ def _lock(
     for jid in ids:
         jm = model.joints[jid]
         keep_q[jm.idx_q : jm.idx_q + jm.nq] = False
-    reduced, (visual_r, collision_r) = pin.buildReducedModel(model, [visual, collision], ids, q_ref)
+    reduced, (visual_r, collision_r) = _reduce(model, [visual, collision], ids, q_ref)
     return reduced, visual_r, collision_r, np.asarray(q_ref)[keep_q]
 
 
 def load_robot(
     spec: Any,
     *,
+    tip: str | None = None,
     lock_joints: Iterable[str] = (),
     package_dirs: Sequence[str | os.PathLike] | None = None,
     joint_map: JointMap | None = None,
     visual_model: Any = None,
     collision_model: Any = None,
     name: str | None = None,
+    meshes: str = "optional",
 ) -> Robot:
     """Load a robot.
 
@@ -80,30 +165,55 @@ def load_robot(
             * the path of a URDF file;
             * a ``pinocchio.Model`` (give its geometry models as keyword arguments) or
               a ``pinocchio.RobotWrapper``.
+        tip: Keep only the chain of joints from the base to this frame's parent
+            joint (e.g. Baxter's ``left_gripper``, TIAGo's ``arm_tool_link``) and lock
+            every other joint at the reference configuration; the frame is then the
+            robot's :attr:`~Robot.default_frame`. A floating base in the chain still
+            has to be locked through ``lock_joints`` (e.g. ``"root_joint"``).
         lock_joints: Joint names to remove from the model, fixed at the reference
             configuration (e.g. Panda's ``panda_finger_joint1``, ``panda_finger_joint2``).
-        package_dirs: Directories for ``package://`` URIs of a URDF (default: the
-            URDF's folder and its two parents).
+            A name is a joint's, also when a link has the same name.
+        package_dirs: Directories for ``package://`` URIs of a URDF, searched first;
+            then the URDF's folder and every folder above it, ``ROS_PACKAGE_PATH`` and
+            ``AMENT_PREFIX_PATH``'s ``share`` folders.
         joint_map: x = T v(q) + c; default identity, POLYCRANK's absolute angles for
             ``"polycrank"``.
         visual_model, collision_model: Geometry models accompanying a ``pinocchio.Model``.
         name: Name to give the robot (default: derived from ``spec``).
+        meshes: For a URDF: ``"optional"`` (default) loads the kinematics when a mesh
+            cannot be found, with one :class:`~extjac.errors.ExtjacWarning` and empty
+            geometry models (animations then draw simple shapes); ``"required"``
+            raises :class:`~extjac.errors.URDFError` instead.
 
     Returns:
         The :class:`Robot`.
 
     Raises:
-        UnknownRobotError: ``spec`` is not a known name nor an existing file.
-        URDFError: The URDF is missing, malformed, or refers to missing meshes.
+        UnknownRobotError: ``spec`` is not a known name nor an existing file (the
+            message suggests the closest names).
+        URDFError: The URDF is missing or malformed, or a mesh cannot be found and
+            ``meshes="required"``.
+        UnknownFrameError: ``tip`` is not a frame of the model (the message lists them).
         UnknownJointError: A joint to lock is not in the model.
         UnsupportedJointError: The model has a multi-dof joint (e.g. a free flyer).
+        RobotLoadError: No joint is left to move (``tip`` fixed to the base, or every
+            joint locked).
     """
     import pinocchio as pin
 
-    loaded = _load_models(spec, package_dirs, visual_model, collision_model)
+    loaded = _load_models(spec, package_dirs, visual_model, collision_model, meshes)
     q_ref = pin.neutral(loaded.model) if loaded.q_reference is None else loaded.q_reference
-    model, visual, collision, q_ref = _lock(loaded.model, loaded.visual, loaded.collision, lock_joints, q_ref,
+    lock = list(dict.fromkeys(lock_joints))
+    if tip is not None:
+        chain = set(chain_joints(loaded.model, tip, loaded.name))
+        model0 = loaded.model
+        lock += [str(model0.names[j]) for j in range(1, model0.njoints)
+                 if model0.names[j] not in chain and model0.names[j] not in lock]
+    model, visual, collision, q_ref = _lock(loaded.model, loaded.visual, loaded.collision, lock, q_ref,
                                             loaded.name)
+    if model.nv == 0:
+        why = "every joint is locked" if lock else "it has no joints"
+        raise RobotLoadError(f"robot {name or loaded.name!r} has nothing to move: {why}")
     if joint_map is None:
         joint_map = loaded.joint_map if loaded.joint_map is not None else JointMap.identity(model.nv)
     return Robot(
@@ -115,7 +225,8 @@ def load_robot(
         source=loaded.source,
         package_dirs=loaded.package_dirs,
         q_reference=np.array(q_ref, dtype=float),
-        locked_joints=tuple(lock_joints),
+        locked_joints=tuple(lock),
+        tip=tip,
     )
 
 
@@ -133,7 +244,8 @@ class _Models(NamedTuple):
 
 
 def _load_models(
-    spec: Any, package_dirs: Sequence[str | os.PathLike] | None, visual_model: Any, collision_model: Any
+    spec: Any, package_dirs: Sequence[str | os.PathLike] | None, visual_model: Any, collision_model: Any,
+    meshes: str = "optional",
 ) -> _Models:
     import pinocchio as pin
     from pinocchio.robot_wrapper import RobotWrapper
@@ -153,18 +265,19 @@ def _load_models(
     if text.lower() in BUILTIN_ROBOTS:
         name = text.lower()
         path = builtin_urdf_path(name)
-        dirs = [str(p) for p in package_dirs] if package_dirs else default_package_dirs(path)
-        return _Models(*build_from_urdf(path, dirs), name, str(path), tuple(dirs), joint_map=builtin_joint_map(name))
+        dirs = package_search_dirs(path, package_dirs)
+        return _Models(*build_from_urdf(path, dirs, meshes=meshes), name, str(path), tuple(dirs),
+                       joint_map=builtin_joint_map(name))
     if _is_erd_name(text):
         return _load_erd(text)
     if text.lower().endswith((".urdf", ".xml")) or os.sep in text or Path(text).exists():
         path = Path(text).expanduser()
         if not path.exists():
             raise URDFError(text, "file not found")
-        dirs = [str(p) for p in package_dirs] if package_dirs else default_package_dirs(path)
-        model, visual, collision = build_from_urdf(path, dirs)
+        dirs = package_search_dirs(path, package_dirs)
+        model, visual, collision = build_from_urdf(path, dirs, meshes=meshes)
         return _Models(model, visual, collision, model.name or path.stem, str(path), tuple(dirs))
-    raise UnknownRobotError(text, _example_names())
+    raise UnknownRobotError(text, _example_names(), close_robot_names(text))
 
 
 def _is_erd_name(text: str) -> bool:

@@ -6,6 +6,25 @@ where :math:`v(q)` is the displacement of ``q`` from the model's neutral
 configuration (``pinocchio.difference``; for revolute and prismatic joints simply
 ``q``, for unbounded revolute joints the angle). ``T`` is the identity unless the
 robot's description says otherwise (POLYCRANK's is the paper's absolute-angle map).
+
+Frame names. Pinocchio names a frame after every link (type BODY) and every joint
+(JOINT, or FIXED_JOINT for fixed joints), so a joint and a link of the same name
+(example-robot-data's so100 has a joint and a link called ``gripper``) give two
+frames of that name. :meth:`Robot.frame_id` resolves a name unambiguously by
+preferring the frame types in the order of :data:`FRAME_TYPE_PREFERENCE`: the link
+first, then an operational frame, a joint, a fixed joint, a sensor.
+
+The reference configuration. ``q_reference`` is kept as given (an SRDF posture or
+the neutral configuration); ``x_reference``, the reference everything uses (the
+task map's reference, the default start, the default fit region), is inside the
+joint limits: each joint outside its limits is moved, the rule being, in order,
+
+1. a revolute joint is turned by whole turns (2πk, the same posture) if that puts
+   it inside its limits;
+2. otherwise it is moved to the middle of its limits (to its finite limit when the
+   other one is infinite).
+
+:attr:`Robot.reference_adjusted` names the joints so moved.
 """
 
 from __future__ import annotations
@@ -22,7 +41,75 @@ from ..errors import ShapeError, UnknownFrameError, UnsupportedJointError
 from .joint_map import JointMap
 from .limits import JointLimits
 
-__all__ = ["Robot"]
+__all__ = ["FRAME_TYPE_PREFERENCE", "Robot", "find_frame", "reference_inside_limits"]
+
+#: The order in which frame types are preferred when several frames share a name.
+FRAME_TYPE_PREFERENCE = ("BODY", "OP_FRAME", "JOINT", "FIXED_JOINT", "SENSOR")
+
+#: How far outside its limits (rad or m) a reference joint may be and still count as inside.
+_LIMIT_TOLERANCE = 1e-9
+
+
+def find_frame(model: Any, name: str) -> int | None:
+    """Pinocchio id of the frame called ``name``, or None.
+
+    When several frames have that name (a joint and a link of the same name), the
+    one whose type comes first in :data:`FRAME_TYPE_PREFERENCE` is chosen (the link's),
+    and among frames of one type the first.
+
+    Args:
+        model: A ``pinocchio.Model``.
+        name: The frame's name.
+    """
+    matches = [i for i, f in enumerate(model.frames) if f.name == name]
+    if len(matches) <= 1:
+        return matches[0] if matches else None
+    rank = {kind: k for k, kind in enumerate(FRAME_TYPE_PREFERENCE)}
+    return min(matches, key=lambda i: (rank.get(str(model.frames[i].type.name), len(rank)), i))
+
+
+def _into_limits(value: float, lower: float, upper: float, revolute: bool) -> float:
+    """A joint value moved inside [lower, upper] by the rule of the module docstring."""
+    if revolute:
+        turn = 2 * np.pi
+        k = np.ceil((lower - value) / turn) if value < lower else np.floor((upper - value) / turn)
+        turned = value + turn * k
+        if lower - _LIMIT_TOLERANCE <= turned <= upper + _LIMIT_TOLERANCE:
+            return float(turned)
+    if np.isfinite(lower) and np.isfinite(upper):
+        return 0.5 * (lower + upper)
+    return float(lower if np.isfinite(lower) else upper)
+
+
+def reference_inside_limits(model: Any, q: ArrayLike) -> tuple[np.ndarray, tuple[str, ...]]:
+    """A configuration inside the joint limits made from ``q``.
+
+    Joints inside their limits keep their value; each joint outside is moved by the
+    rule of this module's docstring (whole turns for a revolute joint if that is
+    enough, else the middle of its limits). Unbounded revolute joints (stored as
+    cos, sin) have no limits and are kept.
+
+    Args:
+        model: A ``pinocchio.Model``.
+        q: A configuration, shape (nq,).
+
+    Returns:
+        (the configuration inside the limits (nq,), the names of the joints moved).
+    """
+    q_in = np.array(q, dtype=float)
+    lower, upper = np.asarray(model.lowerPositionLimit), np.asarray(model.upperPositionLimit)
+    moved = []
+    for jid in range(1, model.njoints):
+        joint = model.joints[jid]
+        if joint.nq != 1:
+            continue
+        i = joint.idx_q
+        if lower[i] - _LIMIT_TOLERANCE <= q_in[i] <= upper[i] + _LIMIT_TOLERANCE:
+            continue
+        revolute = joint.shortname().startswith(("JointModelR", "JointModelRevolute"))
+        q_in[i] = _into_limits(float(q_in[i]), float(lower[i]), float(upper[i]), revolute)
+        moved.append(str(model.names[jid]))
+    return q_in, tuple(moved)
 
 
 @dataclass(frozen=True, eq=False)
@@ -37,8 +124,13 @@ class Robot:
         joint_map: x = T v(q) + c.
         source: Where the model came from (a URDF path, or a description).
         package_dirs: Directories searched for ``package://`` resources.
-        q_reference: A reference configuration (SRDF posture or neutral), shape (nq,).
+        q_reference: A reference configuration (SRDF posture or neutral), shape (nq,),
+            as given (possibly outside the joint limits; see :attr:`x_reference`).
         locked_joints: Names of the joints locked when loading.
+        tip: The frame the robot was cut at when loading (``load_robot(tip=...)``),
+            or None; it is then the :attr:`default_frame`.
+        reference_adjusted: Names of the joints :attr:`x_reference` moves to bring
+            ``q_reference`` inside the joint limits (empty when it is inside).
     """
 
     name: str
@@ -50,6 +142,9 @@ class Robot:
     package_dirs: tuple[str, ...] = ()
     q_reference: np.ndarray | None = None
     locked_joints: tuple[str, ...] = ()
+    tip: str | None = None
+    reference_adjusted: tuple[str, ...] = field(init=False, default=())
+    _x_reference: np.ndarray = field(init=False, repr=False)
     _q_index: np.ndarray = field(init=False, repr=False)
     _v_index: np.ndarray = field(init=False, repr=False)
     _unbounded: np.ndarray = field(init=False, repr=False)
@@ -82,6 +177,11 @@ class Robot:
         ):
             value.setflags(write=False)
             object.__setattr__(self, name, value)
+        q_inside, moved = reference_inside_limits(model, q_ref)
+        x_ref = self.x_from_q(q_inside)
+        x_ref.setflags(write=False)
+        object.__setattr__(self, "_x_reference", x_ref)
+        object.__setattr__(self, "reference_adjusted", moved)
 
     # ------------------------------------------------------------------ sizes and names
     @property
@@ -108,20 +208,37 @@ class Robot:
 
     @property
     def default_frame(self) -> str:
-        """The frame used when none is given: ``tool`` if it exists, else the last frame."""
+        """The frame used when none is given: the :attr:`tip` if the robot was cut at
+        one, else ``tool`` if it exists, else the last frame."""
+        if self.tip is not None:
+            return self.tip
         names = self.frame_names
         return "tool" if "tool" in names else names[-1]
 
     def frame_id(self, frame: str) -> int:
-        """Pinocchio id of a frame, or :class:`UnknownFrameError` listing the frames."""
-        if not isinstance(frame, str) or not self.model.existFrame(frame):
+        """Pinocchio id of a frame.
+
+        A name that several frames share (a joint and a link of the same name)
+        resolves to the link's frame, then to the other types in the order of
+        :data:`FRAME_TYPE_PREFERENCE`.
+
+        Raises:
+            UnknownFrameError: No frame has that name (the message lists the frames).
+        """
+        fid = find_frame(self.model, frame) if isinstance(frame, str) else None
+        if fid is None:
             raise UnknownFrameError(str(frame), self.frame_names, self.name)
-        return self.model.getFrameId(frame)
+        return fid
 
     @property
     def x_reference(self) -> np.ndarray:
-        """The reference configuration in x coordinates."""
-        return self.x_from_q(self._neutral if self.q_reference is None else self.q_reference)
+        """The reference configuration in x coordinates, inside the joint limits, shape (n,).
+
+        It is ``q_reference`` when that is inside the limits; otherwise the joints
+        named in :attr:`reference_adjusted` are moved inside (whole turns for a
+        revolute joint if that is enough, else the middle of their limits).
+        """
+        return self._x_reference
 
     @property
     def q_neutral(self) -> np.ndarray:

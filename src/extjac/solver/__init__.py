@@ -8,6 +8,7 @@ from .solver import (
     DEFAULT_STEP,
     DEFAULT_THETA_MAX,
     DEFAULT_TIME_BUDGET,
+    DEFAULT_TOLERANCE,
     solve,
 )
 from .trajectory import Trajectory
@@ -19,6 +20,7 @@ __all__ = [
     "DEFAULT_STEP",
     "DEFAULT_THETA_MAX",
     "DEFAULT_TIME_BUDGET",
+    "DEFAULT_TOLERANCE",
     "Trajectory",
     "solve",
 ]

@@ -44,9 +44,13 @@ def run_discrete(
             status = singularity.status
             break
         sign = new_sign
+        x_new = x + step * dx
+        if system.clamp is not None:  # the iterate is projected onto the limits
+            x_new = system.clamp.clamp(x_new)
+            dx = (x_new - x) / step
         dxs.append(dx)
         errs.append(e)
-        x = x + step * dx
+        x = x_new
         xs.append(x.copy())
         thetas.append((k + 1) * step)
     # velocity and error at the last point

@@ -32,9 +32,11 @@ from .._validation import positive as _positive
 from ..errors import ExtjacWarning, InvalidValueError
 from ..inverses import RightInverse
 from ..paths import ConstantTarget, TaskPath
+from ..status import LimitViolation, Status
 from ..task_maps import TaskMap
 from .continuous import run_continuous
 from .discrete import run_discrete
+from .limit_checks import CLAMP_TOLERANCE, LIMIT_TOLERANCE, check_limit_mode, first_violation
 from .system import IKSystem, Run
 from .trajectory import Trajectory
 
@@ -45,6 +47,7 @@ __all__ = [
     "DEFAULT_STEP",
     "DEFAULT_THETA_MAX",
     "DEFAULT_TIME_BUDGET",
+    "DEFAULT_TOLERANCE",
     "solve",
 ]
 
@@ -57,6 +60,11 @@ DEFAULT_STEP = 1.0
 DEFAULT_RTOL = 1e-10
 DEFAULT_MAX_STEPS = 100_000
 DEFAULT_TIME_BUDGET = 600.0
+#: The task error (m, and rad for the angles) a run must end within to have done
+#: its job: 1 mm, 1 mrad. Eq. 2 divides the error by e^{γ θmax} (e^10 ≈ 2.2e4 with
+#: the defaults), so runs that start within about 20 of the target end within it; a
+#: tighter tolerance needs a longer run (or :func:`extjac.regulate.regulate`).
+DEFAULT_TOLERANCE = 1e-3
 
 
 def solve(
@@ -74,6 +82,8 @@ def solve(
     n_samples: int = 1001,
     max_steps: int = DEFAULT_MAX_STEPS,
     time_budget: float = DEFAULT_TIME_BUDGET,
+    tolerance: float = DEFAULT_TOLERANCE,
+    limits: str = "report",
 ) -> Trajectory:
     """Solve an inverse-kinematics problem with a right inverse.
 
@@ -91,13 +101,22 @@ def solve(
         n_samples: Number of θ samples returned by the continuous solver.
         max_steps: Largest number of integrator (or discrete) steps.
         time_budget: Wall-clock budget in seconds.
+        tolerance: Task error (m and rad) the run must end within.
+        limits: The task's joint limits along the run: ``"report"`` (move freely;
+            a motion that leaves them is ``OUTSIDE_LIMITS``), ``"clamp"`` (keep the
+            motion inside: the discrete iterates are projected onto the limits, the
+            continuous velocity loses the components that push a joint past its
+            limit, which holds the motion inside to 1e-6, the integration's
+            accuracy), or ``"ignore"``.
 
     Returns:
-        The :class:`Trajectory`. Its status is ``"completed"``, or
-        ``"kinematic_singularity"`` / ``"algorithmic_singularity"`` /
-        ``"chart_singularity"`` if the inverse became singular on the way (the
-        trajectory ends there), ``"max_steps"`` or ``"timeout"`` when a limit was hit,
-        ``"failed"`` if the integrator failed for another reason.
+        The :class:`Trajectory`. Its status is ``COMPLETED`` (θmax reached, the final
+        task error within ``tolerance``, inside the limits), ``NOT_CONVERGED`` (above
+        ``tolerance`` at θmax), ``OUTSIDE_LIMITS`` (the motion left the limits, with
+        which joint, at which θ and by how much), a singularity status if the inverse
+        became singular on the way (the trajectory ends there), ``MAX_STEPS`` or
+        ``TIMEOUT`` when a limit was hit, ``FAILED`` if the integrator failed for
+        another reason.
 
     Raises:
         ShapeError, InvalidValueError: Bad x0, target, gamma, theta_max or step.
@@ -113,11 +132,13 @@ def solve(
         raise InvalidValueError(f"target path has dimension {path.m}, the task has {task_map.m}")
     gamma = _positive(gamma, "gamma")
     theta_max = _positive(theta_max, "theta_max")
+    tolerance = _positive(tolerance, "tolerance")
+    box = task_map.joint_limits if check_limit_mode(limits) != "ignore" else None
     inverse.check_task(task_map)
     problem = task_map.joint_limits.violation(x_start)
-    if problem is not None:
+    if problem is not None and box is not None:
         raise InvalidValueError(f"x0 is outside the joint limits: {problem}")
-    system = IKSystem(task_map, inverse, path, gamma)
+    system = IKSystem(task_map, inverse, path, gamma, clamp=box if limits == "clamp" else None)
 
     y0, _ = path(0.0)
     J0 = task_map.jacobian(x_start, reference=y0)
@@ -129,13 +150,32 @@ def solve(
         run = run_discrete(system, x_start, theta_max, _positive(step, "step"), max_steps, time_budget)
     else:
         run = run_continuous(system, x_start, theta_max, rtol, atol, int(n_samples), max_steps, time_budget)
+    slack = CLAMP_TOLERANCE if limits == "clamp" and not discrete else LIMIT_TOLERANCE
+    violation = None if box is None else first_violation(box, run.x, run.theta, slack)
+    status, message = _verdict(run, violation, tolerance)
     outside = _outside_region(inverse, run)
     return Trajectory(
         method=inverse.name, theta=run.theta, x=run.x, dx=run.dx, task_error=run.task_error,
-        velocity_norm=run.velocity_norm, status=run.status, message=run.message, gamma=gamma, theta_max=theta_max,
+        velocity_norm=run.velocity_norm, status=status, message=message, gamma=gamma, theta_max=theta_max,
         discrete=discrete, singularity=run.singularity, n_evaluations=system.evaluations,
-        wall_time=time.perf_counter() - started, outside_region=outside,
+        wall_time=time.perf_counter() - started, outside_region=outside, tolerance=tolerance,
+        limit_violation=violation,
     )
+
+
+def _verdict(run: Run, violation: LimitViolation | None, tolerance: float) -> tuple[Status, str]:
+    """The run's status and message once the joint limits and the final task error are
+    checked: a run cut short keeps its own status, one that left the limits is
+    ``OUTSIDE_LIMITS``, one that ends above the tolerance ``NOT_CONVERGED``."""
+    if run.status is not Status.COMPLETED:
+        return run.status, run.message + (f"; {violation}" if violation is not None else "")
+    error = float(np.linalg.norm(run.task_error[-1]))
+    above = "" if error <= tolerance else f"the task error ends at {error:.3g}, above the tolerance {tolerance:g}"
+    if violation is not None:
+        return Status.OUTSIDE_LIMITS, f"{run.message}, but {violation}" + (f"; {above}" if above else "")
+    if above:
+        return Status.NOT_CONVERGED, f"{run.message}, but {above}"
+    return Status.COMPLETED, run.message
 
 
 def _outside_region(inverse: RightInverse, run: Run) -> dict[str, float] | None:

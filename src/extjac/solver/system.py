@@ -13,8 +13,10 @@ import numpy as np
 from ..errors import ChartError
 from ..inverses import OneStep, RightInverse
 from ..paths import TaskPath
+from ..robot import JointLimits
 from ..status import Singularity, Status
 from ..task_maps import TaskMap
+from .limit_checks import project_velocity
 
 __all__ = ["IKSystem", "Run", "limit_reached"]
 
@@ -47,8 +49,11 @@ class IKSystem:
     """The right-hand side of Eq. 2 (and the step of Eq. 3) for one task, inverse,
     desired path and gain, counting its evaluations."""
 
-    def __init__(self, task_map: TaskMap, inverse: RightInverse, path: TaskPath, gamma: float):
+    def __init__(self, task_map: TaskMap, inverse: RightInverse, path: TaskPath, gamma: float,
+                 clamp: JointLimits | None = None):
         self.task_map, self.inverse, self.path, self.gamma = task_map, inverse, path, gamma
+        #: Limits the continuous motion is kept inside (projected velocity), or None.
+        self.clamp = clamp
         self.evaluations = 0
 
     def velocity(self, theta: float, x: np.ndarray) -> tuple[OneStep, np.ndarray, np.ndarray]:
@@ -61,6 +66,8 @@ class IKSystem:
             step = self.inverse.apply_one(x, J, dy - self.gamma * e)
         except np.linalg.LinAlgError:
             step = OneStep(np.full(x.shape, np.nan), float("inf"), None)
+        if self.clamp is not None:
+            step = step._replace(dx=project_velocity(self.clamp, x, step.dx))
         return step, J, e
 
     def condition(self, theta: float, x: np.ndarray) -> float:
@@ -74,7 +81,10 @@ class IKSystem:
         Y, dY = self.path.sample(theta)
         K, J = self.task_map.value_and_jacobian(X, reference=Y)
         E = K - Y
-        return self.inverse.apply(X, J, dY - self.gamma * E), E
+        dX = self.inverse.apply(X, J, dY - self.gamma * E)
+        if self.clamp is not None:
+            dX = np.array([project_velocity(self.clamp, x, dx) for x, dx in zip(X, dX, strict=True)])
+        return dX, E
 
     def singularity_at(self, theta: float, x: np.ndarray) -> Singularity:
         """The singularity record at (θ, x): its kind and condition number."""

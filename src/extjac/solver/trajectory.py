@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from ..status import Singularity, Status
+from ..status import LimitViolation, Singularity, Status
 
 __all__ = ["Trajectory"]
 
@@ -34,6 +34,8 @@ class Trajectory:
         wall_time: Seconds spent in :func:`~extjac.solver.solve`.
         outside_region: Where the motion leaves most the region its augmenter was
             fitted on (``coordinate`` 0-based, ``by`` rad, ``theta``), or None.
+        tolerance: The task error (m and rad) the run had to end within.
+        limit_violation: Where the motion left the joint limits, or None.
     """
 
     method: str
@@ -51,6 +53,8 @@ class Trajectory:
     n_evaluations: int
     wall_time: float
     outside_region: dict[str, float] | None = None
+    tolerance: float = float("inf")
+    limit_violation: LimitViolation | None = None
 
     @property
     def x_final(self) -> np.ndarray:
@@ -94,6 +98,9 @@ class Trajectory:
             "n_evaluations": int(self.n_evaluations),
             "wall_time": float(self.wall_time),
         }
+        out["tolerance"] = float(self.tolerance)
         if self.singularity is not None:
             out["singularity"] = self.singularity.to_dict()
+        if self.limit_violation is not None:
+            out["limit_violation"] = self.limit_violation.to_dict()
         return out

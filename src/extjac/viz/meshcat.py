@@ -4,7 +4,9 @@ Several algorithms are shown at once — semi-transparent copies of the robot in
 place (``layout="overlay"``) or side by side (``"side-by-side"``) — each with a trace
 of its tool path. The robot is drawn through Pinocchio's MeshcatVisualizer and
 animated with meshcat's Animation, so it works for any robot :func:`load_robot`
-loads, meshes included.
+loads, meshes included. A robot without visual geometry (a URDF whose meshes could
+not be found) is drawn as simple shapes instead: a sphere at every joint and a
+cylinder between successive joint origins, up to the traced tool frame.
 
 Two outputs:
 
@@ -185,8 +187,17 @@ def _add_copy(
     configuration.
 
     Returns:
-        (its Pinocchio ``MeshcatVisualizer``, its configurations q at the frames' θ).
+        (its Pinocchio ``MeshcatVisualizer``, or its simple shapes when the robot has
+        no visual geometry; its configurations q at the frames' θ).
     """
+    if robot.visual_model.ngeoms == 0:
+        shapes = _LinkShapes(robot, tool.frame_id, vis, root, colour, opacity)
+        vis[root].set_transform(_translation([0.0, offset, 0.0]))
+        Q_shapes = robot.q_from_x(_resample(trajectory, theta))
+        _add_trace(vis, root, tool.kinematics(trajectory.x).position, colour, trace_points)
+        shapes.display(Q_shapes[0])
+        return shapes, Q_shapes
+
     from pinocchio.visualize import MeshcatVisualizer
 
     viz = MeshcatVisualizer(robot.model, robot.collision_model, robot.visual_model)
@@ -198,6 +209,76 @@ def _add_copy(
     _add_trace(vis, root, tool.kinematics(trajectory.x).position, colour, trace_points)
     viz.display(Q[0])
     return viz, Q
+
+
+def _y_to(direction: np.ndarray) -> np.ndarray:
+    """The rotation (3, 3) taking the y axis (meshcat's cylinder axis) to a unit vector."""
+    y = np.array([0.0, 1.0, 0.0])
+    c = float(y @ direction)
+    if c < -1.0 + 1e-12:
+        return np.diag([1.0, -1.0, -1.0])  # half a turn about x
+    v = np.cross(y, direction)
+    K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    return np.eye(3) + K + K @ K / (1.0 + c)
+
+
+class _LinkShapes:
+    """A robot without visual geometry, drawn as simple shapes under ``root/shapes``.
+
+    A sphere at every joint frame and at the tool frame, and a cylinder between
+    the origins of each joint and its parent (the first from the world origin) and
+    from the tool's joint to the tool frame, stretched to their distance in every
+    frame (a prismatic joint changes it). Sizes follow the robot's reach: the
+    spheres' radius is 2.5 % of the summed link lengths at the zero configuration
+    (8 mm to 40 mm), the cylinders' 60 % of that.
+
+    Like Pinocchio's ``MeshcatVisualizer`` it has a ``viewer`` it draws into and
+    ``display(q)``, so the animation records it in the same way.
+    """
+
+    def __init__(self, robot: Robot, tool_frame: int, viewer: Any, root: str, colour: str, opacity: float):
+        import meshcat.geometry as g
+
+        self.viewer = viewer
+        self._model = model = robot.model
+        self._data = model.createData()
+        self._tool = tool_frame
+        self._root = root
+        tool_joint = int(model.frames[tool_frame].parentJoint)
+        # (node, parent joint, child joint or -1 for the tool frame)
+        self._links = [(f"link{j:03d}", int(model.parents[j]), j) for j in range(1, model.njoints)]
+        self._links.append(("link_tool", tool_joint, -1))
+        reach = sum(float(np.linalg.norm(model.jointPlacements[j].translation)) for j in range(1, model.njoints))
+        reach += float(np.linalg.norm(model.frames[tool_frame].placement.translation))
+        radius = float(np.clip(0.025 * reach, 0.008, 0.04))
+        material = g.MeshLambertMaterial(color=int(colour.lstrip("#"), 16), opacity=opacity,
+                                         transparent=opacity < 1.0)
+        self._joints = [f"joint{j:03d}" for j in range(1, model.njoints)] + ["joint_tool"]
+        for node in self._joints:
+            viewer[f"{root}/shapes/{node}"].set_object(g.Sphere(radius), material)
+        for node, _, _ in self._links:  # unit height, stretched by display()
+            viewer[f"{root}/shapes/{node}"].set_object(g.Cylinder(1.0, 0.6 * radius), material)
+
+    def display(self, q: np.ndarray) -> None:
+        """Place every shape at configuration q (nq,)."""
+        import pinocchio as pin
+
+        model, data = self._model, self._data
+        pin.forwardKinematics(model, data, q)
+        tool = pin.updateFramePlacement(model, data, self._tool).homogeneous
+        frames = [data.oMi[j].homogeneous for j in range(1, model.njoints)] + [tool]
+        for node, T in zip(self._joints, frames, strict=True):
+            self.viewer[f"{self._root}/shapes/{node}"].set_transform(T)
+        for node, parent, child in self._links:
+            a = data.oMi[parent].translation
+            b = tool[:3, 3] if child < 0 else data.oMi[child].translation
+            length = float(np.linalg.norm(b - a))
+            T = np.eye(4)
+            if length > 1e-9:  # a zero-length link is a zero-height cylinder
+                T[:3, :3] = _y_to((b - a) / length)
+            T[:3, :3] = T[:3, :3] @ np.diag([1.0, max(length, 1e-9), 1.0])
+            T[:3, 3] = 0.5 * (a + b)
+            self.viewer[f"{self._root}/shapes/{node}"].set_transform(T)
 
 
 def _add_trace(vis: Any, root: str, path_xyz: np.ndarray, colour: str, trace_points: int) -> None:

@@ -1,0 +1,97 @@
+r"""The joint limits along a run: where a motion leaves them, and the velocity that keeps
+a continuous motion inside them.
+
+Limits are a box on the joint displacements v = T⁻¹ (x − c)
+(:class:`~extjac.robot.JointLimits`); both functions work in v and answer in x.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..robot import JointLimits
+from ..status import LimitViolation
+
+__all__ = [
+    "CLAMP_TOLERANCE",
+    "LIMIT_MODES",
+    "LIMIT_TOLERANCE",
+    "check_limit_mode",
+    "first_violation",
+    "project_velocity",
+]
+
+#: What a run does with the joint limits: ``"report"`` (move freely, then report a
+#: motion that left them as ``outside_limits``), ``"clamp"`` (keep the motion inside),
+#: ``"ignore"``.
+LIMIT_MODES = ("report", "clamp", "ignore")
+
+#: How far past a limit (rad or m) still counts as inside: rounding, not motion.
+LIMIT_TOLERANCE = 1e-9
+#: The same for a clamped continuous motion: the integrator steps a little past a limit
+#: before the projected velocity stops the joint, by its local error (DOP853, rtol 1e-10).
+CLAMP_TOLERANCE = 1e-6
+
+
+def check_limit_mode(limits: str) -> str:
+    """``limits`` itself if it is one of :data:`LIMIT_MODES`.
+
+    Raises:
+        InvalidValueError: Anything else.
+    """
+    from ..errors import InvalidValueError
+
+    if limits not in LIMIT_MODES:
+        raise InvalidValueError(f"limits must be 'report', 'clamp' or 'ignore', got {limits!r}")
+    return limits
+
+
+def _displacements(limits: JointLimits, X: np.ndarray) -> np.ndarray:
+    jm = limits.joint_map
+    return X if jm.is_identity else jm.to_v(X)
+
+
+def first_violation(
+    limits: JointLimits, X: np.ndarray, theta: np.ndarray | None = None, tol: float = LIMIT_TOLERANCE
+) -> LimitViolation | None:
+    """Where the configurations X (K, n) (at θ, shape (K,)) leave the limits, or None.
+
+    Returns:
+        The joint that goes furthest outside, the θ where it first leaves its limits,
+        its largest excursion and by how much it passes the limit.
+    """
+    V = _displacements(limits, np.atleast_2d(X))
+    below = limits.v_lower - V
+    above = V - limits.v_upper
+    excess = np.maximum(np.maximum(below, above), 0.0)
+    if not np.max(excess, initial=0.0) > tol:
+        return None
+    k, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
+    first = int(np.argmax(excess[:, j] > tol))
+    high = above[k, j] > 0
+    name = limits.names[j] if j < len(limits.names) else f"x{j + 1}"
+    return LimitViolation(
+        joint=name,
+        coordinate=int(j),
+        theta=None if theta is None else float(np.asarray(theta)[first]),
+        value=float(V[k, j]),
+        bound=float(limits.v_upper[j] if high else limits.v_lower[j]),
+        by=float(excess[k, j]),
+    )
+
+
+def project_velocity(limits: JointLimits, x: np.ndarray, dx: np.ndarray) -> np.ndarray:
+    """dx/dθ with the components that push a joint further past its limit removed.
+
+    The projected system keeps a continuous motion inside the limits: a joint at (or
+    past) its upper limit may only move down, one at its lower limit only up; the
+    others move as before. Computed in v: dv = T⁻¹ dx.
+    """
+    jm = limits.joint_map
+    v = x if jm.is_identity else jm.to_v(x)
+    dv = dx if jm.is_identity else jm.inverse_matrix @ dx
+    stop = ((v >= limits.v_upper) & (dv > 0)) | ((v <= limits.v_lower) & (dv < 0))
+    if not np.any(stop):
+        return dx
+    dv = np.where(stop, 0.0, dv)
+    return dv if jm.is_identity else jm.matrix @ dv
