@@ -7,6 +7,9 @@ import json
 import time
 from pathlib import Path
 
+import numpy as np
+from numpy.typing import ArrayLike
+
 from .._io import ensure_directory
 from ..errors import InvalidValueError
 from ..methods import make_inverse
@@ -17,6 +20,7 @@ from .options import (
     add_method_options,
     add_problem_options,
     add_robot_options,
+    default_start,
     load_task,
     method_help,
     method_options,
@@ -47,6 +51,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def default_target(task: TaskMap, x0: ArrayLike) -> np.ndarray:
+    """Where ``animate`` goes without --target: the task point of the configuration
+    0.3 rad (or m) from x0 on every joint, kept inside the joint limits."""
+    x = np.asarray(x0, dtype=float)
+    box = task.joint_limits
+    moved = box.clamp(x + 0.3)
+    return task.value(moved if box.contains(moved) else x)
+
+
 def default_methods(task: TaskMap) -> list[str]:
     """What ``animate`` shows without --methods: the paper's comparison on its task,
     the pseudo-inverse beside a (random) extended Jacobian where there is redundancy."""
@@ -62,6 +75,8 @@ def run(args: argparse.Namespace) -> int:
     if not args.serve and args.out is None:
         raise InvalidValueError("give --out FILE.html for a static page, or --serve for a live viewer")
     robot, task = load_task(args)
+    if args.target is None and not polycrank.is_paper_robot(robot):
+        args.target = default_target(task, default_start(robot, task) if args.x0 is None else args.x0).tolist()
     problem = problem_of(args, robot, task)
     options = method_options(args)
     trajectories: dict[str, Trajectory] = {}

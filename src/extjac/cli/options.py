@@ -23,7 +23,7 @@ from ..paper import polycrank
 from ..robot import Robot, load_robot
 from ..solver import DEFAULT_GAMMA, DEFAULT_MAX_STEPS, DEFAULT_THETA_MAX, DEFAULT_TIME_BUDGET, DEFAULT_TOLERANCE
 from ..solver.limit_checks import LIMIT_MODES
-from ..task_maps import FrameTaskMap
+from ..task_maps import FrameTaskMap, TaskMap
 
 __all__ = [
     "add_method_options",
@@ -139,12 +139,12 @@ def default_chart(robot: Robot, frame: str | None) -> str:
     return "zxz" if paper else "log"
 
 
-def default_start(robot: Robot) -> np.ndarray:
-    """Where a run starts without --x0: Problem 1's x0 on POLYCRANK, else the robot's
-    reference configuration."""
+def default_start(robot: Robot, task: TaskMap) -> np.ndarray:
+    """Where a run starts without --x0: Problem 1's x0 on POLYCRANK, else the task's
+    reference configuration (regular for the task, inside the joint limits)."""
     if polycrank.is_paper_robot(robot):
         return np.array(polycrank.PROBLEM_1.x0)
-    return robot.x_reference
+    return np.array(task.reference)
 
 
 def add_problem_options(p: argparse.ArgumentParser) -> None:

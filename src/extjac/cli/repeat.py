@@ -90,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
     """Track a closed task-space path several times and report the joint drift per cycle."""
     check_output_files(plot=args.plot, animate=args.animate)
     robot, task = load_task(args)
-    x0 = default_start(robot) if args.x0 is None else np.asarray(args.x0, dtype=float)
+    x0 = default_start(robot, task) if args.x0 is None else np.asarray(args.x0, dtype=float)
     as_points(x0, task.n, "x0")  # checked here, before the path evaluates k(x0)
     path = path_of(args, task, x0)
     options = method_options(args)

@@ -73,7 +73,7 @@ def problem_of(args: argparse.Namespace, robot: Robot, task: TaskMap) -> Problem
         if args.target is None:
             raise InvalidValueError(f"--target is required (task dimension {task.m}: position, then "
                                     f"{task.identity.chart} angles)")
-        x0 = default_start(robot) if args.x0 is None else args.x0
+        x0 = default_start(robot, task) if args.x0 is None else args.x0
         return Problem("custom", np.asarray(x0, dtype=float), np.asarray(args.target, dtype=float))
     paper = polycrank.PROBLEMS[args.problem or "1"]
     modified = args.x0 is not None or args.target is not None
