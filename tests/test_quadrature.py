@@ -109,3 +109,39 @@ def test_get_rule():
     assert get_rule("gauss", 3 ** 5).order == 3
     with pytest.raises(InvalidValueError, match="unknown quadrature rule 'simpson'; valid rules: graded"):
         get_rule("simpson")
+
+
+def test_probe_points_see_the_centre_the_faces_and_the_corners():
+    from extjac.quadrature import probe_points
+
+    R = Region([0, 1, -1, 2], [1, 3, 2, 2.5])
+    X = probe_points(R, samples=5, seed=3)
+    assert X.shape == (1 + 2 * 4 + 2 * 5, 4) and np.all(R.contains(X))
+    assert np.array_equal(X[0], R.center)
+    faces = X[1:9].reshape(4, 2, 4)
+    for j in range(4):
+        for side, bound in ((0, R.lower), (1, R.upper)):
+            expected = R.center.copy()
+            expected[j] = bound[j]
+            assert np.array_equal(faces[j, side], expected)
+    corners = X[14:]
+    assert np.all((corners == R.lower) | (corners == R.upper))
+    assert np.array_equal(probe_points(R, samples=5, seed=3), X)  # seeded
+    assert not np.array_equal(probe_points(R, samples=5, seed=4)[9:], X[9:])
+
+
+def test_probe_points_on_chosen_coordinates_keep_the_others_at_the_centre():
+    from extjac.quadrature import probe_points
+
+    R = pc.region_d()
+    X = probe_points(R, samples=8, coords=[0, 4])
+    assert X.shape == (1 + 4 + 16, 7)
+    assert np.array_equal(X[:, [1, 2, 3, 5, 6]], np.repeat(R.center[None, [1, 2, 3, 5, 6]], 21, axis=0))
+    assert probe_points(R, samples=0, coords=[]).shape == (1, 7)
+
+
+@pytest.mark.parametrize("rule", [GaussRule(3), GradedGaussRule(), SobolRule(64)], ids=lambda r: r.name)
+def test_no_coordinates_to_integrate_over_is_one_point_of_weight_one(rule):
+    """ω may depend on none of the coordinates (a joint alone spans the null space)."""
+    chunks = list(rule.chunks(Region([0.0, 1.0], [2.0, 3.0]), []))
+    assert len(chunks) == 1 and chunks[0][0].shape == (1, 0) and chunks[0][1].tolist() == [1.0]

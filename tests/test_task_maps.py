@@ -143,3 +143,103 @@ def test_one_point_path_with_unbounded_joints_equals_the_batch(chart):
     for i, x in enumerate(X):
         ki, Ji = task.value_and_jacobian(x)
         assert np.allclose(ki, k[i], rtol=0, atol=1e-12) and np.allclose(Ji, J[i], rtol=0, atol=1e-10)
+
+
+# ------------------------------------------------------------------ regular references
+
+
+@pytest.fixture(scope="module")
+def xarm7_task():
+    return extjac.FrameTaskMap(extjac.load_robot("xarm7"), chart="zxz")
+
+
+def test_a_singular_reference_is_moved_to_a_regular_one_inside_the_limits(xarm7_task):
+    """xArm7's zero posture (arm straight up, wrist axes aligned) is singular."""
+    from extjac.task_maps import (
+        REFERENCE_COND_MAX,
+        REFERENCE_COND_TARGET,
+        REFERENCE_MARGIN,
+        neighbourhood_condition,
+        spatial_condition,
+    )
+
+    robot = xarm7_task.robot
+    assert np.array_equal(robot.x_reference, np.zeros(7)) and spatial_condition(xarm7_task, robot.x_reference) > 1e15
+    choice = xarm7_task.reference_choice
+    x = xarm7_task.reference
+    assert choice.moved and np.array_equal(x, choice.x) and choice.start_condition > 1e15
+    assert choice.condition <= REFERENCE_COND_TARGET < REFERENCE_COND_MAX
+    assert np.isclose(neighbourhood_condition(xarm7_task, x)[0], choice.condition)
+    assert spatial_condition(xarm7_task, x) <= choice.condition  # the point is part of its neighbourhood
+    limits = robot.joint_limits
+    assert limits.contains(x) and np.all(x >= limits.lower + REFERENCE_MARGIN - 1e-12)
+    assert np.all(x <= limits.upper - REFERENCE_MARGIN + 1e-12)
+    assert "cond 3.12e+16" in choice.reason or "> 100" in choice.reason
+
+
+def test_the_reference_is_computed_once_deterministically_and_handed_out_as_copies(xarm7_task):
+    first = xarm7_task.reference_choice
+    assert xarm7_task.reference_choice is first  # computed once
+    again = extjac.FrameTaskMap(xarm7_task.robot, chart="log").reference  # another task map, same search
+    assert np.array_equal(again, first.x)
+    x = xarm7_task.reference
+    x[0] += 1.0  # a copy: the task's reference does not move
+    assert np.array_equal(xarm7_task.reference, first.x) and not first.x.flags.writeable
+
+
+def test_a_regular_reference_is_kept(panda_robot):
+    task = extjac.FrameTaskMap(panda_robot, "panda_hand", "zxz")
+    assert np.array_equal(task.reference, panda_robot.x_reference)
+    assert not task.reference_choice.moved and task.reference_choice.condition < 10
+    assert task.reference_choice.reason.startswith("the robot's reference, cond")
+
+
+def test_a_straight_elbow_is_moved():
+    """Baxter's left arm at zero has its (offset) elbow nearly straight: the spatial
+    Jacobian is singular within 0.25 rad, the search bends the elbow."""
+    from extjac.task_maps import REFERENCE_COND_MAX, spatial_condition
+
+    baxter = extjac.load_robot("baxter", tip="left_gripper")
+    task = extjac.FrameTaskMap(baxter, "left_gripper", "zxz")
+    choice = task.reference_choice
+    elbow = baxter.joint_names.index("left_e1")
+    assert spatial_condition(task, baxter.x_reference) < REFERENCE_COND_MAX  # regular at the point itself ...
+    assert choice.moved and choice.start_condition > 5 * REFERENCE_COND_MAX  # ... not around it
+    assert choice.condition <= REFERENCE_COND_MAX and abs(task.reference[elbow]) > 0.5
+    assert baxter.joint_limits.contains(task.reference)
+
+
+def test_a_start_outside_the_limits_is_brought_inside(panda_robot):
+    """The Panda at all-zero angles: outside the limits (joint 4) and straight (singular)."""
+    from extjac.task_maps import REFERENCE_COND_MAX, regular_reference, spatial_condition
+
+    task = extjac.FrameTaskMap(panda_robot, "panda_hand", "zxz")
+    limits = panda_robot.joint_limits
+    start = np.zeros(7)
+    assert not limits.contains(start) and spatial_condition(task, start) > 1e15
+    choice = regular_reference(task, start)
+    assert limits.contains(choice.x) and choice.condition <= REFERENCE_COND_MAX and choice.moved
+    assert choice.start_condition > 1e15  # outside the limits: the condition at the point
+    assert "brought inside the joint limits" in choice.reason
+    assert np.array_equal(regular_reference(task, start).x, choice.x)  # deterministic
+    other = regular_reference(task, start, seed=1)
+    assert limits.contains(other.x) and other.condition <= REFERENCE_COND_MAX
+    with pytest.raises(ShapeError, match="start"):
+        regular_reference(task, np.zeros(6))
+
+
+def test_unbounded_joints_keep_their_reference_angle():
+    """Kinova's joints 1, 4, 6 are unbounded (cos, sin); the reference is regular."""
+    kinova = extjac.load_robot("kinova")
+    task = extjac.FrameTaskMap(kinova, "j2s6s200_end_effector", "position")
+    assert kinova.joint_limits.contains(task.reference)
+    assert task.reference_choice.condition < 10
+
+
+def test_spatial_condition_is_infinite_where_the_jacobian_loses_rank(xarm7_task):
+    from extjac.task_maps import spatial_condition
+
+    X = np.array([np.zeros(7), xarm7_task.reference])
+    cond = spatial_condition(xarm7_task, X)
+    assert cond.shape == (2,) and cond[0] > 1e15 and 1 <= cond[1] < 100
+    assert spatial_condition(xarm7_task, X[1]) == cond[1]

@@ -157,3 +157,78 @@ def test_region_of_the_wrong_dimension(polycrank_task):
     with pytest.raises(RegionError, match="region has 2 coordinates, the robot 7"):
         fit_variational(polycrank_task, Region([0, 0], [1, 1]), MonomialBasis.full(7, 1), CHEAP)
 
+
+
+# ------------------------------------------------------------------ leaf chosen over the region
+
+
+XARM7_CENTER = np.array([0.515, -0.174, -0.053, 0.526, 0.289, 0.539, 0.412])  # its regular reference, rounded
+
+
+def test_fit_without_a_leaf_chooses_one_the_inspection_accepts():
+    """xArm7, ±0.5 rad: the best-scored leaf (x3) meets a singular set inside the box,
+    the fit falls back to the next (x1) and says so in its codistribution's leaf."""
+    from extjac.augmenters.region_check import regular_codistribution
+
+    xarm = extjac.load_robot("xarm7")
+    task = extjac.FrameTaskMap(xarm, "link_eef", "zxz")
+    region = Region.around(XARM7_CENTER, 0.5, xarm.lower_limits, xarm.upper_limits)
+    chosen = regular_codistribution(task, region)
+    assert chosen.choice.leaf == (2,) and [leaf for leaf, _ in chosen.rejected] == [(2,)]
+    assert chosen.codistribution.leaf == (0,)
+    fit = fit_variational(task, region, MonomialBasis.full(7, 1), CHEAP)
+    assert fit.augmenter.metadata["leaf"] == [1] and fit.system.report == chosen.report
+    with pytest.raises(RegionError, match="singular"):
+        fit_variational(task, region, MonomialBasis.full(7, 1), CHEAP, leaf=(2,))  # the user's choice is kept
+
+
+def test_a_given_inspection_is_not_repeated_and_gives_the_same_fit(polycrank_task):
+    from extjac.augmenters.region_check import inspect_region
+
+    report = inspect_region(pc.codistribution(), pc.region_d())
+    basis = MonomialBasis.full(7, 1)
+    a = fit_variational(polycrank_task, pc.region_d(), basis, CHEAP, codistribution=pc.codistribution())
+    b = fit_variational(polycrank_task, pc.region_d(), basis, CHEAP, codistribution=pc.codistribution(),
+                        inspection=report)
+    assert np.array_equal(a.augmenter.coefficients, b.augmenter.coefficients) and b.system.report is report
+
+
+def test_exact_stiffness_skips_the_zero_terms_and_equals_the_dense_sum():
+    """M = Σ_j c_j c_jᵀ ∘ moments, restricted to the monomials containing x_j: the same
+    numbers, bit for bit, as the sum over all K² pairs."""
+    from extjac.augmenters.variational import _exact_stiffness
+
+    rng = np.random.default_rng(3)
+    lo = rng.uniform(-1, 0, size=6)
+    hi = lo + rng.uniform(0.2, 2, size=6)
+    for degree in (1, 2, 3):
+        E = MonomialBasis.full(6, degree).exponents
+        dense = np.zeros((E.shape[0], E.shape[0]))
+        for j in range(6):
+            c = E[:, j].astype(float)
+            lowered = E.copy()
+            lowered[:, j] = np.maximum(lowered[:, j] - 1, 0)
+            dense += np.outer(c, c) * box_moments(lowered[:, None, :] + lowered[None, :, :], lo, hi)
+        assert np.array_equal(_exact_stiffness(E, lo, hi), dense)
+
+
+def test_ritz_condition_is_computed_once(eq28_fit):
+    system = eq28_fit.system
+    assert system.condition is system.condition and system.condition == eq28_fit.condition
+
+
+def test_fit_of_a_fifteen_joint_chain(tmp_path):
+    """15 joints, a 6-D task (r = 9): leaf chosen among C(15, 6) = 5005 by greedy
+    choices and swaps, the region inspected on lines, Sobol points over the 13
+    coordinates ω depends on; the fitted map is an extended Jacobian there."""
+    from chain_robot import load_chain
+
+    robot = load_chain(tmp_path)
+    task = extjac.FrameTaskMap(robot, "tool", "zxz")
+    region = Region.around(task.reference, 0.2, robot.lower_limits, robot.upper_limits)
+    fit = fit_variational(task, region, MonomialBasis.full(15, 1), SobolRule(1 << 10))
+    assert fit.augmenter.r == 9 and fit.system.report.design == "lines" and fit.relative_error < 1
+    X = region.lower + region.widths * np.random.default_rng(4).uniform(size=(5, 15))
+    J = task.jacobian(X)
+    JE = ExtendedJacobian(fit.augmenter).matrix(X, J)
+    assert np.max(np.abs(J @ JE - np.eye(6))) <= 1e-8

@@ -41,7 +41,7 @@ from .quadrature import Region
 from .regulate import Regulation, regulate
 from .robot import JointLimits, JointMap, Robot, known_robot_names, load_robot, polycrank_urdf_path
 from .solver import Trajectory, solve
-from .status import Singularity, Status
+from .status import LimitViolation, Singularity, Status
 from .task_maps import FrameKinematics, FrameTaskMap, TaskIdentity, TaskMap
 
 __version__ = "0.1.0"
@@ -69,6 +69,7 @@ __all__ = [
     "InvalidValueError",
     "JointLimits",
     "JointMap",
+    "LimitViolation",
     "LogChart",
     "MethodOptions",
     "MonomialBasis",

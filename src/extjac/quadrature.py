@@ -10,6 +10,10 @@ bounded size, so the memory of a fit does not grow with the number of points:
 * :class:`GradedGaussRule` — composite Gauss–Legendre graded geometrically toward
   chosen faces: subintervals shrink by ``ratio`` toward each face, which resolves
   integrands that are nearly singular there (POLYCRANK's ω on the boundary of D).
+
+:func:`probe_points` is a small, seeded set of points of a region, faces and
+corners included, for the checks that must look at a whole box without a tensor
+grid (the leaf choice, the region inspection of many coordinates).
 """
 
 from __future__ import annotations
@@ -34,6 +38,7 @@ __all__ = [
     "gauss_legendre",
     "get_rule",
     "graded_gauss_legendre",
+    "probe_points",
 ]
 
 
@@ -130,6 +135,39 @@ class Region:
         return f"Region({pairs})"
 
 
+def probe_points(
+    region: Region, samples: int = 64, seed: int = 0, coords: Sequence[int] | None = None
+) -> np.ndarray:
+    """A seeded set of points of a region that sees its faces and corners, (1 + 2d + 2 samples, n).
+
+    In this order: the centre; the centres of the 2d faces of the coordinates
+    ``coords`` (d of them: the centre with x_j at its lower, then at its upper
+    bound, for each j); ``samples`` uniform points; ``samples`` random corners.
+    Points and corners vary ``coords`` only, the other coordinates stay at the
+    centre. The count is linear in d, unlike a grid.
+
+    Args:
+        region: The box.
+        samples: Uniform points, and as many corners (≥ 0).
+        seed: Seed of both.
+        coords: 0-based coordinates to vary (default: all).
+
+    Returns:
+        The points (rad), shape (1 + 2d + 2·samples, n).
+    """
+    cols = list(range(region.n)) if coords is None else [int(j) for j in coords]
+    d, k = len(cols), max(0, int(samples))
+    rng = np.random.default_rng(seed)
+    lo, hi = region.lower[cols], region.upper[cols]
+    X = np.repeat(region.center[None], 1 + 2 * d + 2 * k, axis=0)
+    faces = X[1 : 1 + 2 * d].reshape(d, 2, region.n)  # a view: written through
+    for i, j in enumerate(cols):
+        faces[i, 0, j], faces[i, 1, j] = region.lower[j], region.upper[j]
+    X[1 + 2 * d : 1 + 2 * d + k, cols] = lo + (hi - lo) * rng.uniform(size=(k, d))
+    X[1 + 2 * d + k :, cols] = np.where(rng.integers(0, 2, size=(k, d)).astype(bool), hi, lo)
+    return X
+
+
 # ------------------------------------------------------------------------- 1-D rules
 def gauss_legendre(a: float, b: float, order: int, pieces: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """Composite Gauss–Legendre on [a, b]: ``pieces`` equal subintervals, ``order`` nodes each."""
@@ -212,6 +250,9 @@ class _TensorRule(QuadratureRule):
     def chunks(
         self, region: Region, coords: Sequence[int], chunk_size: int = 1 << 16
     ) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+        if not len(coords):  # nothing to integrate over: one point of weight 1 (the empty product)
+            yield np.zeros((1, 0)), np.ones(1)
+            return
         rules = [self.one_dimensional(region, j) for j in coords]
         shape = tuple(r[0].size for r in rules)
         total = int(np.prod(shape))
@@ -332,6 +373,9 @@ class SobolRule(QuadratureRule):
         from scipy.stats import qmc
 
         cols = list(coords)
+        if not cols:  # nothing to integrate over: one point of weight 1 (the empty product)
+            yield np.zeros((1, 0)), np.ones(1)
+            return
         lo, hi = region.lower[cols], region.upper[cols]
         volume = float(np.prod(hi - lo))
         sampler = qmc.Sobol(d=len(cols), scramble=True, seed=self.seed)

@@ -5,7 +5,7 @@ The variational functional E(h) = Σ_i ∫_D ‖Dh_i − ω_i‖² dx is only me
 is finite. ω is normalised on leaf coordinates L (ω[:, L] = I), which is singular
 where the leaf block of the null space degenerates: there ‖ω‖ → ∞, and on the far
 side of that set ω comes back with its non-leaf components flipped. So, on a grid
-over the coordinates ω depends on (faces included):
+over the d coordinates ω depends on (faces included):
 
 * a grid point where ω is not finite, or its leaf determinant is below the
   codistribution's ``singular_tol``, is an error naming the face it lies on;
@@ -15,20 +15,61 @@ over the coordinates ω depends on (faces included):
 * a face where ‖ω‖ exceeds ‖ω‖ at the same points moved 10 % of the width inward by
   ``growth_threshold`` is reported: :class:`~extjac.quadrature.GradedGaussRule`
   with ``faces=None`` grades toward exactly those.
+
+The grid is the full tensor grid of ``grid`` points a coordinate (faces included)
+for d ≤ :data:`FULL_GRID_MAX_DEPENDENT` (5^6 = 15 625 points). Beyond it, where
+that grid grows as 5^d (a 15-joint robot: 3·10^10 points), it is a set of *lines*
+whose cost is polynomial in d: through each of a few base points (the centre, the
+corners of the dependent box, all of them up to :data:`MAX_CORNERS`, else as many
+seeded ones, and :data:`LINE_SAMPLES` seeded uniform points), ``grid`` points along
+each dependent coordinate from face to face,
+
+.. math::  G = d \cdot \mathrm{grid} \cdot (1 + \min(2^d, 128) + 32) \le 805\,d \text{ points},
+
+on which the same checks run: the points for singular ones, consecutive points of
+a line for crossings, the ends of the lines along x_j for the growth toward the
+faces of x_j. A singular set that crosses none of the lines is missed there; the
+quadrature's points then meet it (a :class:`~extjac.errors.RegionError` "between
+the inspection grid points").
+
+:func:`regular_codistribution` puts the inspection behind the leaf choice: it
+tries the best leaf choices of :func:`~extjac.codistribution.choose_leaf` in turn
+until one passes.
 """
 
 from __future__ import annotations
 
+import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
-from ..codistribution import Codistribution
+from ..codistribution import LEAF_SAMPLES, Codistribution, LeafChoice, TaskCodistribution, choose_leaf
 from ..errors import RegionError
 from ..quadrature import Region
 
-__all__ = ["RegionReport", "inspect_region"]
+if TYPE_CHECKING:
+    from ..task_maps import TaskMap
+
+__all__ = [
+    "FULL_GRID_MAX_DEPENDENT",
+    "LINE_SAMPLES",
+    "MAX_CORNERS",
+    "RegionReport",
+    "RegularCodistribution",
+    "inspect_region",
+    "regular_codistribution",
+]
+
+#: Up to this many dependent coordinates the inspection runs on the full tensor grid.
+FULL_GRID_MAX_DEPENDENT = 6
+#: Beyond the full grid: corners of the dependent box used as base points of lines
+#: (all of them up to this many, else this many seeded ones).
+MAX_CORNERS = 128
+#: Beyond the full grid: seeded uniform base points of lines.
+LINE_SAMPLES = 32
 
 
 @dataclass(frozen=True)
@@ -42,6 +83,9 @@ class RegionReport:
         min_leaf_determinant: Smallest leaf |det| seen on the inspection grid (1 is
             best, 0 singular).
         min_leaf_determinant_at: The grid point where it was seen.
+        points: Points of the inspection grid (without the bisections).
+        design: ``"grid"`` (the full tensor grid) or ``"lines"`` (lines through
+            sampled points, beyond :data:`FULL_GRID_MAX_DEPENDENT` coordinates).
     """
 
     dependent: tuple[int, ...]
@@ -49,6 +93,8 @@ class RegionReport:
     face_growth: dict[str, float]
     min_leaf_determinant: float
     min_leaf_determinant_at: tuple[float, ...]
+    points: int = 0
+    design: str = "grid"
 
     def to_dict(self) -> dict[str, Any]:
         """The findings, JSON-ready, with 1-based coordinate names."""
@@ -58,6 +104,8 @@ class RegionReport:
             "face_growth": self.face_growth,
             "min_leaf_determinant": self.min_leaf_determinant,
             "min_leaf_determinant_at": list(self.min_leaf_determinant_at),
+            "points": self.points,
+            "design": self.design,
         }
 
 
@@ -66,6 +114,11 @@ def inspect_region(
     region: Region,
     grid: int = 5,
     growth_threshold: float = 3.0,
+    *,
+    full_grid_max: int = FULL_GRID_MAX_DEPENDENT,
+    samples: int = LINE_SAMPLES,
+    max_corners: int = MAX_CORNERS,
+    seed: int = 0,
 ) -> RegionReport:
     """Check that ω is regular on the region and find its near-singular faces.
 
@@ -75,6 +128,13 @@ def inspect_region(
         grid: Grid points per dependent coordinate (faces included).
         growth_threshold: A face is near-singular if ‖ω‖ there exceeds ‖ω‖ at the
             same points moved 10 % of the width inward by this factor.
+        full_grid_max: Up to this many dependent coordinates d the full tensor grid
+            (grid^d points) is inspected; beyond it the lines of the module's
+            docstring (at most grid·d·(1 + max_corners + samples) points).
+        samples: Seeded uniform base points of the lines.
+        max_corners: Corners of the dependent box as base points of the lines (all
+            of them up to this many, else this many seeded ones).
+        seed: Seed of the sampled base points.
 
     Returns:
         The :class:`RegionReport`.
@@ -88,14 +148,109 @@ def inspect_region(
     if region.n != n:
         raise RegionError(f"region has {region.n} coordinates, the robot {n}")
     dep = [int(j) for j in np.flatnonzero(codistribution.depends_on(region.lower, region.upper))]
-    X = _grid(region, dep, grid)
+    if len(dep) <= full_grid_max:
+        design = _full_grid(region, dep, grid)
+    else:
+        design = _lines(region, dep, grid, samples, max_corners, seed)
+    X = design.points
     W = codistribution.evaluate_unchecked(X)  # (G, r, n), unchecked: the checks follow
-    det = codistribution.leaf_determinant(X)
+    det = codistribution.leaf_determinant_of(W)  # = leaf_determinant(X), without evaluating ω again
     _refuse_singular_points(codistribution, region, X, W, det)
-    _refuse_crossings(codistribution, X, dep, grid)
-    graded, growth = _face_growth(codistribution, region, X, W, dep, growth_threshold)
+    _refuse_crossings(codistribution, X, design.segments)
+    graded, growth = _face_growth(codistribution, region, X, W, dep, growth_threshold, design.faces)
     i = int(np.argmin(det))
-    return RegionReport(tuple(dep), graded, growth, float(det[i]), tuple(float(v) for v in X[i]))
+    return RegionReport(
+        tuple(dep), graded, growth, float(det[i]), tuple(float(v) for v in X[i]), X.shape[0], design.kind
+    )
+
+
+class RegularCodistribution(NamedTuple):
+    """ω normalised on leaf coordinates that pass the inspection of a region.
+
+    Attributes:
+        codistribution: ω from the task's Jacobian, on those leaf coordinates.
+        report: Its :class:`RegionReport` over the region.
+        choice: The :class:`~extjac.codistribution.LeafChoice` the leaf came from
+            (None when the leaf was given); its ``leaf`` is the best-scored choice,
+            which is this one unless the inspection refused it (see ``rejected``).
+        rejected: (leaf, the inspection's message) for the better-scored choices
+            the inspection refused, in the order tried.
+    """
+
+    codistribution: TaskCodistribution
+    report: RegionReport
+    choice: LeafChoice | None
+    rejected: tuple[tuple[tuple[int, ...], str], ...]
+
+
+def regular_codistribution(
+    task: TaskMap,
+    region: Region,
+    leaf: Sequence[int] | None = None,
+    *,
+    attempts: int = 3,
+    samples: int = LEAF_SAMPLES,
+    seed: int = 0,
+) -> RegularCodistribution:
+    """ω from the task's Jacobian on leaf coordinates that are regular over ``region``.
+
+    With ``leaf`` given: ω on it, inspected (:func:`inspect_region`). Without: the
+    leaf choices of :func:`~extjac.codistribution.choose_leaf` (scored on a seeded
+    sample of the region), best first, are inspected in turn until one passes, at
+    most ``attempts`` of them (the finer inspection grid can find a singularity
+    the sample missed).
+
+    Args:
+        task: The task map.
+        region: The box.
+        leaf: 0-based leaf coordinates, or None to choose them.
+        attempts: Leaf choices inspected at most.
+        samples: Probe points of the leaf choice (and as many corners).
+        seed: Seed of the leaf choice's probe points.
+
+    Returns:
+        The :class:`RegularCodistribution`.
+
+    Raises:
+        CodistributionError: Bad leaf coordinates, no redundancy, or no leaf choice
+            regular on the sample.
+        RegionError: The region does not match the task, or the inspection refused
+            every choice tried (the best one's message, naming the others).
+    """
+    if leaf is not None:
+        codistribution = TaskCodistribution(task, leaf=leaf)
+        return RegularCodistribution(codistribution, inspect_region(codistribution, region), None, ())
+    choice = choose_leaf(task, region, samples, seed)
+    rejected: list[tuple[tuple[int, ...], str]] = []
+    for candidate, score in choice.ranking[: max(1, int(attempts))]:
+        if rejected and score < choice.min_leaf_determinant * 1e-3:
+            break  # far worse on the sample than the best: not worth an inspection
+        codistribution = TaskCodistribution(task, leaf=candidate)
+        try:
+            report = inspect_region(codistribution, region)
+        except RegionError as exc:
+            rejected.append((candidate, str(exc)))
+            continue
+        return RegularCodistribution(codistribution, report, choice, tuple(rejected))
+    others = "; ".join(f"leaf {_names(c)}: {m}" for c, m in rejected[1:])
+    raise RegionError(rejected[0][1] + (f" (other leaf choices tried: {others})" if others else ""))
+
+
+def _names(leaf: Sequence[int]) -> str:
+    """1-based names of coordinates, e.g. "x2, x5"."""
+    return ", ".join(f"x{j + 1}" for j in leaf)
+
+
+class _Design(NamedTuple):
+    """The points an inspection looks at and how they neighbour one another."""
+
+    points: np.ndarray  #: (G, n)
+    #: (coordinate, a, b): the segments X[a_i]–X[b_i] along that coordinate, for the crossings
+    segments: list[tuple[int, np.ndarray, np.ndarray]]
+    #: {(coordinate, side): indices of the points on that face compared with 10 % inside},
+    #: or None: every point lying on the face
+    faces: dict[tuple[int, str], np.ndarray] | None
+    kind: str  #: "grid" or "lines"
 
 
 def _grid(region: Region, dep: list[int], grid: int) -> np.ndarray:
@@ -106,6 +261,47 @@ def _grid(region: Region, dep: list[int], grid: int) -> np.ndarray:
     for d, j in enumerate(dep):
         X[:, j] = mesh[d].ravel()
     return X
+
+
+def _full_grid(region: Region, dep: list[int], grid: int) -> _Design:
+    """The full tensor grid, grid^d points, neighbours along every dependent coordinate."""
+    X = _grid(region, dep, grid)
+    shape = (grid,) * len(dep)
+    flat = np.arange(X.shape[0]).reshape(shape)
+    segments = [
+        (j, np.take(flat, range(grid - 1), axis=d).ravel(), np.take(flat, range(1, grid), axis=d).ravel())
+        for d, j in enumerate(dep)
+    ]
+    return _Design(X, segments, None, "grid")
+
+
+def _lines(region: Region, dep: list[int], grid: int, samples: int, max_corners: int, seed: int) -> _Design:
+    """Lines of ``grid`` points along each dependent coordinate, face to face, through
+    the centre, the corners (all up to ``max_corners``, else seeded ones) and
+    ``samples`` seeded uniform points of the dependent box; the others at the centre."""
+    rng = np.random.default_rng(seed)
+    d = len(dep)
+    lo, hi = region.lower[dep], region.upper[dep]
+    if 2**d <= max_corners:
+        signs = np.array(list(itertools.product((False, True), repeat=d)), dtype=bool)
+    else:
+        signs = rng.integers(0, 2, size=(max_corners, d)).astype(bool)
+    base = np.vstack([0.5 * (lo + hi)[None], np.where(signs, hi, lo), lo + (hi - lo) * rng.uniform(size=(samples, d))])
+    B = base.shape[0]
+    X = np.repeat(region.center[None], d * B * grid, axis=0)
+    segments: list[tuple[int, np.ndarray, np.ndarray]] = []
+    faces: dict[tuple[int, str], np.ndarray] = {}
+    starts = np.arange(B) * grid
+    for k, j in enumerate(dep):
+        block = X[k * B * grid : (k + 1) * B * grid]  # a view: written through
+        block[:, dep] = np.repeat(base, grid, axis=0)
+        block[:, j] = np.tile(np.linspace(region.lower[j], region.upper[j], grid), B)
+        offset = k * B * grid
+        a = (offset + starts[:, None] + np.arange(grid - 1)[None]).ravel()
+        segments.append((j, a, a + 1))
+        faces[(j, "lower")] = offset + starts
+        faces[(j, "upper")] = offset + starts + grid - 1
+    return _Design(X, segments, faces, "lines")
 
 
 def _refuse_singular_points(
@@ -127,18 +323,21 @@ def _refuse_singular_points(
     )
 
 
-def _refuse_crossings(codistribution: Codistribution, X: np.ndarray, dep: list[int], grid: int) -> None:
+def _refuse_crossings(
+    codistribution: Codistribution, X: np.ndarray, segments: list[tuple[int, np.ndarray, np.ndarray]]
+) -> None:
     """Raise where a singular set of ω lies between grid neighbours.
 
     Across such a set ω blows up and comes back with all its non-leaf components
     flipped; where the unit forms of neighbours point apart, :func:`_jump_between`
     tells a jump from a continuous turn.
+
+    Args:
+        codistribution: ω.
+        X: The inspection's points, shape (G, n).
+        segments: (coordinate, a, b): neighbours X[a_i]–X[b_i] along that coordinate.
     """
-    shape = (grid,) * len(dep)
-    for d, j in enumerate(dep):
-        flat = np.arange(X.shape[0]).reshape(shape)
-        a_idx = np.take(flat, range(grid - 1), axis=d).ravel()
-        b_idx = np.take(flat, range(1, grid), axis=d).ravel()
+    for j, a_idx, b_idx in segments:
         hit = _jump_between(codistribution, X[a_idx], X[b_idx])
         if hit is not None:
             raise RegionError(
@@ -155,8 +354,12 @@ def _face_growth(
     W: np.ndarray,
     dep: list[int],
     growth_threshold: float,
+    faces: dict[tuple[int, str], np.ndarray] | None = None,
 ) -> tuple[dict[int, str], dict[str, float]]:
     """The growth of ‖ω‖ toward each face, max over the face of ‖ω‖(face) / ‖ω‖(10 % inside).
+
+    ``faces`` gives the points compared on each face ((coordinate, side) ↦ indices
+    into X); None compares every point of X lying on the face.
 
     Returns:
         ({coordinate: graded side(s)} for ratios above ``growth_threshold``,
@@ -170,7 +373,7 @@ def _face_growth(
             ("lower", region.lower[j], region.lower[j] + 0.1 * region.widths[j]),
             ("upper", region.upper[j], region.upper[j] - 0.1 * region.widths[j]),
         ):
-            on_face = X[:, j] == value
+            on_face = X[:, j] == value if faces is None else faces[(j, side)]
             Y = X[on_face].copy()
             Y[:, j] = inward
             inside = np.linalg.norm(codistribution.evaluate_unchecked(Y), axis=(1, 2))

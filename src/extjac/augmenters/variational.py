@@ -27,6 +27,11 @@ some faces of D, e.g. POLYCRANK's x5 = π):
   normalisation of ω on it is an error naming where, and a
   :class:`~extjac.quadrature.GradedGaussRule` with ``faces=None`` grades toward the
   faces where ω grows sharply.
+* Without a codistribution or leaf coordinates, the leaf coordinates are chosen
+  over the region (:func:`~extjac.codistribution.choose_leaf`: the choice whose
+  leaf block stays best conditioned on a seeded sample of D, faces included) and
+  the first of the best choices the inspection accepts is kept
+  (:func:`~extjac.augmenters.region_check.regular_codistribution`).
 
 E(h) of any other augmenter, by direct quadrature, is
 :func:`~extjac.augmenters.approximation.approximation_error`.
@@ -37,19 +42,20 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, NamedTuple
 
 import numpy as np
 import scipy.linalg
 
 from .._progress import stderr_progress
-from ..codistribution import Codistribution, TaskCodistribution
+from ..codistribution import Codistribution
 from ..errors import CodistributionError, FitError, RegionError
 from ..quadrature import GradedGaussRule, QuadratureRule, Region
 from ..task_maps import TaskMap
 from .base import DesignInfo
 from .polynomial import MonomialBasis, PolynomialAugmenter
-from .region_check import RegionReport, inspect_region
+from .region_check import RegionReport, inspect_region, regular_codistribution
 
 __all__ = [
     "RitzSystem",
@@ -100,9 +106,9 @@ class RitzSystem:
     n_points: int
     report: RegionReport
 
-    @property
+    @cached_property
     def condition(self) -> float:
-        """Condition number of M."""
+        """Condition number of M (computed once: an SVD of M)."""
         return float(np.linalg.cond(self.M))
 
     def error(self, coefficients: np.ndarray) -> float:
@@ -170,6 +176,7 @@ def assemble_ritz(
     *,
     chunk_size: int = 1 << 16,
     progress: Callable[[int, int], None] | None = None,
+    inspection: RegionReport | None = None,
 ) -> RitzSystem:
     """Assemble M (exact), N and ∫‖ω‖² (quadrature over the dependent coordinates).
 
@@ -182,6 +189,10 @@ def assemble_ritz(
             the near-singular faces the inspection finds.
         chunk_size: Points evaluated at once (bounds the memory).
         progress: Called with (points done, total) after every chunk, or None.
+        inspection: :func:`~extjac.augmenters.region_check.inspect_region` of this
+            codistribution over this region when it has been run already (e.g. by
+            :func:`~extjac.augmenters.region_check.regular_codistribution`), or None
+            to run it.
 
     Returns:
         The :class:`RitzSystem`.
@@ -193,7 +204,9 @@ def assemble_ritz(
     n = codistribution.n
     if basis.n != n:
         raise FitError(f"the basis is in {basis.n} coordinates, the robot has {n}")
-    report = inspect_region(codistribution, region)
+    if region.n != n:
+        raise RegionError(f"region has {region.n} coordinates, the robot {n}")
+    report = inspect_region(codistribution, region) if inspection is None else inspection
     if isinstance(rule, GradedGaussRule) and rule.faces is None:
         rule = rule.with_faces(report.graded_faces)
     dep = list(report.dependent)
@@ -217,11 +230,14 @@ def _exact_stiffness(E: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarra
     K, n = E.shape
     M = np.zeros((K, K))
     for j in range(n):
-        c = E[:, j].astype(float)
-        lowered = E.copy()
-        lowered[:, j] = np.maximum(lowered[:, j] - 1, 0)  # where E_kj = 0 the coefficient c_k = 0 anyway
+        # only the monomials containing x_j have a term (c_k = E_kj = 0 elsewhere): for a
+        # degree-d basis in n coordinates O(n^(d-1)) of the K, so the cost is not K² n²
+        k = np.flatnonzero(E[:, j] > 0)
+        c = E[k, j].astype(float)
+        lowered = E[k].copy()
+        lowered[:, j] -= 1
         pair = lowered[:, None, :] + lowered[None, :, :]
-        M += np.outer(c, c) * box_moments(pair, lo, hi)
+        M[np.ix_(k, k)] += np.outer(c, c) * box_moments(pair, lo, hi)
     return M
 
 
@@ -317,6 +333,7 @@ def fit_variational(
     progress: Callable[[int, int], None] | bool | None = None,
     cond_max: float = 1e12,
     label: str = "variational",
+    inspection: RegionReport | None = None,
 ) -> VariationalFit:
     """Fit the augmenting map of least approximation error E(h) over ``region``.
 
@@ -328,22 +345,28 @@ def fit_variational(
             Gauss–Legendre toward the near-singular faces it finds).
         codistribution: ω (default: from the task map's Jacobian, normalised on
             ``leaf``); e.g. :func:`extjac.paper.polycrank.codistribution` for Eq. 26.
-        leaf: 0-based leaf coordinates for the default codistribution.
+        leaf: 0-based leaf coordinates for the default codistribution (default:
+            chosen over the region, see
+            :func:`~extjac.augmenters.region_check.regular_codistribution`).
         chunk_size: Points evaluated at once (bounds the memory).
         progress: A callable (done, total), ``True`` for a bar on stderr after 2 s,
             or None.
         cond_max: Largest acceptable condition number of M.
         label: Name of the augmenter.
+        inspection: The region's inspection for ``codistribution`` when already run
+            (see :func:`assemble_ritz`).
 
     Returns:
         :class:`VariationalFit`.
 
     Raises:
-        RegionError, FitError, CodistributionError: see :func:`assemble_ritz`.
+        RegionError, FitError, CodistributionError: see :func:`assemble_ritz`;
+            CodistributionError also when no leaf choice is regular over the region.
     """
     started = time.perf_counter()
     if codistribution is None:
-        codistribution = TaskCodistribution(task_map, leaf=leaf)
+        chosen = regular_codistribution(task_map, region, leaf)
+        codistribution, inspection = chosen.codistribution, chosen.report
     if codistribution.r != task_map.redundancy or codistribution.n != task_map.n:
         raise FitError(
             f"the codistribution has r = {codistribution.r}, n = {codistribution.n}; "
@@ -351,7 +374,9 @@ def fit_variational(
         )
     report = stderr_progress() if progress is True else progress if callable(progress) else None
     rule = rule or GradedGaussRule()
-    system = assemble_ritz(codistribution, region, basis, rule, chunk_size=chunk_size, progress=report)
+    system = assemble_ritz(
+        codistribution, region, basis, rule, chunk_size=chunk_size, progress=report, inspection=inspection
+    )
     F = system.solve(cond_max)
     error = system.error(F)
     info = DesignInfo.of_task(task_map)
