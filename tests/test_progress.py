@@ -39,3 +39,33 @@ def test_a_run_shorter_than_the_delay_prints_nothing(monkeypatch):
     report(5, 10)
     report(10, 10)
     assert term.getvalue() == ""
+
+
+def test_a_solve_reports_its_progress_in_theta(polycrank_task):
+    from extjac import polycrank as pc
+    from extjac.inverses import PseudoInverse
+    from extjac.solver import solve
+
+    seen: list[tuple[int, int]] = []
+    for discrete in (False, True):
+        seen.clear()
+        solve(polycrank_task, PseudoInverse(), pc.PROBLEM_1.x0, pc.PROBLEM_1.target, discrete=discrete,
+              progress=lambda done, total: seen.append((done, total)))
+        done = [d for d, _ in seen]
+        assert done == sorted(set(done)) and done[-1] == 100 and {t for _, t in seen} == {100}
+        assert len(done) >= (10 if discrete else 20)  # one report a step, new percentages only
+
+
+def test_the_command_line_shows_a_bar_on_a_terminal_only(monkeypatch, capsys):
+    from extjac.cli import main
+
+    term = _Terminal()
+    monkeypatch.setattr(sys, "stderr", term)
+    # the bar appears after 2 s; this solve is quicker, so show it at once
+    monkeypatch.setattr("extjac.cli.solve.stderr_progress",
+                        lambda **options: stderr_progress(min_seconds=0.0, **options))
+    assert main(["solve", "--method", "pinv"]) == 0
+    assert "solve (pinv) [" in term.getvalue() and "100/100 % of theta_max\n" in term.getvalue()
+    term.truncate(0)
+    assert main(["solve", "--method", "pinv", "--json"]) == 0
+    assert "solve (pinv)" not in term.getvalue()

@@ -9,16 +9,19 @@ from collections.abc import Callable
 __all__ = ["stderr_progress"]
 
 
-def stderr_progress(min_seconds: float = 2.0, label: str = "fit") -> Callable[[int, int], None] | None:
+def stderr_progress(
+    min_seconds: float = 2.0, label: str = "fit", unit: str = "points"
+) -> Callable[[int, int], None] | None:
     """A progress bar on a terminal's stderr, shown once a computation has run ``min_seconds``.
 
-    The returned ``report(done, total)`` redraws ``label [####....] done/total points``
+    The returned ``report(done, total)`` redraws ``label [####....] done/total unit``
     in place and ends the line when ``done >= total``. A computation that finishes
     before ``min_seconds`` prints nothing.
 
     Args:
         min_seconds: Delay before the bar first appears (s).
         label: The word in front of the bar.
+        unit: What is counted.
 
     Returns:
         The callback, or None when stderr is not a terminal (logs and pipes stay clean).
@@ -38,7 +41,7 @@ def stderr_progress(min_seconds: float = 2.0, label: str = "fit") -> Callable[[i
         width = 30
         filled = int(width * done / max(1, total))
         end = "\n" if done >= total else ""
-        sys.stderr.write(f"\r{label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total} points{end}")
+        sys.stderr.write(f"\r{label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total} {unit}{end}")
         sys.stderr.flush()
 
     return report

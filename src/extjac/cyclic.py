@@ -13,6 +13,7 @@ any user callable θ ↦ (y_d(θ), dy_d/dθ) through :class:`~extjac.paths.Funct
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -97,6 +98,7 @@ def repeat(
     time_budget: float = DEFAULT_TIME_BUDGET,
     tolerance: float = DEFAULT_TOLERANCE,
     limits: str = "report",
+    progress: Callable[[int, int], None] | None = None,
 ) -> RepeatResult:
     """Track a closed path ``cycles`` times from x0 and measure the joint drift.
 
@@ -111,6 +113,7 @@ def repeat(
         max_steps, time_budget, tolerance, limits: As for :func:`~extjac.solver.solve`
             (the tracking error at the end must be within ``tolerance``; a motion that
             leaves the joint limits is ``OUTSIDE_LIMITS`` unless ``limits`` says otherwise).
+        progress: Called as ``progress(done, 100)`` with the percentage of the cycles done.
 
     Raises:
         InvalidValueError: No period, or fewer than one cycle.
@@ -125,7 +128,7 @@ def repeat(
     x0 = np.asarray(x0, dtype=float)
     traj = solve(task_map, inverse, x0, path, gamma=gamma, theta_max=period * cycles,
                  n_samples=samples_per_cycle * cycles + 1, max_steps=max_steps, time_budget=time_budget,
-                 tolerance=tolerance, limits=limits)
+                 tolerance=tolerance, limits=limits, progress=progress)
     done = int(np.floor(traj.theta[-1] / period + 1e-9))
     idx = [int(np.argmin(np.abs(traj.theta - period * k))) for k in range(1, done + 1)]
     ends = traj.x[idx].reshape(len(idx), x0.shape[0])

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from .._io import to_jsonable
+from .._progress import stderr_progress
 from .._validation import as_points
 from ..cyclic import RepeatResult, circle, repeat
 from ..errors import InvalidValueError
@@ -98,7 +99,9 @@ def run(args: argparse.Namespace) -> int:
     for method in args.method:
         results[method] = repeat(task, make_inverse(method, task, options), x0, path, args.cycles, gamma=args.gamma,
                                  max_steps=args.max_steps, time_budget=args.time_budget,
-                                 tolerance=args.tolerance, limits=args.limits)
+                                 tolerance=args.tolerance, limits=args.limits,
+                                 progress=None if args.json else stderr_progress(label=f"repeat ({method})",
+                                                                                  unit="% of the cycles"))
     out: dict[str, Any] = {
         "robot": robot.name, "frame": task.frame, "chart": task.chart.name, "path": args.path,
         "radius": args.radius, "period": args.period, "cycles": args.cycles, "x0": x0.tolist(),

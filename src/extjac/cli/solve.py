@@ -10,6 +10,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .._io import to_jsonable
+from .._progress import stderr_progress
 from ..codistribution import Codistribution, TaskCodistribution
 from ..errors import ExtjacError, InvalidValueError
 from ..methods import make_inverse
@@ -114,6 +115,7 @@ def run(args: argparse.Namespace) -> int:
         task, inverse, problem.x0, problem.target, gamma=args.gamma, theta_max=args.theta_max,
         discrete=args.discrete, step=args.step, rtol=args.rtol, max_steps=args.max_steps,
         time_budget=args.time_budget, tolerance=args.tolerance, limits=args.limits,
+        progress=None if args.json else stderr_progress(label=f"solve ({args.method})", unit="% of theta_max"),
     )
     out: dict[str, Any] = {"problem": problem.name, "robot": robot.name, "frame": task.frame,
                            "chart": task.chart.name}

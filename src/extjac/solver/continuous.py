@@ -113,6 +113,8 @@ def run_continuous(
             status = singularity.status
             break
         pieces.add(stepper.t, dense)
+        system.reached(stepper.t)
+    system.reached(theta_max)
     if status is Status.FAILED:
         s = system.singularity_at(pieces.knots[-1], pieces.at_end()[:n])
         if not s.condition <= system.inverse.cond_max:

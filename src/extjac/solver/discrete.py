@@ -53,6 +53,8 @@ def run_discrete(
         x = x_new
         xs.append(x.copy())
         thetas.append((k + 1) * step)
+        system.reached(thetas[-1])
+    system.reached(theta_max)
     # velocity and error at the last point
     last, _, e_last = system.velocity(thetas[-1], xs[-1])
     errs.append(e_last)

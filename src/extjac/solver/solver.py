@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import time
 import warnings
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -84,6 +85,7 @@ def solve(
     time_budget: float = DEFAULT_TIME_BUDGET,
     tolerance: float = DEFAULT_TOLERANCE,
     limits: str = "report",
+    progress: Callable[[int, int], None] | None = None,
 ) -> Trajectory:
     """Solve an inverse-kinematics problem with a right inverse.
 
@@ -108,6 +110,8 @@ def solve(
             continuous velocity loses the components that push a joint past its
             limit, which holds the motion inside to 1e-6, the integration's
             accuracy), or ``"ignore"``.
+        progress: Called as ``progress(done, 100)`` with the percentage of θmax
+            reached, after every step (e.g. a terminal's progress bar).
 
     Returns:
         The :class:`Trajectory`. Its status is ``COMPLETED`` (θmax reached, the final
@@ -138,7 +142,8 @@ def solve(
     problem = task_map.joint_limits.violation(x_start)
     if problem is not None and box is not None:
         raise InvalidValueError(f"x0 is outside the joint limits: {problem}")
-    system = IKSystem(task_map, inverse, path, gamma, clamp=box if limits == "clamp" else None)
+    system = IKSystem(task_map, inverse, path, gamma, clamp=box if limits == "clamp" else None, progress=progress,
+                      theta_max=theta_max)
 
     y0, _ = path(0.0)
     J0 = task_map.jacobian(x_start, reference=y0)

@@ -6,6 +6,7 @@ r"""The system both algorithms integrate, and what each of them returns.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -50,11 +51,22 @@ class IKSystem:
     desired path and gain, counting its evaluations."""
 
     def __init__(self, task_map: TaskMap, inverse: RightInverse, path: TaskPath, gamma: float,
-                 clamp: JointLimits | None = None):
+                 clamp: JointLimits | None = None, progress: Callable[[int, int], None] | None = None,
+                 theta_max: float = 1.0):
         self.task_map, self.inverse, self.path, self.gamma = task_map, inverse, path, gamma
         #: Limits the continuous motion is kept inside (projected velocity), or None.
         self.clamp = clamp
         self.evaluations = 0
+        self._progress, self._theta_max, self._shown = progress, theta_max, -1
+
+    def reached(self, theta: float) -> None:
+        """Tell the progress callback (if any) that the run has reached θ."""
+        if self._progress is None:
+            return
+        percent = min(100, int(100 * theta / self._theta_max))
+        if percent != self._shown:
+            self._shown = percent
+            self._progress(percent, 100)
 
     def velocity(self, theta: float, x: np.ndarray) -> tuple[OneStep, np.ndarray, np.ndarray]:
         """(the step dx/dθ with its condition, J, task error) at one configuration."""
