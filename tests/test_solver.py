@@ -251,3 +251,24 @@ def test_the_paper_runs_end_within_the_default_tolerance(polycrank_task):
 def test_bad_limit_mode(polycrank_task):
     with pytest.raises(extjac.InvalidValueError, match="limits must be 'report', 'clamp' or 'ignore', got 'cut'"):
         solve(polycrank_task, PseudoInverse(), pc.PROBLEM_1.x0, pc.PROBLEM_1.target, limits="cut")
+
+
+def test_an_excursion_between_two_samples_is_caught():
+    """A joint that passes its limit and comes back between two output samples: the
+    limits are checked at every integration step, not only at the samples."""
+    robot = extjac.load_robot("polycrank")
+    task = extjac.FrameTaskMap(robot, "tool", "zxz")
+    p = pc.PROBLEM_1
+    free = solve(task, PseudoInverse(), p.x0, p.target, limits="ignore")
+    V = robot.joint_map.to_v(free.x)
+    peak = V.max(axis=0) - np.maximum(V[0], V[-1])
+    j = int(np.argmax(peak))  # the joint whose motion rises most above both its ends
+    assert peak[j] > 1e-2
+    limited = extjac.load_robot("polycrank")
+    limited.model.upperPositionLimit[j] = max(V[0, j], V[-1, j]) + 0.5 * peak[j]
+    limited_task = extjac.FrameTaskMap(limited, "tool", "zxz")
+    coarse = solve(limited_task, PseudoInverse(), p.x0, p.target, n_samples=3)
+    fine = solve(limited_task, PseudoInverse(), p.x0, p.target)
+    assert coarse.status == fine.status == "outside_limits"
+    assert coarse.limit_violation.coordinate == fine.limit_violation.coordinate == j
+    assert abs(coarse.limit_violation.theta - fine.limit_violation.theta) < 0.05

@@ -127,9 +127,9 @@ def run(args: argparse.Namespace) -> int:
         return code
     shape = f"a {args.radius:g} m circle" if args.path == "circle" else f"the {args.path} path"
     print(f"robot {robot.name}, frame {task.frame!r}: {args.cycles} loops of {shape} (period {args.period:g})")
-    print(f"{'method':<14s} {'status':<10s} {'velocity norm':>14s}  distance from the start after each cycle (rad)")
+    print(f"{'method':<14s} {'status':<14s} {'velocity norm':>14s}  distance from the start after each cycle (rad)")
     for m, r in results.items():
-        print(f"{m:<14s} {r.status:<10s} {r.velocity_norm:14.6f}  " + " ".join(f"{d:.2e}" for d in r.drift))
+        print(f"{m:<14s} {r.status:<14s} {r.velocity_norm:14.6f}  " + " ".join(f"{d:.2e}" for d in r.drift))
     for key in ("plot", "animation"):
         if key in out:
             print(f"{key} {out[key]}")

@@ -39,6 +39,17 @@ class _Pieces:
         """The state (x, velocity norm) at the last knot."""
         return self.dense[-1](self.knots[-1]) if self.dense else self.start
 
+    def checkpoints(self, per_step: int = 8) -> tuple[np.ndarray, np.ndarray]:
+        """θ and x at every step's ends and ``per_step`` − 1 points inside each step:
+        where a motion that leaves the joint limits and comes back is caught."""
+        n = self.start.size - 1
+        if not self.dense:
+            return np.zeros(1), self.start[None, :n]
+        knots = np.array(self.knots)
+        inner = knots[:-1, None] + np.diff(knots)[:, None] * (np.arange(per_step) / per_step)[None, :]
+        theta = np.append(inner.ravel(), knots[-1])
+        return theta, self.evaluate(theta)[:n].T
+
     def evaluate(self, theta: np.ndarray) -> np.ndarray:
         """The state at each θ, shape (n + 1, K)."""
         if not self.dense:
@@ -132,7 +143,7 @@ def _sampled(system: IKSystem, pieces: _Pieces, n_samples: int, status: Status, 
     X = pieces.evaluate(theta)[:n].T.copy()
     dX, E = system.sample(theta, X)
     velocity_norm = float(pieces.evaluate(np.array([theta_end]))[n, 0])
-    return Run(theta, X, dX, E, velocity_norm, status, message, singularity)
+    return Run(theta, X, dX, E, velocity_norm, status, message, singularity, pieces.checkpoints())
 
 
 def _message(status: Status, singularity: Singularity | None, theta_end: float, theta_max: float, max_steps: int,

@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 
+from ..robot import JointLimits
 from ..status import Singularity, Status
 from .system import IKSystem, Run, limit_reached
 
@@ -20,9 +21,11 @@ __all__ = ["run_discrete"]
 
 
 def run_discrete(
-    system: IKSystem, x0: np.ndarray, theta_max: float, step: float, max_steps: int, time_budget: float
+    system: IKSystem, x0: np.ndarray, theta_max: float, step: float, max_steps: int, time_budget: float,
+    clamp: JointLimits | None = None,
 ) -> Run:
-    """Iterate Eq. 3 from x0 with steps Δθ = ``step`` up to θmax."""
+    """Iterate Eq. 3 from x0 with steps Δθ = ``step`` up to θmax, each iterate projected
+    onto ``clamp`` when given."""
     started = time.perf_counter()
     n_steps = int(np.ceil(theta_max / step - 1e-12))
     inverse = system.inverse
@@ -45,8 +48,8 @@ def run_discrete(
             break
         sign = new_sign
         x_new = x + step * dx
-        if system.clamp is not None:  # the iterate is projected onto the limits
-            x_new = system.clamp.clamp(x_new)
+        if clamp is not None:  # the iterate is projected onto the limits
+            x_new = clamp.clamp(x_new)
             dx = (x_new - x) / step
         dxs.append(dx)
         errs.append(e)

@@ -1,5 +1,5 @@
-r"""The joint limits along a run: where a motion leaves them, and the velocity that keeps
-a continuous motion inside them.
+r"""The joint limits along a run: where a motion leaves them (:func:`first_violation`),
+and the velocity that keeps a continuous motion inside them (:class:`VelocityProjection`).
 
 Limits are a box on the joint displacements v = T⁻¹ (x − c)
 (:class:`~extjac.robot.JointLimits`); both functions work in v and answer in x.
@@ -16,9 +16,9 @@ __all__ = [
     "CLAMP_TOLERANCE",
     "LIMIT_MODES",
     "LIMIT_TOLERANCE",
+    "VelocityProjection",
     "check_limit_mode",
     "first_violation",
-    "project_velocity",
 ]
 
 #: What a run does with the joint limits: ``"report"`` (move freely, then report a
@@ -80,18 +80,26 @@ def first_violation(
     )
 
 
-def project_velocity(limits: JointLimits, x: np.ndarray, dx: np.ndarray) -> np.ndarray:
+class VelocityProjection:
     """dx/dθ with the components that push a joint further past its limit removed.
 
     The projected system keeps a continuous motion inside the limits: a joint at (or
     past) its upper limit may only move down, one at its lower limit only up; the
-    others move as before. Computed in v: dv = T⁻¹ dx.
+    others move as before. Computed in v: dv = T⁻¹ dx. The joint map is looked at once
+    here, not at every evaluation of the right-hand side.
     """
-    jm = limits.joint_map
-    v = x if jm.is_identity else jm.to_v(x)
-    dv = dx if jm.is_identity else jm.inverse_matrix @ dx
-    stop = ((v >= limits.v_upper) & (dv > 0)) | ((v <= limits.v_lower) & (dv < 0))
-    if not np.any(stop):
-        return dx
-    dv = np.where(stop, 0.0, dv)
-    return dv if jm.is_identity else jm.matrix @ dv
+
+    def __init__(self, limits: JointLimits):
+        jm = limits.joint_map
+        self._identity = jm.is_identity
+        self._T, self._T_inv, self._c = jm.matrix, jm.inverse_matrix, jm.offset
+        self._lower, self._upper = limits.v_lower, limits.v_upper
+
+    def __call__(self, x: np.ndarray, dx: np.ndarray) -> np.ndarray:
+        v = x if self._identity else self._T_inv @ (x - self._c)
+        dv = dx if self._identity else self._T_inv @ dx
+        stop = ((v >= self._upper) & (dv > 0)) | ((v <= self._lower) & (dv < 0))
+        if not stop.any():
+            return dx
+        dv = np.where(stop, 0.0, dv)
+        return dv if self._identity else self._T @ dv

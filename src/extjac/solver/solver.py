@@ -33,6 +33,7 @@ from .._validation import positive as _positive
 from ..errors import ExtjacWarning, InvalidValueError
 from ..inverses import RightInverse
 from ..paths import ConstantTarget, TaskPath
+from ..robot import JointLimits
 from ..status import LimitViolation, Status
 from ..task_maps import TaskMap
 from .continuous import run_continuous
@@ -142,8 +143,9 @@ def solve(
     problem = task_map.joint_limits.violation(x_start)
     if problem is not None and box is not None:
         raise InvalidValueError(f"x0 is outside the joint limits: {problem}")
-    system = IKSystem(task_map, inverse, path, gamma, clamp=box if limits == "clamp" else None, progress=progress,
-                      theta_max=theta_max)
+    # the discrete iterates are clamped themselves; the continuous velocity is projected
+    projected = box if limits == "clamp" and not discrete else None
+    system = IKSystem(task_map, inverse, path, gamma, clamp=projected, progress=progress, theta_max=theta_max)
 
     y0, _ = path(0.0)
     J0 = task_map.jacobian(x_start, reference=y0)
@@ -152,11 +154,11 @@ def solve(
     max_steps = int(_positive(max_steps, "max_steps"))
     time_budget = _positive(time_budget, "time_budget")
     if discrete:
-        run = run_discrete(system, x_start, theta_max, _positive(step, "step"), max_steps, time_budget)
+        run = run_discrete(system, x_start, theta_max, _positive(step, "step"), max_steps, time_budget,
+                           clamp=box if limits == "clamp" else None)
     else:
         run = run_continuous(system, x_start, theta_max, rtol, atol, int(n_samples), max_steps, time_budget)
-    slack = CLAMP_TOLERANCE if limits == "clamp" and not discrete else LIMIT_TOLERANCE
-    violation = None if box is None else first_violation(box, run.x, run.theta, slack)
+    violation = None if box is None else _violation(box, run, limits == "clamp" and not discrete, rtol, atol)
     status, message = _verdict(run, violation, tolerance)
     outside = _outside_region(inverse, run)
     return Trajectory(
@@ -166,6 +168,17 @@ def solve(
         wall_time=time.perf_counter() - started, outside_region=outside, tolerance=tolerance,
         limit_violation=violation,
     )
+
+
+def _violation(box: JointLimits, run: Run, projected: bool, rtol: float, atol: float) -> LimitViolation | None:
+    """Where the run leaves the joint limits, checked at its checkpoints. A projected
+    (clamped) continuous motion may pass a limit by the integrator's local error
+    before the projection stops the joint: that much is not counted."""
+    theta, X = run.checkpoints if run.checkpoints is not None else (run.theta, run.x)
+    slack = LIMIT_TOLERANCE
+    if projected:
+        slack = max(CLAMP_TOLERANCE, 100 * (rtol * float(np.max(np.abs(X), initial=1.0)) + atol))
+    return first_violation(box, X, theta, slack)
 
 
 def _verdict(run: Run, violation: LimitViolation | None, tolerance: float) -> tuple[Status, str]:

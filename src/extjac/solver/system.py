@@ -17,7 +17,7 @@ from ..paths import TaskPath
 from ..robot import JointLimits
 from ..status import Singularity, Status
 from ..task_maps import TaskMap
-from .limit_checks import project_velocity
+from .limit_checks import VelocityProjection
 
 __all__ = ["IKSystem", "Run", "limit_reached"]
 
@@ -34,6 +34,9 @@ class Run(NamedTuple):
         status: How it ended.
         message: Why, in words.
         singularity: Where it stopped, for the singularity statuses.
+        checkpoints: (θ (C,), x (C, n)) where the joint limits are checked: the
+            continuous algorithm's every step, ends and interior points, so that an
+            excursion between two samples is not missed; None: the samples themselves.
     """
 
     theta: np.ndarray
@@ -44,6 +47,7 @@ class Run(NamedTuple):
     status: Status
     message: str
     singularity: Singularity | None
+    checkpoints: tuple[np.ndarray, np.ndarray] | None = None
 
 
 class IKSystem:
@@ -54,8 +58,7 @@ class IKSystem:
                  clamp: JointLimits | None = None, progress: Callable[[int, int], None] | None = None,
                  theta_max: float = 1.0):
         self.task_map, self.inverse, self.path, self.gamma = task_map, inverse, path, gamma
-        #: Limits the continuous motion is kept inside (projected velocity), or None.
-        self.clamp = clamp
+        self._project = None if clamp is None else VelocityProjection(clamp)
         self.evaluations = 0
         self._progress, self._theta_max, self._shown = progress, theta_max, -1
 
@@ -78,8 +81,8 @@ class IKSystem:
             step = self.inverse.apply_one(x, J, dy - self.gamma * e)
         except np.linalg.LinAlgError:
             step = OneStep(np.full(x.shape, np.nan), float("inf"), None)
-        if self.clamp is not None:
-            step = step._replace(dx=project_velocity(self.clamp, x, step.dx))
+        if self._project is not None:
+            step = step._replace(dx=self._project(x, step.dx))
         return step, J, e
 
     def condition(self, theta: float, x: np.ndarray) -> float:
@@ -94,8 +97,8 @@ class IKSystem:
         K, J = self.task_map.value_and_jacobian(X, reference=Y)
         E = K - Y
         dX = self.inverse.apply(X, J, dY - self.gamma * E)
-        if self.clamp is not None:
-            dX = np.array([project_velocity(self.clamp, x, dx) for x, dx in zip(X, dX, strict=True)])
+        if self._project is not None:
+            dX = np.array([self._project(x, dx) for x, dx in zip(X, dX, strict=True)])
         return dX, E
 
     def singularity_at(self, theta: float, x: np.ndarray) -> Singularity:
