@@ -81,7 +81,7 @@ def test_inspection_of_a_fifteen_joint_chain_is_polynomial(tmp_path):
 
 
 def _regular_leaf(task, region):
-    from extjac.codistribution import choose_leaf
+    from extjac.leaf_choice import choose_leaf
 
     return choose_leaf(task, region).leaf
 

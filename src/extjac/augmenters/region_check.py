@@ -46,8 +46,9 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
-from ..codistribution import LEAF_SAMPLES, Codistribution, LeafChoice, TaskCodistribution, choose_leaf
+from ..codistribution import Codistribution, TaskCodistribution
 from ..errors import RegionError
+from ..leaf_choice import LEAF_SAMPLES, LeafChoice, choose_leaf
 from ..quadrature import Region
 
 if TYPE_CHECKING:

@@ -1,0 +1,253 @@
+r"""Task maps of a robot's frame through Pinocchio.
+
+:class:`FrameTaskMap` realises the task-map contract for any robot through Pinocchio: the placement of
+one frame, its position (m) followed by the angles of an orientation chart (rad),
+
+.. math::  k(x) = (p(q),\ \mathrm{angles}(R(q))),\qquad
+           J(x) = \begin{bmatrix} J_p(q) \\ E\,J_\omega(q) \end{bmatrix} T^{-1},
+
+with q = q(x) through the robot's :class:`~extjac.robot.JointMap`, J_p and J_ω the
+frame's linear and angular Jacobians in world axes, and E the chart's rate matrix.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .._validation import as_points, check_finite, plain_vector
+from ..charts import Chart, get_chart
+from ..errors import InvalidValueError, ShapeError
+from ..robot import JointLimits, Robot
+from .base import TaskIdentity, TaskMap
+from .reference import ReferenceChoice, regular_reference
+
+if TYPE_CHECKING:
+    import pinocchio as pin
+
+__all__ = ["FrameKinematics", "FrameTaskMap"]
+
+
+class FrameKinematics(NamedTuple):
+    """Placement and Jacobians of a frame at N configurations.
+
+    Attributes:
+        position: Frame origin in world coordinates (m), shape (N, 3).
+        rotation: Frame orientation in world coordinates, shape (N, 3, 3).
+        linear: ∂position/∂x (m/rad), shape (N, 3, n).
+        angular: World angular velocity per unit dx, shape (N, 3, n).
+    """
+
+    position: np.ndarray
+    rotation: np.ndarray
+    linear: np.ndarray
+    angular: np.ndarray
+
+
+class FrameTaskMap(TaskMap):
+    """Position and chart angles of one frame of a robot, through Pinocchio.
+
+    Args:
+        robot: The robot.
+        frame: The frame's name (default: the robot's ``default_frame``).
+        chart: Orientation chart: ``"position"``, ``"zxz"`` (the paper's), any other
+            intrinsic Euler sequence, or a :class:`~extjac.charts.Chart`.
+
+    Raises:
+        UnknownFrameError: ``frame`` is not in the model (the message lists the frames).
+        ChartError: ``chart`` is unknown (the message lists the charts).
+    """
+
+    def __init__(self, robot: Robot, frame: str | None = None, chart: str | Chart = "zxz"):
+        import pinocchio as pin
+
+        self.robot = robot
+        self.frame = robot.default_frame if frame is None else frame
+        self.frame_id = robot.frame_id(self.frame)
+        self.chart = get_chart(chart)
+        self.n = robot.nx
+        self.m = 3 + self.chart.n_angles
+        if robot.model.frames[self.frame_id].parentJoint == 0:
+            moving = [f.name for f in robot.model.frames if f.parentJoint != 0]
+            raise InvalidValueError(
+                f"frame {self.frame!r} is fixed to the base of {robot.name!r}: no joint moves it; "
+                f"frames that move: {', '.join(moving[-8:])}"
+            )
+        if self.m > self.n:
+            raise InvalidValueError(
+                f"the task has dimension {self.m} ({self.chart.name} chart) but {robot.name!r} has only "
+                f"{self.n} joints: it cannot be tracked; use a smaller task (e.g. --chart position)"
+            )
+        self.identity = TaskIdentity(robot.name, self.frame, self.chart.name)
+        self._data = robot.model.createData()
+        self._pin = pin
+        # one-point hot path: q = q_neutral + T⁻¹ (x − c) when every joint has one
+        # angle coordinate (no unbounded joints stored as cos/sin)
+        jm = robot.joint_map
+        self._linear_q = robot.q_is_affine_in_x
+        self._identity_map = jm.is_identity
+        self._Tinv, self._c, self._q0 = jm.inverse_matrix, jm.offset, np.array(robot.q_neutral)
+        self._q0_zero, self._c_zero = not np.any(self._q0), not np.any(self._c)
+        # looked up once: attribute chains cost a visible share of a step
+        self._model, self._oMf = robot.model, self._data.oMf
+        self._frame_jacobian, self._rf = pin.computeFrameJacobian, pin.LOCAL_WORLD_ALIGNED
+        self._reference_choice: ReferenceChoice | None = None
+
+    @property
+    def joint_limits(self) -> JointLimits:
+        """The robot's joint limits, in x."""
+        return self.robot.joint_limits
+
+    @property
+    def reference(self) -> np.ndarray:
+        """A regular reference configuration x inside the joint limits, shape (n,).
+
+        The robot's reference where the spatial Jacobian is well conditioned there
+        (κ ≤ :data:`REFERENCE_COND_MAX`) and it lies :data:`REFERENCE_MARGIN` inside
+        the limits, else the nearby configuration :func:`regular_reference` finds
+        (see :attr:`reference_choice` for which and why). Computed once per task map
+        (the robot is immutable); each call returns a fresh copy.
+        """
+        return self.reference_choice.x.copy()
+
+    @property
+    def reference_choice(self) -> ReferenceChoice:
+        """How :attr:`reference` was chosen (:class:`ReferenceChoice`), computed once."""
+        if self._reference_choice is None:
+            choice = regular_reference(self, self.robot.x_reference)
+            choice.x.setflags(write=False)
+            self._reference_choice = choice
+        return self._reference_choice
+
+    def __repr__(self) -> str:
+        return f"FrameTaskMap(robot={self.robot.name!r}, frame={self.frame!r}, chart={self.chart.name!r})"
+
+    def kinematics(self, x: ArrayLike) -> FrameKinematics:
+        """Frame placement and world Jacobians (in x coordinates) at configurations x.
+
+        Args:
+            x: Shape (n,) or (N, n).
+
+        Returns:
+            :class:`FrameKinematics` with leading dimension N (1 for a single x).
+        """
+        pts, _ = as_points(x, self.n, "x")
+        q_all = self.robot.q_from_x(pts)
+        pin, model, data, fid = self._pin, self.robot.model, self._data, self.frame_id
+        N = pts.shape[0]
+        position = np.empty((N, 3))
+        rotation = np.empty((N, 3, 3))
+        J6 = np.empty((N, 6, self.n))
+        rf = pin.LOCAL_WORLD_ALIGNED
+        # Pinocchio has no batched kinematics: one call a point
+        for i in range(N):
+            J6[i] = pin.computeFrameJacobian(model, data, q_all[i], fid, rf)
+            placement = pin.updateFramePlacement(model, data, fid)
+            position[i] = placement.translation
+            rotation[i] = placement.rotation
+        J6 = J6 @ self.robot.joint_map.inverse_matrix  # J_x = J_v T^-1
+        return FrameKinematics(position, rotation, J6[:, :3], J6[:, 3:])
+
+    def spatial_jacobian(self, x: ArrayLike) -> np.ndarray:
+        """The chart-free Jacobian: position rows, then world angular velocity rows.
+
+        Its null space equals that of :meth:`jacobian` wherever the chart is regular,
+        and it is defined everywhere (no gimbal lock): the null-space forms use it.
+
+        Returns:
+            Shape (m, n) or (N, m, n).
+        """
+        single = np.ndim(x) == 1
+        kin = self.kinematics(x)
+        J = kin.linear if self.chart.n_angles == 0 else np.concatenate([kin.linear, kin.angular], axis=1)
+        return J[0] if single else J
+
+    def _reference_angles(self, reference: ArrayLike | None, N: int) -> np.ndarray | None:
+        if reference is None or self.chart.n_angles == 0:
+            return None
+        ref = np.asarray(reference, dtype=float)
+        if ref.shape[-1] != self.m or ref.ndim > 2 or (ref.ndim == 2 and ref.shape[0] not in (1, N)):
+            raise ShapeError("reference", f"shape ({self.m},) or ({N}, {self.m})", ref.shape)
+        return ref[..., 3:]
+
+    def value_and_jacobian_one(
+        self, x: np.ndarray, reference: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """k(x) and J(x) at one configuration: one Pinocchio call, no batch machinery.
+
+        The solvers' hot path. ``x`` must be a finite float array of shape (n,) and
+        ``reference`` None or of shape (m,): nothing is checked here (the public
+        :meth:`value_and_jacobian` checks, then comes here for one point).
+        pin.computeFrameJacobian runs the forward kinematics and updates the frame's
+        placement too, so nothing else is asked of Pinocchio.
+        """
+        if not self._linear_q:
+            q = self.robot.q_from_x(x)
+        elif self._identity_map:
+            q = x if self._q0_zero else self._q0 + x
+        elif self._q0_zero and self._c_zero:
+            q = self._Tinv @ x
+        else:
+            q = self._q0 + self._Tinv @ (x - self._c)
+        J6 = self._frame_jacobian(self._model, self._data, q, self.frame_id, self._rf)
+        if not self._identity_map:
+            J6 = J6 @ self._Tinv
+        placement = self._oMf[self.frame_id]
+        if self.m == 3:
+            return placement.translation.copy(), J6[:3]
+        a, rows = self.chart.one(placement.rotation, J6[3:], None if reference is None else reference[3:])
+        J6[3:] = rows  # J6 is Pinocchio's fresh copy: its angular rows become the chart's
+        return np.concatenate((placement.translation, a)), J6
+
+    def target(self, placement: pin.SE3 | ArrayLike) -> np.ndarray:
+        """The task point y_d of a frame placement: position, then chart angles.
+
+        Args:
+            placement: A ``pinocchio.SE3`` or a 4 × 4 homogeneous matrix (world frame).
+
+        Returns:
+            Shape (m,). With the ``log`` chart the angles are the rotation vector.
+        """
+        H = placement.homogeneous if isinstance(placement, self._pin.SE3) else np.asarray(placement, dtype=float)
+        if H.shape != (4, 4):
+            raise ShapeError("placement", "a pinocchio.SE3 or a 4 x 4 matrix", np.shape(H))
+        check_finite(H, "placement")
+        R = H[:3, :3]
+        if not np.allclose(R.T @ R, np.eye(3), atol=1e-9) or np.linalg.det(R) <= 0:
+            raise InvalidValueError("placement: the rotation block is not a rotation matrix")
+        return np.concatenate([H[:3, 3], self.chart.angles(R[None])[0]])
+
+    def value_and_jacobian(
+        self, x: ArrayLike, reference: ArrayLike | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        point = plain_vector(x, self.n)
+        if point is not None:
+            # the solvers' hot path: skip the batch machinery for one finite point
+            if reference is not None and np.shape(reference) != (self.m,):
+                raise ShapeError("reference", f"shape ({self.m},)", np.shape(reference))
+            return self.value_and_jacobian_one(point, None if reference is None else np.asarray(reference, dtype=float))
+        single = np.ndim(x) == 1
+        kin = self.kinematics(x)
+        N = kin.position.shape[0]
+        ref = self._reference_angles(reference, N)
+        angles = self.chart.angles(kin.rotation, ref)
+        k = np.concatenate([kin.position, angles], axis=1)
+        if self.chart.n_angles:
+            E = self.chart.rate_matrix(angles, kin.rotation, ref)
+            J = np.concatenate([kin.linear, E @ kin.angular], axis=1)
+        else:
+            J = kin.linear
+        return (k[0], J[0]) if single else (k, J)
+
+    def value(self, x: ArrayLike, reference: ArrayLike | None = None) -> np.ndarray:
+        single = np.ndim(x) == 1
+        kin = self.kinematics(x)
+        N = kin.position.shape[0]
+        angles = self.chart.angles(kin.rotation, self._reference_angles(reference, N))
+        k = np.concatenate([kin.position, angles], axis=1)
+        return k[0] if single else k
+
+    def jacobian(self, x: ArrayLike, reference: ArrayLike | None = None) -> np.ndarray:
+        return self.value_and_jacobian(x, reference)[1]
