@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
@@ -143,12 +144,40 @@ def choose_leaf(
         RegionError: The region has another number of coordinates.
     """
     n, m, r = task.n, task.m, task.redundancy
+    _check_task_and_region(task, region)
+    X = probe_points(region, samples, seed)
+    J = np.asarray(task.spatial_jacobian(X), dtype=float)  # (N, m, n)
+    fixed, moving = _fixed_coordinates(J, n, m)
+    scored: dict[tuple[int, ...], tuple[float, int, float]] = {}  # others O -> (min d_L, worst point, mean d_L)
+    score = _leaf_scorer(J, scored)
+    exhaustive = math.comb(len(moving), m) <= max_subsets
+    starts = _greedy_starts(J, n, r, fixed, 1 if exhaustive else 1 + 2 * n)
+    if exhaustive:
+        for o in starts + list(itertools.combinations(moving, m)):
+            score(o)
+    else:
+        _swap_search(score, scored, starts, moving, m)
+    kept = _kept_choice(scored)
+    value, worst, _ = scored[kept]
+    if value < singular_tol:
+        raise _no_regular_choice(kept, value, X[worst], X.shape[0], n, r, len(scored), singular_tol)
+    return LeafChoice(
+        _leaf_of(kept, n), value, tuple(float(v) for v in X[worst]), X.shape[0], len(scored), exhaustive,
+        tuple(int(j) for j in np.flatnonzero(fixed)), _ranking(scored, kept, n),
+    )
+
+
+def _check_task_and_region(task: TaskMap, region: Region) -> None:
+    """Refuse a task without redundancy and a region of another dimension."""
+    n, m, r = task.n, task.m, task.redundancy
     if r < 1:
         raise CodistributionError(f"the task has no redundancy (n = {n}, m = {m}): no null space")
     if region.n != n:
         raise RegionError(f"region has {region.n} coordinates, the robot {n}")
-    X = probe_points(region, samples, seed)
-    J = np.asarray(task.spatial_jacobian(X), dtype=float)  # (N, m, n)
+
+
+def _fixed_coordinates(J: np.ndarray, n: int, m: int) -> tuple[np.ndarray, list[int]]:
+    """The coordinates the task does not move (a mask) and those it moves, from J (N, m, n)."""
     column = np.linalg.norm(J, axis=1).max(axis=0)  # (n,)
     fixed = column <= _FIXED_TOL * max(float(column.max()), np.finfo(float).tiny)
     moving = [int(j) for j in np.flatnonzero(~fixed)]
@@ -157,10 +186,15 @@ def choose_leaf(
             f"the task has dimension {m} but moves only {len(moving)} of the {n} coordinates over the region: "
             "its Jacobian has rank < m everywhere, no leaf coordinates normalise omega"
         )
+    return fixed, moving
+
+
+def _leaf_scorer(
+    J: np.ndarray, scored: dict[tuple[int, ...], tuple[float, int, float]]
+) -> Callable[[tuple[int, ...]], float]:
+    """The smallest d_L of a choice (given by its other coordinates O), memoised in ``scored``."""
     with np.errstate(invalid="ignore", over="ignore"):
         root_gram = np.sqrt(np.abs(np.linalg.det(J @ np.swapaxes(J, 1, 2))))  # (N,)
-
-    scored: dict[tuple[int, ...], tuple[float, int, float]] = {}  # others O -> (min d_L, worst point, mean d_L)
 
     def score(others: tuple[int, ...]) -> float:
         if others not in scored:
@@ -171,48 +205,71 @@ def choose_leaf(
             scored[others] = (float(d[i]), i, float(np.mean(d)))
         return scored[others][0]
 
+    return score
+
+
+def _greedy_starts(J: np.ndarray, n: int, r: int, fixed: np.ndarray, count: int) -> list[tuple[int, ...]]:
+    """The other coordinates of the greedy leaves at the first ``count`` probe points, distinct and admissible."""
+
     def others_of(leaf: tuple[int, ...]) -> tuple[int, ...] | None:
         others = tuple(j for j in range(n) if j not in leaf)
         return others if all(not fixed[j] for j in others) else None
 
-    greedy = [greedy_leaf(J[i], r) for i in range(1 + 2 * n if math.comb(len(moving), m) > max_subsets else 1)]
-    starts = [o for o in dict.fromkeys(others_of(leaf) for leaf in greedy) if o is not None]
-    exhaustive = math.comb(len(moving), m) <= max_subsets
-    if exhaustive:
-        for o in starts + list(itertools.combinations(moving, m)):
-            score(o)
-    else:
-        for o in starts:
-            score(o)
-        best = max(scored, key=lambda o: scored[o][0]) if scored else tuple(moving[:m])
-        score(best)
-        for _ in range(_SWAP_ROUNDS):
-            rest = [j for j in moving if j not in best]
-            for k, a in itertools.product(range(m), rest):
-                score(tuple(sorted(best[:k] + (a,) + best[k + 1 :])))
-            better = max(scored, key=lambda o: scored[o][0])
-            if scored[better][0] <= scored[best][0]:
-                break
-            best = better
+    greedy = [greedy_leaf(J[i], r) for i in range(count)]
+    return [o for o in dict.fromkeys(others_of(leaf) for leaf in greedy) if o is not None]
+
+
+def _swap_search(
+    score: Callable[[tuple[int, ...]], float],
+    scored: dict[tuple[int, ...], tuple[float, int, float]],
+    starts: list[tuple[int, ...]],
+    moving: list[int],
+    m: int,
+) -> None:
+    """Score the greedy starts, then rounds of single swaps from the best while it improves."""
+    for o in starts:
+        score(o)
+    best = max(scored, key=lambda o: scored[o][0]) if scored else tuple(moving[:m])
+    score(best)
+    for _ in range(_SWAP_ROUNDS):
+        rest = [j for j in moving if j not in best]
+        for k, a in itertools.product(range(m), rest):
+            score(tuple(sorted(best[:k] + (a,) + best[k + 1 :])))
+        better = max(scored, key=lambda o: scored[o][0])
+        if scored[better][0] <= scored[best][0]:
+            break
+        best = better
+
+
+def _kept_choice(scored: dict[tuple[int, ...], tuple[float, int, float]]) -> tuple[int, ...]:
+    """The best smallest d_L, near-ties going to the largest mean (then the earliest scored)."""
     order = list(scored)  # insertion order: the greedy choice at the centre first
     top = max(scored[o][0] for o in order)
     tied = [o for o in order if scored[o][0] >= (1.0 - _TIE_RTOL) * top]
-    kept = max(tied, key=lambda o: scored[o][2])  # the first of equal means
-    value, worst, _ = scored[kept]
+    return max(tied, key=lambda o: scored[o][2])  # the first of equal means
 
-    def leaf_of(others: tuple[int, ...]) -> tuple[int, ...]:
-        return tuple(j for j in range(n) if j not in others)
 
-    if value < singular_tol:
-        raise CodistributionError(
-            f"no choice of {r} leaf coordinate(s) normalises omega over the region: the best, "
-            f"{[f'x{j + 1}' for j in leaf_of(kept)]}, has leaf |det| {value:.2e} < {singular_tol:.0e} at "
-            f"x = {np.round(X[worst], 6).tolist()} ({len(scored)} choices compared at {X.shape[0]} points); "
-            "shrink the region or move it away from the singular configurations"
-        )
-    ranked = sorted((o for o in order if o != kept), key=lambda o: -scored[o][0])[:7]
-    ranking = tuple((leaf_of(o), scored[o][0]) for o in [kept, *ranked])
-    return LeafChoice(
-        leaf_of(kept), value, tuple(float(v) for v in X[worst]), X.shape[0], len(scored), exhaustive,
-        tuple(int(j) for j in np.flatnonzero(fixed)), ranking,
+def _leaf_of(others: tuple[int, ...], n: int) -> tuple[int, ...]:
+    """The leaf coordinates of a choice given by its other coordinates."""
+    return tuple(j for j in range(n) if j not in others)
+
+
+def _no_regular_choice(
+    kept: tuple[int, ...], value: float, x_worst: np.ndarray, points: int,
+    n: int, r: int, compared: int, singular_tol: float,
+) -> CodistributionError:
+    """The error for a best choice whose smallest d_L is below ``singular_tol``."""
+    return CodistributionError(
+        f"no choice of {r} leaf coordinate(s) normalises omega over the region: the best, "
+        f"{[f'x{j + 1}' for j in _leaf_of(kept, n)]}, has leaf |det| {value:.2e} < {singular_tol:.0e} at "
+        f"x = {np.round(x_worst, 6).tolist()} ({compared} choices compared at {points} points); "
+        "shrink the region or move it away from the singular configurations"
     )
+
+
+def _ranking(
+    scored: dict[tuple[int, ...], tuple[float, int, float]], kept: tuple[int, ...], n: int
+) -> tuple[tuple[tuple[int, ...], float], ...]:
+    """The kept choice and up to seven others by smallest d_L, as (leaf, smallest d_L)."""
+    ranked = sorted((o for o in scored if o != kept), key=lambda o: -scored[o][0])[:7]
+    return tuple((_leaf_of(o, n), scored[o][0]) for o in [kept, *ranked])

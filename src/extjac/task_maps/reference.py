@@ -21,8 +21,8 @@ configuration, computed once per task map.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import Any, NamedTuple
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -31,6 +31,9 @@ from .._validation import check_finite
 from ..errors import ShapeError
 from ..quadrature import Region, probe_points
 from .base import TaskMap
+
+if TYPE_CHECKING:
+    from ..robot import JointLimits, JointMap
 
 __all__ = [
     "REFERENCE_COND_MAX",
@@ -208,13 +211,52 @@ def regular_reference(
     Returns:
         The :class:`ReferenceChoice` (its conditions are κ_ρ).
     """
+    x_start = _checked_start(task, start)
+    limits = task.joint_limits
+    jm = limits.joint_map
+    lo, hi = limits.v_lower, limits.v_upper
+    bounded = np.isfinite(hi - lo)
+    inside = _inside_limits(lo, hi, margin)
+    v_start = jm.to_v(x_start)
+    v0 = inside(v_start)
+    x0 = x_start if np.array_equal(v0, v_start) else jm.to_x(v0)
+    rng = np.random.default_rng(seed)
+    moving = _moving_coordinates(task, jm, x0, v0, inside, rng)
+
+    def kappa(V: np.ndarray) -> np.ndarray:
+        return neighbourhood_condition(task, jm.to_x(V), radius, moving, seed)
+
+    cond_x0 = float(kappa(v0[None])[0])
+    cond0 = _start_condition(task, limits, x_start, v_start, x0, cond_x0, kappa)
+    pulled = "" if x0 is x_start else f" brought inside the joint limits (margin {margin:g})"
+    if cond_x0 <= cond_max:
+        reason = f"the robot's reference{pulled}, cond {cond_x0:.3g} <= {cond_max:.3g} within {radius:g} of it"
+        return ReferenceChoice(x0, cond_x0, x_start, cond0, x0 is not x_start, reason)
+    V = inside(_search_candidates(task.n, v0, lo, hi, bounded, moving, rng))
+    cond = kappa(V)
+    i = _nearest_reaching(V, cond, v0, cond_target)
+    how = "toward mid-limits" if i < len(_SEARCH_STEPS) else "by a seeded perturbation"
+    v, best, refined = _pattern_search(task.n, V[i], float(cond[i]), moving, inside, kappa, cond_target)
+    how += f" and {refined} pattern-search move(s)" if refined else ""
+    verdict = "regular" if best <= cond_max else f"the best found, above {cond_max:.3g}"
+    reason = (
+        f"the robot's reference{pulled} has cond {cond_x0:.3g} > {cond_max:.3g} within {radius:g} of it: moved "
+        f"{float(np.max(np.abs(v - v_start))):.3g} rad {how}, cond {best:.3g} ({verdict})"
+    )
+    return ReferenceChoice(jm.to_x(v), best, x_start, cond0, True, reason)
+
+
+def _checked_start(task: TaskMap, start: ArrayLike | None) -> np.ndarray:
+    """The start configuration (default the task's reference), a fresh array checked for shape and finiteness."""
     x_start = np.array(task.reference if start is None else start, dtype=float)
     if x_start.shape != (task.n,):
         raise ShapeError("start", f"{task.n} values", x_start.shape)
     check_finite(x_start, "start")
-    limits = task.joint_limits
-    jm = limits.joint_map
-    lo, hi = limits.v_lower, limits.v_upper
+    return x_start
+
+
+def _inside_limits(lo: np.ndarray, hi: np.ndarray, margin: float) -> Callable[[np.ndarray], np.ndarray]:
+    """Clipping of joint displacements to the limits pulled in by ``margin`` (at most a quarter of the range)."""
     width = hi - lo
     bounded = np.isfinite(width)
     pad = np.where(bounded, np.minimum(margin, 0.25 * np.where(bounded, width, 0.0)), margin)
@@ -223,45 +265,60 @@ def regular_reference(
     def inside(v: np.ndarray) -> np.ndarray:
         return np.clip(v, inner_lo, inner_hi)
 
-    v_start = jm.to_v(x_start)
-    v0 = inside(v_start)
-    x0 = x_start if np.array_equal(v0, v_start) else jm.to_x(v0)
-    rng = np.random.default_rng(seed)
-    # the coordinates the task moves: a nonzero Jacobian column at x0 or near it
+    return inside
+
+
+def _moving_coordinates(
+    task: TaskMap, jm: JointMap, x0: np.ndarray, v0: np.ndarray, inside: Callable[[np.ndarray], np.ndarray],
+    rng: np.random.Generator,
+) -> list[int]:
+    """The coordinates the task moves: a nonzero Jacobian column at x0 or near it (4 draws from ``rng``)."""
     near = np.vstack([x0[None], jm.to_x(inside(v0 + 0.5 * rng.uniform(-1.0, 1.0, size=(4, task.n))))])
     column = np.linalg.norm(np.asarray(task.spatial_jacobian(near)), axis=1).max(axis=0)
-    moving = [int(j) for j in np.flatnonzero(column > 1e-12 * max(float(column.max()), np.finfo(float).tiny))]
+    return [int(j) for j in np.flatnonzero(column > 1e-12 * max(float(column.max()), np.finfo(float).tiny))]
 
-    def kappa(V: np.ndarray) -> np.ndarray:
-        return neighbourhood_condition(task, jm.to_x(V), radius, moving, seed)
 
-    cond_x0 = float(kappa(v0[None])[0])
+def _start_condition(
+    task: TaskMap, limits: JointLimits, x_start: np.ndarray, v_start: np.ndarray, x0: np.ndarray,
+    cond_x0: float, kappa: Callable[[np.ndarray], np.ndarray],
+) -> float:
+    """κ_ρ at the start (that of x0 if it is the start; κ at the point where it lies outside the limits)."""
     if x0 is x_start:
-        cond0 = cond_x0
-    elif limits.contains(x_start):
-        cond0 = float(kappa(v_start[None])[0])
-    else:  # outside the limits there is no neighbourhood inside them: κ at the point
-        cond0 = float(spatial_condition(task, x_start))
-    pulled = "" if x0 is x_start else f" brought inside the joint limits (margin {margin:g})"
-    if cond_x0 <= cond_max:
-        reason = f"the robot's reference{pulled}, cond {cond_x0:.3g} <= {cond_max:.3g} within {radius:g} of it"
-        return ReferenceChoice(x0, cond_x0, x_start, cond0, x0 is not x_start, reason)
+        return cond_x0
+    if limits.contains(x_start):
+        return float(kappa(v_start[None])[0])
+    # outside the limits there is no neighbourhood inside them: κ at the point
+    return float(spatial_condition(task, x_start))
+
+
+def _search_candidates(
+    n: int, v0: np.ndarray, lo: np.ndarray, hi: np.ndarray, bounded: np.ndarray, moving: list[int],
+    rng: np.random.Generator,
+) -> np.ndarray:
+    """The steps from v0 toward mid-limits, then the seeded perturbations of the moving coordinates (unclipped)."""
     middle = v0.copy()
     middle[bounded] = 0.5 * (lo[bounded] + hi[bounded])
-    mask = np.zeros(task.n)
+    mask = np.zeros(n)
     mask[moving] = 1.0
     candidates = [v0 + t * (middle - v0) for t in _SEARCH_STEPS]
     for size in _SEARCH_RADII:
-        candidates.extend(v0 + size * mask * rng.uniform(-1.0, 1.0, size=(_SEARCH_SAMPLES, task.n)))
-    V = inside(np.array(candidates))
-    cond = kappa(V)
+        candidates.extend(v0 + size * mask * rng.uniform(-1.0, 1.0, size=(_SEARCH_SAMPLES, n)))
+    return np.array(candidates)
+
+
+def _nearest_reaching(V: np.ndarray, cond: np.ndarray, v0: np.ndarray, cond_target: float) -> int:
+    """The index of the nearest candidate that reaches the target, else of the best conditioned (first of equals)."""
     reached = np.flatnonzero(cond <= cond_target)
     distance = np.max(np.abs(V - v0), axis=1)
-    # the nearest that reaches the target, else the best conditioned (the first of equals)
-    i = int(reached[np.argmin(distance[reached])]) if reached.size else int(np.argmin(cond))
-    how = "toward mid-limits" if i < len(_SEARCH_STEPS) else "by a seeded perturbation"
-    v, best = V[i], float(cond[i])
-    moves = np.vstack([np.eye(task.n)[moving], -np.eye(task.n)[moving]])
+    return int(reached[np.argmin(distance[reached])]) if reached.size else int(np.argmin(cond))
+
+
+def _pattern_search(
+    n: int, v: np.ndarray, best: float, moving: list[int], inside: Callable[[np.ndarray], np.ndarray],
+    kappa: Callable[[np.ndarray], np.ndarray], cond_target: float,
+) -> tuple[np.ndarray, float, int]:
+    """Best-of-±s moves along the moving coordinates while they lower κ_ρ: (v, κ_ρ, moves taken)."""
+    moves = np.vstack([np.eye(n)[moving], -np.eye(n)[moving]])
     refined = 0
     for step in _PATTERN_STEPS:
         for _ in range(_PATTERN_MOVES if best > cond_target else 0):
@@ -273,10 +330,4 @@ def regular_reference(
             v, best, refined = W[k], float(c[k]), refined + 1
             if best <= cond_target:
                 break
-    how += f" and {refined} pattern-search move(s)" if refined else ""
-    verdict = "regular" if best <= cond_max else f"the best found, above {cond_max:.3g}"
-    reason = (
-        f"the robot's reference{pulled} has cond {cond_x0:.3g} > {cond_max:.3g} within {radius:g} of it: moved "
-        f"{float(np.max(np.abs(v - v_start))):.3g} rad {how}, cond {best:.3g} ({verdict})"
-    )
-    return ReferenceChoice(jm.to_x(v), best, x_start, cond0, True, reason)
+    return v, best, refined
