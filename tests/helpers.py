@@ -4,6 +4,18 @@ from __future__ import annotations
 
 import numpy as np
 
+#: A one-triangle STL mesh, for URDFs whose meshes must exist.
+BOX_STL = """solid box
+facet normal 0 0 1
+outer loop
+vertex 0 0 0
+vertex 0.05 0 0
+vertex 0 0.05 0
+endloop
+endfacet
+endsolid box
+"""
+
 #: The Panda's finger joints, locked wherever the tests use the Panda's hand (n = 7).
 PANDA_FINGERS = ("panda_finger_joint1", "panda_finger_joint2")
 

@@ -18,7 +18,7 @@ from extjac.inverses import ExtendedJacobian, PseudoInverse
 from extjac.methods import MethodOptions, make_inverse
 from extjac.quadrature import GaussRule, Region
 from extjac.solver import solve
-from helpers import central_difference
+from helpers import BOX_STL, central_difference
 
 PANDA = ["--robot", "panda", "--lock", "panda_finger_joint1", "panda_finger_joint2", "--frame", "panda_hand"]
 UR5_X0 = np.array([0.0, -1.0, 1.5, -0.5, 1.2, 0.3])
@@ -207,7 +207,7 @@ def test_leaving_the_fitted_region_warns_once(panda_robot, panda_task, panda_fit
 def test_urdf_with_package_meshes(tmp_path):
     pkg = tmp_path / "pkgs" / "tinybot" / "meshes"
     pkg.mkdir(parents=True)
-    (pkg / "box.stl").write_text(_BOX_STL)
+    (pkg / "box.stl").write_text(BOX_STL)
     robots = tmp_path / "robots"
     robots.mkdir()
     urdf = robots / "tinybot.urdf"
@@ -220,16 +220,6 @@ def test_urdf_with_package_meshes(tmp_path):
         extjac.load_robot(urdf, meshes="required")
 
 
-_BOX_STL = """solid box
-facet normal 0 0 1
-outer loop
-vertex 0 0 0
-vertex 0.05 0 0
-vertex 0 0.05 0
-endloop
-endfacet
-endsolid box
-"""
 
 
 def _link(name):

@@ -11,17 +11,7 @@ import pytest
 import extjac
 from extjac.errors import ExtjacWarning, InvalidValueError, URDFError
 from extjac.robot.urdf import PACKAGE_DIR_HINT, build_from_urdf, default_package_dirs, package_search_dirs
-
-_BOX_STL = """solid box
-facet normal 0 0 1
-outer loop
-vertex 0 0 0
-vertex 0.05 0 0
-vertex 0 0.05 0
-endloop
-endfacet
-endsolid box
-"""
+from helpers import BOX_STL
 
 
 def tinybot(mesh: str = "package://tinybot/meshes/box.stl", collision: bool = False) -> str:
@@ -79,7 +69,7 @@ def test_missing_meshes_load_the_kinematics_with_one_warning(tmp_path, no_ros_pa
     assert "simple shapes" in message and "--package-dir DIR" in message
     assert robot.nx == 4 and robot.visual_model.ngeoms == 0 and robot.collision_model.ngeoms == 0
     # the same kinematics as with the meshes found
-    write(tmp_path / "pkgs" / "tinybot" / "meshes" / "box.stl", _BOX_STL)
+    write(tmp_path / "pkgs" / "tinybot" / "meshes" / "box.stl", BOX_STL)
     full, none = load_quietly(urdf, package_dirs=[tmp_path / "pkgs"])
     assert not none and full.visual_model.ngeoms == 4 and full.collision_model.ngeoms == 4
     x = np.array([0.3, -0.4, 0.5, 0.2])
@@ -88,7 +78,7 @@ def test_missing_meshes_load_the_kinematics_with_one_warning(tmp_path, no_ros_pa
 
 
 def test_only_the_geometry_that_fails_is_dropped(tmp_path, no_ros_paths):
-    write(tmp_path / "meshes" / "box.stl", _BOX_STL)
+    write(tmp_path / "meshes" / "box.stl", BOX_STL)
     text = tinybot("meshes/box.stl").replace("</visual>", '</visual><collision><geometry><mesh filename="gone.stl"/>'
                                               "</geometry></collision>")
     robot, caught = load_quietly(write(tmp_path / "tinybot.urdf", text))
@@ -123,7 +113,7 @@ def test_relative_mesh_paths_resolve_beside_the_urdf(tmp_path, no_ros_paths):
     urdf = write(tmp_path / "tinybot.urdf", tinybot("meshes/box.stl"))
     robot, caught = load_quietly(urdf)
     assert robot.visual_model.ngeoms == 0 and "mesh meshes/box.stl could not be found" in str(caught[0].message)
-    write(tmp_path / "meshes" / "box.stl", _BOX_STL)
+    write(tmp_path / "meshes" / "box.stl", BOX_STL)
     robot, caught = load_quietly(urdf)
     assert robot.visual_model.ngeoms == 4 and not caught
 
@@ -132,7 +122,7 @@ def test_relative_mesh_paths_resolve_beside_the_urdf(tmp_path, no_ros_paths):
 
 
 def test_packages_are_found_in_any_folder_above_the_urdf(tmp_path, no_ros_paths):
-    write(tmp_path / "ws" / "src" / "tinybot" / "meshes" / "box.stl", _BOX_STL)
+    write(tmp_path / "ws" / "src" / "tinybot" / "meshes" / "box.stl", BOX_STL)
     urdf = write(tmp_path / "ws" / "src" / "tinybot" / "robots" / "urdf" / "v1" / "tinybot.urdf", tinybot())
     robot, caught = load_quietly(urdf)
     assert robot.visual_model.ngeoms == 4 and not caught
@@ -140,7 +130,7 @@ def test_packages_are_found_in_any_folder_above_the_urdf(tmp_path, no_ros_paths)
 
 
 def test_packages_are_found_through_ros_package_path(tmp_path, monkeypatch):
-    write(tmp_path / "pkgs" / "tinybot" / "meshes" / "box.stl", _BOX_STL)
+    write(tmp_path / "pkgs" / "tinybot" / "meshes" / "box.stl", BOX_STL)
     urdf = write(tmp_path / "robots" / "tinybot.urdf", tinybot())
     monkeypatch.setenv("ROS_PACKAGE_PATH", f"{tmp_path / 'nothing'}:{tmp_path / 'pkgs'}")
     monkeypatch.delenv("AMENT_PREFIX_PATH", raising=False)
@@ -150,7 +140,7 @@ def test_packages_are_found_through_ros_package_path(tmp_path, monkeypatch):
 
 
 def test_packages_are_found_through_ament_prefix_path(tmp_path, monkeypatch):
-    write(tmp_path / "install" / "share" / "tinybot" / "meshes" / "box.stl", _BOX_STL)
+    write(tmp_path / "install" / "share" / "tinybot" / "meshes" / "box.stl", BOX_STL)
     urdf = write(tmp_path / "robots" / "tinybot.urdf", tinybot())
     monkeypatch.delenv("ROS_PACKAGE_PATH", raising=False)
     monkeypatch.setenv("AMENT_PREFIX_PATH", str(tmp_path / "install"))
@@ -172,7 +162,7 @@ def test_default_package_dirs_order(tmp_path, monkeypatch):
 
 
 def test_build_from_urdf_returns_the_three_models(tmp_path, no_ros_paths):
-    write(tmp_path / "meshes" / "box.stl", _BOX_STL)
+    write(tmp_path / "meshes" / "box.stl", BOX_STL)
     urdf = write(tmp_path / "tinybot.urdf", tinybot("meshes/box.stl", collision=True))
     model, visual, collision = build_from_urdf(urdf, package_search_dirs(urdf), meshes="required")
     assert model.nq == 4 and visual.ngeoms == 4 and collision.ngeoms == 4
