@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
@@ -30,7 +30,7 @@ if TYPE_CHECKING:
     from .quadrature import Region
     from .task_maps import TaskMap
 
-__all__ = ["LEAF_SAMPLES", "MAX_LEAF_SUBSETS", "LeafChoice", "choose_leaf"]
+__all__ = ["LEAF_SAMPLES", "MAX_LEAF_SUBSETS", "LeafChoice", "choose_leaf", "leaf_names"]
 
 #: Uniform points of the region :func:`choose_leaf` scores on, and as many corners
 #: (with the centre and the 2n face centres: 1 + 2n + 128 Jacobians, ~5 ms for 7 joints).
@@ -273,3 +273,8 @@ def _ranking(
     """The kept choice and up to seven others by smallest d_L, as (leaf, smallest d_L)."""
     ranked = sorted((o for o in scored if o != kept), key=lambda o: -scored[o][0])[:7]
     return tuple((_leaf_of(o, n), scored[o][0]) for o in [kept, *ranked])
+
+
+def leaf_names(leaf: Sequence[int]) -> str:
+    """1-based names of coordinates for messages, e.g. "x2, x5"."""
+    return ", ".join(f"x{j + 1}" for j in leaf)

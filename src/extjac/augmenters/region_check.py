@@ -48,7 +48,7 @@ import numpy as np
 
 from ..codistribution import Codistribution, TaskCodistribution
 from ..errors import RegionError
-from ..leaf_choice import LEAF_SAMPLES, LeafChoice, choose_leaf
+from ..leaf_choice import LEAF_SAMPLES, LeafChoice, choose_leaf, leaf_names
 from ..quadrature import Region
 
 if TYPE_CHECKING:
@@ -233,13 +233,10 @@ def regular_codistribution(
             rejected.append((candidate, str(exc)))
             continue
         return RegularCodistribution(codistribution, report, choice, tuple(rejected))
-    others = "; ".join(f"leaf {_names(c)}: {m}" for c, m in rejected[1:])
+    others = "; ".join(f"leaf {leaf_names(c)}: {m}" for c, m in rejected[1:])
     raise RegionError(rejected[0][1] + (f" (other leaf choices tried: {others})" if others else ""))
 
 
-def _names(leaf: Sequence[int]) -> str:
-    """1-based names of coordinates, e.g. "x2, x5"."""
-    return ", ".join(f"x{j + 1}" for j in leaf)
 
 
 class _Design(NamedTuple):

@@ -29,6 +29,7 @@ from ..augmenters import MonomialBasis, RegionReport, VariationalFit, fit_variat
 from ..augmenters.region_check import regular_codistribution
 from ..codistribution import Codistribution, TaskCodistribution
 from ..errors import CodistributionError, Interrupted, InvalidValueError, RegionError
+from ..leaf_choice import leaf_names
 from ..paper import polycrank
 from ..quadrature import RULE_NAMES, GradedGaussRule, QuadratureRule, Region, SobolRule, get_rule
 from ..robot import Robot
@@ -189,9 +190,9 @@ def _plan_on(
     if chosen.choice is not None:
         entry["reason"] = chosen.choice.reason
         if chosen.rejected:
-            refused = "; ".join(f"{_names(c)}: {' '.join(m.split())}" for c, m in chosen.rejected)
+            refused = "; ".join(f"{leaf_names(c)}: {' '.join(m.split())}" for c, m in chosen.rejected)
             entry["reason"] = (f"the best-scored choice(s) failed the region's inspection ({refused}); "
-                               f"{_names(codist.leaf)} is the next best: {chosen.choice.reason}")
+                               f"{leaf_names(codist.leaf)} is the next best: {chosen.choice.reason}")
         entry["choice"] = chosen.choice.to_dict()
     out["leaf"] = entry
     return FitPlan(region, codist, False, chosen.report, center, half_width, out)
@@ -221,8 +222,6 @@ def _default_rule(args: argparse.Namespace, plan: FitPlan, rule: QuadratureRule)
     return sobol
 
 
-def _names(leaf: tuple[int, ...]) -> str:
-    return ", ".join(f"x{j + 1}" for j in leaf)
 
 
 def run(args: argparse.Namespace) -> int:
