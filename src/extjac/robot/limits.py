@@ -78,6 +78,14 @@ class JointLimits:
     def _v(self, x: np.ndarray) -> np.ndarray:
         return x if self._inverse is None else self._inverse @ (x - self.joint_map.offset)
 
+    def displacements(self, X: np.ndarray) -> np.ndarray:
+        """v = T⁻¹ (x − c) of configurations X, shape (..., n): what the box bounds."""
+        return X if self._inverse is None else self.joint_map.to_v(X)
+
+    def joint_name(self, j: int) -> str:
+        """The name of coordinate j (0-based) for messages: the joint's, else ``x{j+1}``."""
+        return self.names[j] if j < len(self.names) else f"x{j + 1}"
+
     def contains(self, x: np.ndarray, tol: float = 1e-9) -> bool:
         """Whether one configuration x (n,) is within the limits (up to ``tol``)."""
         # plain floats: this runs once per solve on the hot path of point-to-point IK
@@ -100,6 +108,6 @@ class JointLimits:
             if lo - tol <= value <= hi + tol:
                 continue
             side, bound = ("below its lower", lo) if value < lo else ("above its upper", hi)
-            name = self.names[j] if j < len(self.names) else f"x{j + 1}"
-            return f"joint {name!r} would be {value:.6g}, {side} limit {bound:.6g} by {abs(value - bound):.3g}"
+            return (f"joint {self.joint_name(j)!r} would be {value:.6g}, {side} limit {bound:.6g} "
+                    f"by {abs(value - bound):.3g}")
         return None

@@ -46,11 +46,6 @@ def check_limit_mode(limits: str) -> str:
     return limits
 
 
-def _displacements(limits: JointLimits, X: np.ndarray) -> np.ndarray:
-    jm = limits.joint_map
-    return X if jm.is_identity else jm.to_v(X)
-
-
 def first_violation(
     limits: JointLimits, X: np.ndarray, theta: np.ndarray | None = None, tol: float = LIMIT_TOLERANCE
 ) -> LimitViolation | None:
@@ -60,7 +55,7 @@ def first_violation(
         The joint that goes furthest outside, the θ where it first leaves its limits,
         its largest excursion and by how much it passes the limit.
     """
-    V = _displacements(limits, np.atleast_2d(X))
+    V = limits.displacements(np.atleast_2d(X))
     below = limits.v_lower - V
     above = V - limits.v_upper
     excess = np.maximum(np.maximum(below, above), 0.0)
@@ -69,9 +64,8 @@ def first_violation(
     k, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
     first = int(np.argmax(excess[:, j] > tol))
     high = above[k, j] > 0
-    name = limits.names[j] if j < len(limits.names) else f"x{j + 1}"
     return LimitViolation(
-        joint=name,
+        joint=limits.joint_name(int(j)),
         coordinate=int(j),
         theta=None if theta is None else float(np.asarray(theta)[first]),
         value=float(V[k, j]),
