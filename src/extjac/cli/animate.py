@@ -20,7 +20,6 @@ from .options import (
     add_method_options,
     add_problem_options,
     add_robot_options,
-    default_start,
     load_task,
     method_help,
     method_options,
@@ -75,9 +74,8 @@ def run(args: argparse.Namespace) -> int:
     if not args.serve and args.out is None:
         raise InvalidValueError("give --out FILE.html for a static page, or --serve for a live viewer")
     robot, task = load_task(args)
-    if args.target is None and not polycrank.is_paper_robot(robot):
-        args.target = default_target(task, default_start(robot, task) if args.x0 is None else args.x0).tolist()
-    problem = problem_of(args, robot, task)
+    near = None if polycrank.is_paper_robot(robot) else (lambda x0: default_target(task, x0))
+    problem = problem_of(args, robot, task, default_target=near)
     options = method_options(args)
     trajectories: dict[str, Trajectory] = {}
     for method in args.methods or default_methods(task):

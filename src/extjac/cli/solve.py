@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -64,18 +65,27 @@ class Problem(NamedTuple):
     target: np.ndarray
 
 
-def problem_of(args: argparse.Namespace, robot: Robot, task: TaskMap) -> Problem:
+def problem_of(
+    args: argparse.Namespace,
+    robot: Robot,
+    task: TaskMap,
+    default_target: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> Problem:
     """The problem of --problem / --x0 / --target: one of the paper's on POLYCRANK
-    (Problem 1 by default there), possibly modified, else a custom one."""
+    (Problem 1 by default there), possibly modified, else a custom one, whose target
+    without --target is ``default_target(x0)`` if given (else --target is required)."""
     if args.problem is not None and not polycrank.is_paper_robot(robot):
         raise InvalidValueError(
             f"--problem is one of the paper's POLYCRANK problems; robot is {robot.name!r}: give --x0 and --target")
     if args.problem is None and (args.x0 is not None or args.target is not None or not polycrank.is_paper_robot(robot)):
-        if args.target is None:
+        if args.target is None and default_target is None:
             raise InvalidValueError(f"--target is required (task dimension {task.m}: position, then "
                                     f"{task.identity.chart} angles)")
-        x0 = default_start(robot, task) if args.x0 is None else args.x0
-        return Problem("custom", np.asarray(x0, dtype=float), np.asarray(args.target, dtype=float))
+        x0 = np.asarray(default_start(robot, task) if args.x0 is None else args.x0, dtype=float)
+        if args.target is not None:
+            return Problem("custom", x0, np.asarray(args.target, dtype=float))
+        assert default_target is not None  # checked above
+        return Problem("custom", x0, np.asarray(default_target(x0), dtype=float))
     paper = polycrank.PROBLEMS[args.problem or "1"]
     modified = args.x0 is not None or args.target is not None
     x0 = paper.x0 if args.x0 is None else args.x0
