@@ -1,17 +1,126 @@
-"""Writing output files safely: never a half-written file."""
+"""Reading input files within bounds, and writing output files safely: never a half-written file."""
 
 from __future__ import annotations
 
 import contextlib
 import json
 import os
+import stat
 import tempfile
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .errors import OutputError
+from .errors import InputFileError, OutputError
+
+#: The largest input file read (bytes): far above any URDF or augmenter file, far below memory.
+MAX_INPUT_BYTES = 64 * 2**20
+
+
+def _kind(mode: int) -> str:
+    """What a non-regular file is, in words."""
+    for test, name in ((stat.S_ISDIR, "a directory"), (stat.S_ISCHR, "a character device"),
+                       (stat.S_ISBLK, "a block device"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
+                       (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return name
+    return "not a regular file"
+
+
+def read_input_bytes(path: str | os.PathLike, limit: int = MAX_INPUT_BYTES) -> bytes:
+    """The bytes of a regular file of at most ``limit`` bytes.
+
+    The file is opened without blocking and checked before it is read, so a FIFO, a
+    device (``/dev/zero``) or a symlink to one is refused at once instead of blocking or
+    filling memory.
+
+    Raises:
+        InputFileError: The file is missing, unreadable, not a regular file or too large.
+    """
+    path = Path(path)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except FileNotFoundError:
+        raise InputFileError(path, "file not found") from None
+    except OSError as exc:
+        raise InputFileError(path, f"cannot be read: {exc.strerror or exc}") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            raise InputFileError(path, f"is {_kind(mode)}; expected a regular file")
+        chunks, size = [], 0
+        while size <= limit:
+            chunk = os.read(fd, min(1 << 20, limit + 1 - size))
+            if not chunk:
+                break
+            chunks.append(chunk)
+            size += len(chunk)
+    except OSError as exc:
+        raise InputFileError(path, f"cannot be read: {exc.strerror or exc}") from None
+    finally:
+        os.close(fd)
+    if size > limit:
+        raise InputFileError(path, f"is larger than the limit of {limit} bytes")
+    return b"".join(chunks)
+
+
+def read_input_text(path: str | os.PathLike, limit: int = MAX_INPUT_BYTES) -> str:
+    """The UTF-8 text of a regular file of at most ``limit`` bytes (see :func:`read_input_bytes`).
+
+    Raises:
+        InputFileError: As :func:`read_input_bytes`, or the bytes are not UTF-8.
+    """
+    data = read_input_bytes(path, limit)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputFileError(Path(path), f"is not UTF-8 text (byte {exc.start})") from None
+
+
+def check_output_path(path: str | os.PathLike, what: str = "output") -> Path:
+    """The real path an output will be written to, refusing what cannot hold a file.
+
+    A symlink is followed (the file it points to is replaced, not the link).
+
+    Raises:
+        OutputError: The path is empty, its directory does not exist, or it names a
+            directory, a device, a FIFO or a socket (or a symlink to one).
+    """
+    text = os.fspath(path)
+    if not str(text).strip():
+        raise OutputError(f"{what}: the path is empty; give a file name")
+    real = Path(os.path.realpath(Path(text).expanduser()))
+    if not real.parent.is_dir():
+        raise OutputError(f"{what} {text}: directory {Path(text).parent} does not exist")
+    try:
+        mode = os.stat(real).st_mode
+    except FileNotFoundError:
+        return real
+    except OSError as exc:
+        raise OutputError(f"{what} {text}: {exc.strerror or exc}") from None
+    if not stat.S_ISREG(mode):
+        raise OutputError(f"{what} {text}: is {_kind(mode)}; outputs must be regular files")
+    return real
+
+
+def check_output_paths(paths: Mapping[str, str | os.PathLike | None]) -> dict[str, Path]:
+    """:func:`check_output_path` for each {what: path} (None: not asked for), and no file twice.
+
+    Raises:
+        OutputError: As :func:`check_output_path`, or two outputs are the same file.
+    """
+    real: dict[str, Path] = {}
+    for what, path in paths.items():
+        if path is None:
+            continue
+        target = check_output_path(path, what)
+        twice = [other for other, p in real.items() if p == target]
+        if twice:
+            raise OutputError(f"{twice[0]} and {what} are the same file {path}; give each output its own path")
+        real[what] = target
+    return real
 
 
 def to_jsonable(value: Any) -> Any:
@@ -46,12 +155,11 @@ def write_bytes_atomic(path: str | os.PathLike, data: bytes) -> Path:
     """Write ``data`` to ``path`` through a temporary file in the same folder and a rename.
 
     Raises:
-        OutputError: The folder does not exist or cannot be written.
+        OutputError: The folder does not exist or cannot be written, or ``path`` is not
+            a regular file (see :func:`check_output_path`).
     """
-    path = Path(path)
+    path = check_output_path(path, "cannot write")
     folder = path.parent
-    if not folder.is_dir():
-        raise OutputError(f"cannot write {path}: directory {folder} does not exist")
     try:
         fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{path.name}.", suffix=".tmp")
     except OSError as exc:

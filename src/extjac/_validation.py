@@ -24,10 +24,7 @@ def as_points(x: ArrayLike, n: int, name: str = "x") -> tuple[np.ndarray, bool]:
         ShapeError: ``x`` is not of shape (n,) or (N, n).
         InvalidValueError: ``x`` holds NaN or inf.
     """
-    try:
-        arr = np.asarray(x, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidValueError(f"{name}: expected numbers, got {x!r} ({exc})") from None
+    arr = _real_array(x, name)
     single = arr.ndim == 1
     if single:
         if arr.shape[0] != n:
@@ -40,6 +37,32 @@ def as_points(x: ArrayLike, n: int, name: str = "x") -> tuple[np.ndarray, bool]:
     return arr, False
 
 
+def as_point(x: ArrayLike, n: int, name: str = "x") -> np.ndarray:
+    """Validate one point: a float array of shape (n,) of finite real values.
+
+    Raises:
+        ShapeError: ``x`` is not of shape (n,) (a batch is refused, not cut to its first row).
+        InvalidValueError: ``x`` holds NaN, inf, complex or non-numeric values.
+    """
+    arr = _real_array(x, name)
+    if arr.shape != (n,):
+        raise ShapeError(name, f"{n} values", arr.shape)
+    check_finite(arr, name)
+    return arr
+
+
+def _real_array(x: ArrayLike, name: str) -> np.ndarray:
+    """``x`` as a float array; complex, non-numeric and out-of-range values are refused."""
+    if np.iscomplexobj(x):
+        raise InvalidValueError(f"{name}: expected real numbers, got complex values")
+    try:
+        return np.asarray(x, dtype=float)
+    except (TypeError, ValueError, OverflowError) as exc:
+        text = repr(x)
+        text = text if len(text) <= 80 else text[:77] + "..."
+        raise InvalidValueError(f"{name}: expected numbers, got {text} ({exc})") from None
+
+
 def check_finite(arr: np.ndarray, name: str) -> None:
     """Raise :class:`InvalidValueError` if ``arr`` holds NaN or inf."""
     if not np.all(np.isfinite(arr)):
@@ -50,12 +73,14 @@ def check_finite(arr: np.ndarray, name: str) -> None:
         )
 
 
-def positive(value: float, name: str) -> float:
-    """``value`` as a float, or :class:`InvalidValueError` unless it is positive and finite."""
+def positive(value: object, name: str) -> float:
+    """``value`` as a float, or :class:`InvalidValueError` unless it is a positive finite number."""
+    if isinstance(value, (bool, np.bool_, str, bytes)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InvalidValueError(f"{name} must be a number, got {value!r}")
     try:
         v = float(value)
-    except (TypeError, ValueError):
-        raise InvalidValueError(f"{name} must be a number, got {value!r}") from None
+    except OverflowError:
+        v = float("inf")
     if not np.isfinite(v) or v <= 0:
         raise InvalidValueError(f"{name} must be positive and finite, got {value}")
     return v
@@ -78,3 +103,65 @@ def plain_vector(value: ArrayLike, size: int) -> np.ndarray | None:
     ):
         return value
     return None
+
+
+def integer(value: object, name: str, *, minimum: int | None = None, maximum: int | None = None) -> int:
+    """``value`` as an int, or :class:`InvalidValueError` naming ``name`` and the valid range.
+
+    Accepts Python and numpy integers and integral floats (``3.0``); refuses booleans,
+    fractional or non-finite numbers, strings and everything else.
+    """
+    ok = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+    if isinstance(value, (float, np.floating)) and np.isfinite(value) and float(value).is_integer():
+        ok, value = True, int(value)
+    if not ok:
+        raise InvalidValueError(f"{name} must be an integer{_range_text(minimum, maximum)}, got {value!r}")
+    v = int(value)  # type: ignore[call-overload]
+    if (minimum is not None and v < minimum) or (maximum is not None and v > maximum):
+        raise InvalidValueError(f"{name} must be an integer{_range_text(minimum, maximum)}, got {v}")
+    return v
+
+
+def real(value: object, name: str, *, minimum: float | None = None, maximum: float | None = None) -> float:
+    """``value`` as a finite float in [minimum, maximum], or :class:`InvalidValueError`."""
+    if isinstance(value, (bool, np.bool_, str, bytes)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InvalidValueError(f"{name} must be a finite number{_range_text(minimum, maximum)}, got {value!r}")
+    try:
+        v = float(value)
+    except OverflowError:
+        v = float("inf")
+    if not np.isfinite(v) or (minimum is not None and v < minimum) or (maximum is not None and v > maximum):
+        raise InvalidValueError(f"{name} must be a finite number{_range_text(minimum, maximum)}, got {value!r}")
+    return v
+
+
+def _range_text(minimum: float | None, maximum: float | None) -> str:
+    if minimum is not None and maximum is not None:
+        return f" in [{minimum}, {maximum}]"
+    if minimum is not None:
+        return f" ≥ {minimum}"
+    if maximum is not None:
+        return f" ≤ {maximum}"
+    return ""
+
+
+def name_list(value: object, name: str) -> list[str]:
+    """A sequence of distinct strings as a list, or :class:`InvalidValueError`.
+
+    A single string is refused (it would otherwise be read as a list of its letters).
+    """
+    if isinstance(value, (str, bytes)):
+        raise InvalidValueError(f"{name} must be a list of names, not the single string {value!r} "
+                                f"(write [{value!r}])")
+    try:
+        items = list(value)  # type: ignore[call-overload]
+    except TypeError:
+        raise InvalidValueError(f"{name} must be a list of names, got {value!r}") from None
+    bad = [v for v in items if not isinstance(v, str)]
+    if bad:
+        raise InvalidValueError(f"{name} must be a list of names (strings), got {bad[0]!r} in it")
+    seen: set[str] = set()
+    twice = [v for v in items if v in seen or seen.add(v)]  # type: ignore[func-returns-value]
+    if twice:
+        raise InvalidValueError(f"{name} names {twice[0]!r} more than once")
+    return items

@@ -20,6 +20,7 @@ __all__ = [
     "ExtjacError",
     "ExtjacWarning",
     "FitError",
+    "InputFileError",
     "Interrupted",
     "InvalidValueError",
     "OutputError",
@@ -193,6 +194,22 @@ class SingularityError(ExtjacError):
 
 class AugmenterError(ExtjacError, ValueError):
     """An augmenting map is malformed, of an unknown format, or made for another task."""
+
+
+class InputFileError(ExtjacError, ValueError):
+    """An input file is missing, unreadable, not a regular file, too large or not text.
+
+    The loaders of URDFs and augmenter files turn it into their own error class.
+
+    Attributes:
+        path: The file.
+        reason: What is wrong with it.
+    """
+
+    def __init__(self, path: object, reason: str):
+        self.path = str(path)
+        self.reason = reason
+        super().__init__(f"{self.path} {reason}")
 
 
 class OutputError(ExtjacError):

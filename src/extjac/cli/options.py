@@ -11,12 +11,12 @@ import argparse
 import ast
 import operator
 from collections.abc import Callable, Sequence
-from pathlib import Path
 
 import numpy as np
 
+from .._io import check_output_paths
 from ..augmenters.geometric import DH_METHODS
-from ..errors import InvalidValueError, OutputError
+from ..errors import InvalidValueError
 from ..inverses import DEFAULT_COND_MAX
 from ..methods import METHOD_NAMES, MethodOptions
 from ..paper import polycrank
@@ -220,12 +220,14 @@ def one_based(values: Sequence[int], n: int, option: str) -> list[int]:
 
 
 def check_output_files(**files: str | None) -> None:
-    """Refuse, before any work, output files whose directory does not exist.
+    """Refuse, before any work, outputs that cannot be written as asked.
 
     Args:
         files: {option name with underscores: path or None}.
+
+    Raises:
+        OutputError: A path is empty, in a missing directory, a device, a FIFO, a
+            directory, or the same file as another output (see
+            :func:`extjac._io.check_output_paths`).
     """
-    for option, target_file in files.items():
-        if target_file is not None and not Path(target_file).expanduser().resolve().parent.is_dir():
-            flag = option.replace("_", "-")
-            raise OutputError(f"--{flag} {target_file}: directory {Path(target_file).parent} does not exist")
+    check_output_paths({"--" + option.replace("_", "-"): path for option, path in files.items()})
