@@ -6,9 +6,11 @@ import contextlib
 import io
 import os
 import shutil
+import signal
 import subprocess
 
 import numpy as np
+import psutil
 import pytest
 from PIL import Image
 
@@ -17,6 +19,7 @@ from extjac import polycrank as pc
 from extjac.inverses import PseudoInverse
 from extjac.solver import solve
 from extjac.viz.meshcat import build_animation, write_animation_html
+from extjac.viz.server import MeshcatServer
 
 
 def chromium():
@@ -68,15 +71,13 @@ def _still(traj, x):
 def _empty_page(path):
     import meshcat
 
-    with contextlib.redirect_stdout(io.StringIO()):
-        vis = meshcat.Visualizer()
-    try:
+    with MeshcatServer() as server:
+        with contextlib.redirect_stdout(io.StringIO()):
+            vis = meshcat.Visualizer(zmq_url=server.zmq_url)
         vis["/Grid"].set_property("visible", False)
         vis["/Axes"].set_property("visible", False)
         path.write_text(vis.static_html())
-    finally:
-        vis.window.server_proc.kill()
-        vis.window.server_proc.wait()
+        vis.window.zmq_socket.close(linger=0)
     return path
 
 
@@ -116,11 +117,35 @@ def test_live_server_binds_to_loopback(polycrank_robot, problem1):
     scene = build_animation(polycrank_robot, problem1, seconds=1.0)
     try:
         assert scene.url.startswith("http://127.0.0.1:")
-        assert "127.0.0.1" in scene.vis.window.zmq_url
+        assert scene.vis.window.zmq_url.startswith("tcp://127.0.0.1:")
         assert scene.frames == 30 and scene.labels == ["pinv", "eq28"]
+        # the scene's own server, nothing listening beyond loopback (the socket table)
+        server = psutil.Process(scene.server.pid)
+        assert scene.vis.window.server_proc is None
+        sockets = [c.laddr for c in server.net_connections(kind="inet") if c.status == psutil.CONN_LISTEN]
+        assert len(sockets) == 2 and {a.ip for a in sockets} == {"127.0.0.1"}, sockets
     finally:
         scene.close()
-    assert scene.vis.window.server_proc.poll() is not None
+    assert not scene.server.running and not server.is_running()
+    scene.close()  # again: nothing to do
+
+
+def test_a_dead_server_is_a_viewer_error(polycrank_robot, problem1, tmp_path):
+    """A server killed behind extjac's back: a ViewerError naming it, no page, no process."""
+    import zmq
+
+    from extjac.viz import meshcat as viewer
+
+    scene = build_animation(polycrank_robot, problem1, seconds=0.2)
+    try:
+        os.kill(scene.server.pid, signal.SIGKILL)
+        scene.vis.window.zmq_socket.setsockopt(zmq.RCVTIMEO, 200)  # instead of REPLY_TIMEOUT_S
+        with pytest.raises(extjac.ViewerError, match=r"the meshcat server stopped answering"), \
+                viewer._server_replies():
+            scene.vis.static_html()
+    finally:
+        scene.close()
+    assert not psutil.Process().children(recursive=True)
 
 
 def test_bad_layout(polycrank_robot, problem1):

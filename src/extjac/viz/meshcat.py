@@ -16,7 +16,9 @@ Two outputs:
 * :func:`build_animation` — a live meshcat server on 127.0.0.1 playing the
   animation; returns the :class:`AnimationScene` (its URL; close it to stop).
 
-The meshcat server (a subprocess) always binds to the loopback address.
+Both run a meshcat server, a child process owned by
+:class:`~extjac.viz.server.MeshcatServer`: it listens on 127.0.0.1 only (web and
+ZeroMQ) and never outlives extjac.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from __future__ import annotations
 import contextlib
 import io
 import os
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -34,6 +36,7 @@ from numpy.typing import ArrayLike
 
 from .._io import write_text_atomic
 from ..errors import InvalidValueError, ViewerError
+from .server import MeshcatServer
 
 if TYPE_CHECKING:
     from ..robot import Robot
@@ -43,6 +46,8 @@ if TYPE_CHECKING:
 __all__ = ["AnimationScene", "build_animation", "hex_to_rgba", "write_animation_html"]
 
 LAYOUTS = ("overlay", "side-by-side")
+#: Seconds to wait for each reply of the meshcat server before giving up on it.
+REPLY_TIMEOUT_S = 60.0
 
 
 def hex_to_rgba(color: str, alpha: float = 1.0) -> list[float]:
@@ -60,36 +65,60 @@ class AnimationScene:
         url: The viewer's web address.
         frames: Number of animation frames.
         labels: The algorithms shown, in order.
+        server: The server child process this scene started (stopped by :meth:`close`).
     """
 
     vis: Any
     url: str
     frames: int
     labels: list[str]
+    server: MeshcatServer | None = None
 
     def close(self) -> None:
-        """Stop the meshcat server subprocess."""
-        proc = self.vis.window.server_proc  # the server this scene started
+        """Disconnect and stop the meshcat server child process (again: nothing to do)."""
+        with contextlib.suppress(Exception):
+            self.vis.window.zmq_socket.close(linger=0)
+        if self.server is not None:
+            self.server.close()
+            return
+        proc = getattr(self.vis.window, "server_proc", None)  # a visualizer that started its own
         if proc is not None and proc.poll() is None:
             proc.kill()
             proc.wait()
-        with contextlib.suppress(Exception):
-            self.vis.window.zmq_socket.close(linger=0)
 
 
-def _start_visualizer() -> Any:
-    """A new ``meshcat.Visualizer`` with its own server subprocess on loopback."""
+def _start_visualizer() -> tuple[Any, MeshcatServer]:
+    """A new ``meshcat.Visualizer`` connected to a new loopback server child process."""
     try:
         import meshcat
+        import zmq
     except ImportError as exc:  # pragma: no cover - a declared dependency
         raise ViewerError(f"meshcat is not importable: {exc}") from None
-    with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL
-        try:
-            # 127.0.0.1 explicitly: the server must only listen on loopback
-            vis = meshcat.Visualizer(zmq_url=None, server_args=[])
-        except Exception as exc:
-            raise ViewerError(f"cannot start the meshcat server: {exc}") from None
-    return vis
+    server = MeshcatServer()
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints the URL
+            vis = meshcat.Visualizer(zmq_url=server.zmq_url)  # connects; starts no server of its own
+        # a server that stops answering is an error, not a hang
+        vis.window.zmq_socket.setsockopt(zmq.RCVTIMEO, round(1000 * REPLY_TIMEOUT_S))
+        vis.window.zmq_socket.setsockopt(zmq.LINGER, 0)
+    except BaseException as exc:
+        server.close()
+        if isinstance(exc, Exception):
+            raise ViewerError(f"cannot connect to the meshcat server at {server.zmq_url}: {exc}") from None
+        raise
+    return vis, server
+
+
+@contextlib.contextmanager
+def _server_replies() -> Iterator[None]:
+    """ZeroMQ failures of the calls inside (no reply in time, a closed socket) as ViewerError."""
+    import zmq
+
+    try:
+        yield
+    except zmq.ZMQError as exc:
+        reason = f"no reply within {REPLY_TIMEOUT_S:g} s" if isinstance(exc, zmq.Again) else str(exc)
+        raise ViewerError(f"the meshcat server stopped answering: {reason}") from None
 
 
 def _resample(traj: Trajectory, theta: np.ndarray) -> np.ndarray:
@@ -131,7 +160,7 @@ def build_animation(
 
     Raises:
         InvalidValueError: An unknown layout, or no trajectories.
-        ViewerError: The meshcat server cannot be started.
+        ViewerError: The meshcat server cannot be started, or stops answering.
     """
     from meshcat.animation import Animation
 
@@ -148,23 +177,24 @@ def build_animation(
     theta_end = max(float(t.theta[-1]) for t in trajectories.values())
     theta = np.linspace(0.0, theta_end, n_frames)
 
-    vis = _start_visualizer()
-    scene = AnimationScene(vis, vis.url(), n_frames, labels)
+    vis, server = _start_visualizer()
+    scene = AnimationScene(vis, vis.url(), n_frames, labels, server)
     try:
-        spacing = _spacing(tool, trajectories) if layout == "side-by-side" else 0.0
-        opacity = alpha if layout == "overlay" and len(labels) > 1 else 1.0
-        copies = []
-        for k, label in enumerate(labels):
-            colour = (colors or {}).get(label) or color_of(label, k)
-            offset = spacing * (k - (len(labels) - 1) / 2) if layout == "side-by-side" else 0.0
-            root = f"extjac/{_safe(label)}"
-            copy = _add_copy(vis, robot, tool, trajectories[label], theta, root, colour, opacity, offset, trace_points)
-            copies.append(copy)
-        anim = Animation(default_framerate=fps)
-        _record_frames(vis, anim, copies, n_frames)
-        _place_camera(vis, tool, trajectories, spacing, len(labels))
-        vis.set_animation(anim, play=True, repetitions=1000)
-    except Exception:
+        with _server_replies():
+            spacing = _spacing(tool, trajectories) if layout == "side-by-side" else 0.0
+            opacity = alpha if layout == "overlay" and len(labels) > 1 else 1.0
+            copies = []
+            for k, label in enumerate(labels):
+                colour = (colors or {}).get(label) or color_of(label, k)
+                offset = spacing * (k - (len(labels) - 1) / 2) if layout == "side-by-side" else 0.0
+                root = f"extjac/{_safe(label)}"
+                copies.append(_add_copy(vis, robot, tool, trajectories[label], theta, root, colour, opacity,
+                                        offset, trace_points))
+            anim = Animation(default_framerate=fps)
+            _record_frames(vis, anim, copies, n_frames)
+            _place_camera(vis, tool, trajectories, spacing, len(labels))
+            vis.set_animation(anim, play=True, repetitions=1000)
+    except BaseException:  # Ctrl-C too: the server goes with the scene
         scene.close()
         raise
     return scene
@@ -367,7 +397,8 @@ def write_animation_html(
     """
     scene = build_animation(robot, trajectories, **options)
     try:
-        html = scene.vis.static_html()
+        with _server_replies():
+            html = scene.vis.static_html()
     finally:
         scene.close()
     return write_text_atomic(path, html)
