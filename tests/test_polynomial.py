@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -19,7 +20,8 @@ from extjac.augmenters import (
     load_augmenter,
     random_polynomial_augmenter,
 )
-from extjac.errors import AugmenterError, OutputError
+from extjac.errors import AugmenterError, InvalidValueError, OutputError
+from extjac.methods import make_inverse
 from helpers import central_difference
 
 
@@ -146,3 +148,116 @@ def test_nonoptimal_augmenter_is_the_seeded_quadratic_map_of_the_task(polycrank_
     assert np.array_equal(aug.coefficients, random_polynomial_augmenter(7, 2, seed=5).coefficients)
     assert (aug.info.robot, aug.info.frame, aug.info.chart, aug.n, aug.r) == ("polycrank", "tool", "zxz", 7, 1)
     assert aug.basis.degree == 2 and aug.metadata["seed"] == 5
+
+
+def _with_region(aug, lower, upper, **extra):
+    return PolynomialAugmenter(aug.basis, aug.coefficients, aug.info, aug.label,
+                               {"region": {"lower": lower, "upper": upper}, **extra})
+
+
+def test_a_valid_file_round_trips_exactly(tmp_path, polycrank_task):
+    lower, upper = [-1.0, 0.5, -2.0, 0.1, 0.2, -3.0, -0.25], [1.0, 2.5, 2.0, 3.0, 3.0, 3.0, 0.25]
+    aug = _with_region(pc.eq28_augmenter(), lower, upper, design="variational", leaf=[4], error=0.125)
+    first = aug.save(tmp_path / "h.json")
+    back = load_augmenter(first)
+    assert back.to_dict() == aug.to_dict() == json.loads(first.read_text())
+    second = back.save(tmp_path / "again.json")
+    assert second.read_bytes() == first.read_bytes()
+    lo, hi = back.fitted_region
+    assert lo.tolist() == lower and hi.tolist() == upper
+    inverse = make_inverse(str(first), polycrank_task)
+    assert inverse.fitted_region[0].tolist() == lower
+
+
+def test_load_augmenter_refuses_what_is_not_a_path():
+    for value, kind in ((None, "NoneType"), (3, "int"), (["h.json"], "list")):
+        with pytest.raises(AugmenterError, match=f"expected a path \\(str or os.PathLike\\), got {kind}"):
+            load_augmenter(value)
+
+
+def test_from_dict_checks_the_document_it_is_given():
+    doc = pc.eq28_augmenter().to_dict()
+    assert PolynomialAugmenter.from_dict(doc).to_dict() == doc
+    with pytest.raises(AugmenterError, match=r'augmenter: field "n" must be an integer in \[1, 256\], got 7.0'):
+        PolynomialAugmenter.from_dict({**doc, "n": 7.0})
+    with pytest.raises(AugmenterError, match="augmenter: expected a JSON object, got list"):
+        PolynomialAugmenter.from_dict([doc])
+    with pytest.raises(AugmenterError, match="missing field 'n'"):
+        PolynomialAugmenter.from_dict({k: v for k, v in doc.items() if k != "n"})
+    flat = {**doc, "coefficients": doc["coefficients"][0]}  # one flat row: r = 1
+    assert np.array_equal(PolynomialAugmenter.from_dict(flat).coefficients, pc.eq28_augmenter().coefficients)
+
+
+def test_the_constructor_validates_its_arguments():
+    basis = MonomialBasis.full(2, 1)
+    with pytest.raises(AugmenterError, match="basis must be a MonomialBasis, got list"):
+        PolynomialAugmenter(["x1", "x2"], [1.0, 2.0])
+    with pytest.raises(AugmenterError, match="coefficients: expected an \\(r, 2\\) array of real numbers"):
+        PolynomialAugmenter(basis, ["1.0", "2.0"])
+    with pytest.raises(AugmenterError, match="coefficients: expected an \\(r, 2\\) array of real numbers"):
+        PolynomialAugmenter(basis, [1.0 + 1j, 2.0])
+    with pytest.raises(AugmenterError, match=r"expected shape \(r, 2\) with 1 ≤ r ≤ 2 .* got \(3, 2\)"):
+        PolynomialAugmenter(basis, np.ones((3, 2)))
+    with pytest.raises(AugmenterError, match="info must be a DesignInfo or None, got str"):
+        PolynomialAugmenter(basis, [1.0, 2.0], "panda")
+    with pytest.raises(AugmenterError, match="label must be a string, got int"):
+        PolynomialAugmenter(basis, [1.0, 2.0], label=3)
+    with pytest.raises(AugmenterError, match="metadata must be a dict"):
+        PolynomialAugmenter(basis, [1.0, 2.0], metadata=[("seed", 1)])
+    with pytest.raises(AugmenterError, match="metadata must hold finite JSON values only"):
+        PolynomialAugmenter(basis, [1.0, 2.0], metadata={"error": float("nan")})
+    with pytest.raises(AugmenterError, match="metadata must hold finite JSON values only"):
+        PolynomialAugmenter(basis, [1.0, 2.0], metadata={"when": object()})
+    aug = PolynomialAugmenter(basis, [1.0, 2.0], metadata={"points": np.int64(5), "w": np.array([0.5, 1.5])})
+    assert aug.metadata == {"points": 5, "w": [0.5, 1.5]} and type(aug.metadata["points"]) is int
+
+
+@pytest.mark.parametrize("region, fragment", [
+    ({"lower": [0.0], "upper": [1.0, 1.0]}, "metadata.region.lower must be a list of 2 finite numbers, got [0.0]"),
+    ({"lower": [0.0, 0.0], "upper": [1.0, np.inf]}, "metadata.region.upper must be a list of 2 finite numbers"),
+    ({"lower": [0.0, True], "upper": [1.0, 2.0]}, "metadata.region.lower must be a list of 2 finite numbers"),
+    ({"lower": [0.0, 1.0]}, "metadata.region.upper must be a list of 2 finite numbers, got null"),
+    ({"lower": [0.0, 1.0], "upper": [1.0, 1.0]}, "lower must be below upper in every coordinate, got x2 in [1, 1]"),
+    ("D", 'metadata.region must be an object {"lower": [...], "upper": [...]}, got "D"'),
+])
+def test_a_malformed_region_is_refused_when_the_map_is_made(region, fragment):
+    with pytest.raises(AugmenterError, match=re.escape(fragment)):
+        PolynomialAugmenter(MonomialBasis.full(2, 1), [1.0, 2.0], metadata={"region": region})
+
+
+def test_the_fitted_region_cannot_be_changed_through_its_arrays():
+    aug = _with_region(random_polynomial_augmenter(2, 1), [0.0, 0.0], [1.0, 1.0])
+    aug.fitted_region[0][0] = 5.0
+    assert aug.fitted_region[0].tolist() == [0.0, 0.0]
+    assert random_polynomial_augmenter(2, 1).fitted_region is None
+
+
+def test_random_augmenter_arguments(polycrank_task):
+    from extjac.augmenters import nonoptimal_augmenter
+
+    with pytest.raises(InvalidValueError, match="seed must be an integer ≥ 0, got -1"):
+        random_polynomial_augmenter(7, seed=-1)
+    with pytest.raises(InvalidValueError, match="scale must be positive and finite, got 0"):
+        random_polynomial_augmenter(7, scale=0)
+    with pytest.raises(InvalidValueError, match=r"r must be an integer in \[1, 7\], got 8"):
+        random_polynomial_augmenter(7, r=8)
+    with pytest.raises(AugmenterError, match="above the limit of 8192"):
+        random_polynomial_augmenter(7, degree=30)
+    with pytest.raises(InvalidValueError, match="task_map must be a TaskMap, got str"):
+        nonoptimal_augmenter("polycrank", seed=1)
+    with pytest.raises(InvalidValueError, match="seed must be an integer ≥ 0, got 1.5"):
+        nonoptimal_augmenter(polycrank_task, seed=1.5)
+
+
+def test_the_builtin_joint_map_is_read_within_bounds():
+    from extjac.robot.descriptions import builtin_joint_map
+
+    T = builtin_joint_map("polycrank").matrix
+    # the paper's absolute angles: x2 = v1 + v2, x3 = v1 + v2 + v3, x5 = v4 + v5, x6 = v4 + v5 + v6
+    expected = np.eye(7)
+    expected[1, 0] = expected[2, 0] = expected[2, 1] = 1
+    expected[4, 3] = expected[5, 3] = expected[5, 4] = 1
+    assert np.array_equal(T, expected)
+    for name in ("../polycrank", "panda", None):
+        with pytest.raises(InvalidValueError, match="built-in robots are: polycrank"):
+            builtin_joint_map(name)

@@ -14,16 +14,22 @@ import json
 from importlib import resources
 from pathlib import Path
 
-from ..errors import RobotLoadError
+from .._io import read_input_text
+from ..errors import ExtjacError, InputFileError, InvalidValueError, RobotLoadError
 from .joint_map import JointMap
 
-__all__ = ["BUILTIN_ROBOTS", "builtin_joint_map", "builtin_urdf_path", "polycrank_urdf_path"]
+__all__ = ["BUILTIN_ROBOTS", "MAX_JOINT_MAP_BYTES", "builtin_joint_map", "builtin_urdf_path", "polycrank_urdf_path"]
 
 #: Robots whose description ships with extjac.
 BUILTIN_ROBOTS = ("polycrank",)
 
+#: The largest ``joint_map.json`` read (bytes): a 256-joint map takes well under this.
+MAX_JOINT_MAP_BYTES = 2**20
+
 
 def _description_dir(name: str) -> Path:
+    if not isinstance(name, str) or name not in BUILTIN_ROBOTS:
+        raise InvalidValueError(f"unknown built-in robot {name!r}; built-in robots are: {', '.join(BUILTIN_ROBOTS)}")
     folder = f"{name}_description"
     candidates = []
     with contextlib.suppress(ModuleNotFoundError, FileNotFoundError, NotADirectoryError):
@@ -47,12 +53,28 @@ def polycrank_urdf_path() -> Path:
 
 
 def builtin_joint_map(name: str) -> JointMap | None:
-    """The joint map a built-in description declares, or None (x = v)."""
+    """The joint map a built-in description declares, or None (x = v).
+
+    Raises:
+        InvalidValueError: ``name`` is not one of :data:`BUILTIN_ROBOTS`.
+        RobotLoadError: ``config/joint_map.json`` exists but is not a regular file of
+            at most :data:`MAX_JOINT_MAP_BYTES` bytes holding ``{"matrix": ..., "offset": ...}``
+            of a valid :class:`JointMap`.
+    """
     path = _description_dir(name) / "config" / "joint_map.json"
-    if not path.is_file():
+    if not path.exists() and not path.is_symlink():
         return None
     try:
-        doc = json.loads(path.read_text())
+        doc = json.loads(read_input_text(path, MAX_JOINT_MAP_BYTES))
+    except InputFileError as exc:
+        raise RobotLoadError(f"joint map {exc.path}: {exc.reason}") from None
+    except ValueError as exc:  # JSONDecodeError, or an integer of thousands of digits
+        raise RobotLoadError(f"malformed joint map {path}: not valid JSON ({exc})") from None
+    except RecursionError:
+        raise RobotLoadError(f"malformed joint map {path}: the JSON nests too deeply") from None
+    if not isinstance(doc, dict) or "matrix" not in doc or "offset" not in doc:
+        raise RobotLoadError(f'malformed joint map {path}: expected an object with "matrix" and "offset"')
+    try:
         return JointMap(doc["matrix"], doc["offset"])
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+    except (ExtjacError, ValueError, TypeError) as exc:
         raise RobotLoadError(f"malformed joint map {path}: {exc}") from None
