@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from extjac import JointLimits, JointMap
+from extjac.errors import InvalidValueError, ShapeError
 
 TWO_PI = 2 * np.pi
 
@@ -62,3 +64,15 @@ def test_a_shear_map_box_by_interval_arithmetic():
     assert np.allclose(limits.lower, [1.0, -2.0]) and np.allclose(limits.upper, [2.0, 1.0])
     assert limits.violation([1.5, -0.5]) is None  # v = (0.5, 0.5)
     assert limits.violation([1.5, 0.5]) == "joint 'b' would be 1.5, above its upper limit 1 by 0.5"  # v2 = 1.5
+
+
+def test_inverted_or_nan_limits_are_refused_naming_the_joint():
+    jm = JointMap.identity(2)
+    with pytest.raises(InvalidValueError, match="joint 'b' has inverted limits: lower 1 > upper -1"):
+        JointLimits(jm, np.array([0.0, 1.0]), np.array([1.0, -1.0]), ("a", "b"))
+    with pytest.raises(InvalidValueError, match="joint 'x1' has a NaN limit"):
+        JointLimits(jm, np.array([np.nan, 0.0]), np.ones(2))
+    with pytest.raises(ShapeError, match="joint limits v_upper: expected 2 values, got 3"):
+        JointLimits(jm, np.zeros(2), np.ones(3))
+    held = JointLimits(jm, np.zeros(2), np.array([0.0, 1.0]))  # a joint held at one value
+    assert held.contains(np.array([0.0, 0.5])) and not held.contains(np.array([0.1, 0.5]))

@@ -161,8 +161,10 @@ def test_unknown_tip_lists_the_frames():
 def test_tip_fixed_to_the_base_and_nothing_to_move(duplicates):
     with pytest.raises(RobotLoadError, match="tip frame 'base' of 'dup' is fixed to the base"):
         extjac.load_robot(duplicates, tip="base")
-    with pytest.raises(RobotLoadError, match="nothing to move: every joint is locked"):
+    with pytest.raises(RobotLoadError, match="'dup' has nothing to move: locking all 3 of its joints leaves 0"):
         extjac.load_robot(duplicates, lock_joints=["j1", "j2", "gripperStator"])
+    with pytest.raises(RobotLoadError, match="locking all 3 of its joints leaves 0"):
+        extjac.load_robot(duplicates, tip="tip", lock_joints=["j1", "j2", "gripperStator"])
     with pytest.raises(UnknownJointError, match="unknown joint 'j9'"):
         extjac.load_robot(duplicates, tip="tip", lock_joints=["j9"])
 
@@ -170,8 +172,13 @@ def test_tip_fixed_to_the_base_and_nothing_to_move(duplicates):
 def test_a_urdf_without_joints(tmp_path):
     path = tmp_path / "still.urdf"
     path.write_text('<robot name="still"><link name="a"/></robot>')
-    with pytest.raises(RobotLoadError, match="robot 'still' has nothing to move: it has no joints"):
+    with pytest.raises(RobotLoadError, match="still.urdf: has no movable joint .*a robot needs at least one"):
         extjac.load_robot(path)
+
+
+def test_a_model_without_joints():
+    with pytest.raises(RobotLoadError, match="robot 'empty' has nothing to move: it has no joints"):
+        extjac.load_robot(pin.Model(), name="empty")
 
 
 def test_tip_from_the_command_line(capsys):
@@ -241,3 +248,10 @@ def test_fit_around_the_kinova_reference(tmp_path, capsys):
     assert main(["fit", "--robot", "kinova", "--chart", "position", "--degree", "1", "--points", "256",
                  "--out", str(out), "--json"]) == 0
     assert out.is_file()
+
+
+def test_lock_joints_accepts_any_sequence_of_names(duplicates):
+    for lock in (("j1",), ["j1"], (n for n in ["j1"])):
+        assert extjac.load_robot(duplicates, lock_joints=lock).joint_names == ["j2", "gripperStator"]
+    with pytest.raises(extjac.errors.InvalidValueError, match="lock_joints must be a list of names, got None"):
+        extjac.load_robot(duplicates, lock_joints=None)

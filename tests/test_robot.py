@@ -15,6 +15,7 @@ import yourdfpy
 import extjac
 from extjac import polycrank as pc
 from extjac.errors import (
+    InvalidValueError,
     RobotLoadError,
     ShapeError,
     UnknownJointError,
@@ -225,3 +226,20 @@ def test_joint_map_validation():
 def test_x_of_the_wrong_length(polycrank_robot):
     with pytest.raises(ShapeError, match="x: expected 7 values, got 6"):
         polycrank_robot.q_from_x(np.zeros(6))
+
+
+def _one_joint_model(lower: float, upper: float) -> pin.Model:
+    model = pin.Model()
+    model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "hinge")
+    model.lowerPositionLimit[:] = lower
+    model.upperPositionLimit[:] = upper
+    return model
+
+
+def test_a_model_with_inverted_limits_is_refused_at_load():
+    with pytest.raises(InvalidValueError, match="joint 'hinge' has inverted limits: lower 1 > upper -1"):
+        extjac.load_robot(_one_joint_model(1.0, -1.0))
+    with pytest.raises(InvalidValueError, match="joint 'hinge' has a NaN limit"):
+        extjac.load_robot(_one_joint_model(np.nan, 1.0))
+    robot = extjac.load_robot(_one_joint_model(-0.5, 0.5))
+    assert robot.lower_limits.tolist() == [-0.5] and robot.upper_limits.tolist() == [0.5]

@@ -166,3 +166,51 @@ def test_build_from_urdf_returns_the_three_models(tmp_path, no_ros_paths):
     urdf = write(tmp_path / "tinybot.urdf", tinybot("meshes/box.stl", collision=True))
     model, visual, collision = build_from_urdf(urdf, package_search_dirs(urdf), meshes="required")
     assert model.nq == 4 and visual.ngeoms == 4 and collision.ngeoms == 4
+
+
+# ------------------------------------------------------------------- what the checks still accept
+
+
+def _arm(declaration: str = "", name: str = "arm", axis: str = "0 0 2", xyz: str = "0 0 0.1",
+         limits: str = 'lower="-1" upper="1"') -> str:
+    """A two-link arm with one revolute joint."""
+    return (f'{declaration}<robot name="{name}"><link name="a"/><link name="b"/><joint name="j" type="revolute">'
+            f'<parent link="a"/><child link="b"/><origin xyz="{xyz}"/><axis xyz="{axis}"/>'
+            f'<limit {limits} effort="1" velocity="1"/></joint></robot>')
+
+
+def test_encodings_that_read_the_same_as_utf8_load(tmp_path):
+    ascii_latin1 = write(tmp_path / "latin1.urdf", _arm('<?xml version="1.0" encoding="ISO-8859-1"?>'))
+    assert extjac.load_robot(ascii_latin1).nx == 1
+    bom = tmp_path / "bom.urdf"
+    bom.write_bytes(b"\xef\xbb\xbf" + _arm('<?xml version="1.0" encoding="UTF-8"?>', name="bras_\u00e9").encode())
+    assert extjac.load_robot(bom).name == "bras_\u00e9"
+
+
+def test_numbers_at_the_bounds_load(tmp_path):
+    """An origin at MAX_URDF_MAGNITUDE, Gazebo's ±1e16 "no limit", an axis of any non-zero length."""
+    robot = extjac.load_robot(write(tmp_path / "far.urdf", _arm(xyz="1e6 0 0", axis="0 0 1e-6",
+                                                                limits='lower="-1e16" upper="1e16"')))
+    assert robot.lower_limits.tolist() == [-1e16] and robot.upper_limits.tolist() == [1e16]
+    assert np.allclose(robot.model.jointPlacements[1].translation, [1e6, 0, 0])
+    held = extjac.load_robot(write(tmp_path / "held.urdf", _arm(limits='lower="0.5" upper="0.5"')))
+    assert held.lower_limits.tolist() == held.upper_limits.tolist() == [0.5]  # lower = upper is allowed
+    with pytest.raises(URDFError, match=r"<origin xyz='1000001 0 0'>: 1e\+06 is not a finite number of magnitude "
+                                        r"at most 1e\+06"):
+        extjac.load_robot(write(tmp_path / "farther.urdf", _arm(xyz="1000001 0 0")))
+    with pytest.raises(URDFError, match=r"<limit lower='-1e19'>: -1e\+19 is not a finite number of magnitude "
+                                        r"at most 1e\+18"):
+        extjac.load_robot(write(tmp_path / "wide.urdf", _arm(limits='lower="-1e19" upper="1"')))
+
+
+def test_a_continuous_joint_needs_no_ordered_limits(tmp_path):
+    """urdfdom ignores a continuous joint's lower and upper: they are not compared."""
+    text = _arm(limits='lower="1" upper="-1"').replace('type="revolute"', 'type="continuous"')
+    robot = extjac.load_robot(write(tmp_path / "spin.urdf", text))
+    assert robot.nx == 1 and robot.nq == 2
+
+
+def test_a_directory_is_refused_by_the_reader(tmp_path):
+    (tmp_path / "dir.urdf").mkdir()
+    with pytest.raises(URDFError, match="dir.urdf: is a directory; expected a regular file"):
+        build_from_urdf(tmp_path / "dir.urdf", [])

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..errors import InvalidValueError, ShapeError
 from .joint_map import JointMap
 
 __all__ = ["JointLimits"]
@@ -41,6 +42,10 @@ class JointLimits:
         v_upper: Upper bounds on v, shape (n,).
         names: Joint names in the order of the coordinates (for messages).
 
+    Raises:
+        ShapeError: A bound does not have n values.
+        InvalidValueError: A bound is NaN, or a lower bound exceeds its upper bound.
+
     Attributes:
         lower: The smallest box of x containing the limits, lower corner, shape (n,).
         upper: Its upper corner. Both equal the limits themselves when x = v.
@@ -58,12 +63,27 @@ class JointLimits:
     def __post_init__(self) -> None:
         lo = np.array(self.v_lower, dtype=float)
         hi = np.array(self.v_upper, dtype=float)
+        self._check_box(lo, hi)
         x_lo, x_hi = (lo, hi) if self.joint_map.is_identity else _bounding_box(self.joint_map, lo, hi)
         for name, value in (("v_lower", lo), ("v_upper", hi), ("lower", np.array(x_lo)), ("upper", np.array(x_hi))):
             value.setflags(write=False)
             object.__setattr__(self, name, value)
         object.__setattr__(self, "_inverse", None if self.joint_map.is_identity else self.joint_map.inverse_matrix)
         object.__setattr__(self, "_bounds", list(zip(lo.tolist(), hi.tolist(), strict=True)))
+
+    def _check_box(self, lo: np.ndarray, hi: np.ndarray) -> None:
+        """Bounds of n values each, none NaN, lower ≤ upper (a joint may be held at one value)."""
+        n = self.joint_map.n
+        for what, bound in (("v_lower", lo), ("v_upper", hi)):
+            if bound.shape != (n,):
+                raise ShapeError(f"joint limits {what}", f"{n} values", bound.shape)
+        for j, (a, b) in enumerate(zip(lo.tolist(), hi.tolist(), strict=True)):
+            if np.isnan(a) or np.isnan(b):
+                raise InvalidValueError(f"joint {self.joint_name(j)!r} has a NaN limit (lower {a:g}, "
+                                        f"upper {b:g}); limits are numbers or ±inf")
+            if a > b:
+                raise InvalidValueError(f"joint {self.joint_name(j)!r} has inverted limits: lower {a:g} > "
+                                        f"upper {b:g}; lower must be at most upper")
 
     @classmethod
     def unbounded(cls, n: int) -> JointLimits:

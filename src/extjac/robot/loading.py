@@ -16,6 +16,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from .._validation import name_list
 from ..errors import RobotLoadError, UnknownFrameError, UnknownJointError, UnknownRobotError, URDFError
 from .descriptions import BUILTIN_ROBOTS, builtin_joint_map, builtin_urdf_path
 from .joint_map import JointMap
@@ -23,6 +24,9 @@ from .robot import Robot, find_frame
 from .urdf import build_from_urdf, captured_stderr, package_search_dirs
 
 __all__ = ["chain_joints", "close_robot_names", "known_robot_names", "load_robot"]
+
+#: The name Pinocchio gives the root of every model (the fixed world): no joint to lock.
+_ROOT_JOINT = "universe"
 
 _EXAMPLE_NAMES = ("panda", "ur5", "ur10", "kinova", "xarm7", "z1", "talos_arm", "baxter", "tiago")
 
@@ -119,22 +123,39 @@ def _reduce(model: Any, geometries: list[Any], ids: list[int], q_ref: np.ndarray
     return reduced, list(reduced_geometries)
 
 
-def _lock(
-    model: Any, visual: Any, collision: Any, lock_joints: Iterable[str], q_ref: np.ndarray, name: str
-) -> tuple[Any, Any, Any, np.ndarray]:
-    """Remove ``lock_joints`` from the models, fixed at their value in ``q_ref``.
+def _joint_ids(model: Any, lock: list[str], name: str) -> list[int]:
+    """Pinocchio ids of the joints to lock, leaving at least one joint to move.
 
-    A name in ``lock_joints`` is a joint's name (also when a link has the same name).
+    Raises:
+        UnknownJointError: A name is not a joint of the model (``universe``, Pinocchio's
+            root, included: it is the fixed world, not a joint).
+        RobotLoadError: Every joint of the model would be locked.
     """
-    lock = list(dict.fromkeys(lock_joints))
+    joints = [str(model.names[j]) for j in range(1, model.njoints)]
+    ids = []
+    for j in lock:
+        if j == _ROOT_JOINT or not model.existJointName(j):
+            error = UnknownJointError(j, joints, name)
+            if j == _ROOT_JOINT:  # the name Pinocchio gives its root: say so, not just "unknown"
+                error.args = (f"{error}; {_ROOT_JOINT!r} is Pinocchio's root (the fixed world), not a joint",)
+            raise error
+        ids.append(model.getJointId(j))
+    if joints and len(ids) == len(joints):
+        raise RobotLoadError(f"robot {name!r} has nothing to move: locking all {len(joints)} of its joints "
+                             "leaves 0 to move; leave at least one joint unlocked")
+    return ids
+
+
+def _lock(
+    model: Any, visual: Any, collision: Any, lock: list[str], q_ref: np.ndarray, name: str
+) -> tuple[Any, Any, Any, np.ndarray]:
+    """Remove the joints named in ``lock`` from the models, fixed at their value in ``q_ref``.
+
+    A name in ``lock`` is a joint's name (also when a link has the same name).
+    """
     if not lock:
         return model, visual, collision, q_ref
-    ids = []
-    joints = [model.names[j] for j in range(1, model.njoints)]
-    for j in lock:
-        if not model.existJointName(j):
-            raise UnknownJointError(j, joints, name)
-        ids.append(model.getJointId(j))
+    ids = _joint_ids(model, lock, name)
     keep_q = np.ones(model.nq, dtype=bool)
     for jid in ids:
         jm = model.joints[jid]
@@ -171,8 +192,9 @@ def load_robot(
             robot's :attr:`~Robot.default_frame`. A floating base in the chain still
             has to be locked through ``lock_joints`` (e.g. ``"root_joint"``).
         lock_joints: Joint names to remove from the model, fixed at the reference
-            configuration (e.g. Panda's ``panda_finger_joint1``, ``panda_finger_joint2``).
-            A name is a joint's, also when a link has the same name.
+            configuration (e.g. Panda's ``panda_finger_joint1``, ``panda_finger_joint2``):
+            a list of distinct names (not a single string). A name is a joint's, also
+            when a link has the same name. At least one joint must be left to move.
         package_dirs: Directories for ``package://`` URIs of a URDF, searched first;
             then the URDF's folder and every folder above it, ``ROS_PACKAGE_PATH`` and
             ``AMENT_PREFIX_PATH``'s ``share`` folders.
@@ -194,16 +216,20 @@ def load_robot(
         URDFError: The URDF is missing or malformed, or a mesh cannot be found and
             ``meshes="required"``.
         UnknownFrameError: ``tip`` is not a frame of the model (the message lists them).
-        UnknownJointError: A joint to lock is not in the model.
+        UnknownJointError: A joint to lock is not in the model (the message lists
+            the joints; ``universe`` is Pinocchio's root, not a joint).
+        InvalidValueError: ``lock_joints`` is a single string, holds a non-string or
+            names a joint twice; or a joint's limits are NaN or inverted (a
+            ``pinocchio.Model``; a URDF's are refused as URDFError).
         UnsupportedJointError: The model has a multi-dof joint (e.g. a free flyer).
-        RobotLoadError: No joint is left to move (``tip`` fixed to the base, or every
-            joint locked).
+        RobotLoadError: No joint is left to move (``tip`` fixed to the base, every
+            joint locked, or a model without joints).
     """
     import pinocchio as pin
 
+    lock = name_list(lock_joints, "lock_joints")
     loaded = _load_models(spec, package_dirs, visual_model, collision_model, meshes)
     q_ref = pin.neutral(loaded.model) if loaded.q_reference is None else loaded.q_reference
-    lock = list(dict.fromkeys(lock_joints))
     if tip is not None:
         chain = set(chain_joints(loaded.model, tip, loaded.name))
         model0 = loaded.model

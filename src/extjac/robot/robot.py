@@ -131,6 +131,11 @@ class Robot:
             or None; it is then the :attr:`default_frame`.
         reference_adjusted: Names of the joints :attr:`x_reference` moves to bring
             ``q_reference`` inside the joint limits (empty when it is inside).
+
+    Raises:
+        UnsupportedJointError: The model has a joint other than a 1-dof one.
+        ShapeError: ``joint_map`` is not of the model's dimension.
+        InvalidValueError: A joint's limits are NaN or inverted (lower > upper).
     """
 
     name: str
@@ -177,6 +182,7 @@ class Robot:
         ):
             value.setflags(write=False)
             object.__setattr__(self, name, value)
+        self.joint_limits  # noqa: B018  (checks the model's limits now, not at first use)
         q_inside, moved = reference_inside_limits(model, q_ref)
         x_ref = self.x_from_q(q_inside)
         x_ref.setflags(write=False)
