@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
 import extjac
 from extjac import polycrank as pc
 from extjac.cyclic import circle, repeat
-from extjac.errors import InvalidValueError
+from extjac.errors import InvalidValueError, ShapeError
 from extjac.inverses import ExtendedJacobian, PseudoInverse
 from extjac.paths import FunctionPath
 
@@ -52,8 +54,46 @@ def test_repeat_bad_input(polycrank_task):
     open_path = FunctionPath(lambda t: (polycrank_task.value(x0), np.zeros(6)), m=6)
     with pytest.raises(InvalidValueError, match="the path has no period"):
         repeat(polycrank_task, PseudoInverse(), x0, open_path)
-    with pytest.raises(InvalidValueError, match="cycles must be at least 1, got 0"):
+    with pytest.raises(InvalidValueError, match=r"cycles must be an integer in \[1, 10000\], got 0"):
         repeat(polycrank_task, PseudoInverse(), x0, circle(polycrank_task, x0, 0.05), cycles=0)
+
+
+@pytest.mark.parametrize("kwargs, error, fragment", [
+    ({"cycles": "a"}, InvalidValueError, r"cycles must be an integer in \[1, 10000\], got 'a'"),
+    ({"cycles": 2.5}, InvalidValueError, "cycles must be an integer"),
+    ({"cycles": True}, InvalidValueError, "cycles must be an integer"),
+    ({"cycles": 10**6}, InvalidValueError, r"cycles must be an integer in \[1, 10000\], got 1000000"),
+    ({"samples_per_cycle": 0}, InvalidValueError, "samples_per_cycle must be an integer"),
+    ({"samples_per_cycle": 1000, "cycles": 2000}, InvalidValueError,
+     "samples_per_cycle [*] cycles must be below 1000001, got 1000 [*] 2000 = 2000000"),
+    ({"path": "circle"}, InvalidValueError, "path must be a TaskPath .* got str"),
+    ({"x0": np.zeros((2, 7))}, ShapeError, r"x0: expected 7 values, got \(2, 7\)"),
+    ({"x0": np.zeros(7) + 1j}, InvalidValueError, "x0: expected real numbers, got complex"),
+    ({"gamma": 1e308}, InvalidValueError, r"gamma must be in \(0, 1e\+06\]"),
+    ({"max_steps": -1}, InvalidValueError, "max_steps must be an integer"),
+    ({"inverse": "pinv"}, InvalidValueError, "inverse must be a RightInverse"),
+])
+def test_repeat_parameters_out_of_range(polycrank_task, kwargs, error, fragment):
+    x0 = pc.PROBLEM_1.x0
+    args = {"inverse": PseudoInverse(), "x0": x0, "path": circle(polycrank_task, x0, 0.05), "cycles": 2, **kwargs}
+    with pytest.raises(error, match=fragment):
+        repeat(polycrank_task, **args)
+
+
+def test_circle_checks_its_start(polycrank_task):
+    with pytest.raises(InvalidValueError, match="x0: all values must be finite"):
+        circle(polycrank_task, np.r_[np.nan, pc.PROBLEM_1.x0[1:]], 0.05)
+    with pytest.raises(ShapeError, match=r"x0: expected 7 values, got \(2, 7\)"):
+        circle(polycrank_task, np.zeros((2, 7)), 0.05)
+
+
+def test_repeat_counts_the_budget_from_started(polycrank_task):
+    """The caller's set-up spent the budget: the cycles stop at once, ``timeout``, no cycle done."""
+    x0 = pc.PROBLEM_1.x0
+    res = repeat(polycrank_task, PseudoInverse(), x0, circle(polycrank_task, x0, 0.05), 2, time_budget=1.0,
+                 started=time.monotonic() - 5.0)
+    assert res.status == "timeout" and res.drift.shape == (0,) and res.trajectory.theta.tolist() == [0.0]
+    assert res.to_dict()["cycles"] == 0
 
 
 def test_a_cycle_through_the_joint_limits_is_outside_limits(panda_robot):

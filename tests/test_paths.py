@@ -42,6 +42,43 @@ def test_circle_validation():
         CirclePath([0.0, 1.0], radius=1.0)
 
 
+@pytest.mark.parametrize("kwargs, fragment", [
+    ({"radius": 1e308}, r"radius must be in \(0, 1000\] m, got 1e\+308"),
+    ({"radius": 10**400}, "radius must be positive and finite"),
+    ({"radius": "5"}, "radius must be a number, got '5'"),
+    ({"radius": True}, "radius must be a number, got True"),
+    ({"radius": 0.05, "period": 1e-9}, r"period must be in \[1e-06, 1e\+06\], got 1e-09"),
+    ({"radius": 0.05, "period": 1e7}, r"period must be in \[1e-06, 1e\+06\], got 1e\+07"),
+    ({"radius": 0.05, "normal": (0, 0, np.nan)}, "normal: all values must be finite"),
+    ({"radius": 0.05, "normal": (1, 0)}, "normal: expected 3 values, got 2"),
+    ({"radius": 0.05, "normal": (0, 1j, 1)}, "normal: expected real numbers"),
+])
+def test_circle_parameters_out_of_range(kwargs, fragment):
+    with pytest.raises((InvalidValueError, ShapeError), match=fragment):
+        CirclePath(START, **kwargs)
+
+
+def test_start_points_out_of_range():
+    with pytest.raises(InvalidValueError, match="start: task values must lie within ±1000"):
+        CirclePath(np.r_[1e308, START[1:]], 0.05)
+    with pytest.raises(InvalidValueError, match="start: expected numbers"):
+        Figure8Path([10**400, 0, 0], 0.05)
+    with pytest.raises(ShapeError, match="start"):
+        PolygonPath(np.zeros((2, 6)), [[0.0, 0.0, 1.0]])
+
+
+@pytest.mark.parametrize("scale", [1e308, 1e-320])
+def test_a_normal_of_extreme_entries_is_a_direction(scale):
+    """(s, s, 0) for s = 1e308 (whose norm overflows) or 1e-320 (subnormal): the plane normal
+    to (1, 1, 0), as for s = 1."""
+    path = CirclePath(START, radius=0.05, normal=(scale, scale, 0.0))
+    plain = CirclePath(START, radius=0.05, normal=(1.0, 1.0, 0.0))
+    theta = np.linspace(0, 10, 21)
+    assert np.all(np.isfinite(path.sample(theta)[0])) and np.allclose(path.sample(theta)[0], plain.sample(theta)[0])
+    y = path.sample(theta)[0][:, :3] - START[:3]
+    assert np.allclose(y @ np.array([1.0, 1.0, 0.0]), 0.0, atol=1e-15)
+
+
 def test_function_path_validates_its_output():
     good = FunctionPath(lambda t: (START * np.cos(t), -START * np.sin(t)), m=6, period=2 * np.pi)
     y, dy = good(0.0)
@@ -53,6 +90,30 @@ def test_function_path_validates_its_output():
     nan = FunctionPath(lambda t: (np.zeros(6), np.full(6, np.nan)), m=6)
     with pytest.raises(InvalidValueError, match="path derivative"):
         nan(0.0)
+    later = FunctionPath(lambda t: (np.zeros(6) if t < 2 else np.full(6, np.inf), np.zeros(6)), m=6)
+    assert np.all(later(1.0)[0] == 0)
+    with pytest.raises(InvalidValueError, match=r"path value y_d\(theta = 2.5\): all values must be finite"):
+        later(2.5)
+    with pytest.raises(InvalidValueError, match=r"path value y_d\(theta = 0\): task values must lie within"):
+        FunctionPath(lambda t: (np.full(6, 1e5), np.zeros(6)), m=6)(0.0)
+    with pytest.raises(InvalidValueError, match="must return .y_d, dy_d/dtheta., got 3"):
+        FunctionPath(lambda t: 3, m=6)(0.0)
+    with pytest.raises(InvalidValueError, match="path value.*expected real numbers"):
+        FunctionPath(lambda t: (np.zeros(6) + 1j, np.zeros(6)), m=6)(0.0)
+
+
+@pytest.mark.parametrize("kwargs, fragment", [
+    ({"function": "circle"}, "function must be a callable"),
+    ({"m": "6"}, "m must be an integer"),
+    ({"m": 0}, r"m must be an integer in \[1, 600\], got 0"),
+    ({"m": 6.5}, "m must be an integer"),
+    ({"period": -1.0}, "period must be positive and finite, got -1.0"),
+    ({"period": 1e300}, r"period must be in \[1e-06, 1e\+06\]"),
+])
+def test_function_path_parameters(kwargs, fragment):
+    args = {"function": lambda t: (START, np.zeros(6)), "m": 6, "period": None, **kwargs}
+    with pytest.raises(InvalidValueError, match=fragment):
+        FunctionPath(**args)
 
 
 def test_constant_target():
@@ -62,6 +123,13 @@ def test_constant_target():
     assert c.sample(np.arange(4))[0].shape == (4, 6)
     with pytest.raises(ShapeError, match="target: expected 6 values, got 5"):
         ConstantTarget(START[:5], 6)
+    with pytest.raises(ShapeError, match=r"target: expected 6 values, got \(2, 3\)"):
+        ConstantTarget(START.reshape(2, 3), 6)  # not reshaped into 6 values
+    with pytest.raises(ShapeError, match="target: expected one task point"):
+        ConstantTarget(START.reshape(2, 3))
+    with pytest.raises(InvalidValueError, match="target: expected real numbers"):
+        ConstantTarget(START + 1j, 6)
+    assert ConstantTarget(START).m == 6
 
 
 # ------------------------------------------------------------ figure eight, polygon, sampled
@@ -212,10 +280,55 @@ def test_sampled_path_bad_files(tmp_path, text, fragment, error):
     assert fragment in str(exc.value)
 
 
+def test_sampled_path_limits(tmp_path):
+    with pytest.raises(InvalidValueError, match=r"points: task values must lie within ±1000 .*at index \(1, 2\)"):
+        SampledPath([[0, 0, 0], [0, 0, 2e3], [0, 1, 0]])
+    with pytest.raises(ShapeError, match="K <= 100000"):
+        SampledPath(np.zeros((100_002, 1)))
+    with pytest.raises(InvalidValueError, match="points: expected an array of numbers"):
+        SampledPath([[0, 0, 0], [1, 0]])
+    big = tmp_path / "big.csv"
+    with big.open("w") as fh:  # just over the 16 MiB limit
+        fh.write("0.1,0.2,0.3\n" * 1_400_000)  # 12 bytes a line
+    with pytest.raises(InvalidValueError, match="big.csv: is larger than the limit of 16777216 bytes"):
+        SampledPath.from_csv(big, m=3)
+    rows = tmp_path / "rows.csv"
+    rows.write_text("".join(f"{k % 7},0,0\n" for k in range(100_001)))
+    with pytest.raises(InvalidValueError, match="rows.csv line 100001: a path has at most 100000 points"):
+        SampledPath.from_csv(rows, m=3)
+    with pytest.raises(InvalidValueError, match="m must be an integer"):
+        SampledPath.from_csv(rows, m="3")
+
+
+def test_sampled_path_from_a_fifo_or_a_device_is_refused(tmp_path):
+    import os
+
+    fifo = tmp_path / "pipe.csv"
+    os.mkfifo(fifo)
+    with pytest.raises(InvalidValueError, match="pipe.csv: is a FIFO"):
+        SampledPath.from_csv(fifo, m=3)  # refused at once, not blocking on the pipe
+    with pytest.raises(InvalidValueError, match="/dev/zero: is a character device"):
+        SampledPath.from_csv("/dev/zero", m=3)
+
+
+def test_figure8_and_polygon_limits():
+    y0 = START
+    with pytest.raises(InvalidValueError, match=r"size must be in \(0, 1000\] m, got 1e\+308"):
+        Figure8Path(y0, size=1e308)
+    with pytest.raises(InvalidValueError, match=r"period must be in \[1e-06, 1e\+06\]"):
+        Figure8Path(y0, size=0.05, period=1e-300)
+    with pytest.raises(InvalidValueError, match="waypoints: task values must lie within ±1000"):
+        PolygonPath(y0, [[1e308, 0, 0]])
+    with pytest.raises(ShapeError, match="1 <= K <= 100000"):
+        PolygonPath(y0, np.zeros((100_001, 3)))
+    with pytest.raises(InvalidValueError, match="waypoints: expected an array of numbers"):
+        PolygonPath(y0, [[0, 0, 1], [0, 1]])
+
+
 def test_sampled_path_missing_file_and_bad_points(tmp_path):
     with pytest.raises(InvalidValueError, match="nope.csv: file not found"):
         SampledPath.from_csv(tmp_path / "nope.csv", m=3)
-    with pytest.raises(InvalidValueError, match="not a file"):
+    with pytest.raises(InvalidValueError, match="is a directory; expected a regular file"):
         SampledPath.from_csv(tmp_path, m=3)
     with pytest.raises(InvalidValueError, match="at least 3 rows"):
         SampledPath(np.zeros((2, 3)))

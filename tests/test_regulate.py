@@ -116,8 +116,15 @@ def test_answer_outside_the_limits_is_reported_or_clamped(hand, panda_robot):
         ({"tolerance": 0.0}, InvalidValueError, "tolerance must be positive and finite, got 0.0"),
         ({"orientation_tolerance": float("nan")}, InvalidValueError, "orientation_tolerance must be positive"),
         ({"gain": 2.5}, InvalidValueError, r"gain must be in \(0, 2\)"),
-        ({"max_iterations": -1}, InvalidValueError, "max_iterations must be a non-negative integer, got -1"),
-        ({"max_iterations": "ten"}, InvalidValueError, "max_iterations must be a non-negative integer, got 'ten'"),
+        ({"max_iterations": -1}, InvalidValueError, r"max_iterations must be an integer in \[0, 10000000\], got -1"),
+        ({"max_iterations": "ten"}, InvalidValueError, r"max_iterations must be an integer in \[0, 10000000\], got 't"),
+        ({"max_iterations": True}, InvalidValueError, "max_iterations must be an integer"),
+        ({"gain": "1"}, InvalidValueError, "gain must be a number, got '1'"),
+        ({"tolerance": 10**400}, InvalidValueError, "tolerance must be positive and finite"),
+        ({"x0": np.zeros((2, 7))}, ShapeError, r"x0: expected 7 values, got \(2, 7\)"),
+        ({"x0": np.zeros(7) + 0j}, InvalidValueError, "x0: expected real numbers, got complex values"),
+        ({"target": [0.1, 0.2, 1e4, 0, 0, 0]}, InvalidValueError, "target: task values must lie within ±1000"),
+        ({"target": "abc"}, InvalidValueError, "target: expected numbers, got 'abc'"),
         ({"limits": "soft"}, InvalidValueError, "limits must be 'report', 'clamp' or 'ignore', got 'soft'"),
         ({"x0": np.zeros(6)}, ShapeError, "x0: expected 7 values"),
         ({"target": [0.1, 0.2, np.nan, 0, 0, 0]}, InvalidValueError, "target: all values must be finite"),
@@ -128,6 +135,24 @@ def test_bad_inputs_are_named(hand, panda_robot, kwargs, error, fragment):
     x0, target = kwargs.pop("x0", args["x0"]), kwargs.pop("target", args["target"])
     with pytest.raises(error, match=fragment):
         regulate(hand, PseudoInverse(), x0, target, **kwargs)
+
+
+def test_operands_that_are_not_a_task_or_an_inverse(hand, panda_robot):
+    y = hand.value(panda_robot.x_reference)
+    with pytest.raises(InvalidValueError, match="inverse must be a RightInverse .* got str"):
+        regulate(hand, "pinv", panda_robot.x_reference, y)
+    with pytest.raises(InvalidValueError, match="task_map must be a TaskMap .* got Robot"):
+        regulate(panda_robot, PseudoInverse(), panda_robot.x_reference, y)
+
+
+def test_a_diverging_iteration_is_not_converged_and_finite(hand, panda_robot):
+    """A far target with a gain close to 2 and many steps: whatever happens, the answer
+    is a status of the vocabulary and a finite configuration, never NaN."""
+    x0 = panda_robot.x_reference
+    far = hand.value(x0) + [900.0, -900.0, 900.0, 0, 0, 0]
+    res = regulate(hand, PseudoInverse(), x0, far, gain=1.99, max_iterations=2000, limits="ignore")
+    assert res.status in STATUSES and res.status != "converged"
+    assert np.all(np.isfinite(res.x)) and np.isfinite(res.position_error)
 
 
 def test_target_of_a_placement(hand, panda_robot):
@@ -143,3 +168,14 @@ def test_target_of_a_placement(hand, panda_robot):
     bad[:3, :3] *= 2
     with pytest.raises(InvalidValueError, match="not a rotation matrix"):
         hand.target(bad)
+
+
+def test_a_start_where_the_chart_is_singular_reports_finite_errors(hand, panda_robot):
+    """The hand points down at the reference (a half turn), where the rotation vector
+    relative to the identity is singular: ``chart_singularity`` at once, with the
+    position error of x0 itself, not inf."""
+    x0 = panda_robot.x_reference
+    target = np.r_[hand.value(x0)[:3] + [0.05, 0.0, 0.0], 0.0, 0.0, 0.0]
+    res = regulate(hand, PseudoInverse(), x0, target)
+    assert res.status == "chart_singularity" and res.iterations == 0 and np.array_equal(res.x, x0)
+    assert res.position_error == pytest.approx(0.05, abs=1e-12) and np.isfinite(res.orientation_error)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import time
 
 import numpy as np
 import pytest
@@ -169,12 +170,139 @@ def test_start_at_an_algorithmic_singularity_is_refused(polycrank_task):
     ({"gamma": 0.0}, InvalidValueError, "gamma must be positive"),
     ({"theta_max": -10.0}, InvalidValueError, "theta_max must be positive"),
     ({"theta_max": np.nan}, InvalidValueError, "theta_max must be positive and finite"),
+    ({"x0": np.zeros((2, 7))}, ShapeError, r"x0: expected 7 values, got \(2, 7\)"),
+    ({"x0": np.array(pc.PROBLEM_1.x0) + 1e-3j}, InvalidValueError, "x0: expected real numbers, got complex"),
+    ({"x0": [10**400] * 7}, InvalidValueError, "x0: expected numbers"),
+    ({"target": "abc"}, InvalidValueError, "target: expected numbers, got 'abc'"),
+    ({"target": np.zeros((2, 3))}, ShapeError, r"target: expected 6 values, got \(2, 3\)"),
+    ({"target": np.r_[0.3, 0.5, -2e3, 0, 0, 0]}, InvalidValueError, "target: task values must lie within ±1000"),
+    ({"gamma": "1"}, InvalidValueError, "gamma must be a number, got '1'"),
+    ({"gamma": 1e308}, InvalidValueError, r"gamma must be in \(0, 1e\+06\], got 1e\+308"),
+    ({"gamma": 10**400}, InvalidValueError, "gamma must be positive and finite"),
+    ({"theta_max": 2e6}, InvalidValueError, r"theta_max must be in \[1e-06, 1e\+06\], got 2e\+06"),
+    ({"rtol": np.nan}, InvalidValueError, r"rtol must be a finite number in \[2.22e-14, 1\), got nan"),
+    ({"rtol": 1.0}, InvalidValueError, r"rtol must be a finite number in \[2.22e-14, 1\), got 1"),
+    ({"rtol": 1e-20}, InvalidValueError, r"rtol must be a finite number in \[2.22e-14, 1\), got 1e-20"),
+    ({"atol": -1}, InvalidValueError, r"atol must be a finite number in \[0.0, 1.0\], got -1"),
+    ({"atol": np.inf}, InvalidValueError, "atol must be a finite number"),
+    ({"n_samples": 1}, InvalidValueError, r"n_samples must be an integer in \[2, 1000001\], got 1"),
+    ({"n_samples": 2.5}, InvalidValueError, "n_samples must be an integer"),
+    ({"max_steps": 0}, InvalidValueError, r"max_steps must be an integer in \[1, 100000000\], got 0"),
+    ({"max_steps": "many"}, InvalidValueError, "max_steps must be an integer"),
+    ({"time_budget": np.nan}, InvalidValueError, "time_budget must be positive and finite, got nan"),
+    ({"tolerance": -1e-3}, InvalidValueError, "tolerance must be positive and finite"),
+    ({"step": 0.0}, InvalidValueError, "step must be positive and finite, got 0.0"),
+    ({"discrete": "yes"}, InvalidValueError, "discrete must be True or False, got 'yes'"),
+    ({"discrete": True, "step": 1e-320}, InvalidValueError, "takes inf steps, more than max_steps = 100000"),
+    ({"discrete": True, "step": 0.5, "gamma": 4.0}, InvalidValueError, "gamma [*] step must be below 2"),
+    ({"discrete": True, "step": 20.0, "gamma": 0.05}, InvalidValueError, "step must be at most theta_max = 10"),
+    ({"limits": "soft"}, InvalidValueError, "limits must be 'report', 'clamp' or 'ignore', got 'soft'"),
+    ({"progress": 3}, InvalidValueError, "progress must be a callable"),
+    ({"started": 1e300}, InvalidValueError, r"started \(a time.monotonic\(\) instant\) must be a finite number"),
+    ({"started": "now"}, InvalidValueError, "started"),
 ])
 def test_bad_input(polycrank_task, kwargs, error, fragment):
     args = {"x0": pc.PROBLEM_1.x0, "target": pc.PROBLEM_1.target}
     args.update(kwargs)
     with pytest.raises(error, match=fragment):
         solve(polycrank_task, PseudoInverse(), **args)
+
+
+def test_operands_that_are_not_a_task_or_an_inverse(polycrank_task):
+    p = pc.PROBLEM_1
+    with pytest.raises(InvalidValueError, match="inverse must be a RightInverse .* got str"):
+        solve(polycrank_task, "pinv", p.x0, p.target)
+    with pytest.raises(InvalidValueError, match="task_map must be a TaskMap .* got Robot"):
+        solve(polycrank_task.robot, PseudoInverse(), p.x0, p.target)
+
+
+def test_the_budget_counts_the_sampling_too(polycrank_task):
+    """Evaluating dx/dθ at 300,000 samples takes far longer than a budget of 0.5 s: the
+    run reaches θmax first, samples until time is up, interpolates the rest between the
+    integrator's steps and says so: ``timeout``, soon after the budget."""
+    p = pc.PROBLEM_1
+    started = time.monotonic()
+    traj = solve(polycrank_task, PseudoInverse(), p.x0, p.target, n_samples=300_001, time_budget=0.5)
+    elapsed = time.monotonic() - started
+    assert traj.status == "timeout" and "ran out while the trajectory was sampled" in traj.message
+    assert elapsed < 0.5 + 1.0 and traj.wall_time <= elapsed  # a small overshoot, not the many seconds
+    assert traj.theta.size == 300_001 and traj.theta[-1] == 10.0
+    assert np.all(np.isfinite(traj.dx)) and np.all(np.isfinite(traj.task_error))
+    reference = solve(polycrank_task, PseudoInverse(), p.x0, p.target, n_samples=11)
+    coarse = slice(None, None, 30_000)
+    # the trajectory itself is exact; dx/dθ and the error are interpolated where time ran out
+    assert np.allclose(traj.x[coarse], reference.x, atol=1e-9)
+    assert np.allclose(traj.dx[coarse], reference.dx, atol=0.05 * np.abs(reference.dx).max())
+    assert np.allclose(traj.task_error[coarse], reference.task_error, atol=1e-2)
+    error = np.linalg.norm(polycrank_task.value(traj.x_final, reference=p.target) - p.target)
+    assert traj.final_task_error == pytest.approx(error, rel=1e-9)
+
+
+def test_the_budget_counts_from_started(polycrank_task):
+    """A budget already spent before the call (the caller's set-up): the run stops at
+    once with its start, status ``timeout``."""
+    p = pc.PROBLEM_1
+    traj = solve(polycrank_task, PseudoInverse(), p.x0, p.target, time_budget=1.0, started=time.monotonic() - 2.0)
+    assert traj.status == "timeout" and traj.theta.tolist() == [0.0] and np.array_equal(traj.x[0], p.x0)
+    assert np.all(np.isfinite(traj.dx)) and traj.wall_time >= 2.0
+    disc = solve(polycrank_task, PseudoInverse(), p.x0, p.target, discrete=True, time_budget=1.0,
+                 started=time.monotonic() - 2.0)
+    assert disc.status == "timeout" and disc.theta.tolist() == [0.0]
+    fresh = solve(polycrank_task, PseudoInverse(), p.x0, p.target, started=time.monotonic())
+    assert fresh.status == "completed"
+
+
+def test_a_path_that_turns_non_finite_is_refused_not_passed_on(polycrank_task):
+    """A user's TaskPath whose value becomes NaN at θ = 5: one line naming θ, no NaN
+    reaches the task map."""
+    from extjac.paths import TaskPath
+
+    y0 = polycrank_task.value(np.asarray(pc.PROBLEM_1.x0))
+
+    class Broken(TaskPath):
+        m = 6
+
+        def __call__(self, theta):
+            return (y0 if theta < 5 else np.full(6, np.nan)), np.zeros(6)
+
+    for discrete in (False, True):
+        with pytest.raises(InvalidValueError, match="the target path gives non-finite values at theta = 5"):
+            solve(polycrank_task, PseudoInverse(), pc.PROBLEM_1.x0, Broken(), discrete=discrete)
+
+
+def test_a_discrete_run_at_the_largest_gain_stays_finite(polycrank_task):
+    """A target 1.5 km away (out of reach) with γΔθ = 1.99, just below the bound, for a
+    thousand steps: the joints wander far, the numbers stay finite, the run is not
+    converged."""
+    p = pc.PROBLEM_1
+    target = np.r_[900.0, -900.0, 900.0, p.target[3:]]
+    traj = solve(polycrank_task, PseudoInverse(), p.x0, target, discrete=True, gamma=1.99, theta_max=1e3,
+                 limits="ignore")
+    assert traj.status == "not_converged" and traj.final_task_error > 1e3 and np.abs(traj.x).max() > 1e5
+    for values in (traj.x, traj.dx, traj.task_error, [traj.velocity_norm]):
+        assert np.all(np.isfinite(values))
+
+
+def test_cli_statuses_of_the_review(capsys):
+    """The review's command lines: a failed integration, a discrete step onto a gimbal
+    lock and a discrete run far from its target are statuses, exit 3, results printed."""
+    import json
+
+    from extjac.cli import main
+
+    failing = ["--x0", "1.624", "1.801", "1.762", "-3.173", "-9.308", "-13.173", "2.413",
+               "--target", "-0.107", "0.6166", "1.6233", "-2.2132", "3.1151", "1.6378"]
+    for argv, status in [
+        (failing, "failed"),
+        (["--problem", "1", "--target", "0.3", "0.51", "1.6", "1.5708", "0", "1.5708", "--discrete"],
+         "chart_singularity"),
+        (["--target", "100", "100", "100", "1", "1", "1", "--discrete", "--limits", "ignore"], "not_converged"),
+    ]:
+        assert main(["solve", *argv, "--json"]) == 3
+        captured = capsys.readouterr()
+        out = json.loads(captured.out)
+        assert out["status"] == status and "Traceback" not in captured.err
+        assert all(np.isfinite(out["x_final"])) and np.isfinite(out["final_task_error"])
 
 
 def test_summary_is_json_ready(runs):
@@ -264,8 +392,9 @@ def test_an_excursion_between_two_samples_is_caught():
     peak = V.max(axis=0) - np.maximum(V[0], V[-1])
     j = int(np.argmax(peak))  # the joint whose motion rises most above both its ends
     assert peak[j] > 1e-2
-    limited = extjac.load_robot("polycrank")
-    limited.model.upperPositionLimit[j] = max(V[0, j], V[-1, j]) + 0.5 * peak[j]
+    model = robot.model.copy()  # the limits are read when a robot is made: a model of its own
+    model.upperPositionLimit[j] = max(V[0, j], V[-1, j]) + 0.5 * peak[j]
+    limited = extjac.load_robot(model, joint_map=robot.joint_map, name=robot.name)
     limited_task = extjac.FrameTaskMap(limited, "tool", "zxz")
     coarse = solve(limited_task, PseudoInverse(), p.x0, p.target, n_samples=3)
     fine = solve(limited_task, PseudoInverse(), p.x0, p.target)

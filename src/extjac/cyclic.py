@@ -20,14 +20,28 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ._validation import as_point, integer
 from .errors import InvalidValueError
 from .inverses import RightInverse
 from .paths import CirclePath, TaskPath
-from .solver import DEFAULT_GAMMA, DEFAULT_MAX_STEPS, DEFAULT_TIME_BUDGET, DEFAULT_TOLERANCE, Trajectory, solve
+from .solver import (
+    DEFAULT_GAMMA,
+    DEFAULT_MAX_STEPS,
+    DEFAULT_TIME_BUDGET,
+    DEFAULT_TOLERANCE,
+    MAX_N_SAMPLES,
+    THETA_MAX_RANGE,
+    Trajectory,
+    solve,
+)
+from .solver.system import check_operands
 from .status import Status
 from .task_maps import TaskMap
 
-__all__ = ["RepeatResult", "circle", "repeat"]
+__all__ = ["MAX_CYCLES", "RepeatResult", "circle", "repeat"]
+
+#: The most cycles of one run.
+MAX_CYCLES = 10_000
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,8 +95,14 @@ class RepeatResult:
 def circle(
     task_map: TaskMap, x0: ArrayLike, radius: float, period: float = 10.0, normal: ArrayLike = (0, 0, 1)
 ) -> CirclePath:
-    """A circle of the tool position through k(x0), orientation held (see CirclePath)."""
-    return CirclePath(task_map.value(np.asarray(x0, dtype=float)), radius=radius, period=period, normal=normal)
+    """A circle of the tool position through k(x0), orientation held (see CirclePath).
+
+    Raises:
+        ShapeError, InvalidValueError: A bad x0 (one point of n finite values), radius,
+            period or normal.
+    """
+    check_operands(task_map)
+    return CirclePath(task_map.value(as_point(x0, task_map.n, "x0")), radius=radius, period=period, normal=normal)
 
 
 def repeat(
@@ -99,36 +119,52 @@ def repeat(
     tolerance: float = DEFAULT_TOLERANCE,
     limits: str = "report",
     progress: Callable[[int, int], None] | None = None,
+    started: float | None = None,
 ) -> RepeatResult:
     """Track a closed path ``cycles`` times from x0 and measure the joint drift.
 
     Args:
         task_map: The task.
         inverse: The right inverse (PseudoInverse, ExtendedJacobian(h), ...).
-        x0: Start configuration (rad); the path should start at k(x0).
+        x0: Start configuration (rad), one point; the path should start at k(x0).
         path: A closed :class:`~extjac.paths.TaskPath` with a ``period``.
-        cycles: Number of cycles N ≥ 1.
-        gamma: Gain of the error feedback.
-        samples_per_cycle: Trajectory samples per cycle (cycle ends are samples).
-        max_steps, time_budget, tolerance, limits: As for :func:`~extjac.solver.solve`
-            (the tracking error at the end must be within ``tolerance``; a motion that
-            leaves the joint limits is ``OUTSIDE_LIMITS`` unless ``limits`` says otherwise).
+        cycles: Number of cycles, 1 to :data:`MAX_CYCLES`; ``period × cycles`` is the
+            run's θmax (at most that of :func:`~extjac.solver.solve`).
+        gamma: Gain of the error feedback (as for :func:`~extjac.solver.solve`).
+        samples_per_cycle: Trajectory samples per cycle (cycle ends are samples), ≥ 1,
+            ``samples_per_cycle × cycles`` below the solver's sample limit.
+        max_steps, time_budget, tolerance, limits, started: As for
+            :func:`~extjac.solver.solve` (the tracking error at the end must be within
+            ``tolerance``; a motion that leaves the joint limits is ``OUTSIDE_LIMITS``
+            unless ``limits`` says otherwise; the budget counts from ``started``).
         progress: Called as ``progress(done, 100)`` with the percentage of the cycles done.
 
     Raises:
-        InvalidValueError: No period, or fewer than one cycle.
+        InvalidValueError: Not a closed path, a count or another parameter out of its
+            range (as for :func:`~extjac.solver.solve`).
+        ShapeError: x0 is not one point of n values.
     """
-    period = path.period
-    if period is None or not np.isfinite(period) or period <= 0:
+    check_operands(task_map, inverse)
+    if not isinstance(path, TaskPath):
+        raise InvalidValueError(f"path must be a TaskPath (e.g. CirclePath, FunctionPath), got {type(path).__name__}")
+    raw = path.period
+    if (isinstance(raw, bool) or not isinstance(raw, (int, float, np.integer, np.floating))
+            or not (np.isfinite(raw) and raw > 0)):
         raise InvalidValueError(
             "the path has no period: give a closed path (e.g. CirclePath, or FunctionPath(..., period=P))")
-    if int(cycles) < 1:
-        raise InvalidValueError(f"cycles must be at least 1, got {cycles}")
-    cycles = int(cycles)
-    x0 = np.asarray(x0, dtype=float)
+    period = float(raw)
+    cycles = integer(cycles, "cycles", minimum=1, maximum=MAX_CYCLES)
+    per_cycle = integer(samples_per_cycle, "samples_per_cycle", minimum=1, maximum=MAX_N_SAMPLES - 1)
+    if per_cycle * cycles + 1 > MAX_N_SAMPLES:
+        raise InvalidValueError(f"samples_per_cycle * cycles must be below {MAX_N_SAMPLES}, got "
+                                f"{per_cycle} * {cycles} = {per_cycle * cycles}")
+    if period * cycles > THETA_MAX_RANGE[1]:
+        raise InvalidValueError(f"period * cycles (the run's theta_max) must be at most {THETA_MAX_RANGE[1]:g}, got "
+                                f"{period:g} * {cycles} = {period * cycles:g}")
+    x0 = as_point(x0, task_map.n, "x0")
     traj = solve(task_map, inverse, x0, path, gamma=gamma, theta_max=period * cycles,
-                 n_samples=samples_per_cycle * cycles + 1, max_steps=max_steps, time_budget=time_budget,
-                 tolerance=tolerance, limits=limits, progress=progress)
+                 n_samples=per_cycle * cycles + 1, max_steps=max_steps, time_budget=time_budget,
+                 tolerance=tolerance, limits=limits, progress=progress, started=started)
     done = int(np.floor(traj.theta[-1] / period + 1e-9))
     idx = [int(np.argmin(np.abs(traj.theta - period * k))) for k in range(1, done + 1)]
     ends = traj.x[idx].reshape(len(idx), x0.shape[0])

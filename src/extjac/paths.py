@@ -17,6 +17,7 @@ e.g. from a CSV file). The first three move the position only and hold the angle
 from __future__ import annotations
 
 import csv
+import io
 import os
 from abc import ABC, abstractmethod
 from collections.abc import Callable
@@ -25,10 +26,18 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import as_points, check_finite, positive
-from .errors import InvalidValueError, ShapeError
+from ._io import read_input_text
+from ._validation import as_point, as_points, integer, positive
+from .errors import InputFileError, InvalidValueError, ShapeError
 
 __all__ = [
+    "MAX_CSV_BYTES",
+    "MAX_PATH_POINTS",
+    "MAX_PATH_SIZE",
+    "MAX_PERIOD",
+    "MAX_TASK_DIMENSION",
+    "MAX_TASK_VALUE",
+    "MIN_PERIOD",
     "CirclePath",
     "ConstantTarget",
     "Figure8Path",
@@ -37,6 +46,54 @@ __all__ = [
     "SampledPath",
     "TaskPath",
 ]
+
+#: The largest |value| of a task coordinate (m, or rad for the angles) in a target or
+#: a path: no robot's task point lies a kilometre away, and the bound keeps the error
+#: feedback γ (k(x) − y_d) and the path's derivatives far from overflow.
+MAX_TASK_VALUE = 1e3
+#: The largest radius of a circle and half-length of a figure eight (m).
+MAX_PATH_SIZE = 1e3
+#: The range of a closed path's period, the θ-length of one loop: below it the path's
+#: speed 2π R / P would be beyond any integration, above it a loop is never finished.
+MIN_PERIOD = 1e-6
+MAX_PERIOD = 1e6
+#: The most task points of a sampled path (rows of a CSV file) and polygon corners.
+MAX_PATH_POINTS = 100_000
+#: The largest CSV file of task points read (bytes).
+MAX_CSV_BYTES = 16 * 2**20
+#: The largest task dimension a path may have (six per frame of a multi-frame task).
+MAX_TASK_DIMENSION = 600
+
+
+def bounded(value: object, name: str, low: float, high: float, unit: str = "") -> float:
+    """``value`` as a positive, finite float in [low, high], else :class:`InvalidValueError`.
+
+    The message names ``name``, the value and the valid range (in ``unit``).
+    """
+    v = positive(value, name)
+    if not low <= v <= high:
+        opening = "(" if low <= 0 else "["
+        unit_text = f" {unit}" if unit else ""
+        raise InvalidValueError(f"{name} must be in {opening}{low:g}, {high:g}]{unit_text}, got {v:g}")
+    return v
+
+
+def check_task_values(values: np.ndarray, name: str) -> np.ndarray:
+    """``values`` (finite, already checked) if every |value| ≤ :data:`MAX_TASK_VALUE`."""
+    big = np.abs(values) > MAX_TASK_VALUE
+    if np.any(big):
+        index = np.argwhere(big)[0]
+        where = int(index[0]) if index.size == 1 else tuple(int(i) for i in index)
+        raise InvalidValueError(
+            f"{name}: task values must lie within ±{MAX_TASK_VALUE:g} (m or rad), got {values[tuple(index)]:g} "
+            f"at index {where}"
+        )
+    return values
+
+
+def _period(period: object) -> float:
+    """A closed path's period, in [:data:`MIN_PERIOD`, :data:`MAX_PERIOD`]."""
+    return bounded(period, "period", MIN_PERIOD, MAX_PERIOD)
 
 
 class TaskPath(ABC):
@@ -61,15 +118,24 @@ class TaskPath(ABC):
 
 
 class ConstantTarget(TaskPath):
-    """A fixed target y_d (regulation)."""
+    """A fixed target y_d (regulation).
+
+    Args:
+        target: y_d, one task point; every |value| ≤ :data:`MAX_TASK_VALUE`.
+        m: The task dimension it must have (default: its length).
+
+    Raises:
+        ShapeError, InvalidValueError: Not one point of m finite, real values in range.
+    """
 
     def __init__(self, target: ArrayLike, m: int | None = None):
-        y = np.array(target, dtype=float).reshape(-1)
-        if m is not None and y.shape != (m,):
-            raise ShapeError("target", f"{m} values", y.shape)
-        check_finite(y, "target")
-        self.y = y
-        self.m = y.shape[0]
+        if m is None:
+            shape = _shape(target, "target")
+            if len(shape) != 1:
+                raise ShapeError("target", "one task point (m values)", shape)
+            m = shape[0]
+        self.y = check_task_values(as_point(target, m, "target"), "target")
+        self.m = self.y.shape[0]
 
     def __call__(self, theta: float) -> tuple[np.ndarray, np.ndarray]:
         return self.y, np.zeros(self.m)
@@ -87,22 +153,21 @@ class CirclePath(TaskPath):
 
     Args:
         start: Task point at θ = 0 (usually k(x0)), shape (m,).
-        radius: R (m), > 0.
-        period: θ-length of one loop, > 0.
+        radius: R (m), in (0, :data:`MAX_PATH_SIZE`].
+        period: θ-length of one loop, in [:data:`MIN_PERIOD`, :data:`MAX_PERIOD`].
         normal: Normal of the circle's plane (default: z, a horizontal circle).
+
+    Raises:
+        ShapeError, InvalidValueError: A bad start, radius, period or normal.
     """
 
     period: float
 
     def __init__(self, start: ArrayLike, radius: float, period: float = 10.0, normal: ArrayLike = (0, 0, 1)):
         y0 = _start_point(start)
-        if not (np.isfinite(radius) and radius > 0):
-            raise InvalidValueError(f"radius must be positive and finite, got {radius}")
-        if not (np.isfinite(period) and period > 0):
-            raise InvalidValueError(f"period must be positive and finite, got {period}")
         self.start = y0
-        self.radius = float(radius)
-        self.period = float(period)
+        self.radius = bounded(radius, "radius", 0.0, MAX_PATH_SIZE, "m")
+        self.period = _period(period)
         self.u, self.v = _plane_basis(normal)
         self.m = y0.shape[0]
 
@@ -125,30 +190,56 @@ class FunctionPath(TaskPath):
     """A user-defined path: a callable θ ↦ (y_d(θ), dy_d/dθ(θ)).
 
     Args:
-        function: The callable; each output of shape (m,).
-        m: Task dimension.
-        period: θ-length of one cycle, if the path is closed.
+        function: The callable; each output of shape (m,), finite, |y_d| ≤
+            :data:`MAX_TASK_VALUE` (checked at every call: a value that turns NaN is
+            an :class:`~extjac.errors.InvalidValueError` naming θ, never passed on).
+        m: Task dimension, 1 to :data:`MAX_TASK_DIMENSION`.
+        period: θ-length of one cycle, if the path is closed, in
+            [:data:`MIN_PERIOD`, :data:`MAX_PERIOD`].
+
+    Raises:
+        InvalidValueError: ``function`` is not callable, or a bad m or period.
     """
 
     def __init__(self, function: Callable[[float], tuple[ArrayLike, ArrayLike]], m: int, period: float | None = None):
+        if not callable(function):
+            raise InvalidValueError(f"function must be a callable theta -> (y_d, dy_d/dtheta), got {function!r}")
         self.function = function
-        self.m = int(m)
-        self.period = period
+        self.m = integer(m, "m", minimum=1, maximum=MAX_TASK_DIMENSION)
+        self.period = None if period is None else _period(period)
 
     def __call__(self, theta: float) -> tuple[np.ndarray, np.ndarray]:
-        y, dy = self.function(theta)
-        y_arr, _ = as_points(y, self.m, "path value y_d(theta)")
-        dy_arr, _ = as_points(dy, self.m, "path derivative dy_d/dtheta")
-        return y_arr[0], dy_arr[0]
+        out = self.function(theta)
+        if not isinstance(out, tuple) or len(out) != 2:
+            raise InvalidValueError(f"the path function must return (y_d, dy_d/dtheta), got {_short(out)} "
+                                    f"at theta = {theta:g}")
+        y = check_task_values(as_point(out[0], self.m, f"path value y_d(theta = {theta:g})"),
+                              f"path value y_d(theta = {theta:g})")
+        dy = as_point(out[1], self.m, f"path derivative dy_d/dtheta(theta = {theta:g})")
+        return y, dy
+
+
+def _shape(value: ArrayLike, name: str) -> tuple[int, ...]:
+    """The shape of an array-like, or :class:`InvalidValueError` for a ragged one."""
+    try:
+        return tuple(np.shape(value))
+    except ValueError:
+        raise InvalidValueError(f"{name}: expected an array of numbers, got {_short(value)}") from None
+
+
+def _short(value: object) -> str:
+    """``repr(value)``, cut to one short line."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def _start_point(start: ArrayLike) -> np.ndarray:
-    """A finite task point with a position, as a float vector (m,), m ≥ 3."""
-    y0 = np.array(start, dtype=float).reshape(-1)
-    check_finite(y0, "start")
-    if y0.shape[0] < 3:
-        raise ShapeError("start", "a task point with a position (at least 3 values)", y0.shape)
-    return y0
+    """A finite task point with a position, as a float vector (m,), 3 ≤ m ≤ :data:`MAX_TASK_DIMENSION`,
+    every |value| ≤ :data:`MAX_TASK_VALUE`."""
+    shape = _shape(start, "start")
+    if len(shape) != 1 or not 3 <= shape[0] <= MAX_TASK_DIMENSION:
+        raise ShapeError("start", f"a task point with a position (3 to {MAX_TASK_DIMENSION} values)", shape)
+    return check_task_values(as_point(start, shape[0], "start"), "start")
 
 
 def _plane_basis(normal: ArrayLike, axis: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -157,22 +248,32 @@ def _plane_basis(normal: ArrayLike, axis: ArrayLike | None = None) -> tuple[np.n
     u is ``axis`` projected onto the plane (normalised), or, without an axis, the
     cross product of the normal with the coordinate axis least aligned with it; v = n × u.
     """
-    nrm = np.array(normal, dtype=float)
-    if nrm.shape != (3,) or not np.all(np.isfinite(nrm)) or np.linalg.norm(nrm) == 0:
-        raise InvalidValueError(f"normal must be a non-zero 3-vector, got {normal!s}")
-    nrm = nrm / np.linalg.norm(nrm)
+    nrm = _direction(normal, "normal")
+    if nrm is None:
+        raise InvalidValueError(f"normal must be a non-zero 3-vector, got {_short(normal)}")
     if axis is None:
         seed = np.eye(3)[int(np.argmin(np.abs(nrm)))]
         u = np.cross(nrm, seed)
     else:
-        a = np.array(axis, dtype=float)
-        if a.shape != (3,) or not np.all(np.isfinite(a)):
-            raise InvalidValueError(f"axis must be a finite 3-vector, got {axis!s}")
+        a = _direction(axis, "axis")
+        if a is None:
+            raise InvalidValueError(f"axis must be a non-zero 3-vector, got {_short(axis)}")
         u = a - (a @ nrm) * nrm
         if np.linalg.norm(u) <= 1e-12 * max(1.0, float(np.linalg.norm(a))):
             raise InvalidValueError(f"axis {axis!s} must not be parallel to the normal {normal!s}")
     u = u / np.linalg.norm(u)
     return u, np.cross(nrm, u)
+
+
+def _direction(value: ArrayLike, name: str) -> np.ndarray | None:
+    """``value`` as a unit 3-vector (finite, real), or None if it is zero. Scaled by its
+    largest entry first, so that neither 1e308 nor 1e-320 entries overflow the norm."""
+    v = as_point(value, 3, name)
+    largest = float(np.max(np.abs(v)))
+    if largest == 0.0:
+        return None
+    v = v / largest
+    return v / np.linalg.norm(v)
 
 
 class Figure8Path(TaskPath):
@@ -189,15 +290,15 @@ class Figure8Path(TaskPath):
 
     Args:
         start: Task point at θ = 0 (usually k(x0)), shape (m,), m ≥ 3.
-        size: a (m), half the length of the figure along its long axis, > 0.
-        period: P, the θ-length of one loop, > 0.
+        size: a (m), half the length of the figure along its long axis, in (0, :data:`MAX_PATH_SIZE`].
+        period: P, the θ-length of one loop, in [:data:`MIN_PERIOD`, :data:`MAX_PERIOD`].
         normal: Normal of the figure's plane (default: z, a horizontal figure).
         axis: Direction of the long axis u, projected onto the plane (default: the
             same in-plane direction :class:`CirclePath` starts along).
 
     Raises:
         ShapeError: ``start`` has fewer than 3 values.
-        InvalidValueError: A non-positive size or period, a zero normal, or an axis
+        InvalidValueError: A size or period out of range, a zero normal, or an axis
             parallel to the normal.
     """
 
@@ -206,8 +307,8 @@ class Figure8Path(TaskPath):
     def __init__(self, start: ArrayLike, size: float, period: float = 10.0, normal: ArrayLike = (0, 0, 1),
                  axis: ArrayLike | None = None):
         self.start = _start_point(start)
-        self.size = positive(size, "size")
-        self.period = positive(period, "period")
+        self.size = bounded(size, "size", 0.0, MAX_PATH_SIZE, "m")
+        self.period = _period(period)
         self.u, self.v = _plane_basis(normal, axis)
         self.m = self.start.shape[0]
 
@@ -245,26 +346,26 @@ class PolygonPath(TaskPath):
     Args:
         start: Task point at θ = 0 (usually k(x0)), shape (m,), m ≥ 3.
         waypoints: Positions (m) the tool visits in order after ``start``, shape (K, 3),
-            K ≥ 1 (one waypoint: out and back along a line).
-        period: P, the θ-length of one loop, > 0.
+            1 ≤ K ≤ :data:`MAX_PATH_POINTS` (one waypoint: out and back along a line),
+            every |value| ≤ :data:`MAX_TASK_VALUE`.
+        period: P, the θ-length of one loop, in [:data:`MIN_PERIOD`, :data:`MAX_PERIOD`].
 
     Raises:
         ShapeError: ``start`` has fewer than 3 values, or ``waypoints`` is not (K, 3).
-        InvalidValueError: Non-finite waypoints, two consecutive corners that coincide,
-            or a non-positive period.
+        InvalidValueError: Non-finite or too large waypoints, two consecutive corners
+            that coincide, or a period out of range.
     """
 
     period: float
 
     def __init__(self, start: ArrayLike, waypoints: ArrayLike, period: float = 10.0):
         self.start = _start_point(start)
-        self.period = positive(period, "period")
-        pts = np.array(waypoints, dtype=float)
-        if pts.ndim == 1 and pts.shape[0] == 3:
-            pts = pts[None]
-        if pts.ndim != 2 or pts.shape[1] != 3 or pts.shape[0] < 1:
-            raise ShapeError("waypoints", "positions of shape (K, 3), K >= 1", pts.shape)
-        check_finite(pts, "waypoints")
+        self.period = _period(period)
+        shape = _shape(waypoints, "waypoints")
+        one = shape == (3,)  # one waypoint given as a point
+        if not one and (len(shape) != 2 or shape[1] != 3 or not 1 <= shape[0] <= MAX_PATH_POINTS):
+            raise ShapeError("waypoints", f"positions of shape (K, 3), 1 <= K <= {MAX_PATH_POINTS}", shape)
+        pts = check_task_values(as_points(waypoints, 3, "waypoints")[0], "waypoints")
         corners = np.vstack([self.start[None, :3], pts, self.start[None, :3]])
         lengths = np.linalg.norm(np.diff(corners, axis=0), axis=1)
         short = np.flatnonzero(lengths <= 1e-12)
@@ -315,13 +416,14 @@ class SampledPath(TaskPath):
 
     Args:
         points: Task points (position m, then angles rad), shape (K, m); at least 3
-            rows (counting a closing row).
-        period: P, the θ-length of one loop, > 0.
+            rows (counting a closing row), at most :data:`MAX_PATH_POINTS` distinct ones,
+            every |value| ≤ :data:`MAX_TASK_VALUE`.
+        period: P, the θ-length of one loop, in [:data:`MIN_PERIOD`, :data:`MAX_PERIOD`].
 
     Raises:
-        ShapeError: ``points`` is not a 2-D array.
-        InvalidValueError: Non-finite values, fewer than 3 rows or 2 distinct points,
-            or a non-positive period.
+        ShapeError: ``points`` is not a 2-D array of at most that many rows.
+        InvalidValueError: Non-finite or too large values, fewer than 3 rows or 2
+            distinct points, or a period out of range.
     """
 
     period: float
@@ -329,13 +431,14 @@ class SampledPath(TaskPath):
     def __init__(self, points: ArrayLike, period: float = 10.0):
         from scipy.interpolate import CubicSpline
 
-        pts = np.array(points, dtype=float)
-        if pts.ndim != 2 or pts.shape[1] < 1:
-            raise ShapeError("points", "task points of shape (K, m)", pts.shape)
-        check_finite(pts, "points")
+        shape = _shape(points, "points")
+        if len(shape) != 2 or not 1 <= shape[1] <= MAX_TASK_DIMENSION or shape[0] > MAX_PATH_POINTS + 1:
+            raise ShapeError("points", f"task points of shape (K, m), K <= {MAX_PATH_POINTS}, "
+                                       f"1 <= m <= {MAX_TASK_DIMENSION}", shape)
+        pts = check_task_values(as_points(points, shape[1], "points")[0], "points")
         if pts.shape[0] < 3:
             raise InvalidValueError(f"points: a closed path needs at least 3 rows, got {pts.shape[0]}")
-        self.period = positive(period, "period")
+        self.period = _period(period)
         scale = max(1.0, float(np.max(np.abs(pts))))
         if np.max(np.abs(pts[-1] - pts[0])) <= 1e-12 * scale:
             pts = pts[:-1]
@@ -358,22 +461,26 @@ class SampledPath(TaskPath):
         with ``#`` are skipped; a first line that is not numeric is taken as a header.
 
         Args:
-            path: The file.
+            path: The file: a regular file of at most :data:`MAX_CSV_BYTES` bytes of
+                UTF-8 text, at most :data:`MAX_PATH_POINTS` rows of points.
             m: Task dimension: the number of columns every row must have.
-            period: P, the θ-length of one loop, > 0.
+            period: P, the θ-length of one loop, in [:data:`MIN_PERIOD`, :data:`MAX_PERIOD`].
 
         Raises:
-            InvalidValueError: The file is missing or unreadable, a value is not a
-                number or not finite, or there are fewer than 3 rows.
+            InvalidValueError: The file is missing, unreadable, not a regular file,
+                too large or not text, a value is not a number, not finite or too
+                large, or there are fewer than 3 or more than :data:`MAX_PATH_POINTS` rows.
             ShapeError: A row does not have m columns (the message names the line).
         """
+        m = integer(m, "m", minimum=1, maximum=MAX_TASK_DIMENSION)
         file = Path(path).expanduser()
-        if not file.is_file():
-            raise InvalidValueError(f"{file}: file not found" if not file.exists() else f"{file}: not a file")
         try:
-            with file.open(newline="", encoding="utf-8") as fh:
-                lines = list(csv.reader(fh))
-        except (OSError, UnicodeDecodeError, csv.Error) as exc:
+            text = read_input_text(file, MAX_CSV_BYTES)
+        except InputFileError as exc:
+            raise InvalidValueError(f"{file}: {exc.reason}") from None
+        try:
+            lines = list(csv.reader(io.StringIO(text, newline="")))
+        except csv.Error as exc:
             raise InvalidValueError(f"{file}: cannot read: {exc}") from None
         rows: list[list[float]] = []
         for lineno, fields in enumerate(lines, start=1):
@@ -391,6 +498,8 @@ class SampledPath(TaskPath):
                 raise ShapeError(f"{file} line {lineno}", f"{m} columns (the task dimension)", (len(values),))
             if not all(np.isfinite(values)):
                 raise InvalidValueError(f"{file} line {lineno}: all values must be finite, got {fields}")
+            if len(rows) >= MAX_PATH_POINTS:
+                raise InvalidValueError(f"{file} line {lineno}: a path has at most {MAX_PATH_POINTS} points")
             rows.append(values)
         if len(rows) < 3:
             raise InvalidValueError(f"{file}: a closed path needs at least 3 rows of task points, got {len(rows)}")

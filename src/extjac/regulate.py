@@ -21,20 +21,26 @@ tolerance is an angle (rad); with an Euler chart it bounds the angle differences
 from __future__ import annotations
 
 import math
+import warnings
 from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import as_points, plain_vector
+from ._validation import as_point, integer, plain_vector
 from ._validation import positive as _positive
 from .errors import ChartError, InvalidValueError
 from .inverses import RightInverse
+from .paths import check_task_values
 from .solver.limit_checks import check_limit_mode, first_violation
+from .solver.system import check_operands
 from .status import LimitViolation, Status
 from .task_maps import TaskMap
 
-__all__ = ["STATUSES", "Regulation", "regulate"]
+__all__ = ["MAX_ITERATIONS", "STATUSES", "Regulation", "regulate"]
+
+#: The most iterations a regulation may be allowed (Newton's method needs a handful).
+MAX_ITERATIONS = 10_000_000
 
 #: What :attr:`Regulation.status` can be.
 STATUSES = (
@@ -53,7 +59,8 @@ class Regulation(NamedTuple):
     Attributes:
         x: The last configuration (rad), shape (n,).
         status: One of :data:`STATUSES`; only ``CONVERGED`` is a solution
-            (``NOT_CONVERGED``: ``max_iterations`` steps did not reach the tolerance).
+            (``NOT_CONVERGED``: ``max_iterations`` steps did not reach the tolerance,
+            or the iteration diverged: ``x`` is then its last finite iterate).
         iterations: Steps taken.
         position_error: ‖position part of k(x) − y_d‖ at ``x`` (m).
         orientation_error: ‖angle part of k(x) − y_d‖ at ``x`` (rad).
@@ -106,11 +113,11 @@ def regulate(
             chart; :meth:`~extjac.task_maps.FrameTaskMap.target` turns a placement
             into y_d).
         inverse: The right inverse (``PseudoInverse()``, ``ExtendedJacobian(h)``).
-        x0: Start (rad), shape (n,).
-        target: y_d, shape (m,).
-        tolerance: Bound on the position error (m).
-        orientation_tolerance: Bound on the angle error (rad); default ``tolerance``.
-        max_iterations: Largest number of steps.
+        x0: Start (rad), one point of shape (n,).
+        target: y_d, one point of shape (m,), every |value| ≤ :data:`~extjac.paths.MAX_TASK_VALUE`.
+        tolerance: Bound on the position error (m), > 0.
+        orientation_tolerance: Bound on the angle error (rad), > 0; default ``tolerance``.
+        max_iterations: Largest number of steps, 0 to :data:`MAX_ITERATIONS`.
         gain: γ in (0, 2); 1 is Newton's step.
         limits: What to do with the task map's ``joint_limits``: ``"report"`` (default) iterates freely and
             reports ``"outside_limits"`` if the answer is outside them; ``"clamp"``
@@ -126,13 +133,13 @@ def regulate(
         ShapeError, InvalidValueError: Bad x0, target, tolerances, gain or count.
         AugmenterError: The inverse's augmenter was made for another task.
     """
+    check_operands(task_map, inverse)
     x = _one_point(x0, task_map.n, "x0").copy()
-    y = _one_point(target, task_map.m, "target")
+    y = check_task_values(_one_point(target, task_map.m, "target"), "target")
     tol_p = _positive(tolerance, "tolerance")
     tol_o = tol_p if orientation_tolerance is None else _positive(orientation_tolerance, "orientation_tolerance")
     gain = _gain(gain)
-    if not isinstance(max_iterations, (int, np.integer)) or max_iterations < 0:
-        raise InvalidValueError(f"max_iterations must be a non-negative integer, got {max_iterations!r}")
+    max_iterations = integer(max_iterations, "max_iterations", minimum=0, maximum=MAX_ITERATIONS)
     inverse.check_task(task_map)
     box = task_map.joint_limits if check_limit_mode(limits) != "ignore" else None
     clamp = box.clamp if box is not None and limits == "clamp" else None
@@ -147,6 +154,7 @@ def regulate(
             k, J = kinematics(x, y)
         except ChartError:
             status = Status.CHART_SINGULARITY
+            err_p, err_o = _errors(task_map, x, y, p_rows)
             break
         e = k - y
         err = e.tolist()  # plain floats: cheaper than numpy slices for a handful of values
@@ -164,12 +172,12 @@ def regulate(
             status = Status.ALGORITHMIC_SINGULARITY  # det changed sign: the step jumped over one
             break
         sign = new_sign
-        if gain == 1.0:
-            x -= dx
-        else:
-            x -= gain * dx
+        x_new = x - dx if gain == 1.0 else x - gain * dx
         if clamp is not None:
-            x = clamp(x)
+            x_new = clamp(x_new)
+        if not np.isfinite(x_new @ x_new):
+            break  # diverged: NOT_CONVERGED, with the last finite iterate
+        x = x_new
         k_iter += 1
     violation = None
     if status is Status.CONVERGED and box is not None and not box.contains(x):
@@ -177,9 +185,18 @@ def regulate(
     return Regulation(x, status, k_iter, float(err_p), float(err_o), float(cond), violation)
 
 
+def _errors(task_map: TaskMap, x: np.ndarray, y: np.ndarray, p_rows: int) -> tuple[float, float]:
+    """The position and angle errors at x where the chart is singular (its angles are
+    then one of the triples describing the rotation)."""
+    with warnings.catch_warnings():  # the gimbal lock is the status already
+        warnings.filterwarnings("ignore", message=".*gimbal lock")  # scipy's, or the chart's own
+        e = task_map.value(x, reference=y) - y
+    return float(np.linalg.norm(e[:p_rows])), float(np.linalg.norm(e[p_rows:]))
+
+
 def _gain(gain: float) -> float:
-    """γ, checked to lie in (0, 2) (1 needs no check: the common case)."""
-    if gain == 1.0:
+    """γ, checked to lie in (0, 2) (a float 1 needs no check: the common case)."""
+    if type(gain) is float and gain == 1.0:
         return gain
     gain = _positive(gain, "gain")
     if gain >= 2:
@@ -192,7 +209,4 @@ def _one_point(value: ArrayLike, size: int, name: str) -> np.ndarray:
     quick = plain_vector(value, size)
     if quick is not None:
         return quick
-    pts, single = as_points(value, size, name)
-    if not single:
-        raise InvalidValueError(f"{name}: expected one point of {size} values, got shape {np.shape(value)}")
-    return pts[0]
+    return as_point(value, size, name)

@@ -2,6 +2,8 @@
 (Eq. 3) algorithm for any right inverse and returns a :class:`Trajectory`."""
 
 from .solver import (
+    ATOL_RANGE,
+    DEFAULT_ATOL,
     DEFAULT_GAMMA,
     DEFAULT_MAX_STEPS,
     DEFAULT_RTOL,
@@ -9,11 +11,19 @@ from .solver import (
     DEFAULT_THETA_MAX,
     DEFAULT_TIME_BUDGET,
     DEFAULT_TOLERANCE,
+    MAX_DISCRETE_GAIN,
+    MAX_GAMMA,
+    MAX_N_SAMPLES,
+    MAX_STEPS_LIMIT,
+    RTOL_RANGE,
+    THETA_MAX_RANGE,
     solve,
 )
 from .trajectory import Trajectory
 
 __all__ = [
+    "ATOL_RANGE",
+    "DEFAULT_ATOL",
     "DEFAULT_GAMMA",
     "DEFAULT_MAX_STEPS",
     "DEFAULT_RTOL",
@@ -21,6 +31,12 @@ __all__ = [
     "DEFAULT_THETA_MAX",
     "DEFAULT_TIME_BUDGET",
     "DEFAULT_TOLERANCE",
+    "MAX_DISCRETE_GAIN",
+    "MAX_GAMMA",
+    "MAX_N_SAMPLES",
+    "MAX_STEPS_LIMIT",
+    "RTOL_RANGE",
+    "THETA_MAX_RANGE",
     "Trajectory",
     "solve",
 ]

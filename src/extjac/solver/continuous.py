@@ -2,8 +2,12 @@ r"""The continuous algorithm (Eq. 2), integrated with scipy's DOP853 stepper.
 
 The stepper is driven by hand: after every step the conditioning is checked (and a
 crossing of ``cond_max`` located on the step's dense output by bisection), and the
-step count and wall-clock budget are enforced, so a solve never hangs. The velocity
-norm ∫ ‖dx/dθ‖² dθ is one more state of the same ODE, as accurate as x itself.
+step count and wall-clock budget are enforced, so a solve never hangs. The budget is
+also checked at every evaluation of the right-hand side (a step of an expensive
+inverse is abandoned when time is up) and while the result is sampled: what is left
+to sample then is interpolated between the steps, so the run ends soon after its
+deadline with what it computed. The velocity norm ∫ ‖dx/dθ‖² dθ is one more state of
+the same ODE, as accurate as x itself.
 """
 
 from __future__ import annotations
@@ -11,16 +15,32 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from ..errors import ChartError
 from ..status import Singularity, Status
-from .system import IKSystem, Run, limit_reached
+from .system import Budget, IKSystem, Run, limit_reached
 
-__all__ = ["run_continuous"]
+__all__ = ["SAMPLE_BATCH_RANGE", "SAMPLE_BATCH_SECONDS", "run_continuous"]
 
 DenseOutput = Callable[[np.ndarray | float], np.ndarray]
+
+#: How long (s) one batch of samples may take at the end of a run, between two looks
+#: at the clock, and the fewest and most samples in a batch: the batch size follows the
+#: measured cost of a sample, so an expensive inverse does not overshoot the budget.
+SAMPLE_BATCH_SECONDS = 0.05
+SAMPLE_BATCH_RANGE = (8, 4096)
+
+
+class _Stop(Exception):
+    """Raised from the right-hand side to abandon the current step: the budget ran out
+    (``singularity`` None), or the chart is singular at a trial point of the step."""
+
+    def __init__(self, status: Status, singularity: Singularity | None = None):
+        super().__init__(str(status))
+        self.status, self.singularity = status, singularity
 
 
 @dataclass
@@ -30,10 +50,20 @@ class _Pieces:
     start: np.ndarray
     knots: list[float] = field(default_factory=lambda: [0.0])
     dense: list[DenseOutput] = field(default_factory=list)
+    #: dx/dθ at each knot (the right-hand side there), once known.
+    slopes: list[np.ndarray] = field(default_factory=list)
 
-    def add(self, theta_end: float, piece: DenseOutput) -> None:
+    def add(self, theta_end: float, piece: DenseOutput, slope: np.ndarray) -> None:
         self.knots.append(theta_end)
         self.dense.append(piece)
+        self.slopes.append(slope)
+
+    def slopes_at(self, theta: np.ndarray) -> np.ndarray:
+        """dx/dθ at each θ, interpolated linearly between the knots, shape (K, n)."""
+        n = self.start.size - 1
+        if len(self.slopes) < len(self.knots):  # no right-hand side known: the run never started
+            return np.zeros((np.size(theta), n))
+        return _interpolate_rows(theta, np.array(self.knots), np.array(self.slopes))
 
     def at_end(self) -> np.ndarray:
         """The state (x, velocity norm) at the last knot."""
@@ -54,12 +84,20 @@ class _Pieces:
         """The state at each θ, shape (n + 1, K)."""
         if not self.dense:
             return np.repeat(self.start[:, None], np.size(theta), axis=1)
+        theta = np.atleast_1d(theta)
         knots = np.array(self.knots)
         idx = np.clip(np.searchsorted(knots, theta, side="right") - 1, 0, len(self.dense) - 1)
-        out = np.empty((self.start.size, np.size(theta)))
-        for k in np.unique(idx):
-            mask = idx == k
-            out[:, mask] = self.dense[k](theta[mask])
+        out = np.empty((self.start.size, theta.size))
+        # each step's samples as one slice (of θ sorted by step): no mask over all samples per step
+        order = None if np.all(idx[1:] >= idx[:-1]) else np.argsort(idx, kind="stable")
+        sorted_idx = idx if order is None else idx[order]
+        bounds = np.searchsorted(sorted_idx, np.arange(len(self.dense) + 1))
+        for k in np.flatnonzero(np.diff(bounds)):
+            part = slice(bounds[k], bounds[k + 1])
+            if order is None:
+                out[:, part] = self.dense[k](theta[part])
+            else:
+                out[:, order[part]] = self.dense[k](theta[order[part]])
         return out
 
 
@@ -72,12 +110,25 @@ def _margin(system: IKSystem, log_limit: float, theta: float, x: np.ndarray) -> 
     return log_limit - np.log(cond) if np.isfinite(cond) and cond > 0 else -1.0
 
 
-def _crossing(system: IKSystem, log_limit: float, lo: float, hi: float, dense: DenseOutput, n: int) -> float:
-    """The θ in [lo, hi] where the condition number crosses its limit (bisection)."""
+def _crossing(
+    system: IKSystem, log_limit: float, lo: float, hi: float, dense: DenseOutput, n: int
+) -> tuple[float, float]:
+    """The θ bracket [lo, hi] where the condition number crosses its limit (bisection):
+    regular at lo, past the limit at hi, to 1e-12 of θ (or 60 halvings)."""
     for _ in range(60):
+        if hi - lo <= 1e-12 * max(1.0, abs(hi)):
+            break
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if _margin(system, log_limit, mid, dense(mid)[:n]) >= 0 else (lo, mid)
-    return hi
+    return lo, hi
+
+
+def _slope(dense: DenseOutput, t_old: float, theta: float, n: int) -> np.ndarray:
+    """dx/dθ at the end θ of a step, by a difference on its dense output."""
+    h = 1e-6 * (theta - t_old)
+    if not h > 0:
+        return np.asarray(dense(theta))[:n] * 0.0
+    return (np.asarray(dense(theta))[:n] - np.asarray(dense(theta - h))[:n]) / h
 
 
 def run_continuous(
@@ -87,67 +138,146 @@ def run_continuous(
     rtol: float,
     atol: float,
     n_samples: int,
-    max_steps: int,
-    time_budget: float,
+    budget: Budget,
 ) -> Run:
-    """Integrate Eq. 2 from x0 over [0, θmax] and sample the solution ``n_samples`` times."""
+    """Integrate Eq. 2 from x0 over [0, θmax] and sample the solution ``n_samples`` times,
+    stopping (status ``MAX_STEPS`` or ``TIMEOUT``, the steps done kept) when the budget
+    is spent."""
     from scipy.integrate import DOP853
 
     n = x0.shape[0]
-    log_limit = float(np.log(system.inverse.cond_max))
 
     def rhs(theta: float, z: np.ndarray) -> np.ndarray:
-        dx = system.velocity(theta, z[:n])[0].dx
+        if budget.out_of_time():
+            raise _Stop(Status.TIMEOUT)
+        x = z[:n]
+        try:
+            dx = system.velocity(theta, x)[0].dx
+        except ChartError:
+            s = Singularity("chart", float("inf"), x, system.inverse.cond_max, float(theta))
+            raise _Stop(s.status, s) from None
         return np.append(dx, dx @ dx)
 
-    started = time.perf_counter()
-    stepper = DOP853(rhs, 0.0, np.append(x0, 0.0), theta_max, rtol=rtol, atol=atol)
     pieces = _Pieces(np.append(x0, 0.0))
-    status, singularity, failure = Status.COMPLETED, None, ""
-    steps = 0
-    while stepper.status == "running":
-        limit = limit_reached(steps, started, max_steps, time_budget)
-        if limit:
-            status = limit
-            break
-        t_old = stepper.t
-        stepper.step()
-        steps += 1
-        if stepper.status == "failed" or not np.all(np.isfinite(stepper.y)):
-            status, failure = Status.FAILED, stepper.message or "the integration produced non-finite values"
-            break
-        dense = stepper.dense_output()
-        if _margin(system, log_limit, stepper.t, stepper.y[:n]) < 0:
-            hi = _crossing(system, log_limit, t_old, stepper.t, dense, n)
-            pieces.add(hi, dense)
-            singularity = system.singularity_at(hi, dense(hi)[:n])
-            status = singularity.status
-            break
-        pieces.add(stepper.t, dense)
-        system.reached(stepper.t)
+    try:
+        stepper = DOP853(rhs, 0.0, np.append(x0, 0.0), theta_max, rtol=rtol, atol=atol)
+        pieces.slopes.append(np.array(stepper.f[:n]))
+        status, singularity, failure = _integrate(system, stepper, pieces, budget)
+    except _Stop as stop:
+        status, singularity, failure = stop.status, stop.singularity, ""
     system.reached(theta_max)
     if status is Status.FAILED:
         s = system.singularity_at(pieces.knots[-1], pieces.at_end()[:n])
         if not s.condition <= system.inverse.cond_max:
             singularity, status = s, s.status
-    return _sampled(system, pieces, n_samples, status, singularity, _message(
-        status, singularity, pieces.knots[-1], theta_max, max_steps, time_budget, failure))
+        else:
+            failure += f" (condition number {s.condition:.3g} there, limit {s.limit:.3g})"
+    message = _message(status, singularity, pieces.knots[-1], theta_max, budget, failure)
+    return _sampled(system, pieces, n_samples, status, singularity, message, budget)
+
+
+def _integrate(
+    system: IKSystem, stepper: Any, pieces: _Pieces, budget: Budget
+) -> tuple[Status, Singularity | None, str]:
+    """Step until θmax, a limit, a failure or a singularity; the accepted steps go into
+    ``pieces``. Returns the status, the singularity (if any) and the failure's reason."""
+    n = pieces.start.size - 1
+    log_limit = float(np.log(system.inverse.cond_max))
+    steps = 0
+    while stepper.status == "running":
+        limit = limit_reached(steps, budget)
+        if limit:
+            return limit, None, ""
+        t_old = stepper.t
+        failure = stepper.step()  # scipy's reason when the step fails, else None
+        steps += 1
+        if stepper.status == "failed" or not np.all(np.isfinite(stepper.y)):
+            return Status.FAILED, None, (failure or "the integration produced non-finite values").rstrip(".")
+        dense = stepper.dense_output()
+        if not np.all(np.isfinite(dense(0.5 * (t_old + stepper.t)))):
+            return Status.FAILED, None, "the integration produced non-finite values inside a step"
+        if _margin(system, log_limit, stepper.t, stepper.y[:n]) < 0:
+            lo, hi = _crossing(system, log_limit, t_old, stepper.t, dense, n)
+            singularity = system.singularity_at(hi, dense(hi)[:n])
+            end = lo if singularity.kind == "chart" else hi  # the chart cannot be sampled at hi
+            pieces.add(end, dense, _slope(dense, t_old, end, n))
+            return singularity.status, singularity, ""
+        pieces.add(stepper.t, dense, np.array(stepper.f[:n]))
+        system.reached(stepper.t)
+    return Status.COMPLETED, None, ""
 
 
 def _sampled(system: IKSystem, pieces: _Pieces, n_samples: int, status: Status, singularity: Singularity | None,
-             message: str) -> Run:
-    """The run sampled at ``n_samples`` evenly spaced θ from 0 to where it ended."""
+             message: str, budget: Budget) -> Run:
+    """The run sampled at ``n_samples`` evenly spaced θ from 0 to where it ended.
+
+    x comes from the steps' dense output; dx/dθ and the task error are evaluated at
+    the samples in batches (see :data:`SAMPLE_BATCH_SECONDS`) until the deadline. Past
+    it dx/dθ is interpolated between the steps and the error between its values at the
+    steps (forward kinematics alone), and a run that had completed is ``TIMEOUT``: the
+    budget ran out while it was sampled. The same interpolation covers samples where
+    the chart turns singular between two regular steps.
+    """
     n = pieces.start.size - 1
     theta_end = pieces.knots[-1]
     theta = np.linspace(0.0, theta_end, max(2, n_samples)) if theta_end > 0 else np.zeros(1)
     X = pieces.evaluate(theta)[:n].T.copy()
-    dX, E = system.sample(theta, X)
+    dX, E = np.empty_like(X), np.empty((theta.size, system.task_map.m))
+    done, batch, gimbal_lock = 0, SAMPLE_BATCH_RANGE[0], False
+    while done < theta.size and not budget.out_of_time():
+        part = slice(done, min(theta.size, done + batch))
+        began = time.monotonic()
+        try:
+            dX[part], E[part] = system.sample(theta[part], X[part])
+        except ChartError:
+            gimbal_lock = True
+            break
+        now = time.monotonic()
+        per_sample = max((now - began) / (part.stop - done), 1e-9)
+        seconds = min(SAMPLE_BATCH_SECONDS, budget.deadline - now)
+        batch = int(np.clip(seconds / per_sample, *SAMPLE_BATCH_RANGE))
+        done = part.stop
+    if done < theta.size:
+        dX[done:] = pieces.slopes_at(theta[done:])
+        E[done:] = _errors_between_knots(system, pieces, theta[done:], X[done:])
+        note = f"dx/dtheta interpolated between the solver's steps after theta = {theta[done]:.6g}"
+        if gimbal_lock:
+            message = f"{message}; the chart is singular between two steps: {note}"
+        elif status is Status.COMPLETED:
+            status = Status.TIMEOUT
+            message = f"{message}, but the wall-clock budget ran out while the trajectory was sampled: {note}"
+        else:
+            message = f"{message}; {note}"
+    bad = ~np.all(np.isfinite(dX), axis=1)
+    if np.any(bad):  # samples where the inverse is singular between two regular steps
+        dX[bad] = pieces.slopes_at(theta[bad])
     velocity_norm = float(pieces.evaluate(np.array([theta_end]))[n, 0])
     return Run(theta, X, dX, E, velocity_norm, status, message, singularity, pieces.checkpoints())
 
 
-def _message(status: Status, singularity: Singularity | None, theta_end: float, theta_max: float, max_steps: int,
-             time_budget: float, failure: str) -> str:
+def _errors_between_knots(system: IKSystem, pieces: _Pieces, theta: np.ndarray, X: np.ndarray) -> np.ndarray:
+    """Task errors at the samples θ (x = X) once time is up: exact at no more points than
+    the steps that cover them (the forward kinematics there), interpolated in between."""
+    n = pieces.start.size - 1
+    knots = np.array(pieces.knots)
+    first = max(0, int(np.searchsorted(knots, theta[0], side="right")) - 1)
+    at = knots[first:]
+    if at.size >= theta.size:
+        return system.errors(theta, X)
+    return _interpolate_rows(theta, at, system.errors(at, pieces.evaluate(at)[:n].T))
+
+
+def _interpolate_rows(theta: np.ndarray, knots: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """The rows ``values`` (one per knot, sorted knots) interpolated linearly at each θ,
+    shape (K, columns); constant beyond the ends."""
+    out = np.empty((np.size(theta), values.shape[1]))
+    for j in range(values.shape[1]):  # np.interp per column: no (K, columns) temporaries
+        out[:, j] = np.interp(theta, knots, values[:, j])
+    return out
+
+
+def _message(status: Status, singularity: Singularity | None, theta_end: float, theta_max: float, budget: Budget,
+             failure: str) -> str:
     if status is Status.COMPLETED:
         return f"reached theta = {theta_max:g}"
     if singularity is not None:
@@ -157,7 +287,7 @@ def _message(status: Status, singularity: Singularity | None, theta_end: float, 
             f"(condition number {s.condition:.3g}, limit {s.limit:.3g})"
         )
     if status is Status.MAX_STEPS:
-        return f"stopped at theta = {theta_end:.6g} after the maximum of {max_steps} steps"
+        return f"stopped at theta = {theta_end:.6g} after the maximum of {budget.max_steps} steps"
     if status is Status.TIMEOUT:
-        return f"stopped at theta = {theta_end:.6g}: the wall-clock budget of {time_budget:g} s ran out"
+        return f"stopped at theta = {theta_end:.6g}: the wall-clock budget of {budget.seconds:g} s ran out"
     return f"integration failed at theta = {theta_end:.6g}: {failure}"

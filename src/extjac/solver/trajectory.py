@@ -31,7 +31,8 @@ class Trajectory:
         discrete: Whether the discrete algorithm (Eq. 3) was used.
         singularity: Where it stopped, for the singularity statuses.
         n_evaluations: Number of right-hand-side evaluations (continuous) or steps.
-        wall_time: Seconds spent in :func:`~extjac.solver.solve`.
+        wall_time: Seconds from the instant the budget counted from (the call to
+            :func:`~extjac.solver.solve`, or its ``started``) to its return.
         outside_region: Where the motion leaves most the region its augmenter was
             fitted on (``coordinate`` 0-based, ``by`` rad, ``theta``), or None.
         tolerance: The task error (m and rad) the run had to end within.
