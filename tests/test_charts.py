@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
 from extjac.charts import CHART_NAMES, EulerChart, LogChart, PositionChart, get_chart
-from extjac.errors import ChartError
+from extjac.errors import ChartError, ExtjacWarning
 
 EULER = [c for c in CHART_NAMES if c not in ("position", "log")]
 
@@ -158,3 +160,26 @@ def test_one_point_gimbal_lock_and_log_far_side_are_errors():
     far = Rotation.from_rotvec([0, 0, np.pi - 1e-9]).as_matrix()
     with pytest.raises(ChartError, match="about pi"):
         LogChart().one(far, np.eye(3), np.zeros(3))
+
+
+def test_chart_parameters_are_checked():
+    from extjac.errors import InvalidValueError
+
+    with pytest.raises(ChartError, match="an Euler sequence must be a string"):
+        EulerChart(3)
+    with pytest.raises(InvalidValueError, match="singular_tol must be positive and finite, got nan"):
+        EulerChart("zxz", singular_tol=float("nan"))
+    for margin in (0.0, -1.0, 4.0, float("inf")):
+        with pytest.raises(InvalidValueError, match="singular_margin must be"):
+            LogChart(margin)
+    with pytest.raises(ChartError, match="chart must be a name or a Chart, got int"):
+        get_chart(3)
+
+
+def test_gimbal_lock_is_one_extjac_warning_naming_the_chart():
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        angles = get_chart("zxz").angles(np.eye(3)[None])  # x2 = 0: zxz's singularity
+    assert [type(w.message) for w in caught] == [ExtjacWarning]
+    assert "chart 'zxz' is singular (gimbal lock)" in str(caught[0].message)
+    assert np.all(np.isfinite(angles))

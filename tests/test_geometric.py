@@ -230,3 +230,24 @@ def test_start_where_omega_is_singular_is_refused(polycrank_task, geo):
     with pytest.raises(CodistributionError, match="cannot be normalised"):
         solve(polycrank_task, ExtendedJacobian(geo), x0, pc.PROBLEM_1.target)
 
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "error", "message"),
+    [
+        ({"steps": "16"}, "InvalidValueError", "steps must be an integer in [1, 100000], got '16'"),
+        ({"steps": 10**7}, "InvalidValueError", "steps must be an integer in [1, 100000], got 10000000"),
+        ({"fd_step": float("nan")}, "InvalidValueError", "fd_step must be positive and finite, got nan"),
+        ({"nodes": 2}, "InvalidValueError", "nodes must be an integer in [3, 1000], got 2"),
+        ({"max_sweeps": 0}, "InvalidValueError", "max_sweeps must be an integer in [1, 10000], got 0"),
+        ({"info": "polycrank"}, "InvalidValueError", "info must be a DesignInfo or None, got str"),
+        ({"zero_leaf": np.stack([pc.zero_leaf_point()] * 2)}, "ShapeError", "zero_leaf: expected 7 values, got (2, 7)"),
+    ],
+)
+def test_design_parameters_are_checked(kwargs, error, message):
+    from extjac import errors
+
+    args = {"zero_leaf": pc.zero_leaf_point(), **kwargs}
+    with pytest.raises(getattr(errors, error)) as err:
+        GeometricAugmenter(pc.codistribution(), **args)
+    assert message in str(err.value)

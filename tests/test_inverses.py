@@ -155,3 +155,96 @@ def test_one_point_exactly_singular_matrix_is_infinite_not_nan():
     x = np.array(pc.PROBLEM_1.x0)
     one = ExtendedJacobian(aug).apply_one(x, pc.jacobian(x), np.ones(6))
     assert not one.condition <= 1e8
+
+
+# ------------------------------------------------------------------ bad arguments
+@pytest.mark.parametrize("value", [float("nan"), float("inf"), 0.0, -1.0, 1.0, "x", True, None])
+def test_cond_max_must_be_a_finite_number_above_one(value):
+    from extjac.errors import InvalidValueError
+
+    for make in (lambda: PseudoInverse(cond_max=value), lambda: ExtendedJacobian(pc.eq28_augmenter(), value)):
+        with pytest.raises(InvalidValueError, match=r"cond_max must be a finite number > 1 \(a condition number"):
+            make()
+
+
+@pytest.mark.parametrize("value", [-1.0, float("nan"), float("inf"), 1e200, "0.1"])
+def test_damping_must_be_finite_and_in_range(value):
+    from extjac.errors import InvalidValueError
+
+    with pytest.raises(InvalidValueError, match=r"damping must be a finite number in \[0.0, 1000000.0\]"):
+        PseudoInverse(damping=value)
+    assert PseudoInverse(damping=1e6).damping == 1e6  # the limit itself is valid
+
+
+def _x_J_v():
+    task = extjac.FrameTaskMap(extjac.load_robot("polycrank"), "tool", "zxz")
+    x = pc.PROBLEM_1.x0
+    return x, task.jacobian(x), np.arange(1.0, 7.0)
+
+
+@pytest.mark.parametrize(
+    ("change", "error", "message"),
+    [
+        (lambda x, J, v: (x, J[:, :5], v), "ShapeError", r"J: expected a task Jacobian \(m, n\) with m [≤<] n"),
+        (lambda x, J, v: (x, J[0], v), "ShapeError", r"J: expected shape \(m, n\) or \(N, m, n\), got 7"),
+        (lambda x, J, v: (x[:6], J, v), "ShapeError", "x: expected 7 values, got 6"),
+        (lambda x, J, v: (x, J, v[:5]), "ShapeError", "v: expected 6 values, got 5"),
+        (lambda x, J, v: (np.stack([x, x]), J, v), "ShapeError", r"x: expected shape \(7,\), got \(2, 7\)"),
+        (lambda x, J, v: (x, J + 1j, v), "InvalidValueError", "J: expected real numbers, got complex values"),
+        (lambda x, J, v: (x, np.where(J[0, 0] == J, np.nan, J), v), "InvalidValueError", "J: all values must be"),
+        (lambda x, J, v: (x, J, np.r_[v[:5], np.inf]), "InvalidValueError", "v: all values must be finite, got inf"),
+        (lambda x, J, v: (x.astype(complex), J, v), "InvalidValueError", "x: expected real numbers"),
+    ],
+    ids=["J too narrow", "J a vector", "x too short", "v too short", "batch x for one J", "complex J", "NaN in J",
+         "inf in v", "complex x"],
+)
+def test_apply_refuses_arguments_that_do_not_match(change, error, message):
+    from extjac import errors
+
+    x, J, v = change(*_x_J_v())
+    for inverse in (PseudoInverse(), ExtendedJacobian(pc.eq28_augmenter())):
+        with pytest.raises(getattr(errors, error), match=message):
+            inverse.apply(x, J, v)
+
+
+def test_batched_apply_checks_the_batch_sizes():
+    from extjac.errors import ShapeError
+
+    x, J, v = _x_J_v()
+    X, Js, V = np.stack([x, x]), np.stack([J, J]), np.stack([v, v])
+    for inverse in (PseudoInverse(), ExtendedJacobian(pc.eq28_augmenter())):
+        assert inverse.apply(X, Js, V).shape == (2, 7)
+        with pytest.raises(ShapeError, match=r"x: expected shape \(2, 7\), one row per Jacobian, got \(3, 7\)"):
+            inverse.apply(np.stack([x, x, x]), Js, V)
+        with pytest.raises(ShapeError, match=r"v: expected shape \(2, 6\), got \(1, 6\)"):
+            inverse.apply(X, Js, V[:1])
+
+
+def test_the_extended_jacobian_refuses_a_task_of_another_size():
+    from extjac.errors import ShapeError
+
+    x, J, v = _x_J_v()
+    with pytest.raises(ShapeError, match=r"J: expected \(m, n\) with n = 7, m = 6 .* got \(5, 7\)"):
+        ExtendedJacobian(pc.eq28_augmenter()).apply(x, J[:5], v[:5])
+    with pytest.raises(ShapeError, match=r"m < n \(a redundant task\)"):
+        ExtendedJacobian(pc.eq28_augmenter()).condition(x[:6], J[:6, :6])
+
+
+def test_checked_apply_keeps_the_identities():
+    """The checks change nothing on good input: J J# v = v (Eq. 8) from a list input too."""
+    x, J, v = _x_J_v()
+    for inverse in (PseudoInverse(), ExtendedJacobian(pc.eq28_augmenter())):
+        dx = inverse.apply(list(x), J.tolist(), list(v))
+        assert np.allclose(J @ dx, v, atol=1e-10)
+        assert np.allclose(dx, inverse.apply_one(x, J, v).dx, atol=1e-12)
+
+
+def test_a_zero_jacobian_is_a_singularity_not_nan():
+    """σ_max = σ_min = 0: the condition number is inf (not 0/0 = NaN), and the batched
+    apply raises the singularity instead of LAPACK's error."""
+    x, J = np.zeros((1, 7)), np.zeros((1, 6, 7))
+    for inverse in (PseudoInverse(), ExtendedJacobian(pc.eq28_augmenter())):
+        if isinstance(inverse, PseudoInverse):
+            assert inverse.condition(x, J).tolist() == [np.inf]
+        with pytest.raises(SingularityError, match="condition number of J is inf, above the limit 1e"):
+            inverse.apply(x, J, np.ones((1, 6)))

@@ -46,3 +46,46 @@ def test_eq28_is_for_polycrank_only(panda_robot):
 def test_missing_augmenter_file(polycrank_task, tmp_path):
     with pytest.raises(AugmenterError, match="not found"):
         make_inverse(str(tmp_path / "missing.json"), polycrank_task)
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("seed", -1, "seed must be an integer ≥ 0, got -1"),
+        ("seed", 2.5, "seed must be an integer ≥ 0, got 2.5"),
+        ("seed", True, "seed must be an integer ≥ 0, got True"),
+        ("seed", "3", "seed must be an integer ≥ 0, got '3'"),
+        ("cond_max", float("nan"), "cond_max must be a finite number > 1"),
+        ("cond_max", 0.5, "cond_max must be a finite number > 1"),
+        ("leaf", -1, "leaf must be an integer in [0, 10000], got -1"),
+        ("leaf", 1.5, "leaf must be an integer in [0, 10000], got 1.5"),
+        ("zero_leaf", (0.1, float("inf")), "zero_leaf: all values must be finite, got inf at index 1"),
+        ("zero_leaf", (0.1, 1j), "zero_leaf: expected real numbers"),
+        ("zero_leaf", 0.5, "zero_leaf must be a sequence of numbers"),
+        ("zero_leaf", "0.5", "zero_leaf must be a sequence of numbers"),
+        ("dh", "central", "dh must be one of fd, sensitivity, got 'central'"),
+        ("steps", 0, "steps must be an integer in [1, 100000], got 0"),
+        ("steps", 10**9, "steps must be an integer in [1, 100000], got 1000000000"),
+        ("damping", -0.1, "damping must be a finite number in [0.0, 1000000.0], got -0.1"),
+        ("damping", 1e200, "damping must be a finite number in [0.0, 1000000.0], got 1e+200"),
+        ("damping", float("nan"), "damping must be a finite number in [0.0, 1000000.0], got nan"),
+    ],
+)
+def test_method_options_are_checked_when_made(field, value, message):
+    with pytest.raises(InvalidValueError) as err:
+        MethodOptions(**{field: value})
+    assert message in str(err.value)
+
+
+def test_method_options_are_normalised():
+    import numpy as np
+
+    opts = MethodOptions(seed=np.int64(4), leaf=3.0, zero_leaf=[0.1, 2], steps=np.int32(8), damping=1)
+    assert opts == MethodOptions(seed=4, leaf=3, zero_leaf=(0.1, 2.0), steps=8, damping=1.0)
+    assert type(opts.seed) is int and type(opts.leaf) is int and type(opts.damping) is float
+    assert MethodOptions() == MethodOptions(seed=NONOPTIMAL_SEED)
+
+
+def test_the_damping_of_pinv_comes_from_the_options(polycrank_task):
+    inv = make_inverse("pinv", polycrank_task, MethodOptions(damping=0.05, cond_max=1e6))
+    assert isinstance(inv, PseudoInverse) and inv.damping == 0.05 and inv.cond_max == 1e6 and inv.name == "dls"

@@ -145,3 +145,112 @@ def test_no_coordinates_to_integrate_over_is_one_point_of_weight_one(rule):
     """ω may depend on none of the coordinates (a joint alone spans the null space)."""
     chunks = list(rule.chunks(Region([0.0, 1.0], [2.0, 3.0]), []))
     assert len(chunks) == 1 and chunks[0][0].shape == (1, 0) and chunks[0][1].tolist() == [1.0]
+
+
+# ------------------------------------------------------------- bad arguments, sizes
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda: GaussRule("a"), "order must be an integer in [1, 1000], got 'a'"),
+        (lambda: GaussRule(-5), "order must be an integer in [1, 1000], got -5"),
+        (lambda: GaussRule(2.5), "order must be an integer in [1, 1000], got 2.5"),
+        (lambda: GaussRule(10**6), "order must be an integer in [1, 1000], got 1000000"),
+        (lambda: GaussRule(8, pieces=0), "pieces must be an integer ≥ 1, got 0"),
+        (lambda: GaussRule(1000, pieces=10**4), "exceeds the limit of 1000000 nodes per coordinate"),
+        (lambda: GradedGaussRule(layers=10**6), "layers must be an integer in [0, 100], got 1000000"),
+        (lambda: GradedGaussRule(ratio=float("nan")), "grading ratio must be in (0, 1), got nan"),
+        (lambda: GradedGaussRule(faces={0: "middle"}), "faces: the side of coordinate 0 must be"),
+        (lambda: GradedGaussRule(faces={-1: "lower"}), "faces coordinate must be an integer ≥ 0, got -1"),
+        (lambda: GradedGaussRule(smooth_order=0), "smooth_order must be an integer in [1, 1000], got 0"),
+        (lambda: SobolRule(1), "points must be an integer in [2, 2147483648], got 1"),
+        (lambda: SobolRule(2**40), "points must be an integer in [2, 2147483648], got 1099511627776"),
+        (lambda: SobolRule(8, seed=-2), "seed must be an integer ≥ 0, got -2"),
+        (lambda: get_rule("gauss", -5), "points must be an integer in [2, 2147483648], got -5"),
+        (lambda: get_rule("gauss", 1e3 + 0.5), "points must be an integer in [2, 2147483648], got 1000.5"),
+        (lambda: gauss_legendre(0.0, 1.0, "3"), "order must be an integer in [1, 1000], got '3'"),
+        (lambda: gauss_legendre(1.0, 0.0, 3), "must have a < b, got [1.0, 0.0]"),
+        (lambda: gauss_legendre(0.0, np.nan, 3), "b must be a finite number, got nan"),
+        (lambda: graded_gauss_legendre(0.0, 1.0, 3, 2, 0.3, "sideways"), "toward must be 'lower', 'upper' or 'both'"),
+    ],
+)
+def test_rules_refuse_bad_parameters(make, message):
+    with pytest.raises(InvalidValueError) as err:
+        make()
+    assert message in str(err.value)
+
+
+def test_tensor_rule_sizes_are_exact_and_refused_above_the_limit():
+    """8 nodes over 100 coordinates: 8^100 points, exact (no int64 overflow), refused
+    before any point is made, with the size, the limit and what to change."""
+    from extjac.quadrature import MAX_RULE_POINTS
+
+    box = Region(-np.ones(100), np.ones(100))
+    assert GaussRule(8).size(box, range(100)) == 8**100
+    assert GaussRule(8).size(box, range(10)) == 8**10 <= MAX_RULE_POINTS
+    with pytest.raises(InvalidValueError) as err:
+        next(GaussRule(8).chunks(box, list(range(100))))
+    text = str(err.value)
+    assert "gauss rule would have 2.04e+90 points over 100 coordinate(s) (8 nodes per coordinate)" in text
+    assert "above the limit of 2147483648 (MAX_RULE_POINTS); use fewer points per axis, another rule (sobol)" in text
+    wide = Region(-np.ones(256), np.ones(256))  # 32^256 is beyond a float
+    with pytest.raises(InvalidValueError, match=r"would have about 10\^385 points over 256 coordinate"):
+        GaussRule(32).check_size(wide, range(256))
+    with pytest.raises(InvalidValueError, match=r"would have 5.5e\+11 points over 13 coordinate"):
+        GaussRule(8).check_size(box, range(13))
+    graded = GradedGaussRule(order=4, layers=7, pieces=1, faces={0: "both", 1: "upper"}, smooth_order=6)
+    assert graded.size(box, [0, 1, 2]) == (2 * 4 * 8) * (4 * 8) * 6
+    assert graded.size(box, [0, 1, 2]) == sum(1 for _ in np.concatenate([p for p, _ in graded.chunks(box, [0, 1, 2])]))
+
+
+def test_chunks_check_the_coordinates_and_chunk_size():
+    box = pc.region_d()
+    with pytest.raises(InvalidValueError, match=r"coords must be an integer in \[0, 6\], got 7"):
+        next(GaussRule(2).chunks(box, [7]))
+    with pytest.raises(InvalidValueError, match=r"coords must be distinct, got \[1, 1\]"):
+        next(SobolRule(8).chunks(box, [1, 1]))
+    with pytest.raises(InvalidValueError, match="chunk_size must be an integer in"):
+        next(SobolRule(8).chunks(box, [1], chunk_size=0))
+
+
+def test_region_around_checks_its_centre_and_widths():
+    from extjac.errors import ShapeError
+
+    lo, hi = -np.ones(7), np.ones(7)
+    with pytest.raises(ShapeError, match=r"center: expected 7 values \(as many as lower_limits\), got 3"):
+        Region.around([0.0, 0.0, 0.0], 0.5, lo, hi)
+    with pytest.raises(ShapeError, match=r"center: expected one value per coordinate"):
+        Region.around(0.0, 0.5)
+    with pytest.raises(InvalidValueError, match="center: all values must be finite, got nan"):
+        Region.around([np.nan, 0.0], 0.5)
+    with pytest.raises(InvalidValueError, match="center: expected real numbers"):
+        Region.around(np.zeros(2, dtype=complex), 0.5)
+    with pytest.raises(InvalidValueError, match="half_width must be positive and finite, got -0.5"):
+        Region.around([0.0, 0.0], -0.5)
+    with pytest.raises(ShapeError, match="half_width: expected 2 values, got 3"):
+        Region.around([0.0, 0.0], [0.1, 0.2, 0.3])
+    box = Region.around([0.0, 0.9], [0.5, 0.25], [-1.0, -1.0], [1.0, 1.0])
+    assert np.allclose(box.lower, [-0.5, 0.65]) and np.allclose(box.upper, [0.5, 1.0])
+    assert np.allclose(Region.around([0.0, 0.0], 0.5, [-np.inf, -0.2], [np.inf, 0.1]).lower, [-0.5, -0.2])
+
+
+def test_region_refuses_complex_points_and_bounds():
+    box = pc.region_d()
+    with pytest.raises(InvalidValueError, match="x: expected real numbers, got complex values"):
+        box.contains(box.center + 1e-3j)
+    with pytest.raises(RegionError, match="region bounds must be real numbers"):
+        Region(np.zeros(2, dtype=complex), np.ones(2))
+    assert box.contains(box.center) is True and box.contains(np.stack([box.center, box.upper + 1])).tolist() == [
+        True, False]
+
+
+def test_probe_points_check_their_arguments():
+    from extjac.quadrature import probe_points
+
+    box = pc.region_d()
+    with pytest.raises(InvalidValueError, match="samples must be an integer in"):
+        probe_points(box, -1)
+    with pytest.raises(InvalidValueError, match="seed must be an integer ≥ 0"):
+        probe_points(box, 4, seed=-1)
+    with pytest.raises(InvalidValueError, match=r"coords must be an integer in \[0, 6\], got 9"):
+        probe_points(box, 4, coords=[9])
+    assert probe_points(box, 4, coords=[0, 4]).shape == (1 + 4 + 8, 7)

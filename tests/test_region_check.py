@@ -104,3 +104,60 @@ def test_regular_codistribution_tries_the_next_choices_and_says_why():
     assert chosen.codistribution.leaf == chosen.choice.ranking[len(chosen.rejected)][0]
     given = regular_codistribution(task, narrow, leaf=chosen.codistribution.leaf)
     assert given.choice is None and given.rejected == () and given.report == chosen.report
+
+
+def test_inspection_memory_stays_bounded_on_a_forty_joint_chain(tmp_path):
+    """ω of a 40-joint chain at the 30 590 points of the lines is 30 590 × 34 × 40
+    numbers (333 MB): evaluated in chunks, the inspection's peak stays below a third
+    of that (and below MAX_FORMS_BYTES)."""
+    import tracemalloc
+
+    import extjac
+    from chain_robot import load_chain
+    from extjac.augmenters.region_check import MAX_FORMS_BYTES
+
+    robot = load_chain(tmp_path, 40)
+    task = extjac.FrameTaskMap(robot, "tool", "zxz")
+    region = Region.around(task.reference, 0.05, robot.lower_limits, robot.upper_limits)
+    codist = TaskCodistribution(task, leaf=_regular_leaf(task, region))
+    tracemalloc.start()
+    try:
+        report = inspect_region(codist, region)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    forms = report.points * codist.r * codist.n * 8
+    assert report.design == "lines" and report.points == 5 * 38 * (1 + 128 + 32) and forms > 3e8
+    assert peak < forms / 3 and peak < MAX_FORMS_BYTES
+    assert report.min_leaf_determinant > codist.singular_tol
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"grid": 1}, "grid must be an integer in [2, 65], got 1"),
+        ({"grid": 3.5}, "grid must be an integer in [2, 65], got 3.5"),
+        ({"growth_threshold": float("nan")}, "growth_threshold must be positive and finite, got nan"),
+        ({"samples": -1}, "samples must be an integer in [0, 100000], got -1"),
+        ({"seed": -3}, "seed must be an integer ≥ 0, got -3"),
+        ({"grid": 65, "full_grid_max": 6}, "the inspection grid would have 65^5 = 1.16e+09 points"),
+    ],
+)
+def test_inspection_parameters_are_checked(kwargs, message):
+    from extjac.errors import InvalidValueError
+
+    with pytest.raises(InvalidValueError) as err:
+        inspect_region(pc.codistribution(), pc.region_d(), **kwargs)
+    assert message in str(err.value)
+
+
+def test_leaf_coordinates_must_be_integers(polycrank_task):
+    from extjac.errors import CodistributionError, InvalidValueError
+
+    with pytest.raises(InvalidValueError, match="leaf coordinate must be an integer, got 2.5"):
+        TaskCodistribution(polycrank_task, leaf=(2.5,))
+    with pytest.raises(InvalidValueError, match="leaf coordinates must be integers, got 'x4'"):
+        TaskCodistribution(polycrank_task, leaf="x4")
+    with pytest.raises(CodistributionError, match=r"leaf coordinates must be in 0..6 \(0-based\), got \[7\]"):
+        TaskCodistribution(polycrank_task, leaf=(7,))
+    assert TaskCodistribution(polycrank_task, leaf=(np.int64(3),)).leaf == (3,)

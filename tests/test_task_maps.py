@@ -243,3 +243,44 @@ def test_spatial_condition_is_infinite_where_the_jacobian_loses_rank(xarm7_task)
     cond = spatial_condition(xarm7_task, X)
     assert cond.shape == (2,) and cond[0] > 1e15 and 1 <= cond[1] < 100
     assert spatial_condition(xarm7_task, X[1]) == cond[1]
+
+
+# ------------------------------------------------------------------ the reference
+@pytest.mark.parametrize("chart", ["zxz", "log", "position"])
+def test_the_reference_is_checked_like_x(polycrank_task, chart):
+    """A NaN, inf, complex or misshapen reference is an error, in the batch and on one
+    point, for every chart (also for one without angles, which does not use it)."""
+    from extjac.errors import InvalidValueError
+
+    task = extjac.FrameTaskMap(polycrank_task.robot, "tool", chart)
+    X = np.stack([pc.PROBLEM_1.x0, pc.PROBLEM_2.x0])
+    good = task.value(pc.PROBLEM_1.x0)
+    for x in (X, pc.PROBLEM_1.x0, list(pc.PROBLEM_1.x0)):
+        with pytest.raises(InvalidValueError, match="reference: all values must be finite, got nan"):
+            task.jacobian(x, reference=np.full(task.m, np.nan))
+        with pytest.raises(InvalidValueError, match="reference: all values must be finite, got inf"):
+            task.value(x, reference=np.r_[good[:-1], np.inf])
+        with pytest.raises(InvalidValueError, match="reference: expected real numbers, got complex values"):
+            task.value_and_jacobian(x, reference=good + 0j)
+        with pytest.raises(ShapeError, match="reference: expected"):
+            task.jacobian(x, reference=good[:-1])
+    with pytest.raises(ShapeError, match=rf"reference: expected shape \({task.m},\) or \(2, {task.m}\), got \(3, "):
+        task.jacobian(X, reference=np.stack([good] * 3))
+    assert np.all(np.isfinite(task.jacobian(X, reference=np.stack([good, good]))))
+    assert np.allclose(task.jacobian(pc.PROBLEM_1.x0, reference=list(good)), task.jacobian(X, reference=good)[0])
+
+
+def test_complex_configurations_are_refused(polycrank_task):
+    from extjac.errors import InvalidValueError
+    from extjac.task_maps.reference import neighbourhood_condition, regular_reference, spatial_condition
+
+    x = pc.PROBLEM_1.x0 + 1e-3j
+    for call in (polycrank_task.value, polycrank_task.jacobian, polycrank_task.spatial_jacobian,
+                 lambda v: spatial_condition(polycrank_task, v), lambda v: neighbourhood_condition(polycrank_task, v),
+                 lambda v: polycrank_task.value(np.stack([v, v]))):
+        with pytest.raises(InvalidValueError, match="expected real numbers, got complex values"):
+            call(x)
+    with pytest.raises(InvalidValueError, match="start: expected real numbers"):
+        regular_reference(polycrank_task, x)
+    with pytest.raises(InvalidValueError, match="radius must be positive and finite, got nan"):
+        regular_reference(polycrank_task, radius=float("nan"))

@@ -232,3 +232,68 @@ def test_fit_of_a_fifteen_joint_chain(tmp_path):
     J = task.jacobian(X)
     JE = ExtendedJacobian(fit.augmenter).matrix(X, J)
     assert np.max(np.abs(J @ JE - np.eye(6))) <= 1e-8
+
+
+# --------------------------------------------------------------- memory and arguments
+def test_fit_memory_bound():
+    """The working set 8 (K² + A r n + chunk (2A + 4n²)) bytes: the chunk asked for
+    where it fits (POLYCRANK's fit), fewer points where it does not (a 100-joint
+    chain), a FitError naming sizes, limit and remedy where not even 1024 fit."""
+    from extjac.augmenters.variational import MAX_FIT_BYTES, MIN_FIT_CHUNK, fit_chunk
+    from extjac.errors import FitError
+
+    assert fit_chunk(35, 21, 1, 7, 1 << 16) == 1 << 16
+    chunk = fit_chunk(5150, 99, 94, 100, 1 << 16)
+    per_point = 8 * (2 * 99 + 4 * 100 * 100)
+    assert MIN_FIT_CHUNK <= chunk < 1 << 16
+    assert 8 * (5150**2 + 99 * 94 * 100) + chunk * per_point <= MAX_FIT_BYTES
+    assert 8 * (5150**2 + 99 * 94 * 100) + (chunk + 1) * per_point > MAX_FIT_BYTES
+    with pytest.raises(FitError) as err:
+        fit_chunk(8192, 8192, 200, 256, 1 << 16)
+    text = str(err.value)
+    assert "the fit would need" in text and "GiB (a basis of K = 8192 monomials" in text
+    assert "above the limit of 2 GiB (MAX_FIT_BYTES); use a smaller degree or fewer monomials" in text
+
+
+def test_monomial_values_without_the_large_intermediate():
+    """The chunk's monomial values, one coordinate at a time, are the products numpy's
+    prod forms, bit for bit (the fit's results do not change)."""
+    from extjac.augmenters.variational import _monomials
+
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(-3, 3, size=(500, 5))
+    alphas = rng.integers(0, 4, size=(40, 5))
+    assert np.array_equal(_monomials(pts, alphas), np.prod(pts[:, None, :] ** alphas[None, :, :], axis=2))
+
+
+@pytest.mark.parametrize(
+    ("change", "error", "message"),
+    [
+        ({"chunk_size": 0}, "InvalidValueError", "chunk_size must be an integer in [1, 16777216], got 0"),
+        ({"cond_max": float("nan")}, "InvalidValueError", "cond_max must be a finite number ≥ 1.0, got nan"),
+        ({"label": ""}, "InvalidValueError", "label must be a non-empty string"),
+        ({"progress": "yes"}, "InvalidValueError", "progress must be a callable, True, False or None"),
+        ({"rule": "gauss"}, "InvalidValueError", "rule must be a QuadratureRule or None, got str"),
+        ({"region": ((0, 1),) * 7}, "InvalidValueError", "region must be a Region, got tuple"),
+        ({"basis": MonomialBasis.full(6, 2)}, "FitError", "the basis is in 6 coordinates, the robot has 7"),
+    ],
+)
+def test_fit_arguments_are_checked_before_any_work(polycrank_task, change, error, message):
+    from extjac import errors
+
+    args = {"region": pc.region_d(), "basis": MonomialBasis.full(7, 2), "codistribution": pc.codistribution()}
+    args.update(change)
+    region, basis = args.pop("region"), args.pop("basis")
+    with pytest.raises(getattr(errors, error)) as err:
+        fit_variational(polycrank_task, region, basis, **args)
+    assert message in str(err.value)
+
+
+def test_a_tensor_rule_too_large_for_the_region_is_refused_before_integrating(polycrank_task):
+    from extjac.errors import InvalidValueError
+    from extjac.quadrature import GaussRule
+
+    message = r"the gauss rule would have 1e\+15 points over 5 coordinate\(s\) \(1000 nodes per coordinate\)"
+    with pytest.raises(InvalidValueError, match=message):
+        fit_variational(polycrank_task, pc.region_d(), MonomialBasis.full(7, 2), GaussRule(1000),
+                        codistribution=pc.codistribution())

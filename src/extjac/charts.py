@@ -18,6 +18,7 @@ Problem 2 (which starts at x3 = π and targets y4 = π) sees π rather than −�
 from __future__ import annotations
 
 import math
+import warnings
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 
@@ -25,7 +26,8 @@ import numpy as np
 import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
-from .errors import ChartError
+from ._validation import positive, real
+from .errors import ChartError, ExtjacWarning, InvalidValueError
 
 __all__ = ["CHART_NAMES", "Chart", "EulerChart", "LogChart", "PositionChart", "get_chart"]
 
@@ -108,13 +110,15 @@ class EulerChart(Chart):
     n_angles = 3
 
     def __init__(self, sequence: str, singular_tol: float = 1e-9):
+        if not isinstance(sequence, str):
+            raise ChartError(f"an Euler sequence must be a string such as 'zxz', got {sequence!r}")
         seq = sequence.lower()
         if len(seq) != 3 or set(seq) - set("xyz") or seq[0] == seq[1] or seq[1] == seq[2]:
             raise ChartError(f"invalid Euler sequence {sequence!r}; valid charts: {', '.join(CHART_NAMES)}")
         self.name = seq
         self._scipy_seq = seq.upper()  # upper case: intrinsic rotations in scipy
         self.proper = seq[0] == seq[2]
-        self.singular_tol = singular_tol
+        self.singular_tol = positive(singular_tol, "singular_tol")
         axes = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}
         self._axes = [axes[a] for a in seq]
         # for the one-point closed form: axis indices i, j (and k, the third axis),
@@ -144,7 +148,13 @@ class EulerChart(Chart):
         # Pinocchio's rotations are orthonormal: assume_valid skips scipy's projection
         # onto SO(3), which costs more than the conversion itself.
         rot = Rotation.from_matrix(np.asarray(rotations, dtype=float), assume_valid=True)
-        a = np.atleast_2d(rot.as_euler(self._scipy_seq))
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            a = np.atleast_2d(rot.as_euler(self._scipy_seq))
+        if any("Gimbal lock" in str(w.message) for w in caught):
+            # scipy's own warning blames our line and names no chart: say which chart and why
+            warnings.warn(f"chart {self.name!r} is singular (gimbal lock) at one of these rotations: its angles "
+                          "are not unique there (the third is set to 0)", ExtjacWarning, stacklevel=2)
         if reference is None:
             return a
         ref = np.broadcast_to(np.asarray(reference, dtype=float), a.shape)
@@ -285,7 +295,10 @@ class LogChart(Chart):
     n_angles = 3
 
     def __init__(self, singular_margin: float = 1e-6):
-        self.singular_margin = singular_margin
+        margin = real(singular_margin, "singular_margin", minimum=0.0, maximum=math.pi)
+        if not 0 < margin < math.pi:
+            raise InvalidValueError(f"singular_margin must be in (0, pi) rad, got {singular_margin!r}")
+        self.singular_margin = margin
 
     @staticmethod
     def _reference(reference: np.ndarray | None, n: int) -> np.ndarray:

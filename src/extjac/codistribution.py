@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import as_points
+from ._validation import as_points, integer, positive
 from .errors import CodistributionError, InvalidValueError
 
 if TYPE_CHECKING:
@@ -275,7 +275,7 @@ class TaskCodistribution(Codistribution):
         self.task_map = task_map
         self.n = task_map.n
         self.r = task_map.redundancy
-        self.singular_tol = singular_tol
+        self.singular_tol = positive(singular_tol, "singular_tol")
         if self.r < 1:
             raise CodistributionError(f"the task has no redundancy (n = {self.n}, m = {task_map.m}): no null space")
         self._task_jacobian = task_map.spatial_jacobian
@@ -345,7 +345,7 @@ class FunctionCodistribution(Codistribution):
         self.function = function
         self.jacobian_function = jacobian_function
         self.leaf_function = leaf_function
-        self.n, self.r = int(n), int(r)
+        self.n, self.r = integer(n, "n", minimum=1), integer(r, "r", minimum=1)
         self.leaf = _check_leaf(leaf, self.n, self.r)
         self.name = name
 
@@ -375,10 +375,9 @@ class FunctionCodistribution(Codistribution):
 
 
 def _check_leaf(leaf: Sequence[int], n: int, r: int) -> tuple[int, ...]:
-    try:
-        out = tuple(int(j) for j in np.atleast_1d(leaf))
-    except (TypeError, ValueError):
-        raise InvalidValueError(f"leaf coordinates must be integers, got {leaf!r}") from None
+    if isinstance(leaf, (str, bytes)) or np.ndim(leaf) > 1:
+        raise InvalidValueError(f"leaf coordinates must be integers, got {leaf!r}")
+    out = tuple(integer(j, "leaf coordinate") for j in np.atleast_1d(np.asarray(leaf, dtype=object)))
     if len(out) != r or len(set(out)) != r:
         raise CodistributionError(f"need {r} distinct leaf coordinate(s) (the redundancy), got {list(out)}")
     bad = [j for j in out if not 0 <= j < n]

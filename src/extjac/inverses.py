@@ -16,21 +16,64 @@ is the condition number of the matrix it inverts (J, or [J; Dh]), and
 
 from __future__ import annotations
 
+import contextlib
 from abc import ABC, abstractmethod
+from collections.abc import Iterator
 from typing import NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.linalg import lapack
 
+from ._validation import as_points, check_finite, real
 from .augmenters.base import Augmenter
-from .errors import InvalidValueError, SingularityError
+from .errors import InvalidValueError, ShapeError, SingularityError
 from .status import Singularity
 from .task_maps import TaskMap
 
-__all__ = ["ExtendedJacobian", "OneStep", "PseudoInverse", "RightInverse"]
+__all__ = [
+    "DEFAULT_COND_MAX",
+    "MAX_DAMPING",
+    "ExtendedJacobian",
+    "OneStep",
+    "PseudoInverse",
+    "RightInverse",
+    "check_cond_max",
+    "check_damping",
+]
 
 #: Default limit on the condition number before a configuration counts as singular.
 DEFAULT_COND_MAX = 1e8
+#: Largest damping λ: λ² must stay far from overflow, and a λ far above the singular
+#: values of J (of order 1 in m/rad) only makes every step vanish.
+MAX_DAMPING = 1e6
+
+
+def check_cond_max(value: object, name: str = "cond_max") -> float:
+    """``value`` as a condition-number limit: a finite number > 1.
+
+    A condition number is at least 1, so a limit of 1 or less would call every
+    configuration singular, and NaN would compare false with everything.
+
+    Raises:
+        InvalidValueError: Not a finite number above 1, naming ``name``.
+    """
+    try:
+        v = real(value, name)
+    except InvalidValueError:
+        v = float("nan")  # one message for every bad value: what is valid
+    if not v > 1.0:
+        raise InvalidValueError(f"{name} must be a finite number > 1 (a condition number is at least 1), got {value!r}")
+    return v
+
+
+def check_damping(value: object, name: str = "damping") -> float:
+    """``value`` as a damping λ of damped least squares, in [0, :data:`MAX_DAMPING`].
+
+    Raises:
+        InvalidValueError: Not a finite number in that range, naming ``name``.
+    """
+    return real(value, name, minimum=0.0, maximum=MAX_DAMPING)
 
 #: The one-point path screens with LAPACK's 1-norm condition estimate and computes the
 #: exact 2-norm condition number (SVD) only when the estimate is within this factor of
@@ -44,7 +87,9 @@ class OneStep(NamedTuple):
     """J#(x) v at one configuration, with what the solver checks after each step.
 
     Attributes:
-        dx: J#(x) v, shape (n,).
+        dx: J#(x) v, shape (n,). Where the matrix cannot be inverted at all
+            (``condition`` inf) it is not a step: the solvers read the infinite
+            condition (or the non-finite dx) as the singularity status.
         condition: Condition number of the inverted matrix. Exact (2-norm, SVD) when
             it is within a factor 3000 of ``cond_max``; elsewhere LAPACK's 1-norm
             estimate, which then only serves to say "far from singular".
@@ -57,10 +102,25 @@ class OneStep(NamedTuple):
 
 
 def _condition(A: np.ndarray) -> np.ndarray:
-    """Condition number σ_max/σ_min of each matrix (inf where σ_min = 0)."""
+    """Condition number σ_max/σ_min of each matrix (inf where σ_min = 0, also for a
+    zero matrix, whose 0/0 would otherwise be NaN)."""
     s = np.linalg.svd(A, compute_uv=False)
-    with np.errstate(divide="ignore"):
-        return s[..., 0] / s[..., -1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(s[..., -1] > 0, s[..., 0] / s[..., -1], np.inf)
+
+
+def _real_matrix(J: ArrayLike) -> np.ndarray:
+    """J as a finite float array of shape (m, n) or (N, m, n)."""
+    if np.iscomplexobj(J):
+        raise InvalidValueError("J: expected real numbers, got complex values")
+    try:
+        arr = np.asarray(J, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise InvalidValueError(f"J: expected a matrix of numbers, got {type(J).__name__}") from None
+    if arr.ndim not in (2, 3) or 0 in arr.shape:
+        raise ShapeError("J", "shape (m, n) or (N, m, n)", arr.shape)
+    check_finite(arr, "J")
+    return arr
 
 
 class RightInverse(ABC):
@@ -108,8 +168,10 @@ class RightInverse(ABC):
     def apply_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
         """J#(x) v at one configuration (x (n,), J (m, n), v (m,)), with its condition.
 
-        The solvers' hot path: subclasses answer it with a few LAPACK calls. This
-        default uses :meth:`apply`, :meth:`condition` and :meth:`orientation`.
+        The solvers' hot path: the arguments must be finite float arrays of those
+        shapes, nothing is checked here (the public :meth:`apply` checks).
+        Subclasses answer it with a few LAPACK calls. This default uses
+        :meth:`apply`, :meth:`condition` and :meth:`orientation`.
         """
         return OneStep(self.apply(x, J, v), float(self.condition(x, J)), self.orientation(x, J))
 
@@ -118,6 +180,52 @@ class RightInverse(ABC):
         if estimate * _SCREEN <= self.cond_max:
             return estimate
         return float(_condition(A))
+
+    def _checked(self, x: ArrayLike, J: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """x and J as float arrays of matching shapes, at the public boundary.
+
+        J is (m, n) with x (n,), or (N, m, n) with x (N, n); every value real and finite.
+
+        Raises:
+            ShapeError: A shape that does not match, naming the argument.
+            InvalidValueError: NaN, inf, complex or non-numeric values.
+        """
+        Jm = _real_matrix(J)
+        m, n = Jm.shape[-2:]
+        if m > n or (self.needs_redundancy and m == n):
+            kind = "m < n (a redundant task)" if self.needs_redundancy else "m ≤ n"
+            raise ShapeError("J", f"a task Jacobian (m, n) with {kind}", Jm.shape)
+        pts, single = as_points(x, n, "x")
+        N = None if Jm.ndim == 2 else Jm.shape[0]
+        if single != (N is None) or (N is not None and pts.shape[0] != N):
+            raise ShapeError("x", f"shape ({n},)" if N is None else f"shape ({N}, {n}), one row per Jacobian",
+                             np.shape(x))
+        self._check_extension(Jm)
+        return (pts[0] if single else pts), Jm
+
+    def _checked_with(self, x: ArrayLike, J: ArrayLike, v: ArrayLike) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """x, J as :meth:`_checked` does, and v of shape (m,) or (N, m) to match."""
+        xc, Jc = self._checked(x, J)
+        m = Jc.shape[-2]
+        vp, v_single = as_points(v, m, "v")
+        if v_single != (Jc.ndim == 2) or (Jc.ndim == 3 and vp.shape[0] != Jc.shape[0]):
+            raise ShapeError("v", f"shape ({m},)" if Jc.ndim == 2 else f"shape ({Jc.shape[0]}, {m})", np.shape(v))
+        return xc, Jc, (vp[0] if v_single else vp)
+
+    @contextlib.contextmanager
+    def _singular_as_error(self, x: np.ndarray, J: np.ndarray) -> Iterator[None]:
+        """Turn LAPACK's "singular matrix" into a :class:`SingularityError` naming where."""
+        try:
+            yield
+        except np.linalg.LinAlgError:
+            self.check(x, J)  # raises: an exactly singular matrix has an infinite condition number
+            raise
+
+    #: Whether the inverse needs n > m (the extended Jacobian has something to extend).
+    needs_redundancy: bool = False
+
+    def _check_extension(self, J: np.ndarray) -> None:  # noqa: B027 - no constraint by default
+        """Refuse a Jacobian this inverse cannot extend (default: accept any)."""
 
     def classify(self, x: np.ndarray, J: np.ndarray) -> str:
         """``"kinematic"`` if J itself is singular there, else ``"algorithmic"``."""
@@ -146,10 +254,8 @@ class PseudoInverse(RightInverse):
     """
 
     def __init__(self, cond_max: float = DEFAULT_COND_MAX, damping: float = 0.0):
-        self.cond_max = float(cond_max)
-        if not (np.isfinite(damping) and damping >= 0):
-            raise InvalidValueError(f"damping must be a non-negative number, got {damping}")
-        self.damping = float(damping)
+        self.cond_max = check_cond_max(cond_max)
+        self.damping = check_damping(damping)
 
     @property
     def name(self) -> str:
@@ -165,6 +271,11 @@ class PseudoInverse(RightInverse):
     # Through a QR factorisation Jᵀ = Q R, J^{P#} = Q R^{-T}: forming J Jᵀ would square
     # the condition number and lose J J^{P#} = I near singularities.
     def apply(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> np.ndarray:
+        x, J, v = self._checked_with(x, J, v)
+        with self._singular_as_error(x, J):
+            return self._apply(J, v)
+
+    def _apply(self, J: np.ndarray, v: np.ndarray) -> np.ndarray:
         if self.damping:
             return np.einsum("...ij,...i->...j", J, np.linalg.solve(self._damped(J), v[..., None])[..., 0])
         Q, R = np.linalg.qr(np.swapaxes(J, -1, -2))
@@ -190,12 +301,14 @@ class PseudoInverse(RightInverse):
         return OneStep(dx[:, 0], self._exact_if_close(1.0 / rcond, J), None)
 
     def matrix(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
+        x, J = self._checked(x, J)
         if self.damping:
             return np.swapaxes(np.linalg.solve(self._damped(J), J), -1, -2)
         Q, R = np.linalg.qr(np.swapaxes(J, -1, -2))
         return np.swapaxes(np.linalg.solve(R, np.swapaxes(Q, -1, -2)), -1, -2)
 
     def condition(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
+        x, J = self._checked(x, J)
         if self.damping:
             return np.sqrt(_condition(self._damped(J)))
         return _condition(J)
@@ -213,9 +326,15 @@ class ExtendedJacobian(RightInverse):
         name: Name for reports (default: the augmenter's).
     """
 
+    needs_redundancy = True
+
     def __init__(self, augmenter: Augmenter, cond_max: float = DEFAULT_COND_MAX, name: str | None = None):
+        if not isinstance(augmenter, Augmenter):
+            raise InvalidValueError(f"augmenter must be an Augmenter, got {type(augmenter).__name__}")
+        if name is not None and not isinstance(name, str):
+            raise InvalidValueError(f"name must be a string or None, got {name!r}")
         self.augmenter = augmenter
-        self.cond_max = float(cond_max)
+        self.cond_max = check_cond_max(cond_max)
         self._name = name
 
     @property
@@ -232,15 +351,29 @@ class ExtendedJacobian(RightInverse):
     def fitted_region(self) -> tuple[np.ndarray, np.ndarray] | None:
         return self.augmenter.fitted_region
 
+    def _check_extension(self, J: np.ndarray) -> None:
+        m, n = J.shape[-2:]
+        aug = self.augmenter
+        if aug.n != n or aug.r != n - m:
+            raise ShapeError("J", f"(m, n) with n = {aug.n}, m = {aug.n - aug.r} (the augmenter's "
+                                  f"{aug.n} coordinates and r = {aug.r} functions)", J.shape)
+
     def extended(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
         """[J; Dh(x)], shape (n, n) or (N, n, n)."""
+        x, J = self._checked(x, J)
+        return self._extended(x, J)
+
+    def _extended(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
+        """[J; Dh(x)] of checked arguments."""
         return np.concatenate([J, self.augmenter.differential(x)], axis=-2)
 
     def apply(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> np.ndarray:
-        JE = self.extended(x, J)
+        x, J, v = self._checked_with(x, J, v)
+        JE = self._extended(x, J)
         r = JE.shape[-1] - J.shape[-2]
         rhs = np.concatenate([v, np.zeros(v.shape[:-1] + (r,))], axis=-1)
-        return np.linalg.solve(JE, rhs[..., None])[..., 0]
+        with self._singular_as_error(x, J):
+            return np.linalg.solve(JE, rhs[..., None])[..., 0]
 
     def apply_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
         m, n = J.shape
@@ -266,8 +399,9 @@ class ExtendedJacobian(RightInverse):
         return OneStep(dx, cond, sign)
 
     def matrix(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
+        x, J = self._checked(x, J)
         m = J.shape[-2]
-        return np.linalg.inv(self.extended(x, J))[..., :, :m]
+        return np.linalg.inv(self._extended(x, J))[..., :, :m]
 
     def condition(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
         return _condition(self.extended(x, J))

@@ -14,34 +14,46 @@ from pathlib import Path
 
 import numpy as np
 
-from .augmenters.geometric import DH_METHODS, GeometricAugmenter
+from ._validation import as_point, integer
+from .augmenters.geometric import DH_METHODS, MAX_RK4_STEPS, GeometricAugmenter
 from .augmenters.polynomial import load_augmenter, nonoptimal_augmenter
 from .errors import InvalidValueError
-from .inverses import DEFAULT_COND_MAX, ExtendedJacobian, PseudoInverse, RightInverse
+from .inverses import DEFAULT_COND_MAX, ExtendedJacobian, PseudoInverse, RightInverse, check_cond_max, check_damping
 from .paper import polycrank
 from .task_maps import TaskMap
 
-__all__ = ["METHOD_NAMES", "MethodOptions", "make_inverse"]
+__all__ = ["MAX_RK4_STEPS", "METHOD_NAMES", "MethodOptions", "make_inverse"]
 
 #: Method names understood besides augmenter files.
 METHOD_NAMES = ("pinv", "eq28", "nonoptimal", "geometric")
+#: Largest leaf coordinate (0-based) accepted before the task is known: the task
+#: then checks it against its own number of joints.
+_MAX_LEAF = 10_000
 
 
 @dataclass(frozen=True)
 class MethodOptions:
-    """The settings of the named methods.
+    """The settings of the named methods, each checked when the options are made.
 
     Attributes:
-        seed: Seed of the ``nonoptimal`` random map (default: one that stays regular
-            on the paper's problems, :data:`extjac.paper.polycrank.NONOPTIMAL_SEED`).
-        cond_max: Condition number counted as singular.
-        leaf: ``geometric``: 0-based leaf coordinate (default x4 for the paper's task,
-            else chosen automatically).
-        zero_leaf: ``geometric``: a point of the zero-leaf (default: the paper's for
-            its task, else the task's reference configuration).
+        seed: Seed of the ``nonoptimal`` random map, an integer ≥ 0 (default: one
+            that stays regular on the paper's problems,
+            :data:`extjac.paper.polycrank.NONOPTIMAL_SEED`).
+        cond_max: Condition number counted as singular, a finite number > 1.
+        leaf: ``geometric``: 0-based leaf coordinate, an integer ≥ 0 (checked against
+            the task when the method is made; default x4 for the paper's task, else
+            chosen automatically).
+        zero_leaf: ``geometric``: a point of the zero-leaf, finite numbers (one per
+            joint coordinate; default: the paper's for its task, else the task's
+            reference configuration).
         dh: ``geometric``: how Dh is computed, one of ``DH_METHODS``.
-        steps: ``geometric``: RK4 steps of the characteristic equation where RK4 is used.
-        damping: ``pinv``: damped least squares with this λ (0: off).
+        steps: ``geometric``: RK4 steps of the characteristic equation where RK4 is
+            used, 1 to :data:`~extjac.augmenters.geometric.MAX_RK4_STEPS`.
+        damping: ``pinv``: damped least squares with this λ (0: off), 0 to
+            :data:`~extjac.inverses.MAX_DAMPING`.
+
+    Raises:
+        InvalidValueError: A field of the wrong type or outside its range, naming it.
     """
 
     seed: int = polycrank.NONOPTIMAL_SEED
@@ -51,6 +63,32 @@ class MethodOptions:
     dh: str = DH_METHODS[0]
     steps: int = 16
     damping: float = 0.0
+
+    def __post_init__(self) -> None:
+        """Check every field, naming it and its valid range.
+
+        Raises:
+            InvalidValueError: A field of the wrong type or outside its range.
+        """
+        fields = {
+            "seed": integer(self.seed, "seed", minimum=0),
+            "cond_max": check_cond_max(self.cond_max),
+            "leaf": None if self.leaf is None else integer(self.leaf, "leaf", minimum=0, maximum=_MAX_LEAF),
+            "zero_leaf": None if self.zero_leaf is None else _zero_leaf(self.zero_leaf),
+            "steps": integer(self.steps, "steps", minimum=1, maximum=MAX_RK4_STEPS),
+            "damping": check_damping(self.damping),
+        }
+        if not isinstance(self.dh, str) or self.dh not in DH_METHODS:
+            raise InvalidValueError(f"dh must be one of {', '.join(DH_METHODS)}, got {self.dh!r}")
+        for name, value in fields.items():  # normalised (plain int / float / tuple): frozen, so through object
+            object.__setattr__(self, name, value)
+
+
+def _zero_leaf(value: object) -> tuple[float, ...]:
+    """A zero-leaf point as a tuple of finite floats (its length is checked against the task later)."""
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
+        raise InvalidValueError(f"zero_leaf must be a sequence of numbers (one per joint coordinate), got {value!r}")
+    return tuple(float(v) for v in as_point(value, len(value), "zero_leaf"))  # type: ignore[arg-type]
 
 
 def make_inverse(method: str, task_map: TaskMap, options: MethodOptions | None = None) -> RightInverse:

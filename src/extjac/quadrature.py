@@ -18,6 +18,7 @@ grid (the leaf choice, the region inspection of many coordinates).
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
@@ -26,9 +27,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .errors import InvalidValueError, RegionError
+from ._validation import as_point, as_points, integer, positive, real
+from .errors import InvalidValueError, RegionError, ShapeError
 
 __all__ = [
+    "MAX_AXIS_NODES",
+    "MAX_GAUSS_ORDER",
+    "MAX_GRADING_LAYERS",
+    "MAX_PROBE_SAMPLES",
+    "MAX_RULE_POINTS",
     "RULE_NAMES",
     "GaussRule",
     "GradedGaussRule",
@@ -40,6 +47,26 @@ __all__ = [
     "graded_gauss_legendre",
     "probe_points",
 ]
+
+#: Largest number of points of any rule over a region: a tensor rule has
+#: (points per axis)^d of them, which passes any budget of time within a few
+#: coordinates (8 Gauss nodes over 13 coordinates: 5.5e10). The largest reference
+#: fit so far had 9e8 points.
+MAX_RULE_POINTS = 1 << 31
+#: Largest Gauss order (nodes per subinterval): the nodes come from an eigenvalue
+#: problem of this size.
+MAX_GAUSS_ORDER = 1000
+#: Largest number of nodes of a 1-D rule (order × subintervals).
+MAX_AXIS_NODES = 1_000_000
+#: Largest number of geometric layers toward a graded face (the smallest layer is
+#: ratio^layers of the range: beyond ~50 it is below the resolution of a float).
+MAX_GRADING_LAYERS = 100
+#: Largest ``samples`` of :func:`probe_points` (it returns 1 + 2d + 2·samples points).
+MAX_PROBE_SAMPLES = 1_000_000
+#: Largest ``chunk_size``: points evaluated at once.
+_MAX_CHUNK = 1 << 24
+#: scipy's Sobol sequence has direction numbers for at most this many coordinates.
+_SOBOL_MAX_DIM = 21201
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,10 +83,12 @@ class Region:
     _: None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
+        if np.iscomplexobj(self.lower) or np.iscomplexobj(self.upper):
+            raise RegionError("region bounds must be real numbers, got complex values")
         try:
             lo = np.array(self.lower, dtype=float).reshape(-1)
             hi = np.array(self.upper, dtype=float).reshape(-1)
-        except (TypeError, ValueError) as exc:
+        except (TypeError, ValueError, OverflowError) as exc:
             raise RegionError(f"region bounds must be numbers ({exc})") from None
         if lo.shape != hi.shape or lo.size == 0:
             raise RegionError(f"region bounds must have the same length, got {lo.size} lower and {hi.size} upper")
@@ -87,13 +116,37 @@ class Region:
         lower_limits: ArrayLike | None = None,
         upper_limits: ArrayLike | None = None,
     ) -> Region:
-        """The box center ± half_width, clipped to joint limits if given."""
-        c = np.asarray(center, dtype=float)
-        lo, hi = c - half_width, c + half_width
+        """The box center ± half_width, clipped to joint limits if given.
+
+        Args:
+            center: The centre, shape (n,), finite.
+            half_width: A positive number, or one per coordinate (n,).
+            lower_limits, upper_limits: Limits of the n coordinates (may be ±inf).
+
+        Raises:
+            ShapeError: An argument whose length is not n (that of ``center``).
+            InvalidValueError: A non-finite centre, a half-width not positive and finite.
+            RegionError: The clipped box is empty (the centre outside the limits).
+        """
+        try:
+            shape = np.shape(center)
+        except ValueError:  # ragged nesting
+            shape = (-1, -1)
+        if len(shape) != 1 or shape[0] < 1:
+            raise ShapeError("center", "one value per coordinate, shape (n,)", shape)
+        n = shape[0]
+        c = as_point(center, n, "center")
+        if np.ndim(half_width) == 0:
+            w = np.full(n, positive(half_width, "half_width"))
+        else:
+            w = as_point(half_width, n, "half_width")
+            if not np.all(w > 0):
+                raise InvalidValueError(f"half_width must be positive, got {w.tolist()}")
+        lo, hi = c - w, c + w
         if lower_limits is not None:
-            lo = np.maximum(lo, np.asarray(lower_limits, float))
+            lo = np.maximum(lo, _limits(lower_limits, n, "lower_limits"))
         if upper_limits is not None:
-            hi = np.minimum(hi, np.asarray(upper_limits, float))
+            hi = np.minimum(hi, _limits(upper_limits, n, "upper_limits"))
         return cls(lo, hi)
 
     @property
@@ -117,13 +170,16 @@ class Region:
         return 0.5 * (self.lower + self.upper)
 
     def contains(self, x: ArrayLike) -> np.ndarray | bool:
-        """Whether points lie in the box (inclusive)."""
-        pts = np.asarray(x, float)
+        """Whether points (n,) or (N, n) lie in the box (inclusive)."""
+        pts, single = as_points(x, self.n, "x")
         inside = np.all((pts >= self.lower) & (pts <= self.upper), axis=-1)
-        return bool(inside) if np.ndim(inside) == 0 else inside
+        return bool(inside[0]) if single else inside
 
     def face(self, j: int, side: str) -> str:
         """A readable name of a face, e.g. ``"x5 = 3.14059 (upper face)"``."""
+        j = integer(j, "j", minimum=0, maximum=self.n - 1)
+        if side not in ("lower", "upper"):
+            raise InvalidValueError(f"side must be 'lower' or 'upper', got {side!r}")
         value = self.lower[j] if side == "lower" else self.upper[j]
         return f"x{j + 1} = {value:.6g} ({side} face)"
 
@@ -133,6 +189,39 @@ class Region:
     def __repr__(self) -> str:
         pairs = ", ".join(f"[{a:.4g}, {b:.4g}]" for a, b in zip(self.lower, self.upper, strict=True))
         return f"Region({pairs})"
+
+
+def _limits(value: ArrayLike, n: int, name: str) -> np.ndarray:
+    """Joint limits of n coordinates: real, not NaN (±inf allowed: an unbounded side)."""
+    if np.iscomplexobj(value):
+        raise InvalidValueError(f"{name}: expected real numbers, got complex values")
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):
+        raise InvalidValueError(f"{name}: expected numbers, got {value!r}") from None
+    if arr.ndim != 1:
+        raise ShapeError(name, "one value per coordinate, shape (n,)", arr.shape)
+    if arr.shape != (n,):  # the centre and the limits disagree: name the centre, as given first
+        raise ShapeError("center", f"{arr.size} values (as many as {name})", (n,))
+    if np.any(np.isnan(arr)):
+        raise InvalidValueError(f"{name}: must not hold NaN, got {arr.tolist()}")
+    return arr
+
+
+def _coordinates(coords: Sequence[int] | None, n: int) -> list[int]:
+    """Distinct 0-based coordinates in 0..n−1 (default all of them)."""
+    if coords is None:
+        return list(range(n))
+    if isinstance(coords, (str, bytes)):
+        raise InvalidValueError(f"coords must be a list of 0-based coordinates, got {coords!r}")
+    try:
+        items = list(coords)
+    except TypeError:
+        raise InvalidValueError(f"coords must be a list of 0-based coordinates, got {coords!r}") from None
+    cols = [integer(j, "coords", minimum=0, maximum=n - 1) for j in items]
+    if len(set(cols)) != len(cols):
+        raise InvalidValueError(f"coords must be distinct, got {cols}")
+    return cols
 
 
 def probe_points(
@@ -148,15 +237,22 @@ def probe_points(
 
     Args:
         region: The box.
-        samples: Uniform points, and as many corners (≥ 0).
-        seed: Seed of both.
-        coords: 0-based coordinates to vary (default: all).
+        samples: Uniform points, and as many corners (0 to :data:`MAX_PROBE_SAMPLES`).
+        seed: Seed of both (≥ 0).
+        coords: Distinct 0-based coordinates to vary (default: all).
 
     Returns:
         The points (rad), shape (1 + 2d + 2·samples, n).
+
+    Raises:
+        InvalidValueError: A bad ``samples``, ``seed`` or ``coords``.
     """
-    cols = list(range(region.n)) if coords is None else [int(j) for j in coords]
-    d, k = len(cols), max(0, int(samples))
+    if not isinstance(region, Region):
+        raise InvalidValueError(f"region must be a Region, got {type(region).__name__}")
+    cols = _coordinates(coords, region.n)
+    k = integer(samples, "samples", minimum=0, maximum=MAX_PROBE_SAMPLES)
+    seed = integer(seed, "seed", minimum=0)
+    d = len(cols)
     rng = np.random.default_rng(seed)
     lo, hi = region.lower[cols], region.upper[cols]
     X = np.repeat(region.center[None], 1 + 2 * d + 2 * k, axis=0)
@@ -170,11 +266,37 @@ def probe_points(
 
 # ------------------------------------------------------------------------- 1-D rules
 def gauss_legendre(a: float, b: float, order: int, pieces: int = 1) -> tuple[np.ndarray, np.ndarray]:
-    """Composite Gauss–Legendre on [a, b]: ``pieces`` equal subintervals, ``order`` nodes each."""
-    if int(order) < 1 or int(pieces) < 1:
-        raise InvalidValueError(f"Gauss-Legendre order and pieces must be at least 1, got {order}, {pieces}")
-    edges = np.linspace(a, b, int(pieces) + 1)
-    return _composite(edges, int(order))
+    """Composite Gauss–Legendre on [a, b]: ``pieces`` equal subintervals, ``order`` nodes each.
+
+    Raises:
+        InvalidValueError: ``order`` not in 1..:data:`MAX_GAUSS_ORDER`, ``pieces`` < 1,
+            more than :data:`MAX_AXIS_NODES` nodes, or a, b not finite with a < b.
+    """
+    a, b = _interval(a, b)
+    order, pieces = _order(order), integer(pieces, "pieces", minimum=1)
+    _check_axis_nodes(order * pieces, f"order {order} x {pieces} pieces")
+    edges = np.linspace(a, b, pieces + 1)
+    return _composite(edges, order)
+
+
+def _interval(a: object, b: object) -> tuple[float, float]:
+    """The ends of a 1-D rule: finite numbers with a < b."""
+    lo, hi = real(a, "a"), real(b, "b")
+    if not lo < hi:
+        raise InvalidValueError(f"the interval [a, b] must have a < b, got [{lo}, {hi}]")
+    return lo, hi
+
+
+def _order(order: object, name: str = "order") -> int:
+    return integer(order, name, minimum=1, maximum=MAX_GAUSS_ORDER)
+
+
+def _check_axis_nodes(count: int, what: str) -> None:
+    if count > MAX_AXIS_NODES:
+        raise InvalidValueError(
+            f"a 1-D rule of {count} nodes ({what}) exceeds the limit of {MAX_AXIS_NODES} nodes per coordinate; "
+            "use a lower order or fewer pieces"
+        )
 
 
 def graded_gauss_legendre(
@@ -187,6 +309,12 @@ def graded_gauss_legendre(
     wide at a. ``"both"`` grades each half toward its own end. The remaining bulk
     subinterval is split into ``pieces`` equal parts.
     """
+    a, b = _interval(a, b)
+    order, pieces = _order(order), integer(pieces, "pieces", minimum=1)
+    layers = integer(layers, "layers", minimum=0, maximum=MAX_GRADING_LAYERS)
+    ratio = _ratio(ratio)
+    sides = 2 if toward == "both" else 1
+    _check_axis_nodes(sides * order * (layers + pieces), f"order {order} x ({layers} layers + {pieces} pieces)")
     if toward == "both":
         mid = 0.5 * (a + b)
         n1, w1 = graded_gauss_legendre(a, mid, order, layers, ratio, "lower", pieces)
@@ -194,15 +322,22 @@ def graded_gauss_legendre(
         return np.concatenate([n1, n2]), np.concatenate([w1, w2])
     if toward not in ("lower", "upper"):
         raise InvalidValueError(f"toward must be 'lower', 'upper' or 'both', got {toward!r}")
-    if not 0 < ratio < 1:
-        raise InvalidValueError(f"grading ratio must be in (0, 1), got {ratio}")
-    if int(layers) < 0:
-        raise InvalidValueError(f"layers must be non-negative, got {layers}")
     t = ratio ** np.arange(int(layers), 0, -1)  # small to large, all < 1
     bulk = np.linspace(ratio if layers else 0.0, 1.0, int(pieces) + 1)
     s = np.concatenate([[0.0], t, bulk[1:]]) if layers else bulk
     edges = a + (b - a) * s if toward == "lower" else b - (b - a) * s[::-1]
     return _composite(np.asarray(edges), int(order))
+
+
+def _ratio(ratio: object) -> float:
+    """A grading ratio: a number strictly between 0 and 1."""
+    try:
+        v = real(ratio, "ratio")
+    except InvalidValueError:
+        v = float("nan")  # one message for every bad value: what is valid
+    if not 0 < v < 1:
+        raise InvalidValueError(f"grading ratio must be in (0, 1), got {ratio!r}")
+    return v
 
 
 def _composite(edges: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray]:
@@ -222,7 +357,28 @@ class QuadratureRule(ABC):
 
     @abstractmethod
     def size(self, region: Region, coords: Sequence[int]) -> int:
-        """Number of points over ``coords`` of ``region``."""
+        """Number of points over ``coords`` of ``region`` (an exact Python int)."""
+
+    def describe_size(self, region: Region, coords: Sequence[int]) -> str:
+        """How the size comes about, for messages (e.g. ``"8 nodes per axis"``)."""
+        return f"{self.name} rule"
+
+    def check_size(self, region: Region, coords: Sequence[int]) -> int:
+        """The size over ``coords``, or :class:`InvalidValueError` above :data:`MAX_RULE_POINTS`.
+
+        Called before any point is made, so that a rule too large for the region
+        (a tensor rule over many coordinates) is refused at once, not after hours
+        or a MemoryError.
+        """
+        cols = _coordinates(coords, region.n)
+        size = self.size(region, cols)
+        if size > MAX_RULE_POINTS:
+            raise InvalidValueError(
+                f"the {self.name} rule would have {_count(size)} points over {len(cols)} coordinate(s) "
+                f"({self.describe_size(region, cols)}), above the limit of {MAX_RULE_POINTS} (MAX_RULE_POINTS); "
+                "use fewer points per axis, another rule (sobol), or a region over fewer coordinates"
+            )
+        return size
 
     @abstractmethod
     def chunks(
@@ -244,12 +400,23 @@ class _TensorRule(QuadratureRule):
     def one_dimensional(self, region: Region, j: int) -> tuple[np.ndarray, np.ndarray]:
         raise NotImplementedError
 
+    def axis_nodes(self, j: int) -> int:
+        """Nodes of the 1-D rule along coordinate j."""
+        raise NotImplementedError
+
     def size(self, region: Region, coords: Sequence[int]) -> int:
-        return int(np.prod([self.one_dimensional(region, j)[0].size for j in coords]))
+        return math.prod(self.axis_nodes(j) for j in coords)  # Python ints: no overflow
+
+    def describe_size(self, region: Region, coords: Sequence[int]) -> str:
+        counts = sorted({self.axis_nodes(j) for j in coords})
+        return f"{'/'.join(map(str, counts))} nodes per coordinate"
 
     def chunks(
         self, region: Region, coords: Sequence[int], chunk_size: int = 1 << 16
     ) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+        chunk_size = _chunk(chunk_size)
+        coords = _coordinates(coords, region.n)
+        self.check_size(region, coords)
         if not len(coords):  # nothing to integrate over: one point of weight 1 (the empty product)
             yield np.zeros((1, 0)), np.ones(1)
             return
@@ -272,9 +439,11 @@ class GaussRule(_TensorRule):
     name = "gauss"
 
     def __init__(self, order: int = 8, pieces: int = 1):
-        if int(order) < 1 or int(pieces) < 1:
-            raise InvalidValueError(f"order and pieces must be at least 1, got {order}, {pieces}")
-        self.order, self.pieces = int(order), int(pieces)
+        self.order, self.pieces = _order(order), integer(pieces, "pieces", minimum=1)
+        _check_axis_nodes(self.order * self.pieces, f"order {self.order} x {self.pieces} pieces")
+
+    def axis_nodes(self, j: int) -> int:
+        return self.order * self.pieces
 
     def one_dimensional(self, region: Region, j: int) -> tuple[np.ndarray, np.ndarray]:
         return gauss_legendre(region.lower[j], region.upper[j], self.order, self.pieces)
@@ -314,15 +483,19 @@ class GradedGaussRule(_TensorRule):
         faces: dict[int, str] | None = None,
         smooth_order: int | None = 6,
     ):
-        if int(order) < 1 or int(pieces) < 1 or int(layers) < 0:
-            raise InvalidValueError(f"order, pieces >= 1 and layers >= 0 required, got {order}, {pieces}, {layers}")
-        if not 0 < float(ratio) < 1:
-            raise InvalidValueError(f"grading ratio must be in (0, 1), got {ratio}")
-        self.order, self.layers, self.ratio, self.pieces = int(order), int(layers), float(ratio), int(pieces)
-        self.faces = None if faces is None else {int(j): str(side) for j, side in faces.items()}
-        self.smooth_order = self.order if smooth_order is None else int(smooth_order)
-        if self.smooth_order < 1:
-            raise InvalidValueError(f"smooth_order must be at least 1, got {smooth_order}")
+        self.order, self.pieces = _order(order), integer(pieces, "pieces", minimum=1)
+        self.layers = integer(layers, "layers", minimum=0, maximum=MAX_GRADING_LAYERS)
+        self.ratio = _ratio(ratio)
+        self.faces = None if faces is None else _graded_faces(faces)
+        self.smooth_order = self.order if smooth_order is None else _order(smooth_order, "smooth_order")
+        _check_axis_nodes(2 * self.order * (self.layers + self.pieces),
+                          f"order {self.order} x ({self.layers} layers + {self.pieces} pieces), both faces")
+
+    def axis_nodes(self, j: int) -> int:
+        side = (self.faces or {}).get(j)
+        if side is None:
+            return self.smooth_order
+        return (2 if side == "both" else 1) * self.order * (self.layers + self.pieces)
 
     def with_faces(self, faces: dict[int, str]) -> GradedGaussRule:
         """The same rule grading toward ``faces``."""
@@ -359,20 +532,32 @@ class SobolRule(QuadratureRule):
     name = "sobol"
 
     def __init__(self, points: int = 1 << 16, seed: int = 0):
-        if int(points) < 2:
-            raise InvalidValueError(f"points must be at least 2, got {points}")
-        self.points = 1 << int(np.ceil(np.log2(int(points))))
-        self.seed = int(seed)
+        count = integer(points, "points", minimum=2, maximum=MAX_RULE_POINTS)
+        self.points = 1 << (count - 1).bit_length()  # the power of two at or above it
+        self.seed = integer(seed, "seed", minimum=0)
 
     def size(self, region: Region, coords: Sequence[int]) -> int:
         return self.points
+
+    def describe_size(self, region: Region, coords: Sequence[int]) -> str:
+        return f"{self.points} Sobol points"
+
+    def check_size(self, region: Region, coords: Sequence[int]) -> int:
+        size = super().check_size(region, coords)
+        if len(coords) > _SOBOL_MAX_DIM:
+            raise InvalidValueError(
+                f"the sobol rule supports at most {_SOBOL_MAX_DIM} coordinates, got {len(coords)}"
+            )
+        return size
 
     def chunks(
         self, region: Region, coords: Sequence[int], chunk_size: int = 1 << 16
     ) -> Iterator[tuple[np.ndarray, np.ndarray]]:
         from scipy.stats import qmc
 
-        cols = list(coords)
+        chunk_size = _chunk(chunk_size)
+        cols = _coordinates(coords, region.n)
+        self.check_size(region, cols)
         if not cols:  # nothing to integrate over: one point of weight 1 (the empty product)
             yield np.zeros((1, 0)), np.ones(1)
             return
@@ -391,6 +576,28 @@ class SobolRule(QuadratureRule):
         return {"rule": self.name, "points": self.points, "seed": self.seed}
 
 
+def _count(size: int) -> str:
+    """A point count for messages, also for counts beyond a float's range."""
+    return f"{float(size):.3g}" if size < 1e300 else f"about 10^{int(math.log10(size))}"
+
+
+def _chunk(chunk_size: object) -> int:
+    return integer(chunk_size, "chunk_size", minimum=1, maximum=_MAX_CHUNK)
+
+
+def _graded_faces(faces: object) -> dict[int, str]:
+    """{0-based coordinate: "lower" | "upper" | "both"}, checked."""
+    if not isinstance(faces, dict):
+        raise InvalidValueError(f"faces must be a dict {{coordinate: 'lower' | 'upper' | 'both'}}, got {faces!r}")
+    out: dict[int, str] = {}
+    for j, side in faces.items():
+        if side not in ("lower", "upper", "both"):
+            raise InvalidValueError(f"faces: the side of coordinate {j!r} must be 'lower', 'upper' or 'both', "
+                                    f"got {side!r}")
+        out[integer(j, "faces coordinate", minimum=0)] = side
+    return out
+
+
 #: Names accepted by :func:`get_rule`.
 RULE_NAMES = ("graded", "gauss", "sobol")
 
@@ -400,7 +607,13 @@ def get_rule(name: str, points: int | None = None) -> QuadratureRule:
 
     ``points`` sets the Sobol point count, or the Gauss order per coordinate is
     chosen so that the tensor rule has about ``points`` points over 5 coordinates.
+
+    Raises:
+        InvalidValueError: An unknown name, or ``points`` not an integer in
+            2..:data:`MAX_RULE_POINTS`.
     """
+    if points is not None:
+        points = integer(points, "points", minimum=2, maximum=MAX_RULE_POINTS)
     if name == "graded":
         return GradedGaussRule()
     if name == "gauss":

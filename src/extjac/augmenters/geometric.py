@@ -51,7 +51,7 @@ from typing import Any, Literal, overload
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import as_points
+from .._validation import as_point, as_points, integer, positive
 from ..codistribution import Codistribution, TaskCodistribution
 from ..errors import AugmenterError, InvalidValueError
 from ..task_maps import TaskMap
@@ -66,6 +66,12 @@ INTEGRATORS = ("auto", "collocation", "rk4")
 #: "auto" uses collocation up to this batch size: above it RK4 does less arithmetic
 #: (4·steps evaluations of N points against M·sweeps of N points) and wins.
 AUTO_COLLOCATION_MAX = 64
+#: Largest number of RK4 steps (16 already reach ~2e-10; each step evaluates ω 4 times).
+MAX_RK4_STEPS = 100_000
+#: Largest number of Chebyshev collocation nodes (their integration matrix is nodes²).
+MAX_NODES = 1000
+#: Largest number of Picard sweeps of the collocation.
+MAX_SWEEPS = 10_000
 
 
 def chebyshev_integration(M: int) -> tuple[np.ndarray, np.ndarray]:
@@ -137,18 +143,18 @@ class GeometricAugmenter(Augmenter):
                 f"leaf coordinate {leaf} (0-based) differs from the codistribution's {codistribution.leaf[0]}"
             )
         n = codistribution.n
-        c, _ = as_points(zero_leaf, n, "zero_leaf")
-        if int(steps) < 1:
-            raise InvalidValueError(f"steps must be at least 1, got {steps}")
+        c = as_point(zero_leaf, n, "zero_leaf")[None]
+        steps = integer(steps, "steps", minimum=1, maximum=MAX_RK4_STEPS)
         if dh not in DH_METHODS:
             raise AugmenterError(f"unknown Dh method {dh!r}; expected one of {', '.join(DH_METHODS)}")
-        if not (np.isfinite(fd_step) and fd_step > 0):
-            raise InvalidValueError(f"fd_step must be positive, got {fd_step}")
+        fd_step = positive(fd_step, "fd_step")
         if integrator not in INTEGRATORS:
             raise AugmenterError(f"unknown integrator {integrator!r}; expected one of {', '.join(INTEGRATORS)}")
-        if int(nodes) < 3 or int(max_sweeps) < 1:
-            raise InvalidValueError(f"nodes must be at least 3 and max_sweeps at least 1, got {nodes}, {max_sweeps}")
-        self.integrator, self.nodes, self.max_sweeps = integrator, int(nodes), int(max_sweeps)
+        nodes = integer(nodes, "nodes", minimum=3, maximum=MAX_NODES)
+        max_sweeps = integer(max_sweeps, "max_sweeps", minimum=1, maximum=MAX_SWEEPS)
+        if info is not None and not isinstance(info, DesignInfo):
+            raise InvalidValueError(f"info must be a DesignInfo or None, got {type(info).__name__}")
+        self.integrator, self.nodes, self.max_sweeps = integrator, nodes, max_sweeps
         self._t_nodes, self._S = chebyshev_integration(self.nodes)
         self.codistribution = codistribution
         self.k = int(codistribution.leaf[0])

@@ -28,9 +28,11 @@ each dependent coordinate from face to face,
 
 on which the same checks run: the points for singular ones, consecutive points of
 a line for crossings, the ends of the lines along x_j for the growth toward the
-faces of x_j. A singular set that crosses none of the lines is missed there; the
-quadrature's points then meet it (a :class:`~extjac.errors.RegionError` "between
-the inspection grid points").
+faces of x_j. ω is evaluated in chunks of at most :data:`MAX_FORMS_BYTES` and only
+its finiteness, leaf determinant and norm are kept a point, so the memory stays
+bounded too (one chunk, the results unchanged, up to 15 joints). A singular set
+that crosses none of the lines is missed there; the quadrature's points then meet
+it (a :class:`~extjac.errors.RegionError` "between the inspection grid points").
 
 :func:`regular_codistribution` puts the inspection behind the leaf choice: it
 tries the best leaf choices of :func:`~extjac.codistribution.choose_leaf` in turn
@@ -46,8 +48,9 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
+from .._validation import integer, positive
 from ..codistribution import Codistribution, TaskCodistribution
-from ..errors import RegionError
+from ..errors import InvalidValueError, RegionError
 from ..leaf_choice import LEAF_SAMPLES, LeafChoice, choose_leaf, leaf_names
 from ..quadrature import Region
 
@@ -58,6 +61,10 @@ __all__ = [
     "FULL_GRID_MAX_DEPENDENT",
     "LINE_SAMPLES",
     "MAX_CORNERS",
+    "MAX_FORMS_BYTES",
+    "MAX_GRID",
+    "MAX_GRID_POINTS",
+    "MAX_LINE_BASES",
     "RegionReport",
     "RegularCodistribution",
     "inspect_region",
@@ -71,6 +78,18 @@ FULL_GRID_MAX_DEPENDENT = 6
 MAX_CORNERS = 128
 #: Beyond the full grid: seeded uniform base points of lines.
 LINE_SAMPLES = 32
+#: Largest memory of the forms ω evaluated at once, with the temporaries of their
+#: evaluation and norm (about 4 × N points × r × n × 8 bytes): the inspection
+#: evaluates its points in chunks of at most this size and keeps only a few numbers
+#: a point (a 100-joint chain: 78 890 points of 94 × 100 forms, 5.9 GB for ω alone
+#: at once). Up to 15 joints every inspection is one chunk.
+MAX_FORMS_BYTES = 1 << 27
+#: Largest ``grid`` (points per dependent coordinate, faces included).
+MAX_GRID = 65
+#: Largest full tensor grid of an inspection (grid^d points; the default: 5^6 = 15 625).
+MAX_GRID_POINTS = 1_000_000
+#: Largest ``samples`` and ``max_corners`` of the lines design.
+MAX_LINE_BASES = 100_000
 
 
 @dataclass(frozen=True)
@@ -144,21 +163,34 @@ def inspect_region(
         RegionError: ω is not finite, or its leaf block singular, somewhere on the
             grid; or ω flips sign between neighbouring grid points, so that a
             singular configuration lies inside the region.
+        InvalidValueError: A parameter of the wrong type or outside its range.
     """
     n = codistribution.n
+    if not isinstance(region, Region):
+        raise InvalidValueError(f"region must be a Region, got {type(region).__name__}")
     if region.n != n:
         raise RegionError(f"region has {region.n} coordinates, the robot {n}")
+    grid = integer(grid, "grid", minimum=2, maximum=MAX_GRID)
+    growth_threshold = positive(growth_threshold, "growth_threshold")
+    full_grid_max = integer(full_grid_max, "full_grid_max", minimum=0)
+    samples = integer(samples, "samples", minimum=0, maximum=MAX_LINE_BASES)
+    max_corners = integer(max_corners, "max_corners", minimum=0, maximum=MAX_LINE_BASES)
+    seed = integer(seed, "seed", minimum=0)
     dep = [int(j) for j in np.flatnonzero(codistribution.depends_on(region.lower, region.upper))]
     if len(dep) <= full_grid_max:
+        if grid ** len(dep) > MAX_GRID_POINTS:
+            raise InvalidValueError(
+                f"the inspection grid would have {grid}^{len(dep)} = {grid ** len(dep):.3g} points, above the limit "
+                f"of {MAX_GRID_POINTS} (MAX_GRID_POINTS); use a smaller grid or full_grid_max"
+            )
         design = _full_grid(region, dep, grid)
     else:
         design = _lines(region, dep, grid, samples, max_corners, seed)
     X = design.points
-    W = codistribution.evaluate_unchecked(X)  # (G, r, n), unchecked: the checks follow
-    det = codistribution.leaf_determinant_of(W)  # = leaf_determinant(X), without evaluating ω again
-    _refuse_singular_points(codistribution, region, X, W, det)
+    finite, det, norms = _forms_summary(codistribution, X)  # unchecked forms: the checks follow
+    _refuse_singular_points(codistribution, region, X, finite, det)
     _refuse_crossings(codistribution, X, design.segments)
-    graded, growth = _face_growth(codistribution, region, X, W, dep, growth_threshold, design.faces)
+    graded, growth = _face_growth(codistribution, region, X, norms, dep, growth_threshold, design.faces)
     i = int(np.argmin(det))
     return RegionReport(
         tuple(dep), graded, growth, float(det[i]), tuple(float(v) for v in X[i]), X.shape[0], design.kind
@@ -218,12 +250,13 @@ def regular_codistribution(
         RegionError: The region does not match the task, or the inspection refused
             every choice tried (the best one's message, naming the others).
     """
+    attempts = integer(attempts, "attempts", minimum=1)
     if leaf is not None:
         codistribution = TaskCodistribution(task, leaf=leaf)
         return RegularCodistribution(codistribution, inspect_region(codistribution, region), None, ())
     choice = choose_leaf(task, region, samples, seed)
     rejected: list[tuple[tuple[int, ...], str]] = []
-    for candidate, score in choice.ranking[: max(1, int(attempts))]:
+    for candidate, score in choice.ranking[:attempts]:
         if rejected and score < choice.min_leaf_determinant * 1e-3:
             break  # far worse on the sample than the best: not worth an inspection
         codistribution = TaskCodistribution(task, leaf=candidate)
@@ -302,11 +335,46 @@ def _lines(region: Region, dep: list[int], grid: int, samples: int, max_corners:
     return _Design(X, segments, faces, "lines")
 
 
+#: Values of a point or list shown in a message (a 100-joint configuration would fill a screen).
+_SHOWN = 16
+
+
+def _shown(values: list[Any]) -> str:
+    """A list for a message: as Python prints it, cut after :data:`_SHOWN` values with a count of the rest."""
+    if len(values) <= _SHOWN:
+        return str(values)
+    return str(values[:_SHOWN])[:-1] + f", ... ({len(values) - _SHOWN} more)]"
+
+
+def _chunk_rows(codistribution: Codistribution) -> int:
+    """Points whose forms, with the temporaries of their evaluation and norm (about
+    four times ω), fit in :data:`MAX_FORMS_BYTES`."""
+    return max(1, MAX_FORMS_BYTES // (4 * 8 * codistribution.r * codistribution.n))
+
+
+def _forms_summary(codistribution: Codistribution, X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(finite, leaf |det|, ‖ω‖ (Frobenius)) at each point of X (G, n), ω evaluated in chunks."""
+    G = X.shape[0]
+    finite, det, norms = np.empty(G, dtype=bool), np.empty(G), np.empty(G)
+    step = _chunk_rows(codistribution)
+    for start in range(0, G, step):
+        rows = slice(start, min(G, start + step))
+        W = codistribution.evaluate_unchecked(X[rows])
+        finite[rows] = np.all(np.isfinite(W), axis=(1, 2))
+        det[rows] = codistribution.leaf_determinant_of(W)  # = leaf_determinant(X), without evaluating ω again
+        norms[rows] = np.linalg.norm(W, axis=(1, 2))
+    return finite, det, norms
+
+
+def _norms(codistribution: Codistribution, X: np.ndarray) -> np.ndarray:
+    """‖ω‖ (Frobenius) at each point of X, in chunks."""
+    return _forms_summary(codistribution, X)[2]
+
+
 def _refuse_singular_points(
-    codistribution: Codistribution, region: Region, X: np.ndarray, W: np.ndarray, det: np.ndarray
+    codistribution: Codistribution, region: Region, X: np.ndarray, finite: np.ndarray, det: np.ndarray
 ) -> None:
     """Raise at the first grid point where ω is not finite or its leaf block singular."""
-    finite = np.all(np.isfinite(W), axis=(1, 2))
     bad = (~finite) | (det < codistribution.singular_tol)
     if not np.any(bad):
         return
@@ -315,7 +383,7 @@ def _refuse_singular_points(
     faces += [region.face(j, "upper") for j in range(region.n) if X[i, j] == region.upper[j]]
     where = f" on {', '.join(faces)}" if faces else " inside the region"
     raise RegionError(
-        f"the region touches a singularity of omega{where}: at x = {np.round(X[i], 6).tolist()} "
+        f"the region touches a singularity of omega{where}: at x = {_shown(np.round(X[i], 6).tolist())} "
         f"the leaf block of the null space is singular (|det| = {det[i]:.2e}, smallest seen "
         f"{det.min():.2e}); shrink the region or choose other leaf coordinates"
     )
@@ -335,13 +403,19 @@ def _refuse_crossings(
         X: The inspection's points, shape (G, n).
         segments: (coordinate, a, b): neighbours X[a_i]–X[b_i] along that coordinate.
     """
-    for j, a_idx, b_idx in segments:
-        hit = _jump_between(codistribution, X[a_idx], X[b_idx])
+    step = max(1, _chunk_rows(codistribution) // 3)  # three forms a segment at once: its ends and middle
+    for j, a_all, b_all in segments:
+        hit = None
+        for start in range(0, a_all.size, step):
+            a_idx, b_idx = a_all[start : start + step], b_all[start : start + step]
+            hit = _jump_between(codistribution, X[a_idx], X[b_idx])
+            if hit is not None:
+                break
         if hit is not None:
             raise RegionError(
-                f"the region contains a singular configuration of omega near x = {np.round(hit, 6).tolist()} "
+                f"the region contains a singular configuration of omega near x = {_shown(np.round(hit, 6).tolist())} "
                 f"(crossed along x{j + 1}): the normalisation on leaf coordinate(s) "
-                f"{[f'x{c + 1}' for c in codistribution.leaf]} is singular there; shrink the region"
+                f"{_shown([f'x{c + 1}' for c in codistribution.leaf])} is singular there; shrink the region"
             )
 
 
@@ -349,15 +423,16 @@ def _face_growth(
     codistribution: Codistribution,
     region: Region,
     X: np.ndarray,
-    W: np.ndarray,
+    norms: np.ndarray,
     dep: list[int],
     growth_threshold: float,
     faces: dict[tuple[int, str], np.ndarray] | None = None,
 ) -> tuple[dict[int, str], dict[str, float]]:
     """The growth of ‖ω‖ toward each face, max over the face of ‖ω‖(face) / ‖ω‖(10 % inside).
 
-    ``faces`` gives the points compared on each face ((coordinate, side) ↦ indices
-    into X); None compares every point of X lying on the face.
+    ``norms`` is ‖ω‖ at the points X. ``faces`` gives the points compared on each
+    face ((coordinate, side) ↦ indices into X); None compares every point of X lying
+    on the face.
 
     Returns:
         ({coordinate: graded side(s)} for ratios above ``growth_threshold``,
@@ -365,7 +440,6 @@ def _face_growth(
     """
     graded: dict[int, str] = {}
     growth: dict[str, float] = {}
-    norms = np.linalg.norm(W, axis=(1, 2))
     for j in dep:
         for side, value, inward in (
             ("lower", region.lower[j], region.lower[j] + 0.1 * region.widths[j]),
@@ -374,7 +448,7 @@ def _face_growth(
             on_face = X[:, j] == value if faces is None else faces[(j, side)]
             Y = X[on_face].copy()
             Y[:, j] = inward
-            inside = np.linalg.norm(codistribution.evaluate_unchecked(Y), axis=(1, 2))
+            inside = _norms(codistribution, Y)
             ratio = float(np.max(norms[on_face] / inside))
             growth[f"x{j + 1} {side}"] = ratio
             if ratio > growth_threshold:

@@ -49,8 +49,9 @@ import numpy as np
 import scipy.linalg
 
 from .._progress import stderr_progress
+from .._validation import integer, real
 from ..codistribution import Codistribution
-from ..errors import CodistributionError, FitError, RegionError
+from ..errors import CodistributionError, FitError, InvalidValueError, RegionError
 from ..quadrature import GradedGaussRule, QuadratureRule, Region
 from ..task_maps import TaskMap
 from .base import DesignInfo
@@ -58,12 +59,63 @@ from .polynomial import MonomialBasis, PolynomialAugmenter
 from .region_check import RegionReport, inspect_region, regular_codistribution
 
 __all__ = [
+    "MAX_FIT_BYTES",
     "RitzSystem",
     "VariationalFit",
     "assemble_ritz",
     "box_moments",
     "fit_variational",
 ]
+
+
+#: Largest working memory of a fit (bytes): the K × K matrix M, the moments G
+#: (A × r × n) and one chunk of quadrature points, each point holding its A monomial
+#: values and the forms ω with their evaluation (about 4 n² numbers). The chunk is
+#: made smaller to fit (down to :data:`MIN_FIT_CHUNK` points); beyond that the fit
+#: is refused before any work.
+MAX_FIT_BYTES = 1 << 31
+#: The smallest chunk of points a fit is made to evaluate at once to fit in
+#: :data:`MAX_FIT_BYTES` (fewer would cost more in overhead than in arithmetic).
+MIN_FIT_CHUNK = 1024
+#: Largest ``chunk_size`` of a fit.
+_MAX_CHUNK = 1 << 24
+
+
+def fit_chunk(K: int, A: int, r: int, n: int, chunk_size: int) -> int:
+    """The points a fit evaluates at once: ``chunk_size``, or fewer to stay within
+    :data:`MAX_FIT_BYTES`.
+
+    Memory (bytes) = 8 (K² + A r n + chunk (2 A + 4 n²)): M, the moments G, and a
+    chunk's monomial values (with one temporary column product) and forms.
+
+    Args:
+        K: Basis size. A: Distinct exponents of the gradients' dependent parts.
+        r, n: Forms and coordinates. chunk_size: The chunk asked for.
+
+    Raises:
+        FitError: Even :data:`MIN_FIT_CHUNK` points do not fit, naming the sizes, the
+            limit and what to change.
+    """
+    fixed = 8 * (K * K + A * r * n)
+    per_point = 8 * (2 * A + 4 * n * n)
+    room = (MAX_FIT_BYTES - fixed) // per_point
+    if room < min(chunk_size, MIN_FIT_CHUNK):
+        need = fixed + min(chunk_size, MIN_FIT_CHUNK) * per_point
+        raise FitError(
+            f"the fit would need {need / 2**30:.3g} GiB (a basis of K = {K} monomials: M is K x K; "
+            f"{A} moment exponents x r = {r} x n = {n}; {min(chunk_size, MIN_FIT_CHUNK)} points at once), above "
+            f"the limit of {MAX_FIT_BYTES / 2**30:.3g} GiB (MAX_FIT_BYTES); use a smaller degree or fewer monomials"
+        )
+    return int(min(chunk_size, room))
+
+
+def _gradient_exponents(E: np.ndarray) -> int:
+    """Distinct exponents of the basis gradients' terms: an upper bound of A for any
+    split into dependent and independent coordinates (projecting rows merges them)."""
+    k, j = np.nonzero(E > 0)
+    alphas = E[k].copy()
+    alphas[np.arange(k.size), j] -= 1
+    return max(1, int(np.unique(alphas, axis=0).shape[0]))
 
 
 def box_moments(exponents: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
@@ -201,6 +253,8 @@ def assemble_ritz(
         RegionError: The region does not match, or touches a singularity of ω.
         FitError: The basis is for another number of coordinates.
     """
+    _check_fit_arguments(codistribution, region, basis, rule)
+    chunk_size = integer(chunk_size, "chunk_size", minimum=1, maximum=_MAX_CHUNK)
     n = codistribution.n
     if basis.n != n:
         raise FitError(f"the basis is in {basis.n} coordinates, the robot has {n}")
@@ -212,12 +266,31 @@ def assemble_ritz(
     dep = list(report.dependent)
     ind = [j for j in range(n) if j not in dep]
     lo, hi = region.lower, region.upper
-    M = _exact_stiffness(basis.exponents, lo, hi)
+    rule.check_size(region, dep)  # before any work: a rule too large for the region is refused
     terms = _gradient_terms(basis.exponents, dep, ind, lo, hi)
+    chunk_size = fit_chunk(len(basis), terms.dep_alphas.shape[0], codistribution.r, n, chunk_size)
+    M = _exact_stiffness(basis.exponents, lo, hi)
     G, omega_sq, done = _dependent_moments(codistribution, region, rule, dep, terms.dep_alphas, chunk_size, progress)
     vol_ind = float(np.prod(hi[ind] - lo[ind])) if ind else 1.0
     N = _load_vector(terms, G, codistribution.r, len(basis))
     return RitzSystem(basis, M, N, omega_sq * vol_ind, region, rule.to_dict(), done, report)
+
+
+def _check_fit_arguments(
+    codistribution: Codistribution | None, region: Region, basis: MonomialBasis, rule: QuadratureRule | None
+) -> None:
+    """Refuse arguments of the wrong type (the shapes are checked by the callers)."""
+    checks: tuple[tuple[object, type, str, bool], ...] = (
+        (region, Region, "region", False),
+        (basis, MonomialBasis, "basis", False),
+        (codistribution, Codistribution, "codistribution", True),
+        (rule, QuadratureRule, "rule", True),
+    )
+    for value, kind, name, optional in checks:
+        if not (isinstance(value, kind) or (optional and value is None)):
+            raise InvalidValueError(
+                f"{name} must be a {kind.__name__}{' or None' if optional else ''}, got {type(value).__name__}"
+            )
 
 
 def _exact_stiffness(E: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -298,13 +371,25 @@ def _dependent_moments(
             W = codistribution.value(X)
         except CodistributionError as exc:
             raise RegionError(f"{exc} (inside the region, between the inspection grid points)") from None
-        P = np.prod(pts[:, None, :] ** dep_alphas[None, :, :], axis=2) * w[:, None]  # (N, A)
+        P = _monomials(pts, dep_alphas) * w[:, None]  # (N, A)
         G += np.einsum("na,nrj->arj", P, W)
         omega_sq += float(np.sum(w * np.sum(W**2, axis=(1, 2))))
         done += pts.shape[0]
         if progress is not None:
             progress(done, total)
     return G, omega_sq, done
+
+
+def _monomials(pts: np.ndarray, alphas: np.ndarray) -> np.ndarray:
+    """Π_k pts[:, k]^alphas[a, k], shape (N, A), one coordinate at a time.
+
+    The same products, in the same order, as ``np.prod(pts[:, None] ** alphas, axis=2)``
+    without its (N, A, d) intermediate (for a 100-joint chain, gigabytes a chunk).
+    """
+    P = np.ones((pts.shape[0], alphas.shape[0]))
+    for k in range(alphas.shape[1]):
+        P *= pts[:, k, None] ** alphas[None, :, k]
+    return P
 
 
 def _load_vector(terms: _GradientTerms, G: np.ndarray, r: int, K: int) -> np.ndarray:
@@ -364,6 +449,17 @@ def fit_variational(
             CodistributionError also when no leaf choice is regular over the region.
     """
     started = time.perf_counter()
+    _check_fit_arguments(codistribution, region, basis, rule)
+    chunk_size = integer(chunk_size, "chunk_size", minimum=1, maximum=_MAX_CHUNK)
+    cond_max = real(cond_max, "cond_max", minimum=1.0)
+    if not isinstance(label, str) or not label:
+        raise InvalidValueError(f"label must be a non-empty string, got {label!r}")
+    if not (progress is None or isinstance(progress, bool) or callable(progress)):
+        raise InvalidValueError(f"progress must be a callable, True, False or None, got {progress!r}")
+    if basis.n != task_map.n:
+        raise FitError(f"the basis is in {basis.n} coordinates, the robot has {task_map.n}")
+    # the memory bound before any work: A over every coordinate bounds A over the dependent ones
+    fit_chunk(len(basis), _gradient_exponents(basis.exponents), task_map.redundancy, task_map.n, chunk_size)
     if codistribution is None:
         chosen = regular_codistribution(task_map, region, leaf)
         codistribution, inspection = chosen.codistribution, chosen.report

@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import as_points, check_finite, plain_vector
+from .._validation import as_point, as_points, check_finite, plain_vector
 from ..charts import Chart, get_chart
 from ..errors import InvalidValueError, ShapeError
 from ..robot import JointLimits, Robot
@@ -165,12 +165,21 @@ class FrameTaskMap(TaskMap):
         return J[0] if single else J
 
     def _reference_angles(self, reference: ArrayLike | None, N: int) -> np.ndarray | None:
-        if reference is None or self.chart.n_angles == 0:
+        """The angles of a validated reference, (1, n_angles) or (N, n_angles), or None.
+
+        Checked like x even where the chart has no angles (a bad argument is an
+        error, not something silently ignored).
+
+        Raises:
+            ShapeError: Not of shape (m,) or (N, m).
+            InvalidValueError: NaN, inf, complex or non-numeric values.
+        """
+        if reference is None:
             return None
-        ref = np.asarray(reference, dtype=float)
-        if ref.shape[-1] != self.m or ref.ndim > 2 or (ref.ndim == 2 and ref.shape[0] not in (1, N)):
-            raise ShapeError("reference", f"shape ({self.m},) or ({N}, {self.m})", ref.shape)
-        return ref[..., 3:]
+        ref, _ = as_points(reference, self.m, "reference")
+        if ref.shape[0] not in (1, N):
+            raise ShapeError("reference", f"shape ({self.m},) or ({N}, {self.m})", np.shape(reference))
+        return None if self.chart.n_angles == 0 else ref[:, 3:]
 
     def value_and_jacobian_one(
         self, x: np.ndarray, reference: np.ndarray | None = None
@@ -225,9 +234,10 @@ class FrameTaskMap(TaskMap):
         point = plain_vector(x, self.n)
         if point is not None:
             # the solvers' hot path: skip the batch machinery for one finite point
-            if reference is not None and np.shape(reference) != (self.m,):
-                raise ShapeError("reference", f"shape ({self.m},)", np.shape(reference))
-            return self.value_and_jacobian_one(point, None if reference is None else np.asarray(reference, dtype=float))
+            ref = None if reference is None else plain_vector(reference, self.m)
+            if reference is not None and ref is None:
+                ref = as_point(reference, self.m, "reference")  # converts it, or names what is wrong
+            return self.value_and_jacobian_one(point, ref)
         single = np.ndim(x) == 1
         kin = self.kinematics(x)
         N = kin.position.shape[0]

@@ -27,8 +27,7 @@ from typing import TYPE_CHECKING, Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import check_finite
-from ..errors import ShapeError
+from .._validation import as_point, as_points, integer, positive, real
 from ..quadrature import Region, probe_points
 from .base import TaskMap
 
@@ -124,8 +123,8 @@ def spatial_condition(task: TaskMap, x: ArrayLike) -> np.ndarray:
         task: The task map.
         x: Configurations, shape (n,) or (N, n).
     """
-    single = np.ndim(x) == 1
-    J = task.spatial_jacobian(np.atleast_2d(np.asarray(x, dtype=float)))
+    pts, single = as_points(x, task.n, "x")
+    J = task.spatial_jacobian(pts)
     s = np.linalg.svd(J, compute_uv=False)  # (N, m), descending
     with np.errstate(divide="ignore", invalid="ignore"):
         cond = np.where(s[:, -1] > 0, s[:, 0] / s[:, -1], np.inf)
@@ -154,7 +153,9 @@ def neighbourhood_condition(
             change nothing).
         seed: Seed of the probe points.
     """
-    pts = np.atleast_2d(np.asarray(x, dtype=float))
+    pts, _ = as_points(x, task.n, "x")
+    radius = positive(radius, "radius")
+    seed = integer(seed, "seed", minimum=0)
     limits = task.joint_limits
     probes = [
         np.vstack([p[None], probe_points(Region.around(p, radius, limits.lower, limits.upper), _PROBES, seed, coords)])
@@ -212,6 +213,9 @@ def regular_reference(
         The :class:`ReferenceChoice` (its conditions are κ_ρ).
     """
     x_start = _checked_start(task, start)
+    cond_max, cond_target = real(cond_max, "cond_max", minimum=1.0), real(cond_target, "cond_target", minimum=1.0)
+    radius, margin = positive(radius, "radius"), real(margin, "margin", minimum=0.0)
+    seed = integer(seed, "seed", minimum=0)
     limits = task.joint_limits
     jm = limits.joint_map
     lo, hi = limits.v_lower, limits.v_upper
@@ -248,11 +252,7 @@ def regular_reference(
 
 def _checked_start(task: TaskMap, start: ArrayLike | None) -> np.ndarray:
     """The start configuration (default the task's reference), a fresh array checked for shape and finiteness."""
-    x_start = np.array(task.reference if start is None else start, dtype=float)
-    if x_start.shape != (task.n,):
-        raise ShapeError("start", f"{task.n} values", x_start.shape)
-    check_finite(x_start, "start")
-    return x_start
+    return np.array(as_point(task.reference if start is None else start, task.n, "start"))
 
 
 def _inside_limits(lo: np.ndarray, hi: np.ndarray, margin: float) -> Callable[[np.ndarray], np.ndarray]:
