@@ -196,7 +196,7 @@ def test_cli_writes_json_and_a_table(tmp_path):
     "args, fragment",
     [
         (["--solvers", "tracik"], "unknown solver 'tracik'"),
-        (["--problems", "0"], "--problems must be at least 1, got 0"),
+        (["--problems", "0"], "argument --problems: problems must be at least 1, got 0"),
         (["--json", "/nonexistent/dir/b.json"], "directory /nonexistent/dir does not exist"),
     ],
 )

@@ -96,3 +96,22 @@ def test_bad_robot_options_are_one_line(capsys):
     _one_line_error(capsys, ["fk", "--frame", "gripper"], "unknown frame 'gripper'")
     _one_line_error(capsys, ["fk", "--robot", "nosuchrobot"], "unknown robot 'nosuchrobot'")
     _one_line_error(capsys, ["fk", "--chart", "zxq"], "unknown chart 'zxq'")
+
+
+def test_negative_joint_values_are_values(capsys, panda_robot):
+    """``--x -pi/2 ...``: a word starting with a minus that reads as a number is a value."""
+    x = [-np.pi / 2, -0.5, 0.2, -3 * np.pi / 4, 0.1, 1.8, -1e-3]
+    argv = ["fk", "--robot", "panda", "--lock", *PANDA_FINGERS, "--frame", "panda_hand",
+            "--x", "-pi/2", "-0.5", "0.2", "-3*pi/4", "0.1", "1.8", "-1e-3"]
+    out = _json(capsys, argv)
+    assert out["x"] == x
+    expected = extjac.FrameTaskMap(panda_robot, "panda_hand", out["chart"]).value(np.array(x))
+    assert np.allclose(out["target"], expected, atol=1e-12)
+
+
+def test_parse_errors_are_one_line(capsys):
+    line = _one_line_error(capsys, ["fk", "--x", "0", "--bogus"], "fk: unrecognized arguments: --bogus")
+    assert line.endswith("(see extjac fk --help)")
+    _one_line_error(capsys, ["fk", "--x", "9" * 400], "argument --x: not a number: '" + "9" * 21 + "...' "
+                                                      "(400 characters; the limit is 100)")
+    _one_line_error(capsys, ["fk", "--x", "-pi/0"], "argument --x: not a number: '-pi/0'")

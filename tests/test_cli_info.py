@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from extjac.cli import main
 from helpers import PANDA_FINGERS
@@ -98,3 +99,23 @@ def test_an_explicit_unknown_frame_is_still_an_error(capsys):
     captured = capsys.readouterr()
     assert captured.out == "" and "unknown frame 'nosuchframe'" in captured.err
     assert len(captured.err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("argv, line", [
+    (["info", "--frame"], "extjac: error: info: argument --frame: expected one argument (see extjac info --help)"),
+    (["info", "--lock"], "extjac: error: info: argument --lock: expected at least one argument "
+                         "(see extjac info --help)"),
+    (["inf"], "extjac: error: argument COMMAND: invalid choice: 'inf' (choose from 'robots', 'info', 'fk', "
+              "'solve', 'fit', 'reproduce', 'repeat', 'animate', 'bench') (see extjac --help)"),
+])
+def test_parse_errors_are_one_line(capsys, argv, line):
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err == line + "\n"
+
+
+def test_lock_can_be_repeated(capsys):
+    argv = ["info", "--robot", "panda", "--lock", "panda_finger_joint1", "--lock", "panda_finger_joint2", "--json"]
+    assert main(argv) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["dof"] == 7 and set(info["locked_joints"]) == {"panda_finger_joint1", "panda_finger_joint2"}

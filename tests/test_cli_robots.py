@@ -134,3 +134,10 @@ def test_robots_is_listed_in_the_help():
 
     text = get_parser().format_help()
     assert "robots" in text and "fk" in text
+
+
+def test_parse_errors_are_one_line(capsys):
+    assert main(["robots", "--detail", "--bogus"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err == (
+        "extjac: error: robots: unrecognized arguments: --bogus (see extjac robots --help)\n")

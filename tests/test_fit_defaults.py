@@ -82,7 +82,8 @@ def test_a_given_leaf_is_used_and_checked_before_any_halving(capsys, tmp_path):
     code, doc, _ = _fit(capsys, tmp_path, *argv, "--leaf", "7")
     assert code == 0 and doc["leaf"] == [7] and doc["choices"]["leaf"]["reason"] == "--leaf"
     code, _, err = _fit(capsys, tmp_path, *argv, "--leaf", "9")
-    assert code == 2 and "leaf coordinates must be in 0..6" in err and "half-widths" not in err
+    assert code == 2 and "--leaf must be in 1..7 (1-based joint coordinates), got 9" in err
+    assert "half-widths" not in err
 
 
 def test_polycrank_keeps_the_papers_defaults(capsys, tmp_path):

@@ -4,13 +4,18 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
 import sys
+import time
 
 import numpy as np
 import pytest
 
 from extjac.cli import get_parser, main
+from extjac.cli.main import Terminated
+from extjac.cli.options import Outputs
+from extjac.errors import Interrupted
 
 
 def test_info_polycrank_text(capsys):
@@ -95,13 +100,37 @@ def test_console_script_is_installed():
     assert out.returncode == 0 and json.loads(out.stdout)["robot"] == "polycrank"
 
 
-def test_argparse_errors_exit_2(capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(["info", "--bogus"])
-    assert exc.value.code == 2
-    with pytest.raises(SystemExit) as exc:
-        main([])
-    assert exc.value.code == 2
+@pytest.mark.parametrize("argv, line", [
+    (["info", "--bogus"], "extjac: error: info: unrecognized arguments: --bogus (see extjac info --help)"),
+    ([], "extjac: error: the following arguments are required: COMMAND (see extjac --help)"),
+    (["solve", "--limits", "loose"], "extjac: error: solve: argument --limits: invalid choice: 'loose' "
+                                     "(choose from 'report', 'clamp', 'ignore') (see extjac solve --help)"),
+    (["fit", "--degree", "2"], "extjac: error: fit: the following arguments are required: --out "
+                               "(see extjac fit --help)"),
+    (["solve", "--x0"], "extjac: error: solve: argument --x0: expected at least one argument "
+                        "(see extjac solve --help)"),
+    (["solve", "--gamma", "-1"], "extjac: error: solve: argument --gamma: gamma must be positive and finite, "
+                                 "got -1 (see extjac solve --help)"),
+])
+def test_argparse_errors_are_one_line_and_exit_2(capsys, argv, line):
+    """No usage dump: one line naming the command and the option, and where the help is."""
+    assert main(argv) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and captured.err == line + "\n"
+
+
+def test_help_and_version_exit_0(capsys):
+    assert main(["solve", "--help"]) == 0
+    assert "usage: extjac solve" in capsys.readouterr().out
+    assert main(["--version"]) == 0
+    assert capsys.readouterr().out.startswith("extjac ")
+
+
+def test_the_console_script_reports_a_parse_error_in_one_line():
+    out = subprocess.run([sys.executable, "-m", "extjac", "solve", "--seed", "-1"], capture_output=True, text=True)
+    assert out.returncode == 2 and out.stdout == ""
+    assert out.stderr == "extjac: error: solve: argument --seed: seed must be at least 0, got -1 " \
+                         "(see extjac solve --help)\n"
 
 
 def test_parser_lists_info():
@@ -182,9 +211,8 @@ def test_solve_augmenter_for_another_robot(capsys, tmp_path):
 
 
 def test_bad_number_is_an_argparse_error(capsys):
-    with pytest.raises(SystemExit) as exc:
-        main(["solve", "--gamma", "fast"])
-    assert exc.value.code == 2 and "not a number: 'fast'" in capsys.readouterr().err
+    assert main(["solve", "--gamma", "fast"]) == 2
+    assert "argument --gamma: not a number: 'fast'" in capsys.readouterr().err
 
 
 # ----------------------------------------------------------------------------------- fit
@@ -222,7 +250,7 @@ def test_fit_panda_position_box_around_reference(capsys, tmp_path):
 @pytest.mark.parametrize(
     "extra, fragment",
     [
-        (["--degree", "0"], "--degree must be at least 1, got 0"),
+        (["--degree", "0"], "argument --degree: degree must be at least 1, got 0"),
         (["--region"] + ["1,0"] * 7, "region is inverted in x1"),
         (["--region", "0,1", "0,1"], "expected 7 intervals lo,hi"),
         (["--region"] + ["0.1,1.5", "1.6,3.1", "0,3.1", "0.1,1.5", "1.6,3.141592653589793", "0,1", "0,1"],
@@ -230,7 +258,8 @@ def test_fit_panda_position_box_around_reference(capsys, tmp_path):
         (["--region"] + ["0.1,1.5", "1.6,3.1", "0,3.1", "0.1,1.5", "2,4", "0,1", "0,1"],
          "contains a singular configuration"),
         (["--region"] + ["nan,1"] * 7, "must be finite"),
-        (["--leaf", "9"], "leaf coordinates must be in 0..6"),
+        (["--leaf", "9"], "--leaf must be in 1..7 (1-based joint coordinates), got 9"),
+        (["--leaf", "0"], "--leaf must be in 1..7 (1-based joint coordinates), got 0"),
     ],
 )
 def test_fit_bad_input(capsys, tmp_path, extra, fragment):
@@ -294,6 +323,20 @@ def test_animate_serve_prints_a_loopback_url(capsys):
     assert "meshcat viewer at http://127.0.0.1:" in capsys.readouterr().out
 
 
+def test_animate_refuses_its_output_before_any_work(capsys, tmp_path):
+    assert main(["animate", "--out", str(tmp_path)]) == 2
+    assert "is a directory; outputs must be regular files" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_animate_reports_a_run_that_stopped_early(capsys, tmp_path):
+    page = tmp_path / "a.html"
+    assert main(["animate", "--methods", "pinv", "--max-steps", "2", "--out", str(page), "--json"]) == 3
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["status"] == {"pinv": "max_steps"} and page.is_file()
+    assert "extjac: pinv: max_steps:" in captured.err
+
+
 def test_animate_needs_an_output(capsys):
     assert main(["animate"]) == 2
     assert "--out FILE.html" in capsys.readouterr().err
@@ -301,7 +344,7 @@ def test_animate_needs_an_output(capsys):
 
 def test_fit_basis_coordinates_are_checked_as_the_1_based_flag(capsys):
     assert main(["fit", "--basis-coordinates", "0", "8", "--out", "/tmp/never.json"]) == 2
-    assert "--basis-coordinates: coordinates must be in 1..7, got [0, 8]" in capsys.readouterr().err
+    assert "--basis-coordinates must be in 1..7 (1-based joint coordinates), got 0, 8" in capsys.readouterr().err
 
 
 def test_fit_on_polycrank_defaults_to_region_d_for_any_frame(capsys, tmp_path):
@@ -364,3 +407,129 @@ def test_repeat_a_csv_path(capsys, tmp_path):
     assert json.loads(capsys.readouterr().out)["methods"]["eq28"]["drift"][-1] < 1e-8
     assert main(["repeat", "--path", "polygon", "--waypoints", "1", "2"]) == 2
     assert "three numbers a corner, got 2" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------------ negative values, -- and =
+def test_negative_values_and_expressions_are_values_not_options():
+    args = get_parser().parse_args(["solve", "--x0", "-pi/2", "-3*pi/4", "-1e-3", "-1", "0", "+2", "pi",
+                                    "--target", "-1", "0", "0", "0", "0", "0", "--gamma=2"])
+    assert args.x0 == [-np.pi / 2, -3 * np.pi / 4, -1e-3, -1.0, 0.0, 2.0, np.pi]
+    assert args.target == [-1.0, 0, 0, 0, 0, 0] and args.gamma == 2.0
+    fit = get_parser().parse_args(["fit", "--region", "-2,-1", "-pi,pi", "-1e-3,0.5", "--out", "h.json",
+                                   "--center", "-0.5", "-pi/4"])
+    assert fit.region == [(-2.0, -1.0), (-np.pi, np.pi), (-1e-3, 0.5)] and fit.out == "h.json"
+    assert fit.center == [-0.5, -np.pi / 4]
+
+
+def test_options_and_the_double_dash_still_work():
+    assert get_parser().parse_args(["robots", "--", "--json", "-pi"]).names == ["--json", "-pi"]
+    args = get_parser().parse_args(["solve", "--damping=-0", "--x0", "-1", "--json"])
+    assert args.x0 == [-1.0] and args.json is True and args.damping == 0.0
+
+
+def test_a_solve_from_a_configuration_with_negative_joints(capsys, panda_robot):
+    from extjac import FrameTaskMap
+
+    x0 = [0.0, -np.pi / 8, 0.0, -3 * np.pi / 4, 0.0, np.pi / 2, np.pi / 4]
+    target = [0.4, 0.1, 0.5]
+    argv = ["solve", "--robot", "panda", "--lock", "panda_finger_joint1", "panda_finger_joint2", "--frame",
+            "panda_hand", "--chart", "position", "--x0", "0", "-pi/8", "0", "-3*pi/4", "0", "pi/2", "pi/4",
+            "--target", *map(str, target), "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    start = FrameTaskMap(panda_robot, "panda_hand", "position").value(np.array(x0))
+    assert out["status"] == "completed"
+    assert out["initial_task_error"] == pytest.approx(np.linalg.norm(start - target), rel=1e-9)
+
+
+def test_the_time_budget_counts_the_set_up(capsys):
+    """The budget (and the reported wall time) counts from the start of the command's
+    work: loading the Panda and building its geometric design (about 0.5 s) included."""
+    argv = ["solve", "--robot", "panda", "--lock", "panda_finger_joint1", "panda_finger_joint2", "--frame",
+            "panda_hand", "--method", "geometric", "--target", "0.3896363962", "0.1534307566", "0.6776526738",
+            "-3.006360939", "-0.7150696626", "-0.4524269004", "--time-budget", "2", "--json"]
+    begin = time.monotonic()
+    assert main(argv) == 3
+    elapsed = time.monotonic() - begin
+    out = json.loads(capsys.readouterr().out)
+    assert out["status"] == "timeout" and "the wall-clock budget of 2 s ran out" in out["message"]
+    assert 2.0 <= out["wall_time"] <= elapsed < out["wall_time"] + 0.25
+
+
+# ------------------------------------------------------------------------------- warnings
+def test_only_extjacs_warnings_are_labelled_extjac(capsys):
+    import numpy.linalg
+
+    import extjac.solver
+    from extjac.cli.main import _show_warning
+    from extjac.errors import ExtjacWarning
+
+    _show_warning(RuntimeWarning("invalid value\n   encountered in divide"), RuntimeWarning,
+                  numpy.linalg.__file__, 10)
+    _show_warning(ExtjacWarning("the motion leaves the region"), ExtjacWarning, extjac.solver.__file__, 10)
+    _show_warning(UserWarning("odd"), UserWarning, extjac.solver.__file__, 10)
+    assert capsys.readouterr().err.splitlines() == [
+        "extjac: warning from numpy (RuntimeWarning): invalid value encountered in divide",
+        "extjac: warning: the motion leaves the region",
+        "extjac: warning from extjac.solver.__init__ (UserWarning): odd",
+    ]
+
+
+# ------------------------------------------------------------------- signals, interruptions
+def _start(argv, folder):
+    return subprocess.Popen([sys.executable, "-m", "extjac", *argv], cwd=folder, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for(path, proc, timeout=300.0):
+    deadline = time.monotonic() + timeout
+    while not path.exists():
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "the command never wrote " + str(path)
+        time.sleep(0.005)
+
+
+@pytest.mark.parametrize("sig, code, says", [
+    (signal.SIGINT, 130, "extjac: interrupted during extjac solve"),
+    (signal.SIGTERM, 143, "extjac: terminated by SIGTERM: interrupted during extjac solve"),
+    (signal.SIGHUP, 129, "extjac: terminated by SIGHUP: interrupted during extjac solve"),
+])
+def test_an_interrupted_solve_names_what_was_written(tmp_path, sig, code, says):
+    """The signal arrives while the animation is written (the plot is done): the
+    message names both, the page is not left half-written, no temporary file stays."""
+    proc = _start(["solve", "--method", "eq28", "--plot", "p.png", "--animate", "a.html"], tmp_path)
+    _wait_for(tmp_path / "p.png", proc)
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == code, err
+    assert err.splitlines() == [f"{says}; written: p.png; not written (earlier versions untouched): a.html"]
+    assert out == "" and sorted(p.name for p in tmp_path.iterdir()) == ["p.png"]
+
+
+def test_main_restores_the_signal_handlers(capsys):
+    before = {s: signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGHUP)}
+    assert main(["info"]) == 0
+    assert {s: signal.getsignal(s) for s in before} == before
+
+
+def test_a_closed_stdout_is_no_traceback(tmp_path):
+    """``extjac info | head -1``: the reader goes away; no traceback, SIGPIPE's exit code."""
+    read, write = os.pipe()
+    os.close(read)
+    try:
+        out = subprocess.run([sys.executable, "-m", "extjac", "info"], stdout=write, stderr=subprocess.PIPE,
+                             text=True, cwd=tmp_path)
+    finally:
+        os.close(write)
+    assert out.stderr == "" and out.returncode == 141
+
+
+@pytest.mark.parametrize("interruption", [KeyboardInterrupt(), Terminated(signal.SIGTERM)],
+                         ids=["ctrl-c", "sigterm"])
+def test_outputs_name_what_was_written_on_an_interruption(interruption):
+    outputs = Outputs("extjac repeat", "p.png", None, "a.html")
+    with pytest.raises(Interrupted) as err, outputs.interruptible():
+        outputs.wrote("p.png")
+        raise interruption
+    assert str(err.value) == ("interrupted during extjac repeat; written: p.png; "
+                              "not written (earlier versions untouched): a.html")

@@ -6,7 +6,23 @@ import sys
 import time
 from collections.abc import Callable
 
-__all__ = ["stderr_progress"]
+__all__ = ["end_line", "stderr_progress"]
+
+
+class _Line:
+    """Whether a bar is drawn on stderr without its line ended (the terminal's state,
+    which is global too), so that a message printed after an interruption starts on a
+    line of its own."""
+
+    open = False
+
+
+def end_line() -> None:
+    """End the line of a bar interrupted mid-way (nothing when no bar is drawn)."""
+    if _Line.open and sys.stderr is not None:
+        sys.stderr.write("\n")
+        sys.stderr.flush()
+    _Line.open = False
 
 
 def stderr_progress(
@@ -43,5 +59,6 @@ def stderr_progress(
         end = "\n" if done >= total else ""
         sys.stderr.write(f"\r{label} [{'#' * filled}{'.' * (width - filled)}] {done}/{total} {unit}{end}")
         sys.stderr.flush()
+        _Line.open = not end
 
     return report

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -11,19 +12,23 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._io import ensure_directory
-from ..errors import InvalidValueError
+from ..errors import Interrupted, InvalidValueError
 from ..methods import make_inverse
 from ..paper import polycrank
+from ..robot import Robot
 from ..solver import Trajectory, solve
-from ..task_maps import TaskMap
+from ..task_maps import FrameTaskMap, TaskMap
+from .codes import EXIT_INCOMPLETE, EXIT_OK
 from .options import (
+    Outputs,
     add_method_options,
     add_problem_options,
     add_robot_options,
+    check_output_files,
     load_task,
     method_help,
     method_options,
-    number,
+    real_option,
 )
 from .solve import problem_of
 
@@ -45,17 +50,20 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="semi-transparent copies in one place, or copies side by side")
     p.add_argument("--out", default=None, metavar="FILE.html", help="write a self-contained static page")
     p.add_argument("--serve", action="store_true", help="start a meshcat server on 127.0.0.1 and play")
-    p.add_argument("--serve-seconds", type=number, default=None, help=argparse.SUPPRESS)
+    p.add_argument("--serve-seconds", type=real_option("serve_seconds", low=0.0), default=None,
+                   help=argparse.SUPPRESS)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
 
 def default_target(task: TaskMap, x0: ArrayLike) -> np.ndarray:
     """Where ``animate`` goes without --target: the task point of the configuration
-    0.3 rad (or m) from x0 on every joint, kept inside the joint limits."""
+    0.3 rad (or m) from x0 on every joint, towards the middle of its limits (a start on
+    a limit, as a reference configuration may be, then moves away from it)."""
     x = np.asarray(x0, dtype=float)
     box = task.joint_limits
-    moved = box.clamp(x + 0.3)
+    inward = np.sign((box.lower + box.upper) / 2 - x)
+    moved = box.clamp(x + 0.3 * np.where(inward == 0, 1.0, inward))
     return task.value(moved if box.contains(moved) else x)
 
 
@@ -68,11 +76,25 @@ def default_methods(task: TaskMap) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Solve one problem with several methods and animate them (static HTML or live)."""
-    from ..viz.meshcat import build_animation, write_animation_html
+    """Solve one problem with several methods and animate them (static HTML or live).
 
+    Exit 3 when a method's run did not complete (the page still shows it). The time
+    budget counts from here, for all methods together.
+    """
+    started = time.monotonic()
     if not args.serve and args.out is None:
         raise InvalidValueError("give --out FILE.html for a static page, or --serve for a live viewer")
+    check_output_files(out=args.out)
+    outputs = Outputs("extjac animate", args.out)
+    with outputs.interruptible():
+        trajectories, problem_name, robot, task = _solve_all(args, started)
+        if args.serve:
+            _serve(args, robot, task, trajectories)
+            return _exit_code(trajectories)
+        return _write_page(args, robot, task, trajectories, problem_name, outputs)
+
+
+def _solve_all(args: argparse.Namespace, started: float) -> tuple[dict[str, Trajectory], str, Robot, FrameTaskMap]:
     robot, task = load_task(args)
     near = None if polycrank.is_paper_robot(robot) else (lambda x0: default_target(task, x0))
     problem = problem_of(args, robot, task, default_target=near)
@@ -81,20 +103,42 @@ def run(args: argparse.Namespace) -> int:
     for method in args.methods or default_methods(task):
         inverse = make_inverse(method, task, options)
         trajectories[method] = solve(task, inverse, problem.x0, problem.target, gamma=args.gamma,
-                                     theta_max=args.theta_max)
-    if args.serve:
-        scene = build_animation(robot, trajectories, frame=task.frame, layout=args.layout)
+                                     theta_max=args.theta_max, max_steps=args.max_steps,
+                                     time_budget=args.time_budget, started=started)
+    return trajectories, problem.name, robot, task
+
+
+def _serve(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, trajectories: dict[str, Trajectory]) -> None:
+    from ..viz.meshcat import build_animation
+
+    scene = build_animation(robot, trajectories, frame=task.frame, layout=args.layout)
+    try:
         print(f"meshcat viewer at {scene.url} (Ctrl-C to stop)", flush=True)
-        try:
-            time.sleep(args.serve_seconds if args.serve_seconds is not None else 1e9)
-        except KeyboardInterrupt:
-            pass
-        finally:
-            scene.close()
-        return 0
+        time.sleep(args.serve_seconds if args.serve_seconds is not None else 1e9)
+    except KeyboardInterrupt:
+        raise Interrupted("serving the animation") from None  # exit 130, the server stopped
+    finally:
+        scene.close()
+
+
+def _write_page(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, trajectories: dict[str, Trajectory],
+                problem_name: str, outputs: Outputs) -> int:
+    from ..viz.meshcat import write_animation_html
+
     ensure_directory(Path(args.out).parent)
     path = write_animation_html(robot, trajectories, args.out, frame=task.frame, layout=args.layout)
-    summary = {"problem": problem.name, "out": str(path), "methods": list(trajectories),
+    outputs.wrote(args.out)
+    summary = {"problem": problem_name, "out": str(path), "methods": list(trajectories),
                "status": {k: t.status.value for k, t in trajectories.items()}}
     print(json.dumps(summary) if args.json else f"wrote {path}")
-    return 0
+    return _exit_code(trajectories)
+
+
+def _exit_code(trajectories: dict[str, Trajectory]) -> int:
+    """3 (and one line each on stderr) if a method's run did not complete."""
+    code = EXIT_OK
+    for method, traj in trajectories.items():
+        if not traj.status.success:
+            print(f"extjac: {method}: {traj.status}: {traj.message}", file=sys.stderr)
+            code = EXIT_INCOMPLETE
+    return code

@@ -11,9 +11,12 @@ from .._io import to_jsonable, write_json_atomic
 from ..bench.peers import EXTJAC_NAMES, PEER_NAMES
 from ..bench.run import SCENARIOS, BenchConfig, format_report
 from ..bench.run import run as run_benchmarks
-from .options import check_output_files
+from .options import MAX_SEED, Outputs, check_output_files, integer_option
 
-__all__ = ["register"]
+__all__ = ["MAX_PROBLEMS", "register"]
+
+#: The largest ``--problems`` (problems per scenario).
+MAX_PROBLEMS = 100_000
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -23,9 +26,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                                    "design and reproduce costs.")
     defaults = BenchConfig()
     solvers = EXTJAC_NAMES + PEER_NAMES
-    p.add_argument("--problems", type=int, default=defaults.problems,
-                   help=f"problems per scenario (default {defaults.problems})")
-    p.add_argument("--seed", type=int, default=defaults.seed, help="seed of the problem sets")
+    p.add_argument("--problems", type=integer_option("problems", 1, MAX_PROBLEMS), default=defaults.problems,
+                   help=f"problems per scenario (1 to {MAX_PROBLEMS}, default {defaults.problems})")
+    p.add_argument("--seed", type=integer_option("seed", 0, MAX_SEED), default=defaults.seed,
+                   help="seed of the problem sets")
     p.add_argument("--scenarios", nargs="*", default=list(SCENARIOS), choices=SCENARIOS,
                    help="IK scenarios on the Panda (default both; none: only the costs)")
     p.add_argument("--solvers", nargs="*", default=list(solvers),
@@ -48,10 +52,13 @@ def run(args: argparse.Namespace) -> int:
     """Run the benchmarks, print the tables and write the JSON results."""
     check_output_files(json=args.json)
     config = config_of(args)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the peers' deprecation notes are not ours
-        results = run_benchmarks(config)
-    print(format_report(results))
-    write_json_atomic(args.json, to_jsonable(results))
+    outputs = Outputs("extjac bench", args.json)
+    with outputs.interruptible():
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # the peers' deprecation notes are not ours
+            results = run_benchmarks(config)
+        print(format_report(results))
+        write_json_atomic(args.json, to_jsonable(results))
+        outputs.wrote(args.json)
     print(f"wrote {args.json}", file=sys.stderr)
     return 0

@@ -26,17 +26,29 @@ import numpy as np
 from .._io import to_jsonable
 from .._progress import stderr_progress
 from ..augmenters import MonomialBasis, RegionReport, VariationalFit, fit_variational, inspect_region
+from ..augmenters.monomials import MAX_DEGREE as MONOMIAL_MAX_DEGREE
 from ..augmenters.region_check import regular_codistribution
 from ..codistribution import Codistribution, TaskCodistribution
-from ..errors import CodistributionError, Interrupted, InvalidValueError, RegionError
+from ..errors import CodistributionError, InvalidValueError, RegionError
 from ..leaf_choice import leaf_names
 from ..paper import polycrank
 from ..quadrature import RULE_NAMES, GradedGaussRule, QuadratureRule, Region, SobolRule, get_rule
 from ..robot import Robot
 from ..task_maps import FrameTaskMap
-from .options import add_robot_options, check_output_files, interval, load_task, number, one_based
+from .options import (
+    Outputs,
+    add_robot_options,
+    check_output_files,
+    integer_option,
+    interval,
+    load_task,
+    number,
+    one_based,
+    positive_option,
+)
 
-__all__ = ["DEFAULT_HALF_WIDTH", "HALVINGS", "MAX_DEFAULT_RULE_POINTS", "FitPlan", "plan_fit", "register"]
+__all__ = ["DEFAULT_HALF_WIDTH", "HALVINGS", "MAX_DEFAULT_RULE_POINTS", "MAX_DEGREE", "MAX_POINTS", "FitPlan",
+           "plan_fit", "register"]
 
 OMEGA_CHOICES = ("auto", "closed-form", "task")
 #: Half-width (rad) of the default box around the centre.
@@ -48,27 +60,35 @@ HALVINGS = 3
 #: coordinates ω depends on has 6^d points or more (Eq. 28's: 4.7e6 for d = 5);
 #: beyond this the default is a Sobol rule of ``--points`` (default 2^16) points.
 MAX_DEFAULT_RULE_POINTS = 1 << 23
+#: The largest ``--degree`` (the basis's own limit; its size is bounded by
+#: :data:`~extjac.augmenters.monomials.MAX_BASIS_SIZE` for the coordinates it is over).
+MAX_DEGREE = MONOMIAL_MAX_DEGREE
+#: The largest ``--points`` (Sobol points, or the Gauss rule's size).
+MAX_POINTS = MAX_DEFAULT_RULE_POINTS
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``fit`` subcommand."""
     p = sub.add_parser("fit", help="fit an augmenting map by the variational (Ritz) method")
     add_robot_options(p)
-    p.add_argument("--degree", type=int, default=2, help="highest degree of the monomial basis (default 2)")
-    p.add_argument("--basis-coordinates", type=int, nargs="+", default=None, metavar="J",
+    p.add_argument("--degree", type=integer_option("degree", 1, MAX_DEGREE), default=2,
+                   help=f"highest degree of the monomial basis (1 to {MAX_DEGREE}, default 2)")
+    p.add_argument("--basis-coordinates", type=integer_option("basis_coordinates"), nargs="+", default=None,
+                   metavar="J",
                    help="1-based coordinates the monomials use (default all)")
     p.add_argument("--region", type=interval, nargs="+", default=None, metavar="LO,HI",
                    help="the box of joint space, one lo,hi per coordinate (default: D for polycrank)")
     p.add_argument("--center", type=number, nargs="+", default=None, metavar="X",
                    help="centre of the default box (default: the task's regular reference configuration)")
-    p.add_argument("--half-width", type=number, default=None,
+    p.add_argument("--half-width", type=positive_option("half_width"), default=None,
                    help=f"half-width of the default box (rad; default {DEFAULT_HALF_WIDTH:g}, halved up to "
                         f"{HALVINGS} times while the box is not regular)")
     p.add_argument("--rule", choices=RULE_NAMES, default=None,
                    help=f"quadrature rule (default {RULE_NAMES[0]}, or sobol where the graded tensor rule would "
                         f"exceed {MAX_DEFAULT_RULE_POINTS} points: many coordinates omega depends on)")
-    p.add_argument("--points", type=int, default=None, help="points of the sobol rule (or gauss size)")
-    p.add_argument("--leaf", type=int, nargs="+", default=None, metavar="J",
+    p.add_argument("--points", type=integer_option("points", 1, MAX_POINTS), default=None,
+                   help=f"points of the sobol rule (or gauss size; 1 to {MAX_POINTS})")
+    p.add_argument("--leaf", type=integer_option("leaf"), nargs="+", default=None, metavar="J",
                    help="1-based leaf coordinates normalising omega (default: x4 for polycrank, else automatic)")
     p.add_argument("--omega", choices=OMEGA_CHOICES, default=OMEGA_CHOICES[0],
                    help="omega from Eq. 26 (polycrank) or from the task Jacobian (default auto)")
@@ -225,24 +245,29 @@ def _default_rule(args: argparse.Namespace, plan: FitPlan, rule: QuadratureRule)
 
 
 def run(args: argparse.Namespace) -> int:
-    """Fit an augmenting map by the variational (Ritz) method and save it."""
-    out_path = Path(args.out)
+    """Fit an augmenting map by the variational (Ritz) method and save it.
+
+    On an interruption the message says whether the augmenter was saved.
+    """
     check_output_files(out=args.out)
+    outputs = Outputs("extjac fit", args.out)
+    with outputs.interruptible():
+        return _run(args, outputs)
+
+
+def _run(args: argparse.Namespace, outputs: Outputs) -> int:
+    out_path = Path(args.out)
     robot, task = load_task(args)
-    if args.degree < 1:
-        raise InvalidValueError(f"--degree must be at least 1, got {args.degree}")
     coordinates = None if args.basis_coordinates is None else one_based(args.basis_coordinates, robot.nx,
                                                                          "--basis-coordinates")
     basis = MonomialBasis.full(robot.nx, args.degree, coordinates=coordinates)
     rule = get_rule(RULE_NAMES[0] if args.rule is None else args.rule, args.points)
     plan = plan_fit(args, robot, task)
     rule = _default_rule(args, plan, rule)
-    try:
-        fit = fit_variational(task, plan.region, basis, rule, codistribution=plan.codistribution,
-                              progress=stderr_progress(), inspection=plan.inspection)
-    except KeyboardInterrupt:
-        raise Interrupted("extjac fit", not_written=[str(out_path)]) from None
+    fit = fit_variational(task, plan.region, basis, rule, codistribution=plan.codistribution,
+                          progress=stderr_progress(), inspection=plan.inspection)
     fit.augmenter.save(out_path)
+    outputs.wrote(args.out)
     summary: dict[str, Any] = {"robot": robot.name, "frame": task.frame, "degree": args.degree, "out": str(out_path),
                                "omega": "Eq. 26 (closed form)" if plan.closed else "from the task Jacobian",
                                "leaf": [j + 1 for j in plan.codistribution.leaf]}

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from typing import Any
 
 import numpy as np
@@ -20,21 +21,26 @@ from ..solver import DEFAULT_GAMMA
 from ..task_maps import TaskMap
 from .codes import EXIT_INCOMPLETE, EXIT_OK
 from .options import (
+    Outputs,
     add_method_options,
     add_robot_options,
     add_run_options,
     check_output_files,
     default_start,
+    integer_option,
     load_task,
     method_help,
     method_options,
     number,
+    positive_option,
 )
 
-__all__ = ["PATHS", "path_of", "register"]
+__all__ = ["MAX_CYCLES", "PATHS", "path_of", "register"]
 
 #: The closed paths ``repeat`` can track.
 PATHS = ("circle", "figure8", "polygon", "csv")
+#: The largest ``--cycles``.
+MAX_CYCLES = 10_000
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -45,19 +51,21 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="the closed task path: a circle, a figure eight (both through the start, of size "
                         "--radius), a polygon through --waypoints, or the task points of a --csv file "
                         "(default circle)")
-    p.add_argument("--radius", type=number, default=0.05,
+    p.add_argument("--radius", type=positive_option("radius"), default=0.05,
                    help="circle radius, or half the length of the figure eight (m, default 0.05)")
     p.add_argument("--waypoints", type=number, nargs="+", default=None, metavar="XYZ",
                    help="polygon: positions x y z of its corners after the start (m), three numbers each")
     p.add_argument("--csv", default=None, metavar="FILE.csv",
                    help="csv: one task point a row (position, then chart angles), closed by a periodic spline")
-    p.add_argument("--period", type=number, default=10.0, help="theta-length of one loop (default 10)")
+    p.add_argument("--period", type=positive_option("period"), default=10.0,
+                   help="theta-length of one loop (default 10)")
     p.add_argument("--normal", type=number, nargs=3, default=(0.0, 0.0, 1.0), metavar=("NX", "NY", "NZ"),
                    help="normal of the circle's plane (default 0 0 1: horizontal)")
-    p.add_argument("--cycles", type=int, default=5, help="number of loops (default 5)")
+    p.add_argument("--cycles", type=integer_option("cycles", 1, MAX_CYCLES), default=5,
+                   help=f"number of loops (1 to {MAX_CYCLES}, default 5)")
     p.add_argument("--x0", type=number, nargs="+", default=None, metavar="X",
                    help="start configuration (default: Problem 1's for polycrank, else the reference)")
-    p.add_argument("--gamma", type=number, default=DEFAULT_GAMMA,
+    p.add_argument("--gamma", type=positive_option("gamma"), default=DEFAULT_GAMMA,
                    help=f"gain of the error feedback (default {DEFAULT_GAMMA:g})")
     p.add_argument("--method", nargs="+", default=["pinv"], metavar="METHOD",
                    help="one or more of " + method_help("pinv"))
@@ -88,8 +96,19 @@ def path_of(args: argparse.Namespace, task: TaskMap, x0: np.ndarray) -> TaskPath
 
 
 def run(args: argparse.Namespace) -> int:
-    """Track a closed task-space path several times and report the joint drift per cycle."""
+    """Track a closed task-space path several times and report the joint drift per cycle.
+
+    The time budget of each method counts from here (set-up included); on an
+    interruption the message names the files written and not.
+    """
+    started = time.monotonic()
     check_output_files(plot=args.plot, animate=args.animate)
+    outputs = Outputs("extjac repeat", args.plot, args.animate)
+    with outputs.interruptible():
+        return _run(args, started, outputs)
+
+
+def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
     robot, task = load_task(args)
     x0 = default_start(robot, task) if args.x0 is None else np.asarray(args.x0, dtype=float)
     as_points(x0, task.n, "x0")  # checked here, before the path evaluates k(x0)
@@ -99,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
     for method in args.method:
         results[method] = repeat(task, make_inverse(method, task, options), x0, path, args.cycles, gamma=args.gamma,
                                  max_steps=args.max_steps, time_budget=args.time_budget,
-                                 tolerance=args.tolerance, limits=args.limits,
+                                 tolerance=args.tolerance, limits=args.limits, started=started,
                                  progress=None if args.json else stderr_progress(label=f"repeat ({method})",
                                                                                   unit="% of the cycles"))
     out: dict[str, Any] = {
@@ -112,11 +131,13 @@ def run(args: argparse.Namespace) -> int:
 
         title = f"{robot.name}: drift after each loop of a {args.radius:g} m circle"
         out["plot"] = str(plot_repeatability({m: r.drift for m, r in results.items()}, args.plot, title=title))
+        outputs.wrote(args.plot)
     if args.animate:
         from ..viz.meshcat import write_animation_html
 
         trajectories = {m: r.trajectory for m, r in results.items()}
         out["animation"] = str(write_animation_html(robot, trajectories, args.animate, frame=task.frame))
+        outputs.wrote(args.animate)
     code = EXIT_OK if all(r.status.success for r in results.values()) else EXIT_INCOMPLETE
     for m, r in results.items():
         if not r.status.success:

@@ -11,6 +11,7 @@ from collections.abc import Callable
 from .._io import to_jsonable
 from ..paper.experiments import reproduce
 from ..paper.report import format_report
+from .options import check_output_directory
 
 __all__ = ["register"]
 
@@ -37,7 +38,12 @@ def progress_printer(enabled: bool = True) -> Callable[[str], None]:
 
 
 def run(args: argparse.Namespace) -> int:
-    """The paper's experiments on POLYCRANK: Table 1, Eq. 28, figures, animation."""
+    """The paper's experiments on POLYCRANK: Table 1, Eq. 28, figures, animation.
+
+    The output directory is checked before any work; on an interruption the library
+    names the files written and not.
+    """
+    check_output_directory("--out", args.out)
     results = reproduce(args.out, animation=not args.no_animation, progress=progress_printer(not args.quiet))
     print(json.dumps(to_jsonable(results)) if args.json else format_report(results))
     return 0

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
@@ -21,6 +22,8 @@ from ..solver import DEFAULT_RTOL, DEFAULT_STEP, Trajectory, solve
 from ..task_maps import FrameTaskMap, TaskMap
 from .codes import EXIT_INCOMPLETE, EXIT_OK
 from .options import (
+    MIN_RTOL,
+    Outputs,
     add_method_options,
     add_problem_options,
     add_robot_options,
@@ -30,7 +33,8 @@ from .options import (
     load_task,
     method_help,
     method_options,
-    number,
+    positive_option,
+    real_option,
 )
 
 __all__ = ["Problem", "problem_of", "register"]
@@ -48,9 +52,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_method_options(p)
     add_run_options(p)
     p.add_argument("--discrete", action="store_true", help="use the discrete algorithm (Eq. 3)")
-    p.add_argument("--step", type=number, default=DEFAULT_STEP,
+    p.add_argument("--step", type=positive_option("step"), default=DEFAULT_STEP,
                    help=f"theta step of the discrete algorithm (default {DEFAULT_STEP:g})")
-    p.add_argument("--rtol", type=number, default=DEFAULT_RTOL, help="relative tolerance of the ODE solver")
+    p.add_argument("--rtol", type=real_option("rtol", low=MIN_RTOL, high=1.0, high_open=True), default=DEFAULT_RTOL,
+                   help=f"relative tolerance of the ODE solver (in [{MIN_RTOL:.3g}, 1), default {DEFAULT_RTOL:g})")
     p.add_argument("--plot", default=None, metavar="FILE.png", help="also draw the joint trajectories")
     p.add_argument("--animate", default=None, metavar="FILE.html", help="also write a static meshcat animation")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -116,8 +121,19 @@ def paper_velocity_norm(args: argparse.Namespace, task: TaskMap, problem: Proble
 
 
 def run(args: argparse.Namespace) -> int:
-    """Solve one inverse-kinematics problem with one method."""
+    """Solve one inverse-kinematics problem with one method.
+
+    The time budget counts from here: building the method (a geometric design) is
+    part of it. On an interruption the message names the pictures written and not.
+    """
+    started = time.monotonic()
     check_output_files(plot=args.plot, animate=args.animate)
+    outputs = Outputs("extjac solve", args.plot, args.animate)
+    with outputs.interruptible():
+        return _run(args, started, outputs)
+
+
+def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
     robot, task = load_task(args)
     problem = problem_of(args, robot, task)
     inverse = make_inverse(args.method, task, method_options(args))
@@ -126,6 +142,7 @@ def run(args: argparse.Namespace) -> int:
         discrete=args.discrete, step=args.step, rtol=args.rtol, max_steps=args.max_steps,
         time_budget=args.time_budget, tolerance=args.tolerance, limits=args.limits,
         progress=None if args.json else stderr_progress(label=f"solve ({args.method})", unit="% of theta_max"),
+        started=started,
     )
     out: dict[str, Any] = {"problem": problem.name, "robot": robot.name, "frame": task.frame,
                            "chart": task.chart.name}
@@ -138,7 +155,7 @@ def run(args: argparse.Namespace) -> int:
     if paper is not None:
         out["paper_velocity_norm"] = paper
         out["relative_difference"] = traj.velocity_norm / paper - 1.0
-    out.update(_write_pictures(args, robot, task, problem, traj))
+    out.update(_write_pictures(args, robot, task, problem, traj, outputs))
     code = EXIT_OK if traj.status.success else EXIT_INCOMPLETE
     if code:
         what = "stopped early" if traj.status.stopped_early else str(traj.status)
@@ -151,17 +168,19 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _write_pictures(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, problem: Problem,
-                    traj: Trajectory) -> dict[str, str]:
+                    traj: Trajectory, outputs: Outputs) -> dict[str, str]:
     out = {}
     if args.plot:
         from ..viz.plots import plot_trajectories
 
         out["plot"] = str(plot_trajectories({args.method: traj}, args.plot,
                                             title=f"{robot.name}, problem {problem.name}: {args.method}"))
+        outputs.wrote(args.plot)
     if args.animate:
         from ..viz.meshcat import write_animation_html
 
         out["animation"] = str(write_animation_html(robot, {args.method: traj}, args.animate, frame=task.frame))
+        outputs.wrote(args.animate)
     return out
 
 
