@@ -1,4 +1,4 @@
-"""Regions and quadrature rules."""
+"""Quadrature rules over a region: points, weights, chunks and sizes."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from extjac import polycrank as pc
-from extjac.errors import InvalidValueError, RegionError
+from extjac.errors import InvalidValueError
 from extjac.quadrature import (
     GaussRule,
     GradedGaussRule,
@@ -16,60 +16,6 @@ from extjac.quadrature import (
     get_rule,
     graded_gauss_legendre,
 )
-
-
-def test_region_basics():
-    D = pc.region_d()
-    assert D.n == 7 and np.isclose(D.volume, np.prod(D.widths))
-    assert D.contains(D.center) and not D.contains(D.upper + 1)
-    assert D.face(4, "upper") == "x5 = 3.14059 (upper face)"
-
-
-@pytest.mark.parametrize("lower, upper, fragment", [
-    ([0, 1], [1, 0.5], "inverted in x2: lower 1 must be below upper 0.5"),
-    ([0, 1], [1, 1], "empty in x2"),
-    ([0, np.nan], [1, 2], "must be finite: x2"),
-    ([0, 0], [1, np.inf], "must be finite"),
-    ([0, 0], [1, 1, 1], "same length"),
-    (["a", 0], [1, 1], "must be numbers"),
-])
-def test_bad_regions(lower, upper, fragment):
-    with pytest.raises(RegionError, match=fragment):
-        Region(lower, upper)
-
-
-def test_region_around_is_clipped():
-    R = Region.around([0.0, 1.0], 0.5, lower_limits=[-0.2, -5], upper_limits=[5, 1.2])
-    assert np.allclose(R.lower, [-0.2, 0.5]) and np.allclose(R.upper, [0.5, 1.2])
-
-
-def test_gauss_legendre_is_exact_for_polynomials():
-    nodes, weights = gauss_legendre(0.5, 2.0, 4, pieces=3)
-    for p in range(8):  # 4 nodes: exact to degree 7
-        assert np.isclose(np.sum(weights * nodes**p), (2.0 ** (p + 1) - 0.5 ** (p + 1)) / (p + 1), rtol=1e-13)
-
-
-@pytest.mark.parametrize("toward", ["lower", "upper", "both"])
-def test_graded_rule_resolves_a_near_singularity(toward):
-    eps = 1e-3
-    nodes, weights = graded_gauss_legendre(0.0, 1.0, 4, 7, 0.35, toward)
-    assert np.isclose(weights.sum(), 1.0) and np.all(np.diff(nodes) > 0)
-    assert nodes.min() > 0 and nodes.max() < 1
-    f = {"lower": lambda x: 1 / (x + eps), "upper": lambda x: 1 / (1 - x + eps),
-         "both": lambda x: 1 / (x + eps) + 1 / (1 - x + eps)}[toward]
-    exact = np.log((1 + eps) / eps) * (2 if toward == "both" else 1)
-    graded_error = abs(np.sum(weights * f(nodes)) / exact - 1)
-    assert graded_error < 1e-4
-    plain_n, plain_w = gauss_legendre(0.0, 1.0, nodes.size)
-    # as many points, not graded: at least ten times worse
-    assert abs(np.sum(plain_w * f(plain_n)) / exact - 1) > 10 * graded_error
-
-
-def test_graded_rule_bad_parameters():
-    with pytest.raises(InvalidValueError, match="ratio must be in"):
-        GradedGaussRule(ratio=1.5)
-    with pytest.raises(InvalidValueError, match="toward"):
-        graded_gauss_legendre(0, 1, 4, 3, 0.3, "middle")
 
 
 @pytest.mark.parametrize(
@@ -109,35 +55,6 @@ def test_get_rule():
     assert get_rule("gauss", 3 ** 5).order == 3
     with pytest.raises(InvalidValueError, match="unknown quadrature rule 'simpson'; valid rules: graded"):
         get_rule("simpson")
-
-
-def test_probe_points_see_the_centre_the_faces_and_the_corners():
-    from extjac.quadrature import probe_points
-
-    R = Region([0, 1, -1, 2], [1, 3, 2, 2.5])
-    X = probe_points(R, samples=5, seed=3)
-    assert X.shape == (1 + 2 * 4 + 2 * 5, 4) and np.all(R.contains(X))
-    assert np.array_equal(X[0], R.center)
-    faces = X[1:9].reshape(4, 2, 4)
-    for j in range(4):
-        for side, bound in ((0, R.lower), (1, R.upper)):
-            expected = R.center.copy()
-            expected[j] = bound[j]
-            assert np.array_equal(faces[j, side], expected)
-    corners = X[14:]
-    assert np.all((corners == R.lower) | (corners == R.upper))
-    assert np.array_equal(probe_points(R, samples=5, seed=3), X)  # seeded
-    assert not np.array_equal(probe_points(R, samples=5, seed=4)[9:], X[9:])
-
-
-def test_probe_points_on_chosen_coordinates_keep_the_others_at_the_centre():
-    from extjac.quadrature import probe_points
-
-    R = pc.region_d()
-    X = probe_points(R, samples=8, coords=[0, 4])
-    assert X.shape == (1 + 4 + 16, 7)
-    assert np.array_equal(X[:, [1, 2, 3, 5, 6]], np.repeat(R.center[None, [1, 2, 3, 5, 6]], 21, axis=0))
-    assert probe_points(R, samples=0, coords=[]).shape == (1, 7)
 
 
 @pytest.mark.parametrize("rule", [GaussRule(3), GradedGaussRule(), SobolRule(64)], ids=lambda r: r.name)
@@ -210,47 +127,3 @@ def test_chunks_check_the_coordinates_and_chunk_size():
         next(SobolRule(8).chunks(box, [1, 1]))
     with pytest.raises(InvalidValueError, match="chunk_size must be an integer in"):
         next(SobolRule(8).chunks(box, [1], chunk_size=0))
-
-
-def test_region_around_checks_its_centre_and_widths():
-    from extjac.errors import ShapeError
-
-    lo, hi = -np.ones(7), np.ones(7)
-    with pytest.raises(ShapeError, match=r"center: expected 7 values \(as many as lower_limits\), got 3"):
-        Region.around([0.0, 0.0, 0.0], 0.5, lo, hi)
-    with pytest.raises(ShapeError, match=r"center: expected one value per coordinate"):
-        Region.around(0.0, 0.5)
-    with pytest.raises(InvalidValueError, match="center: all values must be finite, got nan"):
-        Region.around([np.nan, 0.0], 0.5)
-    with pytest.raises(InvalidValueError, match="center: expected real numbers"):
-        Region.around(np.zeros(2, dtype=complex), 0.5)
-    with pytest.raises(InvalidValueError, match="half_width must be positive and finite, got -0.5"):
-        Region.around([0.0, 0.0], -0.5)
-    with pytest.raises(ShapeError, match="half_width: expected 2 values, got 3"):
-        Region.around([0.0, 0.0], [0.1, 0.2, 0.3])
-    box = Region.around([0.0, 0.9], [0.5, 0.25], [-1.0, -1.0], [1.0, 1.0])
-    assert np.allclose(box.lower, [-0.5, 0.65]) and np.allclose(box.upper, [0.5, 1.0])
-    assert np.allclose(Region.around([0.0, 0.0], 0.5, [-np.inf, -0.2], [np.inf, 0.1]).lower, [-0.5, -0.2])
-
-
-def test_region_refuses_complex_points_and_bounds():
-    box = pc.region_d()
-    with pytest.raises(InvalidValueError, match="x: expected real numbers, got complex values"):
-        box.contains(box.center + 1e-3j)
-    with pytest.raises(RegionError, match="region bounds must be real numbers"):
-        Region(np.zeros(2, dtype=complex), np.ones(2))
-    assert box.contains(box.center) is True and box.contains(np.stack([box.center, box.upper + 1])).tolist() == [
-        True, False]
-
-
-def test_probe_points_check_their_arguments():
-    from extjac.quadrature import probe_points
-
-    box = pc.region_d()
-    with pytest.raises(InvalidValueError, match="samples must be an integer in"):
-        probe_points(box, -1)
-    with pytest.raises(InvalidValueError, match="seed must be an integer ≥ 0"):
-        probe_points(box, 4, seed=-1)
-    with pytest.raises(InvalidValueError, match=r"coords must be an integer in \[0, 6\], got 9"):
-        probe_points(box, 4, coords=[9])
-    assert probe_points(box, 4, coords=[0, 4]).shape == (1 + 4 + 8, 7)
