@@ -15,7 +15,7 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import as_points, integer
+from .._validation import as_points, describe, integer
 from ..errors import AugmenterError, InvalidValueError
 
 __all__ = ["MAX_BASIS_SIZE", "MAX_COORDINATES", "MAX_DEGREE", "MAX_NAME_LENGTH", "MonomialBasis"]
@@ -120,7 +120,7 @@ class MonomialBasis:
             # one more than the limit is enough to refuse, even for an endless iterable
             items = list(itertools.islice(names, MAX_BASIS_SIZE + 1))
         except TypeError:
-            raise AugmenterError(f"monomial names must be a list of names, got {_short(names)}") from None
+            raise AugmenterError(f"monomial names must be a list of names, got {describe(names)}") from None
         if not items:
             raise AugmenterError("the basis has no monomials")
         if len(items) > MAX_BASIS_SIZE:
@@ -231,12 +231,12 @@ def _coordinate_list(coordinates: Sequence[int] | None, n: int) -> list[int]:
     try:
         items = list(itertools.islice(coordinates, MAX_COORDINATES * 4 + 1))
     except TypeError:
-        raise AugmenterError(f"{valid}, got {_short(coordinates)}") from None
+        raise AugmenterError(f"{valid}, got {describe(coordinates)}") from None
     if len(items) > MAX_COORDINATES * 4:
         raise AugmenterError(f"{valid}, got more than {MAX_COORDINATES * 4} of them")
     kinds = [c for c in items if isinstance(c, (bool, np.bool_)) or not isinstance(c, (int, np.integer))]
     if kinds:
-        raise AugmenterError(f"{valid}, got {_short(kinds[0])}")
+        raise AugmenterError(f"{valid}, got {describe(kinds[0])}")
     bad = [int(c) for c in items if not 0 <= c < n]
     if bad:
         raise AugmenterError(f"{valid}, got {bad}")
@@ -270,18 +270,12 @@ def _exponent_array(exponents: ArrayLike) -> np.ndarray:
     return E
 
 
-def _short(value: object, limit: int = 60) -> str:
-    """``repr(value)``, cut to ``limit`` characters for one-line messages."""
-    text = repr(value)
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
 def _parse_monomial(name: object, n: int) -> np.ndarray:
     """The exponent row (n,) of a monomial name such as ``x1^2*x3``, or AugmenterError."""
     if not isinstance(name, str):
-        raise AugmenterError(f"monomial names must be strings, got {_short(name)}")
+        raise AugmenterError(f"monomial names must be strings, got {describe(name)}")
     if len(name) > MAX_NAME_LENGTH:
-        raise AugmenterError(f"monomial name {_short(name)} is longer than {MAX_NAME_LENGTH} characters "
+        raise AugmenterError(f"monomial name {describe(name)} is longer than {MAX_NAME_LENGTH} characters "
                              "(the limit MAX_NAME_LENGTH)")
     text = name.replace(" ", "")
     e = np.zeros(n, dtype=int)
@@ -293,14 +287,14 @@ def _parse_monomial(name: object, n: int) -> np.ndarray:
     for factor in text.split("*"):
         m = _FACTOR.match(factor)
         if not m:
-            raise AugmenterError(f"invalid monomial name {_short(name)}: {hint}")
+            raise AugmenterError(f"invalid monomial name {describe(name)}: {hint}")
         # the name is at most MAX_NAME_LENGTH characters, so int() of its digits is cheap
         j, p = int(m.group(1)), int(m.group(2) or 1)
         if not 1 <= j <= n:
-            raise AugmenterError(f"invalid monomial name {_short(name)}: coordinate x{_short(j, 40)} "
+            raise AugmenterError(f"invalid monomial name {describe(name)}: coordinate x{describe(j, 40)} "
                                  f"is not in x1..x{n}")
         if not 1 <= p <= MAX_DEGREE or e.sum() + p > MAX_DEGREE:
-            raise AugmenterError(f"invalid monomial name {_short(name)}: exponents must be 1..{MAX_DEGREE} "
+            raise AugmenterError(f"invalid monomial name {describe(name)}: exponents must be 1..{MAX_DEGREE} "
                                  f"and the total degree at most {MAX_DEGREE} (the limit MAX_DEGREE)")
         e[j - 1] += p
     return e
