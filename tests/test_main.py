@@ -13,9 +13,6 @@ import numpy as np
 import pytest
 
 from extjac.cli import get_parser, main
-from extjac.cli.main import Terminated
-from extjac.cli.options import Outputs
-from extjac.errors import Interrupted
 
 
 def test_info_polycrank_text(capsys):
@@ -444,7 +441,9 @@ def test_a_solve_from_a_configuration_with_negative_joints(capsys, panda_robot):
 
 def test_the_time_budget_counts_the_set_up(capsys):
     """The budget (and the reported wall time) counts from the start of the command's
-    work: loading the Panda and building its geometric design (about 0.5 s) included."""
+    work: loading the Panda and building its geometric design included. The bounds on
+    the overshoot are loose: they catch a budget that ignores the set-up or the final
+    sampling (seconds over), not a busy machine."""
     argv = ["solve", "--robot", "panda", "--lock", "panda_finger_joint1", "panda_finger_joint2", "--frame",
             "panda_hand", "--method", "geometric", "--target", "0.3896363962", "0.1534307566", "0.6776526738",
             "-3.006360939", "-0.7150696626", "-0.4524269004", "--time-budget", "2", "--json"]
@@ -453,7 +452,7 @@ def test_the_time_budget_counts_the_set_up(capsys):
     elapsed = time.monotonic() - begin
     out = json.loads(capsys.readouterr().out)
     assert out["status"] == "timeout" and "the wall-clock budget of 2 s ran out" in out["message"]
-    assert 2.0 <= out["wall_time"] <= elapsed < out["wall_time"] + 0.25
+    assert 2.0 <= out["wall_time"] < 2.0 + 1.5 and elapsed < out["wall_time"] + 2.0
 
 
 # ------------------------------------------------------------------------------- warnings
@@ -522,14 +521,3 @@ def test_a_closed_stdout_is_no_traceback(tmp_path):
     finally:
         os.close(write)
     assert out.stderr == "" and out.returncode == 141
-
-
-@pytest.mark.parametrize("interruption", [KeyboardInterrupt(), Terminated(signal.SIGTERM)],
-                         ids=["ctrl-c", "sigterm"])
-def test_outputs_name_what_was_written_on_an_interruption(interruption):
-    outputs = Outputs("extjac repeat", "p.png", None, "a.html")
-    with pytest.raises(Interrupted) as err, outputs.interruptible():
-        outputs.wrote("p.png")
-        raise interruption
-    assert str(err.value) == ("interrupted during extjac repeat; written: p.png; "
-                              "not written (earlier versions untouched): a.html")

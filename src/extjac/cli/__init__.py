@@ -1,5 +1,5 @@
-"""The ``extjac`` command line: :func:`main` (exit codes), one module per subcommand,
-and the shared options that turn arguments into the library's typed values."""
+"""The ``extjac`` command line: :func:`main` (exit codes), one module per subcommand, the shared
+options (options), the text-to-value converters (values) and the output files (outputs)."""
 
 from .main import get_parser, main
 

@@ -6,12 +6,10 @@ import argparse
 import json
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._io import ensure_directory
 from ..errors import Interrupted, InvalidValueError
 from ..methods import make_inverse
 from ..paper import polycrank
@@ -19,18 +17,10 @@ from ..robot import Robot
 from ..solver import Trajectory, solve
 from ..task_maps import FrameTaskMap, TaskMap
 from .codes import EXIT_INCOMPLETE, EXIT_OK
-from .options import (
-    Outputs,
-    add_method_options,
-    add_problem_options,
-    add_robot_options,
-    check_output_files,
-    load_task,
-    method_help,
-    method_options,
-    real_option,
-)
+from .options import add_method_options, add_problem_options, add_robot_options, load_task, method_help, method_options
+from .outputs import Outputs, check_output_files
 from .solve import problem_of
+from .values import real_option
 
 __all__ = ["register"]
 
@@ -88,10 +78,12 @@ def run(args: argparse.Namespace) -> int:
     outputs = Outputs("extjac animate", args.out)
     with outputs.interruptible():
         trajectories, problem_name, robot, task = _solve_all(args, started)
+        code = _exit_code(trajectories)
         if args.serve:
             _serve(args, robot, task, trajectories)
-            return _exit_code(trajectories)
-        return _write_page(args, robot, task, trajectories, problem_name, outputs)
+            return code
+        _write_page(args, robot, task, trajectories, problem_name, outputs)
+        return code
 
 
 def _solve_all(args: argparse.Namespace, started: float) -> tuple[dict[str, Trajectory], str, Robot, FrameTaskMap]:
@@ -122,20 +114,19 @@ def _serve(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, trajector
 
 
 def _write_page(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, trajectories: dict[str, Trajectory],
-                problem_name: str, outputs: Outputs) -> int:
+                problem_name: str, outputs: Outputs) -> None:
     from ..viz.meshcat import write_animation_html
 
-    ensure_directory(Path(args.out).parent)
     path = write_animation_html(robot, trajectories, args.out, frame=task.frame, layout=args.layout)
     outputs.wrote(args.out)
     summary = {"problem": problem_name, "out": str(path), "methods": list(trajectories),
                "status": {k: t.status.value for k, t in trajectories.items()}}
     print(json.dumps(summary) if args.json else f"wrote {path}")
-    return _exit_code(trajectories)
 
 
 def _exit_code(trajectories: dict[str, Trajectory]) -> int:
-    """3 (and one line each on stderr) if a method's run did not complete."""
+    """3 (and one line each on stderr, said before the page is written or served) if a
+    method's run did not complete."""
     code = EXIT_OK
     for method, traj in trajectories.items():
         if not traj.status.success:

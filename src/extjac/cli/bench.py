@@ -11,7 +11,8 @@ from .._io import to_jsonable, write_json_atomic
 from ..bench.peers import EXTJAC_NAMES, PEER_NAMES
 from ..bench.run import SCENARIOS, BenchConfig, format_report
 from ..bench.run import run as run_benchmarks
-from .options import MAX_SEED, Outputs, check_output_files, integer_option
+from .outputs import Outputs, check_output_files
+from .values import MAX_SEED, integer_option
 
 __all__ = ["MAX_PROBLEMS", "register"]
 

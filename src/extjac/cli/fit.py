@@ -35,17 +35,9 @@ from ..paper import polycrank
 from ..quadrature import RULE_NAMES, GradedGaussRule, QuadratureRule, Region, SobolRule, get_rule
 from ..robot import Robot
 from ..task_maps import FrameTaskMap
-from .options import (
-    Outputs,
-    add_robot_options,
-    check_output_files,
-    integer_option,
-    interval,
-    load_task,
-    number,
-    one_based,
-    positive_option,
-)
+from .options import add_robot_options, load_task, one_based
+from .outputs import Outputs, check_output_files
+from .values import integer_option, interval, number, positive_option
 
 __all__ = ["DEFAULT_HALF_WIDTH", "HALVINGS", "MAX_DEFAULT_RULE_POINTS", "MAX_DEGREE", "MAX_POINTS", "FitPlan",
            "plan_fit", "register"]

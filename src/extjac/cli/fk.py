@@ -18,8 +18,9 @@ import numpy as np
 from .._io import to_jsonable
 from ..errors import InvalidValueError
 from .info import frame_is_fixed, load_robot_and_task
-from .options import add_robot_options, number
+from .options import add_robot_options
 from .robots import tip_frames
+from .values import number
 
 __all__ = ["register"]
 

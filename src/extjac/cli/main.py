@@ -31,7 +31,7 @@ from .._progress import end_line
 from ..errors import ExtjacError, ExtjacWarning, Interrupted
 from . import animate, bench, fit, fk, info, repeat, reproduce, robots, solve
 from .codes import EXIT_BAD_INPUT, EXIT_INCOMPLETE, EXIT_INTERRUPTED, EXIT_SIGNAL_BASE
-from .options import is_numeric_value
+from .values import is_numeric_value
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_INCOMPLETE", "EXIT_INTERRUPTED", "Parser", "Terminated", "get_parser", "main"]
 
@@ -74,7 +74,7 @@ class Terminated(KeyboardInterrupt):
     """A signal (SIGTERM, SIGHUP) received while a command runs.
 
     A :class:`KeyboardInterrupt`, so that what cleans up after Ctrl-C (atomic
-    writers, worker pools, :class:`~extjac.cli.options.Outputs`) does so for it too.
+    writers, worker pools, :class:`~extjac.cli.outputs.Outputs`) does so for it too.
 
     Attributes:
         signum: The signal's number.

@@ -13,34 +13,29 @@ import numpy as np
 from .._io import to_jsonable
 from .._progress import stderr_progress
 from .._validation import as_points
-from ..cyclic import RepeatResult, circle, repeat
+from ..cyclic import MAX_CYCLES, RepeatResult, circle, repeat
 from ..errors import InvalidValueError
 from ..methods import make_inverse
-from ..paths import Figure8Path, PolygonPath, SampledPath, TaskPath
-from ..solver import DEFAULT_GAMMA
+from ..paths import MAX_PATH_SIZE, MAX_PERIOD, MIN_PERIOD, Figure8Path, PolygonPath, SampledPath, TaskPath
+from ..solver import DEFAULT_GAMMA, MAX_GAMMA
 from ..task_maps import TaskMap
 from .codes import EXIT_INCOMPLETE, EXIT_OK
 from .options import (
-    Outputs,
     add_method_options,
     add_robot_options,
     add_run_options,
-    check_output_files,
     default_start,
-    integer_option,
     load_task,
     method_help,
     method_options,
-    number,
-    positive_option,
 )
+from .outputs import Outputs, check_output_files
+from .values import bounded_option, integer_option, number
 
 __all__ = ["MAX_CYCLES", "PATHS", "path_of", "register"]
 
 #: The closed paths ``repeat`` can track.
 PATHS = ("circle", "figure8", "polygon", "csv")
-#: The largest ``--cycles``.
-MAX_CYCLES = 10_000
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -51,13 +46,13 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="the closed task path: a circle, a figure eight (both through the start, of size "
                         "--radius), a polygon through --waypoints, or the task points of a --csv file "
                         "(default circle)")
-    p.add_argument("--radius", type=positive_option("radius"), default=0.05,
+    p.add_argument("--radius", type=bounded_option("radius", 0.0, MAX_PATH_SIZE, "m"), default=0.05,
                    help="circle radius, or half the length of the figure eight (m, default 0.05)")
     p.add_argument("--waypoints", type=number, nargs="+", default=None, metavar="XYZ",
                    help="polygon: positions x y z of its corners after the start (m), three numbers each")
     p.add_argument("--csv", default=None, metavar="FILE.csv",
                    help="csv: one task point a row (position, then chart angles), closed by a periodic spline")
-    p.add_argument("--period", type=positive_option("period"), default=10.0,
+    p.add_argument("--period", type=bounded_option("period", MIN_PERIOD, MAX_PERIOD), default=10.0,
                    help="theta-length of one loop (default 10)")
     p.add_argument("--normal", type=number, nargs=3, default=(0.0, 0.0, 1.0), metavar=("NX", "NY", "NZ"),
                    help="normal of the circle's plane (default 0 0 1: horizontal)")
@@ -65,7 +60,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help=f"number of loops (1 to {MAX_CYCLES}, default 5)")
     p.add_argument("--x0", type=number, nargs="+", default=None, metavar="X",
                    help="start configuration (default: Problem 1's for polycrank, else the reference)")
-    p.add_argument("--gamma", type=positive_option("gamma"), default=DEFAULT_GAMMA,
+    p.add_argument("--gamma", type=bounded_option("gamma", 0.0, MAX_GAMMA), default=DEFAULT_GAMMA,
                    help=f"gain of the error feedback (default {DEFAULT_GAMMA:g})")
     p.add_argument("--method", nargs="+", default=["pinv"], metavar="METHOD",
                    help="one or more of " + method_help("pinv"))
@@ -98,8 +93,9 @@ def path_of(args: argparse.Namespace, task: TaskMap, x0: np.ndarray) -> TaskPath
 def run(args: argparse.Namespace) -> int:
     """Track a closed task-space path several times and report the joint drift per cycle.
 
-    The time budget of each method counts from here (set-up included); on an
-    interruption the message names the files written and not.
+    The time budget is the command's, for all methods together, counted from here (set-up
+    included), as --time-budget says; on an interruption the message names the files
+    written and not.
     """
     started = time.monotonic()
     check_output_files(plot=args.plot, animate=args.animate)

@@ -11,7 +11,7 @@ from collections.abc import Callable
 from .._io import to_jsonable
 from ..paper.experiments import reproduce
 from ..paper.report import format_report
-from .options import check_output_directory
+from .outputs import check_output_directory
 
 __all__ = ["register"]
 

@@ -18,24 +18,21 @@ from ..errors import ExtjacError, InvalidValueError
 from ..methods import make_inverse
 from ..paper import polycrank
 from ..robot import Robot
-from ..solver import DEFAULT_RTOL, DEFAULT_STEP, Trajectory, solve
+from ..solver import DEFAULT_RTOL, DEFAULT_STEP, RTOL_RANGE, Trajectory, solve
 from ..task_maps import FrameTaskMap, TaskMap
 from .codes import EXIT_INCOMPLETE, EXIT_OK
 from .options import (
-    MIN_RTOL,
-    Outputs,
     add_method_options,
     add_problem_options,
     add_robot_options,
     add_run_options,
-    check_output_files,
     default_start,
     load_task,
     method_help,
     method_options,
-    positive_option,
-    real_option,
 )
+from .outputs import Outputs, check_output_files
+from .values import positive_option, real_option
 
 __all__ = ["Problem", "problem_of", "register"]
 
@@ -54,8 +51,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--discrete", action="store_true", help="use the discrete algorithm (Eq. 3)")
     p.add_argument("--step", type=positive_option("step"), default=DEFAULT_STEP,
                    help=f"theta step of the discrete algorithm (default {DEFAULT_STEP:g})")
-    p.add_argument("--rtol", type=real_option("rtol", low=MIN_RTOL, high=1.0, high_open=True), default=DEFAULT_RTOL,
-                   help=f"relative tolerance of the ODE solver (in [{MIN_RTOL:.3g}, 1), default {DEFAULT_RTOL:g})")
+    p.add_argument("--rtol", type=real_option("rtol", low=RTOL_RANGE[0], high=RTOL_RANGE[1], high_open=True),
+                   default=DEFAULT_RTOL,
+                   help=f"relative tolerance of the ODE solver (in [{RTOL_RANGE[0]:.3g}, {RTOL_RANGE[1]:g}), "
+                        f"default {DEFAULT_RTOL:g})")
     p.add_argument("--plot", default=None, metavar="FILE.png", help="also draw the joint trajectories")
     p.add_argument("--animate", default=None, metavar="FILE.html", help="also write a static meshcat animation")
     p.add_argument("--json", action="store_true", help="print one JSON object")
