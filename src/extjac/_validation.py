@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import math
+import numbers
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -58,9 +61,7 @@ def _real_array(x: ArrayLike, name: str) -> np.ndarray:
     try:
         return np.asarray(x, dtype=float)
     except (TypeError, ValueError, OverflowError) as exc:
-        text = repr(x)
-        text = text if len(text) <= 80 else text[:77] + "..."
-        raise InvalidValueError(f"{name}: expected numbers, got {text} ({exc})") from None
+        raise InvalidValueError(f"{name}: expected numbers, got {describe(x, 80)} ({exc})") from None
 
 
 def check_finite(arr: np.ndarray, name: str) -> None:
@@ -75,15 +76,36 @@ def check_finite(arr: np.ndarray, name: str) -> None:
 
 def positive(value: object, name: str) -> float:
     """``value`` as a float, or :class:`InvalidValueError` unless it is a positive finite number."""
-    if isinstance(value, (bool, np.bool_, str, bytes)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InvalidValueError(f"{name} must be a number, got {value!r}")
-    try:
-        v = float(value)
-    except OverflowError:
-        v = float("inf")
+    v = _real_scalar(value)
+    if v is None:
+        raise InvalidValueError(f"{name} must be a number, got {describe(value)}")
     if not np.isfinite(v) or v <= 0:
-        raise InvalidValueError(f"{name} must be positive and finite, got {value}")
+        raise InvalidValueError(f"{name} must be positive and finite, got {describe(value)}")
     return v
+
+
+def describe(value: object, limit: int = 60) -> str:
+    """``value`` as text for a message: numbers plainly, anything else by its repr, at
+    most ``limit`` characters (a 400-digit number or a long list stays one short line)."""
+    try:
+        text = str(value) if isinstance(value, (numbers.Number, np.generic)) else repr(value)
+    except ValueError:  # an int longer than Python prints
+        text = f"an integer of about {int(value.bit_length() * math.log10(2))} digits"  # type: ignore[attr-defined]
+    text = " ".join(text.split())  # an array's repr spans lines
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _real_scalar(value: object) -> float | None:
+    """``value`` as a float if it is one real number (Python or numpy, a Fraction, a 0-d
+    array), else None; booleans are not numbers here. Too large for a float: inf."""
+    if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
+        value = value.item()
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.integer, np.floating)):
+        return None
+    try:
+        return float(value)
+    except OverflowError:
+        return math.inf
 
 
 _FLOAT64 = np.dtype(np.float64)
@@ -108,30 +130,29 @@ def plain_vector(value: ArrayLike, size: int) -> np.ndarray | None:
 def integer(value: object, name: str, *, minimum: int | None = None, maximum: int | None = None) -> int:
     """``value`` as an int, or :class:`InvalidValueError` naming ``name`` and the valid range.
 
-    Accepts Python and numpy integers and integral floats (``3.0``); refuses booleans,
-    fractional or non-finite numbers, strings and everything else.
+    Accepts Python and numpy integers (also as 0-d arrays) and integral floats (``3.0``);
+    refuses booleans, fractional or non-finite numbers, strings and everything else.
     """
-    ok = isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value.item()
+    ok = isinstance(value, (numbers.Integral, np.integer)) and not isinstance(value, (bool, np.bool_))
     if isinstance(value, (float, np.floating)) and np.isfinite(value) and float(value).is_integer():
         ok, value = True, int(value)
     if not ok:
-        raise InvalidValueError(f"{name} must be an integer{_range_text(minimum, maximum)}, got {value!r}")
+        raise InvalidValueError(f"{name} must be an integer{_range_text(minimum, maximum)}, got {describe(value)}")
     v = int(value)  # type: ignore[call-overload]
     if (minimum is not None and v < minimum) or (maximum is not None and v > maximum):
-        raise InvalidValueError(f"{name} must be an integer{_range_text(minimum, maximum)}, got {v}")
+        raise InvalidValueError(f"{name} must be an integer{_range_text(minimum, maximum)}, got {describe(v)}")
     return v
 
 
 def real(value: object, name: str, *, minimum: float | None = None, maximum: float | None = None) -> float:
     """``value`` as a finite float in [minimum, maximum], or :class:`InvalidValueError`."""
-    if isinstance(value, (bool, np.bool_, str, bytes)) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InvalidValueError(f"{name} must be a finite number{_range_text(minimum, maximum)}, got {value!r}")
-    try:
-        v = float(value)
-    except OverflowError:
-        v = float("inf")
-    if not np.isfinite(v) or (minimum is not None and v < minimum) or (maximum is not None and v > maximum):
-        raise InvalidValueError(f"{name} must be a finite number{_range_text(minimum, maximum)}, got {value!r}")
+    v = _real_scalar(value)
+    if v is None or not np.isfinite(v) or (minimum is not None and v < minimum) or (
+            maximum is not None and v > maximum):
+        raise InvalidValueError(f"{name} must be a finite number{_range_text(minimum, maximum)}, "
+                                f"got {describe(value)}")
     return v
 
 
@@ -151,17 +172,17 @@ def name_list(value: object, name: str) -> list[str]:
     A single string is refused (it would otherwise be read as a list of its letters).
     """
     if isinstance(value, (str, bytes)):
-        raise InvalidValueError(f"{name} must be a list of names, not the single string {value!r} "
-                                f"(write [{value!r}])")
+        raise InvalidValueError(f"{name} must be a list of names, not the single string {describe(value)} "
+                                f"(write [{describe(value)}])")
     try:
         items = list(value)  # type: ignore[call-overload]
     except TypeError:
-        raise InvalidValueError(f"{name} must be a list of names, got {value!r}") from None
+        raise InvalidValueError(f"{name} must be a list of names, got {describe(value)}") from None
     bad = [v for v in items if not isinstance(v, str)]
     if bad:
-        raise InvalidValueError(f"{name} must be a list of names (strings), got {bad[0]!r} in it")
+        raise InvalidValueError(f"{name} must be a list of names (strings), got {describe(bad[0])} in it")
     seen: set[str] = set()
     twice = [v for v in items if v in seen or seen.add(v)]  # type: ignore[func-returns-value]
     if twice:
-        raise InvalidValueError(f"{name} names {twice[0]!r} more than once")
+        raise InvalidValueError(f"{name} names {describe(twice[0])} more than once")
     return items
