@@ -76,8 +76,8 @@ def captured_stderr() -> Iterator[dict[str, str]]:
             sink["text"] = tmp.read().decode(errors="replace")
 
 
-def _read_xml(path: Path) -> ET.Element:
-    """The root element of a URDF file, read within :data:`MAX_URDF_BYTES`.
+def _read_xml(path: Path) -> tuple[ET.Element, str]:
+    """The root element of a URDF file and its text, read within :data:`MAX_URDF_BYTES`.
 
     The bytes are read once through the bounded reader (a FIFO or a device is refused
     at once) and parsed from memory, so the encoding the file declares is honoured or
@@ -89,7 +89,7 @@ def _read_xml(path: Path) -> ET.Element:
         raise URDFError(str(path), exc.reason) from None
     _check_encoding(path, data)
     try:
-        return ET.fromstring(data)
+        return ET.fromstring(data), data.decode("utf-8")
     except ET.ParseError as exc:
         raise URDFError(str(path), f"malformed XML: {exc}") from None
     except (LookupError, ValueError) as exc:  # an encoding Python does not know
@@ -117,9 +117,13 @@ def _check_encoding(path: Path, data: bytes) -> None:
         raise URDFError(str(path), f"XML encoding {declared!r} is not supported; {_ENCODING_HINT}")
 
 
-def _check_urdf_xml(path: Path) -> None:
-    """Structural and numeric checks with clear messages before Pinocchio reads the file."""
-    root = _read_xml(path)
+def _check_urdf_xml(path: Path) -> str:
+    """The text of a URDF file, after structural and numeric checks with clear messages.
+
+    Pinocchio is given this text, not the path: what it parses is what was checked
+    (the file may change after it was read).
+    """
+    root, text = _read_xml(path)
     if root.tag != "robot":
         raise URDFError(str(path), f"root element is <{root.tag}>, expected <robot>")
     links = _unique_names(path, root.findall("link"), "link")
@@ -135,6 +139,7 @@ def _check_urdf_xml(path: Path) -> None:
                     _numbers(path, origin, attribute, f"{kind} {owner.get('name')!r}")
     for joint in joints:
         _check_joint(path, joint)
+    return text
 
 
 def _unique_names(path: Path, elements: list[ET.Element], kind: str) -> list[str]:
@@ -281,13 +286,14 @@ def _parser_failure(failure: Exception, stderr: str) -> str:
     return reason
 
 
-def _build_geometry(model: Any, path: Path, geometry_type: Any, package_dirs: Sequence[str]) -> tuple[Any, str]:
-    """(geometry model, "") or (None, the reason it cannot be built)."""
+def _build_geometry(model: Any, text: str, geometry_type: Any, package_dirs: Sequence[str]) -> tuple[Any, str]:
+    """(geometry model, "") or (None, the reason it cannot be built) of a URDF's text;
+    relative mesh paths are found through ``package_dirs`` (the URDF's folder among them)."""
     import pinocchio as pin
 
     with captured_stderr() as err:
         try:
-            geometry = pin.buildGeomFromUrdf(model, str(path), geometry_type, package_dirs=list(package_dirs))
+            geometry = pin.buildGeomFromUrdfString(model, text, geometry_type, package_dirs=list(package_dirs))
         except Exception as exc:  # Pinocchio raises ValueError / RuntimeError here
             failure: Exception | None = exc
         else:
@@ -336,18 +342,18 @@ def build_from_urdf(
 
     if meshes not in MESH_POLICIES:
         raise InvalidValueError(f"meshes={meshes!r}: expected one of {', '.join(map(repr, MESH_POLICIES))}")
-    _check_urdf_xml(path)
+    text = _check_urdf_xml(path)
     with captured_stderr() as err:
         try:
-            model = pin.buildModelFromUrdf(str(path))
+            model = pin.buildModelFromXML(text)
         except Exception as exc:  # Pinocchio raises ValueError / RuntimeError here
             failure: Exception | None = exc
         else:
             failure = None
     if failure is not None:
         raise URDFError(str(path), _parser_failure(failure, err["text"])) from None
-    visual, visual_failure = _build_geometry(model, path, pin.GeometryType.VISUAL, package_dirs)
-    collision, collision_failure = _build_geometry(model, path, pin.GeometryType.COLLISION, package_dirs)
+    visual, visual_failure = _build_geometry(model, text, pin.GeometryType.VISUAL, package_dirs)
+    collision, collision_failure = _build_geometry(model, text, pin.GeometryType.COLLISION, package_dirs)
     reason = visual_failure or collision_failure
     missing = "could not be found" in reason
     if missing:
