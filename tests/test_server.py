@@ -15,12 +15,14 @@ import subprocess
 import sys
 import textwrap
 import time
+from pathlib import Path
 
 import psutil
 import pytest
 
 from extjac.cli import main
 from extjac.errors import InvalidValueError, ViewerError
+from extjac.viz import server as server_module
 from extjac.viz.meshcat import build_animation
 from extjac.viz.server import MeshcatServer
 
@@ -253,13 +255,16 @@ def test_end_of_stdin_alone_stops_the_child():
         all_gone([child], ports)
 
 
+SERVER_SCRIPT = Path(server_module.__file__).with_name("_meshcat_server.py")
+
+
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux's")
 def test_parent_death_signal_alone_stops_the_child():
     """The child's stdin kept open by someone else: the kernel's parent-death signal
     still kills it when its parent dies."""
-    intermediate = textwrap.dedent("""
+    intermediate = textwrap.dedent(f"""
         import os, subprocess, sys, time
-        child = subprocess.Popen([sys.executable, "-m", "extjac.viz._meshcat_server", "--parent",
+        child = subprocess.Popen([sys.executable, {str(SERVER_SCRIPT)!r}, "--parent",
                                   str(os.getpid()), "--pdeathsig"], stdout=subprocess.PIPE)
         print(child.pid, child.stdout.readline().decode().strip(), flush=True)
         time.sleep(600)

@@ -1,4 +1,4 @@
-"""The meshcat server extjac runs as its child (``python -m extjac.viz._meshcat_server``).
+"""The meshcat server extjac runs as its child (``python -P .../extjac/viz/_meshcat_server.py``).
 
 A :class:`meshcat.servers.zmqserver.ZMQWebSocketBridge` whose web server and ZeroMQ
 socket both listen on 127.0.0.1 only. It prints ``zmq_url=...`` and ``web_url=...``
@@ -8,7 +8,10 @@ parent holds the other end of that pipe, so the server goes when the parent goes
 however the parent ends. On Linux the kernel also kills it when the parent dies
 (``PR_SET_PDEATHSIG``), if asked to with ``--pdeathsig``.
 
-Only the :mod:`extjac.viz.server` module starts it; it is not a public command.
+Only the :mod:`extjac.viz.server` module starts it; it is not a public command. It
+is run as a script, not as a module of the package, so that it imports meshcat and
+the standard library only (not extjac, Pinocchio, scipy), and it imports nothing of
+extjac (hence its own copy of the loopback address).
 """
 
 from __future__ import annotations
@@ -19,6 +22,11 @@ import signal
 import sys
 import threading
 from typing import Any
+
+# A script's own folder heads sys.path where -P is not available (Python 3.10): here
+# that is extjac/viz, whose meshcat.py would shadow the meshcat package.
+if sys.path and os.path.abspath(sys.path[0] or ".") == os.path.dirname(os.path.abspath(__file__)):
+    del sys.path[0]
 
 #: The only address the server listens on.
 LOOPBACK = "127.0.0.1"

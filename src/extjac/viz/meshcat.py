@@ -72,19 +72,13 @@ class AnimationScene:
     url: str
     frames: int
     labels: list[str]
-    server: MeshcatServer | None = None
+    server: MeshcatServer
 
     def close(self) -> None:
         """Disconnect and stop the meshcat server child process (again: nothing to do)."""
         with contextlib.suppress(Exception):
             self.vis.window.zmq_socket.close(linger=0)
-        if self.server is not None:
-            self.server.close()
-            return
-        proc = getattr(self.vis.window, "server_proc", None)  # a visualizer that started its own
-        if proc is not None and proc.poll() is None:
-            proc.kill()
-            proc.wait()
+        self.server.close()
 
 
 def _start_visualizer() -> tuple[Any, MeshcatServer]:

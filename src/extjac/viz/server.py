@@ -1,7 +1,7 @@
 """The one owner of extjac's meshcat server: a child process on loopback that never
 outlives extjac.
 
-:class:`MeshcatServer` starts ``python -m extjac.viz._meshcat_server`` — meshcat's
+:class:`MeshcatServer` starts the script ``extjac/viz/_meshcat_server.py`` — meshcat's
 ZeroMQ/websocket bridge with its web server and its ZeroMQ socket on 127.0.0.1 only —
 reads the two addresses it reports, and stops it on :meth:`MeshcatServer.close`
 (also a context manager, and registered with :mod:`atexit`). The child goes with
@@ -30,6 +30,8 @@ import signal
 import subprocess
 import sys
 import threading
+import time
+from pathlib import Path
 from types import TracebackType
 from typing import IO
 
@@ -139,7 +141,8 @@ def _command() -> list[str]:
     if not sys.executable:
         raise ViewerError("cannot start the meshcat server: no Python interpreter (sys.executable is empty)")
     flags = ["-P"] if sys.version_info >= (3, 11) else []
-    command = [sys.executable, *flags, "-m", "extjac.viz._meshcat_server", "--parent", str(os.getpid())]
+    script = Path(__file__).with_name("_meshcat_server.py")
+    command = [sys.executable, *flags, str(script), "--parent", str(os.getpid())]
     if threading.current_thread() is threading.main_thread():
         command.append("--pdeathsig")  # the kernel ties it to this thread: only the main one lives as long
     return command
@@ -167,13 +170,18 @@ def _read_addresses(proc: subprocess.Popen[bytes], timeout: float) -> tuple[str,
     reader = threading.Thread(target=_read_lines, args=(proc.stdout, lines), name="meshcat-start", daemon=True)
     reader.start()
     found: dict[str, str] = {}
+    deadline = time.monotonic() + timeout
     while "web_url" not in found:
         try:
-            line = lines.get(timeout=timeout)
+            line = lines.get(timeout=max(0.0, deadline - time.monotonic()))
         except queue.Empty:
             raise ViewerError(f"the meshcat server did not report its address within {timeout:g} s") from None
         if line is None:
-            code = proc.wait(STOP_TIMEOUT_S)
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                proc.wait(STOP_TIMEOUT_S)
+            code = proc.poll()
+            if code is None:  # still running: it said too much or its pipe failed (the owner stops it)
+                raise ViewerError(f"the meshcat server sent no address in its first {MAX_STARTUP_LINES} lines")
             raise ViewerError(f"the meshcat server exited (code {code}) before reporting its address")
         key, _, value = line.partition("=")
         if key == "error":
