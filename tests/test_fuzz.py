@@ -230,3 +230,34 @@ def mutated_urdf(draw: st.DrawFn) -> bytes:
 @given(data=mutated_urdf())
 def test_mutated_urdf_files(data):
     _fuzz(["info", "--robot", "r.urdf", "--json"], files={"r.urdf": data})
+
+
+# ------------------------------------------------------------------------ valid values stay valid
+def _in(low: float, high: float, log: bool = False) -> st.SearchStrategy[str]:
+    if log:
+        return st.floats(math.log10(low), math.log10(high)).map(lambda e: f"{10.0 ** e:.6g}")
+    return st.floats(low, high).map(lambda v: f"{v:.6g}")
+
+
+#: Values inside each flag's documented range (and a run short enough for a test).
+VALID_SOLVE_VALUES = {
+    "--gamma": _in(0.05, 20.0, log=True),
+    "--theta-max": _in(0.05, 20.0),
+    "--rtol": _in(1e-12, 1e-2, log=True),
+    "--tolerance": _in(1e-6, 10.0, log=True),
+    "--max-steps": st.integers(1, 2000).map(str),
+    "--cond-max": _in(1e3, 1e14, log=True),  # below ~8, the start itself counts as singular: exit 2
+    "--damping": _in(1e-9, 10.0, log=True),
+}
+
+
+@settings(max_examples=30, **SETTINGS)
+@given(flags=st.dictionaries(st.sampled_from(sorted(VALID_SOLVE_VALUES)), st.just(""), min_size=1, max_size=3)
+       .flatmap(lambda chosen: st.fixed_dictionaries({f: VALID_SOLVE_VALUES[f] for f in chosen})))
+def test_values_in_range_are_accepted(flags):
+    """A value inside its documented range is never refused (exit 2): a run happens."""
+    argv = ["solve", "--json", "--time-budget", "5"] + [f"{f}={v}" for f, v in flags.items()]
+    with tempfile.TemporaryDirectory() as tmp:
+        code, out, err = _run(argv, Path(tmp))
+        _check(code, out, err, Path(tmp), set())
+    assert code in (0, 3), (argv, err)

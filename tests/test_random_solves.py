@@ -153,7 +153,7 @@ def test_random_solves_on_the_panda(panda):
     assert counts.get("algorithmic_singularity", 0) and counts.get("outside_limits", 0)
 
 
-def test_the_failing_integration_of_the_review(polycrank):
+def test_an_integration_that_fails_near_a_singularity(polycrank):
     """A start near x1 = x2 (a kinematic singularity of POLYCRANK): the integrator's step
     shrinks to nothing. Status ``failed``, what happened, and the motion up to there."""
     x0 = [1.624, 1.801, 1.762, -3.173, -9.308, -13.173, 2.413]

@@ -283,8 +283,8 @@ def test_a_discrete_run_at_the_largest_gain_stays_finite(polycrank_task):
         assert np.all(np.isfinite(values))
 
 
-def test_cli_statuses_of_the_review(capsys):
-    """The review's command lines: a failed integration, a discrete step onto a gimbal
+def test_runs_that_stop_early_are_statuses_on_the_command_line(capsys):
+    """A failed integration, a discrete step onto a gimbal
     lock and a discrete run far from its target are statuses, exit 3, results printed."""
     import json
 
