@@ -128,4 +128,12 @@ CASES: list[Case] = [
     Case("reproduce --out an existing file", errors.OutputError, "exists and is not a directory",
          lambda t: outputs.check_output_directory("--out", str(t / "file")),
          lambda t: ["reproduce", "--quiet", "--out", str(t / "file")], inputs=lambda t: write(t / "file", "x")),
+    Case("solve --plot into /proc", errors.OutputError, "is in /proc, a kernel or device file system",
+         lambda t: outputs.check_output_files(plot="/proc/self/p.png"),
+         lambda t: ["solve", "--plot", "/proc/self/p.png"]),
+    Case("fit --out /dev/null", errors.OutputError, "--out /dev/null: is in /dev, a kernel or device file system",
+         lambda t: outputs.check_output_files(out="/dev/null"), lambda t: ["fit", "--out", "/dev/null"]),
+    Case("fit --out under a file", errors.OutputError, "file is not a directory",
+         lambda t: outputs.check_output_files(out=str(t / "file" / "h.json")),
+         lambda t: ["fit", "--out", str(t / "file" / "h.json")], inputs=lambda t: write(t / "file", "x")),
 ]

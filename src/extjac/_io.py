@@ -79,30 +79,67 @@ def read_input_text(path: str | os.PathLike, limit: int = MAX_INPUT_BYTES) -> st
         raise InputFileError(Path(path), f"is not UTF-8 text (byte {exc.start})") from None
 
 
+#: Where no output file belongs: kernel and device file systems (``/dev/stdout`` is
+#: ``/proc/self/fd/1``, a pipe or the terminal).
+SYSTEM_TREES = (Path("/proc"), Path("/sys"), Path("/dev"))
+
+
 def check_output_path(path: str | os.PathLike, what: str = "output") -> Path:
     """The real path an output will be written to, refusing what cannot hold a file.
 
     A symlink is followed (the file it points to is replaced, not the link).
 
     Raises:
-        OutputError: The path is empty, its directory does not exist, or it names a
-            directory, a device, a FIFO or a socket (or a symlink to one).
+        OutputError: The path is empty; its directory is missing, not a directory or
+            not writable; it names a directory, a device, a FIFO or a socket (or a
+            symlink to one), a file under /proc, /sys or /dev, or the command's own
+            standard input, output or error.
     """
     text = os.fspath(path)
     if not str(text).strip():
         raise OutputError(f"{what}: the path is empty; give a file name")
-    real = Path(os.path.realpath(Path(text).expanduser()))
-    if not real.parent.is_dir():
-        raise OutputError(f"{what} {text}: directory {Path(text).parent} does not exist")
+    given = Path(text).expanduser()
+    real = Path(os.path.realpath(given))
+    via = f" (a symlink to {real})" if given.is_symlink() else ""
+    system = [tree for tree in SYSTEM_TREES if real == tree or tree in real.parents]
+    if system:
+        raise OutputError(f"{what} {text}{via}: is in {system[0]}, a kernel or device file system; "
+                          "outputs must be regular files")
+    _check_folder(real.parent, f"{what} {text}{via}")
     try:
-        mode = os.stat(real).st_mode
+        st = os.stat(real)
     except FileNotFoundError:
         return real
     except OSError as exc:
         raise OutputError(f"{what} {text}: {exc.strerror or exc}") from None
-    if not stat.S_ISREG(mode):
-        raise OutputError(f"{what} {text}: is {_kind(mode)}; outputs must be regular files")
+    if not stat.S_ISREG(st.st_mode):
+        raise OutputError(f"{what} {text}{via}: is {_kind(st.st_mode)}; outputs must be regular files")
+    if _is_standard_stream(st):
+        raise OutputError(f"{what} {text}: is this command's own standard input, output or error; "
+                          "give a file of its own")
     return real
+
+
+def _check_folder(folder: Path, where: str) -> None:
+    """The folder of an output exists, is a directory and can be written."""
+    if not folder.exists():
+        raise OutputError(f"{where}: directory {folder} does not exist")
+    if not folder.is_dir():
+        raise OutputError(f"{where}: {folder} is not a directory")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise OutputError(f"{where}: directory {folder} is not writable")
+
+
+def _is_standard_stream(st: os.stat_result) -> bool:
+    """Whether ``st`` is the file behind stdin, stdout or stderr (a redirection)."""
+    for fd in (0, 1, 2):
+        try:
+            other = os.fstat(fd)
+        except OSError:
+            continue
+        if (other.st_dev, other.st_ino) == (st.st_dev, st.st_ino):
+            return True
+    return False
 
 
 def check_output_paths(paths: Mapping[str, str | os.PathLike | None]) -> dict[str, Path]:
