@@ -52,3 +52,14 @@ def central_difference(f, x: np.ndarray, step: float = 1e-6) -> np.ndarray:
 def wrap_angle(a):
     """Angles in (-pi, pi]."""
     return np.pi - np.mod(np.pi - np.asarray(a), 2 * np.pi)
+
+
+def loop_points(start: np.ndarray, k: int = 7) -> np.ndarray:
+    """k task points of a tilted ellipse around a 6-D task point ``start``, not closed."""
+    phi = 2 * np.pi * np.arange(k) / k
+    pts = np.repeat(np.asarray(start, dtype=float)[None], k, axis=0)
+    pts[:, 0] += 0.05 * np.cos(phi)
+    pts[:, 1] += 0.03 * np.sin(phi)
+    pts[:, 2] += 0.01 * np.sin(phi)
+    pts[:, 5] += 0.1 * np.cos(phi)
+    return pts

@@ -8,6 +8,7 @@ import pytest
 
 from extjac.errors import InvalidValueError, ShapeError
 from extjac.paths import ConstantTarget, Figure8Path, FunctionPath, PolygonPath, SampledPath
+from helpers import loop_points
 
 START = np.array([0.3, 0.5, 1.6, 1.0, 0.5, 0.2])
 
@@ -70,23 +71,12 @@ def test_constant_target():
 WAYPOINTS = np.array([[0.4, 0.5, 1.6], [0.4, 0.62, 1.7], [0.25, 0.55, 1.65]])
 
 
-def _loop_points(k: int = 7) -> np.ndarray:
-    """k task points of a tilted ellipse around START (6 columns), not closed."""
-    phi = 2 * np.pi * np.arange(k) / k
-    pts = np.repeat(START[None], k, axis=0)
-    pts[:, 0] += 0.05 * np.cos(phi)
-    pts[:, 1] += 0.03 * np.sin(phi)
-    pts[:, 2] += 0.01 * np.sin(phi)
-    pts[:, 5] += 0.1 * np.cos(phi)
-    return pts
-
-
 CLOSED_PATHS = {
     "figure8": lambda: Figure8Path(START, size=0.06, period=4.0),
     "figure8_tilted": lambda: Figure8Path(START, size=0.06, period=4.0, normal=(1, 1, 0), axis=(0, 0, 1)),
     "polygon": lambda: PolygonPath(START, WAYPOINTS, period=6.0),
     "polygon_one_waypoint": lambda: PolygonPath(START, WAYPOINTS[0], period=2.0),
-    "sampled": lambda: SampledPath(_loop_points(), period=5.0),
+    "sampled": lambda: SampledPath(loop_points(START), period=5.0),
 }
 
 

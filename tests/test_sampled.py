@@ -7,23 +7,13 @@ import pytest
 
 from extjac.errors import InvalidValueError, ShapeError
 from extjac.paths import SampledPath
+from helpers import loop_points
 
 START = np.array([0.3, 0.5, 1.6, 1.0, 0.5, 0.2])
 
 
-def _loop_points(k: int = 7) -> np.ndarray:
-    """k task points of a tilted ellipse around START (6 columns), not closed."""
-    phi = 2 * np.pi * np.arange(k) / k
-    pts = np.repeat(START[None], k, axis=0)
-    pts[:, 0] += 0.05 * np.cos(phi)
-    pts[:, 1] += 0.03 * np.sin(phi)
-    pts[:, 2] += 0.01 * np.sin(phi)
-    pts[:, 5] += 0.1 * np.cos(phi)
-    return pts
-
-
 def test_sampled_path_interpolates_and_closes_itself():
-    pts = _loop_points(7)
+    pts = loop_points(START, 7)
     path = SampledPath(pts, period=7.0)
     y, _ = path.sample(np.arange(8.0))  # the points sit at θ_k = k P / K; θ = P is the start again
     assert np.allclose(y[:7], pts, atol=1e-14) and np.allclose(y[7], pts[0], atol=1e-14)
@@ -34,7 +24,7 @@ def test_sampled_path_interpolates_and_closes_itself():
 
 
 def test_sampled_path_from_csv(tmp_path):
-    pts = _loop_points(6)
+    pts = loop_points(START, 6)
     f = tmp_path / "loop.csv"
     body = "\n".join(",".join(f"{v:.17g}" for v in row) for row in pts)
     f.write_text("x,y,z,a1,a2,a3\n# a comment\n\n" + body + "\n")
@@ -105,4 +95,4 @@ def test_sampled_path_missing_file_and_bad_points(tmp_path):
     with pytest.raises(ShapeError, match="points"):
         SampledPath(np.zeros(6))
     with pytest.raises(InvalidValueError, match="period must be positive"):
-        SampledPath(_loop_points(), period=float("nan"))
+        SampledPath(loop_points(START), period=float("nan"))
