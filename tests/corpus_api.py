@@ -6,12 +6,17 @@ The argparse checks of the CLI may answer some of these before the library does:
 
 from __future__ import annotations
 
+import argparse
+
 import numpy as np
 
 import extjac
-from corpus import P1, Case, task
+from corpus import P1, Case, d_with, region_args, task
 from extjac import errors
 from extjac.augmenters import MonomialBasis, fit_variational
+from extjac.augmenters.geometric import GeometricAugmenter
+from extjac.cli import animate
+from extjac.cli.fit import _leaf_option
 from extjac.inverses import PseudoInverse
 from extjac.methods import MethodOptions
 from extjac.quadrature import GaussRule, Region, SobolRule, get_rule
@@ -31,7 +36,41 @@ def _gauss_fit_on_chain15(tmp):
     return fit_variational(chain_task, region, MonomialBasis.full(15, 2), GaussRule(8))
 
 
+BOUND = "must be within ±1000 (MAX_COORDINATE; joint coordinates in rad or m)"
+
+
+def _out(tmp):
+    return ["--out", str(tmp / "h.json")]
+
+
 CASES: list[Case] = [
+    Case("region bound of 1e308", errors.RegionError, f"region bounds {BOUND}: x1 has [0, 1e+308]",
+         lambda t: Region(*d_with(0, lo=0.0, hi=1e308)),
+         lambda t: ["fit", *_out(t), *region_args(*d_with(0, lo=0.0, hi=1e308))]),
+    Case("region bound of -1e200", errors.RegionError, f"region bounds {BOUND}: x3 has [-1e+200, 1.5]",
+         lambda t: Region(*d_with(2, lo=-1e200, hi=1.5)),
+         lambda t: ["fit", *_out(t), *region_args(*d_with(2, lo=-1e200, hi=1.5))]),
+    Case("box centre beyond the coordinate bound", errors.InvalidValueError, f"center {BOUND}: x2 has 5000",
+         lambda t: Region.around([0.5, 5000, 0.5, 0.5, 0.5, 0.5, 0.5], 0.1),
+         lambda t: ["fit", *_out(t), "--center", "0.5", "5000", *["0.5"] * 5]),
+    Case("zero-leaf of 1e308", errors.InvalidValueError, f"zero_leaf {BOUND}: x1 has 1e+308",
+         lambda t: MethodOptions(zero_leaf=(1e308, 0, 0, 0, 0, 0, 0)),
+         lambda t: ["solve", "--method", "geometric", "--zero-leaf", "1e308", *["0"] * 6]),
+    Case("zero-leaf of a geometric augmenter beyond the bound", errors.InvalidValueError,
+         f"zero_leaf {BOUND}: x7 has -2000",
+         lambda t: GeometricAugmenter(task(), (*P1.x0[:6], -2000.0)),
+         lambda t: ["solve", "--method", "geometric", "--zero-leaf", *[str(v) for v in P1.x0[:6]], "-2000"]),
+    Case("animate with both --serve and --out", errors.InvalidValueError,
+         "give --out FILE.html for a static page or --serve for a live viewer, not both",
+         lambda t: animate.run(argparse.Namespace(serve=True, out=str(t / "both.html"))),
+         lambda t: ["animate", "--serve", "--out", str(t / "both.html")]),
+    Case("--leaf repeated", errors.InvalidValueError,
+         "--leaf needs 1 distinct leaf coordinate(s) (the redundancy of the task, 1-based), got 4 4",
+         lambda t: _leaf_option([4, 4], task().redundancy), lambda t: ["fit", *_out(t), "--leaf", "4", "4"]),
+    Case("--leaf with more coordinates than the redundancy", errors.InvalidValueError,
+         "--leaf needs 1 distinct leaf coordinate(s) (the redundancy of the task, 1-based), got 1 2",
+         lambda t: _leaf_option([1, 2], task().redundancy),
+         lambda t: ["fit", *_out(t), "--omega", "task", "--leaf", "1", "2"]),
     Case("cond_max not a number", errors.InvalidValueError, "cond_max must be a finite number > 1",
          lambda t: PseudoInverse(cond_max=float("nan")), lambda t: ["solve", "--cond-max", "nan"],
          cli_fragment="cond_max"),

@@ -89,3 +89,9 @@ def test_method_options_are_normalised():
 def test_the_damping_of_pinv_comes_from_the_options(polycrank_task):
     inv = make_inverse("pinv", polycrank_task, MethodOptions(damping=0.05, cond_max=1e6))
     assert isinstance(inv, PseudoInverse) and inv.damping == 0.05 and inv.cond_max == 1e6 and inv.name == "dls"
+
+
+def test_zero_leaf_stops_at_the_coordinate_bound():
+    assert MethodOptions(zero_leaf=(1000.0, -1000.0, 0, 0, 0, 0, 0)).zero_leaf == (1000.0, -1000.0, 0, 0, 0, 0, 0)
+    with pytest.raises(InvalidValueError, match=r"zero_leaf must be within ±1000 .*: x2 has -1e\+200"):
+        MethodOptions(zero_leaf=(0, -1e200, 0, 0, 0, 0, 0))

@@ -106,3 +106,23 @@ def test_probe_points_check_their_arguments():
     with pytest.raises(InvalidValueError, match=r"coords must be an integer in \[0, 6\], got 9"):
         probe_points(box, 4, coords=[9])
     assert probe_points(box, 4, coords=[0, 4]).shape == (1 + 4 + 8, 7)
+
+
+def test_regions_stop_at_the_coordinate_bound():
+    edge = Region([-1000, 0], [1000, 1])  # the bound itself is inside
+    assert edge.widths.tolist() == [2000, 1]
+    with pytest.raises(RegionError, match=r"within ±1000 \(MAX_COORDINATE.*\): x2 has \[0, 1000.5\]"):
+        Region([-1, 0], [1, 1000.5])
+    with pytest.raises(RegionError, match=r"x1 has \[-1e\+16, 1e\+16\] \(2 coordinates affected\)"):
+        Region([-1e16, -1e16], [1e16, 1e16])
+
+
+def test_around_clips_unlimited_joints_to_the_bound():
+    # ±1e16 is how URDF loaders spell "no limit"; ±inf and no limits at all behave alike
+    for lower, upper in (([-1e16, 0.0], [1e16, 1.0]), ([-np.inf, 0.0], [np.inf, 1.0])):
+        box = Region.around([0.0, 0.5], 5000.0, lower, upper)
+        assert box.lower.tolist() == [-1000.0, 0.0] and box.upper.tolist() == [1000.0, 1.0]
+    box = Region.around([999.0, 0.0], 3.0)
+    assert box.lower.tolist() == [996.0, -3.0] and box.upper.tolist() == [1000.0, 3.0]
+    with pytest.raises(InvalidValueError, match=r"center must be within ±1000.*: x1 has -1001"):
+        Region.around([-1001.0, 0.0], 3.0)

@@ -8,7 +8,7 @@ import scipy.linalg
 
 import extjac
 from extjac import polycrank as pc
-from extjac.errors import ShapeError, UnknownFrameError
+from extjac.errors import ChartError, InvalidValueError, ShapeError, UnknownFrameError
 from helpers import central_difference
 
 
@@ -114,6 +114,21 @@ def test_unknown_frame_lists_the_frames(polycrank_robot):
         extjac.FrameTaskMap(polycrank_robot, "gripper")
     assert "unknown frame 'gripper'" in str(err.value) and "tool" in str(err.value)
     assert "link7" in err.value.frames
+
+
+@pytest.mark.parametrize("robot, frame, chart, error, fragment", [
+    (None, "tool", "zxz", InvalidValueError, "robot must be an extjac.robot.Robot, got NoneType"),
+    ("polycrank", "tool", "zxz", InvalidValueError,
+     r"robot must be an extjac.robot.Robot, got str \(load it first: extjac.load_robot\('polycrank'\)\)"),
+    ("robot", 7, "zxz", InvalidValueError, "frame must be a frame's name .* got int"),
+    ("robot", b"tool", "zxz", InvalidValueError, "frame must be a frame's name .* got bytes"),
+    ("robot", "tool", None, ChartError, "chart must be a name or a Chart, got NoneType"),
+])
+def test_argument_types(polycrank_robot, robot, frame, chart, error, fragment):
+    robot = polycrank_robot if robot == "robot" else robot
+    with pytest.raises(error, match=fragment) as err:
+        extjac.FrameTaskMap(robot, frame, chart)
+    assert "\n" not in str(err.value)
 
 
 @pytest.mark.parametrize("bad, fragment", [

@@ -20,6 +20,7 @@ from .augmenters.polynomial import load_augmenter, nonoptimal_augmenter
 from .errors import InvalidValueError
 from .inverses import DEFAULT_COND_MAX, ExtendedJacobian, PseudoInverse, RightInverse, check_cond_max, check_damping
 from .paper import polycrank
+from .quadrature.region import check_coordinate_bound
 from .task_maps import TaskMap
 
 __all__ = ["MAX_RK4_STEPS", "METHOD_NAMES", "MethodOptions", "make_inverse"]
@@ -43,9 +44,9 @@ class MethodOptions:
         leaf: ``geometric``: 0-based leaf coordinate, an integer ≥ 0 (checked against
             the task when the method is made; default x4 for the paper's task, else
             chosen automatically).
-        zero_leaf: ``geometric``: a point of the zero-leaf, finite numbers (one per
-            joint coordinate; default: the paper's for its task, else the task's
-            reference configuration).
+        zero_leaf: ``geometric``: a point of the zero-leaf, finite numbers within
+            ±:data:`~extjac.quadrature.region.MAX_COORDINATE` (one per joint coordinate;
+            default: the paper's for its task, else the task's reference configuration).
         dh: ``geometric``: how Dh is computed, one of ``DH_METHODS``.
         steps: ``geometric``: RK4 steps of the characteristic equation where RK4 is
             used, 1 to :data:`~extjac.augmenters.geometric.MAX_RK4_STEPS`.
@@ -85,10 +86,12 @@ class MethodOptions:
 
 
 def _zero_leaf(value: object) -> tuple[float, ...]:
-    """A zero-leaf point as a tuple of finite floats (its length is checked against the task later)."""
+    """A zero-leaf point as a tuple of finite floats within ±MAX_COORDINATE (its length is
+    checked against the task later; a huge one would overflow the characteristic equation)."""
     if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
         raise InvalidValueError(f"zero_leaf must be a sequence of numbers (one per joint coordinate), got {value!r}")
-    return tuple(float(v) for v in as_point(value, len(value), "zero_leaf"))  # type: ignore[arg-type]
+    point = check_coordinate_bound(as_point(value, len(value), "zero_leaf"), "zero_leaf")  # type: ignore[arg-type]
+    return tuple(float(v) for v in point)
 
 
 def make_inverse(method: str, task_map: TaskMap, options: MethodOptions | None = None) -> RightInverse:

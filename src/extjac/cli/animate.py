@@ -72,8 +72,9 @@ def run(args: argparse.Namespace) -> int:
     budget counts from here, for all methods together.
     """
     started = time.monotonic()
-    if not args.serve and args.out is None:
-        raise InvalidValueError("give --out FILE.html for a static page, or --serve for a live viewer")
+    if args.serve == (args.out is not None):  # neither, or both (one of them would be ignored)
+        both = ", not both" if args.serve else ""
+        raise InvalidValueError(f"give --out FILE.html for a static page or --serve for a live viewer{both}")
     check_output_files(out=args.out)
     outputs = Outputs("extjac animate", args.out)
     with outputs.interruptible():

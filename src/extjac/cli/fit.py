@@ -111,6 +111,21 @@ class FitPlan(NamedTuple):
     choices: dict[str, Any]
 
 
+def _leaf_option(values: list[int], redundancy: int) -> tuple[int, ...]:
+    """--leaf (1-based, each in 1..n already) as 0-based leaf coordinates: as many as the
+    redundancy and distinct, said in the option's own 1-based terms.
+
+    Raises:
+        InvalidValueError: A count other than the redundancy, or a repeated coordinate.
+    """
+    if len(values) != redundancy or len(set(values)) != len(values):
+        raise InvalidValueError(
+            f"--leaf needs {redundancy} distinct leaf coordinate(s) (the redundancy of the task, 1-based), "
+            f"got {' '.join(str(j) for j in values)}"
+        )
+    return tuple(j - 1 for j in values)
+
+
 def plan_fit(args: argparse.Namespace, robot: Robot, task: FrameTaskMap) -> FitPlan:
     """The region, ω and its leaf coordinates of a fit, each from its option or chosen.
 
@@ -119,7 +134,7 @@ def plan_fit(args: argparse.Namespace, robot: Robot, task: FrameTaskMap) -> FitP
         RegionError, CodistributionError: No regular region or leaf (the default box
             after its halvings, naming the half-widths tried).
     """
-    leaf = None if args.leaf is None else tuple(j - 1 for j in args.leaf)  # the codistribution checks them
+    leaf = None if args.leaf is None else _leaf_option(args.leaf, task.redundancy)
     if args.region is not None:
         if len(args.region) != robot.nx:
             raise InvalidValueError(

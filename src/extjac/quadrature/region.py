@@ -16,19 +16,24 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._validation import as_point, as_points, integer, positive
-from ..errors import InvalidValueError, RegionError, ShapeError
+from ..errors import ExtjacError, InvalidValueError, RegionError, ShapeError
 
 #: Largest ``samples`` of :func:`probe_points` (it returns 1 + 2d + 2·samples points).
 MAX_PROBE_SAMPLES = 1_000_000
+#: Largest magnitude of a joint coordinate in a region or a zero-leaf (rad or m): far
+#: beyond any real joint, and small enough that monomials and Gram matrices of a fit
+#: stay finite (a bound of 1e200 overflows them). Joint limits beyond it (e.g. ±1e16
+#: for "unlimited") are clipped to it by :meth:`Region.around`.
+MAX_COORDINATE = 1e3
 
 
 @dataclass(frozen=True, eq=False)
 class Region:
-    """A box of joint space, lower ≤ x ≤ upper (rad).
+    """A box of joint space, lower ≤ x ≤ upper (rad or m), within ±:data:`MAX_COORDINATE`.
 
     Raises:
-        RegionError: Bounds of different lengths, not finite, or lower ≥ upper
-            somewhere (an inverted or empty box), naming the coordinates.
+        RegionError: Bounds of different lengths, not finite, beyond ±:data:`MAX_COORDINATE`,
+            or lower ≥ upper somewhere (an inverted or empty box), naming the coordinates.
     """
 
     lower: np.ndarray
@@ -49,6 +54,7 @@ class Region:
         if bad.size:
             j = int(bad[0])
             raise RegionError(f"region bounds must be finite: x{j + 1} has [{lo[j]}, {hi[j]}]")
+        check_coordinate_bound(np.stack([lo, hi], axis=1), "region bounds", RegionError)
         bad = np.flatnonzero(~(lo < hi))
         if bad.size:
             j = int(bad[0])
@@ -69,16 +75,18 @@ class Region:
         lower_limits: ArrayLike | None = None,
         upper_limits: ArrayLike | None = None,
     ) -> Region:
-        """The box center ± half_width, clipped to joint limits if given.
+        """The box center ± half_width, clipped to joint limits if given and to ±:data:`MAX_COORDINATE`.
 
         Args:
-            center: The centre, shape (n,), finite.
+            center: The centre, shape (n,), finite, within ±:data:`MAX_COORDINATE`.
             half_width: A positive number, or one per coordinate (n,).
-            lower_limits, upper_limits: Limits of the n coordinates (may be ±inf).
+            lower_limits, upper_limits: Limits of the n coordinates (may be ±inf, or
+                ±1e16 meaning unlimited: both are clipped to ±:data:`MAX_COORDINATE`).
 
         Raises:
             ShapeError: An argument whose length is not n (that of ``center``).
-            InvalidValueError: A non-finite centre, a half-width not positive and finite.
+            InvalidValueError: A non-finite centre or one beyond ±:data:`MAX_COORDINATE`,
+                a half-width not positive and finite.
             RegionError: The clipped box is empty (the centre outside the limits).
         """
         try:
@@ -88,7 +96,7 @@ class Region:
         if len(shape) != 1 or shape[0] < 1:
             raise ShapeError("center", "one value per coordinate, shape (n,)", shape)
         n = shape[0]
-        c = as_point(center, n, "center")
+        c = check_coordinate_bound(as_point(center, n, "center"), "center")
         if np.ndim(half_width) == 0:
             w = np.full(n, positive(half_width, "half_width"))
         else:
@@ -100,7 +108,8 @@ class Region:
             lo = np.maximum(lo, _limits(lower_limits, n, "lower_limits"))
         if upper_limits is not None:
             hi = np.minimum(hi, _limits(upper_limits, n, "upper_limits"))
-        return cls(lo, hi)
+        # a wide box or unlimited joints: the box stops at the bound the region accepts
+        return cls(np.maximum(lo, -MAX_COORDINATE), np.minimum(hi, MAX_COORDINATE))
 
     @property
     def n(self) -> int:
@@ -142,6 +151,27 @@ class Region:
     def __repr__(self) -> str:
         pairs = ", ".join(f"[{a:.4g}, {b:.4g}]" for a, b in zip(self.lower, self.upper, strict=True))
         return f"Region({pairs})"
+
+
+def check_coordinate_bound(
+    values: np.ndarray, name: str, error: type[ExtjacError] = InvalidValueError
+) -> np.ndarray:
+    """``values`` (finite; shape (n,), or (n, k) for k values of each coordinate) if
+    every one is within ±:data:`MAX_COORDINATE`, else ``error`` naming the first coordinate beyond it.
+
+    Raises:
+        InvalidValueError (or ``error``): A value of magnitude above :data:`MAX_COORDINATE`.
+    """
+    beyond = np.flatnonzero(np.any(np.abs(values.reshape(values.shape[0], -1)) > MAX_COORDINATE, axis=1))
+    if beyond.size:
+        j = int(beyond[0])
+        shown = ", ".join(f"{v:.6g}" for v in np.atleast_1d(values[j]))
+        raise error(
+            f"{name} must be within ±{MAX_COORDINATE:g} (MAX_COORDINATE; joint coordinates in rad or m): "
+            f"x{j + 1} has {shown if values.ndim == 1 else f'[{shown}]'}"
+            + (f" ({beyond.size} coordinates affected)" if beyond.size > 1 else "")
+        )
+    return values
 
 
 def _limits(value: ArrayLike, n: int, name: str) -> np.ndarray:

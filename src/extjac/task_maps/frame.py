@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import as_point, as_points, check_finite, plain_vector
+from .._validation import as_point, as_points, check_finite, describe, plain_vector
 from ..charts import Chart, get_chart
 from ..errors import InvalidValueError, ShapeError
 from ..robot import JointLimits, Robot
@@ -46,6 +46,21 @@ class FrameKinematics(NamedTuple):
     angular: np.ndarray
 
 
+def _check_arguments(robot: object, frame: object) -> None:
+    """The types of a :class:`FrameTaskMap`'s robot and frame (the chart checks itself).
+
+    Raises:
+        InvalidValueError: ``robot`` not a Robot, ``frame`` neither a str nor None.
+    """
+    if not isinstance(robot, Robot):
+        hint = f" (load it first: extjac.load_robot({describe(robot, 40)}))" if isinstance(robot, str) else ""
+        raise InvalidValueError(f"robot must be an extjac.robot.Robot, got {type(robot).__name__}{hint}")
+    if frame is not None and not isinstance(frame, str):
+        raise InvalidValueError(
+            f"frame must be a frame's name (a str) or None for the robot's default, got {type(frame).__name__}"
+        )
+
+
 class FrameTaskMap(TaskMap):
     """Position and chart angles of one frame of a robot, through Pinocchio.
 
@@ -56,13 +71,16 @@ class FrameTaskMap(TaskMap):
             intrinsic Euler sequence, or a :class:`~extjac.charts.Chart`.
 
     Raises:
+        InvalidValueError: ``robot`` not a :class:`~extjac.robot.Robot` (e.g. a robot's
+            name: load it with :func:`extjac.load_robot`), ``frame`` neither a str nor None.
         UnknownFrameError: ``frame`` is not in the model (the message lists the frames).
-        ChartError: ``chart`` is unknown (the message lists the charts).
+        ChartError: ``chart`` is unknown or not a str or Chart (the message lists the charts).
     """
 
     def __init__(self, robot: Robot, frame: str | None = None, chart: str | Chart = "zxz"):
         import pinocchio as pin
 
+        _check_arguments(robot, frame)
         self.robot = robot
         self.frame = robot.default_frame if frame is None else frame
         self.frame_id = robot.frame_id(self.frame)
