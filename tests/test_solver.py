@@ -401,3 +401,28 @@ def test_an_excursion_between_two_samples_is_caught():
     assert coarse.status == fine.status == "outside_limits"
     assert coarse.limit_violation.coordinate == fine.limit_violation.coordinate == j
     assert abs(coarse.limit_violation.theta - fine.limit_violation.theta) < 0.05
+
+
+@pytest.mark.parametrize("dh", ["fd", "sensitivity"])
+def test_the_budget_holds_when_one_batch_of_the_inverse_is_expensive(polycrank_task, dh):
+    # 100,000 RK4 steps: one batch of samples of this design takes far longer than the budget
+    geo = ExtendedJacobian(pc.geometric_augmenter(steps=100_000, dh=dh))
+    began = time.monotonic()
+    traj = solve(polycrank_task, geo, pc.PROBLEM_1.x0, pc.PROBLEM_1.target, time_budget=1.5)
+    assert time.monotonic() - began < 1.5 + 2.0
+    assert traj.status == "timeout" and "wall-clock budget" in traj.message
+    assert np.all(np.isfinite(traj.dx)) and np.all(np.isfinite(traj.x))
+
+
+def test_the_budget_holds_when_even_the_start_check_is_expensive(panda_robot):
+    # a Pinocchio ω is integrated by RK4 even at one point: 100,000 steps take minutes
+    task = extjac.FrameTaskMap(panda_robot, "panda_hand", "log")
+    x0 = panda_robot.x_reference
+    geo = ExtendedJacobian(extjac.GeometricAugmenter(task, x0, steps=100_000))
+    target = task.value(x0) + np.array([0.03, 0.02, -0.02, 0.0, 0.0, 0.0])
+    for discrete in (False, True):
+        began = time.monotonic()
+        traj = solve(task, geo, x0, target, time_budget=1.0, discrete=discrete)
+        assert time.monotonic() - began < 1.0 + 2.0
+        assert traj.status == "timeout"
+        assert np.all(np.isfinite(traj.dx))

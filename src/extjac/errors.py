@@ -23,6 +23,7 @@ __all__ = [
     "InputFileError",
     "Interrupted",
     "InvalidValueError",
+    "OutOfTime",
     "OutputError",
     "RegionError",
     "RobotLoadError",
@@ -230,6 +231,11 @@ class FitError(ExtjacError):
 
 class ViewerError(ExtjacError):
     """The meshcat viewer could not be started or used."""
+
+
+class OutOfTime(ExtjacError):
+    """A computation was abandoned at the wall-clock deadline its solver set; the solver
+    catches it and ends its run with status ``timeout`` (it does not reach callers)."""
 
 
 class ExtjacWarning(UserWarning):

@@ -51,9 +51,11 @@ from typing import Any, Literal, overload
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._deadline import check_deadline
 from .._validation import as_point, as_points, integer, positive
 from ..codistribution import Codistribution, TaskCodistribution
 from ..errors import AugmenterError, InvalidValueError
+from ..quadrature.region import check_coordinate_bound
 from ..task_maps import TaskMap
 from .base import Augmenter, DesignInfo
 
@@ -93,7 +95,8 @@ class GeometricAugmenter(Augmenter):
     Args:
         codistribution: ω, or a task map (then ω comes from its Jacobian, normalised
             on ``leaf``). Must have r = 1.
-        zero_leaf: The point c, shape (n,) (its leaf entry is ignored).
+        zero_leaf: The point c, shape (n,), within ±:data:`~extjac.quadrature.region.MAX_COORDINATE`
+            (its leaf entry is ignored).
         leaf: 0-based leaf coordinate k (default: the codistribution's).
         steps: RK4 steps from t = 1 to t = 0.
         dh: ``"fd"`` (central differences, the 2n points in one batch) or
@@ -143,7 +146,7 @@ class GeometricAugmenter(Augmenter):
                 f"leaf coordinate {leaf} (0-based) differs from the codistribution's {codistribution.leaf[0]}"
             )
         n = codistribution.n
-        c = as_point(zero_leaf, n, "zero_leaf")[None]
+        c = check_coordinate_bound(as_point(zero_leaf, n, "zero_leaf"), "zero_leaf")[None]
         steps = integer(steps, "steps", minimum=1, maximum=MAX_RK4_STEPS)
         if dh not in DH_METHODS:
             raise AugmenterError(f"unknown Dh method {dh!r}; expected one of {', '.join(DH_METHODS)}")
@@ -403,6 +406,7 @@ def _rk4_backward(rhs: Callable[[float, np.ndarray], np.ndarray], y: np.ndarray,
     dt = -1.0 / steps
     t = 1.0
     for _ in range(steps):
+        check_deadline("the integration of the characteristic equation")  # one run can outlast a budget
         k1 = rhs(t, y)
         k2 = rhs(t + dt / 2, y + dt / 2 * k1)
         k3 = rhs(t + dt / 2, y + dt / 2 * k2)

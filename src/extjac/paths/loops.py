@@ -23,7 +23,11 @@ from .base import (
     check_task_values,
 )
 
-__all__ = ["CirclePath", "Figure8Path", "PolygonPath"]
+__all__ = ["MIN_SIDE", "CirclePath", "Figure8Path", "PolygonPath"]
+
+#: Shortest side (m) of a polygon path: a shorter one is a corner repeated (e.g. a
+#: waypoint equal to the start to the digits given), where the path does not move.
+MIN_SIDE = 1e-6
 
 
 class CirclePath(TaskPath):
@@ -186,7 +190,7 @@ class PolygonPath(TaskPath):
     Raises:
         ShapeError: ``start`` has fewer than 3 values, or ``waypoints`` is not (K, 3).
         InvalidValueError: Non-finite or too large waypoints, two consecutive corners
-            that coincide, or a period out of range.
+            (the start included) closer than :data:`MIN_SIDE`, or a period out of range.
     """
 
     period: float
@@ -201,13 +205,14 @@ class PolygonPath(TaskPath):
         pts = check_task_values(as_points(waypoints, 3, "waypoints")[0], "waypoints")
         corners = np.vstack([self.start[None, :3], pts, self.start[None, :3]])
         lengths = np.linalg.norm(np.diff(corners, axis=0), axis=1)
-        short = np.flatnonzero(lengths <= 1e-12)
+        short = np.flatnonzero(~(lengths >= MIN_SIDE))
         if short.size:
             i = int(short[0])
             names = ["start", *(f"waypoint {k}" for k in range(1, pts.shape[0] + 1)), "start"]
             raise InvalidValueError(
-                f"waypoints: {names[i]} and {names[i + 1]} coincide at {corners[i].tolist()}: "
-                "consecutive corners of a polygon must differ"
+                f"waypoints: {names[i]} and {names[i + 1]} coincide at {corners[i].tolist()} "
+                f"({lengths[i]:.3g} m apart): consecutive corners of a polygon (the start included) must be "
+                f"at least {MIN_SIDE:g} m apart"
             )
         self.waypoints = pts
         self.corners = corners

@@ -19,19 +19,23 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ChartError
+from .._deadline import deadline
+from ..errors import ChartError, OutOfTime
 from ..status import Singularity, Status
 from .system import Budget, IKSystem, Run, limit_reached
 
-__all__ = ["SAMPLE_BATCH_RANGE", "SAMPLE_BATCH_SECONDS", "run_continuous"]
+__all__ = ["FIRST_SAMPLE_BATCH", "SAMPLE_BATCH_RANGE", "SAMPLE_BATCH_SECONDS", "run_continuous"]
 
 DenseOutput = Callable[[np.ndarray | float], np.ndarray]
 
 #: How long (s) one batch of samples may take at the end of a run, between two looks
-#: at the clock, and the fewest and most samples in a batch: the batch size follows the
-#: measured cost of a sample, so an expensive inverse does not overshoot the budget.
+#: at the clock, and the fewest and most samples in a batch: the first batch is sized
+#: from the measured cost of one right-hand side (at most ``FIRST_SAMPLE_BATCH``
+#: samples), the next ones from the measured cost of a sample, so an expensive inverse
+#: overshoots the budget by about one sample at most.
 SAMPLE_BATCH_SECONDS = 0.05
-SAMPLE_BATCH_RANGE = (8, 4096)
+SAMPLE_BATCH_RANGE = (1, 4096)
+FIRST_SAMPLE_BATCH = 8
 
 
 class _Stop(Exception):
@@ -159,12 +163,17 @@ def run_continuous(
         return np.append(dx, dx @ dx)
 
     pieces = _Pieces(np.append(x0, 0.0))
+    began, evaluations = time.monotonic(), system.evaluations
     try:
-        stepper = DOP853(rhs, 0.0, np.append(x0, 0.0), theta_max, rtol=rtol, atol=atol)
-        pieces.slopes.append(np.array(stepper.f[:n]))
-        status, singularity, failure = _integrate(system, stepper, pieces, budget)
+        with deadline(budget.deadline):  # an expensive inverse gives up there too
+            stepper = DOP853(rhs, 0.0, np.append(x0, 0.0), theta_max, rtol=rtol, atol=atol)
+            pieces.slopes.append(np.array(stepper.f[:n]))
+            status, singularity, failure = _integrate(system, stepper, pieces, budget)
     except _Stop as stop:
         status, singularity, failure = stop.status, stop.singularity, ""
+    except OutOfTime:
+        status, singularity, failure = Status.TIMEOUT, None, ""
+    per_evaluation = (time.monotonic() - began) / max(1, system.evaluations - evaluations)
     system.reached(theta_max)
     if status is Status.FAILED:
         s = system.singularity_at(pieces.knots[-1], pieces.at_end()[:n])
@@ -173,7 +182,8 @@ def run_continuous(
         else:
             failure += f" (condition number {s.condition:.3g} there, limit {s.limit:.3g})"
     message = _message(status, singularity, pieces.knots[-1], theta_max, budget, failure)
-    return _sampled(system, pieces, n_samples, status, singularity, message, budget)
+    first = int(np.clip(SAMPLE_BATCH_SECONDS / max(per_evaluation, 1e-9), 1, FIRST_SAMPLE_BATCH))
+    return _sampled(system, pieces, n_samples, status, singularity, message, budget, first)
 
 
 def _integrate(
@@ -208,11 +218,12 @@ def _integrate(
 
 
 def _sampled(system: IKSystem, pieces: _Pieces, n_samples: int, status: Status, singularity: Singularity | None,
-             message: str, budget: Budget) -> Run:
+             message: str, budget: Budget, first: int) -> Run:
     """The run sampled at ``n_samples`` evenly spaced θ from 0 to where it ended.
 
     x comes from the steps' dense output; dx/dθ and the task error are evaluated at
-    the samples in batches (see :data:`SAMPLE_BATCH_SECONDS`) until the deadline. Past
+    the samples in batches (see :data:`SAMPLE_BATCH_SECONDS`; ``first`` samples in the
+    first one) until the deadline, which also abandons a batch under way. Past
     it dx/dθ is interpolated between the steps and the error between its values at the
     steps (forward kinematics alone), and a run that had completed is ``TIMEOUT``: the
     budget ran out while it was sampled. The same interpolation covers samples where
@@ -223,14 +234,17 @@ def _sampled(system: IKSystem, pieces: _Pieces, n_samples: int, status: Status, 
     theta = np.linspace(0.0, theta_end, max(2, n_samples)) if theta_end > 0 else np.zeros(1)
     X = pieces.evaluate(theta)[:n].T.copy()
     dX, E = np.empty_like(X), np.empty((theta.size, system.task_map.m))
-    done, batch, gimbal_lock = 0, SAMPLE_BATCH_RANGE[0], False
+    done, batch, gimbal_lock = 0, first, False
     while done < theta.size and not budget.out_of_time():
         part = slice(done, min(theta.size, done + batch))
         began = time.monotonic()
         try:
-            dX[part], E[part] = system.sample(theta[part], X[part])
+            with deadline(budget.deadline):
+                dX[part], E[part] = system.sample(theta[part], X[part])
         except ChartError:
             gimbal_lock = True
+            break
+        except OutOfTime:
             break
         now = time.monotonic()
         per_sample = max((now - began) / (part.stop - done), 1e-9)

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ChartError
+from .._deadline import deadline
+from ..errors import ChartError, OutOfTime
 from ..robot import JointLimits
 from ..status import Singularity, Status
 from .system import Budget, IKSystem, Run, limit_reached
@@ -43,10 +44,14 @@ def run_discrete(
             break
         theta = k * step
         try:
-            (dx, cond, new_sign), J, e = system.velocity(theta, x)
+            with deadline(budget.deadline):  # an expensive inverse gives up there too
+                (dx, cond, new_sign), J, e = system.velocity(theta, x)
         except ChartError:
             singularity = Singularity("chart", float("inf"), x, inverse.cond_max, float(theta))
             status = singularity.status
+            break
+        except OutOfTime:
+            status = Status.TIMEOUT
             break
         crossed = sign is not None and new_sign is not None and new_sign != sign
         if crossed or not cond <= inverse.cond_max:
@@ -68,7 +73,8 @@ def run_discrete(
         thetas.append((k + 1) * step)
         system.reached(thetas[-1])
     system.reached(theta_max)
-    last_dx, e_last, end = _at_end(system, thetas[-1], xs[-1], singularity is None)
+    previous = dxs[-1] if dxs else np.zeros_like(x0)
+    last_dx, e_last, end = _at_end(system, thetas[-1], xs[-1], singularity is None, budget, previous)
     errs.append(e_last)
     if status is Status.COMPLETED and end is not None:
         singularity, status = end, end.status
@@ -86,14 +92,18 @@ def run_discrete(
 
 
 def _at_end(
-    system: IKSystem, theta: float, x: np.ndarray, regular: bool
+    system: IKSystem, theta: float, x: np.ndarray, regular: bool, budget: Budget, previous: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, Singularity | None]:
     """dx/dθ and the task error at the last iterate, and the singularity there if the run
     ends on one (dx/dθ is then 0: the inverse is not defined). ``regular``: the run did
-    not stop at a singularity (else dx/dθ is 0 without looking)."""
+    not stop at a singularity (else dx/dθ is 0 without looking). Past the deadline of
+    ``budget`` dx/dθ is ``previous``, the last step's (an expensive inverse gives up)."""
     inverse = system.inverse
     try:
-        (dx, cond, _), J, e = system.velocity(theta, x)
+        with deadline(budget.deadline):
+            (dx, cond, _), J, e = system.velocity(theta, x)
+    except OutOfTime:
+        return previous, system.errors(np.array([theta]), x[None])[0], None
     except ChartError:
         return np.zeros_like(x), system.errors(np.array([theta]), x[None])[0], (
             Singularity("chart", float("inf"), x, inverse.cond_max, float(theta)) if regular else None)

@@ -32,9 +32,10 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._deadline import deadline
 from .._validation import as_point, integer, real
 from .._validation import positive as _positive
-from ..errors import ExtjacWarning, InvalidValueError
+from ..errors import ExtjacWarning, InvalidValueError, OutOfTime
 from ..inverses import RightInverse
 from ..paths import ConstantTarget, TaskPath, bounded
 from ..robot import JointLimits
@@ -196,9 +197,12 @@ def solve(
 
     y0, _ = path(0.0)
     J0 = task_map.jacobian(x_start, reference=y0)
-    inverse.check(x_start, J0, theta=0.0)
-
     budget = Budget(p.max_steps, p.time_budget, begin + p.time_budget)
+    try:
+        with deadline(budget.deadline):
+            inverse.check(x_start, J0, theta=0.0)
+    except OutOfTime:
+        pass  # x0 not checked: the run itself stops at once, with status TIMEOUT
     if discrete:
         run = run_discrete(system, x_start, p.theta_max, p.step, budget, clamp=box if limits == "clamp" else None)
     else:
