@@ -76,6 +76,8 @@ def check_finite(arr: np.ndarray, name: str) -> None:
 
 def positive(value: object, name: str) -> float:
     """``value`` as a float, or :class:`InvalidValueError` unless it is a positive finite number."""
+    if type(value) is float and 0.0 < value < math.inf:  # the common case, at every solve's entry
+        return value
     v = _real_scalar(value)
     if v is None:
         raise InvalidValueError(f"{name} must be a number, got {describe(value)}")
@@ -133,6 +135,8 @@ def integer(value: object, name: str, *, minimum: int | None = None, maximum: in
     Accepts Python and numpy integers (also as 0-d arrays) and integral floats (``3.0``);
     refuses booleans, fractional or non-finite numbers, strings and everything else.
     """
+    if type(value) is int and (minimum is None or value >= minimum) and (maximum is None or value <= maximum):
+        return value  # the common case, at every solve's entry
     if isinstance(value, np.ndarray) and value.ndim == 0:
         value = value.item()
     ok = isinstance(value, (numbers.Integral, np.integer)) and not isinstance(value, (bool, np.bool_))
@@ -148,7 +152,7 @@ def integer(value: object, name: str, *, minimum: int | None = None, maximum: in
 
 def real(value: object, name: str, *, minimum: float | None = None, maximum: float | None = None) -> float:
     """``value`` as a finite float in [minimum, maximum], or :class:`InvalidValueError`."""
-    v = _real_scalar(value)
+    v = value if type(value) is float else _real_scalar(value)
     if v is None or not np.isfinite(v) or (minimum is not None and v < minimum) or (
             maximum is not None and v > maximum):
         raise InvalidValueError(f"{name} must be a finite number{_range_text(minimum, maximum)}, "
