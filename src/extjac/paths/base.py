@@ -71,8 +71,10 @@ def bounded(value: object, name: str, low: float, high: float, unit: str = "") -
 
 def check_task_values(values: np.ndarray, name: str) -> np.ndarray:
     """``values`` (finite, already checked) if every |value| ≤ :data:`MAX_TASK_VALUE`."""
-    if values.ndim == 1 and values @ values <= MAX_TASK_VALUE**2:  # quick: implies every |value| is
-        return values
+    if values.ndim == 1 and values.size:  # quick for one point: plain floats beat numpy on a handful of values
+        items = values.tolist()
+        if min(items) >= -MAX_TASK_VALUE and max(items) <= MAX_TASK_VALUE:
+            return values
     big = np.abs(values) > MAX_TASK_VALUE
     if np.any(big):
         index = np.argwhere(big)[0]
