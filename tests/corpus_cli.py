@@ -14,7 +14,7 @@ import argparse
 
 from corpus import Case, write
 from extjac import errors
-from extjac.cli import options, outputs, values
+from extjac.cli import options, outputs, repeat, values
 from extjac.cli.fit import MAX_DEGREE
 from extjac.cyclic import MAX_CYCLES
 from extjac.inverses import MAX_DAMPING
@@ -136,4 +136,12 @@ CASES: list[Case] = [
     Case("fit --out under a file", errors.OutputError, "file is not a directory",
          lambda t: outputs.check_output_files(out=str(t / "file" / "h.json")),
          lambda t: ["fit", "--out", str(t / "file" / "h.json")], inputs=lambda t: write(t / "file", "x")),
+    # ------------------------------------------------------------------- options the path does not use
+    Case("--waypoints without --path polygon", errors.InvalidValueError,
+         "--waypoints is for --path polygon, but the path is circle",
+         lambda t: repeat.check_path_options(argparse.Namespace(path="circle", waypoints=[0.4, 0.5, 1.6], csv=None)),
+         lambda t: ["repeat", "--waypoints", "0.4", "0.5", "1.6"]),
+    Case("--csv without --path csv", errors.InvalidValueError, "--csv is for --path csv, but the path is figure8",
+         lambda t: repeat.check_path_options(argparse.Namespace(path="figure8", waypoints=None, csv="p.csv")),
+         lambda t: ["repeat", "--path", "figure8", "--csv", str(t / "p.csv")]),
 ]

@@ -32,7 +32,7 @@ from .options import (
 from .outputs import Outputs, check_output_files
 from .values import bounded_option, integer_option, number
 
-__all__ = ["MAX_CYCLES", "PATHS", "path_of", "register"]
+__all__ = ["MAX_CYCLES", "PATHS", "check_path_options", "path_of", "register"]
 
 #: The closed paths ``repeat`` can track.
 PATHS = ("circle", "figure8", "polygon", "csv")
@@ -73,6 +73,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def check_path_options(args: argparse.Namespace) -> None:
+    """Refuse, before any work, a path option the chosen --path does not use (it would be ignored).
+
+    Raises:
+        InvalidValueError: --waypoints without --path polygon, or --csv without --path csv.
+    """
+    for option, value, path in (("--waypoints", args.waypoints, "polygon"), ("--csv", args.csv, "csv")):
+        if value is not None and args.path != path:
+            raise InvalidValueError(f"{option} is for --path {path}, but the path is {args.path}: "
+                                    f"add --path {path}, or leave {option} out")
+
+
 def path_of(args: argparse.Namespace, task: TaskMap, x0: np.ndarray) -> TaskPath:
     """The closed path --path describes, starting at k(x0)."""
     start = task.value(x0)
@@ -98,6 +110,7 @@ def run(args: argparse.Namespace) -> int:
     written and not.
     """
     started = time.monotonic()
+    check_path_options(args)
     check_output_files(plot=args.plot, animate=args.animate)
     outputs = Outputs("extjac repeat", args.plot, args.animate)
     with outputs.interruptible():
