@@ -191,3 +191,19 @@ def test_limits_stop_a_solve(capsys):
     assert json.loads(capsys.readouterr().out)["status"] == "max_steps"
     traj = solve(task(), PseudoInverse(), P1.x0, P1.target, time_budget=1e-4)
     assert traj.status == "timeout" and np.all(np.isfinite(traj.x))
+
+
+HUGE = 10**5000  # Python refuses to print it: a message built with repr() of it would itself fail
+
+
+@pytest.mark.parametrize("call", [
+    lambda: solve(task(), PseudoInverse(), P1.x0, P1.target, rtol=HUGE),
+    lambda: solve(task(), PseudoInverse(), P1.x0, P1.target, limits=HUGE),
+    lambda: solve(task(), PseudoInverse(), P1.x0, P1.target, discrete=HUGE),
+    lambda: PseudoInverse(cond_max=HUGE),
+    lambda: MethodOptions(zero_leaf=HUGE),
+    lambda: extjac.quadrature.get_rule(HUGE),
+], ids=["rtol", "limits", "discrete", "cond_max", "zero_leaf", "rule name"])
+def test_a_huge_integer_is_named_not_printed(call):
+    with pytest.raises(errors.InvalidValueError, match="an integer of about 5000 digits"):
+        call()

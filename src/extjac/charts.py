@@ -26,7 +26,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
-from ._validation import positive, real
+from ._validation import describe, positive, real
 from .errors import ChartError, ExtjacWarning, InvalidValueError
 
 __all__ = ["CHART_NAMES", "Chart", "EulerChart", "LogChart", "PositionChart", "get_chart"]
@@ -111,7 +111,7 @@ class EulerChart(Chart):
 
     def __init__(self, sequence: str, singular_tol: float = 1e-9):
         if not isinstance(sequence, str):
-            raise ChartError(f"an Euler sequence must be a string such as 'zxz', got {sequence!r}")
+            raise ChartError(f"an Euler sequence must be a string such as 'zxz', got {describe(sequence)}")
         seq = sequence.lower()
         if len(seq) != 3 or set(seq) - set("xyz") or seq[0] == seq[1] or seq[1] == seq[2]:
             raise ChartError(f"invalid Euler sequence {sequence!r}; valid charts: {', '.join(CHART_NAMES)}")
@@ -297,7 +297,7 @@ class LogChart(Chart):
     def __init__(self, singular_margin: float = 1e-6):
         margin = real(singular_margin, "singular_margin", minimum=0.0, maximum=math.pi)
         if not 0 < margin < math.pi:
-            raise InvalidValueError(f"singular_margin must be in (0, pi) rad, got {singular_margin!r}")
+            raise InvalidValueError(f"singular_margin must be in (0, pi) rad, got {describe(singular_margin)}")
         self.singular_margin = margin
 
     @staticmethod
@@ -374,4 +374,4 @@ def get_chart(chart: str | Chart) -> Chart:
         return EulerChart(name)
     if name == "log":
         return LogChart()
-    raise ChartError(f"unknown chart {chart!r}; valid charts: {', '.join(CHART_NAMES)}")
+    raise ChartError(f"unknown chart {describe(chart)}; valid charts: {', '.join(CHART_NAMES)}")

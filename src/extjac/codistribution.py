@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import as_points, integer, positive
+from ._validation import as_points, describe, integer, positive
 from .errors import CodistributionError, InvalidValueError
 
 if TYPE_CHECKING:
@@ -376,7 +376,7 @@ class FunctionCodistribution(Codistribution):
 
 def _check_leaf(leaf: Sequence[int], n: int, r: int) -> tuple[int, ...]:
     if isinstance(leaf, (str, bytes)) or np.ndim(leaf) > 1:
-        raise InvalidValueError(f"leaf coordinates must be integers, got {leaf!r}")
+        raise InvalidValueError(f"leaf coordinates must be integers, got {describe(leaf)}")
     out = tuple(integer(j, "leaf coordinate") for j in np.atleast_1d(np.asarray(leaf, dtype=object)))
     if len(out) != r or len(set(out)) != r:
         raise CodistributionError(f"need {r} distinct leaf coordinate(s) (the redundancy), got {list(out)}")

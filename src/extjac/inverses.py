@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.linalg import lapack
 
-from ._validation import as_points, check_finite, real
+from ._validation import as_points, check_finite, describe, real
 from .augmenters.base import Augmenter
 from .errors import InvalidValueError, ShapeError, SingularityError
 from .status import Singularity
@@ -63,7 +63,8 @@ def check_cond_max(value: object, name: str = "cond_max") -> float:
     except InvalidValueError:
         v = float("nan")  # one message for every bad value: what is valid
     if not v > 1.0:
-        raise InvalidValueError(f"{name} must be a finite number > 1 (a condition number is at least 1), got {value!r}")
+        raise InvalidValueError(f"{name} must be a finite number > 1 (a condition number is at least 1), "
+                                f"got {describe(value)}")
     return v
 
 
@@ -332,7 +333,7 @@ class ExtendedJacobian(RightInverse):
         if not isinstance(augmenter, Augmenter):
             raise InvalidValueError(f"augmenter must be an Augmenter, got {type(augmenter).__name__}")
         if name is not None and not isinstance(name, str):
-            raise InvalidValueError(f"name must be a string or None, got {name!r}")
+            raise InvalidValueError(f"name must be a string or None, got {describe(name)}")
         self.augmenter = augmenter
         self.cond_max = check_cond_max(cond_max)
         self._name = name

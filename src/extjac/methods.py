@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._validation import as_point, integer
+from ._validation import as_point, describe, integer
 from .augmenters.geometric import DH_METHODS, MAX_RK4_STEPS, GeometricAugmenter
 from .augmenters.polynomial import load_augmenter, nonoptimal_augmenter
 from .errors import InvalidValueError
@@ -80,7 +80,7 @@ class MethodOptions:
             "damping": check_damping(self.damping),
         }
         if not isinstance(self.dh, str) or self.dh not in DH_METHODS:
-            raise InvalidValueError(f"dh must be one of {', '.join(DH_METHODS)}, got {self.dh!r}")
+            raise InvalidValueError(f"dh must be one of {', '.join(DH_METHODS)}, got {describe(self.dh)}")
         for name, value in fields.items():  # normalised (plain int / float / tuple): frozen, so through object
             object.__setattr__(self, name, value)
 
@@ -89,7 +89,8 @@ def _zero_leaf(value: object) -> tuple[float, ...]:
     """A zero-leaf point as a tuple of finite floats within ±MAX_COORDINATE (its length is
     checked against the task later; a huge one would overflow the characteristic equation)."""
     if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
-        raise InvalidValueError(f"zero_leaf must be a sequence of numbers (one per joint coordinate), got {value!r}")
+        raise InvalidValueError(f"zero_leaf must be a sequence of numbers (one per joint coordinate), "
+                                f"got {describe(value)}")
     point = check_coordinate_bound(as_point(value, len(value), "zero_leaf"), "zero_leaf")  # type: ignore[arg-type]
     return tuple(float(v) for v in point)
 
@@ -127,7 +128,7 @@ def make_inverse(method: str, task_map: TaskMap, options: MethodOptions | None =
         inverse = ExtendedJacobian(load_augmenter(text), opts.cond_max)
     else:
         raise InvalidValueError(
-            f"unknown method {text!r}: expected one of {', '.join(METHOD_NAMES)} or an augmenter .json file"
+            f"unknown method {describe(text)}: expected one of {', '.join(METHOD_NAMES)} or an augmenter .json file"
         )
     inverse.check_task(task_map)
     return inverse

@@ -52,7 +52,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._deadline import check_deadline
-from .._validation import as_point, as_points, integer, positive
+from .._validation import as_point, as_points, describe, integer, positive
 from ..codistribution import Codistribution, TaskCodistribution
 from ..errors import AugmenterError, InvalidValueError
 from ..quadrature.region import check_coordinate_bound
@@ -149,10 +149,10 @@ class GeometricAugmenter(Augmenter):
         c = check_coordinate_bound(as_point(zero_leaf, n, "zero_leaf"), "zero_leaf")[None]
         steps = integer(steps, "steps", minimum=1, maximum=MAX_RK4_STEPS)
         if dh not in DH_METHODS:
-            raise AugmenterError(f"unknown Dh method {dh!r}; expected one of {', '.join(DH_METHODS)}")
+            raise AugmenterError(f"unknown Dh method {describe(dh)}; expected one of {', '.join(DH_METHODS)}")
         fd_step = positive(fd_step, "fd_step")
         if integrator not in INTEGRATORS:
-            raise AugmenterError(f"unknown integrator {integrator!r}; expected one of {', '.join(INTEGRATORS)}")
+            raise AugmenterError(f"unknown integrator {describe(integrator)}; expected one of {', '.join(INTEGRATORS)}")
         nodes = integer(nodes, "nodes", minimum=3, maximum=MAX_NODES)
         max_sweeps = integer(max_sweeps, "max_sweeps", minimum=1, maximum=MAX_SWEEPS)
         if info is not None and not isinstance(info, DesignInfo):

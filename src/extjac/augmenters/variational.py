@@ -49,7 +49,7 @@ import numpy as np
 import scipy.linalg
 
 from .._progress import stderr_progress
-from .._validation import integer, real
+from .._validation import describe, integer, real
 from ..codistribution import Codistribution
 from ..errors import CodistributionError, FitError, InvalidValueError, RegionError
 from ..quadrature import GradedGaussRule, QuadratureRule, Region
@@ -453,9 +453,9 @@ def fit_variational(
     chunk_size = integer(chunk_size, "chunk_size", minimum=1, maximum=_MAX_CHUNK)
     cond_max = real(cond_max, "cond_max", minimum=1.0)
     if not isinstance(label, str) or not label:
-        raise InvalidValueError(f"label must be a non-empty string, got {label!r}")
+        raise InvalidValueError(f"label must be a non-empty string, got {describe(label)}")
     if not (progress is None or isinstance(progress, bool) or callable(progress)):
-        raise InvalidValueError(f"progress must be a callable, True, False or None, got {progress!r}")
+        raise InvalidValueError(f"progress must be a callable, True, False or None, got {describe(progress)}")
     if basis.n != task_map.n:
         raise FitError(f"the basis is in {basis.n} coordinates, the robot has {task_map.n}")
     # the memory bound before any work: A over every coordinate bounds A over the dependent ones

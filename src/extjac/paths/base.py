@@ -158,7 +158,8 @@ class FunctionPath(TaskPath):
 
     def __init__(self, function: Callable[[float], tuple[ArrayLike, ArrayLike]], m: int, period: float | None = None):
         if not callable(function):
-            raise InvalidValueError(f"function must be a callable theta -> (y_d, dy_d/dtheta), got {function!r}")
+            raise InvalidValueError(f"function must be a callable theta -> (y_d, dy_d/dtheta), "
+                                    f"got {describe(function)}")
         self.function = function
         self.m = integer(m, "m", minimum=1, maximum=MAX_TASK_DIMENSION)
         self.period = None if period is None else _period(period)

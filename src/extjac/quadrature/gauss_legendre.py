@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import integer, real
+from .._validation import describe, integer, real
 from ..errors import InvalidValueError
 
 #: Largest Gauss order (nodes per subinterval): the nodes come from an eigenvalue
@@ -75,7 +75,7 @@ def graded_gauss_legendre(
         n2, w2 = graded_gauss_legendre(mid, b, order, layers, ratio, "upper", pieces)
         return np.concatenate([n1, n2]), np.concatenate([w1, w2])
     if toward not in ("lower", "upper"):
-        raise InvalidValueError(f"toward must be 'lower', 'upper' or 'both', got {toward!r}")
+        raise InvalidValueError(f"toward must be 'lower', 'upper' or 'both', got {describe(toward)}")
     t = ratio ** np.arange(int(layers), 0, -1)  # small to large, all < 1
     bulk = np.linspace(ratio if layers else 0.0, 1.0, int(pieces) + 1)
     s = np.concatenate([[0.0], t, bulk[1:]]) if layers else bulk
@@ -90,7 +90,7 @@ def _ratio(ratio: object) -> float:
     except InvalidValueError:
         v = float("nan")  # one message for every bad value: what is valid
     if not 0 < v < 1:
-        raise InvalidValueError(f"grading ratio must be in (0, 1), got {ratio!r}")
+        raise InvalidValueError(f"grading ratio must be in (0, 1), got {describe(ratio)}")
     return v
 
 

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import as_point, as_points, integer, positive
+from .._validation import as_point, as_points, describe, integer, positive
 from ..errors import ExtjacError, InvalidValueError, RegionError, ShapeError
 
 #: Largest ``samples`` of :func:`probe_points` (it returns 1 + 2d + 2·samples points).
@@ -141,7 +141,7 @@ class Region:
         """A readable name of a face, e.g. ``"x5 = 3.14059 (upper face)"``."""
         j = integer(j, "j", minimum=0, maximum=self.n - 1)
         if side not in ("lower", "upper"):
-            raise InvalidValueError(f"side must be 'lower' or 'upper', got {side!r}")
+            raise InvalidValueError(f"side must be 'lower' or 'upper', got {describe(side)}")
         value = self.lower[j] if side == "lower" else self.upper[j]
         return f"x{j + 1} = {value:.6g} ({side} face)"
 
@@ -181,7 +181,7 @@ def _limits(value: ArrayLike, n: int, name: str) -> np.ndarray:
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError, OverflowError):
-        raise InvalidValueError(f"{name}: expected numbers, got {value!r}") from None
+        raise InvalidValueError(f"{name}: expected numbers, got {describe(value)}") from None
     if arr.ndim != 1:
         raise ShapeError(name, "one value per coordinate, shape (n,)", arr.shape)
     if arr.shape != (n,):  # the centre and the limits disagree: name the centre, as given first
@@ -196,11 +196,11 @@ def _coordinates(coords: Sequence[int] | None, n: int) -> list[int]:
     if coords is None:
         return list(range(n))
     if isinstance(coords, (str, bytes)):
-        raise InvalidValueError(f"coords must be a list of 0-based coordinates, got {coords!r}")
+        raise InvalidValueError(f"coords must be a list of 0-based coordinates, got {describe(coords)}")
     try:
         items = list(coords)
     except TypeError:
-        raise InvalidValueError(f"coords must be a list of 0-based coordinates, got {coords!r}") from None
+        raise InvalidValueError(f"coords must be a list of 0-based coordinates, got {describe(coords)}") from None
     cols = [integer(j, "coords", minimum=0, maximum=n - 1) for j in items]
     if len(set(cols)) != len(cols):
         raise InvalidValueError(f"coords must be distinct, got {cols}")

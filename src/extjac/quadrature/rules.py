@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import integer
+from .._validation import describe, integer
 from ..errors import InvalidValueError
 from .gauss_legendre import MAX_GRADING_LAYERS, _check_axis_nodes, _order, _ratio, gauss_legendre, graded_gauss_legendre
 from .region import Region, _coordinates
@@ -276,12 +276,13 @@ def _chunk(chunk_size: object) -> int:
 def _graded_faces(faces: object) -> dict[int, str]:
     """{0-based coordinate: "lower" | "upper" | "both"}, checked."""
     if not isinstance(faces, dict):
-        raise InvalidValueError(f"faces must be a dict {{coordinate: 'lower' | 'upper' | 'both'}}, got {faces!r}")
+        raise InvalidValueError(f"faces must be a dict {{coordinate: 'lower' | 'upper' | 'both'}}, "
+                                f"got {describe(faces)}")
     out: dict[int, str] = {}
     for j, side in faces.items():
         if side not in ("lower", "upper", "both"):
-            raise InvalidValueError(f"faces: the side of coordinate {j!r} must be 'lower', 'upper' or 'both', "
-                                    f"got {side!r}")
+            raise InvalidValueError(f"faces: the side of coordinate {describe(j)} must be 'lower', 'upper' or 'both', "
+                                    f"got {describe(side)}")
         out[integer(j, "faces coordinate", minimum=0)] = side
     return out
 
@@ -309,4 +310,4 @@ def get_rule(name: str, points: int | None = None) -> QuadratureRule:
         return GaussRule(order)
     if name == "sobol":
         return SobolRule(1 << 16 if points is None else points)
-    raise InvalidValueError(f"unknown quadrature rule {name!r}; valid rules: {', '.join(RULE_NAMES)}")
+    raise InvalidValueError(f"unknown quadrature rule {describe(name)}; valid rules: {', '.join(RULE_NAMES)}")

@@ -15,6 +15,7 @@ from importlib import resources
 from pathlib import Path
 
 from .._io import read_input_text
+from .._validation import describe
 from ..errors import ExtjacError, InputFileError, InvalidValueError, RobotLoadError
 from .joint_map import JointMap
 
@@ -29,7 +30,8 @@ MAX_JOINT_MAP_BYTES = 2**20
 
 def _description_dir(name: str) -> Path:
     if not isinstance(name, str) or name not in BUILTIN_ROBOTS:
-        raise InvalidValueError(f"unknown built-in robot {name!r}; built-in robots are: {', '.join(BUILTIN_ROBOTS)}")
+        raise InvalidValueError(f"unknown built-in robot {describe(name)}; "
+                                f"built-in robots are: {', '.join(BUILTIN_ROBOTS)}")
     folder = f"{name}_description"
     candidates = []
     with contextlib.suppress(ModuleNotFoundError, FileNotFoundError, NotADirectoryError):

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from .._io import MAX_INPUT_BYTES, read_input_bytes
+from .._validation import describe
 from ..errors import ExtjacWarning, InputFileError, InvalidValueError, URDFError
 
 __all__ = ["MESH_POLICIES", "build_from_urdf", "captured_stderr", "default_package_dirs", "package_search_dirs"]
@@ -341,7 +342,7 @@ def build_from_urdf(
     import pinocchio as pin
 
     if meshes not in MESH_POLICIES:
-        raise InvalidValueError(f"meshes={meshes!r}: expected one of {', '.join(map(repr, MESH_POLICIES))}")
+        raise InvalidValueError(f"meshes={describe(meshes)}: expected one of {', '.join(map(repr, MESH_POLICIES))}")
     text = _check_urdf_xml(path)
     with captured_stderr() as err:
         try:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._validation import describe
 from ..robot import JointLimits
 from ..status import LimitViolation
 
@@ -42,7 +43,7 @@ def check_limit_mode(limits: str) -> str:
     from ..errors import InvalidValueError
 
     if limits not in LIMIT_MODES:
-        raise InvalidValueError(f"limits must be 'report', 'clamp' or 'ignore', got {limits!r}")
+        raise InvalidValueError(f"limits must be 'report', 'clamp' or 'ignore', got {describe(limits)}")
     return limits
 
 

@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._deadline import deadline
-from .._validation import as_point, integer, real
+from .._validation import as_point, describe, integer, real
 from .._validation import positive as _positive
 from ..errors import ExtjacWarning, InvalidValueError, OutOfTime
 from ..inverses import RightInverse
@@ -188,8 +188,8 @@ def solve(
                     progress)
     box = task_map.joint_limits if check_limit_mode(limits) != "ignore" else None
     inverse.check_task(task_map)
-    problem = task_map.joint_limits.violation(x_start)
-    if problem is not None and box is not None:
+    problem = None if box is None else box.violation(x_start)
+    if problem is not None:
         raise InvalidValueError(f"x0 is outside the joint limits: {problem}")
     # the discrete iterates are clamped themselves; the continuous velocity is projected
     projected = box if limits == "clamp" and not discrete else None
@@ -239,9 +239,9 @@ def _parameters(gamma: object, theta_max: object, discrete: object, step: object
     """Every numeric parameter of :func:`solve` in its range, or one
     :class:`InvalidValueError` naming the parameter, its value and the range."""
     if not isinstance(discrete, (bool, np.bool_)):
-        raise InvalidValueError(f"discrete must be True or False, got {discrete!r}")
+        raise InvalidValueError(f"discrete must be True or False, got {describe(discrete)}")
     if progress is not None and not callable(progress):
-        raise InvalidValueError(f"progress must be a callable progress(done, total) or None, got {progress!r}")
+        raise InvalidValueError(f"progress must be a callable progress(done, total) or None, got {describe(progress)}")
     p = _Parameters(
         gamma=bounded(gamma, "gamma", 0.0, MAX_GAMMA),
         theta_max=bounded(theta_max, "theta_max", *THETA_MAX_RANGE),
@@ -265,7 +265,7 @@ def _rtol(rtol: object) -> float:
     try:
         v = real(rtol, "rtol")
     except InvalidValueError:
-        raise InvalidValueError(f"{text}, got {rtol!r}") from None
+        raise InvalidValueError(f"{text}, got {describe(rtol)}") from None
     if not low <= v < high:
         raise InvalidValueError(f"{text}, got {v:g}")
     return v

@@ -35,6 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._io import write_text_atomic
+from .._validation import describe
 from ..errors import InvalidValueError, ViewerError
 from .server import MeshcatServer
 
@@ -162,7 +163,7 @@ def build_animation(
     from .plots import color_of
 
     if layout not in LAYOUTS:
-        raise InvalidValueError(f"unknown layout {layout!r}; expected one of {', '.join(LAYOUTS)}")
+        raise InvalidValueError(f"unknown layout {describe(layout)}; expected one of {', '.join(LAYOUTS)}")
     if not trajectories:
         raise InvalidValueError("nothing to animate: no trajectories given")
     labels = list(trajectories)
