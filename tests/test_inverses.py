@@ -139,7 +139,9 @@ def test_one_point_lapack_path_equals_the_batched_one(inverse):
 
 
 def test_one_point_condition_is_exact_near_the_limit():
-    """Close to cond_max the screen hands over to the SVD: the reported value is exact."""
+    """Close to cond_max the screen hands over to the SVD: the reported value is exact,
+    to the accuracy of any SVD (σ_min is known to ε σ_max, so κ to about ε κ relative;
+    the compiled core and numpy use different SVDs)."""
     x = np.array(pc.PROBLEM_1.x0)
     x[3] = 1e-7  # x4 -> 0 with x5 = 0 is a kinematic singularity
     x[4] = 1e-7
@@ -147,7 +149,8 @@ def test_one_point_condition_is_exact_near_the_limit():
     inv = PseudoInverse(cond_max=1e6)
     exact = float(inv.condition(x, J))
     assert exact > 1e6 / 3000
-    assert np.isclose(inv.apply_one(x, J, np.ones(6)).condition, exact, rtol=1e-12)
+    eps = np.finfo(float).eps
+    assert np.isclose(inv.apply_one(x, J, np.ones(6)).condition, exact, rtol=10 * eps * exact)
 
 
 def test_one_point_exactly_singular_matrix_is_infinite_not_nan():

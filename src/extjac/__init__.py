@@ -14,6 +14,7 @@ from .codistribution import Codistribution, TaskCodistribution
 from .cyclic import RepeatResult, circle, repeat
 from .errors import (
     AugmenterError,
+    BackendError,
     ChartError,
     CodistributionError,
     ExtjacError,
@@ -52,6 +53,7 @@ __all__ = [
     "CHART_NAMES",
     "Augmenter",
     "AugmenterError",
+    "BackendError",
     "Chart",
     "ChartError",
     "CirclePath",

@@ -123,7 +123,7 @@ def plain_vector(value: ArrayLike, size: int) -> np.ndarray | None:
         type(value) is np.ndarray
         and value.dtype is _FLOAT64
         and value.shape == (size,)
-        and np.isfinite(value.dot(value))  # NaN and inf propagate into the sum
+        and math.isfinite(value.dot(value))  # NaN and inf propagate into the sum
     ):
         return value
     return None

@@ -230,10 +230,7 @@ class EulerChart(Chart):
         r1, r2, r3 = _cross(e2, e3), _cross(e3, e1), _cross(e1, e2)
         det = e1[0] * r1[0] + e1[1] * r1[1] + e1[2] * r1[2]
         if not abs(det) >= self.singular_tol:
-            raise ChartError(
-                f"chart {self.name!r} is singular at angles {np.round([a0, a1, a2], 6).tolist()} "
-                f"(|det| = {abs(det):.2e}, gimbal lock); use another chart for this orientation"
-            )
+            raise core_singular_error(self.name, (a0, a1, a2), abs(det))
         w = 1.0 / det
         E = np.array(((r1[0] * w, r1[1] * w, r1[2] * w), (r2[0] * w, r2[1] * w, r2[2] * w),
                       (r3[0] * w, r3[1] * w, r3[2] * w)))
@@ -345,11 +342,23 @@ class LogChart(Chart):
         v = pin.log3(rel)
         theta = math.sqrt(v @ v)
         if theta > np.pi - self.singular_margin:
-            raise ChartError(
-                f"chart 'log' is singular: the rotation is {theta:.6f} rad (about pi) away from its "
-                "reference; regulate toward a nearer orientation"
-            )
+            raise core_singular_error("log", (0.0, 0.0, 0.0), theta)
         return (v if reference is None else reference + v), pin.Jlog3(rel) @ (rotation.T @ angular)
+
+
+def core_singular_error(chart: str, angles: tuple[float, float, float], measure: float) -> ChartError:
+    """The error of a chart singular at one rotation (the one-point paths, Python and core).
+
+    Args:
+        chart: The chart's name.
+        angles: The Euler angles there (rad; unused by the log chart).
+        measure: |det| of the Euler rate matrix, or the log chart's angle (rad).
+    """
+    if chart == "log":
+        return ChartError(f"chart 'log' is singular: the rotation is {measure:.6f} rad (about pi) away from its "
+                          "reference; regulate toward a nearer orientation")
+    return ChartError(f"chart {chart!r} is singular at angles {np.round(list(angles), 6).tolist()} "
+                      f"(|det| = {measure:.2e}, gimbal lock); use another chart for this orientation")
 
 
 _EULER = ["zxz", "xyz", "xzy", "yxz", "yzx", "zxy", "zyx", "xyx", "xzx", "yxy", "yzy", "zyz"]

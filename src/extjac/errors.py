@@ -15,6 +15,7 @@ from .status import Singularity
 
 __all__ = [
     "AugmenterError",
+    "BackendError",
     "ChartError",
     "CodistributionError",
     "ExtjacError",
@@ -236,6 +237,10 @@ class ViewerError(ExtjacError):
 class OutOfTime(ExtjacError):
     """A computation was abandoned at the wall-clock deadline its solver set; the solver
     catches it and ends its run with status ``timeout`` (it does not reach callers)."""
+
+
+class BackendError(ExtjacError):
+    """The implementation asked for (``EXTJAC_BACKEND`` or :func:`extjac.backend.use`) is unknown or unavailable."""
 
 
 class ExtjacWarning(UserWarning):

@@ -19,12 +19,13 @@ from __future__ import annotations
 import contextlib
 from abc import ABC, abstractmethod
 from collections.abc import Iterator
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.linalg import lapack
 
+from . import backend
 from ._validation import as_points, check_finite, describe, real
 from .augmenters.base import Augmenter
 from .errors import InvalidValueError, ShapeError, SingularityError
@@ -166,6 +167,11 @@ class RightInverse(ABC):
         """
         return None
 
+    def core_inverse(self) -> Any | None:
+        """This inverse in the compiled core (an ``extjac._core.Inverse``), or None: then
+        the solvers call :meth:`apply_one`. None by default and with the Python backend."""
+        return None
+
     def apply_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
         """J#(x) v at one configuration (x (n,), J (m, n), v (m,)), with its condition.
 
@@ -257,6 +263,7 @@ class PseudoInverse(RightInverse):
     def __init__(self, cond_max: float = DEFAULT_COND_MAX, damping: float = 0.0):
         self.cond_max = check_cond_max(cond_max)
         self.damping = check_damping(damping)
+        self._core: tuple[tuple[float, float], Any] | None = None
 
     @property
     def name(self) -> str:
@@ -283,7 +290,19 @@ class PseudoInverse(RightInverse):
         w = np.linalg.solve(np.swapaxes(R, -1, -2), v[..., None])
         return (Q @ w)[..., 0]
 
+    def core_inverse(self) -> Any | None:
+        module = backend.core()
+        if module is None:
+            return None
+        key = (self.cond_max, self.damping)
+        if self._core is None or self._core[0] != key:  # attributes a caller may have changed
+            self._core = (key, module.PseudoInverse(*key))
+        return self._core[1]
+
     def apply_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
+        core = self.core_inverse()
+        if core is not None:
+            return OneStep(*core.step(x, J, v))
         if self.damping:
             return super().apply_one(x, J, v)
         # One point through LAPACK directly: numpy's batched qr and solve cost several times
@@ -337,6 +356,7 @@ class ExtendedJacobian(RightInverse):
         self.augmenter = augmenter
         self.cond_max = check_cond_max(cond_max)
         self._name = name
+        self._core: tuple[tuple[float, Any], Any] | None = None
 
     @property
     def name(self) -> str:
@@ -376,7 +396,26 @@ class ExtendedJacobian(RightInverse):
         with self._singular_as_error(x, J):
             return np.linalg.solve(JE, rhs[..., None])[..., 0]
 
+    def core_inverse(self) -> Any | None:
+        """The core's extended Jacobian when the core holds the augmenter too, else None."""
+        module = backend.core()
+        if module is None:
+            return None
+        augmenter = self.augmenter.core_augmenter()
+        if augmenter is None:
+            return None
+        key = (self.cond_max, augmenter)
+        if self._core is None or self._core[0][0] != self.cond_max or self._core[0][1] is not augmenter:
+            self._core = (key, module.ExtendedJacobian(augmenter, self.cond_max))
+        return self._core[1]
+
     def apply_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
+        core = self.core_inverse()
+        if core is not None:
+            return OneStep(*core.step(x, J, v))
+        module = backend.core()
+        if module is not None:  # an augmenter of the user's own: its Dh, the core's solve
+            return OneStep(*module.extended_step(J, self.augmenter.differential_one(x), v, self.cond_max))
         m, n = J.shape
         A = np.concatenate((J, self.augmenter.differential_one(x)))
         anorm = lapack.dlange("1", A)

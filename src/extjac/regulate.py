@@ -27,11 +27,13 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import backend
 from ._validation import as_point, integer, plain_vector
 from ._validation import positive as _positive
-from .errors import ChartError, InvalidValueError
+from .errors import BackendError, ChartError, InvalidValueError
 from .inverses import RightInverse
 from .paths import check_task_values
+from .robot import JointLimits
 from .solver.limit_checks import check_limit_mode, first_violation
 from .solver.system import check_operands
 from .status import LimitViolation, Status
@@ -146,6 +148,11 @@ def regulate(
     cond_max = inverse.cond_max
     p_rows = min(3, task_map.m)
 
+    core_task = task_map.core_task()
+    core_inverse = None if core_task is None else inverse.core_inverse()
+    if core_inverse is not None:
+        return _core_regulation(task_map, core_task, core_inverse, x, y, (tol_p, tol_o, max_iterations, gain),
+                                box, clamp is not None)
     status, cond, sign, k_iter = Status.NOT_CONVERGED, math.inf, None, 0
     err_p = err_o = math.inf
     kinematics, apply_one = task_map.value_and_jacobian_one, inverse.apply_one
@@ -179,10 +186,41 @@ def regulate(
             break  # diverged: NOT_CONVERGED, with the last finite iterate
         x = x_new
         k_iter += 1
-    violation = None
-    if status is Status.CONVERGED and box is not None and not box.contains(x):
-        status, violation = Status.OUTSIDE_LIMITS, first_violation(box, x[None])
-    return Regulation(x, status, k_iter, float(err_p), float(err_o), float(cond), violation)
+    return _finish(Regulation(x, status, k_iter, float(err_p), float(err_o), float(cond)), box)
+
+
+#: The core's regulation codes (core/include/extjac/regulate.hpp), in order.
+_CORE_STATUS = (Status.CONVERGED, Status.NOT_CONVERGED, Status.KINEMATIC_SINGULARITY,
+                Status.ALGORITHMIC_SINGULARITY, Status.CHART_SINGULARITY)
+
+
+def _finish(result: Regulation, box: JointLimits | None) -> Regulation:
+    """``result``, as ``OUTSIDE_LIMITS`` if it converged outside the joint limits."""
+    if result.status is Status.CONVERGED and box is not None and not box.contains(result.x):
+        return result._replace(status=Status.OUTSIDE_LIMITS, limit_violation=first_violation(box, result.x[None]))
+    return result
+
+
+def _core_regulation(task_map: TaskMap, task: Any, inverse: Any, x: np.ndarray, y: np.ndarray,
+                     settings: tuple[float, float, int, float], box: JointLimits | None, clamp: bool) -> Regulation:
+    """The regulation loop in the compiled core (the loop of :func:`regulate`, step for step).
+
+    Args:
+        settings: (position tolerance, angle tolerance, max_iterations, gain), checked.
+        box: The limits the answer is checked against (and iterates clamped to), or None.
+    """
+    module = backend.core()
+    if module is None:  # only if another thread switched the backend between two looks
+        raise BackendError("the compiled core was switched off during a regulation")
+    lower, upper = (None, None) if box is None else (box.v_lower, box.v_upper)
+    x, code, k_iter, err_p, err_o, cond, inside = module.regulate(task, inverse, x, y, *settings, lower, upper, clamp)
+    status = _CORE_STATUS[code]
+    if status is Status.CHART_SINGULARITY:
+        err_p, err_o = _errors(task_map, x, y, min(3, task_map.m))
+    if status is Status.CONVERGED and not inside:
+        assert box is not None
+        return Regulation(x, Status.OUTSIDE_LIMITS, k_iter, err_p, err_o, cond, first_violation(box, x[None]))
+    return Regulation(x, status, k_iter, err_p, err_o, cond)
 
 
 def _errors(task_map: TaskMap, x: np.ndarray, y: np.ndarray, p_rows: int) -> tuple[float, float]:

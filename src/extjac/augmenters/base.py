@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -92,6 +93,12 @@ class Augmenter(ABC):
         :meth:`differential`.
         """
         return self.differential(x)
+
+    def core_augmenter(self) -> Any | None:
+        """This map in the compiled core (an ``extjac._core.Augmenter``), or None: then
+        the solvers call :meth:`differential_one`. None by default and with the
+        Python backend."""
+        return None
 
     def check_compatible(self, task_map: TaskMap) -> None:
         """Refuse to serve a task it was not made for.

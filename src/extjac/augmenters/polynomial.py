@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .. import backend
 from .._io import write_json_atomic
 from .._validation import as_points, describe, integer, positive
 from ..errors import AugmenterError, InvalidValueError
@@ -110,6 +111,7 @@ class PolynomialAugmenter(Augmenter):
         self.info = DesignInfo(base.robot, base.frame, base.chart, basis.n, F.shape[0])
         self.label = label
         self.metadata, self._fitted_region = checked_metadata(metadata, basis.n)
+        self._core: Any | None = None
 
     @property
     def name(self) -> str:
@@ -131,7 +133,19 @@ class PolynomialAugmenter(Augmenter):
         D = np.einsum("rk,nkj->nrj", self.coefficients, self.basis._gradient(pts))  # pts checked above
         return D[0] if single else D
 
+    def core_augmenter(self) -> Any | None:
+        module = backend.core()
+        if module is None:
+            return None
+        if self._core is None:
+            self._core = module.Polynomial(np.ascontiguousarray(self.basis.exponents, dtype=np.int32),
+                                           np.array(self.coefficients))
+        return self._core
+
     def differential_one(self, x: np.ndarray) -> np.ndarray:
+        core = self.core_augmenter()
+        if core is not None:
+            return core.differential(x)
         # Degree ≤ 2 (Eq. 28 and the default fits): Dh(x) = b + S x, one product,
         # much cheaper than the batched monomial gradient for a single point.
         affine = self._affine

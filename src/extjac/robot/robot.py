@@ -315,5 +315,16 @@ class Robot:
         x = self.joint_map.to_x(v)
         return x[0] if single else x
 
+    @property
+    def q_layout(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Where each joint lives in q and v: (q index, v index, unbounded) per joint,
+        an unbounded revolute joint taking two q entries (cos, sin)."""
+        return self._q_index, self._v_index, self._unbounded
+
+    @cached_property
+    def serialized_model(self) -> str:
+        """The model in Pinocchio's own text serialization (what the compiled core loads)."""
+        return str(self.model.saveToString())
+
     def __repr__(self) -> str:
         return f"Robot(name={self.name!r}, nx={self.nx}, source={self.source!r})"

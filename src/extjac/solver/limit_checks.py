@@ -40,6 +40,8 @@ def check_limit_mode(limits: str) -> str:
     Raises:
         InvalidValueError: Anything else.
     """
+    if limits in LIMIT_MODES:
+        return limits
     from ..errors import InvalidValueError
 
     if limits not in LIMIT_MODES:

@@ -19,6 +19,7 @@ from ..robot import JointLimits
 from ..status import Singularity, Status
 from ..task_maps import TaskMap
 from .limit_checks import VelocityProjection
+from .step import one_step
 
 __all__ = ["Budget", "IKSystem", "Run", "check_operands", "limit_reached"]
 
@@ -87,12 +88,7 @@ class IKSystem:
             m = self.task_map.m
             return (OneStep(np.full(x.shape, np.nan), float("inf"), None), np.full((m, x.shape[0]), np.nan),
                     np.full(m, np.nan))
-        k, J = self.task_map.value_and_jacobian_one(x, y)
-        e = k - y
-        try:
-            step = self.inverse.apply_one(x, J, dy - self.gamma * e)
-        except np.linalg.LinAlgError:
-            step = OneStep(np.full(x.shape, np.nan), float("inf"), None)
+        step, J, e = one_step(self.task_map, self.inverse, x, y, dy, self.gamma)
         if self._project is not None:
             step = step._replace(dx=self._project(x, step.dx))
         return step, J, e

@@ -8,7 +8,7 @@ space, and the task's identity (robot, frame, chart).
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -100,6 +100,12 @@ class TaskMap(ABC):
         :meth:`value_and_jacobian`.
         """
         return self.value_and_jacobian(x, reference)
+
+    def core_task(self) -> Any | None:
+        """This map in the compiled core (``extjac._core.FrameTask``), or None: then the
+        solvers call its Python methods. None by default, and whenever the Python
+        backend is selected (:mod:`extjac.backend`)."""
+        return None
 
     def error(self, x: ArrayLike, target: ArrayLike) -> np.ndarray:
         """k(x) − y_d with the angles of k(x) on the branch nearest the target."""

@@ -12,13 +12,14 @@ frame's linear and angular Jacobians in world axes, and E the chart's rate matri
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .. import backend
 from .._validation import as_point, as_points, check_finite, describe, plain_vector
-from ..charts import Chart, get_chart
+from ..charts import Chart, EulerChart, LogChart, PositionChart, get_chart
 from ..errors import InvalidValueError, ShapeError
 from ..robot import JointLimits, Robot
 from .base import TaskIdentity, TaskMap
@@ -112,6 +113,7 @@ class FrameTaskMap(TaskMap):
         self._model, self._oMf = robot.model, self._data.oMf
         self._frame_jacobian, self._rf = pin.computeFrameJacobian, pin.LOCAL_WORLD_ALIGNED
         self._reference_choice: ReferenceChoice | None = None
+        self._core: Any | None = None
 
     @property
     def joint_limits(self) -> JointLimits:
@@ -142,6 +144,16 @@ class FrameTaskMap(TaskMap):
     def __repr__(self) -> str:
         return f"FrameTaskMap(robot={self.robot.name!r}, frame={self.frame!r}, chart={self.chart.name!r})"
 
+    def core_task(self) -> Any | None:
+        """This map in the compiled core, built on first use (None with the Python
+        backend, or for a chart of the user's own the core does not know)."""
+        module = backend.core()
+        if module is None:
+            return None
+        if self._core is None:
+            self._core = _core_task(module, self)
+        return self._core if self._core is not False else None
+
     def kinematics(self, x: ArrayLike) -> FrameKinematics:
         """Frame placement and world Jacobians (in x coordinates) at configurations x.
 
@@ -152,6 +164,12 @@ class FrameTaskMap(TaskMap):
             :class:`FrameKinematics` with leading dimension N (1 for a single x).
         """
         pts, _ = as_points(x, self.n, "x")
+        core = self.core_task()
+        if core is not None:
+            N = pts.shape[0]
+            position, rotation, J6 = core.kinematics_batch(pts)
+            J6 = J6.reshape(N, 6, self.n)
+            return FrameKinematics(position, rotation.reshape(N, 3, 3), J6[:, :3], J6[:, 3:])
         q_all = self.robot.q_from_x(pts)
         pin, model, data, fid = self._pin, self.robot.model, self._data, self.frame_id
         N = pts.shape[0]
@@ -210,6 +228,9 @@ class FrameTaskMap(TaskMap):
         pin.computeFrameJacobian runs the forward kinematics and updates the frame's
         placement too, so nothing else is asked of Pinocchio.
         """
+        core = self.core_task()
+        if core is not None:
+            return core.value_and_jacobian(x, reference)
         if not self._linear_q:
             q = self.robot.q_from_x(x)
         elif self._identity_map:
@@ -279,3 +300,23 @@ class FrameTaskMap(TaskMap):
 
     def jacobian(self, x: ArrayLike, reference: ArrayLike | None = None) -> np.ndarray:
         return self.value_and_jacobian(x, reference)[1]
+
+
+def _core_task(module: Any, task: FrameTaskMap) -> Any:
+    """The core's FrameTask for ``task``, or False for a chart it does not know."""
+    chart = task.chart
+    if type(chart) is PositionChart:
+        parameter = 0.0
+    elif type(chart) is EulerChart:
+        parameter = chart.singular_tol
+    elif type(chart) is LogChart:
+        parameter = chart.singular_margin
+    else:
+        return False
+    robot, jm = task.robot, task.robot.joint_map
+    q_index, v_index, unbounded = robot.q_layout
+    return module.FrameTask(
+        robot.serialized_model, task.frame_id, chart.name, parameter, np.array(jm.matrix), np.array(jm.inverse_matrix),
+        np.array(jm.offset), np.array(robot.q_neutral), q_index.tolist(), v_index.tolist(), unbounded.tolist(),
+        jm.is_identity, robot.q_is_affine_in_x,
+    )

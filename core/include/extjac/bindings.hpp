@@ -1,0 +1,16 @@
+// The pieces of extjac._core bound from their own files.
+#pragma once
+
+#include <nanobind/nanobind.h>
+
+#include "extjac/task.hpp"
+
+namespace extjac {
+
+// Raise the Python ChartError of a singular chart (the message built by extjac.charts).
+[[noreturn]] void raise_chart_error(const Chart &chart, const ChartSingular &sing);
+
+// The geometric design's characteristic equation (geometric.cpp).
+void bind_geometric(nanobind::module_ &m);
+
+}  // namespace extjac

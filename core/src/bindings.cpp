@@ -1,0 +1,222 @@
+// The Python module extjac._core: thin bindings; the checks live on the Python side,
+// which passes finite float64 arrays of the right shapes.
+#include <nanobind/eigen/dense.h>
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/shared_ptr.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/tuple.h>
+#include <nanobind/stl/vector.h>
+
+#include <thread>
+
+#include "extjac/bindings.hpp"
+#include "extjac/regulate.hpp"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+
+namespace extjac {
+
+using Vec = nb::DRef<const VectorXd>;
+using Mat = nb::DRef<const MatrixXd>;
+using IntMatrix = Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+[[noreturn]] void raise_chart_error(const Chart &chart, const ChartSingular &sing) {
+  // the message is built by extjac.charts, the same as the Python path's
+  nb::object error = nb::module_::import_("extjac.charts")
+                         .attr("core_singular_error")(chart.name, nb::make_tuple(sing.angles[0], sing.angles[1],
+                                                                                 sing.angles[2]), sing.measure);
+  PyErr_SetObject(reinterpret_cast<PyObject *>(Py_TYPE(error.ptr())), error.ptr());
+  throw nb::python_error();
+}
+
+namespace {
+
+nb::object step_tuple(const Step &s) {
+  return nb::make_tuple(nb::cast(s.dx), s.condition, s.sign == 0 ? nb::none() : nb::cast(double(s.sign)));
+}
+
+Chart make_chart(const std::string &name, double parameter) {
+  if (name == "position") return Chart::position();
+  if (name == "log") return Chart::log(parameter);
+  return Chart::euler(name, parameter);
+}
+
+nb::tuple kinematics_batch(FrameTask &task, const MatrixXd &X) {
+  const int N = static_cast<int>(X.rows()), n = task.n();
+  RowMatrix pos(N, 3), rot(N, 9), jac(N, 6 * n);
+  {
+    nb::gil_scoped_release release;
+    MatrixXd J;
+    Eigen::Vector3d p;
+    Matrix3 R;
+    for (int a = 0; a < N; ++a) {
+      task.placement_and_jacobian(X.row(a).transpose(), p, R, J);
+      pos.row(a) = p.transpose();
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) rot(a, 3 * r + c) = R(r, c);
+      const RowMatrix J6 = J;
+      jac.row(a) = Eigen::Map<const Eigen::RowVectorXd>(J6.data(), 6 * n);
+    }
+  }
+  return nb::make_tuple(pos, rot, jac);
+}
+
+nb::tuple regulate_one(FrameTask &task, Inverse &inverse, const VectorXd &x0, const VectorXd &y, double tol_p,
+                       double tol_o, long max_iterations, double gain, nb::object v_lower, nb::object v_upper,
+                       bool clamp) {
+  RegulationOptions o;
+  o.tol_p = tol_p, o.tol_o = tol_o, o.max_iterations = max_iterations, o.gain = gain;
+  if (!v_lower.is_none()) {
+    o.box = true;
+    o.clamp = clamp;
+    o.v_lower = nb::cast<VectorXd>(v_lower);
+    o.v_upper = nb::cast<VectorXd>(v_upper);
+  }
+  Regulation r;
+  {
+    nb::gil_scoped_release release;
+    r = regulate(task, inverse, x0, y, o);
+  }
+  return nb::make_tuple(r.x, r.status, r.iterations, r.err_p, r.err_o, r.condition, r.inside);
+}
+
+// One step of Eq. 2/3 at x: k, J, e = k − y, and J#(x) (dy − γ e), in one call.
+nb::tuple ik_step(FrameTask &task, Inverse &inverse, Vec x, Vec y, Vec dy, double gamma) {
+  VectorXd k;
+  MatrixXd J;
+  ChartSingular sing;
+  const VectorXd xv = x, yv = y;
+  if (!task.value_and_jacobian(xv, yv.data(), k, J, sing)) raise_chart_error(task.chart(), sing);
+  VectorXd e = k - yv;
+  const Step s = inverse.step(xv, J, dy - gamma * e);
+  return nb::make_tuple(s.dx, s.condition, s.sign == 0 ? nb::none() : nb::cast(double(s.sign)), RowMatrix(J), e);
+}
+
+nb::tuple regulate_many(FrameTask &task, Inverse &inverse, const MatrixXd &X0, const MatrixXd &Y, double tol_p,
+                        double tol_o, long max_iterations, double gain, int threads) {
+  const int N = static_cast<int>(X0.rows());
+  RowMatrix X(N, task.n());
+  Eigen::VectorXi status(N);
+  Eigen::Matrix<long, Eigen::Dynamic, 1> iterations(N);
+  RowMatrix errors(N, 3);
+  RegulationOptions o;
+  o.tol_p = tol_p, o.tol_o = tol_o, o.max_iterations = max_iterations, o.gain = gain;
+  auto work = [&](FrameTask &t, Inverse &inv, int begin, int end) {
+    for (int a = begin; a < end; ++a) {
+      const Regulation r = regulate(t, inv, X0.row(a).transpose(), Y.row(Y.rows() == 1 ? 0 : a).transpose(), o);
+      X.row(a) = r.x.transpose();
+      status[a] = r.status;
+      iterations[a] = r.iterations;
+      errors(a, 0) = r.err_p, errors(a, 1) = r.err_o, errors(a, 2) = r.condition;
+    }
+  };
+  {
+    nb::gil_scoped_release release;
+    threads = std::max(1, std::min(threads, N));
+    if (threads == 1) {
+      work(task, inverse, 0, N);
+    } else {
+      // each thread its own Pinocchio data and augmenter state
+      std::vector<std::thread> pool;
+      std::vector<FrameTask> tasks(threads, task);
+      std::vector<std::shared_ptr<Inverse>> inverses;
+      for (int t = 0; t < threads; ++t) inverses.push_back(inverse.clone());
+      for (int t = 0; t < threads; ++t)
+        pool.emplace_back(work, std::ref(tasks[t]), std::ref(*inverses[t]), N * t / threads, N * (t + 1) / threads);
+      for (auto &th : pool) th.join();
+    }
+  }
+  return nb::make_tuple(X, status, iterations, errors);
+}
+
+}  // namespace
+
+}  // namespace extjac
+
+NB_MODULE(_core, m) {
+  using namespace extjac;
+  // the task maps and inverses cached by Python objects may outlive the module at exit
+  nb::set_leak_warnings(false);
+  m.doc() = "The compiled core of extjac (Pinocchio's C++ API); the Python modules are its reference.";
+  m.attr("PINOCCHIO_VERSION") = EXTJAC_PINOCCHIO_VERSION;
+  m.attr("SCREEN") = kScreen;
+
+  nb::class_<FrameTask>(m, "FrameTask")
+      .def("__init__",
+           [](FrameTask *self, const std::string &model, int frame_id, const std::string &chart, double chart_parameter,
+              const MatrixXd &T, const MatrixXd &Tinv, const VectorXd &c, const VectorXd &q0,
+              const std::vector<int> &q_index, const std::vector<int> &v_index, const std::vector<bool> &unbounded,
+              bool identity, bool affine) {
+             JointMap map{T, Tinv, c, q0, q_index, v_index, unbounded, identity, affine};
+             new (self) FrameTask(model, frame_id, make_chart(chart, chart_parameter), map);
+           },
+           "model"_a, "frame_id"_a, "chart"_a, "chart_parameter"_a, "T"_a, "Tinv"_a, "c"_a, "q0"_a, "q_index"_a,
+           "v_index"_a, "unbounded"_a, "identity"_a, "affine"_a)
+      .def_prop_ro("n", &FrameTask::n)
+      .def_prop_ro("m", &FrameTask::m)
+      .def("value_and_jacobian",
+           [](FrameTask &t, Vec x, nb::object ref) {
+             VectorXd k;
+             MatrixXd J;
+             ChartSingular sing;
+             const VectorXd xv = x;
+             bool ok;
+             if (ref.is_none()) {
+               ok = t.value_and_jacobian(xv, nullptr, k, J, sing);
+             } else {
+               const VectorXd r = nb::cast<VectorXd>(ref);
+               ok = t.value_and_jacobian(xv, r.data(), k, J, sing);
+             }
+             if (!ok) raise_chart_error(t.chart(), sing);
+             return nb::make_tuple(k, RowMatrix(J));
+           },
+           "x"_a, "reference"_a.none())
+      .def("spatial_jacobian",
+           [](FrameTask &t, Vec x) {
+             MatrixXd J;
+             t.spatial_jacobian(x, J);
+             return RowMatrix(J);
+           })
+      .def("jacobian_derivative",
+           [](FrameTask &t, Vec x, Vec u) {
+             MatrixXd J, dJu;
+             t.jacobian_derivative(x, u, J, dJu);
+             return nb::make_tuple(RowMatrix(J), RowMatrix(dJu));
+           })
+      .def("kinematics_batch", &kinematics_batch, "X"_a);
+
+  nb::class_<Augmenter>(m, "Augmenter")
+      .def_prop_ro("n", &Augmenter::n)
+      .def_prop_ro("r", &Augmenter::r)
+      .def("differential", [](Augmenter &a, Vec x) {
+        MatrixXd Dh;
+        a.differential(x, Dh);
+        return RowMatrix(Dh);
+      });
+  nb::class_<Polynomial, Augmenter>(m, "Polynomial")
+      .def(nb::init<const IntMatrix &, const MatrixXd &>(), "exponents"_a, "coefficients"_a)
+      .def("value", &Polynomial::value);
+
+  nb::class_<Inverse>(m, "Inverse")
+      .def_prop_ro("cond_max", &Inverse::cond_max)
+      .def("step", [](Inverse &inv, Vec x, Mat J, Vec v) { return step_tuple(inv.step(x, J, v)); })
+      .def("kinematic", &Inverse::kinematic);
+  nb::class_<PseudoInverse, Inverse>(m, "PseudoInverse").def(nb::init<double, double>(), "cond_max"_a, "damping"_a);
+  nb::class_<ExtendedJacobian, Inverse>(m, "ExtendedJacobian")
+      .def(nb::init<std::shared_ptr<Augmenter>, double>(), "augmenter"_a, "cond_max"_a);
+  m.def("extended_step", [](Mat J, Mat Dh, Vec v, double cond_max) {
+    ExtendedWorkspace work;
+    return step_tuple(extended_step(J, Dh, v, cond_max, work));
+  });
+  m.def("condition", [](Mat A) { return condition_2norm(A); });
+
+  m.def("regulate", &regulate_one, "task"_a, "inverse"_a, "x0"_a, "y"_a, "tol_p"_a, "tol_o"_a, "max_iterations"_a,
+        "gain"_a, "v_lower"_a.none(), "v_upper"_a.none(), "clamp"_a);
+  m.def("ik_step", &ik_step, "task"_a, "inverse"_a, "x"_a, "y"_a, "dy"_a, "gamma"_a);
+  m.def("regulate_many", &regulate_many, "task"_a, "inverse"_a, "X0"_a, "Y"_a, "tol_p"_a, "tol_o"_a,
+        "max_iterations"_a, "gain"_a, "threads"_a);
+
+  bind_geometric(m);
+}

@@ -1,0 +1,132 @@
+// FrameTask and JointMap: the task map of one frame, k(x) = (p(q), angles(R(q))).
+#include "extjac/task.hpp"
+
+#include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/serialization.hpp>
+
+namespace extjac {
+
+VectorXd JointMap::v_of(const VectorXd &x) const {
+  if (identity) return x;
+  return Tinv * (x - c);
+}
+
+VectorXd JointMap::x_of_v(const VectorXd &v) const {
+  if (identity) return v;
+  return T * v + c;
+}
+
+VectorXd JointMap::q_of(const VectorXd &x) const {
+  VectorXd q;
+  q_of(x, q);
+  return q;
+}
+
+void JointMap::q_of(const VectorXd &x, VectorXd &q) const {
+  if (affine) {
+    if (identity) {
+      q = q0 + x;
+    } else {
+      q = q0;
+      q.noalias() += Tinv * (x - c);
+    }
+    return;
+  }
+  const VectorXd v = v_of(x);
+  q = q0;
+  for (std::size_t a = 0; a < q_index.size(); ++a) {
+    const int qi = q_index[a], vi = v_index[a];
+    if (unbounded[a]) {
+      q[qi] = std::cos(v[vi]);
+      q[qi + 1] = std::sin(v[vi]);
+    } else {
+      q[qi] += v[vi];
+    }
+  }
+}
+
+FrameTask::FrameTask(const std::string &serialized_model, int frame_id, const Chart &chart, const JointMap &joint_map)
+    : frame_id_(frame_id), chart_(chart), map_(joint_map) {
+  model_.loadFromString(serialized_model);
+  data_ = pinocchio::Data(model_);
+  n_ = model_.nv;
+  m_ = 3 + chart_.n_angles();
+  J6_ = pinocchio::Data::Matrix6x::Zero(6, n_);
+  dJ6_ = pinocchio::Data::Matrix6x::Zero(6, n_);
+  J6x_ = J6_;
+}
+
+FrameTask::FrameTask(const FrameTask &other)
+    : model_(other.model_), data_(other.model_), frame_id_(other.frame_id_), chart_(other.chart_),
+      map_(other.map_), n_(other.n_), m_(other.m_), J6_(other.J6_), dJ6_(other.dJ6_), J6x_(other.J6x_) {}
+
+void FrameTask::frame_jacobian(const VectorXd &x) {
+  map_.q_of(x, q_);
+  J6_.setZero();
+  // runs the forward kinematics and updates the frame's placement too
+  pinocchio::computeFrameJacobian(model_, data_, q_, frame_id_, pinocchio::LOCAL_WORLD_ALIGNED, J6_);
+  if (!map_.identity) {
+    J6x_.noalias() = J6_ * map_.Tinv;
+    J6_.swap(J6x_);
+  }
+}
+
+bool FrameTask::value_and_jacobian(const VectorXd &x, const double *ref, VectorXd &k, MatrixXd &J,
+                                   ChartSingular &sing) {
+  frame_jacobian(x);
+  const pinocchio::SE3 &M = data_.oMf[frame_id_];
+  k.resize(m_);
+  J.resize(m_, n_);
+  k.head<3>() = M.translation();
+  J.topRows<3>() = J6_.topRows<3>();
+  if (m_ == 3) return true;
+  return chart_.one(M.rotation(), J6_.bottomRows<3>(), ref == nullptr ? nullptr : ref + 3, k.data() + 3,
+                    J.bottomRows(3), sing);
+}
+
+void FrameTask::spatial_jacobian(const VectorXd &x, MatrixXd &J, Eigen::Vector3d *position, Matrix3 *rotation) {
+  frame_jacobian(x);
+  J = J6_.topRows(spatial_rows());
+  const pinocchio::SE3 &M = data_.oMf[frame_id_];
+  if (position != nullptr) *position = M.translation();
+  if (rotation != nullptr) *rotation = M.rotation();
+}
+
+void FrameTask::placement_and_jacobian(const VectorXd &x, Eigen::Vector3d &position, Matrix3 &rotation,
+                                       MatrixXd &J6) {
+  frame_jacobian(x);
+  J6 = J6_;
+  const pinocchio::SE3 &M = data_.oMf[frame_id_];
+  position = M.translation();
+  rotation = M.rotation();
+}
+
+void FrameTask::jacobian_derivative(const VectorXd &x, const VectorXd &u, MatrixXd &J, MatrixXd &dJu) {
+  // Linear rows: J_v = ∂p/∂v has a symmetric derivative, so Σ_j ∂J_j/∂v_l u_j is
+  // column l of dJ/dt along v̇ = u. Angular rows: a joint axis a_j depends only on the
+  // joints before it, ∂a_j/∂v_l = a_l × a_j, which gives dJ_l/dt + a_l × Ω, Ω = J_ω u.
+  const VectorXd q = map_.q_of(x);
+  const VectorXd uv = map_.identity ? u : VectorXd(map_.Tinv * u);
+  pinocchio::computeJointJacobiansTimeVariation(model_, data_, q, uv);
+  pinocchio::updateFramePlacement(model_, data_, frame_id_);
+  J6_.setZero();
+  dJ6_.setZero();
+  pinocchio::getFrameJacobian(model_, data_, frame_id_, pinocchio::LOCAL_WORLD_ALIGNED, J6_);
+  pinocchio::getFrameJacobianTimeVariation(model_, data_, frame_id_, pinocchio::LOCAL_WORLD_ALIGNED, dJ6_);
+  const Eigen::Vector3d omega = J6_.bottomRows<3>() * uv;
+  for (int l = 0; l < n_; ++l) {
+    const Eigen::Vector3d a = J6_.block<3, 1>(3, l);
+    dJ6_.block<3, 1>(3, l) += a.cross(omega);
+  }
+  const int rows = spatial_rows();
+  if (map_.identity) {
+    J = J6_.topRows(rows);
+    dJu = dJ6_.topRows(rows);
+  } else {
+    J = J6_.topRows(rows) * map_.Tinv;
+    dJu = dJ6_.topRows(rows) * map_.Tinv;
+  }
+}
+
+}  // namespace extjac
