@@ -170,11 +170,22 @@ def test_unknown_solver_is_named(panda, workdir):
 def test_targets_are_judged_from_the_measured_ratios():
     runs = [{"solver": "extjac-pinv", "median_us": 40.0, "success_rate": 1.0},
             {"solver": "trac-ik", "median_us": 100.0, "success_rate": 1.0},
+            {"solver": "rtb-ik_LM", "median_us": 70.0, "success_rate": 1.0},
+            {"solver": "ikpy", "median_us": 10.0, "success_rate": 0.5},  # not every answer right: not a peer to beat
             {"solver": "pink", "median_us": 300.0, "success_rate": 1.0}]
-    out = {t["target"]: t for t in targets({"scenarios": {"local": {"runs": runs}}})}
-    assert out["local: extjac-pinv median / trac-ik median"]["met"]  # 0.4 <= 0.5
-    assert out["local: extjac-pinv median / trac-ik median"]["measured"] == pytest.approx(0.4)
-    assert not out["local: pink median / extjac-pinv median"]["met"]  # 7.5 < 10
+    steps = {"pinv_ratio": 0.25, "extended_polynomial_ratio": 0.35, "geometric_fd_ratio": 60.0,
+             "geometric_sensitivity_ratio": 40.0}
+    tracking = {"panda_pinv": {"speedup": 12.0, "cycles": 10}, "polycrank_pinv": {"speedup": 8.0, "cycles": 10}}
+    out = {t["target"]: t for t in targets({"scenarios": {"local": {"runs": runs}},
+                                            "steps": {"panda": steps}, "tracking": tracking})}
+    fastest = out["local: extjac-pinv median / fastest peer (rtb-ik_LM) median"]
+    assert not fastest["met"] and fastest["measured"] == pytest.approx(40 / 70)  # 0.57 > 0.5
+    assert out["panda: pinv step / minimal Pinocchio step"]["met"]  # 0.25 <= 0.3
+    assert not out["panda: extended_polynomial step / minimal Pinocchio step"]["met"]
+    assert not out["panda: geometric (fd) step / minimal Pinocchio step"]["met"]  # 60 > 50 on the Panda
+    assert out["panda: geometric (sensitivity) step / minimal Pinocchio step"]["met"]
+    assert out["tracking panda_pinv: Python time / core time (repeat, 10 loops)"]["met"]
+    assert not out["tracking polycrank_pinv: Python time / core time (repeat, 10 loops)"]["met"]
 
 
 def test_cli_writes_json_and_a_table(tmp_path):
@@ -182,6 +193,7 @@ def test_cli_writes_json_and_a_table(tmp_path):
     done = subprocess.run(
         [sys.executable, "-m", "extjac", "bench", "--problems", "2", "--scenarios", "local",
          "--solvers", "extjac-pinv", "trac-ik", "--skip-steps", "--skip-design", "--skip-reproduce",
+         "--skip-tracking",
          "--json", str(out)],
         capture_output=True, text=True, timeout=600,
     )
@@ -248,7 +260,7 @@ def test_a_missing_peer_is_skipped_with_a_note(tmp_path):
         "import sys; sys.modules['pytracik'] = None\n"
         "from extjac.cli import main\n"
         f"raise SystemExit(main(['bench', '--problems', '1', '--scenarios', 'local', '--solvers', 'extjac-pinv',"
-        f" 'trac-ik', '--skip-steps', '--skip-design', '--skip-reproduce', '--json', {str(out)!r}]))\n"
+        f" 'trac-ik', '--skip-steps', '--skip-design', '--skip-reproduce', '--skip-tracking', '--json', {str(out)!r}]))\n"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr

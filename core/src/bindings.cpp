@@ -95,19 +95,27 @@ nb::tuple ik_step(FrameTask &task, Inverse &inverse, Vec x, Vec y, Vec dy, doubl
 }
 
 nb::tuple regulate_many(FrameTask &task, Inverse &inverse, const MatrixXd &X0, const MatrixXd &Y, double tol_p,
-                        double tol_o, long max_iterations, double gain, int threads) {
+                        double tol_o, long max_iterations, double gain, nb::object v_lower, nb::object v_upper,
+                        bool clamp, int threads) {
   const int N = static_cast<int>(X0.rows());
   RowMatrix X(N, task.n());
-  Eigen::VectorXi status(N);
+  Eigen::VectorXi status(N), inside(N);
   Eigen::Matrix<long, Eigen::Dynamic, 1> iterations(N);
   RowMatrix errors(N, 3);
   RegulationOptions o;
   o.tol_p = tol_p, o.tol_o = tol_o, o.max_iterations = max_iterations, o.gain = gain;
+  if (!v_lower.is_none()) {
+    o.box = true;
+    o.clamp = clamp;
+    o.v_lower = nb::cast<VectorXd>(v_lower);
+    o.v_upper = nb::cast<VectorXd>(v_upper);
+  }
   auto work = [&](FrameTask &t, Inverse &inv, int begin, int end) {
     for (int a = begin; a < end; ++a) {
       const Regulation r = regulate(t, inv, X0.row(a).transpose(), Y.row(Y.rows() == 1 ? 0 : a).transpose(), o);
       X.row(a) = r.x.transpose();
       status[a] = r.status;
+      inside[a] = r.inside;
       iterations[a] = r.iterations;
       errors(a, 0) = r.err_p, errors(a, 1) = r.err_o, errors(a, 2) = r.condition;
     }
@@ -118,17 +126,17 @@ nb::tuple regulate_many(FrameTask &task, Inverse &inverse, const MatrixXd &X0, c
     if (threads == 1) {
       work(task, inverse, 0, N);
     } else {
-      // each thread its own Pinocchio data and augmenter state
-      std::vector<std::thread> pool;
+      // each thread its own Pinocchio data and inverse (with its augmenter's state)
       std::vector<FrameTask> tasks(threads, task);
       std::vector<std::shared_ptr<Inverse>> inverses;
       for (int t = 0; t < threads; ++t) inverses.push_back(inverse.clone());
+      std::vector<std::thread> pool;
       for (int t = 0; t < threads; ++t)
         pool.emplace_back(work, std::ref(tasks[t]), std::ref(*inverses[t]), N * t / threads, N * (t + 1) / threads);
       for (auto &th : pool) th.join();
     }
   }
-  return nb::make_tuple(X, status, iterations, errors);
+  return nb::make_tuple(X, status, iterations, errors, inside);
 }
 
 }  // namespace
@@ -216,7 +224,7 @@ NB_MODULE(_core, m) {
         "gain"_a, "v_lower"_a.none(), "v_upper"_a.none(), "clamp"_a);
   m.def("ik_step", &ik_step, "task"_a, "inverse"_a, "x"_a, "y"_a, "dy"_a, "gamma"_a);
   m.def("regulate_many", &regulate_many, "task"_a, "inverse"_a, "X0"_a, "Y"_a, "tol_p"_a, "tol_o"_a,
-        "max_iterations"_a, "gain"_a, "threads"_a);
+        "max_iterations"_a, "gain"_a, "v_lower"_a.none(), "v_upper"_a.none(), "clamp"_a, "threads"_a);
 
   bind_geometric(m);
 }

@@ -34,12 +34,30 @@ Step PseudoInverse::step(const VectorXd &, const MatrixXd &J, const VectorXd &v)
     if (ldlt.info() != Eigen::Success || !std::isfinite(cond)) return not_a_step(n);
     return Step{J.transpose() * ldlt.solve(v), cond, 0};
   }
-  // Jᵀ = Q R, J^{P#} v = Q R^{-T} v: forming J Jᵀ would square the condition number
-  Jt_ = J.transpose();
-  qr_.compute(Jt_);
-  R_ = qr_.matrixQR().topLeftCorner(m, m).triangularView<Eigen::Upper>();
-  for (int a = 0; a < m; ++a)
-    if (!(R_(a, a) != 0.0) || !std::isfinite(R_(a, a))) return not_a_step(n);
+  // Jᵀ = Q R, J^{P#} v = Q R^{-T} v: forming J Jᵀ would square the condition number.
+  // Householder QR by hand: Eigen's blocked HouseholderQR costs several times more
+  // on these small matrices than the arithmetic itself.
+  A_ = J.transpose();
+  beta_.resize(m);
+  diag_.resize(m);
+  for (int j = 0; j < m; ++j) {
+    const double norm = A_.col(j).tail(n - j).norm();
+    if (!(norm > 0) || !std::isfinite(norm)) return not_a_step(n);  // a zero column: R_jj = 0
+    const double alpha = A_(j, j) > 0 ? -norm : norm;
+    A_(j, j) -= alpha;  // the column below the diagonal now holds the reflector v_j
+    beta_[j] = 1.0 / (norm * (norm + std::abs(A_(j, j) + alpha)));  // 2 / vᵀv, as vᵀv = 2‖x‖(‖x‖ + |x_0|)
+    for (int c = j + 1; c < m; ++c) {
+      const double s = beta_[j] * A_.col(j).tail(n - j).dot(A_.col(c).tail(n - j));
+      A_.col(c).tail(n - j) -= s * A_.col(j).tail(n - j);
+    }
+    diag_[j] = alpha;
+  }
+  // R: diag_ on the diagonal, A_ above it
+  R_.setZero(m, m);
+  for (int j = 0; j < m; ++j) {
+    R_(j, j) = diag_[j];
+    for (int r = 0; r < j; ++r) R_(r, j) = A_(r, j);
+  }
   Rinv_.setIdentity(m, m);
   R_.triangularView<Eigen::Upper>().solveInPlace(Rinv_);
   const double kappa1 = norm1(R_) * norm1(Rinv_);
@@ -47,7 +65,10 @@ Step PseudoInverse::step(const VectorXd &, const MatrixXd &J, const VectorXd &v)
   y_.setZero(n);
   y_.head(m) = v;
   R_.transpose().triangularView<Eigen::Lower>().solveInPlace(y_.head(m));
-  y_.applyOnTheLeft(qr_.householderQ());
+  for (int j = m - 1; j >= 0; --j) {  // y ← H_0 ⋯ H_{m−1} y
+    const double s = beta_[j] * A_.col(j).tail(n - j).dot(y_.tail(n - j));
+    y_.tail(n - j) -= s * A_.col(j).tail(n - j);
+  }
   return Step{y_, screened(kappa1, J), 0};
 }
 
@@ -65,9 +86,10 @@ Step extended_step(const MatrixXd &J, const MatrixXd &Dh, const VectorXd &v, dou
     if (!(U(a, a) != 0.0)) return not_a_step(n);  // an exactly zero pivot
     if (U(a, a) < 0) ++negative;
   }
-  w.inverse = w.lu.inverse();
-  const double kappa1 = norm1(w.A) * norm1(w.inverse);
-  if (!std::isfinite(kappa1)) return not_a_step(n);
+  // Eigen's estimate of 1/κ₁ from the factors (Hager–Higham, as LAPACK's dgecon)
+  const double rcond = w.lu.rcond();
+  if (!(rcond > 0) || !std::isfinite(rcond)) return not_a_step(n);
+  const double kappa1 = 1.0 / rcond;
   w.rhs.setZero(n);
   w.rhs.head(m) = v;
   const double perm = w.lu.permutationP().determinant();

@@ -138,21 +138,60 @@ def regulate(
     check_operands(task_map, inverse)
     x = _one_point(x0, task_map.n, "x0").copy()
     y = check_task_values(_one_point(target, task_map.m, "target"), "target")
-    tol_p = _positive(tolerance, "tolerance")
-    tol_o = tol_p if orientation_tolerance is None else _positive(orientation_tolerance, "orientation_tolerance")
-    gain = _gain(gain)
-    max_iterations = integer(max_iterations, "max_iterations", minimum=0, maximum=MAX_ITERATIONS)
-    inverse.check_task(task_map)
-    box = task_map.joint_limits if check_limit_mode(limits) != "ignore" else None
-    clamp = box.clamp if box is not None and limits == "clamp" else None
-    cond_max = inverse.cond_max
-    p_rows = min(3, task_map.m)
-
+    settings = check_regulation_settings(task_map, inverse, tolerance, orientation_tolerance, max_iterations, gain,
+                                         limits)
     core_task = task_map.core_task()
     core_inverse = None if core_task is None else inverse.core_inverse()
     if core_inverse is not None:
-        return _core_regulation(task_map, core_task, core_inverse, x, y, (tol_p, tol_o, max_iterations, gain),
-                                box, clamp is not None)
+        return _core_regulation(task_map, core_task, core_inverse, x, y, settings)
+    return _python_regulation(task_map, inverse, x, y, settings)
+
+
+class RegulationSettings(NamedTuple):
+    """The checked settings of a regulation.
+
+    Attributes:
+        tol_p: Position tolerance (m).
+        tol_o: Angle tolerance (rad).
+        max_iterations: Largest number of steps.
+        gain: γ in (0, 2).
+        box: The joint limits the answer is checked against, or None (``limits="ignore"``).
+        clamp: Whether every iterate is projected onto ``box``.
+    """
+
+    tol_p: float
+    tol_o: float
+    max_iterations: int
+    gain: float
+    box: JointLimits | None
+    clamp: bool
+
+
+def check_regulation_settings(task_map: TaskMap, inverse: RightInverse, tolerance: float,
+                              orientation_tolerance: float | None, max_iterations: int, gain: float,
+                              limits: str) -> RegulationSettings:
+    """The settings of :func:`regulate`, checked (see its arguments).
+
+    Raises:
+        InvalidValueError: A bad tolerance, gain, count or limit mode.
+        AugmenterError: The inverse's augmenter was made for another task.
+    """
+    tol_p = _positive(tolerance, "tolerance")
+    tol_o = tol_p if orientation_tolerance is None else _positive(orientation_tolerance, "orientation_tolerance")
+    gain_ = _gain(gain)
+    iterations = integer(max_iterations, "max_iterations", minimum=0, maximum=MAX_ITERATIONS)
+    inverse.check_task(task_map)
+    box = task_map.joint_limits if check_limit_mode(limits) != "ignore" else None
+    return RegulationSettings(tol_p, tol_o, iterations, gain_, box, box is not None and limits == "clamp")
+
+
+def _python_regulation(task_map: TaskMap, inverse: RightInverse, x: np.ndarray, y: np.ndarray,
+                       settings: RegulationSettings) -> Regulation:
+    """The regulation loop in Python: the reference the compiled core follows step for step."""
+    tol_p, tol_o, max_iterations, gain, box, clamping = settings
+    clamp = box.clamp if box is not None and clamping else None
+    cond_max = inverse.cond_max
+    p_rows = min(3, task_map.m)
     status, cond, sign, k_iter = Status.NOT_CONVERGED, math.inf, None, 0
     err_p = err_o = math.inf
     kinematics, apply_one = task_map.value_and_jacobian_one, inverse.apply_one
@@ -202,25 +241,29 @@ def _finish(result: Regulation, box: JointLimits | None) -> Regulation:
 
 
 def _core_regulation(task_map: TaskMap, task: Any, inverse: Any, x: np.ndarray, y: np.ndarray,
-                     settings: tuple[float, float, int, float], box: JointLimits | None, clamp: bool) -> Regulation:
-    """The regulation loop in the compiled core (the loop of :func:`regulate`, step for step).
-
-    Args:
-        settings: (position tolerance, angle tolerance, max_iterations, gain), checked.
-        box: The limits the answer is checked against (and iterates clamped to), or None.
-    """
+                     settings: RegulationSettings) -> Regulation:
+    """The regulation loop in the compiled core (:func:`_python_regulation`, step for step)."""
     module = backend.core()
     if module is None:  # only if another thread switched the backend between two looks
         raise BackendError("the compiled core was switched off during a regulation")
+    box = settings.box
     lower, upper = (None, None) if box is None else (box.v_lower, box.v_upper)
-    x, code, k_iter, err_p, err_o, cond, inside = module.regulate(task, inverse, x, y, *settings, lower, upper, clamp)
+    x, code, k_iter, err_p, err_o, cond, inside = module.regulate(task, inverse, x, y, *settings[:4], lower, upper,
+                                                                  settings.clamp)
+    return core_answer(task_map, x, y, code, k_iter, (err_p, err_o, cond), inside, box)
+
+
+def core_answer(task_map: TaskMap, x: np.ndarray, y: np.ndarray, code: int, iterations: int,
+                errors: tuple[float, float, float], inside: bool, box: JointLimits | None) -> Regulation:
+    """A :class:`Regulation` from the core's answer: its status code, and at a chart
+    singularity the errors measured on the chart's branch, as the Python path does."""
     status = _CORE_STATUS[code]
+    err_p, err_o, cond = errors
     if status is Status.CHART_SINGULARITY:
         err_p, err_o = _errors(task_map, x, y, min(3, task_map.m))
-    if status is Status.CONVERGED and not inside:
-        assert box is not None
-        return Regulation(x, Status.OUTSIDE_LIMITS, k_iter, err_p, err_o, cond, first_violation(box, x[None]))
-    return Regulation(x, status, k_iter, err_p, err_o, cond)
+    if status is Status.CONVERGED and not inside and box is not None:
+        return Regulation(x, Status.OUTSIDE_LIMITS, iterations, err_p, err_o, cond, first_violation(box, x[None]))
+    return Regulation(x, status, iterations, err_p, err_o, cond)
 
 
 def _errors(task_map: TaskMap, x: np.ndarray, y: np.ndarray, p_rows: int) -> tuple[float, float]:

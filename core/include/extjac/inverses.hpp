@@ -89,9 +89,9 @@ class PseudoInverse : public Inverse {
 
  private:
   double damping_;
-  Eigen::HouseholderQR<MatrixXd> qr_;
-  MatrixXd Jt_, R_, Rinv_;
-  VectorXd y_;
+  MatrixXd A_, R_, Rinv_;  // A_: Jᵀ factorised in place (the reflectors below the diagonal)
+  VectorXd y_, beta_;
+  VectorXd diag_;
 };
 
 // The first m columns of [J; Dh]⁻¹ applied to v: the solution of [J; Dh] dx = (v, 0).

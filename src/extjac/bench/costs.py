@@ -13,6 +13,7 @@ Timings are medians over repeats of the mean of many calls (the machine is share
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import statistics
 import time
@@ -29,7 +30,7 @@ if TYPE_CHECKING:
     from ..robot import Robot
     from ..task_maps import FrameTaskMap, TaskMap
 
-__all__ = ["design_costs", "interleaved_times", "step_costs", "table1_costs"]
+__all__ = ["batch_costs", "design_costs", "interleaved_times", "step_costs", "table1_costs", "tracking_costs"]
 
 
 def _minimal_pinocchio_step(robot: Robot, frame_id: int, q: np.ndarray, target: pin.SE3) -> Callable[[], np.ndarray]:
@@ -50,10 +51,19 @@ def _minimal_pinocchio_step(robot: Robot, frame_id: int, q: np.ndarray, target: 
     return step
 
 
-def _extjac_step(task: TaskMap, inverse: RightInverse, x: np.ndarray, y: np.ndarray) -> Callable[[], np.ndarray]:
+def _extjac_step(task: TaskMap, inverse: RightInverse, x: np.ndarray, y: np.ndarray,
+                 python: bool = False) -> Callable[[], np.ndarray]:
+    """One step of the solvers (:func:`extjac.solver.step.one_step`), with the backend
+    in use or the Python reference."""
+    from .. import backend
+    from ..solver.step import one_step
+
+    if not python:
+        return lambda: one_step(task, inverse, x, y)[0].dx
+
     def step() -> np.ndarray:
-        k, J = task.value_and_jacobian_one(x, y)
-        return inverse.apply_one(x, J, y - k).dx
+        with backend.use("python"):
+            return one_step(task, inverse, x, y)[0].dx
 
     return step
 
@@ -86,9 +96,14 @@ def step_costs(robot: Robot, frame: str, chart: str, x: np.ndarray, y_goal: np.n
         "minimal_pinocchio": (_minimal_pinocchio_step(robot, task.frame_id, q, target), inner),
         "pinv": (_extjac_step(task, PseudoInverse(), x, y_goal), inner),
         "extended_polynomial": (_extjac_step(task, ExtendedJacobian(polynomial), x, y_goal), inner),
+        "pinv_python": (_extjac_step(task, PseudoInverse(), x, y_goal, python=True), inner),
+        "extended_polynomial_python": (_extjac_step(task, ExtendedJacobian(polynomial), x, y_goal, python=True),
+                                       inner),
     }
     for dh, aug in geometric.items():
-        fns[f"geometric_{dh}"] = (_extjac_step(task, ExtendedJacobian(aug), x, y_goal), max(3, inner // 40))
+        fns[f"geometric_{dh}"] = (_extjac_step(task, ExtendedJacobian(aug), x, y_goal), max(3, inner // 20))
+        fns[f"geometric_{dh}_python"] = (_extjac_step(task, ExtendedJacobian(aug), x, y_goal, python=True),
+                                         max(3, inner // 40))
     samples = interleaved_times(fns, repeats)
     base = samples["minimal_pinocchio"]
     out: dict[str, Any] = {"minimal_pinocchio_us": 1e6 * statistics.median(base)}
@@ -101,6 +116,67 @@ def step_costs(robot: Robot, frame: str, chart: str, x: np.ndarray, y_goal: np.n
         for dh in geometric
     }
     return out
+
+
+def tracking_costs(repeats: int = 3, cycles: int = 10) -> dict[str, dict[str, float]]:
+    """``repeat`` (``cycles`` loops of a 5 cm circle) with the backend in use and with the
+    Python reference, same run: median seconds of each and their ratio, per case."""
+    from .. import backend
+    from ..cyclic import circle, repeat
+    from ..inverses import PseudoInverse
+    from ..methods import make_inverse
+    from ..paper import polycrank as pc
+    from ..robot import load_robot
+    from ..task_maps import FrameTaskMap
+    from .problems import PANDA_LOCKED
+
+    poly = FrameTaskMap(load_robot("polycrank"), "tool", "zxz")
+    panda = load_robot("panda", lock_joints=list(PANDA_LOCKED))
+    hand = FrameTaskMap(panda, "panda_hand", "log")
+    x_poly, x_panda = np.array(pc.PROBLEM_1.x0), panda.x_reference
+    cases = {
+        "polycrank_eq28": (poly, make_inverse("eq28", poly), x_poly),
+        "polycrank_pinv": (poly, PseudoInverse(), x_poly),
+        "panda_pinv": (hand, PseudoInverse(), x_panda),
+    }
+    out: dict[str, dict[str, float]] = {}
+    for name, (task, inverse, x0) in cases.items():
+        path = circle(task, x0, 0.05)
+        times: dict[str, list[float]] = {"core": [], "python": []}
+        drift: dict[str, float] = {}
+        for _ in range(repeats):
+            for which in ("core", "python"):
+                with backend.use(which) if which == "python" or backend.available() else contextlib.nullcontext():
+                    t0 = time.perf_counter()
+                    result = repeat(task, inverse, x0, path, cycles)
+                    times[which].append(time.perf_counter() - t0)
+                drift[which] = float(result.drift[-1])
+        core, python = statistics.median(times["core"]), statistics.median(times["python"])
+        out[name] = {"core_seconds": core, "python_seconds": python, "speedup": python / core,
+                     "drift_core": drift["core"], "drift_python": drift["python"], "cycles": cycles}
+    return out
+
+
+def batch_costs(task: FrameTaskMap, inverse: RightInverse, seeds: np.ndarray, targets: np.ndarray,
+                tol: float) -> dict[str, Any]:
+    """:func:`extjac.batch.regulate_many` over a problem set: solves per second per core,
+    with one thread and with one per core; every answer is returned for verification."""
+    import os
+
+    from ..batch import regulate_many
+
+    out: dict[str, Any] = {"problems": int(seeds.shape[0])}
+    for threads in sorted({1, os.cpu_count() or 1}):
+        regulate_many(task, inverse, seeds[:4], targets[:4], tolerance=tol, threads=threads)  # warm-up
+        t0 = time.perf_counter()
+        batch = regulate_many(task, inverse, seeds, targets, tolerance=tol, threads=threads)
+        seconds = time.perf_counter() - t0
+        out[f"threads_{threads}"] = {"seconds": seconds, "solves_per_second": seeds.shape[0] / seconds,
+                                     "solves_per_second_per_core": seeds.shape[0] / seconds / threads,
+                                     "converged": float(np.mean(batch.success))}
+        out["answers"] = batch.x
+    return out
+
 
 
 def interleaved_times(fns: dict[str, tuple[Callable[[], object], int]], repeats: int) -> dict[str, list[float]]:
@@ -141,6 +217,7 @@ def _se3_of_target(task: FrameTaskMap, y: np.ndarray) -> pin.SE3:
 def design_costs(repeats: int = 3) -> dict[str, dict[str, float]]:
     """The Eq. 28 fit (closed-form ω, default graded rule) and a Panda degree-2 fit
     through Pinocchio (2^17 Sobol points): median seconds and points per second."""
+    from .. import backend
     from ..augmenters import MonomialBasis, fit_variational
     from ..paper import polycrank as pc
     from ..quadrature import Region, SobolRule
@@ -161,13 +238,14 @@ def design_costs(repeats: int = 3) -> dict[str, dict[str, float]]:
     panda = load_robot("panda", lock_joints=list(PANDA_LOCKED))
     hand = FrameTaskMap(panda, "panda_hand", "zxz")
     region = Region.around(panda.x_reference, 0.5, panda.lower_limits, panda.upper_limits)
-    times = []
-    for _ in range(repeats):
-        fit = fit_variational(hand, region, basis, SobolRule(1 << 17))
-        times.append(fit.wall_time)
-    t = statistics.median(times)
-    out["panda_degree2_fit"] = {"seconds": t, "points": fit.system.n_points,
-                                "points_per_second": fit.system.n_points / t}
+    for name, python in (("panda_degree2_fit", False), ("panda_degree2_fit_python", True)):
+        times = []
+        for _ in range(repeats):
+            with backend.use("python") if python else contextlib.nullcontext():
+                fit = fit_variational(hand, region, basis, SobolRule(1 << 17))
+            times.append(fit.wall_time)
+        t = statistics.median(times)
+        out[name] = {"seconds": t, "points": fit.system.n_points, "points_per_second": fit.system.n_points / t}
     return out
 
 

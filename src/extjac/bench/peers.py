@@ -35,6 +35,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .. import backend
 from ..errors import ExtjacError
 from ..regulate import regulate
 from ..robot import Robot
@@ -52,7 +53,9 @@ __all__ = [
     "make_solver",
 ]
 
-EXTJAC_NAMES = ("extjac-pinv", "extjac-fitted")
+#: extjac's solvers: the pseudo-inverse and the fitted map, with the compiled core and
+#: with the Python reference (the ``-python`` rows).
+EXTJAC_NAMES = ("extjac-pinv", "extjac-fitted", "extjac-pinv-python", "extjac-fitted-python")
 PEER_NAMES = (
     "trac-ik",
     "rtb-ik_LM",
@@ -154,10 +157,12 @@ def _version(module: str) -> str:
 
 # ---------------------------------------------------------------------- extjac
 class ExtjacSolver(Solver):
-    """extjac's discrete algorithm (Eq. 3, Δθ = γ = 1) in the log chart, via :func:`regulate`."""
+    """extjac's discrete algorithm (Eq. 3, Δθ = γ = 1) in the log chart, via :func:`regulate`,
+    with the backend in use (``python=False``) or the Python reference."""
 
     def __init__(
-        self, robot: Robot, frame: str, tol: float, augmenter: Augmenter | None = None, max_iterations: int = 100
+        self, robot: Robot, frame: str, tol: float, augmenter: Augmenter | None = None, max_iterations: int = 100,
+        python: bool = False,
     ):
         from ..inverses import ExtendedJacobian, PseudoInverse
         from ..task_maps import FrameTaskMap
@@ -165,17 +170,19 @@ class ExtjacSolver(Solver):
         self.robot = robot
         self.task = FrameTaskMap(robot, frame, "log")
         self.inverse = PseudoInverse() if augmenter is None else ExtendedJacobian(augmenter)
-        self.name = "extjac-pinv" if augmenter is None else "extjac-fitted"
-        self.library = f"extjac {_version('extjac')}"
+        self.name = ("extjac-pinv" if augmenter is None else "extjac-fitted") + ("-python" if python else "")
+        self.library = f"extjac {_version('extjac')} ({'Python' if python else backend.active()})"
         self.tol, self.max_iterations = tol, max_iterations
+        self._python = python
         self._data = robot.model.createData()
 
     def prepare(self, target: np.ndarray) -> np.ndarray:
         return self.task.target(target)
 
     def solve(self, prepared: np.ndarray, seed: np.ndarray) -> np.ndarray | None:
-        res = regulate(self.task, self.inverse, seed, prepared, tolerance=self.tol,
-                       max_iterations=self.max_iterations)
+        with backend.use("python") if self._python else contextlib.nullcontext():
+            res = regulate(self.task, self.inverse, seed, prepared, tolerance=self.tol,
+                           max_iterations=self.max_iterations)
         return res.x if res.success else None
 
     def fk(self, q: np.ndarray) -> np.ndarray:
@@ -392,12 +399,13 @@ def make_solver(name: str, robot: Robot, frame: str, tol: float, workdir: str | 
     """
     from ..errors import InvalidValueError
 
-    if name == "extjac-pinv":
-        return ExtjacSolver(robot, frame, tol)
-    if name == "extjac-fitted":
+    if name in EXTJAC_NAMES:
+        python = name.endswith("-python")
+        if name.startswith("extjac-pinv"):
+            return ExtjacSolver(robot, frame, tol, python=python)
         if augmenter is None:
-            raise InvalidValueError("extjac-fitted needs a fitted augmenter")
-        return ExtjacSolver(robot, frame, tol, augmenter)
+            raise InvalidValueError(f"{name} needs a fitted augmenter")
+        return ExtjacSolver(robot, frame, tol, augmenter, python=python)
     if name == "pinocchio-clik":
         return PinocchioCLIK(robot, frame, tol, dt=0.1, name=name)
     if name == "pinocchio-newton":

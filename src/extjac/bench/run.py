@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import backend
 from ..augmenters import Augmenter, MonomialBasis, fit_variational
 from ..augmenters.geometric import DH_METHODS, GeometricAugmenter
 from ..errors import InvalidValueError
@@ -87,6 +88,7 @@ class BenchConfig:
         steps: Measure the per-step costs.
         design: Measure the fits and Table 1.
         reproduce: Time the whole ``extjac reproduce``.
+        tracking: Time ``repeat`` with the compiled core and with the Python reference.
     """
 
     problems: int = 200
@@ -96,6 +98,7 @@ class BenchConfig:
     steps: bool = True
     design: bool = True
     reproduce: bool = True
+    tracking: bool = True
 
     def __post_init__(self) -> None:
         if self.problems < 1:
@@ -109,7 +112,7 @@ class BenchConfig:
 
 def run(config: BenchConfig) -> dict[str, Any]:
     """Run what ``config`` asks for; returns the JSON-ready results."""
-    results: dict[str, Any] = {"machine": _machine(), "scenarios": {}, "skipped": {}}
+    results: dict[str, Any] = {"machine": _machine(), "backend": backend.active(), "scenarios": {}, "skipped": {}}
     panda = load_robot("panda", lock_joints=list(PANDA_LOCKED))
     _log("fitting the Panda's degree-2 map on the working box ...")
     fitted, region, fit_seconds = fitted_panda_map(panda)
@@ -120,6 +123,9 @@ def run(config: BenchConfig) -> dict[str, Any]:
     if config.steps:
         _log("per-step costs ...")
         results["steps"] = _step_costs(panda, fitted)
+    if config.tracking:
+        _log("tracking (repeat, 10 loops), compiled core and Python ...")
+        results["tracking"] = costs.tracking_costs()
     if config.design:
         _log("design costs and Table 1 ...")
         results["design"] = costs.design_costs()
@@ -150,16 +156,36 @@ def _run_scenarios(config: BenchConfig, panda: Robot, fitted: Augmenter, region:
                 "description": problems.description,
                 "tolerance": problems.tolerance,
                 "runs": [r.to_dict() for r in runs],
+                "batch": {name: _batch(problems, panda, aug) for name, aug in (("pinv", None), ("fitted", fitted))},
             }
+
+
+def _batch(problems: Any, panda: Robot, augmenter: Augmenter | None) -> dict[str, Any]:
+    """The batched entry point on a problem set, every answer verified like the peers'."""
+    from ..inverses import ExtendedJacobian, PseudoInverse
+    from .problems import verify
+
+    task = FrameTaskMap(panda, problems.frame, "log")
+    inverse = PseudoInverse() if augmenter is None else ExtendedJacobian(augmenter)
+    targets = np.array([task.target(t) for t in problems.targets])
+    out = costs.batch_costs(task, inverse, np.array(problems.seeds), targets, problems.tolerance)
+    fid = panda.frame_id(problems.frame)
+    answers = out.pop("answers")
+    out["success_rate"] = float(np.mean([verify(panda, fid, panda.q_from_x(x), t, problems.tolerance).success
+                                         for x, t in zip(answers, problems.targets, strict=True)]))
+    return out
 
 
 def _step_costs(panda: Robot, fitted: Augmenter) -> dict[str, Any]:
     polycrank = load_robot("polycrank")
     p1 = pc.PROBLEM_1
+    tool = FrameTaskMap(polycrank, "tool", "zxz")
+    # the paper's design (leaf x4, its zero-leaf) with ω through Pinocchio: what the core runs
+    zero_leaf = pc.zero_leaf_point(pc.ZERO_LEAF_A, pc.ZERO_LEAF_B, pc.ZERO_LEAF_C)
     steps = {
         "polycrank": costs.step_costs(
             polycrank, "tool", "zxz", np.array(p1.x0), np.array(p1.target), pc.eq28_augmenter(),
-            {dh: pc.geometric_augmenter(dh=dh) for dh in DH_METHODS},
+            {dh: GeometricAugmenter(tool, zero_leaf, pc.LEAF_COORDINATE, dh=dh) for dh in DH_METHODS},
         )
     }
     hand = FrameTaskMap(panda, "panda_hand", "log")
@@ -185,6 +211,13 @@ def _run_of(results: dict[str, Any], scenario: str, name: str) -> dict[str, Any]
     return None
 
 
+def _fastest_peer(results: dict[str, Any], scenario: str) -> dict[str, Any] | None:
+    """The peer with the smallest median among those that solved every problem."""
+    runs = [r for r in results.get("scenarios", {}).get(scenario, {}).get("runs", [])
+            if r["solver"] in PEER_NAMES and r["success_rate"] == 1.0]
+    return min(runs, key=lambda r: r["median_us"]) if runs else None
+
+
 def targets(results: dict[str, Any]) -> list[dict[str, Any]]:
     """Each performance target: the measured value, the bound, met or not."""
     out: list[dict[str, Any]] = []
@@ -192,43 +225,53 @@ def targets(results: dict[str, Any]) -> list[dict[str, Any]]:
     def add(what: str, value: float, bound: float, met: bool, unit: str = "") -> None:
         out.append({"target": what, "measured": value, "bound": bound, "met": bool(met), "unit": unit})
 
-    trac = _run_of(results, "local", "trac-ik")
-    for name in EXTJAC_NAMES:
-        mine = _run_of(results, "local", name)
-        if mine is None:
-            continue
-        add(f"local: {name} success", mine["success_rate"], 1.0, mine["success_rate"] == 1.0)
-        if trac:
-            ratio = mine["median_us"] / trac["median_us"]
-            add(f"local: {name} median / trac-ik median", ratio, 0.5, ratio <= 0.5, "x")
-        for peer in ("ikpy", "pink"):
-            other = _run_of(results, "local", peer)
-            if other:
-                speedup = other["median_us"] / mine["median_us"]
-                add(f"local: {peer} median / {name} median", speedup, 10.0, speedup >= 10.0, "x")
+    _ik_targets(results, add)
     for robot, st in results.get("steps", {}).items():
+        geometric_bound = 10.0 if robot == "polycrank" else 50.0
         for name in ("pinv", "extended_polynomial"):
-            add(f"{robot}: {name} step / minimal Pinocchio step", st[f"{name}_ratio"], 1.5,
-                st[f"{name}_ratio"] <= 1.5, "x")
-        if robot == "polycrank":
-            for dh, ratio in st["geometric_over_pinv"].items():
-                add(f"polycrank: geometric ({dh}) step", st[f"geometric_{dh}_us"] / 1e3, 0.5,
-                    st[f"geometric_{dh}_us"] <= 500.0, "ms")
-                add(f"polycrank: geometric ({dh}) step / pinv step", ratio, 10.0, ratio <= 10.0, "x")
+            add(f"{robot}: {name} step / minimal Pinocchio step", st[f"{name}_ratio"], 0.3,
+                st[f"{name}_ratio"] <= 0.3, "x")
+        for dh in DH_METHODS:
+            ratio = st[f"geometric_{dh}_ratio"]
+            add(f"{robot}: geometric ({dh}) step / minimal Pinocchio step", ratio, geometric_bound,
+                ratio <= geometric_bound, "x")
+    for case, tr in results.get("tracking", {}).items():
+        add(f"tracking {case}: Python time / core time (repeat, {tr['cycles']} loops)", tr["speedup"], 10.0,
+            tr["speedup"] >= 10.0, "x")
     design = results.get("design")
     if design:
         t = design["eq28_fit"]["seconds"]
         add("Eq. 28 fit", t, 5.0, t <= 5.0, "s")
+        if "panda_degree2_fit_python" in design:
+            gain = design["panda_degree2_fit"]["points_per_second"] / design["panda_degree2_fit_python"][
+                "points_per_second"]
+            add("Panda degree-2 fit: core points/s / Python points/s", gain, 5.0, gain >= 5.0, "x")
     rep = results.get("reproduce")
     if rep:
         add("extjac reproduce", rep["seconds"], 60.0, rep["seconds"] <= 60.0 and rep["exit_code"] == 0, "s")
     return out
 
 
+def _ik_targets(results: dict[str, Any], add: Any) -> None:
+    """The local IK targets: every answer right, and extjac at most half the fastest peer's median."""
+    fastest = _fastest_peer(results, "local")
+    for name in EXTJAC_NAMES:
+        mine = _run_of(results, "local", name)
+        if mine is None or name.endswith("-python"):
+            continue
+        add(f"local: {name} success", mine["success_rate"], 1.0, mine["success_rate"] == 1.0)
+        if fastest:
+            ratio = mine["median_us"] / fastest["median_us"]
+            add(f"local: {name} median / fastest peer ({fastest['solver']}) median", ratio, 0.5, ratio <= 0.5, "x")
+    for name, batch in results.get("scenarios", {}).get("local", {}).get("batch", {}).items():
+        add(f"local: batched {name} success", batch["success_rate"], 1.0, batch["success_rate"] == 1.0)
+
+
 def format_report(results: dict[str, Any]) -> str:
     """The printed tables."""
     m = results["machine"]
-    lines = [f"extjac bench — {m['date']}, {m['cpu']}, {m['cores']} cores, Python {m['python']}, {m['system']}"]
+    lines = [f"extjac bench — {m['date']}, {m['cpu']}, {m['cores']} cores, Python {m['python']}, {m['system']}, "
+             f"backend {results.get('backend', '?')}"]
     for scenario, data in results.get("scenarios", {}).items():
         runs = data["runs"]
         trac = next((r for r in runs if r["solver"] == "trac-ik"), None)
@@ -237,13 +280,24 @@ def format_report(results: dict[str, Any]) -> str:
                   f"  {'solver':<17s} {'median':>10s} {'p90':>10s} {'success':>8s} {'vs trac-ik':>10s}  library"]
         for r in runs:
             rel = f"{r['median_us'] / trac['median_us']:9.2f}x" if trac else "         -"
-            lines.append(f"  {r['solver']:<17s} {r['median_us']:8.1f}us {r['p90_us']:8.1f}us "
+            lines.append(f"  {r['solver']:<20s} {r['median_us']:8.1f}us {r['p90_us']:8.1f}us "
                          f"{100 * r['success_rate']:7.1f}% {rel}  {r['library']}")
+        for name, b in data.get("batch", {}).items():
+            per_core = ", ".join(f"{k.split('_')[1]} thread(s) {v['solves_per_second_per_core']:,.0f}/s per core"
+                                 for k, v in b.items() if k.startswith("threads_"))
+            lines.append(f"  batched regulate_many ({name}): {per_core}; verified {100 * b['success_rate']:.1f}%")
     for robot, st in results.get("steps", {}).items():
         lines += ["", f"one step on {robot} (median; ratio to the minimal Pinocchio step)",
                   f"  minimal Pinocchio step       {st['minimal_pinocchio_us']:9.1f} us"]
         for name in ("pinv", "extended_polynomial", "geometric_fd", "geometric_sensitivity"):
-            lines.append(f"  {name:<28s} {st[name + '_us']:9.1f} us  {st[name + '_ratio']:7.2f}x")
+            for label in (name, f"{name}_python"):
+                if f"{label}_us" in st:
+                    lines.append(f"  {label:<28s} {st[label + '_us']:9.1f} us  {st[label + '_ratio']:7.2f}x")
+    if results.get("tracking"):
+        lines += ["", "tracking: repeat, 10 loops of a 5 cm circle (median)"]
+        for case, tr in results["tracking"].items():
+            lines.append(f"  {case:<18s} core {tr['core_seconds']:7.3f} s  Python {tr['python_seconds']:7.3f} s  "
+                         f"{tr['speedup']:6.1f}x  (drift {tr['drift_core']:.2e} / {tr['drift_python']:.2e} rad)")
     if "design" in results:
         d = results["design"]
         lines += ["", "design costs (median of 3)"]

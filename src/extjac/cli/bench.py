@@ -37,6 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help=f"solvers to compare (default all: {', '.join(solvers)})")
     p.add_argument("--skip-steps", action="store_true", help="no per-step costs")
     p.add_argument("--skip-design", action="store_true", help="no fit timings and no Table 1 timings")
+    p.add_argument("--skip-tracking", action="store_true", help="no repeat timings (compiled core against Python)")
     p.add_argument("--skip-reproduce", action="store_true", help="do not time the whole 'extjac reproduce'")
     p.add_argument("--json", metavar="FILE", default="bench.json", help="where to write the results (bench.json)")
     p.set_defaults(func=run)
@@ -46,6 +47,7 @@ def config_of(args: argparse.Namespace) -> BenchConfig:
     """The :class:`~extjac.bench.run.BenchConfig` the options describe."""
     return BenchConfig(problems=args.problems, seed=args.seed, scenarios=tuple(args.scenarios),
                        solvers=tuple(args.solvers), steps=not args.skip_steps, design=not args.skip_design,
+                       tracking=not args.skip_tracking,
                        reproduce=not args.skip_reproduce)
 
 
