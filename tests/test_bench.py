@@ -260,7 +260,8 @@ def test_a_missing_peer_is_skipped_with_a_note(tmp_path):
         "import sys; sys.modules['pytracik'] = None\n"
         "from extjac.cli import main\n"
         f"raise SystemExit(main(['bench', '--problems', '1', '--scenarios', 'local', '--solvers', 'extjac-pinv',"
-        f" 'trac-ik', '--skip-steps', '--skip-design', '--skip-reproduce', '--skip-tracking', '--json', {str(out)!r}]))\n"
+        f" 'trac-ik', '--skip-steps', '--skip-design', '--skip-reproduce', '--skip-tracking',"
+        f" '--json', {str(out)!r}]))\n"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
