@@ -43,24 +43,20 @@ Chart make_chart(const std::string &name, double parameter) {
   return Chart::euler(name, parameter);
 }
 
-nb::tuple kinematics_batch(FrameTask &task, const MatrixXd &X) {
-  const int N = static_cast<int>(X.rows()), n = task.n();
-  RowMatrix pos(N, 3), rot(N, 9), jac(N, 6 * n);
+nb::tuple kinematics_batch(FrameTask &task, const RowMatrix &X, int threads) {
+  RowMatrix pos, rot, jac;
   {
     nb::gil_scoped_release release;
-    MatrixXd J;
-    Eigen::Vector3d p;
-    Matrix3 R;
-    for (int a = 0; a < N; ++a) {
-      task.placement_and_jacobian(X.row(a).transpose(), p, R, J);
-      pos.row(a) = p.transpose();
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) rot(a, 3 * r + c) = R(r, c);
-      const RowMatrix J6 = J;
-      jac.row(a) = Eigen::Map<const Eigen::RowVectorXd>(J6.data(), 6 * n);
-    }
+    task.kinematics_batch(X, pos, rot, jac, threads);
   }
   return nb::make_tuple(pos, rot, jac);
+}
+
+RowMatrix null_forms(FrameTask &task, const RowMatrix &X, const std::vector<int> &leaf, int threads) {
+  RowMatrix W;
+  nb::gil_scoped_release release;
+  task.null_forms(X, leaf, W, threads);
+  return W;
 }
 
 nb::tuple regulate_one(FrameTask &task, Inverse &inverse, const VectorXd &x0, const VectorXd &y, double tol_p,
@@ -193,7 +189,8 @@ NB_MODULE(_core, m) {
              t.jacobian_derivative(x, u, J, dJu);
              return nb::make_tuple(RowMatrix(J), RowMatrix(dJu));
            })
-      .def("kinematics_batch", &kinematics_batch, "X"_a);
+      .def("kinematics_batch", &kinematics_batch, "X"_a, "threads"_a = 1)
+      .def("null_forms", &null_forms, "X"_a, "leaf"_a, "threads"_a = 1);
 
   nb::class_<Augmenter>(m, "Augmenter")
       .def_prop_ro("n", &Augmenter::n)

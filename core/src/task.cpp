@@ -5,6 +5,10 @@
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/serialization.hpp>
 
+#include <Eigen/LU>
+#include <limits>
+#include <thread>
+
 namespace extjac {
 
 VectorXd JointMap::v_of(const VectorXd &x) const {
@@ -127,6 +131,67 @@ void FrameTask::jacobian_derivative(const VectorXd &x, const VectorXd &u, Matrix
     J = J6_.topRows(rows) * map_.Tinv;
     dJu = dJ6_.topRows(rows) * map_.Tinv;
   }
+}
+
+template <class F>
+void FrameTask::parallel_rows(int N, int threads, F fn) {
+  threads = std::max(1, std::min(threads, N / 64));  // too few rows: not worth a thread
+  if (threads <= 1) {
+    fn(*this, 0, N);
+    return;
+  }
+  while (static_cast<int>(workers_.size()) < threads - 1) workers_.push_back(std::make_unique<FrameTask>(*this));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t)
+    pool.emplace_back([&, t] { fn(*workers_[t - 1], N * t / threads, N * (t + 1) / threads); });
+  fn(*this, 0, N / threads);
+  for (auto &th : pool) th.join();
+}
+
+void FrameTask::null_forms(const RowMatrix &X, const std::vector<int> &leaf, RowMatrix &W, int threads) {
+  const int N = static_cast<int>(X.rows()), n = n_, r = static_cast<int>(leaf.size());
+  std::vector<int> others;
+  for (int j = 0; j < n; ++j)
+    if (std::find(leaf.begin(), leaf.end(), j) == leaf.end()) others.push_back(j);
+  W.setZero(N, r * n);
+  parallel_rows(N, threads, [&](FrameTask &task, int begin, int end) {
+    MatrixXd J, JO(others.size(), others.size()), JL(others.size(), r);
+    Eigen::PartialPivLU<MatrixXd> lu;
+    for (int a = begin; a < end; ++a) {
+      task.spatial_jacobian(X.row(a).transpose(), J);
+      for (std::size_t c = 0; c < others.size(); ++c) JO.col(c) = J.col(others[c]);
+      for (int c = 0; c < r; ++c) JL.col(c) = J.col(leaf[c]);
+      lu.compute(JO);
+      bool singular = false;
+      for (int d = 0; d < JO.rows(); ++d) singular = singular || !(lu.matrixLU()(d, d) != 0.0);
+      const MatrixXd S = singular ? MatrixXd::Constant(JO.rows(), r, std::numeric_limits<double>::infinity())
+                                  : MatrixXd(lu.solve(-JL));
+      for (int f = 0; f < r; ++f) {
+        for (std::size_t c = 0; c < others.size(); ++c) W(a, f * n + others[c]) = S(c, f);
+        W(a, f * n + leaf[f]) = 1.0;
+      }
+    }
+  });
+}
+
+void FrameTask::kinematics_batch(const RowMatrix &X, RowMatrix &position, RowMatrix &rotation, RowMatrix &J6,
+                                 int threads) {
+  const int N = static_cast<int>(X.rows()), n = n_;
+  position.resize(N, 3);
+  rotation.resize(N, 9);
+  J6.resize(N, 6 * n);
+  parallel_rows(N, threads, [&](FrameTask &task, int begin, int end) {
+    MatrixXd J;
+    Eigen::Vector3d p;
+    Matrix3 R;
+    for (int a = begin; a < end; ++a) {
+      task.placement_and_jacobian(X.row(a).transpose(), p, R, J);
+      position.row(a) = p.transpose();
+      for (int i = 0; i < 3; ++i)
+        for (int c = 0; c < 3; ++c) rotation(a, 3 * i + c) = R(i, c);
+      for (int i = 0; i < 6; ++i) J6.block(a, i * n, 1, n) = J.row(i);
+    }
+  });
 }
 
 }  // namespace extjac

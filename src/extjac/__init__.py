@@ -9,6 +9,7 @@ from .augmenters import (
     fit_variational,
     load_augmenter,
 )
+from .batch import Regulations, regulate_many
 from .charts import CHART_NAMES, Chart, EulerChart, LogChart, PositionChart, get_chart
 from .codistribution import Codistribution, TaskCodistribution
 from .cyclic import RepeatResult, circle, repeat
@@ -86,6 +87,7 @@ __all__ = [
     "Region",
     "RegionError",
     "Regulation",
+    "Regulations",
     "RepeatResult",
     "RightInverse",
     "Robot",
@@ -116,6 +118,7 @@ __all__ = [
     "polycrank",
     "polycrank_urdf_path",
     "regulate",
+    "regulate_many",
     "repeat",
     "solve",
 ]

@@ -18,7 +18,7 @@ from types import ModuleType
 
 from .errors import BackendError, ExtjacWarning
 
-__all__ = ["BACKENDS", "active", "available", "core", "unavailable_reason", "use"]
+__all__ = ["BACKENDS", "active", "available", "core", "threads", "unavailable_reason", "use"]
 
 #: The implementations: the compiled core, and the Python reference.
 BACKENDS = ("core", "python")
@@ -93,6 +93,15 @@ def _warn_once() -> None:
         _warned = True
         warnings.warn(f"{_reason}: running the Python implementation (slower, same results); "
                       "set EXTJAC_BACKEND=python to silence this", ExtjacWarning, stacklevel=3)
+
+
+def threads() -> int:
+    """Threads the core's batched evaluations use (over many configurations at once):
+    ``EXTJAC_THREADS`` if set to a positive integer, else one per core."""
+    value = os.environ.get("EXTJAC_THREADS", "").strip()
+    if value.isdigit() and int(value) > 0:
+        return min(int(value), 256)
+    return os.cpu_count() or 1
 
 
 def available() -> bool:

@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import backend
 from ._validation import as_points, describe, integer, positive
 from .errors import CodistributionError, InvalidValueError
 
@@ -293,6 +294,10 @@ class TaskCodistribution(Codistribution):
 
     def evaluate_unchecked(self, points: np.ndarray) -> np.ndarray:
         """ω_O = −(J_O⁻¹ J_L)ᵀ, ω_L = I from the chart-free Jacobian; inf where J_O is singular."""
+        core = self.task_map.core_task()
+        if core is not None:  # the same forms, point by point in C++ on every core
+            W = core.null_forms(np.ascontiguousarray(points, dtype=float), list(self.leaf), backend.threads())
+            return np.asarray(W).reshape(points.shape[0], self.r, self.n)
         J = self._task_jacobian(points)  # (N, m, n)
         JO = J[:, :, list(self.others)]
         JL = J[:, :, list(self.leaf)]

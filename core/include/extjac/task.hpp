@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -90,7 +91,22 @@ class FrameTask {
   void placement_and_jacobian(const VectorXd &x, Eigen::Vector3d &position, Matrix3 &rotation, MatrixXd &J6);
   int spatial_rows() const { return chart_.n_angles() == 0 ? 3 : 6; }
 
+  // The null-space forms ω at each row of X (N × n), normalised on the leaf
+  // coordinates: ω_O = −(J_O⁻¹ J_L)ᵀ, ω_L = I from the spatial Jacobian; rows of
+  // W (N × r·n, form-major); inf where J_O is exactly singular. Runs on `threads`
+  // threads, each with its own copy of the model and data.
+  void null_forms(const RowMatrix &X, const std::vector<int> &leaf, RowMatrix &W, int threads);
+  // Frame placements and full Jacobians at each row of X: position (N × 3),
+  // rotation (N × 9, row-major) and J (N × 6n, row-major 6 × n blocks).
+  void kinematics_batch(const RowMatrix &X, RowMatrix &position, RowMatrix &rotation, RowMatrix &J6, int threads);
+
  private:
+  // Run fn(task, begin, end) over [0, N) on up to `threads` threads (this task for
+  // the first, copies kept for the others).
+  template <class F>
+  void parallel_rows(int N, int threads, F fn);
+  std::vector<std::unique_ptr<FrameTask>> workers_;
+
   pinocchio::Model model_;
   pinocchio::Data data_;
   int frame_id_;

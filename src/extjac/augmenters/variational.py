@@ -383,12 +383,23 @@ def _dependent_moments(
 def _monomials(pts: np.ndarray, alphas: np.ndarray) -> np.ndarray:
     """Π_k pts[:, k]^alphas[a, k], shape (N, A), one coordinate at a time.
 
-    The same products, in the same order, as ``np.prod(pts[:, None] ** alphas, axis=2)``
-    without its (N, A, d) intermediate (for a 100-joint chain, gigabytes a chunk).
+    The products of ``np.prod(pts[:, None] ** alphas, axis=2)`` (integer powers by
+    repeated multiplication) without its (N, A, d) intermediate (for a 100-joint
+    chain, gigabytes a chunk).
     """
     P = np.ones((pts.shape[0], alphas.shape[0]))
     for k in range(alphas.shape[1]):
-        P *= pts[:, k, None] ** alphas[None, :, k]
+        e = alphas[:, k]
+        top = int(e.max()) if e.size else 0
+        if top == 0:
+            continue
+        # the powers 1, x, x², ... by repeated products and picked per monomial: one
+        # multiplication each instead of a call to pow per entry
+        powers = np.empty((pts.shape[0], top + 1))
+        powers[:, 0] = 1.0
+        for p in range(1, top + 1):
+            powers[:, p] = powers[:, p - 1] * pts[:, k]
+        P *= powers[:, e]
     return P
 
 

@@ -167,7 +167,7 @@ class FrameTaskMap(TaskMap):
         core = self.core_task()
         if core is not None:
             N = pts.shape[0]
-            position, rotation, J6 = core.kinematics_batch(pts)
+            position, rotation, J6 = core.kinematics_batch(pts, backend.threads())
             J6 = J6.reshape(N, 6, self.n)
             return FrameKinematics(position, rotation.reshape(N, 3, 3), J6[:, :3], J6[:, 3:])
         q_all = self.robot.q_from_x(pts)
