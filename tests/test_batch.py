@@ -35,7 +35,8 @@ def _problems(robot, task, count, seed=0):
 @pytest.mark.parametrize("which", BACKENDS)
 @pytest.mark.parametrize("method", ["pinv", "polynomial"])
 def test_rows_are_the_answers_of_regulate(panda_robot, hand, which, method):
-    inverse = PseudoInverse() if method == "pinv" else ExtendedJacobian(random_polynomial_augmenter(7, 2, seed=3, scale=0.1))
+    polynomial = random_polynomial_augmenter(7, 2, seed=3, scale=0.1)
+    inverse = PseudoInverse() if method == "pinv" else ExtendedJacobian(polynomial)
     X0, Y, _ = _problems(panda_robot, hand, 40)
     with backend.use(which):
         batch = regulate_many(hand, inverse, X0, Y, tolerance=1e-9)
