@@ -119,3 +119,14 @@ def test_lock_can_be_repeated(capsys):
     assert main(argv) == 0
     info = json.loads(capsys.readouterr().out)
     assert info["dof"] == 7 and set(info["locked_joints"]) == {"panda_finger_joint1", "panda_finger_joint2"}
+
+
+def test_the_backend_in_use_is_named(capsys):
+    """``info`` says which implementation runs the hot paths, and why not the core."""
+    from extjac import backend
+
+    info = _json(capsys, ["info"])
+    assert info["backend"] == backend.active()
+    assert (info["backend_note"] is None) == backend.available()
+    with backend.use("python"):
+        assert _json(capsys, ["info"])["backend"] == "python"

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import backend
 from .._io import to_jsonable
 from ..charts import Chart, get_chart
 from ..errors import InvalidValueError
@@ -66,7 +67,9 @@ def info_of(robot: Robot, task: FrameTaskMap | None, *, frame: str | None = None
         redundancy: None for an invalid task), and ``reference`` (x), ``tip_frames``,
         ``finger_joints``, ``task_valid``, ``task_error``, ``redundancy_position`` and
         ``redundancy_full`` (r of the frame's m = 3 and m = 6 tasks, None when not
-        valid) with ``redundancy_position_error`` and ``redundancy_full_error``.
+        valid) with ``redundancy_position_error`` and ``redundancy_full_error``, and
+        ``backend`` (``"core"`` or ``"python"``) with ``backend_note`` (why the
+        compiled core is unavailable, or None).
     """
     if task is not None:
         frame_name, chart_obj = task.frame, task.chart
@@ -101,6 +104,8 @@ def info_of(robot: Robot, task: FrameTaskMap | None, *, frame: str | None = None
         "redundancy_position_error": position_error,
         "redundancy_full": r_full,
         "redundancy_full_error": full_error,
+        "backend": backend.active(),
+        "backend_note": backend.unavailable_reason(),
     }
 
 
@@ -133,6 +138,8 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(to_jsonable(info)))
         return 0
     print(f"robot      {info['robot']}  ({info['source']})")
+    note = info["backend_note"]
+    print(f"backend    {info['backend']}" + (f"  ({note})" if note and info["backend"] == "python" else ""))
     print(f"dof        {info['dof']} (nq = {info['nq']})")
     print("joints     " + ", ".join(info["joints"]))
     if info["locked_joints"]:
