@@ -126,10 +126,21 @@ nb::tuple regulate_many(FrameTask &task, Inverse &inverse, const MatrixXd &X0, c
       std::vector<FrameTask> tasks(threads, task);
       std::vector<std::shared_ptr<Inverse>> inverses;
       for (int t = 0; t < threads; ++t) inverses.push_back(inverse.clone());
+      // an exception in a worker (e.g. singular forms of a geometric map) is kept and
+      // raised here after the join: thrown out of a thread it would end the process
+      std::vector<std::exception_ptr> failures(threads);
       std::vector<std::thread> pool;
       for (int t = 0; t < threads; ++t)
-        pool.emplace_back(work, std::ref(tasks[t]), std::ref(*inverses[t]), N * t / threads, N * (t + 1) / threads);
+        pool.emplace_back([&, t] {
+          try {
+            work(tasks[t], *inverses[t], N * t / threads, N * (t + 1) / threads);
+          } catch (...) {
+            failures[t] = std::current_exception();
+          }
+        });
       for (auto &th : pool) th.join();
+      for (auto &f : failures)
+        if (f) std::rethrow_exception(f);
     }
   }
   return nb::make_tuple(X, status, iterations, errors, inside);

@@ -141,11 +141,24 @@ void FrameTask::parallel_rows(int N, int threads, F fn) {
     return;
   }
   while (static_cast<int>(workers_.size()) < threads - 1) workers_.push_back(std::make_unique<FrameTask>(*this));
+  std::vector<std::exception_ptr> failures(threads);
   std::vector<std::thread> pool;
   for (int t = 1; t < threads; ++t)
-    pool.emplace_back([&, t] { fn(*workers_[t - 1], N * t / threads, N * (t + 1) / threads); });
-  fn(*this, 0, N / threads);
+    pool.emplace_back([&, t] {
+      try {
+        fn(*workers_[t - 1], N * t / threads, N * (t + 1) / threads);
+      } catch (...) {
+        failures[t] = std::current_exception();  // raised after the join, not out of the thread
+      }
+    });
+  try {
+    fn(*this, 0, N / threads);
+  } catch (...) {
+    failures[0] = std::current_exception();
+  }
   for (auto &th : pool) th.join();
+  for (auto &f : failures)
+    if (f) std::rethrow_exception(f);
 }
 
 void FrameTask::null_forms(const RowMatrix &X, const std::vector<int> &leaf, RowMatrix &W, int threads) {

@@ -31,6 +31,12 @@ def deadline(instant: float) -> Iterator[None]:
         _DEADLINE.reset(token)
 
 
+def current_deadline() -> float:
+    """The deadline in force (``time.monotonic()`` seconds; inf when none), for code
+    that checks it itself (the compiled core)."""
+    return _DEADLINE.get()
+
+
 def check_deadline(what: str) -> None:
     """Raise :class:`~extjac.errors.OutOfTime` (naming ``what`` was abandoned) past the deadline."""
     if time.monotonic() > _DEADLINE.get():

@@ -95,6 +95,17 @@ def greedy_leaf(jacobian: np.ndarray, r: int) -> tuple[int, ...]:
 
 
 
+def singular_forms_error(leaf: Sequence[int], x: np.ndarray, det: float, singular_tol: float) -> CodistributionError:
+    """The error of ω that cannot be normalised on the leaf coordinates at x (|det| of the
+    leaf block below ``singular_tol``, or ω not finite: det 0); the Python check and the
+    compiled core both raise it."""
+    return CodistributionError(
+        f"omega cannot be normalised on leaf coordinate(s) {[f'x{j + 1}' for j in leaf]} at "
+        f"x = {np.round(np.asarray(x, dtype=float), 6).tolist()}: the null space of J has no component there "
+        f"(leaf |det| = {max(det, 0.0):.2e} < {singular_tol:.0e}); choose other leaf coordinates"
+    )
+
+
 class Codistribution(ABC):
     """ω(x) ∈ R^{r×n}, batched, normalised on leaf coordinates.
 
@@ -165,11 +176,7 @@ class Codistribution(ABC):
         if np.any(det < self.singular_tol):
             finite = np.all(np.isfinite(w), axis=(1, 2))
             i = int(np.argmin(np.where(finite, det, -1.0)))
-            raise CodistributionError(
-                f"omega cannot be normalised on leaf coordinate(s) {[f'x{j + 1}' for j in self.leaf]} at "
-                f"x = {np.round(points[i], 6).tolist()}: the null space of J has no component there "
-                f"(leaf |det| = {max(det[i], 0.0):.2e} < {self.singular_tol:.0e}); choose other leaf coordinates"
-            )
+            raise singular_forms_error(self.leaf, points[i], float(det[i]), self.singular_tol)
         return w
 
     def leaf_sweep(self, points: np.ndarray, leaf: int) -> Callable[[np.ndarray], np.ndarray]:

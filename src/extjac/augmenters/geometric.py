@@ -51,12 +51,13 @@ from typing import Any, Literal, overload
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._deadline import check_deadline
+from .. import backend
+from .._deadline import check_deadline, current_deadline
 from .._validation import as_point, as_points, describe, integer, positive
-from ..codistribution import Codistribution, TaskCodistribution
-from ..errors import AugmenterError, InvalidValueError
+from ..codistribution import Codistribution, TaskCodistribution, singular_forms_error
+from ..errors import AugmenterError, CodistributionError, InvalidValueError
 from ..quadrature.region import check_coordinate_bound
-from ..task_maps import TaskMap
+from ..task_maps import FrameTaskMap, TaskMap
 from .base import Augmenter, DesignInfo
 
 __all__ = ["DH_METHODS", "INTEGRATORS", "GeometricAugmenter"]
@@ -170,6 +171,7 @@ class GeometricAugmenter(Augmenter):
         base = info or task_info or DesignInfo()
         self.info = DesignInfo(base.robot, base.frame, base.chart, n, 1)
         self._transverse = np.arange(n) != self.k
+        self._core: Any | None = None  # the core's design, False where it does not serve it
 
     @property
     def name(self) -> str:
@@ -219,7 +221,12 @@ class GeometricAugmenter(Augmenter):
 
     def _rk4(self, x: np.ndarray, with_sensitivity: bool) -> tuple[np.ndarray, np.ndarray | None]:
         """Integrate from t = 1 (z = x_k) to t = 0: (h, Dh) with Dh = s(0), s(1) = e_k,
-        if ``with_sensitivity``, else (h, None)."""
+        if ``with_sensitivity``, else (h, None). The core integrates where it serves the design
+        (:meth:`core_augmenter`), with the same arithmetic."""
+        core = self.core_augmenter()
+        if core is not None:
+            h, Dh = core.integrate(x, with_sensitivity, current_deadline())
+            return h, Dh
         Xt = self._tilde_x(x)
         if not with_sensitivity:
             z = _rk4_backward(lambda t, z: self._characteristic(t, x, Xt, z), x[:, self.k].copy(), self.steps)
@@ -246,6 +253,42 @@ class GeometricAugmenter(Augmenter):
         else:
             D = self._finite_difference(pts)
         return D[0] if single else D
+
+    def differential_one(self, x: np.ndarray) -> np.ndarray:
+        """Dh(x) at one validated configuration, shape (1, n): the core's when it serves the design."""
+        core = self.core_augmenter()
+        if core is not None:
+            return core.differential(x, current_deadline())
+        return self.differential(x)
+
+    def core_augmenter(self) -> Any | None:
+        """This design in the compiled core (``extjac._core.Geometric``), built once, or None.
+
+        The core serves RK4 (``"rk4"``, or ``"auto"``, which picks RK4 for ω through
+        Pinocchio) on ω from a :class:`~extjac.codistribution.TaskCodistribution` of a
+        :class:`~extjac.task_maps.FrameTaskMap` the core holds; None with the Python
+        backend, for closed-form ω and for collocation.
+        """
+        module = backend.core()
+        if module is None:
+            return None
+        if self._core is None:
+            self._core = self._core_geometric(module)
+        return self._core or None
+
+    def _core_geometric(self, module: Any) -> Any:
+        """The core's Geometric for this design, or False where the core does not serve it."""
+        cod = self.codistribution
+        if self.integrator not in ("auto", "rk4") or type(cod) is not TaskCodistribution:
+            return False
+        task = cod.task_map
+        if type(task) is not FrameTaskMap:  # a subclass may change the Jacobian ω comes from
+            return False
+        core_task = task.core_task()
+        if core_task is None:
+            return False
+        return module.Geometric(core_task, self.k, np.array(self.zero_leaf), self.steps, self.dh == "sensitivity",
+                                self.fd_step, float(cod.singular_tol))
 
     def _finite_difference(self, pts: np.ndarray) -> np.ndarray:
         """Central differences of h, all 2 n N perturbed points in one batch, shape (N, 1, n)."""
@@ -399,6 +442,14 @@ class GeometricAugmenter(Augmenter):
         rhs = -np.einsum("ij,bjl->bil", S, np.moveaxis(g, 0, 1))
         rhs[:, :, k] += 1.0
         return np.linalg.solve(A, rhs)[:, 0, :]  # node 0 is t = 0
+
+
+def _core_singular_error(point: np.ndarray, omega: np.ndarray, leaf: int, singular_tol: float) -> CodistributionError:
+    """The error :meth:`Codistribution.check` raises, at the stage point where the core
+    found ω singular (``point``, ω there: shape (n,)); called by the core."""
+    w = np.asarray(omega, dtype=float)[None, None]
+    det = float(Codistribution.leaf_determinant_of(w)[0])
+    return singular_forms_error((leaf,), np.asarray(point, dtype=float), det, singular_tol)
 
 
 def _rk4_backward(rhs: Callable[[float, np.ndarray], np.ndarray], y: np.ndarray, steps: int) -> np.ndarray:

@@ -22,6 +22,7 @@ import numpy as np
 from .._deadline import deadline
 from ..errors import ChartError, OutOfTime
 from ..status import Singularity, Status
+from .core_tracking import tracker
 from .system import Budget, IKSystem, Run, limit_reached
 
 __all__ = ["FIRST_SAMPLE_BATCH", "SAMPLE_BATCH_RANGE", "SAMPLE_BATCH_SECONDS", "run_continuous"]
@@ -190,14 +191,23 @@ def _integrate(
     system: IKSystem, stepper: Any, pieces: _Pieces, budget: Budget
 ) -> tuple[Status, Singularity | None, str]:
     """Step until θmax, a limit, a failure or a singularity; the accepted steps go into
-    ``pieces``. Returns the status, the singularity (if any) and the failure's reason."""
+    ``pieces``. Returns the status, the singularity (if any) and the failure's reason.
+
+    Where the compiled core can (:mod:`~extjac.solver.core_tracking`), it takes the
+    steps, and this loop takes only those it hands back (a singularity, a failure)."""
     n = pieces.start.size - 1
     log_limit = float(np.log(system.inverse.cond_max))
+    core = tracker(system)
     steps = 0
     while stepper.status == "running":
         limit = limit_reached(steps, budget)
         if limit:
             return limit, None, ""
+        if core is not None:  # the core's steps, up to the first one that needs the code below
+            steps += core.advance(stepper, pieces, budget.max_steps - steps, budget)
+            limit = None if stepper.status != "running" else limit_reached(steps, budget)
+            if stepper.status != "running" or limit:
+                return limit or Status.COMPLETED, None, ""
         t_old = stepper.t
         failure = stepper.step()  # scipy's reason when the step fails, else None
         steps += 1
@@ -234,13 +244,15 @@ def _sampled(system: IKSystem, pieces: _Pieces, n_samples: int, status: Status, 
     theta = np.linspace(0.0, theta_end, max(2, n_samples)) if theta_end > 0 else np.zeros(1)
     X = pieces.evaluate(theta)[:n].T.copy()
     dX, E = np.empty_like(X), np.empty((theta.size, system.task_map.m))
+    core = tracker(system)
+    sample = system.sample if core is None else core.sample
     done, batch, gimbal_lock = 0, first, False
     while done < theta.size and not budget.out_of_time():
         part = slice(done, min(theta.size, done + batch))
         began = time.monotonic()
         try:
             with deadline(budget.deadline):
-                dX[part], E[part] = system.sample(theta[part], X[part])
+                dX[part], E[part] = sample(theta[part], X[part])
         except ChartError:
             gimbal_lock = True
             break
