@@ -444,15 +444,18 @@ def test_the_time_budget_counts_the_set_up(capsys):
     work: loading the Panda and building its geometric design included. The bounds on
     the overshoot are loose: they catch a budget that ignores the set-up or the final
     sampling (seconds over), not a busy machine."""
+    from extjac import backend
+
+    budget = 0.4 if backend.available() else 2.0  # the core solves it in about a second
     argv = ["solve", "--robot", "panda", "--lock", "panda_finger_joint1", "panda_finger_joint2", "--frame",
             "panda_hand", "--method", "geometric", "--target", "0.3896363962", "0.1534307566", "0.6776526738",
-            "-3.006360939", "-0.7150696626", "-0.4524269004", "--time-budget", "2", "--json"]
+            "-3.006360939", "-0.7150696626", "-0.4524269004", "--time-budget", f"{budget:g}", "--json"]
     begin = time.monotonic()
     assert main(argv) == 3
     elapsed = time.monotonic() - begin
     out = json.loads(capsys.readouterr().out)
-    assert out["status"] == "timeout" and "the wall-clock budget of 2 s ran out" in out["message"]
-    assert 2.0 <= out["wall_time"] < 2.0 + 1.5 and elapsed < out["wall_time"] + 2.0
+    assert out["status"] == "timeout" and f"the wall-clock budget of {budget:g} s ran out" in out["message"]
+    assert budget <= out["wall_time"] < budget + 1.5 and elapsed < out["wall_time"] + 2.0
 
 
 # ------------------------------------------------------------------------------- warnings

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import extjac
+from extjac import backend
 from extjac import polycrank as pc
 from extjac.augmenters import DesignInfo, MonomialBasis, PolynomialAugmenter, random_polynomial_augmenter
 from extjac.errors import InvalidValueError, ShapeError, SingularityError
@@ -216,20 +217,25 @@ def test_operands_that_are_not_a_task_or_an_inverse(polycrank_task):
         solve(polycrank_task.robot, PseudoInverse(), p.x0, p.target)
 
 
-def test_the_budget_counts_the_sampling_too(polycrank_task):
-    """Evaluating dx/dθ at 300,000 samples takes far longer than a budget of 0.5 s: the
-    run reaches θmax first, samples until time is up, interpolates the rest between the
-    integrator's steps and says so: ``timeout``, soon after the budget."""
+@pytest.mark.parametrize("which, samples, budget", [("python", 300_001, 0.5), ("core", 1_000_001, 0.15)])
+def test_the_budget_counts_the_sampling_too(polycrank_task, which, samples, budget):
+    """Evaluating dx/dθ at this many samples takes far longer than the budget (the core
+    is faster: more samples, less time): the run reaches θmax first, samples until time
+    is up, interpolates the rest between the integrator's steps and says so: ``timeout``,
+    soon after the budget."""
+    if which == "core" and not backend.available():
+        pytest.skip("needs the compiled core")
     p = pc.PROBLEM_1
     started = time.monotonic()
-    traj = solve(polycrank_task, PseudoInverse(), p.x0, p.target, n_samples=300_001, time_budget=0.5)
+    with backend.use(which):
+        traj = solve(polycrank_task, PseudoInverse(), p.x0, p.target, n_samples=samples, time_budget=budget)
     elapsed = time.monotonic() - started
     assert traj.status == "timeout" and "ran out while the trajectory was sampled" in traj.message
-    assert elapsed < 0.5 + 1.0 and traj.wall_time <= elapsed  # a small overshoot, not the many seconds
-    assert traj.theta.size == 300_001 and traj.theta[-1] == 10.0
+    assert elapsed < budget + 1.0 and traj.wall_time <= elapsed  # a small overshoot, not the many seconds
+    assert traj.theta.size == samples and traj.theta[-1] == 10.0
     assert np.all(np.isfinite(traj.dx)) and np.all(np.isfinite(traj.task_error))
     reference = solve(polycrank_task, PseudoInverse(), p.x0, p.target, n_samples=11)
-    coarse = slice(None, None, 30_000)
+    coarse = slice(None, None, (samples - 1) // 10)
     # the trajectory itself is exact; dx/dθ and the error are interpolated where time ran out
     assert np.allclose(traj.x[coarse], reference.x, atol=1e-9)
     assert np.allclose(traj.dx[coarse], reference.dx, atol=0.05 * np.abs(reference.dx).max())

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "extjac/bindings.hpp"
+#include "extjac/deadline.hpp"
 #include "extjac/regulate.hpp"
 
 namespace nb = nanobind;
@@ -227,6 +228,8 @@ NB_MODULE(_core, m) {
     return step_tuple(extended_step(J, Dh, v, cond_max, work));
   });
   m.def("condition", [](Mat A) { return condition_2norm(A); });
+  m.def("set_deadline", [](double instant) { global_deadline().store(instant); }, "instant"_a,
+        "The time.monotonic instant the core's long loops give up at (inf: none).");
 
   m.def("regulate", &regulate_one, "task"_a, "inverse"_a, "x0"_a, "y"_a, "tol_p"_a, "tol_o"_a, "max_iterations"_a,
         "gain"_a, "v_lower"_a.none(), "v_upper"_a.none(), "clamp"_a);
@@ -235,4 +238,5 @@ NB_MODULE(_core, m) {
         "max_iterations"_a, "gain"_a, "v_lower"_a.none(), "v_upper"_a.none(), "clamp"_a, "threads"_a);
 
   bind_geometric(m);
+  bind_tracking(m);
 }

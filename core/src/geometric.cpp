@@ -7,6 +7,7 @@
 // variational equation ds/dt = a s + g with the analytic contraction
 // Σ_j X̃_j ∂ω_j/∂x_l = −λᵀ (∂J/∂x_l) ω, λ = J_O⁻ᵀ X̃_O (from J ω = 0 and ω_k = 1).
 #include "extjac/geometric.hpp"
+#include "extjac/deadline.hpp"
 
 #include <nanobind/eigen/dense.h>
 #include <nanobind/nanobind.h>
@@ -24,15 +25,6 @@ using namespace nb::literals;
 
 namespace extjac {
 
-namespace {
-
-double monotonic_seconds() {
-  // CLOCK_MONOTONIC, the clock of Python's time.monotonic on Linux
-  using namespace std::chrono;
-  return duration_cast<duration<double>>(steady_clock::now().time_since_epoch()).count();
-}
-
-}  // namespace
 
 Geometric::Geometric(const FrameTask &task, const GeometricOptions &options) : task_(task), o_(options) {
   const int n = task_.n();
@@ -180,7 +172,7 @@ void Geometric::integrate(const MatrixXd &X, bool sensitivity, MatrixXd &U) {
   double t = 1.0;
   const bool timed = std::isfinite(deadline_);
   for (int step = 0; step < o_.steps; ++step) {
-    if (timed && monotonic_seconds() > deadline_) throw DeadlinePassed();
+    if ((timed && monotonic_seconds() > deadline_) || past_global_deadline()) throw DeadlinePassed();
     rhs(t, X, Xt, U, sensitivity, K1);
     Y = U + dt / 2 * K1;
     rhs(t + dt / 2, X, Xt, Y, sensitivity, K2);

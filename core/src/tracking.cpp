@@ -1,6 +1,7 @@
 // Eq. 2 by scipy's DOP853 in the core (see tracking.hpp): the loop of accepted steps of
 // extjac.solver.continuous._integrate, with the GIL released, and its binding.
 #include "extjac/tracking.hpp"
+#include "extjac/deadline.hpp"
 
 #include <nanobind/eigen/dense.h>
 #include <nanobind/nanobind.h>
@@ -54,7 +55,7 @@ class Tracker {
   // dz/dθ at (θ, z) into out; false (stop set) past the deadline or where the Python
   // side must take over: a singular chart or a non-finite value.
   bool rhs(double theta, const VectorXd &z, Eigen::Ref<Eigen::RowVectorXd> out, double *condition = nullptr) {
-    if (Clock::now() > deadline_) return halt(kTrackDeadline);
+    if (Clock::now() > deadline_ || past_global_deadline()) return halt(kTrackDeadline);
     ++evaluations;
     x_ = z.head(n_);
     if (!std::isfinite(x_.dot(x_))) return halt(kTrackEvent);

@@ -13,6 +13,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
 
+from . import backend
 from .errors import OutOfTime
 
 __all__ = ["check_deadline", "deadline"]
@@ -25,10 +26,15 @@ _DEADLINE: ContextVar[float] = ContextVar("extjac_deadline", default=float("inf"
 def deadline(instant: float) -> Iterator[None]:
     """Within the block, :func:`check_deadline` raises once :func:`time.monotonic` passes ``instant``."""
     token = _DEADLINE.set(float(instant))
+    core = backend.loaded()
+    if core is not None:  # the compiled core's long loops honour it too
+        core.set_deadline(float(instant))
     try:
         yield
     finally:
         _DEADLINE.reset(token)
+        if core is not None:
+            core.set_deadline(_DEADLINE.get())
 
 
 def current_deadline() -> float:

@@ -13,4 +13,7 @@ namespace extjac {
 // The geometric design's characteristic equation (geometric.cpp).
 void bind_geometric(nanobind::module_ &m);
 
+// The tracking integrator: DOP853 on Eq. 2 with the core's step (tracking.cpp).
+void bind_tracking(nanobind::module_ &m);
+
 }  // namespace extjac
