@@ -52,13 +52,16 @@ foreach(var EXTJAC_PINOCCHIO_INCLUDE EXTJAC_EIGEN_INCLUDE EXTJAC_PINOCCHIO_LIB E
                         "packages provide it: pip install pin cmeel-eigen)")
   endif()
 endforeach()
+execute_process(COMMAND "${Python_EXECUTABLE}" -c "import numpy; print(numpy.get_include())"
+                OUTPUT_VARIABLE EXTJAC_NUMPY_INCLUDE OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
 execute_process(COMMAND "${Python_EXECUTABLE}" -c "import pinocchio; print(pinocchio.__version__)"
                 OUTPUT_VARIABLE EXTJAC_PINOCCHIO_VERSION OUTPUT_STRIP_TRAILING_WHITESPACE COMMAND_ERROR_IS_FATAL ANY)
 
 file(GLOB EXTJAC_CORE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/core/src/*.cpp")
 nanobind_add_module(_core NB_STATIC NOMINSIZE ${EXTJAC_CORE_SOURCES})
 target_include_directories(_core PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/core/include")
-target_include_directories(_core SYSTEM PRIVATE "${EXTJAC_PINOCCHIO_INCLUDE}" "${EXTJAC_EIGEN_INCLUDE}")
+target_include_directories(_core SYSTEM PRIVATE "${EXTJAC_PINOCCHIO_INCLUDE}" "${EXTJAC_EIGEN_INCLUDE}"
+                           "${EXTJAC_NUMPY_INCLUDE}")
 # The definitions Pinocchio's own CMake targets carry: they select its explicit
 # template instantiations (linked from libpinocchio_default) and the Boost.MPL sizes
 # its joint variant is compiled with.

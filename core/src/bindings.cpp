@@ -10,6 +10,7 @@
 
 #include <thread>
 
+#include "extjac/arrays.hpp"
 #include "extjac/bindings.hpp"
 #include "extjac/deadline.hpp"
 #include "extjac/regulate.hpp"
@@ -34,8 +35,55 @@ using IntMatrix = Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowM
 
 namespace {
 
-nb::object step_tuple(const Step &s) {
-  return nb::make_tuple(nb::cast(s.dx), s.condition, s.sign == 0 ? nb::none() : nb::cast(double(s.sign)));
+nb::object sign_of(const Step &s) { return s.sign == 0 ? nb::none() : nb::cast(double(s.sign)); }
+
+nb::object step_tuple(const Step &s) { return nb::make_tuple(arrays::vector_out(s.dx), s.condition, sign_of(s)); }
+
+// The hot one-point calls: arrays in and out through NumPy's C API (arrays.hpp).
+nb::tuple value_and_jacobian(FrameTask &t, nb::handle x, nb::handle ref) {
+  thread_local VectorXd xv, k, r;
+  thread_local MatrixXd J;
+  ChartSingular sing;
+  arrays::vector_in(x, t.n(), "x", xv);
+  bool ok;
+  if (ref.is_none()) {
+    ok = t.value_and_jacobian(xv, nullptr, k, J, sing);
+  } else {
+    arrays::vector_in(ref, t.m(), "reference", r);
+    ok = t.value_and_jacobian(xv, r.data(), k, J, sing);
+  }
+  if (!ok) raise_chart_error(t.chart(), sing);
+  return nb::make_tuple(arrays::vector_out(k), arrays::matrix_out(J));
+}
+
+nb::object inverse_step(Inverse &inv, nb::handle x, nb::handle J, nb::handle v) {
+  thread_local VectorXd xv, vv;
+  thread_local RowMatrix Jr;
+  thread_local MatrixXd Jm;
+  if (!PyArray_Check(J.ptr()) || PyArray_NDIM(reinterpret_cast<PyArrayObject *>(J.ptr())) != 2)
+    throw nb::type_error("J: expected a 2-d numpy array");
+  auto *Ja = reinterpret_cast<PyArrayObject *>(J.ptr());
+  const Eigen::Index m = PyArray_DIM(Ja, 0), n = PyArray_DIM(Ja, 1);
+  arrays::vector_in(x, n, "x", xv);
+  arrays::matrix_in(J, m, n, "J", Jr);
+  arrays::vector_in(v, m, "v", vv);
+  Jm = Jr;
+  return step_tuple(inv.step(xv, Jm, vv));
+}
+
+// One step of Eq. 2/3 at x: k, J, e = k − y, and J#(x) (dy − γ e), in one call.
+nb::tuple ik_step(FrameTask &task, Inverse &inverse, nb::handle x, nb::handle y, nb::handle dy, double gamma) {
+  thread_local VectorXd xv, yv, dyv, k, e;
+  thread_local MatrixXd J;
+  ChartSingular sing;
+  arrays::vector_in(x, task.n(), "x", xv);
+  arrays::vector_in(y, task.m(), "y", yv);
+  arrays::vector_in(dy, task.m(), "dy", dyv);
+  if (!task.value_and_jacobian(xv, yv.data(), k, J, sing)) raise_chart_error(task.chart(), sing);
+  e = k - yv;
+  const Step s = inverse.step(xv, J, dyv - gamma * e);
+  return nb::make_tuple(arrays::vector_out(s.dx), s.condition, sign_of(s), arrays::matrix_out(J),
+                        arrays::vector_out(e));
 }
 
 Chart make_chart(const std::string &name, double parameter) {
@@ -79,17 +127,6 @@ nb::tuple regulate_one(FrameTask &task, Inverse &inverse, const VectorXd &x0, co
   return nb::make_tuple(r.x, r.status, r.iterations, r.err_p, r.err_o, r.condition, r.inside);
 }
 
-// One step of Eq. 2/3 at x: k, J, e = k − y, and J#(x) (dy − γ e), in one call.
-nb::tuple ik_step(FrameTask &task, Inverse &inverse, Vec x, Vec y, Vec dy, double gamma) {
-  VectorXd k;
-  MatrixXd J;
-  ChartSingular sing;
-  const VectorXd xv = x, yv = y;
-  if (!task.value_and_jacobian(xv, yv.data(), k, J, sing)) raise_chart_error(task.chart(), sing);
-  VectorXd e = k - yv;
-  const Step s = inverse.step(xv, J, dy - gamma * e);
-  return nb::make_tuple(s.dx, s.condition, s.sign == 0 ? nb::none() : nb::cast(double(s.sign)), RowMatrix(J), e);
-}
 
 nb::tuple regulate_many(FrameTask &task, Inverse &inverse, const MatrixXd &X0, const MatrixXd &Y, double tol_p,
                         double tol_o, long max_iterations, double gain, nb::object v_lower, nb::object v_upper,
@@ -153,6 +190,7 @@ nb::tuple regulate_many(FrameTask &task, Inverse &inverse, const MatrixXd &X0, c
 
 NB_MODULE(_core, m) {
   using namespace extjac;
+  if (_import_array() < 0) throw nb::python_error();  // NumPy's C API (arrays.hpp)
   // the task maps and inverses cached by Python objects may outlive the module at exit
   nb::set_leak_warnings(false);
   m.doc() = "The compiled core of extjac (Pinocchio's C++ API); the Python modules are its reference.";
@@ -172,23 +210,7 @@ NB_MODULE(_core, m) {
            "v_index"_a, "unbounded"_a, "identity"_a, "affine"_a)
       .def_prop_ro("n", &FrameTask::n)
       .def_prop_ro("m", &FrameTask::m)
-      .def("value_and_jacobian",
-           [](FrameTask &t, Vec x, nb::object ref) {
-             VectorXd k;
-             MatrixXd J;
-             ChartSingular sing;
-             const VectorXd xv = x;
-             bool ok;
-             if (ref.is_none()) {
-               ok = t.value_and_jacobian(xv, nullptr, k, J, sing);
-             } else {
-               const VectorXd r = nb::cast<VectorXd>(ref);
-               ok = t.value_and_jacobian(xv, r.data(), k, J, sing);
-             }
-             if (!ok) raise_chart_error(t.chart(), sing);
-             return nb::make_tuple(k, RowMatrix(J));
-           },
-           "x"_a, "reference"_a.none())
+      .def("value_and_jacobian", &value_and_jacobian, "x"_a, "reference"_a.none())
       .def("spatial_jacobian",
            [](FrameTask &t, Vec x) {
              MatrixXd J;
@@ -218,7 +240,7 @@ NB_MODULE(_core, m) {
 
   nb::class_<Inverse>(m, "Inverse")
       .def_prop_ro("cond_max", &Inverse::cond_max)
-      .def("step", [](Inverse &inv, Vec x, Mat J, Vec v) { return step_tuple(inv.step(x, J, v)); })
+      .def("step", &inverse_step, "x"_a, "J"_a, "v"_a)
       .def("kinematic", &Inverse::kinematic);
   nb::class_<PseudoInverse, Inverse>(m, "PseudoInverse").def(nb::init<double, double>(), "cond_max"_a, "damping"_a);
   nb::class_<ExtendedJacobian, Inverse>(m, "ExtendedJacobian")

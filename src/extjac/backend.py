@@ -11,6 +11,7 @@ and the reference otherwise, with one :class:`~extjac.errors.ExtjacWarning` sayi
 from __future__ import annotations
 
 import contextlib
+import importlib
 import os
 import warnings
 from collections.abc import Iterator
@@ -40,7 +41,8 @@ def _load() -> ModuleType | None:
     try:
         import pinocchio  # loads libpinocchio_default first, as the core links against it
 
-        from . import _core  # type: ignore[attr-defined]
+        # the optional extension module, by name: it may be missing
+        _core = importlib.import_module(f"{__package__}._core")
     except ImportError as exc:
         _reason = f"extjac was installed without its compiled core ({exc})"
         return None

@@ -13,8 +13,6 @@ the same ODE, as accurate as x itself.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -23,11 +21,11 @@ from .._deadline import deadline
 from ..errors import ChartError, OutOfTime
 from ..status import Singularity, Status
 from .core_tracking import tracker
+from .pieces import DenseOutput, Pieces, interpolate_rows
 from .system import Budget, IKSystem, Run, limit_reached
 
 __all__ = ["FIRST_SAMPLE_BATCH", "SAMPLE_BATCH_RANGE", "SAMPLE_BATCH_SECONDS", "run_continuous"]
 
-DenseOutput = Callable[[np.ndarray | float], np.ndarray]
 
 #: How long (s) one batch of samples may take at the end of a run, between two looks
 #: at the clock, and the fewest and most samples in a batch: the first batch is sized
@@ -46,64 +44,6 @@ class _Stop(Exception):
     def __init__(self, status: Status, singularity: Singularity | None = None):
         super().__init__(str(status))
         self.status, self.singularity = status, singularity
-
-
-@dataclass
-class _Pieces:
-    """The dense outputs of the accepted steps, and the θ where each one starts."""
-
-    start: np.ndarray
-    knots: list[float] = field(default_factory=lambda: [0.0])
-    dense: list[DenseOutput] = field(default_factory=list)
-    #: dx/dθ at each knot (the right-hand side there), once known.
-    slopes: list[np.ndarray] = field(default_factory=list)
-
-    def add(self, theta_end: float, piece: DenseOutput, slope: np.ndarray) -> None:
-        self.knots.append(theta_end)
-        self.dense.append(piece)
-        self.slopes.append(slope)
-
-    def slopes_at(self, theta: np.ndarray) -> np.ndarray:
-        """dx/dθ at each θ, interpolated linearly between the knots, shape (K, n)."""
-        n = self.start.size - 1
-        if len(self.slopes) < len(self.knots):  # no right-hand side known: the run never started
-            return np.zeros((np.size(theta), n))
-        return _interpolate_rows(theta, np.array(self.knots), np.array(self.slopes))
-
-    def at_end(self) -> np.ndarray:
-        """The state (x, velocity norm) at the last knot."""
-        return self.dense[-1](self.knots[-1]) if self.dense else self.start
-
-    def checkpoints(self, per_step: int = 8) -> tuple[np.ndarray, np.ndarray]:
-        """θ and x at every step's ends and ``per_step`` − 1 points inside each step:
-        where a motion that leaves the joint limits and comes back is caught."""
-        n = self.start.size - 1
-        if not self.dense:
-            return np.zeros(1), self.start[None, :n]
-        knots = np.array(self.knots)
-        inner = knots[:-1, None] + np.diff(knots)[:, None] * (np.arange(per_step) / per_step)[None, :]
-        theta = np.append(inner.ravel(), knots[-1])
-        return theta, self.evaluate(theta)[:n].T
-
-    def evaluate(self, theta: np.ndarray) -> np.ndarray:
-        """The state at each θ, shape (n + 1, K)."""
-        if not self.dense:
-            return np.repeat(self.start[:, None], np.size(theta), axis=1)
-        theta = np.atleast_1d(theta)
-        knots = np.array(self.knots)
-        idx = np.clip(np.searchsorted(knots, theta, side="right") - 1, 0, len(self.dense) - 1)
-        out = np.empty((self.start.size, theta.size))
-        # each step's samples as one slice (of θ sorted by step): no mask over all samples per step
-        order = None if np.all(idx[1:] >= idx[:-1]) else np.argsort(idx, kind="stable")
-        sorted_idx = idx if order is None else idx[order]
-        bounds = np.searchsorted(sorted_idx, np.arange(len(self.dense) + 1))
-        for k in np.flatnonzero(np.diff(bounds)):
-            part = slice(bounds[k], bounds[k + 1])
-            if order is None:
-                out[:, part] = self.dense[k](theta[part])
-            else:
-                out[:, order[part]] = self.dense[k](theta[order[part]])
-        return out
 
 
 def _margin(system: IKSystem, log_limit: float, theta: float, x: np.ndarray) -> float:
@@ -163,7 +103,7 @@ def run_continuous(
             raise _Stop(s.status, s) from None
         return np.append(dx, dx @ dx)
 
-    pieces = _Pieces(np.append(x0, 0.0))
+    pieces = Pieces(np.append(x0, 0.0))
     began, evaluations = time.monotonic(), system.evaluations
     try:
         with deadline(budget.deadline):  # an expensive inverse gives up there too
@@ -188,7 +128,7 @@ def run_continuous(
 
 
 def _integrate(
-    system: IKSystem, stepper: Any, pieces: _Pieces, budget: Budget
+    system: IKSystem, stepper: Any, pieces: Pieces, budget: Budget
 ) -> tuple[Status, Singularity | None, str]:
     """Step until θmax, a limit, a failure or a singularity; the accepted steps go into
     ``pieces``. Returns the status, the singularity (if any) and the failure's reason.
@@ -227,7 +167,7 @@ def _integrate(
     return Status.COMPLETED, None, ""
 
 
-def _sampled(system: IKSystem, pieces: _Pieces, n_samples: int, status: Status, singularity: Singularity | None,
+def _sampled(system: IKSystem, pieces: Pieces, n_samples: int, status: Status, singularity: Singularity | None,
              message: str, budget: Budget, first: int) -> Run:
     """The run sampled at ``n_samples`` evenly spaced θ from 0 to where it ended.
 
@@ -281,7 +221,7 @@ def _sampled(system: IKSystem, pieces: _Pieces, n_samples: int, status: Status, 
     return Run(theta, X, dX, E, velocity_norm, status, message, singularity, pieces.checkpoints())
 
 
-def _errors_between_knots(system: IKSystem, pieces: _Pieces, theta: np.ndarray, X: np.ndarray) -> np.ndarray:
+def _errors_between_knots(system: IKSystem, pieces: Pieces, theta: np.ndarray, X: np.ndarray) -> np.ndarray:
     """Task errors at the samples θ (x = X) once time is up: exact at no more points than
     the steps that cover them (the forward kinematics there), interpolated in between."""
     n = pieces.start.size - 1
@@ -290,16 +230,7 @@ def _errors_between_knots(system: IKSystem, pieces: _Pieces, theta: np.ndarray, 
     at = knots[first:]
     if at.size >= theta.size:
         return system.errors(theta, X)
-    return _interpolate_rows(theta, at, system.errors(at, pieces.evaluate(at)[:n].T))
-
-
-def _interpolate_rows(theta: np.ndarray, knots: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """The rows ``values`` (one per knot, sorted knots) interpolated linearly at each θ,
-    shape (K, columns); constant beyond the ends."""
-    out = np.empty((np.size(theta), values.shape[1]))
-    for j in range(values.shape[1]):  # np.interp per column: no (K, columns) temporaries
-        out[:, j] = np.interp(theta, knots, values[:, j])
-    return out
+    return interpolate_rows(theta, at, system.errors(at, pieces.evaluate(at)[:n].T))
 
 
 def _message(status: Status, singularity: Singularity | None, theta_end: float, theta_max: float, budget: Budget,

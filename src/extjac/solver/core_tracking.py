@@ -29,9 +29,9 @@ import numpy as np
 
 from .. import backend
 from ..paths import CirclePath, ConstantTarget
+from .pieces import Pieces
 
 if TYPE_CHECKING:
-    from .continuous import _Pieces
     from .system import Budget, IKSystem
 
 __all__ = ["CHUNK_SECONDS", "CorePiece", "CoreTracker", "power_coefficients", "tracker"]
@@ -51,7 +51,7 @@ class CoreTracker:
         self._module, self._system = module, system
         self._task, self._inverse, self._path = core_task, core_inverse, path
 
-    def advance(self, stepper: Any, pieces: _Pieces, steps_left: int, budget: Budget) -> int:
+    def advance(self, stepper: Any, pieces: Pieces, steps_left: int, budget: Budget) -> int:
         """Take accepted steps of ``stepper`` (a running scipy DOP853) in the core, add them
         to ``pieces`` and leave ``stepper`` where the core stopped. Returns the steps taken."""
         if np.ndim(stepper.rtol) != 0 or steps_left <= 0:
