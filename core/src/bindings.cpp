@@ -108,25 +108,26 @@ RowMatrix null_forms(FrameTask &task, const RowMatrix &X, const std::vector<int>
   return W;
 }
 
-nb::tuple regulate_one(FrameTask &task, Inverse &inverse, const VectorXd &x0, const VectorXd &y, double tol_p,
-                       double tol_o, long max_iterations, double gain, nb::object v_lower, nb::object v_upper,
-                       bool clamp) {
+nb::tuple regulate_one(FrameTask &task, Inverse &inverse, nb::handle x0, nb::handle y, double tol_p, double tol_o,
+                       long max_iterations, double gain, nb::handle v_lower, nb::handle v_upper, bool clamp) {
   RegulationOptions o;
   o.tol_p = tol_p, o.tol_o = tol_o, o.max_iterations = max_iterations, o.gain = gain;
+  VectorXd x, yv;
+  arrays::vector_in(x0, task.n(), "x0", x);
+  arrays::vector_in(y, task.m(), "y", yv);
   if (!v_lower.is_none()) {
     o.box = true;
     o.clamp = clamp;
-    o.v_lower = nb::cast<VectorXd>(v_lower);
-    o.v_upper = nb::cast<VectorXd>(v_upper);
+    arrays::vector_in(v_lower, task.n(), "v_lower", o.v_lower);
+    arrays::vector_in(v_upper, task.n(), "v_upper", o.v_upper);
   }
   Regulation r;
   {
     nb::gil_scoped_release release;
-    r = regulate(task, inverse, x0, y, o);
+    r = regulate(task, inverse, x, yv, o);
   }
-  return nb::make_tuple(r.x, r.status, r.iterations, r.err_p, r.err_o, r.condition, r.inside);
+  return nb::make_tuple(arrays::vector_out(r.x), r.status, r.iterations, r.err_p, r.err_o, r.condition, r.inside);
 }
-
 
 nb::tuple regulate_many(FrameTask &task, Inverse &inverse, const MatrixXd &X0, const MatrixXd &Y, double tol_p,
                         double tol_o, long max_iterations, double gain, nb::object v_lower, nb::object v_upper,
