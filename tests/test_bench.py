@@ -173,8 +173,7 @@ def test_targets_are_judged_from_the_measured_ratios():
             {"solver": "rtb-ik_LM", "median_us": 70.0, "success_rate": 1.0},
             {"solver": "ikpy", "median_us": 10.0, "success_rate": 0.5},  # not every answer right: not a peer to beat
             {"solver": "pink", "median_us": 300.0, "success_rate": 1.0}]
-    steps = {"pinv_ratio": 0.25, "extended_polynomial_ratio": 0.35, "geometric_fd_ratio": 60.0,
-             "geometric_sensitivity_ratio": 40.0}
+    steps = {"pinv_ratio": 0.25, "extended_polynomial_ratio": 0.35, "geometric_auto_ratio": 60.0}
     tracking = {"panda_pinv": {"speedup": 12.0, "cycles": 10}, "polycrank_pinv": {"speedup": 8.0, "cycles": 10}}
     out = {t["target"]: t for t in targets({"scenarios": {"local": {"runs": runs}},
                                             "steps": {"panda": steps}, "tracking": tracking})}
@@ -182,8 +181,7 @@ def test_targets_are_judged_from_the_measured_ratios():
     assert not fastest["met"] and fastest["measured"] == pytest.approx(40 / 70)  # 0.57 > 0.5
     assert out["panda: pinv step / minimal Pinocchio step"]["met"]  # 0.25 <= 0.3
     assert not out["panda: extended_polynomial step / minimal Pinocchio step"]["met"]
-    assert not out["panda: geometric (fd) step / minimal Pinocchio step"]["met"]  # 60 > 50 on the Panda
-    assert out["panda: geometric (sensitivity) step / minimal Pinocchio step"]["met"]
+    assert not out["panda: geometric (default Dh) step / minimal Pinocchio step"]["met"]  # 60 > 50 on the Panda
     assert out["tracking panda_pinv: Python time / core time (repeat, 10 loops)"]["met"]
     assert not out["tracking polycrank_pinv: Python time / core time (repeat, 10 loops)"]["met"]
 

@@ -63,7 +63,7 @@ def test_missing_augmenter_file(polycrank_task, tmp_path):
         ("zero_leaf", (0.1, 1j), "zero_leaf: expected real numbers"),
         ("zero_leaf", 0.5, "zero_leaf must be a sequence of numbers"),
         ("zero_leaf", "0.5", "zero_leaf must be a sequence of numbers"),
-        ("dh", "central", "dh must be one of fd, sensitivity, got 'central'"),
+        ("dh", "central", "dh must be one of auto, fd, sensitivity, got 'central'"),
         ("steps", 0, "steps must be an integer in [1, 100000], got 0"),
         ("steps", 10**9, "steps must be an integer in [1, 100000], got 1000000000"),
         ("damping", -0.1, "damping must be a finite number in [0.0, 1000000.0], got -0.1"),

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ._validation import as_point, describe, integer
-from .augmenters.geometric import DH_METHODS, MAX_RK4_STEPS, GeometricAugmenter
+from .augmenters.geometric import DH_CHOICES, MAX_RK4_STEPS, GeometricAugmenter
 from .augmenters.polynomial import load_augmenter, nonoptimal_augmenter
 from .errors import InvalidValueError
 from .inverses import DEFAULT_COND_MAX, ExtendedJacobian, PseudoInverse, RightInverse, check_cond_max, check_damping
@@ -47,7 +47,8 @@ class MethodOptions:
         zero_leaf: ``geometric``: a point of the zero-leaf, finite numbers within
             ±:data:`~extjac.quadrature.region.MAX_COORDINATE` (one per joint coordinate;
             default: the paper's for its task, else the task's reference configuration).
-        dh: ``geometric``: how Dh is computed, one of ``DH_METHODS``.
+        dh: ``geometric``: how Dh is computed, one of ``DH_CHOICES`` ("auto": the
+            sensitivity in the compiled core, else differences).
         steps: ``geometric``: RK4 steps of the characteristic equation where RK4 is
             used, 1 to :data:`~extjac.augmenters.geometric.MAX_RK4_STEPS`.
         damping: ``pinv``: damped least squares with this λ (0: off), 0 to
@@ -61,7 +62,7 @@ class MethodOptions:
     cond_max: float = DEFAULT_COND_MAX
     leaf: int | None = None
     zero_leaf: tuple[float, ...] | None = None
-    dh: str = DH_METHODS[0]
+    dh: str = "auto"
     steps: int = 16
     damping: float = 0.0
 
@@ -79,8 +80,8 @@ class MethodOptions:
             "steps": integer(self.steps, "steps", minimum=1, maximum=MAX_RK4_STEPS),
             "damping": check_damping(self.damping),
         }
-        if not isinstance(self.dh, str) or self.dh not in DH_METHODS:
-            raise InvalidValueError(f"dh must be one of {', '.join(DH_METHODS)}, got {describe(self.dh)}")
+        if not isinstance(self.dh, str) or self.dh not in DH_CHOICES:
+            raise InvalidValueError(f"dh must be one of {', '.join(DH_CHOICES)}, got {describe(self.dh)}")
         for name, value in fields.items():  # normalised (plain int / float / tuple): frozen, so through object
             object.__setattr__(self, name, value)
 

@@ -60,10 +60,12 @@ from ..quadrature.region import check_coordinate_bound
 from ..task_maps import FrameTaskMap, TaskMap
 from .base import Augmenter, DesignInfo
 
-__all__ = ["DH_METHODS", "INTEGRATORS", "GeometricAugmenter"]
+__all__ = ["DH_CHOICES", "DH_METHODS", "INTEGRATORS", "GeometricAugmenter"]
 
 #: How the differential of a geometric augmenter can be computed.
 DH_METHODS = ("fd", "sensitivity")
+#: What a design may ask for: a method, or "auto" (the sensitivity in the core, else differences).
+DH_CHOICES = ("auto", *DH_METHODS)
 #: How the characteristic equation can be integrated.
 INTEGRATORS = ("auto", "collocation", "rk4")
 #: "auto" uses collocation up to this batch size: above it RK4 does less arithmetic
@@ -100,10 +102,12 @@ class GeometricAugmenter(Augmenter):
             (its leaf entry is ignored).
         leaf: 0-based leaf coordinate k (default: the codistribution's).
         steps: RK4 steps from t = 1 to t = 0.
-        dh: ``"fd"`` (central differences, the 2n points in one batch) or
-            ``"sensitivity"`` (forward sensitivity). They agree to ~1e-10 on POLYCRANK;
-            "fd" is the default: numpy batches favour one wide evaluation of ω over
-            the extra work for ∂ω.
+        dh: ``"fd"`` (central differences, the 2n points in one batch),
+            ``"sensitivity"`` (forward sensitivity) or ``"auto"`` (the default): the
+            sensitivity where the compiled core integrates the design (one integration
+            with the analytic ∂ω, several times cheaper than 2n), differences in
+            Python (numpy batches favour one wide evaluation of ω over the extra work
+            for ∂ω). They agree to ~1e-10 on POLYCRANK.
         fd_step: Step of the central differences (rad).
         info: What the map was designed for (taken from a task map when given one).
         integrator: ``"auto"``, ``"collocation"`` or ``"rk4"`` (module docstring).
@@ -123,7 +127,7 @@ class GeometricAugmenter(Augmenter):
         zero_leaf: ArrayLike,
         leaf: int | None = None,
         steps: int = 16,
-        dh: str = "fd",
+        dh: str = "auto",
         fd_step: float = 1e-5,
         info: DesignInfo | None = None,
         integrator: str = "auto",
@@ -149,8 +153,8 @@ class GeometricAugmenter(Augmenter):
         n = codistribution.n
         c = check_coordinate_bound(as_point(zero_leaf, n, "zero_leaf"), "zero_leaf")[None]
         steps = integer(steps, "steps", minimum=1, maximum=MAX_RK4_STEPS)
-        if dh not in DH_METHODS:
-            raise AugmenterError(f"unknown Dh method {describe(dh)}; expected one of {', '.join(DH_METHODS)}")
+        if dh not in DH_CHOICES:
+            raise AugmenterError(f"unknown Dh method {describe(dh)}; expected one of {', '.join(DH_CHOICES)}")
         fd_step = positive(fd_step, "fd_step")
         if integrator not in INTEGRATORS:
             raise AugmenterError(f"unknown integrator {describe(integrator)}; expected one of {', '.join(INTEGRATORS)}")
@@ -248,7 +252,7 @@ class GeometricAugmenter(Augmenter):
     def differential(self, x: ArrayLike) -> np.ndarray:
         """Dh(x) by ``dh`` (finite differences or sensitivity), shape (1, n) or (N, 1, n)."""
         pts, single = as_points(x, self.n, "x")
-        if self.dh == "sensitivity":
+        if self.dh_method == "sensitivity":
             D = self._integrate(pts, with_sensitivity=True)[1][:, None, :]
         else:
             D = self._finite_difference(pts)
@@ -260,6 +264,14 @@ class GeometricAugmenter(Augmenter):
         if core is not None:
             return core.differential(x, current_deadline())
         return self.differential(x)
+
+    @property
+    def dh_method(self) -> str:
+        """How Dh is computed now: ``dh``, with "auto" resolved (sensitivity where the
+        core integrates this design, else differences)."""
+        if self.dh != "auto":
+            return self.dh
+        return "sensitivity" if self.core_augmenter() is not None else "fd"
 
     def core_augmenter(self) -> Any | None:
         """This design in the compiled core (``extjac._core.Geometric``), built once, or None.
@@ -287,7 +299,7 @@ class GeometricAugmenter(Augmenter):
         core_task = task.core_task()
         if core_task is None:
             return False
-        return module.Geometric(core_task, self.k, np.array(self.zero_leaf), self.steps, self.dh == "sensitivity",
+        return module.Geometric(core_task, self.k, np.array(self.zero_leaf), self.steps, self.dh != "fd",
                                 self.fd_step, float(cod.singular_tol))
 
     def _finite_difference(self, pts: np.ndarray) -> np.ndarray:

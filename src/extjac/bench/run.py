@@ -24,7 +24,7 @@ import numpy as np
 
 from .. import backend
 from ..augmenters import Augmenter, MonomialBasis, fit_variational
-from ..augmenters.geometric import DH_METHODS, GeometricAugmenter
+from ..augmenters.geometric import DH_CHOICES, GeometricAugmenter
 from ..errors import InvalidValueError
 from ..paper import polycrank as pc
 from ..quadrature import Region, SobolRule
@@ -180,18 +180,19 @@ def _step_costs(panda: Robot, fitted: Augmenter) -> dict[str, Any]:
     polycrank = load_robot("polycrank")
     p1 = pc.PROBLEM_1
     tool = FrameTaskMap(polycrank, "tool", "zxz")
-    # the paper's design (leaf x4, its zero-leaf) with ω through Pinocchio: what the core runs
-    zero_leaf = pc.zero_leaf_point(pc.ZERO_LEAF_A, pc.ZERO_LEAF_B, pc.ZERO_LEAF_C)
+    # the paper's leaf coordinate x4 with ω through Pinocchio (what the core runs); the
+    # zero-leaf through Problem 1's start: the paper's (x3 = x6 = x7 = 0) lies where the
+    # chart-free Jacobian loses rank and ω through Pinocchio cannot be normalised
     steps = {
         "polycrank": costs.step_costs(
             polycrank, "tool", "zxz", np.array(p1.x0), np.array(p1.target), pc.eq28_augmenter(),
-            {dh: GeometricAugmenter(tool, zero_leaf, pc.LEAF_COORDINATE, dh=dh) for dh in DH_METHODS},
+            {dh: GeometricAugmenter(tool, np.array(p1.x0), pc.LEAF_COORDINATE, dh=dh) for dh in DH_CHOICES},
         )
     }
     hand = FrameTaskMap(panda, "panda_hand", "log")
     x = panda.x_reference + 0.1
     y = hand.value(panda.x_reference + 0.3)
-    geo: dict[str, Augmenter] = {dh: GeometricAugmenter(hand, panda.x_reference, dh=dh) for dh in DH_METHODS}
+    geo: dict[str, Augmenter] = {dh: GeometricAugmenter(hand, panda.x_reference, dh=dh) for dh in DH_CHOICES}
     steps["panda"] = costs.step_costs(panda, "panda_hand", "log", x, y, fitted, geo, inner=120)
     return steps
 
@@ -231,10 +232,10 @@ def targets(results: dict[str, Any]) -> list[dict[str, Any]]:
         for name in ("pinv", "extended_polynomial"):
             add(f"{robot}: {name} step / minimal Pinocchio step", st[f"{name}_ratio"], 0.3,
                 st[f"{name}_ratio"] <= 0.3, "x")
-        for dh in DH_METHODS:
-            ratio = st[f"geometric_{dh}_ratio"]
-            add(f"{robot}: geometric ({dh}) step / minimal Pinocchio step", ratio, geometric_bound,
-                ratio <= geometric_bound, "x")
+        # judged on the default ("auto": the sensitivity in the core); fd and sensitivity are reported too
+        ratio = st["geometric_auto_ratio"]
+        add(f"{robot}: geometric (default Dh) step / minimal Pinocchio step", ratio, geometric_bound,
+            ratio <= geometric_bound, "x")
     for case, tr in results.get("tracking", {}).items():
         add(f"tracking {case}: Python time / core time (repeat, {tr['cycles']} loops)", tr["speedup"], 10.0,
             tr["speedup"] >= 10.0, "x")
@@ -289,7 +290,7 @@ def format_report(results: dict[str, Any]) -> str:
     for robot, st in results.get("steps", {}).items():
         lines += ["", f"one step on {robot} (median; ratio to the minimal Pinocchio step)",
                   f"  minimal Pinocchio step       {st['minimal_pinocchio_us']:9.1f} us"]
-        for name in ("pinv", "extended_polynomial", "geometric_fd", "geometric_sensitivity"):
+        for name in ("pinv", "extended_polynomial", "geometric_auto", "geometric_fd", "geometric_sensitivity"):
             for label in (name, f"{name}_python"):
                 if f"{label}_us" in st:
                     lines.append(f"  {label:<28s} {st[label + '_us']:9.1f} us  {st[label + '_ratio']:7.2f}x")

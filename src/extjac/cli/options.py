@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..augmenters.geometric import DH_METHODS, MAX_RK4_STEPS
+from ..augmenters.geometric import DH_CHOICES, MAX_RK4_STEPS
 from ..errors import InvalidValueError
 from ..inverses import DEFAULT_COND_MAX, MAX_DAMPING
 from ..methods import METHOD_NAMES, MethodOptions
@@ -159,8 +159,9 @@ def add_method_options(p: argparse.ArgumentParser) -> None:
                    help="geometric: 1-based leaf coordinate (default x4 for polycrank, else automatic)")
     p.add_argument("--zero-leaf", type=number, nargs="+", default=None, metavar="C",
                    help="geometric: a point of the zero-leaf (default: the paper's for polycrank)")
-    p.add_argument("--dh", choices=DH_METHODS, default=defaults.dh,
-                   help=f"geometric: Dh by central differences or forward sensitivity (default {defaults.dh})")
+    p.add_argument("--dh", choices=DH_CHOICES, default=defaults.dh,
+                   help="geometric: Dh by central differences (fd) or forward sensitivity; auto: the sensitivity "
+                        f"in the compiled core, else differences (default {defaults.dh})")
     p.add_argument("--steps", type=integer_option("steps", 1, MAX_RK4_STEPS), default=defaults.steps,
                    help="geometric: RK4 steps of the characteristic equation where RK4 is used (large "
                         "batches; one solver step uses Chebyshev collocation)")
