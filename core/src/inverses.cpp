@@ -86,10 +86,11 @@ Step extended_step(const MatrixXd &J, const MatrixXd &Dh, const VectorXd &v, dou
     if (!(U(a, a) != 0.0)) return not_a_step(n);  // an exactly zero pivot
     if (U(a, a) < 0) ++negative;
   }
-  // Eigen's estimate of 1/κ₁ from the factors (Hager–Higham, as LAPACK's dgecon)
-  const double rcond = w.lu.rcond();
-  if (!(rcond > 0) || !std::isfinite(rcond)) return not_a_step(n);
-  const double kappa1 = 1.0 / rcond;
+  // κ₁ exactly, from the inverse the factors give: for these small matrices cheaper
+  // than Eigen's iterative estimate (which LAPACK's dgecon is), and never below it
+  w.inverse = w.lu.inverse();
+  const double kappa1 = norm1(w.A) * norm1(w.inverse);
+  if (!std::isfinite(kappa1)) return not_a_step(n);
   w.rhs.setZero(n);
   w.rhs.head(m) = v;
   const double perm = w.lu.permutationP().determinant();

@@ -58,8 +58,8 @@ void Polynomial::differential(const VectorXd &x, MatrixXd &Dh) {
   const int K = static_cast<int>(E_.rows()), n = static_cast<int>(E_.cols()), r = static_cast<int>(F_.rows());
   Dh.resize(r, n);
   if (affine_) {
-    const VectorXd Sx = S_ * x;
-    for (int row = 0; row < r; ++row) Dh.row(row) = b_.row(row) + Sx.segment(row * n, n).transpose();
+    Sx_.noalias() = S_ * x;
+    for (int row = 0; row < r; ++row) Dh.row(row) = b_.row(row) + Sx_.segment(row * n, n).transpose();
     return;
   }
   // ∂_j φ_k = e_kj x_j^(e_kj − 1) Π_{i≠j} x_i^e_ki, the product without division

@@ -50,6 +50,7 @@ class Polynomial : public Augmenter {
   // degree ≤ 2: Dh(x) = b + S x (S of shape r·n × n, row-major blocks)
   bool affine_ = false;
   MatrixXd b_, S_;
+  VectorXd Sx_;  // S x, kept between calls
 };
 
 // The extended step with Dh given (an augmenter the core does not hold); the
