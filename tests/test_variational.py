@@ -256,14 +256,16 @@ def test_fit_memory_bound():
 
 
 def test_monomial_values_without_the_large_intermediate():
-    """The chunk's monomial values, one coordinate at a time, are the products numpy's
-    prod forms, bit for bit (the fit's results do not change)."""
+    """The chunk's monomial values, one coordinate at a time (powers by repeated
+    products), are the products numpy's prod of powers forms, to rounding."""
     from extjac.augmenters.variational import _monomials
 
     rng = np.random.default_rng(3)
     pts = rng.uniform(-3, 3, size=(500, 5))
     alphas = rng.integers(0, 4, size=(40, 5))
-    assert np.array_equal(_monomials(pts, alphas), np.prod(pts[:, None, :] ** alphas[None, :, :], axis=2))
+    expected = np.prod(pts[:, None, :] ** alphas[None, :, :], axis=2)
+    assert np.allclose(_monomials(pts, alphas), expected, rtol=1e-14, atol=0)
+    assert np.array_equal(_monomials(pts, np.zeros((3, 5), dtype=int)), np.ones((500, 3)))
 
 
 @pytest.mark.parametrize(

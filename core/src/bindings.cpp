@@ -161,8 +161,9 @@ nb::tuple regulate_many(FrameTask &task, Inverse &inverse, const MatrixXd &X0, c
     if (threads == 1) {
       work(task, inverse, 0, N);
     } else {
-      // each thread its own Pinocchio data and inverse (with its augmenter's state)
-      std::vector<FrameTask> tasks(threads, task);
+      // each thread its own Pinocchio data (the task's kept copies) and inverse (with its augmenter's state)
+      std::vector<FrameTask *> tasks;
+      for (int t = 0; t < threads; ++t) tasks.push_back(&task.worker(t));
       std::vector<std::shared_ptr<Inverse>> inverses;
       for (int t = 0; t < threads; ++t) inverses.push_back(inverse.clone());
       // an exception in a worker (e.g. singular forms of a geometric map) is kept and
@@ -172,7 +173,7 @@ nb::tuple regulate_many(FrameTask &task, Inverse &inverse, const MatrixXd &X0, c
       for (int t = 0; t < threads; ++t)
         pool.emplace_back([&, t] {
           try {
-            work(tasks[t], *inverses[t], N * t / threads, N * (t + 1) / threads);
+            work(*tasks[t], *inverses[t], N * t / threads, N * (t + 1) / threads);
           } catch (...) {
             failures[t] = std::current_exception();
           }

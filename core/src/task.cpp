@@ -133,6 +133,12 @@ void FrameTask::jacobian_derivative(const VectorXd &x, const VectorXd &u, Matrix
   }
 }
 
+FrameTask &FrameTask::worker(int i) {
+  if (i == 0) return *this;
+  while (static_cast<int>(workers_.size()) < i) workers_.push_back(std::make_unique<FrameTask>(*this));
+  return *workers_[i - 1];
+}
+
 template <class F>
 void FrameTask::parallel_rows(int N, int threads, F fn) {
   threads = std::max(1, std::min(threads, N / 64));  // too few rows: not worth a thread
@@ -140,7 +146,7 @@ void FrameTask::parallel_rows(int N, int threads, F fn) {
     fn(*this, 0, N);
     return;
   }
-  while (static_cast<int>(workers_.size()) < threads - 1) workers_.push_back(std::make_unique<FrameTask>(*this));
+  worker(threads - 1);  // the copies, made once
   std::vector<std::exception_ptr> failures(threads);
   std::vector<std::thread> pool;
   for (int t = 1; t < threads; ++t)
@@ -161,27 +167,70 @@ void FrameTask::parallel_rows(int N, int threads, F fn) {
     if (f) std::rethrow_exception(f);
 }
 
+namespace {
+// ω at one configuration from its spatial Jacobian J (M × n, M = n − r): J_O S = −J_L,
+// ω_O = Sᵀ, ω_L = I. M fixed at compile time (3 or 6 for a frame task): no allocation.
+template <int M>
+void forms_at(const MatrixXd &J, const std::vector<int> &leaf, const std::vector<int> &others, int n,
+              double *w) {
+  using Square = Eigen::Matrix<double, M, M>;
+  using Tall = Eigen::Matrix<double, M, Eigen::Dynamic, 0, M, 64>;
+  const int r = static_cast<int>(leaf.size());
+  Square JO;
+  Tall JL(M, r);
+  for (int c = 0; c < M; ++c) JO.col(c) = J.col(others[c]);
+  for (int c = 0; c < r; ++c) JL.col(c) = -J.col(leaf[c]);
+  Eigen::PartialPivLU<Square> lu(JO);
+  bool singular = false;
+  for (int d = 0; d < M; ++d) singular = singular || !(lu.matrixLU()(d, d) != 0.0);
+  for (int f = 0; f < r; ++f) {
+    double *row = w + f * n;
+    if (singular) {
+      for (int c = 0; c < M; ++c) row[others[c]] = std::numeric_limits<double>::infinity();
+    } else {
+      const Eigen::Matrix<double, M, 1> s = lu.solve(JL.col(f));
+      for (int c = 0; c < M; ++c) row[others[c]] = s[c];
+    }
+    row[leaf[f]] = 1.0;
+  }
+}
+
+void forms_at_dynamic(const MatrixXd &J, const std::vector<int> &leaf, const std::vector<int> &others, int n,
+                      double *w) {
+  const int M = static_cast<int>(others.size()), r = static_cast<int>(leaf.size());
+  MatrixXd JO(M, M), JL(M, r);
+  for (int c = 0; c < M; ++c) JO.col(c) = J.col(others[c]);
+  for (int c = 0; c < r; ++c) JL.col(c) = -J.col(leaf[c]);
+  Eigen::PartialPivLU<MatrixXd> lu(JO);
+  bool singular = false;
+  for (int d = 0; d < M; ++d) singular = singular || !(lu.matrixLU()(d, d) != 0.0);
+  const MatrixXd S = singular ? MatrixXd::Constant(M, r, std::numeric_limits<double>::infinity())
+                              : MatrixXd(lu.solve(JL));
+  for (int f = 0; f < r; ++f) {
+    for (int c = 0; c < M; ++c) w[f * n + others[c]] = S(c, f);
+    w[f * n + leaf[f]] = 1.0;
+  }
+}
+}  // namespace
+
 void FrameTask::null_forms(const RowMatrix &X, const std::vector<int> &leaf, RowMatrix &W, int threads) {
   const int N = static_cast<int>(X.rows()), n = n_, r = static_cast<int>(leaf.size());
   std::vector<int> others;
   for (int j = 0; j < n; ++j)
     if (std::find(leaf.begin(), leaf.end(), j) == leaf.end()) others.push_back(j);
+  const int M = static_cast<int>(others.size());
   W.setZero(N, r * n);
   parallel_rows(N, threads, [&](FrameTask &task, int begin, int end) {
-    MatrixXd J, JO(others.size(), others.size()), JL(others.size(), r);
-    Eigen::PartialPivLU<MatrixXd> lu;
+    MatrixXd J;
     for (int a = begin; a < end; ++a) {
       task.spatial_jacobian(X.row(a).transpose(), J);
-      for (std::size_t c = 0; c < others.size(); ++c) JO.col(c) = J.col(others[c]);
-      for (int c = 0; c < r; ++c) JL.col(c) = J.col(leaf[c]);
-      lu.compute(JO);
-      bool singular = false;
-      for (int d = 0; d < JO.rows(); ++d) singular = singular || !(lu.matrixLU()(d, d) != 0.0);
-      const MatrixXd S = singular ? MatrixXd::Constant(JO.rows(), r, std::numeric_limits<double>::infinity())
-                                  : MatrixXd(lu.solve(-JL));
-      for (int f = 0; f < r; ++f) {
-        for (std::size_t c = 0; c < others.size(); ++c) W(a, f * n + others[c]) = S(c, f);
-        W(a, f * n + leaf[f]) = 1.0;
+      double *w = W.row(a).data();
+      if (M == 6 && r <= 64) {
+        forms_at<6>(J, leaf, others, n, w);
+      } else if (M == 3 && r <= 64) {
+        forms_at<3>(J, leaf, others, n, w);
+      } else {
+        forms_at_dynamic(J, leaf, others, n, w);
       }
     }
   });

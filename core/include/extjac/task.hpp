@@ -99,6 +99,8 @@ class FrameTask {
   // Frame placements and full Jacobians at each row of X: position (N × 3),
   // rotation (N × 9, row-major) and J (N × 6n, row-major 6 × n blocks).
   void kinematics_batch(const RowMatrix &X, RowMatrix &position, RowMatrix &rotation, RowMatrix &J6, int threads);
+  // This task for thread 0, a copy of its own (kept for later calls) for thread i > 0.
+  FrameTask &worker(int i);
 
  private:
   // Run fn(task, begin, end) over [0, N) on up to `threads` threads (this task for
