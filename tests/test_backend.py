@@ -407,3 +407,11 @@ def _check_installed_wheel(wheel: Path, site: Path) -> None:
     assert result["status"] == "completed"
     assert result["active"] == "python"
     assert len(result["warnings"]) == 1 and result["warnings"][0].startswith(MISSING_CORE), result["warnings"]
+
+
+def test_the_core_is_built_where_it_is_required():
+    """CI sets EXTJAC_REQUIRE_CORE=1: a core that silently failed to build would turn
+    every comparison with the reference into a skip, so there it is a failure."""
+    if os.environ.get("EXTJAC_REQUIRE_CORE") != "1":
+        pytest.skip("EXTJAC_REQUIRE_CORE is not set")
+    assert backend.available(), backend.unavailable_reason()
