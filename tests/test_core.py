@@ -478,3 +478,92 @@ def test_one_step_equals_the_pieces(robots: dict[str, extjac.Robot], case: tuple
                 tol = max(1e-12, SOLVE_C * EPS * kappa) * float(np.linalg.norm(step_p.dx))
                 assert float(np.linalg.norm(step_c.dx - step_p.dx)) <= tol
                 assert step_c.sign == step_p.sign
+
+
+# ------------------------------------------------------------------ threads, deadlines, caches
+def test_python_threads_sharing_a_task_get_the_serial_answers(panda_robot):
+    """The core's objects keep buffers between calls: calls from several Python threads
+    are serialised inside the core, so each answer is the one a single thread gets."""
+    import threading
+
+    task = extjac.FrameTaskMap(panda_robot, "panda_hand", "log")
+    inverse = PseudoInverse()
+    rng = np.random.default_rng(7)
+    goals = panda_robot.x_reference + rng.uniform(-0.5, 0.5, (60, 7))
+    X0, Y = goals + rng.uniform(-0.3, 0.3, goals.shape), task.value(goals)
+    serial = [regulate(task, inverse, X0[i], Y[i]).x for i in range(60)]
+    batch = extjac.regulate_many(task, inverse, X0, Y, threads=2).x
+    found: dict[tuple[int, int], np.ndarray] = {}
+
+    def work(worker: int) -> None:
+        for i in range(60):
+            found[(worker, i)] = regulate(task, inverse, X0[i], Y[i]).x if worker % 2 else \
+                extjac.regulate_many(task, inverse, X0[i:i + 1], Y[i:i + 1], threads=2).x[0]
+
+    threads = [threading.Thread(target=work, args=(w,)) for w in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert np.array_equal(batch, serial)
+    assert all(np.array_equal(x, serial[i]) for (_, i), x in found.items()) and len(found) == 240
+
+
+def test_the_deadline_is_the_callers_own(panda_robot):
+    """A deadline in force in one thread does not stop the core's work for another."""
+    import threading
+    import time
+
+    from extjac._deadline import deadline
+    from extjac.augmenters.geometric import GeometricAugmenter
+    from extjac.errors import OutOfTime
+
+    task = extjac.FrameTaskMap(panda_robot, "panda_hand", "log")
+    geo = GeometricAugmenter(task, panda_robot.x_reference, dh="sensitivity", steps=20_000)
+    x = panda_robot.x_reference + 0.1
+    inside = threading.Event()
+    result: dict[str, object] = {}
+
+    def expired() -> None:
+        with deadline(time.monotonic() - 1.0):
+            inside.set()
+            try:
+                geo.differential_one(x)
+            except OutOfTime:
+                result["expired"] = "OutOfTime"
+            time.sleep(0.2)
+
+    t = threading.Thread(target=expired)
+    t.start()
+    inside.wait()
+    result["free"] = GeometricAugmenter(task, panda_robot.x_reference, dh="sensitivity").differential_one(x)
+    t.join()
+    assert result["expired"] == "OutOfTime" and np.all(np.isfinite(result["free"]))
+
+
+def test_a_changed_parameter_rebuilds_the_core_object(panda_robot):
+    """The core copies what it needs; a caller changing a chart's tolerance, a design's
+    steps or a map's coefficients gets the same answer as the reference, not a stale one."""
+    from extjac.augmenters.geometric import GeometricAugmenter
+    from extjac.augmenters.polynomial import PolynomialAugmenter
+
+    task = extjac.FrameTaskMap(extjac.load_robot("polycrank"), "tool", "zxz")
+    x = np.array([0.8, 2.356194, 1.570796, 0.0, 0.0, 0.523599, 1.570796])
+    y = task.value(x + 0.05)
+    task.value_and_jacobian_one(x, y)  # the core task built with the default tolerance
+    task.chart.singular_tol = 10.0  # now every rotation is "singular"
+    for which in ("core", "python"):
+        with backend.use(which), pytest.raises(ChartError):
+            task.value_and_jacobian_one(x, y)
+    geo = GeometricAugmenter(extjac.FrameTaskMap(panda_robot, "panda_hand", "log"), panda_robot.x_reference)
+    xp = panda_robot.x_reference + 0.1
+    geo.value(xp)
+    geo.steps = 1
+    with backend.use("python"):
+        one_step_h = geo.value(xp)
+    assert np.allclose(geo.value(xp), one_step_h, rtol=0, atol=1e-12)
+    poly = random_polynomial_augmenter(7, 3, seed=2, scale=0.1)
+    assert isinstance(poly, PolynomialAugmenter)
+    poly.differential_one(xp)
+    with pytest.raises(ValueError):
+        poly.coefficients[0, 0] = 5.0  # read-only: the cached differentials stay right

@@ -202,3 +202,22 @@ def test_a_passed_deadline_stops_both_backends():
     for name in ("core", "python"):
         with backend.use(name), deadline(time.monotonic() - 1.0), pytest.raises(OutOfTime, match="characteristic"):
             geo.value(X)
+
+
+def test_sensitivity_where_the_zero_leaf_makes_the_other_columns_singular():
+    """TIAGo's torso and first three arm joints, position task: at the zero-leaf (every
+    joint at 0) J_O is singular while ω is finite (0/0 resolved), and the analytic
+    derivative −λᵀ(∂J/∂x)ω would multiply a huge λ by a vanishing factor; the core
+    differentiates ω by differences there, as the reference does everywhere."""
+    robot = extjac.load_robot("tiago", tip="arm_tool_link",
+                              lock_joints=["arm_4_joint", "arm_5_joint", "arm_6_joint", "arm_7_joint"])
+    task = extjac.FrameTaskMap(robot, chart="position")
+    rng = np.random.default_rng(1)
+    X = robot.x_reference + rng.uniform(-0.3, 0.3, size=(3, task.n))
+    sens = GeometricAugmenter(task, zero_leaf=robot.x_reference, dh="sensitivity", steps=16)
+    fd = GeometricAugmenter(task, zero_leaf=robot.x_reference, dh="fd", steps=16, fd_step=1e-6)
+    core = sens.differential(X)
+    with backend.use("python"):
+        reference = sens.differential(X)
+    assert np.allclose(core, reference, rtol=0, atol=1e-9)
+    assert np.allclose(core, fd.differential(X), rtol=0, atol=1e-8)  # differences of the core's own h

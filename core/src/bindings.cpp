@@ -24,6 +24,16 @@ using Vec = nb::DRef<const VectorXd>;
 using Mat = nb::DRef<const MatrixXd>;
 using IntMatrix = Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
+double python_deadline() {
+  // looked up once and kept for the life of the process (no destructor at exit)
+  static PyObject *current = nb::object(nb::module_::import_("extjac._deadline").attr("current_deadline")).release().ptr();
+  PyObject *value = PyObject_CallNoArgs(current);
+  if (value == nullptr) throw nb::python_error();
+  const double instant = PyFloat_AsDouble(value);
+  Py_DECREF(value);
+  return instant;
+}
+
 [[noreturn]] void raise_chart_error(const Chart &chart, const ChartSingular &sing) {
   // the message is built by extjac.charts, the same as the Python path's
   nb::object error = nb::module_::import_("extjac.charts")
@@ -44,6 +54,7 @@ nb::tuple value_and_jacobian(FrameTask &t, nb::handle x, nb::handle ref) {
   thread_local VectorXd xv, k, r;
   thread_local MatrixXd J;
   ChartSingular sing;
+  CallScope scope;
   arrays::vector_in(x, t.n(), "x", xv);
   bool ok;
   if (ref.is_none()) {
@@ -68,6 +79,7 @@ nb::object inverse_step(Inverse &inv, nb::handle x, nb::handle J, nb::handle v) 
   arrays::matrix_in(J, m, n, "J", Jr);
   arrays::vector_in(v, m, "v", vv);
   Jm = Jr;
+  CallScope scope(python_deadline());  // a geometric map integrates its characteristics here
   return step_tuple(inv.step(xv, Jm, vv));
 }
 
@@ -79,6 +91,7 @@ nb::tuple ik_step(FrameTask &task, Inverse &inverse, nb::handle x, nb::handle y,
   arrays::vector_in(x, task.n(), "x", xv);
   arrays::vector_in(y, task.m(), "y", yv);
   arrays::vector_in(dy, task.m(), "dy", dyv);
+  CallScope scope(python_deadline());
   if (!task.value_and_jacobian(xv, yv.data(), k, J, sing)) raise_chart_error(task.chart(), sing);
   e = k - yv;
   const Step s = inverse.step(xv, J, dyv - gamma * e);
@@ -96,6 +109,7 @@ nb::tuple kinematics_batch(FrameTask &task, const RowMatrix &X, int threads) {
   RowMatrix pos, rot, jac;
   {
     nb::gil_scoped_release release;
+    CallScope scope;
     task.kinematics_batch(X, pos, rot, jac, threads);
   }
   return nb::make_tuple(pos, rot, jac);
@@ -104,6 +118,7 @@ nb::tuple kinematics_batch(FrameTask &task, const RowMatrix &X, int threads) {
 RowMatrix null_forms(FrameTask &task, const RowMatrix &X, const std::vector<int> &leaf, int threads) {
   RowMatrix W;
   nb::gil_scoped_release release;
+  CallScope scope;
   task.null_forms(X, leaf, W, threads);
   return W;
 }
@@ -122,8 +137,10 @@ nb::tuple regulate_one(FrameTask &task, Inverse &inverse, nb::handle x0, nb::han
     arrays::vector_in(v_upper, task.n(), "v_upper", o.v_upper);
   }
   Regulation r;
+  const double deadline = python_deadline();
   {
     nb::gil_scoped_release release;
+    CallScope scope(deadline);
     r = regulate(task, inverse, x, yv, o);
   }
   return nb::make_tuple(arrays::vector_out(r.x), r.status, r.iterations, r.err_p, r.err_o, r.condition, r.inside);
@@ -142,9 +159,11 @@ nb::tuple regulate_many(FrameTask &task, Inverse &inverse, const MatrixXd &X0, c
   if (!v_lower.is_none()) {
     o.box = true;
     o.clamp = clamp;
-    o.v_lower = nb::cast<VectorXd>(v_lower);
-    o.v_upper = nb::cast<VectorXd>(v_upper);
+    arrays::vector_in(v_lower, task.n(), "v_lower", o.v_lower);
+    arrays::vector_in(v_upper, task.n(), "v_upper", o.v_upper);
   }
+  if (X0.cols() != task.n() || Y.cols() != task.m() || (Y.rows() != 1 && Y.rows() != N))
+    throw nb::value_error("regulate_many: X0 must be (N, n) and Y (N, m) or (1, m)");
   auto work = [&](FrameTask &t, Inverse &inv, int begin, int end) {
     for (int a = begin; a < end; ++a) {
       const Regulation r = regulate(t, inv, X0.row(a).transpose(), Y.row(Y.rows() == 1 ? 0 : a).transpose(), o);
@@ -155,8 +174,10 @@ nb::tuple regulate_many(FrameTask &task, Inverse &inverse, const MatrixXd &X0, c
       errors(a, 0) = r.err_p, errors(a, 1) = r.err_o, errors(a, 2) = r.condition;
     }
   };
+  const double deadline = python_deadline();
   {
     nb::gil_scoped_release release;
+    CallScope scope(deadline);
     threads = std::max(1, std::min(threads, N));
     if (threads == 1) {
       work(task, inverse, 0, N);
@@ -216,12 +237,14 @@ NB_MODULE(_core, m) {
       .def("spatial_jacobian",
            [](FrameTask &t, Vec x) {
              MatrixXd J;
+             CallScope scope;
              t.spatial_jacobian(x, J);
              return RowMatrix(J);
            })
       .def("jacobian_derivative",
            [](FrameTask &t, Vec x, Vec u) {
              MatrixXd J, dJu;
+             CallScope scope;
              t.jacobian_derivative(x, u, J, dJu);
              return nb::make_tuple(RowMatrix(J), RowMatrix(dJu));
            })
@@ -233,12 +256,16 @@ NB_MODULE(_core, m) {
       .def_prop_ro("r", &Augmenter::r)
       .def("differential", [](Augmenter &a, Vec x) {
         MatrixXd Dh;
+        CallScope scope(python_deadline());
         a.differential(x, Dh);
         return RowMatrix(Dh);
       });
   nb::class_<Polynomial, Augmenter>(m, "Polynomial")
       .def(nb::init<const IntMatrix &, const MatrixXd &>(), "exponents"_a, "coefficients"_a)
-      .def("value", &Polynomial::value);
+      .def("value", [](const Polynomial &p, Vec x) {
+        CallScope scope;
+        return p.value(x);
+      });
 
   nb::class_<Inverse>(m, "Inverse")
       .def_prop_ro("cond_max", &Inverse::cond_max)
@@ -252,8 +279,6 @@ NB_MODULE(_core, m) {
     return step_tuple(extended_step(J, Dh, v, cond_max, work));
   });
   m.def("condition", [](Mat A) { return condition_2norm(A); });
-  m.def("set_deadline", [](double instant) { global_deadline().store(instant); }, "instant"_a,
-        "The time.monotonic instant the core's long loops give up at (inf: none).");
 
   m.def("regulate", &regulate_one, "task"_a, "inverse"_a, "x0"_a, "y"_a, "tol_p"_a, "tol_o"_a, "max_iterations"_a,
         "gain"_a, "v_lower"_a.none(), "v_upper"_a.none(), "clamp"_a);

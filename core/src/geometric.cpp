@@ -67,6 +67,31 @@ void Geometric::omega() {
   w_.tail(n - 1 - k) = sol_.tail(n - 1 - k);
 }
 
+bool Geometric::ill_conditioned() const {
+  const auto d = lu_.matrixLU().diagonal().cwiseAbs();
+  return !(d.minCoeff() > 1e-6 * d.maxCoeff());
+}
+
+void Geometric::forms_derivative_by_differences(const Eigen::Ref<const VectorXd> &Xt) {
+  const int n = task_.n();
+  constexpr double step = 1e-6;
+  saved_p_ = p_;
+  saved_w_ = w_;
+  wX_.resize(n);
+  for (int l = 0; l < n; ++l) {
+    p_ = saved_p_;
+    p_[l] += step;
+    omega();
+    const double plus = w_.dot(Xt);
+    p_ = saved_p_;
+    p_[l] -= step;
+    omega();
+    wX_[l] = (plus - w_.dot(Xt)) / (2 * step);
+  }
+  p_ = saved_p_;  // ω and its factors back at the stage point
+  omega();
+}
+
 void Geometric::contraction() {
   if (!screw_joints_) {
     MatrixXd J_unused;
@@ -141,12 +166,16 @@ void Geometric::rhs(double t, const MatrixXd &X, const MatrixXd &Xt, const Matri
     for (int i = 0; i < n; ++i) dz += w_[i] * Xt(i, b);
     dU(0, b) = -dz;
     if (!sensitivity) continue;
-    // Σ_j X̃_j ∂ω_j/∂x_l = −λᵀ (∂J/∂x_l) ω with λ = J_O⁻ᵀ X̃_O
-    contraction();
-    XO_.head(k) = Xt.col(b).head(k);
-    XO_.tail(n - 1 - k) = Xt.col(b).tail(n - 1 - k);
-    lambda_.noalias() = lu_.transpose().solve(XO_);
-    wX_.noalias() = -(dJu_.transpose() * lambda_);
+    if (ill_conditioned()) {
+      forms_derivative_by_differences(Xt.col(b));
+    } else {
+      // Σ_j X̃_j ∂ω_j/∂x_l = −λᵀ (∂J/∂x_l) ω with λ = J_O⁻ᵀ X̃_O
+      contraction();
+      XO_.head(k) = Xt.col(b).head(k);
+      XO_.tail(n - 1 - k) = Xt.col(b).tail(n - 1 - k);
+      lambda_.noalias() = lu_.transpose().solve(XO_);
+      wX_.noalias() = -(dJu_.transpose() * lambda_);
+    }
     const double a = -wX_[k];
     for (int i = 0; i < n; ++i) {
       const double g = i == k ? 0.0 : -(t * wX_[i] + w_[i]);
@@ -256,6 +285,7 @@ auto timed(Geometric &g, double deadline, F &&f) {
   } reset{g};
   g.set_deadline(deadline);
   nb::gil_scoped_release release;
+  CallScope scope(deadline);
   return f();
 }
 

@@ -262,8 +262,10 @@ nb::tuple track_binding(FrameTask &task, Inverse &inverse, bool circle, const Ve
   const TrackPath path{circle, start, radius, period, u, v};
   TrackOptions options{t_bound, rtol, atol, max_steps, seconds};
   Tracking r;
+  const double deadline = python_deadline();
   {
     nb::gil_scoped_release release;
+    CallScope scope(deadline);
     r = track(task, inverse, path, gamma, TrackState{t, h_abs, y, f}, options);
   }
   const long S = r.steps;
@@ -280,8 +282,10 @@ nb::object sample_binding(FrameTask &task, Inverse &inverse, bool circle, const 
   const TrackPath path{circle, start, radius, period, u, v};
   RowMatrix dX, E;
   bool ok;
+  const double deadline = python_deadline();
   {
     nb::gil_scoped_release release;
+    CallScope scope(deadline);
     ok = sample(task, inverse, path, gamma, theta, X, dX, E);
   }
   return ok ? nb::object(nb::make_tuple(dX, E)) : nb::none();

@@ -13,7 +13,6 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from contextvars import ContextVar
 
-from . import backend
 from .errors import OutOfTime
 
 __all__ = ["check_deadline", "deadline"]
@@ -26,20 +25,15 @@ _DEADLINE: ContextVar[float] = ContextVar("extjac_deadline", default=float("inf"
 def deadline(instant: float) -> Iterator[None]:
     """Within the block, :func:`check_deadline` raises once :func:`time.monotonic` passes ``instant``."""
     token = _DEADLINE.set(float(instant))
-    core = backend.loaded()
-    if core is not None:  # the compiled core's long loops honour it too
-        core.set_deadline(float(instant))
     try:
         yield
     finally:
         _DEADLINE.reset(token)
-        if core is not None:
-            core.set_deadline(_DEADLINE.get())
 
 
 def current_deadline() -> float:
-    """The deadline in force (``time.monotonic()`` seconds; inf when none), for code
-    that checks it itself (the compiled core)."""
+    """The deadline in force in this context (``time.monotonic()`` seconds; inf when
+    none), for code that checks it itself: the compiled core reads it at every call."""
     return _DEADLINE.get()
 
 

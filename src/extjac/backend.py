@@ -97,11 +97,6 @@ def _warn_once() -> None:
                       "set EXTJAC_BACKEND=python to silence this", ExtjacWarning, stacklevel=3)
 
 
-def loaded() -> ModuleType | None:
-    """The core module if it has been loaded (whichever backend is selected), else None."""
-    return _loaded
-
-
 def threads() -> int:
     """Threads the core's batched evaluations use (over many configurations at once):
     ``EXTJAC_THREADS`` if set to a positive integer, else one per core."""

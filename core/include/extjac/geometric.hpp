@@ -67,7 +67,7 @@ class Geometric : public Augmenter {
   // scratch, kept between calls
   MatrixXd J6_, Jv_, dJv_, dJu_, JO_;
   Eigen::PartialPivLU<MatrixXd> lu_;
-  VectorXd p_, w_, rhs_, sol_, lambda_, XO_, uv_, wX_;
+  VectorXd p_, w_, rhs_, sol_, lambda_, XO_, uv_, wX_, saved_p_, saved_w_;
   Eigen::Vector3d position_;
   Matrix3 rotation_;
   // every joint revolute or prismatic: ∂J from J alone (screw_contraction), else
@@ -78,6 +78,11 @@ class Geometric : public Augmenter {
   void omega();
   // dJu_ = Σ_j ∂J_{:,j}/∂x_l ω_j (spatial rows × n) at p_, after omega().
   void contraction();
+  // Σ_j X̃_j ∂ω_j/∂x_l into wX_ by central differences of ω (step 1e-6, as the Python
+  // reference): where J_O is nearly singular but ω is finite (0/0 resolved), the
+  // analytic form −λᵀ(∂J/∂x_l)ω multiplies a huge λ by a vanishing factor.
+  void forms_derivative_by_differences(const Eigen::Ref<const VectorXd> &Xt);
+  bool ill_conditioned() const;  // J_O at p_ close to singular (its LU's pivots)
   // d U / dt at t for every column; throws SingularForms at the worst singular point.
   void rhs(double t, const MatrixXd &X, const MatrixXd &Xt, const MatrixXd &U, bool sensitivity, MatrixXd &dU);
   MatrixXd fd_differentials(const MatrixXd &X);

@@ -70,7 +70,7 @@ class Inverse {
   double cond_max() const { return cond_max_; }
   virtual Step step(const VectorXd &x, const MatrixXd &J, const VectorXd &v) = 0;
   // "kinematic" (true) if J itself is singular at x, else algorithmic
-  virtual bool kinematic(const MatrixXd &J) const { return !(condition_2norm(J) <= cond_max_); }
+  virtual bool kinematic(const MatrixXd &J) const { return condition_2norm(J) > cond_max_; }  // NaN: algorithmic, as in Python
   virtual std::shared_ptr<Inverse> clone() const = 0;
 
  protected:

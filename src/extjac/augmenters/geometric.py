@@ -168,6 +168,7 @@ class GeometricAugmenter(Augmenter):
         self.k = int(codistribution.leaf[0])
         c = c[0].copy()
         c[self.k] = 0.0
+        c.setflags(write=False)  # the core's copy is made from it (a new array is a new design)
         self.zero_leaf = c
         self.steps = int(steps)
         self.dh = dh
@@ -175,7 +176,7 @@ class GeometricAugmenter(Augmenter):
         base = info or task_info or DesignInfo()
         self.info = DesignInfo(base.robot, base.frame, base.chart, n, 1)
         self._transverse = np.arange(n) != self.k
-        self._core: Any | None = None  # the core's design, False where it does not serve it
+        self._core: tuple[tuple[Any, ...], Any] | None = None  # (what it was built for, the core's or None)
 
     @property
     def name(self) -> str:
@@ -284,9 +285,12 @@ class GeometricAugmenter(Augmenter):
         module = backend.core()
         if module is None:
             return None
-        if self._core is None:
-            self._core = self._core_geometric(module)
-        return self._core or None
+        # built for the design as it is now: a caller may have changed a parameter
+        key = (self.codistribution, self.k, self.zero_leaf, self.steps, self.dh, self.fd_step, self.integrator,
+               self.codistribution.singular_tol)
+        if self._core is None or not _same(self._core[0], key):
+            self._core = (key, self._core_geometric(module) or None)
+        return self._core[1]
 
     def _core_geometric(self, module: Any) -> Any:
         """The core's Geometric for this design, or False where the core does not serve it."""
@@ -454,6 +458,11 @@ class GeometricAugmenter(Augmenter):
         rhs = -np.einsum("ij,bjl->bil", S, np.moveaxis(g, 0, 1))
         rhs[:, :, k] += 1.0
         return np.linalg.solve(A, rhs)[:, 0, :]  # node 0 is t = 0
+
+
+def _same(a: tuple[Any, ...], b: tuple[Any, ...]) -> bool:
+    """Whether two design keys are the same: objects by identity, numbers by value."""
+    return all(x is y or (not isinstance(x, np.ndarray) and x == y) for x, y in zip(a, b, strict=True))
 
 
 def _core_singular_error(point: np.ndarray, omega: np.ndarray, leaf: int, singular_tol: float) -> CodistributionError:

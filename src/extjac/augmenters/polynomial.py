@@ -105,13 +105,14 @@ class PolynomialAugmenter(Augmenter):
         if not isinstance(label, str):
             raise AugmenterError(f"label must be a string, got {type(label).__name__}")
         F = _coefficient_matrix(coefficients, basis)
+        F.setflags(write=False)  # the cached differentials (Python and core) are built from it
         self.basis = basis
         self.coefficients = F
         base = info or DesignInfo()
         self.info = DesignInfo(base.robot, base.frame, base.chart, basis.n, F.shape[0])
         self.label = label
         self.metadata, self._fitted_region = checked_metadata(metadata, basis.n)
-        self._core: Any | None = None
+        self._core: tuple[np.ndarray, Any] | None = None
 
     @property
     def name(self) -> str:
@@ -137,10 +138,11 @@ class PolynomialAugmenter(Augmenter):
         module = backend.core()
         if module is None:
             return None
-        if self._core is None:
-            self._core = module.Polynomial(np.ascontiguousarray(self.basis.exponents, dtype=np.int32),
-                                           np.array(self.coefficients))
-        return self._core
+        # built for these coefficients (read-only, so only a new array changes them)
+        if self._core is None or self._core[0] is not self.coefficients:
+            self._core = (self.coefficients, module.Polynomial(
+                np.ascontiguousarray(self.basis.exponents, dtype=np.int32), np.array(self.coefficients)))
+        return self._core[1]
 
     def differential_one(self, x: np.ndarray) -> np.ndarray:
         core = self.core_augmenter()

@@ -113,7 +113,7 @@ class FrameTaskMap(TaskMap):
         self._model, self._oMf = robot.model, self._data.oMf
         self._frame_jacobian, self._rf = pin.computeFrameJacobian, pin.LOCAL_WORLD_ALIGNED
         self._reference_choice: ReferenceChoice | None = None
-        self._core: Any | None = None
+        self._core: tuple[tuple[Chart, float | None], Any] | None = None  # (what it was built for, the core's)
 
     @property
     def joint_limits(self) -> JointLimits:
@@ -150,9 +150,11 @@ class FrameTaskMap(TaskMap):
         module = backend.core()
         if module is None:
             return None
-        if self._core is None:
-            self._core = _core_task(module, self)
-        return self._core if self._core is not False else None
+        # the chart and its tolerance as they are now: a caller may have changed either
+        key = (self.chart, _chart_parameter(self.chart))
+        if self._core is None or self._core[0] != key:
+            self._core = (key, _core_task(module, self, key[1]))
+        return self._core[1]
 
     def kinematics(self, x: ArrayLike) -> FrameKinematics:
         """Frame placement and world Jacobians (in x coordinates) at configurations x.
@@ -302,21 +304,26 @@ class FrameTaskMap(TaskMap):
         return self.value_and_jacobian(x, reference)[1]
 
 
-def _core_task(module: Any, task: FrameTaskMap) -> Any:
-    """The core's FrameTask for ``task``, or False for a chart it does not know."""
-    chart = task.chart
+def _chart_parameter(chart: Chart) -> float | None:
+    """The tolerance the core's chart takes (Euler: singular_tol, log: singular_margin),
+    or None for a chart of the user's own, which the core does not hold."""
     if type(chart) is PositionChart:
-        parameter = 0.0
-    elif type(chart) is EulerChart:
-        parameter = chart.singular_tol
-    elif type(chart) is LogChart:
-        parameter = chart.singular_margin
-    else:
-        return False
+        return 0.0
+    if type(chart) is EulerChart:
+        return float(chart.singular_tol)
+    if type(chart) is LogChart:
+        return float(chart.singular_margin)
+    return None
+
+
+def _core_task(module: Any, task: FrameTaskMap, parameter: float | None) -> Any | None:
+    """The core's FrameTask for ``task`` with its chart's ``parameter``, or None for a chart it does not know."""
+    if parameter is None:
+        return None
     robot, jm = task.robot, task.robot.joint_map
     q_index, v_index, unbounded = robot.q_layout
     return module.FrameTask(
-        robot.serialized_model, task.frame_id, chart.name, parameter, np.array(jm.matrix), np.array(jm.inverse_matrix),
-        np.array(jm.offset), np.array(robot.q_neutral), q_index.tolist(), v_index.tolist(), unbounded.tolist(),
-        jm.is_identity, robot.q_is_affine_in_x,
+        robot.serialized_model, task.frame_id, task.chart.name, parameter, np.array(jm.matrix),
+        np.array(jm.inverse_matrix), np.array(jm.offset), np.array(robot.q_neutral), q_index.tolist(),
+        v_index.tolist(), unbounded.tolist(), jm.is_identity, robot.q_is_affine_in_x,
     )
