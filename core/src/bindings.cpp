@@ -79,7 +79,8 @@ nb::object inverse_step(Inverse &inv, nb::handle x, nb::handle J, nb::handle v) 
   arrays::matrix_in(J, m, n, "J", Jr);
   arrays::vector_in(v, m, "v", vv);
   Jm = Jr;
-  CallScope scope(python_deadline());  // a geometric map integrates its characteristics here
+  // a geometric map integrates its characteristics here: only then the deadline matters
+  CallScope scope(inv.long_running() ? python_deadline() : std::numeric_limits<double>::infinity());
   return step_tuple(inv.step(xv, Jm, vv));
 }
 
@@ -91,7 +92,7 @@ nb::tuple ik_step(FrameTask &task, Inverse &inverse, nb::handle x, nb::handle y,
   arrays::vector_in(x, task.n(), "x", xv);
   arrays::vector_in(y, task.m(), "y", yv);
   arrays::vector_in(dy, task.m(), "dy", dyv);
-  CallScope scope(python_deadline());
+  CallScope scope(inverse.long_running() ? python_deadline() : std::numeric_limits<double>::infinity());
   if (!task.value_and_jacobian(xv, yv.data(), k, J, sing)) raise_chart_error(task.chart(), sing);
   e = k - yv;
   const Step s = inverse.step(xv, J, dyv - gamma * e);
@@ -248,6 +249,9 @@ NB_MODULE(_core, m) {
              t.jacobian_derivative(x, u, J, dJu);
              return nb::make_tuple(RowMatrix(J), RowMatrix(dJu));
            })
+      .def("step", [](FrameTask &t, Inverse &inv, nb::handle x, nb::handle y, nb::handle dy,
+                      double gamma) { return ik_step(t, inv, x, y, dy, gamma); },
+           "inverse"_a, "x"_a, "y"_a, "dy"_a, "gamma"_a)
       .def("kinematics_batch", &kinematics_batch, "X"_a, "threads"_a = 1)
       .def("null_forms", &null_forms, "X"_a, "leaf"_a, "threads"_a = 1);
 
@@ -256,7 +260,7 @@ NB_MODULE(_core, m) {
       .def_prop_ro("r", &Augmenter::r)
       .def("differential", [](Augmenter &a, Vec x) {
         MatrixXd Dh;
-        CallScope scope(python_deadline());
+        CallScope scope(a.long_running() ? python_deadline() : std::numeric_limits<double>::infinity());
         a.differential(x, Dh);
         return RowMatrix(Dh);
       });

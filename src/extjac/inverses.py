@@ -398,16 +398,15 @@ class ExtendedJacobian(RightInverse):
 
     def core_inverse(self) -> Any | None:
         """The core's extended Jacobian when the core holds the augmenter too, else None."""
-        module = backend.core()
-        if module is None:
-            return None
-        augmenter = self.augmenter.core_augmenter()
+        augmenter = self.augmenter.core_augmenter()  # None with the Python backend
         if augmenter is None:
             return None
-        key = (self.cond_max, augmenter)
-        if self._core is None or self._core[0][0] != self.cond_max or self._core[0][1] is not augmenter:
-            self._core = (key, module.ExtendedJacobian(augmenter, self.cond_max))
-        return self._core[1]
+        core = self._core
+        if core is None or core[0][1] is not augmenter or core[0][0] != self.cond_max:
+            module = backend.core()
+            assert module is not None  # the augmenter came from it
+            core = self._core = ((self.cond_max, augmenter), module.ExtendedJacobian(augmenter, self.cond_max))
+        return core[1]
 
     def apply_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
         core = self.core_inverse()

@@ -40,6 +40,7 @@ struct GeometricOptions {
 
 class Geometric : public Augmenter {
  public:
+  bool long_running() const override { return true; }
   Geometric(const FrameTask &task, const GeometricOptions &options);
   Geometric(const Geometric &other) = default;  // the FrameTask copy has fresh Pinocchio data
 

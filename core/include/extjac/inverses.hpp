@@ -30,6 +30,8 @@ class Augmenter {
   virtual int n() const = 0;
   virtual int r() const = 0;
   virtual void differential(const VectorXd &x, MatrixXd &Dh) = 0;
+  // Whether a differential may take long (it integrates): its calls honour the deadline.
+  virtual bool long_running() const { return false; }
   virtual std::shared_ptr<Augmenter> clone() const = 0;  // for another thread
 };
 
@@ -72,6 +74,7 @@ class Inverse {
   // "kinematic" (true) if J itself is singular at x, else algorithmic
   virtual bool kinematic(const MatrixXd &J) const { return condition_2norm(J) > cond_max_; }  // NaN: algorithmic, as in Python
   virtual std::shared_ptr<Inverse> clone() const = 0;
+  virtual bool long_running() const { return false; }  // see Augmenter::long_running
 
  protected:
   double cond_max_;
@@ -105,6 +108,7 @@ class ExtendedJacobian : public Inverse {
     return std::make_shared<ExtendedJacobian>(augmenter_->clone(), cond_max_);
   }
   const std::shared_ptr<Augmenter> &augmenter() const { return augmenter_; }
+  bool long_running() const override { return augmenter_->long_running(); }
 
  private:
   std::shared_ptr<Augmenter> augmenter_;

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import backend
 from ..inverses import OneStep, RightInverse
 from ..task_maps import TaskMap
 
@@ -28,13 +27,12 @@ def one_step(task_map: TaskMap, inverse: RightInverse, x: np.ndarray, y: np.ndar
     Raises:
         ChartError: The chart is singular at x.
     """
-    module = backend.core()
-    if module is not None:
-        core_task = task_map.core_task()
-        core_inverse = None if core_task is None else inverse.core_inverse()
+    core_task = task_map.core_task()  # None with the Python backend
+    if core_task is not None:
+        core_inverse = inverse.core_inverse()
         if core_inverse is not None:
-            dx, cond, sign, J, e = module.ik_step(core_task, core_inverse, x, y, _ZEROS[y.shape[0]] if dy is None
-                                                  else dy, gamma)
+            dx, cond, sign, J, e = core_task.step(core_inverse, x, y, _ZEROS[y.shape[0]] if dy is None else dy,
+                                                  gamma)
             return OneStep(dx, cond, sign), J, e
     k, J = task_map.value_and_jacobian_one(x, y)
     e = k - y

@@ -151,10 +151,11 @@ class FrameTaskMap(TaskMap):
         if module is None:
             return None
         # the chart and its tolerance as they are now: a caller may have changed either
-        key = (self.chart, _chart_parameter(self.chart))
-        if self._core is None or self._core[0] != key:
-            self._core = (key, _core_task(module, self, key[1]))
-        return self._core[1]
+        chart, core = self.chart, self._core
+        parameter = _chart_parameter(chart)
+        if core is None or core[0][0] is not chart or core[0][1] != parameter:
+            core = self._core = ((chart, parameter), _core_task(module, self, parameter))
+        return core[1]
 
     def kinematics(self, x: ArrayLike) -> FrameKinematics:
         """Frame placement and world Jacobians (in x coordinates) at configurations x.
