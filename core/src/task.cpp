@@ -170,16 +170,15 @@ void FrameTask::parallel_rows(int N, int threads, F fn) {
 namespace {
 // ω at one configuration from its spatial Jacobian J (M × n, M = n − r): J_O S = −J_L,
 // ω_O = Sᵀ, ω_L = I. M fixed at compile time (3 or 6 for a frame task): no allocation.
-template <int M>
-void forms_at(const MatrixXd &J, const std::vector<int> &leaf, const std::vector<int> &others, int n,
-              double *w) {
+template <int M, class Jac>
+void forms_at(const Jac &J, const std::vector<int> &leaf, const std::vector<int> &others, int n, double *w) {
   using Square = Eigen::Matrix<double, M, M>;
   using Tall = Eigen::Matrix<double, M, Eigen::Dynamic, 0, M, 64>;
   const int r = static_cast<int>(leaf.size());
   Square JO;
   Tall JL(M, r);
-  for (int c = 0; c < M; ++c) JO.col(c) = J.col(others[c]);
-  for (int c = 0; c < r; ++c) JL.col(c) = -J.col(leaf[c]);
+  for (int c = 0; c < M; ++c) JO.col(c) = J.col(others[c]).template head<M>();  // the spatial rows
+  for (int c = 0; c < r; ++c) JL.col(c) = -J.col(leaf[c]).template head<M>();
   Eigen::PartialPivLU<Square> lu(JO);
   bool singular = false;
   for (int d = 0; d < M; ++d) singular = singular || !(lu.matrixLU()(d, d) != 0.0);
@@ -221,15 +220,18 @@ void FrameTask::null_forms(const RowMatrix &X, const std::vector<int> &leaf, Row
   const int M = static_cast<int>(others.size());
   W.setZero(N, r * n);
   parallel_rows(N, threads, [&](FrameTask &task, int begin, int end) {
+    VectorXd x(n);
     MatrixXd J;
     for (int a = begin; a < end; ++a) {
-      task.spatial_jacobian(X.row(a).transpose(), J);
+      x = X.row(a).transpose();
+      task.frame_jacobian(x);  // the spatial rows are the first M of task.J6_
       double *w = W.row(a).data();
       if (M == 6 && r <= 64) {
-        forms_at<6>(J, leaf, others, n, w);
+        forms_at<6>(task.J6_, leaf, others, n, w);
       } else if (M == 3 && r <= 64) {
-        forms_at<3>(J, leaf, others, n, w);
+        forms_at<3>(task.J6_, leaf, others, n, w);
       } else {
+        J = task.J6_.topRows(M);
         forms_at_dynamic(J, leaf, others, n, w);
       }
     }

@@ -216,7 +216,8 @@ def _se3_of_target(task: FrameTaskMap, y: np.ndarray) -> pin.SE3:
 
 def design_costs(repeats: int = 3) -> dict[str, dict[str, float]]:
     """The Eq. 28 fit (closed-form ω, default graded rule) and a Panda degree-2 fit
-    through Pinocchio (2^17 Sobol points): median seconds and points per second."""
+    through Pinocchio (2^17 Sobol points) with the compiled core and with the Python
+    reference, interleaved: median seconds and points per second."""
     from .. import backend
     from ..augmenters import MonomialBasis, fit_variational
     from ..paper import polycrank as pc
@@ -238,13 +239,15 @@ def design_costs(repeats: int = 3) -> dict[str, dict[str, float]]:
     panda = load_robot("panda", lock_joints=list(PANDA_LOCKED))
     hand = FrameTaskMap(panda, "panda_hand", "zxz")
     region = Region.around(panda.x_reference, 0.5, panda.lower_limits, panda.upper_limits)
-    for name, python in (("panda_degree2_fit", False), ("panda_degree2_fit_python", True)):
-        times = []
-        for _ in range(repeats):
-            with backend.use("python") if python else contextlib.nullcontext():
+    fit_variational(hand, region, basis, SobolRule(1 << 12))  # warm-up: the core's threads and caches
+    times: dict[str, list[float]] = {"panda_degree2_fit": [], "panda_degree2_fit_python": []}
+    for _ in range(repeats):  # interleaved, so that both see the same machine
+        for name in times:
+            with backend.use("python") if name.endswith("_python") else contextlib.nullcontext():
                 fit = fit_variational(hand, region, basis, SobolRule(1 << 17))
-            times.append(fit.wall_time)
-        t = statistics.median(times)
+            times[name].append(fit.wall_time)
+    for name, samples in times.items():
+        t = statistics.median(samples)
         out[name] = {"seconds": t, "points": fit.system.n_points, "points_per_second": fit.system.n_points / t}
     return out
 
