@@ -240,13 +240,13 @@ def design_costs(repeats: int = 3) -> dict[str, dict[str, float]]:
     hand = FrameTaskMap(panda, "panda_hand", "zxz")
     region = Region.around(panda.x_reference, 0.5, panda.lower_limits, panda.upper_limits)
     fit_variational(hand, region, basis, SobolRule(1 << 12))  # warm-up: the core's threads and caches
-    times: dict[str, list[float]] = {"panda_degree2_fit": [], "panda_degree2_fit_python": []}
+    fits: dict[str, list[float]] = {"panda_degree2_fit": [], "panda_degree2_fit_python": []}
     for _ in range(repeats):  # interleaved, so that both see the same machine
-        for name in times:
+        for name in fits:
             with backend.use("python") if name.endswith("_python") else contextlib.nullcontext():
                 fit = fit_variational(hand, region, basis, SobolRule(1 << 17))
-            times[name].append(fit.wall_time)
-    for name, samples in times.items():
+            fits[name].append(fit.wall_time)
+    for name, samples in fits.items():
         t = statistics.median(samples)
         out[name] = {"seconds": t, "points": fit.system.n_points, "points_per_second": fit.system.n_points / t}
     return out
