@@ -78,8 +78,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--rule", choices=RULE_NAMES, default=None,
                    help=f"quadrature rule (default {RULE_NAMES[0]}, or sobol where the graded tensor rule would "
                         f"exceed {MAX_DEFAULT_RULE_POINTS} points: many coordinates omega depends on)")
-    p.add_argument("--points", type=integer_option("points", 1, MAX_POINTS), default=None,
-                   help=f"points of the sobol rule (or gauss size; 1 to {MAX_POINTS})")
+    p.add_argument("--points", type=integer_option("points", 2, MAX_POINTS), default=None,
+                   help=f"points of the sobol rule (or gauss size; 2 to {MAX_POINTS})")
     p.add_argument("--leaf", type=integer_option("leaf"), nargs="+", default=None, metavar="J",
                    help="1-based leaf coordinates normalising omega (default: x4 for polycrank, else automatic)")
     p.add_argument("--omega", choices=OMEGA_CHOICES, default=OMEGA_CHOICES[0],
