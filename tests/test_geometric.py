@@ -203,10 +203,15 @@ def test_panda_geometric_design(panda_robot):
 # ----------------------------------------------------------------------------- bad input
 
 
-def test_redundancy_other_than_one_is_refused(panda_robot):
+def test_redundancy_above_one_needs_as_many_leaf_coordinates_and_rk4(panda_robot):
+    """r = 4 (position-only Panda): the leaves are 4-planes; one leaf coordinate is refused,
+    and so is the collocation, which integrates r = 1 only (tests/test_geometric_r.py has the design)."""
     task = extjac.FrameTaskMap(panda_robot, "panda_hand", "position")
-    with pytest.raises(AugmenterError, match="needs redundancy r = 1; this task has r = 4"):
-        GeometricAugmenter(task, panda_robot.x_reference)
+    assert GeometricAugmenter(task, panda_robot.x_reference).r == 4
+    with pytest.raises(CodistributionError, match=r"need 4 distinct leaf coordinate\(s\)"):
+        GeometricAugmenter(task, panda_robot.x_reference, leaf=2)
+    with pytest.raises(AugmenterError, match="the collocation integrates r = 1 only; this design has r = 4"):
+        GeometricAugmenter(task, panda_robot.x_reference, integrator="collocation")
 
 
 def test_leaf_coordinate_where_omega_vanishes(polycrank_task):

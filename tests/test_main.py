@@ -282,8 +282,8 @@ def test_solve_geometric_json(capsys):
 def test_solve_geometric_bad_input(capsys):
     argv = ["solve", "--robot", "panda", "--lock", "panda_finger_joint1", "panda_finger_joint2", "--frame",
             "panda_hand", "--chart", "position", "--method", "geometric", "--target", "0.4", "0.1", "0.5"]
-    assert main(argv) == 2
-    assert "needs redundancy r = 1; this task has r = 4" in capsys.readouterr().err
+    assert main([*argv, "--leaf", "3"]) == 2  # r = 4: four leaf coordinates, or the default ones
+    assert "need 4 distinct leaf coordinate(s) (the redundancy), got [2]" in capsys.readouterr().err
     assert main(["solve", "--method", "geometric", "--zero-leaf", "1", "2"]) == 2
     assert "zero_leaf: expected 7 values, got 2" in capsys.readouterr().err
     assert main(["solve", "--method", "geometric", "--leaf", "3"]) == 2

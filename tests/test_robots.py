@@ -276,5 +276,8 @@ def test_ur5_position_only_from_the_command_line(tmp_path, capsys):
     page = tmp_path / "ur5.html"
     assert main(["animate"] + robot + ["--x0"] + x0 + target + ["--methods", "pinv", str(h), "--out", str(page)]) == 0
     assert page.stat().st_size > 1_000_000
-    assert main(["solve"] + robot + ["--x0"] + x0 + target + ["--method", "geometric"]) == 2
-    assert "r = 1" in capsys.readouterr().err
+    # the geometric design for r = 3 (Python reference), its zero-leaf through the start: a run to the target
+    capsys.readouterr()  # what animate printed
+    assert main(["solve"] + robot + ["--x0"] + x0 + target + ["--method", "geometric", "--zero-leaf"] + x0
+                + ["--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["status"] == "completed"

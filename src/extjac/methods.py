@@ -136,7 +136,7 @@ def make_inverse(method: str, task_map: TaskMap, options: MethodOptions | None =
 
 
 def geometric_augmenter(task_map: TaskMap, options: MethodOptions | None = None) -> GeometricAugmenter:
-    """The differential-geometric design for ``task_map`` (r = 1).
+    """The differential-geometric design for ``task_map`` (any r ≥ 1).
 
     On the paper's task with its leaf coordinate it is Section 5.1's design (Eq. 26 in
     closed form, the paper's zero-leaf); elsewhere ω comes from the task Jacobian and

@@ -1,6 +1,7 @@
-r"""The differential-geometric design (paper, Sections 3 and 5.1), for any r = 1 task.
+r"""The differential-geometric design (paper, Sections 3 and 5.1), for any task with r ≥ 1.
 
-Foliation: the leaves are the lines along one leaf coordinate z = x_k; the other
+Foliation: the leaves are the lines along one leaf coordinate z = x_k (r = 1), or
+the r-planes along the leaf coordinates z = x_L ∈ R^r (r > 1); the other
 coordinates y are constant on a leaf. The zero-leaf passes through a point c of
 the transverse coordinates. Homotopy (it preserves the foliation, Φ_1 = id, Φ_0
 maps onto the zero-leaf, Φ_s ∘ Φ_t = Φ_st):
@@ -14,7 +15,13 @@ F(Φ_t(y, z))/t = ω(Φ_t(y, z))·X̃(y), X̃(y) = (y − c, 0),
 .. math::  \frac{dz}{dt} = -\,\omega(\Phi_t(y, z))\cdot \tilde X(y),\qquad z(1) = z,
            \qquad h(y, z) = z(0).
 
-(Eq. 18; for POLYCRANK, Eq. 27.) The right-hand side is smooth on [0, 1], so a
+(Eq. 18; for POLYCRANK, Eq. 27.) For r > 1 there is one such equation per form,
+coupled through z: with ω normalised so that ω[:, L] = I_r,
+
+.. math::  \frac{dz_i}{dt} = -\,\omega_i(\Phi_t(y, z))\cdot \tilde X(y)\quad (i = 1..r),
+           \qquad z(1) = x_L,\qquad h(y, z) = z(0) \in R^r.
+
+The right-hand side is smooth on [0, 1], so a
 fixed-step classical RK4 from t = 1 back to t = 0 is accurate (16 steps: ~2e-10 on
 POLYCRANK), and all points — e.g. the 2n perturbed points of a finite difference —
 are integrated together as one batch.
@@ -31,7 +38,9 @@ Lipschitz constant of f in z on [0, 1]). Points that do not converge in
 RK4 over ``steps`` steps, cheaper for large batches (e.g. the error E(h) over D).
 ``"auto"`` (default) picks collocation for batches of at most
 ``AUTO_COLLOCATION_MAX`` points when ω is a vectorised closed form (Eq. 26), and
-RK4 otherwise (ω through Pinocchio costs per point, so fewer points win).
+RK4 otherwise (ω through Pinocchio costs per point, so fewer points win). The
+collocation serves r = 1 only: for r > 1 ``"auto"`` picks RK4 and
+``"collocation"`` is refused.
 
 Dh two ways: central finite differences of h, or forward sensitivity: the
 variational equation of the characteristic ODE, integrated with the same RK4,
@@ -40,12 +49,22 @@ variational equation of the characteristic ODE, integrated with the same RK4,
            g_i = -\big(t\,\partial_i\omega\cdot\tilde X + \omega_i\big)\ (i \ne k),\ g_k = 0,
            \quad s(1) = e_k,\quad Dh = s(0),
 
-which needs ∂ω/∂x (analytic for Eq. 26, finite differences of ω otherwise).
+which needs ∂ω/∂x (analytic for Eq. 26, finite differences of ω otherwise). For
+r > 1, s = ∂z/∂x has shape (r, n): differentiating f_i = −Σ_j ω_ij(Φ_t) X̃_j in x_l,
+where ∂Φ_t,q/∂x_l = t δ_ql off L and ∂Φ_t,L_a/∂x_l = s_al, with
+(ωX̃)_iq = Σ_j X̃_j ∂ω_ij/∂x_q,
+
+.. math::  \frac{ds}{dt} = A\,s + g,\quad A_{ia} = -(\omega\tilde X)_{i L_a},\quad
+           g_{il} = -\big(t\,(\omega\tilde X)_{il} + \omega_{il}\big)\ (l \notin L),\ g_{il} = 0\ (l \in L),
+           \quad s(1)_{a l} = \delta_{l L_a},\quad Dh = s(0),
+
+which is the r = 1 equation above with a = A. The compiled core integrates r = 1
+only; for r > 1 the Python reference integrates (ω itself may still come from the core).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, Literal, overload
 
 import numpy as np
@@ -93,14 +112,15 @@ def chebyshev_integration(M: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 class GeometricAugmenter(Augmenter):
-    """h(y, z) = z(0) from the characteristic equation, for a task with r = 1.
+    """h(y, z) = z(0) ∈ R^r from the characteristic equations, for a task with r ≥ 1.
 
     Args:
         codistribution: ω, or a task map (then ω comes from its Jacobian, normalised
-            on ``leaf``). Must have r = 1.
+            on ``leaf``).
         zero_leaf: The point c, shape (n,), within ±:data:`~extjac.quadrature.region.MAX_COORDINATE`
-            (its leaf entry is ignored).
-        leaf: 0-based leaf coordinate k (default: the codistribution's).
+            (its leaf entries are ignored).
+        leaf: 0-based leaf coordinate k (r = 1), or the r leaf coordinates L in the
+            order of ω's rows (default: the codistribution's).
         steps: RK4 steps from t = 1 to t = 0.
         dh: ``"fd"`` (central differences, the 2n points in one batch),
             ``"sensitivity"`` (forward sensitivity) or ``"auto"`` (the default): the
@@ -110,13 +130,14 @@ class GeometricAugmenter(Augmenter):
             for ∂ω). They agree to ~1e-10 on POLYCRANK.
         fd_step: Step of the central differences (rad).
         info: What the map was designed for (taken from a task map when given one).
-        integrator: ``"auto"``, ``"collocation"`` or ``"rk4"`` (module docstring).
+        integrator: ``"auto"``, ``"collocation"`` (r = 1 only) or ``"rk4"`` (module docstring).
         nodes: Chebyshev nodes M of the collocation (16: h to ~1e-12, Dh to ~4e-11
             on the middle of POLYCRANK's D, against 2e-10 for 16 RK4 steps).
         max_sweeps: Picard sweeps before a point falls back to RK4.
 
     Raises:
-        AugmenterError: r ≠ 1, a zero-leaf of the wrong length, unknown ``dh``.
+        AugmenterError: Leaf coordinates other than the codistribution's, a zero-leaf of
+            the wrong length, unknown ``dh`` or integrator, collocation for r > 1.
         CodistributionError: ω cannot be normalised on the leaf coordinate (e.g. its
             component there vanishes), raised where it happens.
     """
@@ -125,7 +146,7 @@ class GeometricAugmenter(Augmenter):
         self,
         codistribution: Codistribution | TaskMap,
         zero_leaf: ArrayLike,
-        leaf: int | None = None,
+        leaf: int | Sequence[int] | None = None,
         steps: int = 16,
         dh: str = "auto",
         fd_step: float = 1e-5,
@@ -136,21 +157,12 @@ class GeometricAugmenter(Augmenter):
     ) -> None:
         """See the class docstring."""
         task_info = None
+        wanted = _leaf_tuple(leaf)
         if isinstance(codistribution, TaskMap):
-            task = codistribution
-            if task.redundancy != 1:
-                raise AugmenterError(
-                    f"the geometric design needs redundancy r = 1; this task has r = {task.redundancy}"
-                )
-            task_info = DesignInfo.of_task(task)
-            codistribution = TaskCodistribution(task, leaf=None if leaf is None else (leaf,))
-        if codistribution.r != 1:
-            raise AugmenterError(f"the geometric design needs redundancy r = 1; this task has r = {codistribution.r}")
-        if leaf is not None and (leaf,) != tuple(codistribution.leaf):
-            raise AugmenterError(
-                f"leaf coordinate {leaf} (0-based) differs from the codistribution's {codistribution.leaf[0]}"
-            )
-        n = codistribution.n
+            task_info = DesignInfo.of_task(codistribution)
+            codistribution = TaskCodistribution(codistribution, leaf=wanted)
+        _check_leaf_matches(wanted, tuple(codistribution.leaf))
+        n, r = codistribution.n, codistribution.r
         c = check_coordinate_bound(as_point(zero_leaf, n, "zero_leaf"), "zero_leaf")[None]
         steps = integer(steps, "steps", minimum=1, maximum=MAX_RK4_STEPS)
         if dh not in DH_CHOICES:
@@ -158,6 +170,8 @@ class GeometricAugmenter(Augmenter):
         fd_step = positive(fd_step, "fd_step")
         if integrator not in INTEGRATORS:
             raise AugmenterError(f"unknown integrator {describe(integrator)}; expected one of {', '.join(INTEGRATORS)}")
+        if integrator == "collocation" and r != 1:
+            raise AugmenterError(f"the collocation integrates r = 1 only; this design has r = {r}: use rk4")
         nodes = integer(nodes, "nodes", minimum=3, maximum=MAX_NODES)
         max_sweeps = integer(max_sweeps, "max_sweeps", minimum=1, maximum=MAX_SWEEPS)
         if info is not None and not isinstance(info, DesignInfo):
@@ -165,17 +179,17 @@ class GeometricAugmenter(Augmenter):
         self.integrator, self.nodes, self.max_sweeps = integrator, nodes, max_sweeps
         self._t_nodes, self._S = chebyshev_integration(self.nodes)
         self.codistribution = codistribution
-        self.k = int(codistribution.leaf[0])
+        self.leaf = tuple(int(j) for j in codistribution.leaf)
+        self._L = list(self.leaf)  # for fancy indexing
         c = c[0].copy()
-        c[self.k] = 0.0
+        c[self._L] = 0.0
         c.setflags(write=False)  # the core's copy is made from it (a new array is a new design)
         self.zero_leaf = c
         self.steps = int(steps)
         self.dh = dh
         self.fd_step = float(fd_step)
         base = info or task_info or DesignInfo()
-        self.info = DesignInfo(base.robot, base.frame, base.chart, n, 1)
-        self._transverse = np.arange(n) != self.k
+        self.info = DesignInfo(base.robot, base.frame, base.chart, n, r)
         self._core: tuple[tuple[Any, ...], Any] | None = None  # (what it was built for, the core's or None)
 
     @property
@@ -183,84 +197,100 @@ class GeometricAugmenter(Augmenter):
         """``"geometric"``."""
         return "geometric"
 
+    @property
+    def k(self) -> int:
+        """The leaf coordinate (0-based) of an r = 1 design.
+
+        Raises:
+            AugmenterError: The design has r > 1 (see :attr:`leaf`).
+        """
+        if len(self.leaf) != 1:
+            raise AugmenterError(f"this design has r = {len(self.leaf)} leaf coordinates {list(self.leaf)}: use leaf")
+        return self.leaf[0]
+
     def __repr__(self) -> str:
+        leaf = ", ".join(f"x{j + 1}" for j in self.leaf)
         return (
-            f"GeometricAugmenter(leaf=x{self.k + 1}, zero_leaf={np.round(self.zero_leaf, 6).tolist()}, "
+            f"GeometricAugmenter(leaf={leaf}, zero_leaf={np.round(self.zero_leaf, 6).tolist()}, "
             f"steps={self.steps}, dh={self.dh!r})"
         )
 
     # ------------------------------------------------------------------ the ODE
     def _point(self, t: float, x: np.ndarray, z: np.ndarray) -> np.ndarray:
-        """Φ_t(y, z): transverse t·y + (1 − t)·c, leaf coordinate z."""
+        """Φ_t(y, z): transverse t·y + (1 − t)·c, leaf coordinates z (B, r)."""
         p = t * x + (1.0 - t) * self.zero_leaf
-        p[:, self.k] = z
+        p[:, self._L] = z
         return p
 
     def _tilde_x(self, x: np.ndarray) -> np.ndarray:
-        """X̃(y) = (y − c, 0): the homotopy's field with its leaf entry 0."""
+        """X̃(y) = (y − c, 0): the homotopy's field with its leaf entries 0."""
         X = x - self.zero_leaf
-        X[:, self.k] = 0.0
+        X[:, self._L] = 0.0
         return X
 
     def _characteristic(self, t: float, x: np.ndarray, Xt: np.ndarray, z: np.ndarray) -> np.ndarray:
-        """dz/dt = −ω(Φ_t(y, z))·X̃(y), shape (B,)."""
-        w = self.codistribution.value(self._point(t, x, z))[:, 0]  # (B, n)
-        return -np.sum(w * Xt, axis=1)
+        """dz_i/dt = −ω_i(Φ_t(y, z))·X̃(y), shape (B, r)."""
+        w = self.codistribution.value(self._point(t, x, z))  # (B, r, n)
+        return -np.sum(w * Xt[:, None, :], axis=2)
 
     def _characteristic_and_sensitivity(self, t: float, x: np.ndarray, Xt: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """d(z, s)/dt for the state u = (z, s) of shape (B, 1 + n), s = ∂z/∂x.
+        """d(z, s)/dt for the state u = (z, s) of shape (B, r, 1 + n), s = ∂z/∂x (B, r, n).
 
-        ds/dt = a s + g with a = −∂_k ω·X̃ and g_i = −(t ∂_i ω·X̃ + ω_i) off the leaf
-        coordinate (module docstring).
+        ds/dt = A s + g with A_ia = −(ωX̃)_{i L_a} and g_il = −(t (ωX̃)_il + ω_il) off the
+        leaf coordinates (module docstring).
         """
-        z, s = u[:, 0], u[:, 1:]
+        z, s = u[:, :, 0], u[:, :, 1:]
         p = self._point(t, x, z)
-        w = self.codistribution.value(p)[:, 0]  # (B, n)
-        dz = -np.sum(w * Xt, axis=1)
-        Dw = self.codistribution.jacobian(p)[:, 0]  # (B, n_j, n_l)
-        wX = np.einsum("bj,bjl->bl", Xt, Dw)  # Σ_j X̃_j ∂ω_j/∂x_l
-        a = -wX[:, self.k]
+        w = self.codistribution.value(p)  # (B, r, n)
+        dz = -np.sum(w * Xt[:, None, :], axis=2)
+        Dw = self.codistribution.jacobian(p)  # (B, r, n_j, n_l)
+        # Σ_j X̃_j ∂ω_ij/∂x_l, one form at a time (r = 1: the very arithmetic of the r = 1 design)
+        wX = np.stack([np.einsum("bj,bjl->bl", Xt, Dw[:, i]) for i in range(self.r)], axis=1)
+        A = -wX[:, :, self._L]  # (B, r, r)
         g = -(t * wX + w)
-        g[:, ~self._transverse] = 0.0
-        return np.concatenate([dz[:, None], a[:, None] * s + g], axis=1)
+        g[:, :, self._L] = 0.0
+        As = A[:, :, 0, None] * s[:, None, 0, :]  # A s term by term: r = 1 is a product, as before
+        for a in range(1, self.r):
+            As = As + A[:, :, a, None] * s[:, None, a, :]
+        return np.concatenate([dz[:, :, None], As + g], axis=2)
 
     def _rk4(self, x: np.ndarray, with_sensitivity: bool) -> tuple[np.ndarray, np.ndarray | None]:
-        """Integrate from t = 1 (z = x_k) to t = 0: (h, Dh) with Dh = s(0), s(1) = e_k,
-        if ``with_sensitivity``, else (h, None). The core integrates where it serves the design
-        (:meth:`core_augmenter`), with the same arithmetic."""
+        """Integrate from t = 1 (z = x_L) to t = 0: (h (B, r), Dh (B, r, n)) with Dh = s(0),
+        s(1) = the rows e_L, if ``with_sensitivity``, else (h, None). The core integrates where
+        it serves the design (:meth:`core_augmenter`, r = 1), with the same arithmetic."""
+        B, n = x.shape
         core = self.core_augmenter()
         if core is not None:
             h, Dh = core.integrate(x, with_sensitivity, current_deadline())
-            return h, Dh
+            return np.asarray(h).reshape(B, 1), None if Dh is None else np.asarray(Dh).reshape(B, 1, n)
         Xt = self._tilde_x(x)
         if not with_sensitivity:
-            z = _rk4_backward(lambda t, z: self._characteristic(t, x, Xt, z), x[:, self.k].copy(), self.steps)
+            z = _rk4_backward(lambda t, z: self._characteristic(t, x, Xt, z), x[:, self._L].copy(), self.steps)
             return z, None
-        B, n = x.shape
-        u = np.zeros((B, 1 + n))
-        u[:, 0] = x[:, self.k]
-        u[:, 1 + self.k] = 1.0
+        u = np.zeros((B, self.r, 1 + n))
+        u[:, :, 0] = x[:, self._L]
+        u[:, np.arange(self.r), 1 + np.array(self._L)] = 1.0
         u = _rk4_backward(lambda t, u: self._characteristic_and_sensitivity(t, x, Xt, u), u, self.steps)
-        return u[:, 0], u[:, 1:]
+        return u[:, :, 0], u[:, :, 1:]
 
     # ------------------------------------------------------------ the contract
     def value(self, x: ArrayLike) -> np.ndarray:
-        """h(x) = z(0) on the characteristic through x, shape (1,) or (N, 1)."""
+        """h(x) = z(0) on the characteristic through x, shape (r,) or (N, r)."""
         pts, single = as_points(x, self.n, "x")
-        h = self._integrate(pts, with_sensitivity=False)[0][:, None]
+        h = self._integrate(pts, with_sensitivity=False)[0]
         return h[0] if single else h
 
     def differential(self, x: ArrayLike) -> np.ndarray:
-        """Dh(x) by ``dh`` (finite differences or sensitivity), shape (1, n) or (N, 1, n)."""
+        """Dh(x) by ``dh`` (finite differences or sensitivity), shape (r, n) or (N, r, n)."""
         pts, single = as_points(x, self.n, "x")
         if self.dh_method == "sensitivity":
-            D = self._integrate(pts, with_sensitivity=True)[1][:, None, :]
+            D = self._integrate(pts, with_sensitivity=True)[1]
         else:
             D = self._finite_difference(pts)
         return D[0] if single else D
 
     def differential_one(self, x: np.ndarray) -> np.ndarray:
-        """Dh(x) at one validated configuration, shape (1, n): the core's when it serves the design."""
+        """Dh(x) at one validated configuration, shape (r, n): the core's when it serves the design."""
         core = self.core_augmenter()
         if core is not None:
             return core.differential(x, current_deadline())
@@ -279,14 +309,14 @@ class GeometricAugmenter(Augmenter):
 
         The core serves RK4 (``"rk4"``, or ``"auto"``, which picks RK4 for ω through
         Pinocchio) on ω from a :class:`~extjac.codistribution.TaskCodistribution` of a
-        :class:`~extjac.task_maps.FrameTaskMap` the core holds; None with the Python
-        backend, for closed-form ω and for collocation.
+        :class:`~extjac.task_maps.FrameTaskMap` the core holds, for r = 1; None with the
+        Python backend, for closed-form ω, for collocation and for r > 1.
         """
         module = backend.core()
-        if module is None:
+        if module is None or self.r != 1:  # the core integrates one characteristic equation
             return None
         # built for the design as it is now: a caller may have changed a parameter
-        key = (self.codistribution, self.k, self.zero_leaf, self.steps, self.dh, self.fd_step, self.integrator,
+        key = (self.codistribution, self.leaf, self.zero_leaf, self.steps, self.dh, self.fd_step, self.integrator,
                self.codistribution.singular_tol)
         if self._core is None or not _same(self._core[0], key):
             self._core = (key, self._core_geometric(module) or None)
@@ -307,18 +337,18 @@ class GeometricAugmenter(Augmenter):
                                 self.fd_step, float(cod.singular_tol))
 
     def _finite_difference(self, pts: np.ndarray) -> np.ndarray:
-        """Central differences of h, all 2 n N perturbed points in one batch, shape (N, 1, n)."""
+        """Central differences of h, all 2 n N perturbed points in one batch, shape (N, r, n)."""
         N, n = pts.shape
         E = np.eye(n) * self.fd_step
         batch = np.concatenate([(pts[:, None, :] + E).reshape(-1, n), (pts[:, None, :] - E).reshape(-1, n)])
-        h = self._integrate(batch, with_sensitivity=False)[0]
-        hp, hm = h[: N * n].reshape(N, n), h[N * n :].reshape(N, n)
-        return ((hp - hm) / (2 * self.fd_step))[:, None, :]
+        h = self._integrate(batch, with_sensitivity=False)[0]  # (2 N n, r)
+        hp, hm = h[: N * n].reshape(N, n, self.r), h[N * n :].reshape(N, n, self.r)
+        return np.swapaxes((hp - hm) / (2 * self.fd_step), 1, 2)
 
     def _replace(self, **changes: Any) -> GeometricAugmenter:
         """The same design with some constructor arguments changed."""
         args: dict[str, Any] = dict(
-            codistribution=self.codistribution, zero_leaf=self.zero_leaf, leaf=self.k, steps=self.steps,
+            codistribution=self.codistribution, zero_leaf=self.zero_leaf, leaf=self.leaf, steps=self.steps,
             dh=self.dh, fd_step=self.fd_step, info=self.info, integrator=self.integrator,
             nodes=self.nodes, max_sweeps=self.max_sweeps,
         )
@@ -344,20 +374,22 @@ class GeometricAugmenter(Augmenter):
     def _integrate(self, x: np.ndarray, with_sensitivity: Literal[True]) -> tuple[np.ndarray, np.ndarray]: ...
 
     def _integrate(self, x: np.ndarray, with_sensitivity: bool) -> tuple[np.ndarray, np.ndarray | None]:
-        """(h (B,), Dh (B, n) or None) for a batch, by the integrator the design asks for."""
+        """(h (B, r), Dh (B, r, n) or None) for a batch, by the integrator the design asks for."""
         use = self.integrator
         if use == "auto":
             # collocation evaluates ω at ~M·sweeps·N points against RK4's 4·steps·N:
             # it wins only where the per-call overhead, not the per-point cost, sets the
             # price — a vectorised closed form on a small batch, not Pinocchio's loop
-            use = "collocation" if self.codistribution.vectorised and x.shape[0] <= AUTO_COLLOCATION_MAX else "rk4"
+            small = self.codistribution.vectorised and x.shape[0] <= AUTO_COLLOCATION_MAX
+            use = "collocation" if small and self.r == 1 else "rk4"
         if use == "rk4":
             return self._rk4(x, with_sensitivity)
-        return self._collocation(x, with_sensitivity)
+        h, Dh = self._collocation(x, with_sensitivity)
+        return h[:, None], None if Dh is None else Dh[:, None, :]
 
     def _collocation(self, x: np.ndarray, with_sensitivity: bool) -> tuple[np.ndarray, np.ndarray | None]:
-        """(h, Dh or None) by Chebyshev collocation in t (module docstring); points whose
-        Picard sweeps do not converge are integrated by RK4 instead."""
+        """(h (B,), Dh (B, n) or None) by Chebyshev collocation in t (module docstring), r = 1;
+        points whose Picard sweeps do not converge are integrated by RK4 instead."""
         Xt = self._tilde_x(x)  # (B, n)
         z1 = x[:, self.k].copy()
         t = self._t_nodes
@@ -375,9 +407,9 @@ class GeometricAugmenter(Augmenter):
         if not np.all(converged):  # e.g. near the faces of D, where characteristics blow up
             bad = ~converged
             hb, Db = self._rk4(x[bad], with_sensitivity)
-            h[bad] = hb
-            if Dh is not None:
-                Dh[bad] = Db
+            h[bad] = hb[:, 0]
+            if Dh is not None and Db is not None:
+                Dh[bad] = Db[:, 0]
         return h, Dh
 
     def _picard(
@@ -458,6 +490,25 @@ class GeometricAugmenter(Augmenter):
         rhs = -np.einsum("ij,bjl->bil", S, np.moveaxis(g, 0, 1))
         rhs[:, :, k] += 1.0
         return np.linalg.solve(A, rhs)[:, 0, :]  # node 0 is t = 0
+
+
+def _leaf_tuple(leaf: int | Sequence[int] | None) -> tuple[int, ...] | None:
+    """The leaf coordinates asked for as a tuple (one integer: r = 1), or None; validated by
+    the codistribution (:class:`~extjac.codistribution.TaskCodistribution`) or against it."""
+    if leaf is None:
+        return None
+    if isinstance(leaf, (int, np.integer)):
+        return (int(leaf),)
+    return tuple(leaf)
+
+
+def _check_leaf_matches(wanted: tuple[int, ...] | None, actual: tuple[int, ...]) -> None:
+    """Refuse leaf coordinates other than the codistribution's (ω is normalised on those)."""
+    if wanted is None or wanted == actual:
+        return
+    if len(wanted) == 1 and len(actual) == 1:
+        raise AugmenterError(f"leaf coordinate {wanted[0]} (0-based) differs from the codistribution's {actual[0]}")
+    raise AugmenterError(f"leaf coordinates {list(wanted)} (0-based) differ from the codistribution's {list(actual)}")
 
 
 def _same(a: tuple[Any, ...], b: tuple[Any, ...]) -> bool:
