@@ -91,7 +91,11 @@ nb::tuple ik_step(FrameTask &task, Inverse &inverse, nb::handle x, nb::handle y,
   ChartSingular sing;
   arrays::vector_in(x, task.n(), "x", xv);
   arrays::vector_in(y, task.m(), "y", yv);
-  arrays::vector_in(dy, task.m(), "dy", dyv);
+  if (dy.is_none()) {
+    dyv.setZero(task.m());  // a regulation step
+  } else {
+    arrays::vector_in(dy, task.m(), "dy", dyv);
+  }
   CallScope scope(inverse.long_running() ? python_deadline() : std::numeric_limits<double>::infinity());
   if (!task.value_and_jacobian(xv, yv.data(), k, J, sing)) raise_chart_error(task.chart(), sing);
   e = k - yv;
@@ -251,7 +255,7 @@ NB_MODULE(_core, m) {
            })
       .def("step", [](FrameTask &t, Inverse &inv, nb::handle x, nb::handle y, nb::handle dy,
                       double gamma) { return ik_step(t, inv, x, y, dy, gamma); },
-           "inverse"_a, "x"_a, "y"_a, "dy"_a, "gamma"_a)
+           "inverse"_a, "x"_a, "y"_a, "dy"_a.none(), "gamma"_a)
       .def("kinematics_batch", &kinematics_batch, "X"_a, "threads"_a = 1)
       .def("null_forms", &null_forms, "X"_a, "leaf"_a, "threads"_a = 1);
 
@@ -286,7 +290,6 @@ NB_MODULE(_core, m) {
 
   m.def("regulate", &regulate_one, "task"_a, "inverse"_a, "x0"_a, "y"_a, "tol_p"_a, "tol_o"_a, "max_iterations"_a,
         "gain"_a, "v_lower"_a.none(), "v_upper"_a.none(), "clamp"_a);
-  m.def("ik_step", &ik_step, "task"_a, "inverse"_a, "x"_a, "y"_a, "dy"_a, "gamma"_a);
   m.def("regulate_many", &regulate_many, "task"_a, "inverse"_a, "X0"_a, "Y"_a, "tol_p"_a, "tol_o"_a,
         "max_iterations"_a, "gain"_a, "v_lower"_a.none(), "v_upper"_a.none(), "clamp"_a, "threads"_a);
 

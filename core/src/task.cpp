@@ -89,12 +89,9 @@ bool FrameTask::value_and_jacobian(const VectorXd &x, const double *ref, VectorX
                     J.bottomRows(3), sing);
 }
 
-void FrameTask::spatial_jacobian(const VectorXd &x, MatrixXd &J, Eigen::Vector3d *position, Matrix3 *rotation) {
+void FrameTask::spatial_jacobian(const VectorXd &x, MatrixXd &J) {
   frame_jacobian(x);
   J = J6_.topRows(spatial_rows());
-  const pinocchio::SE3 &M = data_.oMf[frame_id_];
-  if (position != nullptr) *position = M.translation();
-  if (rotation != nullptr) *rotation = M.rotation();
 }
 
 void FrameTask::placement_and_jacobian(const VectorXd &x, Eigen::Vector3d &position, Matrix3 &rotation,

@@ -233,9 +233,12 @@ _CORE_STATUS = (Status.CONVERGED, Status.NOT_CONVERGED, Status.KINEMATIC_SINGULA
                 Status.ALGORITHMIC_SINGULARITY, Status.CHART_SINGULARITY)
 
 
-def _finish(result: Regulation, box: JointLimits | None) -> Regulation:
-    """``result``, as ``OUTSIDE_LIMITS`` if it converged outside the joint limits."""
-    if result.status is Status.CONVERGED and box is not None and not box.contains(result.x):
+def _finish(result: Regulation, box: JointLimits | None, inside: bool | None = None) -> Regulation:
+    """``result``, as ``OUTSIDE_LIMITS`` if it converged outside the joint limits
+    (``inside``: whether it is within them, when the core has said; else asked of ``box``)."""
+    if result.status is not Status.CONVERGED or box is None:
+        return result
+    if not (box.contains(result.x) if inside is None else inside):
         return result._replace(status=Status.OUTSIDE_LIMITS, limit_violation=first_violation(box, result.x[None]))
     return result
 
@@ -261,9 +264,7 @@ def core_answer(task_map: TaskMap, x: np.ndarray, y: np.ndarray, code: int, iter
     err_p, err_o, cond = errors
     if status is Status.CHART_SINGULARITY:
         err_p, err_o = _errors(task_map, x, y, min(3, task_map.m))
-    if status is Status.CONVERGED and not inside and box is not None:
-        return Regulation(x, Status.OUTSIDE_LIMITS, iterations, err_p, err_o, cond, first_violation(box, x[None]))
-    return Regulation(x, status, iterations, err_p, err_o, cond)
+    return _finish(Regulation(x, status, iterations, err_p, err_o, cond), box, inside)
 
 
 def _errors(task_map: TaskMap, x: np.ndarray, y: np.ndarray, p_rows: int) -> tuple[float, float]:

@@ -81,9 +81,8 @@ class FrameTask {
   // k (m) and J (m × n) at x, the angles on the branch of ref (m values, or nullptr).
   bool value_and_jacobian(const VectorXd &x, const double *ref, VectorXd &k, MatrixXd &J, ChartSingular &sing);
   // The chart-free Jacobian: position rows, then world angular rows when the chart has
-  // angles (3 × n or 6 × n), and the frame placement.
-  void spatial_jacobian(const VectorXd &x, MatrixXd &J, Eigen::Vector3d *position = nullptr,
-                        Matrix3 *rotation = nullptr);
+  // angles (3 × n or 6 × n); placement_and_jacobian gives the placement too.
+  void spatial_jacobian(const VectorXd &x, MatrixXd &J);
   // ∂/∂x of the spatial Jacobian contracted with u: rows Σ_j ∂J_{:,j}/∂x_l u_j for each l
   // (a spatial_rows × n matrix), with J itself.
   void jacobian_derivative(const VectorXd &x, const VectorXd &u, MatrixXd &J, MatrixXd &dJu);

@@ -31,8 +31,7 @@ def one_step(task_map: TaskMap, inverse: RightInverse, x: np.ndarray, y: np.ndar
     if core_task is not None:
         core_inverse = inverse.core_inverse()
         if core_inverse is not None:
-            dx, cond, sign, J, e = core_task.step(core_inverse, x, y, _ZEROS[y.shape[0]] if dy is None else dy,
-                                                  gamma)
+            dx, cond, sign, J, e = core_task.step(core_inverse, x, y, dy, gamma)  # dy None: 0
             return OneStep(dx, cond, sign), J, e
     k, J = task_map.value_and_jacobian_one(x, y)
     e = k - y
@@ -42,8 +41,3 @@ def one_step(task_map: TaskMap, inverse: RightInverse, x: np.ndarray, y: np.ndar
         step = OneStep(np.full(x.shape, np.nan), float("inf"), None)
     return step, J, e
 
-
-#: dy = 0 of a regulation step, by task dimension (read only).
-_ZEROS = {m: np.zeros(m) for m in range(0, 64)}
-for _z in _ZEROS.values():
-    _z.setflags(write=False)
