@@ -125,7 +125,7 @@ def test_make_inverse_serves_r_above_one(case):
 
 def test_collocation_and_the_core_serve_r_one_only(case, monkeypatch):
     _, aug = case
-    with pytest.raises(AugmenterError, match="collocation integrates r = 1 only"):
+    with pytest.raises(AugmenterError, match="collocation integrates r = 1 along a coordinate only"):
         aug.with_integrator("collocation")
 
     class FakeCore:

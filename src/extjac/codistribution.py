@@ -21,6 +21,7 @@ The leaf coordinates are chosen over a region by :mod:`extjac.leaf_choice`;
 
 from __future__ import annotations
 
+import contextlib
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
@@ -37,6 +38,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "Codistribution",
+    "DirectedCodistribution",
     "FunctionCodistribution",
     "TaskCodistribution",
     "coordinate_dependence",
@@ -128,6 +130,10 @@ class Codistribution(ABC):
     #: points (the geometric design's collocation relies on it); False for ω
     #: through a per-point loop such as Pinocchio's.
     vectorised: bool = False
+
+    def normalisation(self) -> str:
+        """What ω is normalised on, for messages: ``leaf coordinate(s) ['x4']``."""
+        return f"leaf coordinate(s) {[f'x{j + 1}' for j in self.leaf]}"
 
     def value(self, x: ArrayLike) -> np.ndarray:
         """ω(x), shape (r, n) or (N, r, n).
@@ -384,6 +390,104 @@ class FunctionCodistribution(Codistribution):
         with np.errstate(divide="ignore", invalid="ignore"):
             w = np.asarray(self.function(points), dtype=float)
         return w.reshape(points.shape[0], self.r, self.n)
+
+
+class DirectedCodistribution(Codistribution):
+    r"""The forms of another codistribution normalised on leaf directions, ω V = I_r.
+
+    A foliation whose leaves are the r-planes spanned by the orthonormal columns of V
+    (n × r) needs ω to restrict to dζ on them; from any normalisation ω_b of the same
+    forms (they span the same row space),
+
+    .. math::  \omega = (\omega_b V)^{-1}\,\omega_b,\qquad
+               \partial_l\omega = (\omega_b V)^{-1}\big(\partial_l\omega_b - (\partial_l\omega_b\,V)\,\omega\big).
+
+    For r = 1 and v = e_k this is the normalisation on the coordinate x_k. The leaf
+    determinant (:meth:`Codistribution.leaf_determinant`) is then |det(N V)| for an
+    orthonormal null basis N: how transverse the leaves are to the null space.
+
+    Args:
+        base: The forms in any normalisation (e.g. on leaf coordinates).
+        directions: V, shape (n, r) with orthonormal columns (or (n,) for r = 1).
+
+    Attributes:
+        directions: V, read-only, shape (n, r).
+        leaf: The base's leaf coordinates (they name its normalisation only).
+
+    Raises:
+        CodistributionError: V of the wrong shape, not finite or not orthonormal.
+    """
+
+    def __init__(self, base: Codistribution, directions: ArrayLike) -> None:
+        """See the class docstring."""
+        self.base = base
+        self.n, self.r, self.leaf, self.singular_tol = base.n, base.r, base.leaf, base.singular_tol
+        self.vectorised = base.vectorised
+        V = np.array(directions, dtype=float).reshape(base.n, -1) if np.size(directions) == base.n * base.r else None
+        if V is None or V.shape[1] != base.r or not np.all(np.isfinite(V)):
+            raise CodistributionError(
+                f"leaf directions must be {base.r} finite vector(s) of length {base.n}, got {describe(directions)}"
+            )
+        if not np.allclose(V.T @ V, np.eye(base.r), rtol=0.0, atol=1e-12):
+            raise CodistributionError("leaf directions must be orthonormal (columns of V with VᵀV = I)")
+        V.setflags(write=False)
+        self.directions = V
+
+    def __repr__(self) -> str:
+        return f"DirectedCodistribution({self.base!r}, directions={np.round(self.directions, 6).tolist()})"
+
+    def evaluate_unchecked(self, points: np.ndarray) -> np.ndarray:
+        """(ω_b V)⁻¹ ω_b at validated points, shape (N, r, n); non-finite where ω_b V is singular."""
+        wb = self.base.evaluate_unchecked(points)
+        G = wb @ self.directions  # (N, r, r)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            if self.r == 1:
+                return wb / G
+            return _solve_or_inf(G, wb)
+
+    def jacobian_unchecked(self, points: np.ndarray, step: float = 1e-6) -> np.ndarray:
+        """∂ω from the base's ∂ω_b (class docstring), shape (N, r, n, n)."""
+        wb = self.base.evaluate_unchecked(points)
+        Db = self.base.jacobian_unchecked(points, step)  # (N, r, n_j, n_l)
+        G = wb @ self.directions
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            w = wb / G if self.r == 1 else _solve_or_inf(G, wb)
+            DbV = np.einsum("nijl,ja->nial", Db, self.directions)  # (N, r, r, n_l)
+            inner = Db - np.einsum("nial,naj->nijl", DbV, w)
+            if self.r == 1:
+                return inner / G[:, :, :, None]
+            N, r, n = w.shape
+            flat = _solve_or_inf(G, inner.reshape(N, r, n * n))
+        return flat.reshape(N, r, n, n)
+
+    def normalisation(self) -> str:
+        """``leaf direction(s) [[...]]``, for messages."""
+        return f"leaf direction(s) {np.round(self.directions.T, 6).tolist()}"
+
+    def check(self, points: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """As :meth:`Codistribution.check`, naming the leaf directions in the error."""
+        det = self._leaf_det(w)
+        if np.any(det < self.singular_tol):
+            finite = np.all(np.isfinite(w), axis=(1, 2))
+            i = int(np.argmin(np.where(finite, det, -1.0)))
+            raise CodistributionError(
+                f"omega cannot be normalised on the {self.normalisation()} at "
+                f"x = {np.round(points[i], 6).tolist()}: the null space of J is (nearly) orthogonal to them "
+                f"(leaf |det| = {max(float(det[i]), 0.0):.2e} < {self.singular_tol:.0e}); choose other directions"
+            )
+        return w
+
+
+def _solve_or_inf(G: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """G⁻¹ B for a batch (G (N, r, r), B (N, r, k)); inf rows where G is singular."""
+    try:
+        return np.linalg.solve(G, B)
+    except np.linalg.LinAlgError:
+        out = np.full(B.shape, np.inf)
+        for i in range(G.shape[0]):
+            with contextlib.suppress(np.linalg.LinAlgError):  # a singular one stays inf
+                out[i] = np.linalg.solve(G[i], B[i])
+        return out
 
 
 def _check_leaf(leaf: Sequence[int], n: int, r: int) -> tuple[int, ...]:

@@ -15,7 +15,12 @@ F(Φ_t(y, z))/t = ω(Φ_t(y, z))·X̃(y), X̃(y) = (y − c, 0),
 .. math::  \frac{dz}{dt} = -\,\omega(\Phi_t(y, z))\cdot \tilde X(y),\qquad z(1) = z,
            \qquad h(y, z) = z(0).
 
-(Eq. 18; for POLYCRANK, Eq. 27.) For r > 1 there is one such equation per form,
+(Eq. 18; for POLYCRANK, Eq. 27.) The leaves may also run along general directions,
+the orthonormal columns of V (n × r): with P = I − V Vᵀ, ζ = Vᵀ x and ω normalised so that
+ω V = I_r, Φ_t(x) = c + t P (x − c) + V ζ and X̃ = P (x − c) (c with P c = c, the
+zero-leaf's point); the coordinate leaves are V = e_L. The centre of the homotopy is c
+itself: Φ_0 must map onto the zero-leaf, and moving c along the leaf changes h by a
+constant only, so (V, c) is the whole family. For r > 1 there is one such equation per form,
 coupled through z: with ω normalised so that ω[:, L] = I_r,
 
 .. math::  \frac{dz_i}{dt} = -\,\omega_i(\Phi_t(y, z))\cdot \tilde X(y)\quad (i = 1..r),
@@ -73,13 +78,13 @@ from numpy.typing import ArrayLike
 from .. import backend
 from .._deadline import check_deadline, current_deadline
 from .._validation import as_point, as_points, describe, integer, positive
-from ..codistribution import Codistribution, TaskCodistribution, singular_forms_error
+from ..codistribution import Codistribution, DirectedCodistribution, TaskCodistribution, singular_forms_error
 from ..errors import AugmenterError, CodistributionError, InvalidValueError
 from ..quadrature.region import check_coordinate_bound
 from ..task_maps import FrameTaskMap, TaskMap
 from .base import Augmenter, DesignInfo
 
-__all__ = ["DH_CHOICES", "DH_METHODS", "INTEGRATORS", "GeometricAugmenter"]
+__all__ = ["DH_CHOICES", "DH_METHODS", "INTEGRATORS", "GeometricAugmenter", "leaf_directions"]
 
 #: How the differential of a geometric augmenter can be computed.
 DH_METHODS = ("fd", "sensitivity")
@@ -134,6 +139,11 @@ class GeometricAugmenter(Augmenter):
         nodes: Chebyshev nodes M of the collocation (16: h to ~1e-12, Dh to ~4e-11
             on the middle of POLYCRANK's D, against 2e-10 for 16 RK4 steps).
         max_sweeps: Picard sweeps before a point falls back to RK4.
+        direction: Leaves along directions instead of coordinates: one vector (n,)
+            for r = 1 or r columns (n, r), orthonormalised (V); ω is then normalised
+            so that ω V = I_r (:class:`~extjac.codistribution.DirectedCodistribution`)
+            and ``leaf`` only names the base normalisation. Integrated by RK4 in
+            Python. None (default): leaves along the leaf coordinates.
 
     Raises:
         AugmenterError: Leaf coordinates other than the codistribution's, a zero-leaf of
@@ -154,6 +164,7 @@ class GeometricAugmenter(Augmenter):
         integrator: str = "auto",
         nodes: int = 16,
         max_sweeps: int = 60,
+        direction: ArrayLike | None = None,
     ) -> None:
         """See the class docstring."""
         task_info = None
@@ -161,8 +172,15 @@ class GeometricAugmenter(Augmenter):
         if isinstance(codistribution, TaskMap):
             task_info = DesignInfo.of_task(codistribution)
             codistribution = TaskCodistribution(codistribution, leaf=wanted)
+        if isinstance(codistribution, DirectedCodistribution) and direction is None:
+            direction = codistribution.directions
+        if isinstance(codistribution, DirectedCodistribution):
+            codistribution = codistribution.base
         _check_leaf_matches(wanted, tuple(codistribution.leaf))
         n, r = codistribution.n, codistribution.r
+        V = None if direction is None else leaf_directions(direction, n, r)
+        if V is not None:
+            codistribution = DirectedCodistribution(codistribution, V)
         c = check_coordinate_bound(as_point(zero_leaf, n, "zero_leaf"), "zero_leaf")[None]
         steps = integer(steps, "steps", minimum=1, maximum=MAX_RK4_STEPS)
         if dh not in DH_CHOICES:
@@ -170,8 +188,9 @@ class GeometricAugmenter(Augmenter):
         fd_step = positive(fd_step, "fd_step")
         if integrator not in INTEGRATORS:
             raise AugmenterError(f"unknown integrator {describe(integrator)}; expected one of {', '.join(INTEGRATORS)}")
-        if integrator == "collocation" and r != 1:
-            raise AugmenterError(f"the collocation integrates r = 1 only; this design has r = {r}: use rk4")
+        if integrator == "collocation" and (r != 1 or V is not None):
+            raise AugmenterError(f"the collocation integrates r = 1 along a coordinate only; this design has r = {r}"
+                                 f"{' along a direction' if V is not None else ''}: use rk4")
         nodes = integer(nodes, "nodes", minimum=3, maximum=MAX_NODES)
         max_sweeps = integer(max_sweeps, "max_sweeps", minimum=1, maximum=MAX_SWEEPS)
         if info is not None and not isinstance(info, DesignInfo):
@@ -181,8 +200,15 @@ class GeometricAugmenter(Augmenter):
         self.codistribution = codistribution
         self.leaf = tuple(int(j) for j in codistribution.leaf)
         self._L = list(self.leaf)  # for fancy indexing
+        if V is not None:
+            V.setflags(write=False)
+        self.direction = V
+        self._P = None if V is None else np.eye(n) - V @ V.T  # projection onto the transverse coordinates
         c = c[0].copy()
-        c[self._L] = 0.0
+        if V is None:
+            c[self._L] = 0.0
+        else:
+            c = self._P @ c
         c.setflags(write=False)  # the core's copy is made from it (a new array is a new design)
         self.zero_leaf = c
         self.steps = int(steps)
@@ -204,51 +230,73 @@ class GeometricAugmenter(Augmenter):
         Raises:
             AugmenterError: The design has r > 1 (see :attr:`leaf`).
         """
+        if self.direction is not None:
+            raise AugmenterError("this design's leaves run along a direction, not a coordinate: use direction")
         if len(self.leaf) != 1:
             raise AugmenterError(f"this design has r = {len(self.leaf)} leaf coordinates {list(self.leaf)}: use leaf")
         return self.leaf[0]
 
     def __repr__(self) -> str:
         leaf = ", ".join(f"x{j + 1}" for j in self.leaf)
+        if self.direction is not None:
+            leaf = f"direction {np.round(self.direction.T, 6).tolist()}"
         return (
             f"GeometricAugmenter(leaf={leaf}, zero_leaf={np.round(self.zero_leaf, 6).tolist()}, "
             f"steps={self.steps}, dh={self.dh!r})"
         )
 
     # ------------------------------------------------------------------ the ODE
-    def _point(self, t: float, x: np.ndarray, z: np.ndarray) -> np.ndarray:
-        """Φ_t(y, z): transverse t·y + (1 − t)·c, leaf coordinates z (B, r)."""
+    def _point(self, t: float | np.ndarray, x: np.ndarray, Xt: np.ndarray, z: np.ndarray) -> np.ndarray:
+        """Φ_t(y, z): transverse t·y + (1 − t)·c, leaf coordinates z (B, r); along
+        directions V, c + t X̃ + V z. ``t`` is a number or per point, shape (B, 1)."""
+        if self.direction is not None:
+            return self.zero_leaf + t * Xt + z @ self.direction.T
         p = t * x + (1.0 - t) * self.zero_leaf
         p[:, self._L] = z
         return p
 
     def _tilde_x(self, x: np.ndarray) -> np.ndarray:
-        """X̃(y) = (y − c, 0): the homotopy's field with its leaf entries 0."""
+        """X̃(y) = (y − c, 0): the homotopy's field with its leaf entries 0; along
+        directions V, P (x − c) with P = I − V Vᵀ."""
+        if self._P is not None:
+            return (x - self.zero_leaf) @ self._P
         X = x - self.zero_leaf
         X[:, self._L] = 0.0
         return X
 
-    def _characteristic(self, t: float, x: np.ndarray, Xt: np.ndarray, z: np.ndarray) -> np.ndarray:
+    def _start(self, x: np.ndarray) -> np.ndarray:
+        """z(1): the leaf coordinates x_L, or Vᵀ x along directions, shape (B, r)."""
+        return x[:, self._L].copy() if self.direction is None else x @ self.direction
+
+    def _characteristic(self, t: float | np.ndarray, x: np.ndarray, Xt: np.ndarray, z: np.ndarray) -> np.ndarray:
         """dz_i/dt = −ω_i(Φ_t(y, z))·X̃(y), shape (B, r)."""
-        w = self.codistribution.value(self._point(t, x, z))  # (B, r, n)
+        w = self.codistribution.value(self._point(t, x, Xt, z))  # (B, r, n)
         return -np.sum(w * Xt[:, None, :], axis=2)
 
-    def _characteristic_and_sensitivity(self, t: float, x: np.ndarray, Xt: np.ndarray, u: np.ndarray) -> np.ndarray:
+    def _characteristic_and_sensitivity(
+        self, t: float | np.ndarray, x: np.ndarray, Xt: np.ndarray, u: np.ndarray
+    ) -> np.ndarray:
         """d(z, s)/dt for the state u = (z, s) of shape (B, r, 1 + n), s = ∂z/∂x (B, r, n).
 
         ds/dt = A s + g with A_ia = −(ωX̃)_{i L_a} and g_il = −(t (ωX̃)_il + ω_il) off the
-        leaf coordinates (module docstring).
+        leaf coordinates (module docstring); along directions V, A = −(ωX̃) V and
+        g = −(t (ωX̃) + ω) P.
         """
         z, s = u[:, :, 0], u[:, :, 1:]
-        p = self._point(t, x, z)
+        p = self._point(t, x, Xt, z)
         w = self.codistribution.value(p)  # (B, r, n)
         dz = -np.sum(w * Xt[:, None, :], axis=2)
         Dw = self.codistribution.jacobian(p)  # (B, r, n_j, n_l)
         # Σ_j X̃_j ∂ω_ij/∂x_l, one form at a time (r = 1: the very arithmetic of the r = 1 design)
         wX = np.stack([np.einsum("bj,bjl->bl", Xt, Dw[:, i]) for i in range(self.r)], axis=1)
-        A = -wX[:, :, self._L]  # (B, r, r)
-        g = -(t * wX + w)
-        g[:, :, self._L] = 0.0
+        tt = t if np.ndim(t) == 0 else np.reshape(t, (-1, 1, 1))
+        if self.direction is None or self._P is None:
+            A = -wX[:, :, self._L]  # (B, r, r)
+            g = -(tt * wX + w)
+            g[:, :, self._L] = 0.0
+        else:
+            A = -wX @ self.direction
+            g = -(tt * wX + w) @ self._P
         As = A[:, :, 0, None] * s[:, None, 0, :]  # A s term by term: r = 1 is a product, as before
         for a in range(1, self.r):
             As = As + A[:, :, a, None] * s[:, None, a, :]
@@ -265,13 +313,22 @@ class GeometricAugmenter(Augmenter):
             return np.asarray(h).reshape(B, 1), None if Dh is None else np.asarray(Dh).reshape(B, 1, n)
         Xt = self._tilde_x(x)
         if not with_sensitivity:
-            z = _rk4_backward(lambda t, z: self._characteristic(t, x, Xt, z), x[:, self._L].copy(), self.steps)
+            z = _rk4_backward(lambda t, z: self._characteristic(t, x, Xt, z), self._start(x), self.steps)
             return z, None
-        u = np.zeros((B, self.r, 1 + n))
-        u[:, :, 0] = x[:, self._L]
-        u[:, np.arange(self.r), 1 + np.array(self._L)] = 1.0
+        u = self._start_with_sensitivity(x)
         u = _rk4_backward(lambda t, u: self._characteristic_and_sensitivity(t, x, Xt, u), u, self.steps)
         return u[:, :, 0], u[:, :, 1:]
+
+    def _start_with_sensitivity(self, x: np.ndarray) -> np.ndarray:
+        """u(1) = (z(1), s(1)) with s(1) = ∂z(1)/∂x: the rows e_L, or Vᵀ; shape (B, r, 1 + n)."""
+        B, n = x.shape
+        u = np.zeros((B, self.r, 1 + n))
+        u[:, :, 0] = self._start(x)
+        if self.direction is None:
+            u[:, np.arange(self.r), 1 + np.array(self._L)] = 1.0
+        else:
+            u[:, :, 1:] = self.direction.T
+        return u
 
     # ------------------------------------------------------------ the contract
     def value(self, x: ArrayLike) -> np.ndarray:
@@ -313,7 +370,7 @@ class GeometricAugmenter(Augmenter):
         Python backend, for closed-form ω, for collocation and for r > 1.
         """
         module = backend.core()
-        if module is None or self.r != 1:  # the core integrates one characteristic equation
+        if module is None or self.r != 1 or self.direction is not None:  # one equation, along a coordinate
             return None
         # built for the design as it is now: a caller may have changed a parameter
         key = (self.codistribution, self.leaf, self.zero_leaf, self.steps, self.dh, self.fd_step, self.integrator,
@@ -350,7 +407,7 @@ class GeometricAugmenter(Augmenter):
         args: dict[str, Any] = dict(
             codistribution=self.codistribution, zero_leaf=self.zero_leaf, leaf=self.leaf, steps=self.steps,
             dh=self.dh, fd_step=self.fd_step, info=self.info, integrator=self.integrator,
-            nodes=self.nodes, max_sweeps=self.max_sweeps,
+            nodes=self.nodes, max_sweeps=self.max_sweeps, direction=self.direction,
         )
         args.update(changes)
         return GeometricAugmenter(**args)
@@ -381,7 +438,7 @@ class GeometricAugmenter(Augmenter):
             # it wins only where the per-call overhead, not the per-point cost, sets the
             # price — a vectorised closed form on a small batch, not Pinocchio's loop
             small = self.codistribution.vectorised and x.shape[0] <= AUTO_COLLOCATION_MAX
-            use = "collocation" if small and self.r == 1 else "rk4"
+            use = "collocation" if small and self.r == 1 and self.direction is None else "rk4"
         if use == "rk4":
             return self._rk4(x, with_sensitivity)
         h, Dh = self._collocation(x, with_sensitivity)
@@ -490,6 +547,42 @@ class GeometricAugmenter(Augmenter):
         rhs = -np.einsum("ij,bjl->bil", S, np.moveaxis(g, 0, 1))
         rhs[:, :, k] += 1.0
         return np.linalg.solve(A, rhs)[:, 0, :]  # node 0 is t = 0
+
+
+def leaf_directions(direction: ArrayLike, n: int, r: int) -> np.ndarray:
+    """Leaf directions as V (n, r) with orthonormal columns spanning the given ones.
+
+    Args:
+        direction: One vector (n,) for r = 1, or r vectors as the columns of (n, r).
+
+    Raises:
+        AugmenterError: The wrong shape, not finite, or not spanning r dimensions.
+    """
+    D = np.asarray(direction, dtype=float) if _numeric(direction) else None
+    if D is None or D.size != n * r or (D.ndim == 2 and D.shape != (n, r)) or D.ndim > 2:
+        raise AugmenterError(f"the leaf direction must be {r} vector(s) of length {n} (shape ({n}, {r})), "
+                             f"got {describe(direction)}")
+    D = D.reshape(n, r)
+    if not np.all(np.isfinite(D)):
+        raise AugmenterError(f"the leaf direction must be finite, got {np.round(D.T, 6).tolist()}")
+    if np.allclose(D.T @ D, np.eye(r), rtol=0.0, atol=1e-14):
+        return D.copy()  # already orthonormal (e.g. read back from a file): kept as it is
+    Q, R = np.linalg.qr(D)
+    scale = float(np.max(np.linalg.norm(D, axis=0)))
+    if scale == 0.0 or float(np.min(np.abs(np.diag(R)))) <= 1e-12 * scale:
+        raise AugmenterError(f"the leaf direction(s) {np.round(D.T, 6).tolist()} do not span {r} dimension(s)")
+    return Q * np.sign(np.diag(R))  # the first column points along the first vector given
+
+
+def _numeric(value: Any) -> bool:
+    """Whether ``value`` converts to a float array (not text, not objects)."""
+    if isinstance(value, (str, bytes)):
+        return False
+    try:
+        np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return False
+    return True
 
 
 def _leaf_tuple(leaf: int | Sequence[int] | None) -> tuple[int, ...] | None:

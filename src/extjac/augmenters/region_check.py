@@ -414,8 +414,8 @@ def _refuse_crossings(
         if hit is not None:
             raise RegionError(
                 f"the region contains a singular configuration of omega near x = {_shown(np.round(hit, 6).tolist())} "
-                f"(crossed along x{j + 1}): the normalisation on leaf coordinate(s) "
-                f"{_shown([f'x{c + 1}' for c in codistribution.leaf])} is singular there; shrink the region"
+                f"(crossed along x{j + 1}): the normalisation on "
+                f"{codistribution.normalisation()} is singular there; shrink the region"
             )
 
 

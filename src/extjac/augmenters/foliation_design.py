@@ -1,0 +1,314 @@
+r"""Foliation design by optimisation: the zero-leaf (and leaf directions) of least E(h).
+
+The paper closes with an open problem: the geometric design's quality "depends on the
+choice of the joint space foliation ... It is an open problem how to increase the
+quality of approximation by a proper definition of this foliation." The geometric
+design is a family (:class:`~extjac.augmenters.geometric.GeometricAugmenter`): leaves
+along orthonormal directions V (the paper: the coordinate x4), and a zero-leaf through
+c, also the centre of the homotopy (the paper: a = π/4, b = c = 3π/4). This module
+chooses (c, V) to minimise the variational functional
+
+.. math::  E(h_{c,V}) = \sum_i \int_R \lVert Dh_i - \omega_i \rVert^2\,dx
+
+over a region R, with ω normalised on the design's own leaves (ω V = I_r) and a fixed
+tensor Gauss rule, so the objective is one smooth function of (c, V).
+
+Method: L-BFGS-B (``scipy.optimize.minimize``), because the objective is smooth (the
+characteristics depend smoothly on c and V and the nodes are fixed), has few variables
+(the entries of c and of a perturbation U of V on the coordinates ω depends on), and
+natural box bounds: c stays in R, so every characteristic's transverse part (a segment
+to c) stays in a convex R; U stays small enough that ω V cannot become singular on the
+nodes (|Σ_j ω_ij U_ja| ≤ 1/2). Gradients are L-BFGS-B's forward differences of the
+objective. The run is deterministic: the starts are the given design and, if asked, more
+starts drawn from a seeded generator. Where a trial design meets a singular ω the
+objective is a finite wall (ten times the start's), which the line search backs off from.
+
+Changing V changes the normalisation of ω, hence the scale of E; E(h) of designs with
+different leaves is therefore reported beside the normalisation-free distribution error
+(:func:`distribution_error`): the mean over R of Σ sin² of the principal angles between
+the rows of Dh and of ω, i.e. between the extended Jacobian's null space and the
+pseudo-inverse's. The quadrature error is measured by the same functional on a finer
+rule (two more Gauss nodes per coordinate) at the start and at the optimum.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import scipy.optimize
+
+from .._validation import integer
+from ..errors import AugmenterError, CodistributionError, FitError
+from ..quadrature import GaussRule, Region
+from .geometric import GeometricAugmenter
+from .region_check import inspect_region
+
+__all__ = ["FREE_PARAMETERS", "FoliationDesign", "distribution_error", "foliation_error", "optimise_foliation"]
+
+#: What an optimisation may change.
+FREE_PARAMETERS = ("zero_leaf", "direction")
+#: The wall where a trial design meets a singular ω, relative to the start's E(h).
+_WALL = 10.0
+
+
+@dataclass(frozen=True)
+class FoliationError:
+    """E(h) of one geometric design on fixed nodes.
+
+    Attributes:
+        error: E(h) = Σ_i ∫ ‖Dh_i − ω_i‖², ω normalised on the design's leaves.
+        relative_error: E(h) / ∫ ‖ω‖².
+        distribution_error: Mean over the region of Σ sin² of the principal angles
+            between the rows of Dh and of ω (0: the same null space; normalisation-free).
+        points: Nodes evaluated.
+    """
+
+    error: float
+    relative_error: float
+    distribution_error: float
+    points: int
+
+    def to_dict(self) -> dict[str, Any]:
+        """The numbers, JSON-ready."""
+        return {"error": self.error, "relative_error": self.relative_error,
+                "distribution_error": self.distribution_error, "points": self.points}
+
+
+@dataclass(frozen=True)
+class FoliationDesign:
+    """The result of :func:`optimise_foliation`, built complete.
+
+    Attributes:
+        augmenter: The optimised design.
+        initial: The design it started from.
+        before: E(h) of ``initial`` on the rule's nodes.
+        after: E(h) of ``augmenter`` on the same nodes.
+        quadrature_error: |E_rule / E_finer − 1| at the start and at the optimum.
+        region: Where E(h) was minimised.
+        free: What was optimised (:data:`FREE_PARAMETERS`).
+        optimiser: Method, starts, seed, iterations, evaluations, success and message.
+        wall_time: Seconds.
+    """
+
+    augmenter: GeometricAugmenter
+    initial: GeometricAugmenter
+    before: FoliationError
+    after: FoliationError
+    quadrature_error: dict[str, float]
+    region: Region
+    free: tuple[str, ...]
+    optimiser: dict[str, Any] = field(default_factory=dict)
+    wall_time: float = 0.0
+
+    @property
+    def ratio(self) -> float:
+        """E(h) after / before (same nodes)."""
+        return self.after.error / self.before.error
+
+    def to_dict(self) -> dict[str, Any]:
+        """The numbers and both foliations, JSON-ready."""
+        return {
+            "before": self.before.to_dict(), "after": self.after.to_dict(), "ratio": self.ratio,
+            "quadrature_error": dict(self.quadrature_error), "region": self.region.to_dict(), "free": list(self.free),
+            "initial_foliation": foliation_parameters(self.initial),
+            "optimised_foliation": foliation_parameters(self.augmenter),
+            "optimiser": dict(self.optimiser), "wall_time": self.wall_time,
+        }
+
+
+def foliation_parameters(design: GeometricAugmenter) -> dict[str, Any]:
+    """The foliation of a design: leaf coordinates (1-based) or directions, and the zero-leaf."""
+    leaves: dict[str, Any] = (
+        {"leaf": [j + 1 for j in design.leaf]} if design.direction is None
+        else {"direction": design.direction.T.tolist()}
+    )
+    return {**leaves, "zero_leaf": design.zero_leaf.tolist()}
+
+
+class _Nodes:
+    """A tensor Gauss rule over the coordinates ω depends on, fixed once for a region."""
+
+    def __init__(self, design: GeometricAugmenter, region: Region, order: int) -> None:
+        report = inspect_region(design.codistribution, region)
+        self.dependent = list(report.dependent)
+        rest = [j for j in range(region.n) if j not in self.dependent]
+        rule = GaussRule(order)
+        rule.check_size(region, self.dependent)  # refuses a rule too large to hold
+        pts, w = (np.concatenate(a) for a in zip(*rule.chunks(region, self.dependent, 1 << 16), strict=True))
+        self.X = np.repeat(region.center[None], pts.shape[0], axis=0)
+        self.X[:, self.dependent] = pts
+        self.w = w * (float(np.prod(region.widths[rest])) if rest else 1.0)
+        self.volume = region.volume
+
+    def error(self, design: GeometricAugmenter) -> FoliationError:
+        """E(h) and the distribution error of ``design`` on these nodes."""
+        D = design.differential(self.X)  # (N, r, n)
+        W = design.codistribution.value(self.X)
+        e = float(np.sum(self.w * np.sum((D - W) ** 2, axis=(1, 2))))
+        omega = float(np.sum(self.w * np.sum(W**2, axis=(1, 2))))
+        sines = float(np.sum(self.w * _sine_squares(D, W))) / self.volume
+        return FoliationError(e, e / omega, sines, int(self.X.shape[0]))
+
+
+def _sine_squares(D: np.ndarray, W: np.ndarray) -> np.ndarray:
+    """Σ sin² of the principal angles between the row spaces of D and W, shape (N,):
+    r − ‖Q_Dᵀ Q_W‖²_F with Q orthonormal bases of the rows."""
+    QD = np.linalg.qr(np.swapaxes(D, 1, 2))[0]
+    QW = np.linalg.qr(np.swapaxes(W, 1, 2))[0]
+    C = np.swapaxes(QD, 1, 2) @ QW
+    return np.maximum(D.shape[1] - np.sum(C**2, axis=(1, 2)), 0.0)
+
+
+def foliation_error(design: GeometricAugmenter, region: Region, order: int = 4) -> FoliationError:
+    """E(h) of a geometric design over ``region`` by a tensor Gauss rule of ``order`` nodes
+    on each coordinate ω depends on (the others contribute their width exactly).
+
+    Raises:
+        RegionError: The region touches a singularity of ω.
+        CodistributionError: ω is singular at a node or along a characteristic.
+    """
+    return _Nodes(design, region, integer(order, "order", minimum=1, maximum=32)).error(design)
+
+
+def distribution_error(design: GeometricAugmenter, region: Region, order: int = 4) -> float:
+    """The mean Σ sin² of the principal angles between Dh's and ω's rows over ``region``."""
+    return foliation_error(design, region, order).distribution_error
+
+
+class _Parameters:
+    """θ ↦ design: c on the free coordinates, and V = orth(V₀ + U) with U on the coordinates ω depends on."""
+
+    def __init__(self, design: GeometricAugmenter, nodes: _Nodes, region: Region, free: tuple[str, ...]) -> None:
+        self.design = design
+        n, r = design.n, design.r
+        leaf = set(design.leaf) if design.direction is None else set()
+        self.c_coords = [j for j in nodes.dependent if j not in leaf] if "zero_leaf" in free else []
+        self.u_coords = [j for j in nodes.dependent if j not in leaf] if "direction" in free else []
+        V0 = np.eye(n)[:, list(design.leaf)] if design.direction is None else np.array(design.direction)
+        self.V0 = V0
+        bounds = [(float(region.lower[j]), float(region.upper[j])) for j in self.c_coords]
+        if self.u_coords:
+            W = np.abs(design.codistribution.value(nodes.X))  # (N, r, n), normalised on V0
+            peak = np.max(W[:, :, self.u_coords], axis=(0, 1))
+            beta = 0.5 / (r * len(self.u_coords) * np.maximum(peak, 1e-12))
+            bounds += [(-float(b), float(b)) for b in beta for _ in range(r)]
+        self.bounds = bounds
+
+    def start(self, c: np.ndarray) -> np.ndarray:
+        """θ of a design through c with the initial directions."""
+        return np.concatenate([c[self.c_coords], np.zeros(len(self.u_coords) * self.design.r)])
+
+    def design_at(self, theta: np.ndarray) -> GeometricAugmenter:
+        """The design θ describes."""
+        c = np.array(self.design.zero_leaf)
+        k = len(self.c_coords)
+        c[self.c_coords] = theta[:k]
+        if not self.u_coords:
+            return self.design._replace(zero_leaf=c)
+        U = np.zeros_like(self.V0)
+        U[self.u_coords] = theta[k:].reshape(len(self.u_coords), self.design.r)
+        return self.design._replace(zero_leaf=c, direction=self.V0 + U)
+
+
+def optimise_foliation(
+    design: GeometricAugmenter,
+    region: Region,
+    *,
+    free: Sequence[str] = ("zero_leaf",),
+    order: int = 4,
+    starts: int = 1,
+    seed: int = 0,
+    max_iterations: int = 60,
+) -> FoliationDesign:
+    """The foliation of least E(h) over ``region``, starting from ``design`` (module docstring).
+
+    Args:
+        design: The geometric design to start from (its ω, steps and Dh method are kept).
+        region: Where E(h) is minimised (inside the regular region of ω).
+        free: What to optimise: ``"zero_leaf"`` (c on the coordinates ω depends on,
+            within ``region``) and/or ``"direction"`` (the leaf directions).
+        order: Gauss nodes per coordinate ω depends on (the finer check uses order + 2).
+        starts: The design itself and ``starts − 1`` more, with c drawn uniformly in
+            ``region`` by a generator seeded with ``seed``.
+        seed: Seed of the extra starts (≥ 0).
+        max_iterations: L-BFGS-B iterations per start.
+
+    Returns:
+        :class:`FoliationDesign`.
+
+    Raises:
+        AugmenterError: Nothing (or something unknown) to optimise.
+        RegionError: The region touches a singularity of ω.
+        CodistributionError: ω is singular at the start's nodes.
+    """
+    started = time.perf_counter()
+    free_t = _check_free(free)
+    order = integer(order, "order", minimum=1, maximum=30)
+    starts = integer(starts, "starts", minimum=1, maximum=100)
+    seed = integer(seed, "seed", minimum=0)
+    max_iterations = integer(max_iterations, "max_iterations", minimum=1, maximum=10_000)
+    if design.n != region.n:
+        raise FitError(f"the design has n = {design.n} coordinates but the region has {region.n}")
+    nodes = _Nodes(design, region, order)
+    params = _Parameters(design, nodes, region, free_t)
+    before = nodes.error(design)
+    objective = _Objective(params, nodes, _WALL * before.error)
+    rng = np.random.default_rng(seed)
+    points = [np.array(design.zero_leaf)]
+    for _ in range(starts - 1):
+        c = np.array(design.zero_leaf)
+        c[params.c_coords] = region.lower[params.c_coords] + rng.random(len(params.c_coords)) * region.widths[
+            params.c_coords]
+        points.append(c)
+    best, runs = None, []
+    for c in points:
+        res = scipy.optimize.minimize(objective, params.start(c), method="L-BFGS-B", bounds=params.bounds,
+                                      options={"maxiter": max_iterations})
+        runs.append({"fun": float(res.fun), "iterations": int(res.nit), "evaluations": int(res.nfev),
+                     "success": bool(res.success), "message": str(res.message)})
+        if best is None or res.fun < best.fun:
+            best = res
+    assert best is not None
+    optimised = params.design_at(best.x)
+    after = nodes.error(optimised)
+    finer = _Nodes(design, region, order + 2)
+    quadrature = {"before": abs(before.error / finer.error(design).error - 1),
+                  "after": abs(after.error / finer.error(optimised).error - 1)}
+    optimiser = {"method": "L-BFGS-B", "starts": starts, "seed": seed, "runs": runs,
+                 "evaluations": objective.calls, "walls": objective.walls, "rule": f"Gauss {order} per coordinate",
+                 "finer_rule": f"Gauss {order + 2} per coordinate", "nodes": before.points}
+    return FoliationDesign(optimised, design, before, after, quadrature, region, free_t, optimiser,
+                           time.perf_counter() - started)
+
+
+class _Objective:
+    """θ ↦ E(h_θ) on the fixed nodes; a finite wall where ω is singular for θ."""
+
+    def __init__(self, params: _Parameters, nodes: _Nodes, wall: float) -> None:
+        self.params, self.nodes, self.wall = params, nodes, wall
+        self.calls = self.walls = 0
+
+    def __call__(self, theta: np.ndarray) -> float:
+        self.calls += 1
+        try:
+            value = self.nodes.error(self.params.design_at(np.asarray(theta, dtype=float))).error
+        except (CodistributionError, AugmenterError):
+            value = np.inf
+        if not np.isfinite(value) or value > self.wall:
+            self.walls += 1
+            return self.wall
+        return float(value)
+
+
+def _check_free(free: Sequence[str]) -> tuple[str, ...]:
+    """The parameters to optimise, checked."""
+    items = (free,) if isinstance(free, str) else tuple(free)
+    bad = [f for f in items if f not in FREE_PARAMETERS]
+    if not items or bad:
+        raise AugmenterError(f"free parameters must be some of {', '.join(FREE_PARAMETERS)}, got {list(items)}")
+    return tuple(f for f in FREE_PARAMETERS if f in items)
+
