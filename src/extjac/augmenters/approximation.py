@@ -7,12 +7,21 @@ differential is from the pseudo-inverse's null-space forms over a region D,
 
 here by direct quadrature, for any :class:`~extjac.augmenters.base.Augmenter` (the
 variational fit computes it from its normal equations instead).
+
+For the geometric design over a region reaching close to the singular faces,
+:func:`geometric_approximation_error` integrates each characteristic adaptively
+(:meth:`~extjac.augmenters.geometric.GeometricAugmenter.integrate_adaptive`): the
+fixed-step RK4 of the design's own Dh is wrong where ω is large, which is what made
+E(h) over POLYCRANK's whole D change with the step count. Points whose
+characteristic leaves the regular region (or needs too many steps) are left out and
+their measure is reported.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -21,9 +30,13 @@ from ..codistribution import Codistribution, coordinate_dependence
 from ..errors import FitError
 from ..quadrature import GradedGaussRule, QuadratureRule, Region
 from .base import Augmenter
+from .geometric import GeometricAugmenter
 from .region_check import inspect_region
 
-__all__ = ["ApproximationError", "approximation_error"]
+__all__ = ["ApproximationError", "approximation_error", "geometric_approximation_error"]
+
+#: Dh at a chunk of points, shape (N, r, n), and which of them count (None: all).
+Differential = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray | None]]
 
 
 @dataclass(frozen=True)
@@ -37,6 +50,12 @@ class ApproximationError:
         rule: The rule's description (with the faces it graded toward).
         points: Quadrature points evaluated.
         wall_time: Seconds.
+        excluded_fraction: Measure of the points left out (characteristics that left
+            the regular region or did not converge), as a fraction of the region's volume;
+            E(h) and ∫ ‖ω‖² are over the rest.
+        excluded_points: How many points were left out.
+        integration: How Dh was computed (the augmenter's own, or the adaptive
+            characteristics with their tolerance and step counts).
     """
 
     error: float
@@ -45,6 +64,9 @@ class ApproximationError:
     rule: dict[str, Any]
     points: int
     wall_time: float
+    excluded_fraction: float = 0.0
+    excluded_points: int = 0
+    integration: dict[str, Any] = field(default_factory=lambda: {"kind": "the augmenter's own Dh"})
 
     def to_dict(self) -> dict[str, Any]:
         """The numbers, JSON-ready."""
@@ -83,6 +105,83 @@ def approximation_error(
         RegionError: The region does not match, or touches a singularity of ω.
         CodistributionError: ω is singular at a quadrature point.
     """
+    return _error(augmenter, codistribution, region, rule, chunk_size,
+                  lambda X: (augmenter.differential(X), None), {"kind": "the augmenter's own Dh"})[0]
+
+
+def geometric_approximation_error(
+    design: GeometricAugmenter,
+    region: Region,
+    rule: QuadratureRule | None = None,
+    *,
+    rtol: float = 1e-8,
+    max_steps: int = 20_000,
+    chunk_size: int = 1 << 12,
+    omega_rule: QuadratureRule | None = None,
+) -> ApproximationError:
+    """E(h) of a geometric design with every characteristic integrated adaptively.
+
+    ω is the design's own (normalised on its leaves). Each point's h and Dh come from
+    :meth:`~extjac.augmenters.geometric.GeometricAugmenter.integrate_adaptive` with
+    ``rtol``; points it cannot resolve are left out, and their measure is
+    ``excluded_fraction``. The rule is as in :func:`approximation_error`.
+
+    Near POLYCRANK's singular faces ‖ω‖² grows like 1/d² while Dh stays bounded, so
+    E = ∫ ‖ω‖² + ∫ (‖Dh‖² − 2 Dh·ω) is split: the first term, ω alone and cheap, on the
+    fine ``omega_rule`` (default: the variational fit's, graded 7 layers deep), the
+    second (at most like 1/d) on ``rule``.
+
+    Raises:
+        RegionError: The region does not match, or touches a singularity of ω.
+        CodistributionError: ω is singular at a quadrature point.
+    """
+    steps: list[np.ndarray] = []
+
+    def differential(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        c = design.integrate_adaptive(X, rtol=rtol, max_steps=max_steps)
+        steps.append(c.steps)
+        return c.Dh, c.resolved
+
+    info: dict[str, Any] = {"kind": "adaptive characteristics (Dormand-Prince 5(4))", "rtol": rtol,
+                            "max_steps": max_steps}
+    out, excluded_omega_sq = _error(design, design.codistribution, region, rule, chunk_size, differential, info)
+    counts = np.concatenate(steps) if steps else np.zeros(1)
+    info.update(median_steps=float(np.median(counts)), largest_steps=int(np.max(counts)))
+    fine = _omega_norm_sq(design.codistribution, region, omega_rule or GradedGaussRule(), chunk_size)
+    # E over the kept points = ∫_D ‖ω‖² − (the left-out points' share of it) + the cross terms
+    kept_omega = fine - excluded_omega_sq
+    error = out.error - out.omega_norm_sq + kept_omega
+    info["omega_rule"] = (omega_rule or GradedGaussRule()).to_dict()
+    info["cross_terms"] = out.error - out.omega_norm_sq
+    return replace(out, error=error, relative_error=error / kept_omega, omega_norm_sq=kept_omega, integration=info)
+
+
+def _omega_norm_sq(codistribution: Codistribution, region: Region, rule: QuadratureRule, chunk_size: int) -> float:
+    """∫ ‖ω‖² over the region on ``rule`` graded toward ω's near-singular faces."""
+    report = inspect_region(codistribution, region)
+    if isinstance(rule, GradedGaussRule) and rule.faces is None:
+        rule = rule.with_faces(report.graded_faces)
+    dep = list(report.dependent)
+    ind = [j for j in range(region.n) if j not in dep]
+    total = 0.0
+    for pts, w in rule.chunks(region, dep, chunk_size):
+        X = np.repeat(region.center[None], pts.shape[0], axis=0)
+        X[:, dep] = pts
+        total += float(np.sum(w * np.sum(codistribution.value(X) ** 2, axis=(1, 2))))
+    return total * (float(np.prod(region.widths[ind])) if ind else 1.0)
+
+
+def _error(
+    augmenter: Augmenter,
+    codistribution: Codistribution,
+    region: Region,
+    rule: QuadratureRule | None,
+    chunk_size: int,
+    differential: Differential,
+    integration: dict[str, Any],
+) -> tuple[ApproximationError, float]:
+    """The quadrature of ‖Dh − ω‖² and ‖ω‖² over the points ``differential`` keeps, and
+    ∫ ‖ω‖² over the points it leaves out."""
     started = time.perf_counter()
     if augmenter.n != codistribution.n or augmenter.r != codistribution.r:
         raise FitError(
@@ -97,16 +196,24 @@ def approximation_error(
     dep = [j for j in range(region.n) if j in report.dependent or dh_dep[j]]
     ind = [j for j in range(region.n) if j not in dep]
     vol_ind = float(np.prod(region.widths[ind])) if ind else 1.0
-    total = omega_sq = 0.0
-    count = 0
+    total = omega_sq = excluded = excluded_sq = 0.0
+    count = left_out = 0
     for pts, w in rule.chunks(region, dep, chunk_size):
         X = np.repeat(region.center[None], pts.shape[0], axis=0)
         X[:, dep] = pts
         W = codistribution.value(X)
-        D = augmenter.differential(X)
+        D, keep = differential(X)
+        if keep is not None:
+            excluded += float(np.sum(w[~keep]))
+            excluded_sq += float(np.sum(w[~keep] * np.sum(W[~keep] ** 2, axis=(1, 2))))
+            left_out += int(np.count_nonzero(~keep))
+            X, W, D, w = X[keep], W[keep], D[keep], w[keep]
         total += float(np.sum(w * np.sum((D - W) ** 2, axis=(1, 2))))
         omega_sq += float(np.sum(w * np.sum(W**2, axis=(1, 2))))
         count += pts.shape[0]
     total *= vol_ind
     omega_sq *= vol_ind
-    return ApproximationError(total, total / omega_sq, omega_sq, rule.to_dict(), count, time.perf_counter() - started)
+    fraction = excluded * vol_ind / region.volume
+    result = ApproximationError(total, total / omega_sq, omega_sq, rule.to_dict(), count,
+                                time.perf_counter() - started, fraction, left_out, integration)
+    return result, excluded_sq * vol_ind

@@ -70,7 +70,7 @@ only; for r > 1 the Python reference integrates (ω itself may still come from t
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Any, Literal, overload
+from typing import Any, Literal, NamedTuple, overload
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -82,9 +82,10 @@ from ..codistribution import Codistribution, DirectedCodistribution, TaskCodistr
 from ..errors import AugmenterError, CodistributionError, InvalidValueError
 from ..quadrature.region import check_coordinate_bound
 from ..task_maps import FrameTaskMap, TaskMap
+from .adaptive import integrate_backward
 from .base import Augmenter, DesignInfo
 
-__all__ = ["DH_CHOICES", "DH_METHODS", "INTEGRATORS", "GeometricAugmenter", "leaf_directions"]
+__all__ = ["DH_CHOICES", "DH_METHODS", "INTEGRATORS", "Characteristics", "GeometricAugmenter", "leaf_directions"]
 
 #: How the differential of a geometric augmenter can be computed.
 DH_METHODS = ("fd", "sensitivity")
@@ -274,19 +275,26 @@ class GeometricAugmenter(Augmenter):
         return -np.sum(w * Xt[:, None, :], axis=2)
 
     def _characteristic_and_sensitivity(
-        self, t: float | np.ndarray, x: np.ndarray, Xt: np.ndarray, u: np.ndarray
+        self, t: float | np.ndarray, x: np.ndarray, Xt: np.ndarray, u: np.ndarray, checked: bool = True
     ) -> np.ndarray:
         """d(z, s)/dt for the state u = (z, s) of shape (B, r, 1 + n), s = ∂z/∂x (B, r, n).
 
         ds/dt = A s + g with A_ia = −(ωX̃)_{i L_a} and g_il = −(t (ωX̃)_il + ω_il) off the
         leaf coordinates (module docstring); along directions V, A = −(ωX̃) V and
-        g = −(t (ωX̃) + ω) P.
+        g = −(t (ωX̃) + ω) P. Unchecked (``checked`` False), rows where ω is singular are NaN.
         """
         z, s = u[:, :, 0], u[:, :, 1:]
         p = self._point(t, x, Xt, z)
-        w = self.codistribution.value(p)  # (B, r, n)
+        cod = self.codistribution
+        if checked:
+            w = cod.value(p)  # (B, r, n)
+            Dw = cod.jacobian(p)  # (B, r, n_j, n_l)
+        else:
+            w = cod.evaluate_unchecked(p)
+            w[cod.leaf_determinant_of(w) < cod.singular_tol] = np.nan
+            with np.errstate(all="ignore"):
+                Dw = cod.jacobian_unchecked(p)
         dz = -np.sum(w * Xt[:, None, :], axis=2)
-        Dw = self.codistribution.jacobian(p)  # (B, r, n_j, n_l)
         # Σ_j X̃_j ∂ω_ij/∂x_l, one form at a time (r = 1: the very arithmetic of the r = 1 design)
         wX = np.stack([np.einsum("bj,bjl->bl", Xt, Dw[:, i]) for i in range(self.r)], axis=1)
         tt = t if np.ndim(t) == 0 else np.reshape(t, (-1, 1, 1))
@@ -329,6 +337,38 @@ class GeometricAugmenter(Augmenter):
         else:
             u[:, :, 1:] = self.direction.T
         return u
+
+    def integrate_adaptive(
+        self, x: ArrayLike, *, rtol: float = 1e-9, atol: float = 1e-12, max_steps: int = 20_000
+    ) -> Characteristics:
+        """h and Dh (by the sensitivity) with each characteristic integrated adaptively.
+
+        Near a singular face ω is large for some points only and the fixed-step RK4 of
+        :meth:`value` is wrong there; here every point takes its own steps
+        (:func:`~extjac.augmenters.adaptive.integrate_backward`, Dormand–Prince 5(4), the
+        error of z and s controlled). A point whose characteristic meets a configuration
+        where ω is singular (leaves the regular region), or that needs more than
+        ``max_steps`` steps, is reported unresolved instead of raising.
+
+        Args:
+            x: Configurations, shape (N, n) or (n,).
+            rtol: Relative tolerance of each step.
+            atol: Absolute tolerance of each step.
+            max_steps: Step attempts per point.
+
+        Returns:
+            :class:`Characteristics` (batched, even for one point).
+        """
+        pts, _ = as_points(x, self.n, "x")
+        Xt = self._tilde_x(pts)
+
+        def rhs(t: np.ndarray, u: np.ndarray, rows: np.ndarray) -> np.ndarray:
+            with np.errstate(all="ignore"):
+                return self._characteristic_and_sensitivity(t[:, None], pts[rows], Xt[rows], u, checked=False)
+
+        out = integrate_backward(rhs, self._start_with_sensitivity(pts), rtol=positive(rtol, "rtol"),
+                                 atol=positive(atol, "atol"), max_steps=max_steps)
+        return Characteristics(out.y[:, :, 0], out.y[:, :, 1:], out.resolved, out.steps)
 
     # ------------------------------------------------------------ the contract
     def value(self, x: ArrayLike) -> np.ndarray:
@@ -583,6 +623,22 @@ def _numeric(value: Any) -> bool:
     except (TypeError, ValueError):
         return False
     return True
+
+
+class Characteristics(NamedTuple):
+    """The characteristics through a batch of points, integrated adaptively.
+
+    Attributes:
+        h: h(x), shape (N, r) (meaningless where not ``resolved``).
+        Dh: Dh(x), shape (N, r, n) (likewise).
+        resolved: (N,) bool: the characteristic reached t = 0 in the regular region within the steps.
+        steps: (N,) accepted steps of each point.
+    """
+
+    h: np.ndarray
+    Dh: np.ndarray
+    resolved: np.ndarray
+    steps: np.ndarray
 
 
 def _leaf_tuple(leaf: int | Sequence[int] | None) -> tuple[int, ...] | None:
