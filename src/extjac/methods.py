@@ -9,21 +9,26 @@ extjac (e.g. by a fit).
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ._validation import as_point, describe, integer
+from .augmenters.augmenter_file import read_document
+from .augmenters.base import Augmenter
 from .augmenters.geometric import DH_CHOICES, MAX_RK4_STEPS, GeometricAugmenter
-from .augmenters.polynomial import load_augmenter, nonoptimal_augmenter
-from .errors import InvalidValueError
+from .augmenters.geometric_file import geometric_fields
+from .augmenters.polynomial import PolynomialAugmenter, nonoptimal_augmenter
+from .codistribution import Codistribution, TaskCodistribution
+from .errors import AugmenterError, InvalidValueError
 from .inverses import DEFAULT_COND_MAX, ExtendedJacobian, PseudoInverse, RightInverse, check_cond_max, check_damping
 from .paper import polycrank
 from .quadrature.region import check_coordinate_bound
 from .task_maps import TaskMap
 
-__all__ = ["MAX_RK4_STEPS", "METHOD_NAMES", "MethodOptions", "make_inverse"]
+__all__ = ["MAX_RK4_STEPS", "METHOD_NAMES", "MethodOptions", "load_design", "make_inverse"]
 
 #: Method names understood besides augmenter files.
 METHOD_NAMES = ("pinv", "eq28", "nonoptimal", "geometric")
@@ -126,7 +131,7 @@ def make_inverse(method: str, task_map: TaskMap, options: MethodOptions | None =
     elif text == "geometric":
         inverse = ExtendedJacobian(geometric_augmenter(task_map, opts), opts.cond_max)
     elif text.endswith(".json") or Path(text).is_file():
-        inverse = ExtendedJacobian(load_augmenter(text), opts.cond_max)
+        inverse = ExtendedJacobian(load_design(text, task_map), opts.cond_max)
     else:
         raise InvalidValueError(
             f"unknown method {describe(text)}: expected one of {', '.join(METHOD_NAMES)} or an augmenter .json file"
@@ -147,3 +152,30 @@ def geometric_augmenter(task_map: TaskMap, options: MethodOptions | None = None)
         return polycrank.geometric_augmenter(steps=opts.steps, dh=opts.dh, zero_leaf=opts.zero_leaf)
     zero_leaf = task_map.reference if opts.zero_leaf is None else np.asarray(opts.zero_leaf, dtype=float)
     return GeometricAugmenter(task_map, zero_leaf, opts.leaf, opts.steps, opts.dh)
+
+
+def load_design(path: str | os.PathLike, task_map: TaskMap) -> Augmenter:
+    """An augmenter file for ``task_map``: a polynomial map, or a geometric design whose ω
+    comes from the task (Eq. 26 in closed form on the paper's task with its leaf x4).
+
+    Raises:
+        AugmenterError: The file is unreadable or malformed (one line naming it and the
+            field), or made for another robot, frame, n or r.
+    """
+    doc, source = read_document(path)
+    if doc.get("type") != "geometric":
+        return PolynomialAugmenter.from_dict(doc, source)
+    fields = geometric_fields(doc, source)
+    if (fields.info.n, fields.info.r) != (task_map.n, task_map.redundancy):
+        raise AugmenterError(f"{source}: the design is for n = {fields.info.n}, r = {fields.info.r}; the task has "
+                             f"n = {task_map.n}, r = {task_map.redundancy}")
+    cod: Codistribution | None = polycrank.paper_codistribution(task_map, fields.leaf)
+    if cod is None:
+        cod = TaskCodistribution(task_map, leaf=fields.leaf)
+    try:
+        design = GeometricAugmenter(cod, fields.zero_leaf, fields.leaf, fields.steps, fields.dh, info=fields.info,
+                                    direction=fields.direction)
+    except AugmenterError as exc:
+        raise AugmenterError(f"{source}: {exc}") from None
+    design.check_compatible(task_map)
+    return design

@@ -98,7 +98,7 @@ def read_document(path: str | os.PathLike) -> tuple[Mapping[str, Any], str]:
     if _depth(doc) > MAX_JSON_DEPTH:
         raise AugmenterError(f"{source} nests too deeply (more than {MAX_JSON_DEPTH} levels of "
                              "arrays and objects)")
-    _check_header(doc, source)
+    check_header(doc, source)
     return doc, source
 
 
@@ -109,26 +109,27 @@ def polynomial_fields(doc: Mapping[str, Any], source: str) -> PolynomialFields:
     Raises:
         AugmenterError: One line naming ``source``, the field and what is valid.
     """
-    _check_header(doc, source)
+    check_header(doc, source)
     if doc.get("type", "polynomial") != "polynomial":
-        raise AugmenterError(f"{source}: unknown augmenter type {describe(doc.get('type'))}; known types: polynomial")
-    n = _field_int(doc, "n", 1, MAX_COORDINATES, source)
-    r = None if "r" not in doc else _field_int(doc, "r", 1, n, source)
+        raise AugmenterError(f"{source}: unknown augmenter type {describe(doc.get('type'))}; "
+                             "known types: polynomial, geometric")
+    n = field_int(doc, "n", 1, MAX_COORDINATES, source)
+    r = None if "r" not in doc else field_int(doc, "r", 1, n, source)
     basis = _field_basis(doc, n, source)
     F = _field_coefficients(doc, len(basis), n, source)
     if r is not None and r != F.shape[0]:
         raise AugmenterError(f"{source}: r = {r} but the coefficients have {F.shape[0]} rows")
-    info = DesignInfo(_field_text(doc, "robot", source), _field_text(doc, "frame", source),
-                      _field_text(doc, "chart", source))
-    label = _field_text(doc, "label", source) if "label" in doc else "polynomial"
+    info = DesignInfo(field_text(doc, "robot", source), field_text(doc, "frame", source),
+                      field_text(doc, "chart", source))
+    label = field_text(doc, "label", source) if "label" in doc else "polynomial"
     metadata = doc.get("metadata")
     if metadata is not None and not isinstance(metadata, dict):
-        raise AugmenterError(f'{source}: field "metadata" must be an object, got {_json_text(metadata)}')
+        raise AugmenterError(f'{source}: field "metadata" must be an object, got {json_text(metadata)}')
     _region_bounds((metadata or {}).get("region"), n, "metadata.region", source)
     return PolynomialFields(basis, F, info, label, metadata)
 
 
-def _json_text(value: Any, limit: int = 60) -> str:
+def json_text(value: Any, limit: int = 60) -> str:
     """A JSON value as it is written in the file, cut to ``limit`` characters."""
     try:
         text = json.dumps(value)
@@ -157,25 +158,25 @@ def _missing(key: str, source: str) -> AugmenterError:
     return AugmenterError(f"{source}: missing field {key!r}")
 
 
-def _field_int(doc: Mapping[str, Any], key: str, minimum: int, maximum: int, source: str) -> int:
+def field_int(doc: Mapping[str, Any], key: str, minimum: int, maximum: int, source: str) -> int:
     """An integer field in [minimum, maximum] (not a bool, not a float)."""
     if key not in doc:
         raise _missing(key, source)
     value = doc[key]
     if not _is_int(value) or not minimum <= value <= maximum:
         raise AugmenterError(
-            f'{source}: field "{key}" must be an integer in [{minimum}, {maximum}], got {_json_text(value)}'
+            f'{source}: field "{key}" must be an integer in [{minimum}, {maximum}], got {json_text(value)}'
         )
     return int(value)
 
 
-def _field_text(doc: Mapping[str, Any], key: str, source: str) -> str:
+def field_text(doc: Mapping[str, Any], key: str, source: str) -> str:
     """An optional string field ("" when absent) of at most MAX_TEXT_LENGTH characters."""
     value = doc.get(key, "")
     if not isinstance(value, str) or len(value) > MAX_TEXT_LENGTH:
         raise AugmenterError(
             f'{source}: field "{key}" must be a string of at most {MAX_TEXT_LENGTH} characters, '
-            f"got {_json_text(value)}"
+            f"got {json_text(value)}"
         )
     return value
 
@@ -188,7 +189,7 @@ def _field_basis(doc: Mapping[str, Any], n: int, source: str) -> MonomialBasis:
     if not isinstance(names, list) or not 1 <= len(names) <= MAX_BASIS_SIZE:
         raise AugmenterError(
             f'{source}: field "basis" must be a list of 1 to {MAX_BASIS_SIZE} monomial names, '
-            f"got {_json_text(names)}"
+            f"got {json_text(names)}"
         )
     try:
         basis = MonomialBasis.from_names(names, n)
@@ -213,15 +214,15 @@ def _field_coefficients(doc: Mapping[str, Any], K: int, n: int, source: str) -> 
     shape = f'expected shape (r, {K}) with 1 ≤ r ≤ {n}: r lists of {K} finite numbers, one per monomial of "basis"'
     rows = [value] if isinstance(value, list) and value and not isinstance(value[0], list) else value
     if not isinstance(rows, list) or not 1 <= len(rows) <= n:
-        raise AugmenterError(f'{source}: field "coefficients": {shape}, got {_json_text(value)}')
+        raise AugmenterError(f'{source}: field "coefficients": {shape}, got {json_text(value)}')
     for i, row in enumerate(rows):
         if not isinstance(row, list) or len(row) != K:
-            got = f"{len(row)} values" if isinstance(row, list) else _json_text(row)
+            got = f"{len(row)} values" if isinstance(row, list) else json_text(row)
             raise AugmenterError(f'{source}: field "coefficients": {shape}, got {got} in row {i + 1}')
         bad = next((k for k, v in enumerate(row) if not _finite(v)), None)
         if bad is not None:
             raise AugmenterError(
-                f'{source}: field "coefficients" must hold finite numbers, got {_json_text(row[bad])} '
+                f'{source}: field "coefficients" must hold finite numbers, got {json_text(row[bad])} '
                 f"in row {i + 1}, entry {bad + 1}"
             )
     return np.array(rows, dtype=float)
@@ -260,12 +261,12 @@ def _region_bounds(region: Any, n: int, field: str, source: str) -> tuple[np.nda
         return None
     where = f'{source}: field "{field}"' if source else field
     if not isinstance(region, Mapping):
-        raise AugmenterError(f'{where} must be an object {{"lower": [...], "upper": [...]}}, got {_json_text(region)}')
+        raise AugmenterError(f'{where} must be an object {{"lower": [...], "upper": [...]}}, got {json_text(region)}')
     bounds = []
     for side in ("lower", "upper"):
         value = region.get(side)
         if not isinstance(value, (list, tuple)) or len(value) != n or not all(_finite(v) for v in value):
-            raise AugmenterError(f"{where}.{side} must be a list of {n} finite numbers, got {_json_text(value)}")
+            raise AugmenterError(f"{where}.{side} must be a list of {n} finite numbers, got {json_text(value)}")
         bounds.append(np.array(value, dtype=float))
     lower, upper = bounds
     if not np.all(lower < upper):
@@ -295,7 +296,8 @@ def _depth(doc: Any) -> int:
     return deepest
 
 
-def _check_header(doc: Any, source: str) -> None:
+def check_header(doc: Any, source: str) -> None:
+    """Refuse a document that is not a JSON object of this format and version."""
     if not isinstance(doc, Mapping):
         raise AugmenterError(f"{source}: expected a JSON object, got {type(doc).__name__}")
     if doc.get("format") != FORMAT_NAME or not isinstance(doc.get("format"), str):
@@ -305,7 +307,7 @@ def _check_header(doc: Any, source: str) -> None:
     version = doc.get("version")
     if not _is_int(version):
         raise AugmenterError(f'{source}: field "version" must be the integer {FORMAT_VERSION}, '
-                             f"got {_json_text(version)}")
+                             f"got {json_text(version)}")
     if version != FORMAT_VERSION:
         raise AugmenterError(
             f"{source}: format version {version!r} is not supported "

@@ -268,7 +268,10 @@ def load_augmenter(path: str | os.PathLike) -> Augmenter:
     kind = doc.get("type")
     if kind == "polynomial":
         return PolynomialAugmenter.from_dict(doc, source)
-    raise AugmenterError(f"{source}: unknown augmenter type {describe(kind)}; known types: polynomial")
+    if kind == "geometric":
+        raise AugmenterError(f"{source}: a geometric design computes omega from its task: load it with "
+                             "extjac.methods.load_design(path, task_map), or give it as --method with its robot")
+    raise AugmenterError(f"{source}: unknown augmenter type {describe(kind)}; known types: polynomial, geometric")
 
 
 def random_polynomial_augmenter(

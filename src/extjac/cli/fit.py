@@ -35,6 +35,7 @@ from ..paper import polycrank
 from ..quadrature import RULE_NAMES, GradedGaussRule, QuadratureRule, Region, SobolRule, get_rule
 from ..robot import Robot
 from ..task_maps import FrameTaskMap
+from .fit_geometric import check_geometric_options, run_geometric
 from .options import add_robot_options, load_task, one_based
 from .outputs import Outputs, check_output_files
 from .values import integer_option, interval, number, positive_option
@@ -43,6 +44,8 @@ __all__ = ["DEFAULT_HALF_WIDTH", "HALVINGS", "MAX_DEFAULT_RULE_POINTS", "MAX_DEG
            "plan_fit", "register"]
 
 OMEGA_CHOICES = ("auto", "closed-form", "task")
+#: What ``fit`` designs.
+DESIGNS = ("variational", "geometric")
 #: Half-width (rad) of the default box around the centre.
 DEFAULT_HALF_WIDTH = 0.5
 #: How many times the default half-width is halved while the box is not regular
@@ -61,9 +64,12 @@ MAX_POINTS = MAX_DEFAULT_RULE_POINTS
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``fit`` subcommand."""
-    p = sub.add_parser("fit", help="fit an augmenting map by the variational (Ritz) method")
+    p = sub.add_parser("fit", help="fit an augmenting map by the variational (Ritz) method, or design a geometric one")
     add_robot_options(p)
-    p.add_argument("--degree", type=integer_option("degree", 1, MAX_DEGREE), default=2,
+    p.add_argument("--design", choices=DESIGNS, default=DESIGNS[0],
+                   help="variational (a polynomial by the Ritz method, default) or geometric (a foliation and its "
+                        "characteristics)")
+    p.add_argument("--degree", type=integer_option("degree", 1, MAX_DEGREE), default=None,
                    help=f"highest degree of the monomial basis (1 to {MAX_DEGREE}, default 2)")
     p.add_argument("--basis-coordinates", type=integer_option("basis_coordinates"), nargs="+", default=None,
                    metavar="J",
@@ -84,6 +90,17 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="1-based leaf coordinates normalising omega (default: x4 for polycrank, else automatic)")
     p.add_argument("--omega", choices=OMEGA_CHOICES, default=OMEGA_CHOICES[0],
                    help="omega from Eq. 26 (polycrank) or from the task Jacobian (default auto)")
+    p.add_argument("--zero-leaf", type=number, nargs="+", default=None, metavar="C",
+                   help="geometric: a point of the zero-leaf, the homotopy's centre (default: the paper's for "
+                        "polycrank, else the region's centre)")
+    p.add_argument("--optimize", action="store_true",
+                   help="geometric: move the zero-leaf to minimise E(h) over the region (L-BFGS-B)")
+    p.add_argument("--optimize-direction", action="store_true",
+                   help="geometric: also tilt the leaves (implies --optimize)")
+    p.add_argument("--starts", type=integer_option("starts", 1, 100), default=None,
+                   help="geometric: optimisation starts, the design and seeded random zero-leaves (default 1)")
+    p.add_argument("--seed", type=integer_option("seed", 0), default=0,
+                   help="geometric: seed of the extra starts (default 0)")
     p.add_argument("--out", required=True, help="where to save the augmenter (JSON)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
@@ -256,6 +273,7 @@ def run(args: argparse.Namespace) -> int:
 
     On an interruption the message says whether the augmenter was saved.
     """
+    check_geometric_options(args)
     check_output_files(out=args.out)
     outputs = Outputs("extjac fit", args.out)
     with outputs.interruptible():
@@ -265,6 +283,10 @@ def run(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace, outputs: Outputs) -> int:
     out_path = Path(args.out)
     robot, task = load_task(args)
+    if args.design == "geometric":
+        plan = plan_fit(args, robot, task)
+        return run_geometric(args, outputs, robot, task, plan.region, plan.codistribution, plan.choices, plan.closed)
+    args.degree = 2 if args.degree is None else args.degree
     coordinates = None if args.basis_coordinates is None else one_based(args.basis_coordinates, robot.nx,
                                                                          "--basis-coordinates")
     basis = MonomialBasis.full(robot.nx, args.degree, coordinates=coordinates)
