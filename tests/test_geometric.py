@@ -210,7 +210,7 @@ def test_redundancy_above_one_needs_as_many_leaf_coordinates_and_rk4(panda_robot
     assert GeometricAugmenter(task, panda_robot.x_reference).r == 4
     with pytest.raises(CodistributionError, match=r"need 4 distinct leaf coordinate\(s\)"):
         GeometricAugmenter(task, panda_robot.x_reference, leaf=2)
-    with pytest.raises(AugmenterError, match="the collocation integrates r = 1 along a coordinate only; this design has r = 4"):
+    with pytest.raises(AugmenterError, match="along a coordinate only; this design has r = 4"):
         GeometricAugmenter(task, panda_robot.x_reference, integrator="collocation")
 
 

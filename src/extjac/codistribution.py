@@ -135,6 +135,19 @@ class Codistribution(ABC):
         """What ω is normalised on, for messages: ``leaf coordinate(s) ['x4']``."""
         return f"leaf coordinate(s) {[f'x{j + 1}' for j in self.leaf]}"
 
+    def orientation(self, points: np.ndarray) -> np.ndarray | None:
+        """A continuous signed function of x whose sign flips where the normalisation is
+        singular, shape (N,), or None where this codistribution cannot tell (default).
+
+        ω itself may stay finite through such a place along a curve (0/0), so a curve
+        that crosses it is found by this sign: for forms from J it is det(J_O) (the
+        normalising component of the null vector that is polynomial in J).
+
+        Args:
+            points: Validated configurations, shape (N, n).
+        """
+        return None
+
     def value(self, x: ArrayLike) -> np.ndarray:
         """ω(x), shape (r, n) or (N, r, n).
 
@@ -302,6 +315,11 @@ class TaskCodistribution(Codistribution):
     def _default_leaf(self, x: np.ndarray) -> tuple[int, ...]:
         return greedy_leaf(self._task_jacobian(x), self.r)
 
+    def orientation(self, points: np.ndarray) -> np.ndarray:
+        """det(J_O) of the chart-free Jacobian, shape (N,)."""
+        J = self._task_jacobian(points)
+        return np.asarray(np.linalg.det(J[:, :, list(self.others)]))
+
     def __repr__(self) -> str:
         return f"TaskCodistribution({self.task_map!r}, leaf={self.leaf})"
 
@@ -345,6 +363,7 @@ class FunctionCodistribution(Codistribution):
             that precomputes what does not depend on z (see
             :meth:`Codistribution.leaf_sweep`), or None for a leaf it has no
             shortcut for; optional.
+        orientation_function: x (N, n) ↦ (N,), see :meth:`Codistribution.orientation`; optional.
     """
 
     vectorised = True
@@ -358,9 +377,11 @@ class FunctionCodistribution(Codistribution):
         name: str = "",
         jacobian_function: Callable[[np.ndarray], np.ndarray] | None = None,
         leaf_function: Callable[[np.ndarray, int], Callable[[np.ndarray], np.ndarray] | None] | None = None,
+        orientation_function: Callable[[np.ndarray], np.ndarray] | None = None,
     ) -> None:
         """See the class docstring."""
         self.function = function
+        self.orientation_function = orientation_function
         self.jacobian_function = jacobian_function
         self.leaf_function = leaf_function
         self.n, self.r = integer(n, "n", minimum=1), integer(r, "r", minimum=1)
@@ -384,6 +405,12 @@ class FunctionCodistribution(Codistribution):
 
     def __repr__(self) -> str:
         return f"FunctionCodistribution({self.name or self.function!r})"
+
+    def orientation(self, points: np.ndarray) -> np.ndarray | None:
+        """``orientation_function`` at the points, or None without one."""
+        if self.orientation_function is None:
+            return None
+        return np.asarray(self.orientation_function(points), dtype=float).reshape(points.shape[0])
 
     def evaluate_unchecked(self, points: np.ndarray) -> np.ndarray:
         """The closed form at ``points``, shape (N, r, n); its divisions by zero give inf."""
@@ -459,6 +486,16 @@ class DirectedCodistribution(Codistribution):
             N, r, n = w.shape
             flat = _solve_or_inf(G, inner.reshape(N, r, n * n))
         return flat.reshape(N, r, n, n)
+
+    def orientation(self, points: np.ndarray) -> np.ndarray | None:
+        """The base's orientation times det(ω_b V): the null vector's component along V up to a
+        positive factor (ω_b = n / n_L), so its sign flips where either normalisation fails."""
+        base = self.base.orientation(points)
+        if base is None:
+            return None
+        G = self.base.evaluate_unchecked(points) @ self.directions
+        with np.errstate(all="ignore"):
+            return np.asarray(base * (G[:, 0, 0] if self.r == 1 else np.linalg.det(G)))
 
     def normalisation(self) -> str:
         """``leaf direction(s) [[...]]``, for messages."""

@@ -50,6 +50,8 @@ __all__ = ["AdaptiveResult", "integrate_backward"]
 RightHandSide = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 #: ``error_rows(v)``: the entries (b, k) of v (b, *shape) that enter the error norm.
 ErrorSelection = Callable[[np.ndarray], np.ndarray]
+#: ``monitor(t, y, rows)``: vectors (b, k, d) that must not turn by 90° or more within one accepted step.
+Monitor = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
 _F = Fraction
 #: Dormand & Prince (1980), DOPRI5: nodes c, stage matrix a (row i: a_i1..a_i,i−1), order-5 weights b = a₇,
@@ -112,6 +114,7 @@ def integrate_backward(
     max_steps: int = 20000,
     first_step: float | None = None,
     error_rows: ErrorSelection | None = None,
+    monitor: Monitor | None = None,
 ) -> AdaptiveResult:
     """Integrate dy/dt = rhs(t, y) for each row of ``y1`` from t = 1 back to t = 0, each row with its own step.
 
@@ -126,6 +129,10 @@ def integrate_backward(
         first_step: The first step |Δt| of every row (cut to 1); None: Hairer's heuristic per row.
         error_rows: ``error_rows(v)`` selects, from v (b, *shape), the entries (b, k ≥ 1) that enter the error norm
             (e.g. control the step on z but not on its sensitivity); None: all entries.
+        monitor: ``monitor(t, y, rows)`` gives k vectors (b, k, d) that vary continuously along a solution
+            (e.g. ω along a characteristic); a row whose vectors turn by 90° or more within one accepted step
+            (a non-positive dot product with the previous step's), or become non-finite, is unresolved: the
+            step went over a place where they change sign through infinity, which no evaluation saw.
 
     Returns:
         The states at t = 0, which rows were resolved, and the accepted and rejected step counts per row.
@@ -144,7 +151,9 @@ def integrate_backward(
     if y.ndim < 1:
         raise ShapeError("y1", "a batch of states (B, *shape)", y.shape)
     b_all = y.shape[0]
-    control = _Control(rtol, atol, error_rows)
+    if monitor is not None and not callable(monitor):
+        raise InvalidValueError("monitor must be a callable or None")
+    control = _Control(rtol, atol, error_rows, monitor)
     running = _finite_rows(y)
     t, h = np.ones(b_all), np.zeros(b_all)
     k1 = np.zeros_like(y)
@@ -155,24 +164,44 @@ def integrate_backward(
         act, f0 = act[ok], f0[ok]
         k1[act] = f0
         h[act] = h_first if h_first is not None else _initial_step(rhs, y[act], f0, act, control)
+        running[act[~control.continuous(t[act], y[act], act)]] = False  # the monitor's starting vectors
     return _march(rhs, y, t, h, k1, running, max_steps, control)
 
 
 class _Control:
     """The error norm's tolerances and entry selection (module docstring)."""
 
-    def __init__(self, rtol: float, atol: float, error_rows: ErrorSelection | None):
-        self.rtol, self.atol, self.error_rows = rtol, atol, error_rows
+    def __init__(self, rtol: float, atol: float, error_rows: ErrorSelection | None, monitor: Monitor | None):
+        self.rtol, self.atol, self.error_rows, self.monitor = rtol, atol, error_rows, monitor
+        self.watched: np.ndarray | None = None  # the monitor's vectors at each row's last accepted state
+
+    def continuous(self, t: np.ndarray, y: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """(b,) bool: the monitored vectors at the rows' new states stayed finite and within 90° of the last
+        ones (always True without a monitor); the last ones are updated."""
+        if self.monitor is None or rows.size == 0:
+            return np.ones(rows.size, dtype=bool)
+        with np.errstate(all="ignore"):
+            v = np.asarray(self.monitor(t, y, rows), dtype=float)
+        if v.ndim != 3 or v.shape[0] != rows.size:
+            raise ShapeError("monitor(t, y, rows)", f"vectors of shape ({rows.size}, k, d)", v.shape)
+        ok = _finite_rows(v)
+        if self.watched is not None:
+            with np.errstate(all="ignore"):
+                ok &= np.all(np.einsum("bkd,bkd->bk", self.watched[rows], v) > 0.0, axis=1)
+        else:
+            self.watched = np.full((int(rows.max()) + 1,) + v.shape[1:], np.nan)
+        self.watched[rows] = v
+        return np.asarray(ok)
 
     def select(self, v: np.ndarray) -> np.ndarray:
         """The entries of v (b, *shape) that enter the norm, as (b, k)."""
         b = v.shape[0]
         if self.error_rows is None:
-            return v.reshape(b, -1)
+            return v.reshape(b, int(np.prod(v.shape[1:])))  # also for b = 0, where -1 is ambiguous
         s = np.asarray(self.error_rows(v), dtype=float)
         if s.ndim < 1 or s.shape[0] != b or (s.size == 0 and b > 0):
             raise ShapeError("error_rows(v)", f"a selection of shape ({b}, k ≥ 1)", s.shape)
-        return s.reshape(b, -1)
+        return s.reshape(b, int(np.prod(s.shape[1:])))
 
     def norm(self, v: np.ndarray, y_old: np.ndarray, y_new: np.ndarray) -> np.ndarray:
         """Hairer's RMS norm per row of v (b, *shape) against atol + rtol·max(|y_old|, |y_new|); (b,)."""
@@ -205,10 +234,13 @@ def _march(rhs: RightHandSide, y: np.ndarray, t: np.ndarray, h: np.ndarray, k1: 
         y[acc], k1[acc], t[acc] = att.y_new[accept], att.k_last[accept], ta[accept] - ha[accept]
         steps[acc] += 1
         rejected[rej] += 1
+        broken = acc[~control.continuous(t[acc], y[acc], acc)]
         after_reject[act] = ~accept
         h[act] = ha * factor
         resolved[acc[t[acc] == 0.0]] = True
+        resolved[broken] = False
         running[act] = ~resolved[act] & (h[act] >= MIN_STEP) & (steps[act] + rejected[act] < max_steps)
+        running[broken] = False
     return AdaptiveResult(y, resolved, steps, rejected)
 
 

@@ -134,6 +134,7 @@ def geometric_approximation_error(
     Raises:
         RegionError: The region does not match, or touches a singularity of ω.
         CodistributionError: ω is singular at a quadrature point.
+        FitError: Every point was left out.
     """
     steps: list[np.ndarray] = []
 
@@ -211,6 +212,9 @@ def _error(
         total += float(np.sum(w * np.sum((D - W) ** 2, axis=(1, 2))))
         omega_sq += float(np.sum(w * np.sum(W**2, axis=(1, 2))))
         count += pts.shape[0]
+    if count and left_out == count:
+        raise FitError(f"every one of the {count} quadrature points was left out (its characteristic left the "
+                       "regular region or did not converge): E(h) is not defined on this region for this design")
     total *= vol_ind
     omega_sq *= vol_ind
     fraction = excluded * vol_ind / region.volume

@@ -347,8 +347,9 @@ class GeometricAugmenter(Augmenter):
         :meth:`value` is wrong there; here every point takes its own steps
         (:func:`~extjac.augmenters.adaptive.integrate_backward`, Dormand–Prince 5(4), the
         error of z and s controlled). A point whose characteristic meets a configuration
-        where ω is singular (leaves the regular region), or that needs more than
-        ``max_steps`` steps, is reported unresolved instead of raising.
+        where ω is singular (leaves the regular region; also when a step goes over
+        such a place, which ω turning by 90° or more within the step gives away), or
+        that needs more than ``max_steps`` steps, is reported unresolved instead of raising.
 
         Args:
             x: Configurations, shape (N, n) or (n,).
@@ -366,8 +367,20 @@ class GeometricAugmenter(Augmenter):
             with np.errstate(all="ignore"):
                 return self._characteristic_and_sensitivity(t[:, None], pts[rows], Xt[rows], u, checked=False)
 
+        def forms(t: np.ndarray, u: np.ndarray, rows: np.ndarray) -> np.ndarray:
+            # ω and the orientation along the characteristic: a step over a singular
+            # configuration flips the orientation's sign (and often ω's) unseen
+            p = self._point(t[:, None], pts[rows], Xt[rows], u[:, :, 0])
+            w = self.codistribution.evaluate_unchecked(p)
+            o = self.codistribution.orientation(p)
+            if o is None:
+                return w
+            extra = np.zeros((w.shape[0], 1, w.shape[2]))
+            extra[:, 0, 0] = o
+            return np.concatenate([w, extra], axis=1)
+
         out = integrate_backward(rhs, self._start_with_sensitivity(pts), rtol=positive(rtol, "rtol"),
-                                 atol=positive(atol, "atol"), max_steps=max_steps)
+                                 atol=positive(atol, "atol"), max_steps=max_steps, monitor=forms)
         return Characteristics(out.y[:, :, 0], out.y[:, :, 1:], out.resolved, out.steps)
 
     # ------------------------------------------------------------ the contract

@@ -21,22 +21,20 @@ from numpy.typing import ArrayLike
 
 from .._io import ensure_directory, to_jsonable, write_json_atomic
 from ..augmenters import (
-    ApproximationError,
     GeometricAugmenter,
     MonomialBasis,
     VariationalFit,
-    approximation_error,
     fit_variational,
     nonoptimal_augmenter,
 )
 from ..cyclic import RepeatResult, circle, repeat
 from ..errors import Interrupted
 from ..inverses import ExtendedJacobian, PseudoInverse, RightInverse
-from ..quadrature import GradedGaussRule, QuadratureRule, Region
 from ..robot import Robot, load_robot
 from ..solver import Trajectory, solve
 from ..task_maps import FrameTaskMap, TaskMap
 from . import polycrank as pc
+from .foliation import foliation_comparison
 
 __all__ = ["ALGORITHMS", "repeatability", "reproduce"]
 
@@ -109,10 +107,10 @@ def _reproduce(out_dir: Path, animation: bool, say: Say, files: dict[str, str]) 
     inverses = paper_inverses(task, fit, geometric)
     table, trajectories = table1(task, inverses, say)
 
-    say("approximation error E(h) of both designs")
-    errors = approximation_errors(fit, geometric)
     say("repeatability: a circle of radius 5 cm tracked 5 times")
     rep = repeatability(task, {k: inverses[k] for k in ("pinv", "geometric", "variational")}, pc.PROBLEM_1.x0)
+    foliation = foliation_comparison(task, fit, geometric, {p: table[p]["pinv"]["velocity_norm"] for p in table},
+                                     lambda invs: repeatability(task, invs, pc.PROBLEM_1.x0), say)
     say("figures")
     write_figures(out, trajectories, rep, files)
     if animation:
@@ -125,7 +123,8 @@ def _reproduce(out_dir: Path, animation: bool, say: Say, files: dict[str, str]) 
             name: {"geometric": table[name]["geometric"]["delta_omega_norm"], "paper": pc.DELTA_OMEGA_NORM[name]}
             for name in table
         },
-        "approximation_error": errors,
+        "approximation_error": approximation_errors(foliation),
+        "foliation": foliation,
         "fit": {k: v for k, v in fit.to_dict().items() if k != "coefficients"},
         "repeatability": {k: v.to_dict() for k, v in rep.items()},
         "files": files,
@@ -188,40 +187,12 @@ def table1(
     return table, trajectories
 
 
-def approximation_errors(fit: VariationalFit, geometric: GeometricAugmenter) -> dict[str, dict[str, Any]]:
-    """E(h) of both designs over D and over the middle half of D."""
-    D = pc.region_d()
-    codist = pc.codistribution()
-    middle = Region(D.lower + 0.25 * D.widths, D.upper - 0.25 * D.widths)
-    rule = GradedGaussRule(order=3, layers=3, ratio=0.3, smooth_order=3)
+def approximation_errors(foliation: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+    """E(h) of the paper's two designs over D and over the middle half of D (from the
+    foliation comparison, which computes them for every design)."""
     return {
-        "variational": {
-            "over_D": {"error": fit.error, "relative_error": fit.relative_error, "points": fit.system.n_points},
-            "over_middle_of_D": _summary(approximation_error(fit.augmenter, codist, middle, rule)),
-        },
-        "geometric": {
-            "over_D": _geometric_error_over(geometric, D, rule),
-            "over_middle_of_D": _summary(approximation_error(geometric, codist, middle, rule)),
-        },
-    }
-
-
-def _summary(err: ApproximationError) -> dict[str, Any]:
-    return {"error": err.error, "relative_error": err.relative_error, "points": err.points}
-
-
-def _geometric_error_over(aug: GeometricAugmenter, region: Region, rule: QuadratureRule) -> dict[str, Any]:
-    """E(h) of the geometric design, checked for convergence in the RK4 step count."""
-    codist = pc.codistribution()
-    coarse = approximation_error(aug.with_dh("sensitivity"), codist, region, rule)
-    fine = approximation_error(aug.with_dh("sensitivity").with_steps(2 * aug.steps), codist, region, rule)
-    converged = abs(fine.error / coarse.error - 1) < 1e-2
-    return {
-        "error": fine.error if converged else None,
-        "relative_error": fine.relative_error if converged else None,
-        "converged": converged,
-        "error_by_steps": {str(aug.steps): coarse.error, str(2 * aug.steps): fine.error},
-        "points": fine.points,
+        label: {"over_D": foliation[key]["over_D"], "over_middle_of_D": foliation[key]["middle_of_D"]}
+        for label, key in (("variational", "variational"), ("geometric", "paper_foliation"))
     }
 
 

@@ -391,8 +391,14 @@ def codistribution() -> FunctionCodistribution:
     (leaf coordinate x4)."""
     return FunctionCodistribution(
         _omega_rows, N_JOINTS, REDUNDANCY, (LEAF_COORDINATE,), name="Eq. 26", jacobian_function=omega_jacobian,
-        leaf_function=_omega_leaf_sweep,
+        leaf_function=_omega_leaf_sweep, orientation_function=_orientation,
     )
+
+
+def _orientation(pts: np.ndarray) -> np.ndarray:
+    """det(J_O) of Eq. 25's Jacobian without its x4 column: it vanishes, changing sign, where
+    Eq. 26's normalisation ω4 = 1 fails (x5 = jπ, x2 − x1 = lπ)."""
+    return np.asarray(np.linalg.det(np.delete(jacobian(pts), LEAF_COORDINATE, axis=2)))
 
 
 def region_d() -> Region:

@@ -37,18 +37,42 @@ def format_report(results: dict[str, Any]) -> str:
         lines.append(f"  Problem {name}: {d['geometric']:.6f}   (paper {d['paper']:.6f})")
     lines += ["", "Approximation error E(h) = integral of |Dh - omega|^2 (relative to the integral of |omega|^2)"]
     for design, e in results["approximation_error"].items():
-        over_d = e["over_D"]
-        if over_d.get("error") is None:
-            by = ", ".join(f"{k} steps: {v:.3g}" for k, v in over_d["error_by_steps"].items())
-            d_text = f"not converged ({by}): characteristics near the faces of D blow up"
-        else:
-            d_text = f"{over_d['error']:.6g} ({over_d['relative_error']:.4g})"
-        m = e["over_middle_of_D"]
-        lines.append(f"  {design:<12s} over D: {d_text}")
+        over_d, m = e["over_D"], e["over_middle_of_D"]
+        lines.append(f"  {design:<12s} over D: {over_d['error']:.6g} ({over_d['relative_error']:.4g})")
         lines.append(f"  {'':<12s} over the middle half of D: {m['error']:.6g} ({m['relative_error']:.4g})")
+    lines += _foliation_lines(results["foliation"])
     lines += ["", "Repeatability: |x - x0| after each loop of a 5 cm circle (rad)"]
     for label, r in results["repeatability"].items():
         lines.append(f"  {label:<12s}" + " ".join(f"{d:9.2e}" for d in r["drift"]))
     lines += ["", "Files:"] + [f"  {k:<24s} {v}" for k, v in results["files"].items()]
     lines.append(f"\nTotal wall time {results['wall_time']:.1f} s")
     return "\n".join(lines)
+
+
+def _foliation_lines(f: dict[str, Any]) -> list[str]:
+    """The paper's foliation, the optimised one and the variational design side by side."""
+    names = {"paper_foliation": "paper's foliation", "optimised_foliation": "optimised", "variational": "variational"}
+    opt = f["optimisation"]
+    lines = ["", "Beyond the paper: the foliation of least E(h) over the middle half of D "
+             f"(L-BFGS-B on the zero-leaf, {opt['optimiser']['evaluations']} evaluations, {opt['wall_time']:.1f} s)",
+             f"  zero-leaf {[round(v, 4) for v in opt['initial_foliation']['zero_leaf']]} -> "
+             f"{[round(v, 4) for v in opt['optimised_foliation']['zero_leaf']]}",
+             f"{'':24s}" + "".join(f"{names[k]:>20s}" for k in names)]
+
+    def row(label: str, value: Any) -> None:
+        lines.append(f"  {label:<22s}" + "".join(f"{value(f[k]):>20s}" for k in names))
+
+    row("E(h), middle half of D", lambda e: f"{e['middle_of_D']['error']:.6g}")
+    row("distribution error", lambda e: "-" if e["middle_of_D"]["distribution_error"] is None
+        else f"{e['middle_of_D']['distribution_error']:.4g}")
+    row("E(h) over D", lambda e: f"{e['over_D']['error']:.6g}")
+    row("  relative", lambda e: f"{e['over_D']['relative_error']:.4g}")
+    for p in ("1", "2"):
+        row(f"Problem {p} velocity norm", lambda e, p=p: f"{e['table1'][p]['velocity_norm']:.6f}")
+        row(f"Problem {p} |delta omega|", lambda e, p=p: f"{e['table1'][p]['delta_omega_norm']:.6f}")
+    row("circle: largest drift", lambda e: f"{e['repeatability']['largest_drift']:.2e}")
+    row("circle: velocity norm", lambda e: f"{e['repeatability']['velocity_norm']:.6f}")
+    pinv = f["pinv_velocity_norm"]
+    lines.append(f"  (pseudo-inverse: Problem 1 {pinv['1']:.6f}, Problem 2 {pinv['2']:.6f}; the distribution error "
+                 "is the mean sum of sin^2 of the angles between the null spaces of [J; Dh] and of J)")
+    return lines
