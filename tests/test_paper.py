@@ -148,3 +148,32 @@ def test_interrupted_fit_says_the_file_was_not_written(monkeypatch, tmp_path, ca
     assert main(["fit", "--out", str(out)]) == 130
     assert "interrupted during extjac fit; not written" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_foliation_section_meets_the_open_problem_target(reproduced):
+    """The optimised foliation's E(h) on the middle half of D is at most 0.7x the paper's (the same Gauss 6
+    nodes), and the paper's foliation in the section is the one whose Table 1 column reproduces the paper."""
+    f = reproduced[1]["foliation"]
+    paper, optimised = f["paper_foliation"], f["optimised_foliation"]
+    assert optimised["middle_of_D"]["error"] <= 0.7 * paper["middle_of_D"]["error"]
+    assert optimised["middle_of_D"]["rule"] == paper["middle_of_D"]["rule"]
+    assert paper["foliation"]["zero_leaf"] == pytest.approx(pc.zero_leaf_point().tolist(), abs=1e-15)
+    for problem in "12":
+        assert abs(paper["table1"][problem]["velocity_norm"] / pc.TABLE1[problem]["geometric"] - 1) <= \
+            TOLERANCE[(problem, "geometric")]
+        for design in (paper, optimised, f["variational"]):
+            assert design["table1"][problem]["status"] == "completed"
+    for design in (paper, optimised, f["variational"]):
+        assert design["repeatability"]["largest_drift"] <= 1e-9
+
+
+def test_foliation_section_e_over_d_converges(reproduced):
+    """E(h) over D of both geometric designs: no point left out, the two graded rules within 1 %, and
+    below the integral of |omega|^2 (a smooth h cannot follow omega's growth at the faces)."""
+    f = reproduced[1]["foliation"]
+    for label in ("paper_foliation", "optimised_foliation"):
+        over = f[label]["over_D"]
+        assert over["excluded_fraction"] == 0.0 and over["quadrature_difference"] < 1e-2
+        assert 0.9 < over["relative_error"] < 1.0
+    assert reproduced[1]["approximation_error"]["geometric"]["over_D"]["error"] == f["paper_foliation"]["over_D"][
+        "error"]

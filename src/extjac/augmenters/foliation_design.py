@@ -44,15 +44,19 @@ import scipy.optimize
 from .._validation import integer
 from ..errors import AugmenterError, CodistributionError, FitError
 from ..quadrature import GaussRule, Region
+from ..status import Status
 from .geometric import GeometricAugmenter
 from .region_check import inspect_region
 
-__all__ = ["FREE_PARAMETERS", "FoliationDesign", "distribution_error", "foliation_error", "optimise_foliation"]
+__all__ = ["FREE_PARAMETERS", "QUADRATURE_TOLERANCE", "FoliationDesign", "FoliationError", "distribution_error",
+           "foliation_error", "foliation_parameters", "optimise_foliation"]
 
 #: What an optimisation may change.
 FREE_PARAMETERS = ("zero_leaf", "direction")
 #: The wall where a trial design meets a singular ω, relative to the start's E(h).
 _WALL = 10.0
+#: Largest |E_rule / E_finer − 1| at which E(h) counts as resolved by the quadrature.
+QUADRATURE_TOLERANCE = 0.05
 
 
 @dataclass(frozen=True)
@@ -91,6 +95,11 @@ class FoliationDesign:
         region: Where E(h) was minimised.
         free: What was optimised (:data:`FREE_PARAMETERS`).
         optimiser: Method, starts, seed, iterations, evaluations, success and message.
+        status: ``CONVERGED``; ``NOT_CONVERGED`` where the quadrature does not resolve
+            E(h) (``quadrature_error`` above :data:`QUADRATURE_TOLERANCE`: the numbers
+            mean nothing, e.g. characteristics that run off over the region); ``MAX_STEPS``
+            where L-BFGS-B used its iterations.
+        reason: Why, in one line.
         wall_time: Seconds.
     """
 
@@ -102,6 +111,8 @@ class FoliationDesign:
     region: Region
     free: tuple[str, ...]
     optimiser: dict[str, Any] = field(default_factory=dict)
+    status: Status = Status.CONVERGED
+    reason: str = ""
     wall_time: float = 0.0
 
     @property
@@ -116,7 +127,8 @@ class FoliationDesign:
             "quadrature_error": dict(self.quadrature_error), "region": self.region.to_dict(), "free": list(self.free),
             "initial_foliation": foliation_parameters(self.initial),
             "optimised_foliation": foliation_parameters(self.augmenter),
-            "optimiser": dict(self.optimiser), "wall_time": self.wall_time,
+            "optimiser": dict(self.optimiser), "status": self.status.value, "reason": self.reason,
+            "wall_time": self.wall_time,
         }
 
 
@@ -256,7 +268,7 @@ def optimise_foliation(
     nodes = _Nodes(design, region, order)
     params = _Parameters(design, nodes, region, free_t)
     before = nodes.error(design)
-    objective = _Objective(params, nodes, _WALL * before.error)
+    objective = _Objective(params, nodes, before.error)
     rng = np.random.default_rng(seed)
     points = [np.array(design.zero_leaf)]
     for _ in range(starts - 1):
@@ -268,7 +280,7 @@ def optimise_foliation(
     for c in points:
         res = scipy.optimize.minimize(objective, params.start(c), method="L-BFGS-B", bounds=params.bounds,
                                       options={"maxiter": max_iterations})
-        runs.append({"fun": float(res.fun), "iterations": int(res.nit), "evaluations": int(res.nfev),
+        runs.append({"fun": float(res.fun) * objective.scale, "iterations": int(res.nit), "evaluations": int(res.nfev),
                      "success": bool(res.success), "message": str(res.message)})
         if best is None or res.fun < best.fun:
             best = res
@@ -281,18 +293,36 @@ def optimise_foliation(
     optimiser = {"method": "L-BFGS-B", "starts": starts, "seed": seed, "runs": runs,
                  "evaluations": objective.calls, "walls": objective.walls, "rule": f"Gauss {order} per coordinate",
                  "finer_rule": f"Gauss {order + 2} per coordinate", "nodes": before.points}
-    return FoliationDesign(optimised, design, before, after, quadrature, region, free_t, optimiser,
+    status, reason = _status(quadrature, best, order)
+    return FoliationDesign(optimised, design, before, after, quadrature, region, free_t, optimiser, status, reason,
                            time.perf_counter() - started)
+
+
+def _status(quadrature: dict[str, float], best: Any, order: int) -> tuple[Status, str]:
+    """CONVERGED, or why not (the quadrature first: without it the optimum means nothing)."""
+    worst = max(quadrature.values())
+    if not worst <= QUADRATURE_TOLERANCE:
+        return Status.NOT_CONVERGED, (
+            f"the quadrature does not resolve E(h) over this region (Gauss {order} and {order + 2} differ by "
+            f"{100 * worst:.3g} %, above {100 * QUADRATURE_TOLERANCE:g} %): h varies too fast (its characteristics "
+            "run off); shrink the region or choose other leaf coordinates")
+    if not best.success:
+        return Status.MAX_STEPS, f"L-BFGS-B stopped before converging: {best.message}"
+    return Status.CONVERGED, f"L-BFGS-B converged: {best.message}"
 
 
 class _Objective:
     """θ ↦ E(h_θ) on the fixed nodes; a finite wall where ω is singular for θ."""
 
-    def __init__(self, params: _Parameters, nodes: _Nodes, wall: float) -> None:
-        self.params, self.nodes, self.wall = params, nodes, wall
+    def __init__(self, params: _Parameters, nodes: _Nodes, start: float) -> None:
+        self.params, self.nodes = params, nodes
+        self.scale = start if start > 0 else 1.0
+        self.wall = _WALL * self.scale
         self.calls = self.walls = 0
 
     def __call__(self, theta: np.ndarray) -> float:
+        """E(h_θ) / E(h_start): scaled to 1 at the start, so that L-BFGS-B's absolute
+        tolerances mean the same on every robot (E itself may be 1e-6 or 1e5)."""
         self.calls += 1
         try:
             value = self.nodes.error(self.params.design_at(np.asarray(theta, dtype=float))).error
@@ -300,8 +330,8 @@ class _Objective:
             value = np.inf
         if not np.isfinite(value) or value > self.wall:
             self.walls += 1
-            return self.wall
-        return float(value)
+            value = self.wall
+        return float(value) / self.scale
 
 
 def _check_free(free: Sequence[str]) -> tuple[str, ...]:

@@ -284,8 +284,7 @@ def _run(args: argparse.Namespace, outputs: Outputs) -> int:
     out_path = Path(args.out)
     robot, task = load_task(args)
     if args.design == "geometric":
-        plan = plan_fit(args, robot, task)
-        return run_geometric(args, outputs, robot, task, plan.region, plan.codistribution, plan.choices, plan.closed)
+        return run_geometric(args, outputs, robot, task, lambda a: plan_fit(a, robot, task))
     args.degree = 2 if args.degree is None else args.degree
     coordinates = None if args.basis_coordinates is None else one_based(args.basis_coordinates, robot.nx,
                                                                          "--basis-coordinates")

@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -22,20 +23,30 @@ import numpy as np
 
 from .._io import to_jsonable
 from ..augmenters.base import DesignInfo
-from ..augmenters.foliation_design import FoliationDesign, foliation_error, foliation_parameters, optimise_foliation
+from ..augmenters.foliation_design import (
+    QUADRATURE_TOLERANCE,
+    FoliationDesign,
+    foliation_error,
+    foliation_parameters,
+    optimise_foliation,
+)
 from ..augmenters.geometric import GeometricAugmenter
 from ..augmenters.geometric_file import save_design
 from ..errors import InvalidValueError
 from ..paper import polycrank
 from ..quadrature import Region
 from ..robot import Robot
+from ..status import Status
 from ..task_maps import FrameTaskMap
+from .codes import EXIT_INCOMPLETE
 from .outputs import Outputs
 
 __all__ = ["check_geometric_options", "run_geometric"]
 
 #: Gauss nodes per coordinate ω depends on, for E(h) of a geometric design.
 ORDER = 4
+#: How many times the default box is halved while the design's E(h) is not resolved (as the fit's regularity).
+HALVINGS = 3
 
 
 def check_geometric_options(args: argparse.Namespace) -> None:
@@ -59,16 +70,12 @@ def check_geometric_options(args: argparse.Namespace) -> None:
 
 
 def run_geometric(args: argparse.Namespace, outputs: Outputs, robot: Robot, task: FrameTaskMap,
-                  region: Region, codistribution: Any, choices: dict[str, Any], closed: bool) -> int:
-    """Build (and optimise) the design over ``region``, save it, report E(h)."""
-    paper = closed and args.region is None and args.center is None
-    if paper:
-        D = polycrank.region_d()
-        region = Region(D.lower + 0.25 * D.widths, D.upper - 0.25 * D.widths)
-        choices["region"] = ("the middle half of D (over all of D, E(h) is dominated by omega's growth near "
-                             "its singular faces, which no smooth h follows)")
-    design = GeometricAugmenter(codistribution, _zero_leaf(args, robot, region, closed),
-                                info=DesignInfo.of_task(task))
+                  plan: Callable[[argparse.Namespace], Any]) -> int:
+    """Build (and optimise) the design over the planned region, save it, report E(h).
+
+    ``plan(args)`` is the fit's plan (region, ω, choices; :func:`extjac.cli.fit.plan_fit`).
+    """
+    design, region, choices, closed = _planned_design(args, robot, task, plan)
     free = ("zero_leaf", "direction") if args.optimize_direction else ("zero_leaf",)
     result: FoliationDesign | None = None
     if args.optimize or args.optimize_direction:
@@ -80,17 +87,70 @@ def run_geometric(args: argparse.Namespace, outputs: Outputs, robot: Robot, task
         "foliation": foliation_parameters(design), "choices": choices,
     }
     if result is None:
-        summary["error"] = foliation_error(design, region, ORDER).to_dict()
+        quadrature = _quadrature_error(design, region)
+        summary["error"] = foliation_error(design, region, ORDER).to_dict() | {"quadrature_error": quadrature}
+        status = Status.CONVERGED if quadrature <= QUADRATURE_TOLERANCE else Status.NOT_CONVERGED
+        reason = "" if status.success else (
+            f"the quadrature does not resolve E(h) over this region (Gauss {ORDER} and {ORDER + 2} differ by "
+            f"{100 * quadrature:.3g} %): h varies too fast (its characteristics run off); shrink the region or "
+            "choose other leaf coordinates")
     else:
         summary["optimisation"] = result.to_dict()
+        status, reason = result.status, result.reason
+    summary["status"], summary["reason"] = status.value, reason
     save_design(design, Path(args.out), {"region": region.to_dict(), **{k: summary[k] for k in summary
-                                                                       if k in ("error", "optimisation")}})
+                                                                       if k in ("error", "optimisation", "status")}})
     outputs.wrote(args.out)
     if args.json:
         print(json.dumps(to_jsonable(summary)))
-        return 0
-    _print_text(summary, result)
+    else:
+        _print_text(summary, result)
+    if not status.success:
+        print(f"extjac fit: {status.value}: {reason}", file=sys.stderr)
+        return EXIT_INCOMPLETE
     return 0
+
+
+def _planned_design(
+    args: argparse.Namespace, robot: Robot, task: FrameTaskMap, plan: Callable[[argparse.Namespace], Any]
+) -> tuple[GeometricAugmenter, Region, dict[str, Any], bool]:
+    """The starting design and its region: the middle half of D on POLYCRANK; else the
+    planned box, whose default half-width is halved (up to HALVINGS times) while the
+    quadrature does not resolve the design's E(h) there."""
+    p = plan(args)
+    if p.closed and args.region is None and args.center is None:
+        D = polycrank.region_d()
+        middle = Region(D.lower + 0.25 * D.widths, D.upper - 0.25 * D.widths)
+        p.choices["region"] = ("the middle half of D (over all of D, E(h) is dominated by omega's growth near "
+                               "its singular faces, which no smooth h follows)")
+        return _design(args, robot, task, p.codistribution, middle, True), middle, p.choices, True
+    tried: list[str] = []
+    for _ in range(HALVINGS + 1):
+        design = _design(args, robot, task, p.codistribution, p.region, p.closed)
+        if args.region is not None or args.half_width is not None or p.half_width is None:
+            return design, p.region, p.choices, p.closed
+        quadrature = _quadrature_error(design, p.region)
+        if quadrature <= QUADRATURE_TOLERANCE or len(tried) == HALVINGS:
+            break
+        tried.append(f"{p.half_width:g} rad (Gauss {ORDER} and {ORDER + 2} differ by {100 * quadrature:.3g} %)")
+        smaller = argparse.Namespace(**vars(args))
+        smaller.half_width = p.half_width / 2
+        p = plan(smaller)
+    if tried:
+        p.choices["half_width"]["reason"] = (f"halved {len(tried)} time(s): the geometric design's E(h) was not "
+                                             f"resolved on the larger boxes ({'; '.join(tried)})")
+    return design, p.region, p.choices, p.closed
+
+
+def _design(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, codistribution: Any, region: Region,
+            closed: bool) -> GeometricAugmenter:
+    return GeometricAugmenter(codistribution, _zero_leaf(args, robot, region, closed), info=DesignInfo.of_task(task))
+
+
+def _quadrature_error(design: GeometricAugmenter, region: Region) -> float:
+    """|E_Gauss(ORDER) / E_Gauss(ORDER + 2) − 1| of the design over the region."""
+    error, finer = foliation_error(design, region, ORDER).error, foliation_error(design, region, ORDER + 2).error
+    return abs(error / finer - 1) if finer > 0 else 0.0
 
 
 def _zero_leaf(args: argparse.Namespace, robot: Robot, region: Region, closed: bool) -> np.ndarray:
@@ -111,7 +171,8 @@ def _print_text(summary: dict[str, Any], result: FoliationDesign | None) -> None
     if result is None:
         e = summary["error"]
         print(f"E(h)       {e['error']:.6g} on {e['points']} Gauss nodes (relative {e['relative_error']:.4g}; "
-              f"distribution error {e['distribution_error']:.4g})")
+              f"distribution error {e['distribution_error']:.4g}); quadrature |E / E(finer rule) - 1| = "
+              f"{e['quadrature_error']:.1e}")
     else:
         b, a = result.before, result.after
         print(f"E(h)       {b.error:.6g} -> {a.error:.6g} ({result.ratio:.3f}x) on {b.points} Gauss nodes; "
@@ -120,4 +181,8 @@ def _print_text(summary: dict[str, Any], result: FoliationDesign | None) -> None
         print(f"quadrature |E / E(finer rule) - 1| = {q['before']:.1e} (start), {q['after']:.1e} (optimum); "
               f"L-BFGS-B, {result.optimiser['evaluations']} evaluations, {result.wall_time:.1f} s")
     print(f"saved      {summary['out']}")
-    print(f"extjac fit: region      {summary['choices']['region']}", file=sys.stderr)
+    choices = summary["choices"]
+    print(f"extjac fit: region      {choices['region']}", file=sys.stderr)
+    if "half_width" in choices:
+        print(f"extjac fit: half-width  {choices['half_width']['value']:g} rad: {choices['half_width']['reason']}",
+              file=sys.stderr)
