@@ -82,7 +82,7 @@ def test_method_options_are_normalised():
 
     opts = MethodOptions(seed=np.int64(4), leaf=3.0, zero_leaf=[0.1, 2], steps=np.int32(8), damping=1)
     assert opts == MethodOptions(seed=4, leaf=3, zero_leaf=(0.1, 2.0), steps=8, damping=1.0)
-    assert type(opts.seed) is int and type(opts.leaf) is int and type(opts.damping) is float
+    assert type(opts.seed) is int and opts.leaf == (3,) and type(opts.leaf[0]) is int and type(opts.damping) is float
     assert MethodOptions() == MethodOptions(seed=NONOPTIMAL_SEED)
 
 

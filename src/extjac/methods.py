@@ -46,9 +46,9 @@ class MethodOptions:
             that stays regular on the paper's problems,
             :data:`extjac.paper.polycrank.NONOPTIMAL_SEED`).
         cond_max: Condition number counted as singular, a finite number > 1.
-        leaf: ``geometric``: 0-based leaf coordinate, an integer ≥ 0 (checked against
-            the task when the method is made; default x4 for the paper's task, else
-            chosen automatically).
+        leaf: ``geometric``: 0-based leaf coordinate(s), an integer ≥ 0 or one per
+            redundant dimension (checked against the task when the method is made;
+            default x4 for the paper's task, else chosen automatically); stored as a tuple.
         zero_leaf: ``geometric``: a point of the zero-leaf, finite numbers within
             ±:data:`~extjac.quadrature.region.MAX_COORDINATE` (one per joint coordinate;
             default: the paper's for its task, else the task's reference configuration).
@@ -65,7 +65,7 @@ class MethodOptions:
 
     seed: int = polycrank.NONOPTIMAL_SEED
     cond_max: float = DEFAULT_COND_MAX
-    leaf: int | None = None
+    leaf: int | tuple[int, ...] | None = None
     zero_leaf: tuple[float, ...] | None = None
     dh: str = "auto"
     steps: int = 16
@@ -80,7 +80,7 @@ class MethodOptions:
         fields = {
             "seed": integer(self.seed, "seed", minimum=0),
             "cond_max": check_cond_max(self.cond_max),
-            "leaf": None if self.leaf is None else integer(self.leaf, "leaf", minimum=0, maximum=_MAX_LEAF),
+            "leaf": None if self.leaf is None else _leaf(self.leaf),
             "zero_leaf": None if self.zero_leaf is None else _zero_leaf(self.zero_leaf),
             "steps": integer(self.steps, "steps", minimum=1, maximum=MAX_RK4_STEPS),
             "damping": check_damping(self.damping),
@@ -89,6 +89,14 @@ class MethodOptions:
             raise InvalidValueError(f"dh must be one of {', '.join(DH_CHOICES)}, got {describe(self.dh)}")
         for name, value in fields.items():  # normalised (plain int / float / tuple): frozen, so through object
             object.__setattr__(self, name, value)
+
+
+def _leaf(value: object) -> tuple[int, ...]:
+    """Leaf coordinates as a tuple of integers in 0.._MAX_LEAF (one integer: r = 1)."""
+    items = value if isinstance(value, (list, tuple)) else [value]
+    if not items:
+        raise InvalidValueError("leaf must name at least one coordinate")
+    return tuple(integer(j, "leaf", minimum=0, maximum=_MAX_LEAF) for j in items)
 
 
 def _zero_leaf(value: object) -> tuple[float, ...]:

@@ -18,10 +18,12 @@ characteristics depend smoothly on c and V and the nodes are fixed), has few var
 (the entries of c and of a perturbation U of V on the coordinates ω depends on), and
 natural box bounds: c stays in R, so every characteristic's transverse part (a segment
 to c) stays in a convex R; U stays small enough that ω V cannot become singular on the
-nodes (|Σ_j ω_ij U_ja| ≤ 1/2). Gradients are L-BFGS-B's forward differences of the
-objective. The run is deterministic: the starts are the given design and, if asked, more
-starts drawn from a seeded generator. Where a trial design meets a singular ω the
-objective is a finite wall (ten times the start's), which the line search backs off from.
+nodes (|Σ_j ω_ij U_ja| ≤ 1/2). Gradients are central differences of the objective
+(scipy's "3-point"): with forward differences the line search finds no decrease near
+the optimum and stops "ABNORMAL" after twice the evaluations. The run is deterministic:
+the starts are the given design and, if asked, more starts drawn from a seeded generator.
+Where a trial design meets a singular ω the objective is a finite wall (ten times the
+start's), which the line search backs off from.
 
 Changing V changes the normalisation of ω, hence the scale of E; E(h) of designs with
 different leaves is therefore reported beside the normalisation-free distribution error
@@ -278,10 +280,12 @@ def optimise_foliation(
         points.append(c)
     best, runs = None, []
     for c in points:
-        res = scipy.optimize.minimize(objective, params.start(c), method="L-BFGS-B", bounds=params.bounds,
-                                      options={"maxiter": max_iterations})
+        # ftol: E's quadrature is good to ~1e-3, so relative progress below 1e-9 is noise
+        res = scipy.optimize.minimize(objective, params.start(c), method="L-BFGS-B", jac="3-point",
+                                      bounds=params.bounds, options={"maxiter": max_iterations, "ftol": 1e-9})
         runs.append({"fun": float(res.fun) * objective.scale, "iterations": int(res.nit), "evaluations": int(res.nfev),
-                     "success": bool(res.success), "message": str(res.message)})
+                     "success": bool(res.success), "message": str(res.message),
+                     "projected_gradient": _projected_gradient(res, params.bounds)})
         if best is None or res.fun < best.fun:
             best = res
     assert best is not None
@@ -293,22 +297,49 @@ def optimise_foliation(
     optimiser = {"method": "L-BFGS-B", "starts": starts, "seed": seed, "runs": runs,
                  "evaluations": objective.calls, "walls": objective.walls, "rule": f"Gauss {order} per coordinate",
                  "finer_rule": f"Gauss {order + 2} per coordinate", "nodes": before.points}
-    status, reason = _status(quadrature, best, order)
+    status, reason = _status(quadrature, best, order, max_iterations, _projected_gradient(best, params.bounds))
     return FoliationDesign(optimised, design, before, after, quadrature, region, free_t, optimiser, status, reason,
                            time.perf_counter() - started)
 
 
-def _status(quadrature: dict[str, float], best: Any, order: int) -> tuple[Status, str]:
-    """CONVERGED, or why not (the quadrature first: without it the optimum means nothing)."""
+#: Largest |projected gradient| of the scaled objective (E / E_start per rad) at a stop counted as stationary.
+GRADIENT_TOLERANCE = 1e-4
+
+
+def _status(quadrature: dict[str, float], best: Any, order: int, max_iterations: int,
+            gradient: float) -> tuple[Status, str]:
+    """CONVERGED, or why not (the quadrature first: without it the optimum means nothing).
+
+    L-BFGS-B's line search may end "ABNORMAL" at the optimum, where the forward-difference
+    gradient is no longer accurate enough to find a decrease: that counts as converged
+    when the projected gradient is below :data:`GRADIENT_TOLERANCE`.
+    """
     worst = max(quadrature.values())
     if not worst <= QUADRATURE_TOLERANCE:
         return Status.NOT_CONVERGED, (
             f"the quadrature does not resolve E(h) over this region (Gauss {order} and {order + 2} differ by "
             f"{100 * worst:.3g} %, above {100 * QUADRATURE_TOLERANCE:g} %): h varies too fast (its characteristics "
             "run off); shrink the region or choose other leaf coordinates")
-    if not best.success:
-        return Status.MAX_STEPS, f"L-BFGS-B stopped before converging: {best.message}"
-    return Status.CONVERGED, f"L-BFGS-B converged: {best.message}"
+    if best.success:
+        return Status.CONVERGED, f"L-BFGS-B converged: {best.message}"
+    if best.nit >= max_iterations:
+        return Status.MAX_STEPS, f"L-BFGS-B used its {max_iterations} iterations (projected gradient {gradient:.1e})"
+    if gradient <= GRADIENT_TOLERANCE:
+        return Status.CONVERGED, (f"L-BFGS-B stopped at a stationary point (projected gradient {gradient:.1e}; "
+                                  f"its line search: {best.message.strip()})")
+    return Status.NOT_CONVERGED, f"L-BFGS-B stopped with projected gradient {gradient:.1e}: {best.message}"
+
+
+def _projected_gradient(res: Any, bounds: list[tuple[float, float]]) -> float:
+    """max |g| over the variables, g the gradient with its components pointing out of the box at an
+    active bound dropped (0 without variables)."""
+    g = np.asarray(res.jac, dtype=float)
+    if g.size == 0:
+        return 0.0
+    x = np.asarray(res.x, dtype=float)
+    lo, hi = np.array([b[0] for b in bounds]), np.array([b[1] for b in bounds])
+    g = np.where((x <= lo) & (g > 0), 0.0, np.where((x >= hi) & (g < 0), 0.0, g))
+    return float(np.max(np.abs(g)))
 
 
 class _Objective:

@@ -96,7 +96,9 @@ def geometric_fields(doc: Mapping[str, Any], source: str) -> GeometricFields:
     dh = doc.get("dh", "auto")
     if dh not in DH_CHOICES:
         raise AugmenterError(f'{source}: field "dh" must be one of {", ".join(DH_CHOICES)}, got {json_text(dh)}')
-    metadata = doc.get("metadata") or {}
+    metadata = doc.get("metadata", {})
+    if metadata is None:
+        metadata = {}
     if not isinstance(metadata, dict):
         raise AugmenterError(f'{source}: field "metadata" must be an object, got {json_text(metadata)}')
     return GeometricFields(info, leaf, direction, zero_leaf, steps, str(dh), dict(metadata))

@@ -155,8 +155,9 @@ def add_method_options(p: argparse.ArgumentParser) -> None:
     """The settings of the named methods (:class:`~extjac.methods.MethodOptions`) and
     the solver's limits."""
     defaults = MethodOptions()
-    p.add_argument("--leaf", type=integer_option("leaf"), default=None, metavar="J",
-                   help="geometric: 1-based leaf coordinate (default x4 for polycrank, else automatic)")
+    p.add_argument("--leaf", type=integer_option("leaf"), nargs="+", default=None, metavar="J",
+                   help="geometric: 1-based leaf coordinates, as many as the redundancy (default x4 for polycrank, "
+                        "else automatic)")
     p.add_argument("--zero-leaf", type=number, nargs="+", default=None, metavar="C",
                    help="geometric: a point of the zero-leaf (default: the paper's for polycrank)")
     p.add_argument("--dh", choices=DH_CHOICES, default=defaults.dh,
@@ -196,7 +197,7 @@ def method_options(args: argparse.Namespace) -> MethodOptions:
     return MethodOptions(
         seed=args.seed,
         cond_max=args.cond_max,
-        leaf=None if args.leaf is None else args.leaf - 1,
+        leaf=None if args.leaf is None else tuple(j - 1 for j in args.leaf),
         zero_leaf=None if args.zero_leaf is None else tuple(args.zero_leaf),
         dh=args.dh,
         steps=args.steps,
