@@ -3,15 +3,18 @@ The curated public API: robots, task maps, augmenting-map designs, right inverse
 
 from .augmenters import (
     Augmenter,
+    FoliationDesign,
     GeometricAugmenter,
     MonomialBasis,
     PolynomialAugmenter,
     fit_variational,
     load_augmenter,
+    optimise_foliation,
+    save_design,
 )
 from .batch import Regulations, regulate_many
 from .charts import CHART_NAMES, Chart, EulerChart, LogChart, PositionChart, get_chart
-from .codistribution import Codistribution, TaskCodistribution
+from .codistribution import Codistribution, DirectedCodistribution, TaskCodistribution
 from .cyclic import RepeatResult, circle, repeat
 from .errors import (
     AugmenterError,
@@ -38,7 +41,7 @@ from .errors import (
     ViewerError,
 )
 from .inverses import ExtendedJacobian, PseudoInverse, RightInverse
-from .methods import MethodOptions, make_inverse
+from .methods import MethodOptions, load_design, make_inverse
 from .paper import polycrank
 from .paths import CirclePath, ConstantTarget, FunctionPath, TaskPath
 from .quadrature import Region
@@ -61,11 +64,13 @@ __all__ = [
     "Codistribution",
     "CodistributionError",
     "ConstantTarget",
+    "DirectedCodistribution",
     "EulerChart",
     "ExtendedJacobian",
     "ExtjacError",
     "ExtjacWarning",
     "FitError",
+    "FoliationDesign",
     "FrameKinematics",
     "FrameTaskMap",
     "FunctionPath",
@@ -113,12 +118,15 @@ __all__ = [
     "get_chart",
     "known_robot_names",
     "load_augmenter",
+    "load_design",
     "load_robot",
     "make_inverse",
+    "optimise_foliation",
     "polycrank",
     "polycrank_urdf_path",
     "regulate",
     "regulate_many",
     "repeat",
+    "save_design",
     "solve",
 ]

@@ -1,10 +1,13 @@
 """Augmenting maps h for the extended Jacobian: the contract (:class:`Augmenter`), its designs
-(polynomial maps, the variational (Ritz) fit, the geometric design) and the augmenter file format."""
+(polynomial maps, the variational (Ritz) fit, the geometric design and its foliation's optimisation) and
+the augmenter file formats."""
 
-from .approximation import ApproximationError, approximation_error
+from .approximation import ApproximationError, approximation_error, geometric_approximation_error
 from .augmenter_file import FORMAT_NAME, FORMAT_VERSION
 from .base import Augmenter, DesignInfo
+from .foliation_design import FoliationDesign, FoliationError, foliation_error, optimise_foliation
 from .geometric import GeometricAugmenter
+from .geometric_file import save_design
 from .monomials import MonomialBasis
 from .polynomial import PolynomialAugmenter, load_augmenter, nonoptimal_augmenter, random_polynomial_augmenter
 from .region_check import RegionReport, inspect_region
@@ -16,6 +19,8 @@ __all__ = [
     "ApproximationError",
     "Augmenter",
     "DesignInfo",
+    "FoliationDesign",
+    "FoliationError",
     "GeometricAugmenter",
     "MonomialBasis",
     "PolynomialAugmenter",
@@ -25,8 +30,12 @@ __all__ = [
     "approximation_error",
     "assemble_ritz",
     "fit_variational",
+    "foliation_error",
+    "geometric_approximation_error",
     "inspect_region",
     "load_augmenter",
     "nonoptimal_augmenter",
+    "optimise_foliation",
     "random_polynomial_augmenter",
+    "save_design",
 ]
