@@ -1,6 +1,5 @@
-"""Augmenting maps h for the extended Jacobian: the contract (:class:`Augmenter`), its designs
-(polynomial maps, the variational (Ritz) fit, the geometric design and its foliation's optimisation) and
-the augmenter file formats."""
+"""Augmenting maps h for the extended Jacobian: the contract (:class:`Augmenter`), its designs (polynomial,
+variational (Ritz) fit, geometric and its optimised foliation) and the augmenter file formats."""
 
 from .approximation import ApproximationError, approximation_error, geometric_approximation_error
 from .augmenter_file import FORMAT_NAME, FORMAT_VERSION
