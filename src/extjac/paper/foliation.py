@@ -8,10 +8,11 @@ optimised design beside the paper's (a = π/4, b = c = 3π/4) and the variationa
 each by the same numbers:
 
 * E(h) on the middle half of D (Gauss 6 per coordinate ω depends on; the optimiser's
-  own Gauss 4 beside it) and the normalisation-free distribution error there;
+  own Gauss 3 beside it) and the normalisation-free distribution error there;
 * E(h) over all of D (the geometric designs with adaptive characteristics,
   :func:`~extjac.augmenters.approximation.geometric_approximation_error`, on two graded
-  rules so that its quadrature error shows; the variational fit's own value);
+  rules so that its quadrature error shows: ω's own ∫‖ω‖² on the fit's rule, the rest
+  on the graded rules; the variational fit's own value);
 * Table 1's velocity norms and ‖Δω‖ = ‖ω(x(θmax)) − ω(x0)‖ for Problems 1 and 2;
 * the largest drift and the velocity norm on the repeatability circle.
 """
@@ -38,9 +39,14 @@ __all__ = ["DESIGNS", "E_OVER_D_RULES", "foliation_comparison", "middle_of_d"]
 
 #: The designs compared, in the report's order.
 DESIGNS = ("paper_foliation", "optimised_foliation", "variational")
-#: The two graded rules of E(h) over D for the geometric designs (the second has one more layer toward each face).
-E_OVER_D_RULES = (GradedGaussRule(order=3, layers=3, ratio=0.3, smooth_order=3),
-                  GradedGaussRule(order=3, layers=4, ratio=0.3, smooth_order=3))
+#: The two graded rules of E(h) over D for the geometric designs: E from the second, and its change from the
+#: first (one layer fewer toward each face) as the quadrature's error estimate (one layer more changes E by
+#: 3e-4 on the paper's design, at twice the cost).
+E_OVER_D_RULES = (GradedGaussRule(order=3, layers=2, ratio=0.3, smooth_order=3),
+                  GradedGaussRule(order=3, layers=3, ratio=0.3, smooth_order=3))
+#: Gauss nodes per coordinate of the optimisation's objective (Gauss 3 and 4 give the same optimum to 1e-5 in
+#: E on the Gauss-6 nodes; the optimiser's own check runs on two more).
+OPTIMISATION_ORDER = 3
 #: Tolerance of the adaptive characteristics for E(h) over D (rtol 1e-8 moves E by 3e-9 relative).
 E_OVER_D_RTOL = 1e-6
 
@@ -76,7 +82,7 @@ def foliation_comparison(
     """
     middle = middle_of_d()
     say("optimising the foliation (zero-leaf) over the middle half of D (L-BFGS-B)")
-    opt = optimise_foliation(paper, middle)
+    opt = optimise_foliation(paper, middle, order=OPTIMISATION_ORDER)
     designs: dict[str, Augmenter] = {"paper_foliation": paper, "optimised_foliation": opt.augmenter,
                                      "variational": fit.augmenter}
     inverses = {k: ExtendedJacobian(a, name=k) for k, a in designs.items()}
@@ -107,6 +113,7 @@ def _errors(aug: Augmenter, fit: VariationalFit, middle: Region, opt: FoliationD
         return entry
     entry["middle_of_D"]["distribution_error"] = foliation_error(aug, middle, 6).distribution_error
     entry["middle_of_D"]["optimiser_nodes_error"] = (opt.before if aug is opt.initial else opt.after).error
+    entry["middle_of_D"]["optimiser_rule"] = f"Gauss {OPTIMISATION_ORDER} per coordinate"
     by_rule = [geometric_approximation_error(aug, pc.region_d(), rule, rtol=E_OVER_D_RTOL) for rule in E_OVER_D_RULES]
     last = by_rule[-1]
     entry["over_D"] = {
