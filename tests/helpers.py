@@ -63,3 +63,14 @@ def loop_points(start: np.ndarray, k: int = 7) -> np.ndarray:
     pts[:, 2] += 0.01 * np.sin(phi)
     pts[:, 5] += 0.1 * np.cos(phi)
     return pts
+
+
+def differences_of_h(aug, X: np.ndarray, step: float = 1e-4) -> np.ndarray:
+    """Central differences of an augmenter's h, one coordinate at a time (another step and
+    other batches than a design's own), shape (N, r, n); truncation error ~ step² |third derivative of h| / 6."""
+    D = np.empty((X.shape[0], aug.r, aug.n))
+    for j in range(aug.n):
+        e = np.zeros(aug.n)
+        e[j] = step
+        D[:, :, j] = (aug.value(X + e) - aug.value(X - e)) / (2 * step)
+    return D

@@ -15,6 +15,7 @@ from extjac.codistribution import DirectedCodistribution, TaskCodistribution
 from extjac.errors import AugmenterError, CodistributionError
 from extjac.inverses import ExtendedJacobian
 from extjac.task_maps import FrameTaskMap
+from helpers import differences_of_h
 
 E4 = np.eye(7)[3]
 
@@ -30,15 +31,6 @@ def tilted(seed: int = 1, size: float = 0.05) -> np.ndarray:
     v = E4 + size * np.random.default_rng(seed).standard_normal(7)
     return v / np.linalg.norm(v)
 
-
-def differences_of_h(aug: GeometricAugmenter, X: np.ndarray, step: float = 1e-4) -> np.ndarray:
-    """Central differences of h one coordinate at a time, shape (N, r, n)."""
-    D = np.empty((X.shape[0], aug.r, aug.n))
-    for j in range(aug.n):
-        e = np.zeros(aug.n)
-        e[j] = step
-        D[:, :, j] = (aug.value(X + e) - aug.value(X - e)) / (2 * step)
-    return D
 
 
 def test_direction_along_a_coordinate_is_the_coordinate_design():

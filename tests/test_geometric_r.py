@@ -14,7 +14,7 @@ from extjac.errors import AugmenterError
 from extjac.inverses import ExtendedJacobian
 from extjac.quadrature import SobolRule
 from extjac.task_maps import FrameTaskMap
-from helpers import PANDA_FINGERS
+from helpers import PANDA_FINGERS, differences_of_h
 
 #: The robots' position-only tasks: (robot, frame, locked joints, r).
 ROBOTS = {"ur5": ("ur5", "tool0", (), 3), "panda": ("panda", "panda_hand", PANDA_FINGERS, 4)}
@@ -41,16 +41,6 @@ def near_reference(task, count: int = 10, seed: int = 7) -> np.ndarray:
     """Seeded random configurations within ±0.2 rad of the reference."""
     return task.reference + np.random.default_rng(seed).uniform(-0.2, 0.2, size=(count, task.n))
 
-
-def differences_of_h(aug: GeometricAugmenter, X: np.ndarray, step: float = 1e-4) -> np.ndarray:
-    """Central differences of h, one coordinate at a time (another step and other batches than
-    the design's own), shape (N, r, n); truncation error ~ step² |h'''| / 6."""
-    D = np.empty((X.shape[0], aug.r, aug.n))
-    for j in range(aug.n):
-        E = np.zeros(aug.n)
-        E[j] = step
-        D[:, :, j] = (aug.value(X + E) - aug.value(X - E)) / (2 * step)
-    return D
 
 
 # ------------------------------------------------------------------- r > 1
