@@ -221,3 +221,28 @@ def test_a_deadline_interrupts_a_long_run(monkeypatch):
     with extjac._deadline.deadline(30.0), pytest.raises(OutOfTime, match="adaptive integration"):
         integrate_backward(rhs, np.ones(3))
     assert 6 * 25 < len(calls) < 6 * 35  # it ran about 30 iterations of 6 stages, then stopped
+
+
+def test_a_monitor_sign_flip_within_one_step_leaves_the_row_unresolved():
+    """dy/dt = 1 is integrated in a few large steps; row 0's monitored vector is sign(t − 0.5),
+    which flips between two accepted steps without any evaluation at t = 0.5; row 1's never flips."""
+    def monitor(t, y, rows):
+        s = np.where(rows == 0, np.sign(t - 0.5), 1.0)
+        return s[:, None, None] * np.ones((t.size, 1, 2))
+
+    out = integrate_backward(lambda t, y, rows: np.ones_like(y), np.zeros((2, 1)), monitor=monitor)
+    assert not out.resolved[0] and out.resolved[1]
+    assert out.y[1, 0] == pytest.approx(-1.0, abs=1e-12)
+
+
+def test_a_non_finite_monitor_leaves_the_row_unresolved():
+    def monitor(t, y, rows):
+        return np.where((rows == 1)[:, None, None] & (t < 0.3)[:, None, None], np.nan, 1.0) * np.ones((t.size, 2, 3))
+
+    out = integrate_backward(lambda t, y, rows: -y, np.ones((3, 1)), monitor=monitor)
+    assert list(out.resolved) == [True, False, True]
+
+
+def test_a_monitor_of_the_wrong_shape_raises_shape_error():
+    with pytest.raises(ShapeError, match="monitor"):
+        integrate_backward(lambda t, y, rows: -y, np.ones((2, 1)), monitor=lambda t, y, rows: np.ones(t.size))

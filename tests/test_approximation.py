@@ -101,18 +101,15 @@ def _kept_error(design, region, rule, max_steps):
     c = design.integrate_adaptive(X, rtol=1e-8, max_steps=max_steps)
     keep = c.resolved
     W, Dh = design.codistribution.value(X)[:, 0], c.Dh[:, 0]
-    cross = float(np.sum(w[keep] * (np.sum(Dh[keep] ** 2, 1) - 2 * np.sum(Dh[keep] * W[keep], 1)))) * vol_rest
-    left_sq = float(np.sum(w[~keep] * np.sum(W[~keep] ** 2, 1))) * vol_rest
-    Xf, wf = nodes(GradedGaussRule())
-    fine = float(np.sum(wf * np.sum(design.codistribution.value(Xf)[:, 0] ** 2, 1))) * vol_rest
+    error = float(np.sum(w[keep] * np.sum((Dh[keep] - W[keep]) ** 2, 1))) * vol_rest
     fraction = float(np.sum(w[~keep])) * vol_rest / region.volume
-    return cross + fine - left_sq, fraction, int(np.count_nonzero(~keep)), X.shape[0]
+    return error, fraction, int(np.count_nonzero(~keep)), X.shape[0]
 
 
 def test_points_needing_too_many_steps_are_left_out_and_accounted():
     """Over all of D with the zero-leaf at D's centre, characteristics near the faces need
-    more than 50 steps: they are excluded, and E is ∫_D‖ω‖² (fine rule) minus their share
-    plus the cross terms of the others."""
+    more than 50 steps: they are excluded, and E is the rule's sum over the others (the fine
+    rule's ∫_D ‖ω‖² is over all of D, so it is not used then)."""
     from extjac.augmenters.approximation import geometric_approximation_error
 
     D = pc.region_d()
@@ -124,7 +121,7 @@ def test_points_needing_too_many_steps_are_left_out_and_accounted():
     assert 0 < out.excluded_fraction < 1
     assert out.excluded_fraction == pytest.approx(fraction, rel=1e-12)
     assert np.isfinite(out.error) and out.error == pytest.approx(error, rel=1e-10)
-    assert out.integration["largest_steps"] <= 50
+    assert out.integration["largest_steps"] <= 50 and out.integration["omega_rule"].startswith("the same rule")
 
 
 def test_a_zero_leaf_beyond_x5_pi_excludes_points_without_raising():

@@ -61,7 +61,7 @@ def optimised(python_backend):
 # ------------------------------------------------------------------ 1. acceptance
 def test_optimised_zero_leaf_lowers_E_by_a_third_at_least(optimised):
     assert optimised.after.error <= 0.7 * optimised.before.error
-    assert optimised.ratio == optimised.after.error / optimised.before.error
+    assert optimised.status.value == "converged"
 
 
 def test_before_and_after_agree_with_approximation_error(optimised):
@@ -82,7 +82,7 @@ def test_optimised_design_keeps_its_leaf_and_stays_in_the_region(optimised):
     # the bounds hold c on the free coordinates only; the leaf entry is zeroed by the design
     assert np.all(c[FREE_C] >= mid.lower[FREE_C]) and np.all(c[FREE_C] <= mid.upper[FREE_C])
     assert not np.allclose(c[FREE_C], pc.zero_leaf_point()[FREE_C])
-    assert set(optimised.quadrature_error) == {"before", "after"}
+    assert set(optimised.quadrature_error) == {"before", "after", "rk4_steps"}
     assert all(0 <= q < 1e-2 for q in optimised.quadrature_error.values())
 
 
@@ -277,3 +277,32 @@ def test_integrate_adaptive_does_not_raise_when_a_batch_leaves_at_once():
          0.6529191509875556, 0.2684187034345876]
     out = design.integrate_adaptive(x)
     assert not out.resolved[0]
+
+
+def test_one_iteration_is_max_steps_not_converged():
+    """L-BFGS-B stopped by its iteration limit says so (and still reports both E's)."""
+    result = optimise_foliation(pc.geometric_augmenter(), middle_half(), order=3, max_iterations=1)
+    assert result.status.value == "max_steps" and "1 iterations" in result.reason
+    assert result.after.error <= result.before.error
+
+
+def test_moving_leaves_are_measured_in_the_start_normalisation():
+    """With the direction free, E is ∫ ‖(Dh − ω_v) / (ω_v · e4)‖² (r = 1: M = 1 / (ω_v · v0)),
+    recomputed here from the design's own Dh and forms on the Gauss nodes; its own-normalisation
+    E is ∫ ‖Dh − ω_v‖²."""
+    result = optimise_foliation(pc.geometric_augmenter(), middle_half(), free=("zero_leaf", "direction"),
+                                order=2, max_iterations=3)
+    design = result.augmenter
+    region = middle_half()
+    dep = [0, 1, 2, 3, 4]
+    pts, w = (np.concatenate(a) for a in zip(*GaussRule(2).chunks(region, dep, 1 << 12), strict=True))
+    X = np.repeat(region.center[None], pts.shape[0], axis=0)
+    X[:, dep] = pts
+    w = w * float(np.prod(region.widths[5:]))
+    Dh, W = design.differential(X)[:, 0], design.codistribution.value(X)[:, 0]
+    scale = W[:, 3]  # ω_v · e4
+    start = float(np.sum(w * np.sum(((Dh - W) / scale[:, None]) ** 2, axis=1)))
+    own = float(np.sum(w * np.sum((Dh - W) ** 2, axis=1)))
+    assert result.after.error == pytest.approx(start, rel=1e-10)
+    assert result.after.own_error == pytest.approx(own, rel=1e-10)
+    assert result.before.error == result.before.own_error  # the start's leaves: one normalisation

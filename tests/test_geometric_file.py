@@ -174,7 +174,7 @@ BAD_DOCUMENTS = {
     "zero_leaf infinite": (None, "zero_leaf"),  # written by hand below: 1e309 parses as inf
     "zero_leaf with a string": (_changed(zero_leaf=["0.1"] + [0.1] * 6), "zero_leaf"),
     "zero_leaf beyond the bound": (_changed(zero_leaf=[2e3] + [0.1] * 6), "zero_leaf"),
-    "direction not orthonormal": (_changed(direction=[[0, 0, 0, 2.0, 0, 0, 0]]), "direction"),
+    "direction not spanning": (_changed(direction=[[0, 0, 0, 0, 0, 0, 0]]), "direction"),
     "direction wrong shape": (_changed(direction=[0, 0, 0, 1.0, 0, 0, 0]), "direction"),
     "steps 0": (_changed(steps=0), "steps"),
     "steps too many": (_changed(steps=MAX_RK4_STEPS + 1), "steps"),
@@ -202,7 +202,7 @@ def test_a_bad_document_names_the_file_and_the_field(tmp_path, polycrank_task, c
         load_design(path, polycrank_task)
     message = str(err.value)
     assert str(path) in message
-    assert f'"{field}"' in message or f"'{field}'" in message, message
+    assert field in message, message  # as "field" from the file's checks, bare from the design's own
     assert "\n" not in message
 
 
@@ -211,3 +211,10 @@ def test_falsy_metadata_that_is_not_an_object_is_refused(tmp_path, polycrank_tas
     path = write(tmp_path / "bad.json", _changed(metadata=metadata))
     with pytest.raises(AugmenterError, match='"metadata"'):
         load_design(path, polycrank_task)
+
+
+def test_a_direction_that_is_not_unit_is_normalised_on_load(tmp_path, polycrank_task):
+    """A hand-written direction of length 2 along x4 is the coordinate-x4 direction."""
+    path = write(tmp_path / "two.json", _changed(direction=[[0, 0, 0, 2.0, 0, 0, 0]]))
+    design = load_design(path, polycrank_task)
+    assert np.array_equal(design.direction[:, 0], np.eye(7)[3])

@@ -433,6 +433,10 @@ class DirectedCodistribution(Codistribution):
     determinant (:meth:`Codistribution.leaf_determinant`) is then |det(N V)| for an
     orthonormal null basis N: how transverse the leaves are to the null space.
 
+    ω goes through ω_b, so it is singular where either normalisation is: give a base
+    normalised on the coordinates along which V is largest (the geometric design does,
+    when it makes ω from a task map). :meth:`value` names the base's failure as such.
+
     Args:
         base: The forms in any normalisation (e.g. on leaf coordinates).
         directions: V, shape (n, r) with orthonormal columns (or (n,) for r = 1).
@@ -487,9 +491,26 @@ class DirectedCodistribution(Codistribution):
             flat = _solve_or_inf(G, inner.reshape(N, r, n * n))
         return flat.reshape(N, r, n, n)
 
+    def value(self, x: ArrayLike) -> np.ndarray:
+        """ω(x), shape (r, n) or (N, r, n).
+
+        Raises:
+            CodistributionError: Where the base's normalisation is singular (its own
+                message) or the directions' is (naming them).
+        """
+        pts, single = as_points(x, self.n, "x")
+        wb = self.base.check(pts, self.base.evaluate_unchecked(pts))
+        G = wb @ self.directions
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            w = wb / G if self.r == 1 else _solve_or_inf(G, wb)
+        w = self.check(pts, w)
+        return w[0] if single else w
+
     def orientation(self, points: np.ndarray) -> np.ndarray | None:
-        """The base's orientation times det(ω_b V): the null vector's component along V up to a
-        positive factor (ω_b = n / n_L), so its sign flips where either normalisation fails."""
+        """The base's orientation times det(ω_b V): up to a positive factor the null vector's
+        component along V (ω_b = n / n_L, the base's orientation ∝ n_L), whose sign flips
+        where the directions' normalisation fails; where the base's fails, ω_b and this are
+        not finite."""
         base = self.base.orientation(points)
         if base is None:
             return None

@@ -20,7 +20,7 @@ from .augmenters.augmenter_file import read_document
 from .augmenters.base import Augmenter
 from .augmenters.geometric import DH_CHOICES, MAX_RK4_STEPS, GeometricAugmenter
 from .augmenters.geometric_file import geometric_fields
-from .augmenters.polynomial import PolynomialAugmenter, nonoptimal_augmenter
+from .augmenters.polynomial import augmenter_from_document, nonoptimal_augmenter
 from .codistribution import Codistribution, TaskCodistribution
 from .errors import AugmenterError, InvalidValueError
 from .inverses import DEFAULT_COND_MAX, ExtendedJacobian, PseudoInverse, RightInverse, check_cond_max, check_damping
@@ -172,7 +172,7 @@ def load_design(path: str | os.PathLike, task_map: TaskMap) -> Augmenter:
     """
     doc, source = read_document(path)
     if doc.get("type") != "geometric":
-        return PolynomialAugmenter.from_dict(doc, source)
+        return augmenter_from_document(doc, source)
     fields = geometric_fields(doc, source)
     if (fields.info.n, fields.info.r) != (task_map.n, task_map.redundancy):
         raise AugmenterError(f"{source}: the design is for n = {fields.info.n}, r = {fields.info.r}; the task has "
@@ -183,7 +183,7 @@ def load_design(path: str | os.PathLike, task_map: TaskMap) -> Augmenter:
     try:
         design = GeometricAugmenter(cod, fields.zero_leaf, fields.leaf, fields.steps, fields.dh, info=fields.info,
                                     direction=fields.direction)
-    except AugmenterError as exc:
+    except (AugmenterError, InvalidValueError) as exc:  # a field the constructor checks (direction, zero_leaf)
         raise AugmenterError(f"{source}: {exc}") from None
     design.check_compatible(task_map)
     return design

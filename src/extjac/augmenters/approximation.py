@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -64,9 +64,9 @@ class ApproximationError:
     rule: dict[str, Any]
     points: int
     wall_time: float
-    excluded_fraction: float = 0.0
-    excluded_points: int = 0
-    integration: dict[str, Any] = field(default_factory=lambda: {"kind": "the augmenter's own Dh"})
+    excluded_fraction: float
+    excluded_points: int
+    integration: dict[str, Any]
 
     def to_dict(self) -> dict[str, Any]:
         """The numbers, JSON-ready."""
@@ -106,7 +106,7 @@ def approximation_error(
         CodistributionError: ω is singular at a quadrature point.
     """
     return _error(augmenter, codistribution, region, rule, chunk_size,
-                  lambda X: (augmenter.differential(X), None), {"kind": "the augmenter's own Dh"})[0]
+                  lambda X: (augmenter.differential(X), None), {"kind": "the augmenter's own Dh"})
 
 
 def geometric_approximation_error(
@@ -129,7 +129,8 @@ def geometric_approximation_error(
     Near POLYCRANK's singular faces ‖ω‖² grows like 1/d² while Dh stays bounded, so
     E = ∫ ‖ω‖² + ∫ (‖Dh‖² − 2 Dh·ω) is split: the first term, ω alone and cheap, on the
     fine ``omega_rule`` (default: the variational fit's, graded 7 layers deep), the
-    second (at most like 1/d) on ``rule``.
+    second (at most like 1/d) on ``rule``. Where points are left out, E(h) stays on
+    ``rule`` alone (the fine ∫ ‖ω‖² is over the whole region).
 
     Raises:
         RegionError: The region does not match, or touches a singularity of ω.
@@ -145,16 +146,18 @@ def geometric_approximation_error(
 
     info: dict[str, Any] = {"kind": "adaptive characteristics (Dormand-Prince 5(4))", "rtol": rtol,
                             "max_steps": max_steps}
-    out, excluded_omega_sq = _error(design, design.codistribution, region, rule, chunk_size, differential, info)
+    out = _error(design, design.codistribution, region, rule, chunk_size, differential, info)
     counts = np.concatenate(steps) if steps else np.zeros(1)
     info.update(median_steps=float(np.median(counts)), largest_steps=int(np.max(counts)))
+    if out.excluded_points:
+        # the fine rule's ∫ ‖ω‖² is over all of the region: with points left out, E stays on one rule
+        info["omega_rule"] = "the same rule (points were left out)"
+        return replace(out, integration=info)
     fine = _omega_norm_sq(design.codistribution, region, omega_rule or GradedGaussRule(), chunk_size)
-    # E over the kept points = ∫_D ‖ω‖² − (the left-out points' share of it) + the cross terms
-    kept_omega = fine - excluded_omega_sq
-    error = out.error - out.omega_norm_sq + kept_omega
+    error = out.error - out.omega_norm_sq + fine  # ∫ ‖ω‖² on the fine rule, the cross terms on ``rule``
     info["omega_rule"] = (omega_rule or GradedGaussRule()).to_dict()
     info["cross_terms"] = out.error - out.omega_norm_sq
-    return replace(out, error=error, relative_error=error / kept_omega, omega_norm_sq=kept_omega, integration=info)
+    return replace(out, error=error, relative_error=error / fine, omega_norm_sq=fine, integration=info)
 
 
 def _omega_norm_sq(codistribution: Codistribution, region: Region, rule: QuadratureRule, chunk_size: int) -> float:
@@ -180,9 +183,8 @@ def _error(
     chunk_size: int,
     differential: Differential,
     integration: dict[str, Any],
-) -> tuple[ApproximationError, float]:
-    """The quadrature of ‖Dh − ω‖² and ‖ω‖² over the points ``differential`` keeps, and
-    ∫ ‖ω‖² over the points it leaves out."""
+) -> ApproximationError:
+    """The quadrature of ‖Dh − ω‖² and ‖ω‖² over the points ``differential`` keeps."""
     started = time.perf_counter()
     if augmenter.n != codistribution.n or augmenter.r != codistribution.r:
         raise FitError(
@@ -197,7 +199,7 @@ def _error(
     dep = [j for j in range(region.n) if j in report.dependent or dh_dep[j]]
     ind = [j for j in range(region.n) if j not in dep]
     vol_ind = float(np.prod(region.widths[ind])) if ind else 1.0
-    total = omega_sq = excluded = excluded_sq = 0.0
+    total = omega_sq = excluded = 0.0
     count = left_out = 0
     for pts, w in rule.chunks(region, dep, chunk_size):
         X = np.repeat(region.center[None], pts.shape[0], axis=0)
@@ -206,7 +208,6 @@ def _error(
         D, keep = differential(X)
         if keep is not None:
             excluded += float(np.sum(w[~keep]))
-            excluded_sq += float(np.sum(w[~keep] * np.sum(W[~keep] ** 2, axis=(1, 2))))
             left_out += int(np.count_nonzero(~keep))
             X, W, D, w = X[keep], W[keep], D[keep], w[keep]
         total += float(np.sum(w * np.sum((D - W) ** 2, axis=(1, 2))))
@@ -218,6 +219,5 @@ def _error(
     total *= vol_ind
     omega_sq *= vol_ind
     fraction = excluded * vol_ind / region.volume
-    result = ApproximationError(total, total / omega_sq, omega_sq, rule.to_dict(), count,
-                                time.perf_counter() - started, fraction, left_out, integration)
-    return result, excluded_sq * vol_ind
+    return ApproximationError(total, total / omega_sq, omega_sq, rule.to_dict(), count,
+                              time.perf_counter() - started, fraction, left_out, integration)

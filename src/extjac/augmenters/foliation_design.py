@@ -25,19 +25,28 @@ the starts are the given design and, if asked, more starts drawn from a seeded g
 Where a trial design meets a singular ω the objective is a finite wall (ten times the
 start's), which the line search backs off from.
 
-Changing V changes the normalisation of ω, hence the scale of E; E(h) of designs with
-different leaves is therefore reported beside the normalisation-free distribution error
-(:func:`distribution_error`): the mean over R of Σ sin² of the principal angles between
-the rows of Dh and of ω, i.e. between the extended Jacobian's null space and the
-pseudo-inverse's. The quadrature error is measured by the same functional on a finer
-rule (two more Gauss nodes per coordinate) at the start and at the optimum.
+Changing V changes the normalisation of ω (ω V = I), hence the scale of E: tilting the
+leaves can shrink E by shrinking ω alone. E is therefore always measured in the start's
+normalisation, on its leaf directions V₀: with M = (ω V₀)⁻¹ (r × r, pointwise),
+
+.. math::  E_0(h) = \sum_i \int_R \lVert M (Dh - \omega) \rVert_i^2\,dx,
+
+the same pointwise change of basis applied to Dh and ω, which changes neither the
+extended Jacobian (its null space is Dh's) nor the pseudo-inverse's; E₀ = E while V = V₀.
+The optimiser minimises E₀, and the design's E in its own normalisation is reported
+beside it, as is the normalisation-free distribution error (:func:`distribution_error`):
+the mean over R of Σ sin² of the principal angles between the rows of Dh and of ω,
+i.e. between the extended Jacobian's null space and the pseudo-inverse's. The quadrature
+error is measured by the same functional on a finer rule (two more Gauss nodes per
+coordinate) at the start and at the optimum, and the characteristics' RK4 error by the
+optimum's E with twice the steps.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -51,7 +60,7 @@ from .geometric import GeometricAugmenter
 from .region_check import inspect_region
 
 __all__ = ["FREE_PARAMETERS", "QUADRATURE_TOLERANCE", "FoliationDesign", "FoliationError", "distribution_error",
-           "foliation_error", "foliation_parameters", "optimise_foliation"]
+           "foliation_error", "foliation_parameters", "optimise_foliation", "quadrature_change", "resolution_status"]
 
 #: What an optimisation may change.
 FREE_PARAMETERS = ("zero_leaf", "direction")
@@ -66,8 +75,10 @@ class FoliationError:
     """E(h) of one geometric design on fixed nodes.
 
     Attributes:
-        error: E(h) = Σ_i ∫ ‖Dh_i − ω_i‖², ω normalised on the design's leaves.
-        relative_error: E(h) / ∫ ‖ω‖².
+        error: E(h) = Σ_i ∫ ‖M (Dh − ω)‖²_i in the reference normalisation (module
+            docstring; the design's own when its leaves are the reference's).
+        relative_error: E(h) / ∫ ‖M ω‖².
+        own_error: E(h) with ω normalised on the design's own leaves.
         distribution_error: Mean over the region of Σ sin² of the principal angles
             between the rows of Dh and of ω (0: the same null space; normalisation-free).
         points: Nodes evaluated.
@@ -75,12 +86,13 @@ class FoliationError:
 
     error: float
     relative_error: float
+    own_error: float
     distribution_error: float
     points: int
 
     def to_dict(self) -> dict[str, Any]:
         """The numbers, JSON-ready."""
-        return {"error": self.error, "relative_error": self.relative_error,
+        return {"error": self.error, "relative_error": self.relative_error, "own_error": self.own_error,
                 "distribution_error": self.distribution_error, "points": self.points}
 
 
@@ -93,7 +105,8 @@ class FoliationDesign:
         initial: The design it started from.
         before: E(h) of ``initial`` on the rule's nodes.
         after: E(h) of ``augmenter`` on the same nodes.
-        quadrature_error: |E_rule / E_finer − 1| at the start and at the optimum.
+        quadrature_error: |E_rule / E_finer − 1| at the start and at the optimum, and the
+            optimum's change with twice the RK4 steps (``rk4_steps``).
         region: Where E(h) was minimised.
         free: What was optimised (:data:`FREE_PARAMETERS`).
         optimiser: Method, starts, seed, iterations, evaluations, success and message.
@@ -112,10 +125,10 @@ class FoliationDesign:
     quadrature_error: dict[str, float]
     region: Region
     free: tuple[str, ...]
-    optimiser: dict[str, Any] = field(default_factory=dict)
-    status: Status = Status.CONVERGED
-    reason: str = ""
-    wall_time: float = 0.0
+    optimiser: dict[str, Any]
+    status: Status
+    reason: str
+    wall_time: float
 
     @property
     def ratio(self) -> float:
@@ -158,14 +171,19 @@ class _Nodes:
         self.w = w * (float(np.prod(region.widths[rest])) if rest else 1.0)
         self.volume = region.volume
 
-    def error(self, design: GeometricAugmenter) -> FoliationError:
-        """E(h) and the distribution error of ``design`` on these nodes."""
+    def error(self, design: GeometricAugmenter, reference: np.ndarray | None = None) -> FoliationError:
+        """E(h) and the distribution error of ``design`` on these nodes, E in the normalisation
+        on the ``reference`` leaf directions V₀ (n, r) (None: the design's own)."""
         D = design.differential(self.X)  # (N, r, n)
         W = design.codistribution.value(self.X)
+        own = float(np.sum(self.w * np.sum((D - W) ** 2, axis=(1, 2))))
+        sines = float(np.sum(self.w * _sine_squares(D, W))) / self.volume
+        if reference is not None:  # M = (ω V₀)⁻¹ on both: E in the reference normalisation
+            M = np.linalg.inv(W @ reference)
+            D, W = M @ D, M @ W
         e = float(np.sum(self.w * np.sum((D - W) ** 2, axis=(1, 2))))
         omega = float(np.sum(self.w * np.sum(W**2, axis=(1, 2))))
-        sines = float(np.sum(self.w * _sine_squares(D, W))) / self.volume
-        return FoliationError(e, e / omega, sines, int(self.X.shape[0]))
+        return FoliationError(e, e / omega, own, sines, int(self.X.shape[0]))
 
 
 def _sine_squares(D: np.ndarray, W: np.ndarray) -> np.ndarray:
@@ -269,8 +287,10 @@ def optimise_foliation(
         raise FitError(f"the design has n = {design.n} coordinates but the region has {region.n}")
     nodes = _Nodes(design, region, order)
     params = _Parameters(design, nodes, region, free_t)
-    before = nodes.error(design)
-    objective = _Objective(params, nodes, before.error)
+    # E in the start's normalisation when the leaves move (module docstring); the same E otherwise
+    ref = params.V0 if "direction" in free_t else None
+    before = nodes.error(design, ref)
+    objective = _Objective(params, nodes, before.error, ref)
     rng = np.random.default_rng(seed)
     points = [np.array(design.zero_leaf)]
     for _ in range(starts - 1):
@@ -290,10 +310,11 @@ def optimise_foliation(
             best = res
     assert best is not None
     optimised = params.design_at(best.x)
-    after = nodes.error(optimised)
+    after = nodes.error(optimised, ref)
     finer = _Nodes(design, region, order + 2)
-    quadrature = {"before": abs(before.error / finer.error(design).error - 1),
-                  "after": abs(after.error / finer.error(optimised).error - 1)}
+    quadrature = {"before": _change(before.error, finer.error(design, ref).error),
+                  "after": _change(after.error, finer.error(optimised, ref).error),
+                  "rk4_steps": _change(after.error, nodes.error(optimised.with_steps(2 * optimised.steps), ref).error)}
     optimiser = {"method": "L-BFGS-B", "starts": starts, "seed": seed, "runs": runs,
                  "evaluations": objective.calls, "walls": objective.walls, "rule": f"Gauss {order} per coordinate",
                  "finer_rule": f"Gauss {order + 2} per coordinate", "nodes": before.points}
@@ -310,16 +331,13 @@ def _status(quadrature: dict[str, float], best: Any, order: int, max_iterations:
             gradient: float) -> tuple[Status, str]:
     """CONVERGED, or why not (the quadrature first: without it the optimum means nothing).
 
-    L-BFGS-B's line search may end "ABNORMAL" at the optimum, where the forward-difference
+    L-BFGS-B's line search may end "ABNORMAL" at the optimum, where the finite-difference
     gradient is no longer accurate enough to find a decrease: that counts as converged
     when the projected gradient is below :data:`GRADIENT_TOLERANCE`.
     """
-    worst = max(quadrature.values())
-    if not worst <= QUADRATURE_TOLERANCE:
-        return Status.NOT_CONVERGED, (
-            f"the quadrature does not resolve E(h) over this region (Gauss {order} and {order + 2} differ by "
-            f"{100 * worst:.3g} %, above {100 * QUADRATURE_TOLERANCE:g} %): h varies too fast (its characteristics "
-            "run off); shrink the region or choose other leaf coordinates")
+    status, reason = resolution_status(max(quadrature.values()), order)
+    if not status.success:
+        return status, reason
     if best.success:
         return Status.CONVERGED, f"L-BFGS-B converged: {best.message}"
     if best.nit >= max_iterations:
@@ -328,6 +346,34 @@ def _status(quadrature: dict[str, float], best: Any, order: int, max_iterations:
         return Status.CONVERGED, (f"L-BFGS-B stopped at a stationary point (projected gradient {gradient:.1e}; "
                                   f"its line search: {best.message.strip()})")
     return Status.NOT_CONVERGED, f"L-BFGS-B stopped with projected gradient {gradient:.1e}: {best.message}"
+
+
+def resolution_status(change: float, order: int) -> tuple[Status, str]:
+    """Whether E(h) is resolved: CONVERGED when the finer rule (``order`` + 2 Gauss nodes)
+    and twice the RK4 steps change it by at most :data:`QUADRATURE_TOLERANCE`
+    (relative), else NOT_CONVERGED with the reason and what to do."""
+    if change <= QUADRATURE_TOLERANCE:
+        return Status.CONVERGED, ""
+    return Status.NOT_CONVERGED, (
+        f"E(h) is not resolved over this region (a finer rule, Gauss {order + 2} against {order}, or twice the RK4 "
+        f"steps changes it by {100 * change:.3g} %, above {100 * QUADRATURE_TOLERANCE:g} %): h varies too fast "
+        "(its characteristics run off); shrink the region or choose other leaf coordinates")
+
+
+def quadrature_change(design: GeometricAugmenter, region: Region, order: int) -> float:
+    """The relative change of E(h) on Gauss ``order`` + 2 nodes, and with twice the RK4 steps,
+    against Gauss ``order`` (the larger of the two)."""
+    nodes = _Nodes(design, region, order)
+    e = nodes.error(design).error
+    finer = _Nodes(design, region, order + 2).error(design).error
+    return max(_change(e, finer), _change(e, nodes.error(design.with_steps(2 * design.steps)).error))
+
+
+def _change(value: float, better: float) -> float:
+    """|value / better − 1|, 0 when both vanish, inf when only ``better`` does."""
+    if better == 0.0:
+        return 0.0 if value == 0.0 else float("inf")
+    return abs(value / better - 1)
 
 
 def _projected_gradient(res: Any, bounds: list[tuple[float, float]]) -> float:
@@ -345,8 +391,8 @@ def _projected_gradient(res: Any, bounds: list[tuple[float, float]]) -> float:
 class _Objective:
     """θ ↦ E(h_θ) on the fixed nodes; a finite wall where ω is singular for θ."""
 
-    def __init__(self, params: _Parameters, nodes: _Nodes, start: float) -> None:
-        self.params, self.nodes = params, nodes
+    def __init__(self, params: _Parameters, nodes: _Nodes, start: float, reference: np.ndarray | None) -> None:
+        self.params, self.nodes, self.reference = params, nodes, reference
         self.scale = start if start > 0 else 1.0
         self.wall = _WALL * self.scale
         self.calls = self.walls = 0
@@ -356,8 +402,8 @@ class _Objective:
         tolerances mean the same on every robot (E itself may be 1e-6 or 1e5)."""
         self.calls += 1
         try:
-            value = self.nodes.error(self.params.design_at(np.asarray(theta, dtype=float))).error
-        except (CodistributionError, AugmenterError):
+            value = self.nodes.error(self.params.design_at(np.asarray(theta, dtype=float)), self.reference).error
+        except (CodistributionError, AugmenterError, np.linalg.LinAlgError):
             value = np.inf
         if not np.isfinite(value) or value > self.wall:
             self.walls += 1

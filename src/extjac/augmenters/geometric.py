@@ -170,6 +170,10 @@ class GeometricAugmenter(Augmenter):
         """See the class docstring."""
         task_info = None
         wanted = _leaf_tuple(leaf)
+        if isinstance(codistribution, TaskMap) and direction is not None and wanted is None:
+            # ω along V goes through the base's normalisation: base it where V is largest
+            V0 = leaf_directions(direction, codistribution.n, codistribution.redundancy)
+            wanted = _largest_components(V0)
         if isinstance(codistribution, TaskMap):
             task_info = DesignInfo.of_task(codistribution)
             codistribution = TaskCodistribution(codistribution, leaf=wanted)
@@ -298,11 +302,12 @@ class GeometricAugmenter(Augmenter):
         # Σ_j X̃_j ∂ω_ij/∂x_l, one form at a time (r = 1: the very arithmetic of the r = 1 design)
         wX = np.stack([np.einsum("bj,bjl->bl", Xt, Dw[:, i]) for i in range(self.r)], axis=1)
         tt = t if np.ndim(t) == 0 else np.reshape(t, (-1, 1, 1))
-        if self.direction is None or self._P is None:
+        if self._P is None:  # leaves along coordinates
             A = -wX[:, :, self._L]  # (B, r, r)
             g = -(tt * wX + w)
             g[:, :, self._L] = 0.0
         else:
+            assert self.direction is not None  # set together with _P
             A = -wX @ self.direction
             g = -(tt * wX + w) @ self._P
         As = A[:, :, 0, None] * s[:, None, 0, :]  # A s term by term: r = 1 is a product, as before
@@ -381,7 +386,8 @@ class GeometricAugmenter(Augmenter):
 
         out = integrate_backward(rhs, self._start_with_sensitivity(pts), rtol=positive(rtol, "rtol"),
                                  atol=positive(atol, "atol"), max_steps=max_steps, monitor=forms)
-        return Characteristics(out.y[:, :, 0], out.y[:, :, 1:], out.resolved, out.steps)
+        y = np.where(out.resolved[:, None, None], out.y, np.nan)  # an unresolved row has no value
+        return Characteristics(y[:, :, 0], y[:, :, 1:], out.resolved, out.steps)
 
     # ------------------------------------------------------------ the contract
     def value(self, x: ArrayLike) -> np.ndarray:
@@ -627,6 +633,15 @@ def leaf_directions(direction: ArrayLike, n: int, r: int) -> np.ndarray:
     return Q * np.sign(np.diag(R))  # the first column points along the first vector given
 
 
+def _largest_components(V: np.ndarray) -> tuple[int, ...]:
+    """r distinct coordinates, one per column of V (n, r), each the largest |entry| left."""
+    chosen: list[int] = []
+    for a in range(V.shape[1]):
+        order = np.argsort(-np.abs(V[:, a]), kind="stable")
+        chosen.append(int(next(j for j in order if j not in chosen)))
+    return tuple(chosen)
+
+
 def _numeric(value: Any) -> bool:
     """Whether ``value`` converts to a float array (not text, not objects)."""
     if isinstance(value, (str, bytes)):
@@ -642,8 +657,8 @@ class Characteristics(NamedTuple):
     """The characteristics through a batch of points, integrated adaptively.
 
     Attributes:
-        h: h(x), shape (N, r) (meaningless where not ``resolved``).
-        Dh: Dh(x), shape (N, r, n) (likewise).
+        h: h(x), shape (N, r); NaN where not ``resolved``.
+        Dh: Dh(x), shape (N, r, n); NaN where not ``resolved``.
         resolved: (N,) bool: the characteristic reached t = 0 in the regular region within the steps.
         steps: (N,) accepted steps of each point.
     """

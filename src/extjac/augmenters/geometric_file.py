@@ -21,7 +21,6 @@ import numpy as np
 
 from .._io import to_jsonable, write_json_atomic
 from ..errors import AugmenterError
-from ..quadrature.region import MAX_COORDINATE
 from .augmenter_file import (
     FORMAT_NAME,
     FORMAT_VERSION,
@@ -86,12 +85,10 @@ def geometric_fields(doc: Mapping[str, Any], source: str) -> GeometricFields:
     info = DesignInfo(field_text(doc, "robot", source), field_text(doc, "frame", source),
                       field_text(doc, "chart", source), n, r)
     leaf = _leaf(doc.get("leaf"), n, r, source)
+    # the design's constructor checks the rest (directions that span r dimensions, the
+    # zero-leaf's bound); load_design names the file in its message
     direction = None if "direction" not in doc else _numbers(doc["direction"], (r, n), "direction", source).T
-    if direction is not None and not np.allclose(direction.T @ direction, np.eye(r), rtol=0.0, atol=1e-9):
-        raise AugmenterError(f'{source}: field "direction" must hold {r} orthonormal vector(s) of length {n}')
     zero_leaf = _numbers(doc.get("zero_leaf"), (n,), "zero_leaf", source)
-    if np.max(np.abs(zero_leaf)) > MAX_COORDINATE:
-        raise AugmenterError(f'{source}: field "zero_leaf" must lie within +-{MAX_COORDINATE:g}')
     steps = field_int(doc, "steps", 1, MAX_RK4_STEPS, source)
     dh = doc.get("dh", "auto")
     if dh not in DH_CHOICES:

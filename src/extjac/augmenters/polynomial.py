@@ -265,6 +265,16 @@ def load_augmenter(path: str | os.PathLike) -> Augmenter:
             one line naming the file and the field.
     """
     doc, source = read_document(path)
+    return augmenter_from_document(doc, source)
+
+
+def augmenter_from_document(doc: Mapping[str, Any], source: str) -> Augmenter:
+    """The map a checked document's ``type`` names (the one dispatch on it; a geometric
+    design, which needs its task, is refused with where to load it).
+
+    Raises:
+        AugmenterError: Another or no type, or a malformed document (naming ``source``).
+    """
     kind = doc.get("type")
     if kind == "polynomial":
         return PolynomialAugmenter.from_dict(doc, source)

@@ -24,11 +24,12 @@ import numpy as np
 from .._io import to_jsonable
 from ..augmenters.base import DesignInfo
 from ..augmenters.foliation_design import (
-    QUADRATURE_TOLERANCE,
     FoliationDesign,
     foliation_error,
     foliation_parameters,
     optimise_foliation,
+    quadrature_change,
+    resolution_status,
 )
 from ..augmenters.geometric import GeometricAugmenter
 from ..augmenters.geometric_file import save_design
@@ -36,7 +37,6 @@ from ..errors import InvalidValueError
 from ..paper import polycrank
 from ..quadrature import Region
 from ..robot import Robot
-from ..status import Status
 from ..task_maps import FrameTaskMap
 from .codes import EXIT_INCOMPLETE
 from .outputs import Outputs
@@ -67,6 +67,8 @@ def check_geometric_options(args: argparse.Namespace) -> None:
     for flag in ("optimize", "optimize_direction"):
         if not geometric and getattr(args, flag):
             raise InvalidValueError(f"--{flag.replace('_', '-')} needs --design geometric")
+    if args.starts is not None and not (args.optimize or args.optimize_direction):
+        raise InvalidValueError("--starts needs --optimize or --optimize-direction (it counts optimisation starts)")
 
 
 def run_geometric(args: argparse.Namespace, outputs: Outputs, robot: Robot, task: FrameTaskMap,
@@ -87,13 +89,9 @@ def run_geometric(args: argparse.Namespace, outputs: Outputs, robot: Robot, task
         "foliation": foliation_parameters(design), "choices": choices,
     }
     if result is None:
-        quadrature = _quadrature_error(design, region)
+        quadrature = quadrature_change(design, region, ORDER)
         summary["error"] = foliation_error(design, region, ORDER).to_dict() | {"quadrature_error": quadrature}
-        status = Status.CONVERGED if quadrature <= QUADRATURE_TOLERANCE else Status.NOT_CONVERGED
-        reason = "" if status.success else (
-            f"the quadrature does not resolve E(h) over this region (Gauss {ORDER} and {ORDER + 2} differ by "
-            f"{100 * quadrature:.3g} %): h varies too fast (its characteristics run off); shrink the region or "
-            "choose other leaf coordinates")
+        status, reason = resolution_status(quadrature, ORDER)
     else:
         summary["optimisation"] = result.to_dict()
         status, reason = result.status, result.reason
@@ -118,19 +116,18 @@ def _planned_design(
     planned box, whose default half-width is halved (up to HALVINGS times) while the
     quadrature does not resolve the design's E(h) there."""
     p = plan(args)
-    if p.closed and args.region is None and args.center is None:
-        D = polycrank.region_d()
-        middle = Region(D.lower + 0.25 * D.widths, D.upper - 0.25 * D.widths)
+    if polycrank.is_paper_task(task) and args.region is None and args.center is None:
+        middle = polycrank.middle_of_d()
         p.choices["region"] = ("the middle half of D (over all of D, E(h) is dominated by omega's growth near "
                                "its singular faces, which no smooth h follows)")
-        return _design(args, robot, task, p.codistribution, middle, True), middle, p.choices, True
+        return _design(args, robot, task, p.codistribution, middle), middle, p.choices, p.closed
     tried: list[str] = []
     for _ in range(HALVINGS + 1):
-        design = _design(args, robot, task, p.codistribution, p.region, p.closed)
+        design = _design(args, robot, task, p.codistribution, p.region)
         if args.region is not None or args.half_width is not None or p.half_width is None:
             return design, p.region, p.choices, p.closed
-        quadrature = _quadrature_error(design, p.region)
-        if quadrature <= QUADRATURE_TOLERANCE or len(tried) == HALVINGS:
+        quadrature = quadrature_change(design, p.region, ORDER)
+        if resolution_status(quadrature, ORDER)[0].success or len(tried) == HALVINGS:
             break
         tried.append(f"{p.half_width:g} rad (Gauss {ORDER} and {ORDER + 2} differ by {100 * quadrature:.3g} %)")
         smaller = argparse.Namespace(**vars(args))
@@ -142,24 +139,18 @@ def _planned_design(
     return design, p.region, p.choices, p.closed
 
 
-def _design(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, codistribution: Any, region: Region,
-            closed: bool) -> GeometricAugmenter:
-    return GeometricAugmenter(codistribution, _zero_leaf(args, robot, region, closed), info=DesignInfo.of_task(task))
+def _design(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, codistribution: Any,
+            region: Region) -> GeometricAugmenter:
+    return GeometricAugmenter(codistribution, _zero_leaf(args, robot, task, region), info=DesignInfo.of_task(task))
 
 
-def _quadrature_error(design: GeometricAugmenter, region: Region) -> float:
-    """|E_Gauss(ORDER) / E_Gauss(ORDER + 2) − 1| of the design over the region."""
-    error, finer = foliation_error(design, region, ORDER).error, foliation_error(design, region, ORDER + 2).error
-    return abs(error / finer - 1) if finer > 0 else 0.0
-
-
-def _zero_leaf(args: argparse.Namespace, robot: Robot, region: Region, closed: bool) -> np.ndarray:
-    """--zero-leaf, else the paper's on Eq. 26, else the region's centre."""
+def _zero_leaf(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, region: Region) -> np.ndarray:
+    """--zero-leaf, else the paper's on the paper's task, else the region's centre."""
     if args.zero_leaf is not None:
         if len(args.zero_leaf) != robot.nx:
             raise InvalidValueError(f"--zero-leaf: expected {robot.nx} values, got {len(args.zero_leaf)}")
         return np.asarray(args.zero_leaf, dtype=float)
-    return polycrank.zero_leaf_point() if closed else region.center
+    return polycrank.zero_leaf_point() if polycrank.is_paper_task(task) else region.center
 
 
 def _print_text(summary: dict[str, Any], result: FoliationDesign | None) -> None:

@@ -35,7 +35,7 @@ from ..solver import solve
 from ..task_maps import TaskMap
 from . import polycrank as pc
 
-__all__ = ["DESIGNS", "E_OVER_D_RULES", "foliation_comparison", "middle_of_d"]
+__all__ = ["DESIGNS", "E_OVER_D_RULES", "OPTIMISATION_ORDER", "foliation_comparison"]
 
 #: The designs compared, in the report's order.
 DESIGNS = ("paper_foliation", "optimised_foliation", "variational")
@@ -51,12 +51,6 @@ OPTIMISATION_ORDER = 3
 E_OVER_D_RTOL = 1e-6
 
 Say = Callable[[str], None]
-
-
-def middle_of_d() -> Region:
-    """The middle half of D in every coordinate."""
-    D = pc.region_d()
-    return Region(D.lower + 0.25 * D.widths, D.upper - 0.25 * D.widths)
 
 
 def foliation_comparison(
@@ -80,7 +74,7 @@ def foliation_comparison(
     Returns:
         Every number, JSON-ready: ``optimisation`` and one entry per design in :data:`DESIGNS`.
     """
-    middle = middle_of_d()
+    middle = pc.middle_of_d()
     say("optimising the foliation (zero-leaf) over the middle half of D (L-BFGS-B)")
     opt = optimise_foliation(paper, middle, order=OPTIMISATION_ORDER)
     designs: dict[str, Augmenter] = {"paper_foliation": paper, "optimised_foliation": opt.augmenter,

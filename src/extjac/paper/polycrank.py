@@ -66,6 +66,7 @@ __all__ = [
     "is_paper_task",
     "jacobian",
     "kinematics",
+    "middle_of_d",
     "omega",
     "omega_jacobian",
     "omega_singular",
@@ -404,6 +405,12 @@ def _orientation(pts: np.ndarray) -> np.ndarray:
 def region_d() -> Region:
     """The region D of Section 5.2 as a :class:`~extjac.quadrature.Region`."""
     return Region(REGION_D_LOWER, REGION_D_UPPER)
+
+
+def middle_of_d() -> Region:
+    """The middle half of D in every coordinate (where the geometric design is compared)."""
+    D = region_d()
+    return Region(D.lower + 0.25 * D.widths, D.upper - 0.25 * D.widths)
 
 
 def eq28_augmenter_coefficients_on(basis: MonomialBasis) -> np.ndarray:

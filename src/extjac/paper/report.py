@@ -53,8 +53,10 @@ def _foliation_lines(f: dict[str, Any]) -> list[str]:
     """The paper's foliation, the optimised one and the variational design side by side."""
     names = {"paper_foliation": "paper's foliation", "optimised_foliation": "optimised", "variational": "variational"}
     opt = f["optimisation"]
+    q = opt["quadrature_error"]
     lines = ["", "Beyond the paper: the foliation of least E(h) over the middle half of D "
-             f"(L-BFGS-B on the zero-leaf, {opt['optimiser']['evaluations']} evaluations, {opt['wall_time']:.1f} s)",
+             f"(L-BFGS-B on the zero-leaf, {opt['optimiser']['evaluations']} evaluations, {opt['wall_time']:.1f} s: "
+             f"{opt['status']}; E changes by {max(q.values()):.1e} on a finer rule or with twice the RK4 steps)",
              f"  zero-leaf {[round(v, 4) for v in opt['initial_foliation']['zero_leaf']]} -> "
              f"{[round(v, 4) for v in opt['optimised_foliation']['zero_leaf']]}",
              f"{'':24s}" + "".join(f"{names[k]:>20s}" for k in names)]
@@ -66,6 +68,9 @@ def _foliation_lines(f: dict[str, Any]) -> list[str]:
     row("distribution error", lambda e: "-" if e["middle_of_D"]["distribution_error"] is None
         else f"{e['middle_of_D']['distribution_error']:.4g}")
     row("E(h) over D", lambda e: f"{e['over_D']['error']:.6g}")
+    row("  points left out", lambda e: f"{e['over_D']['excluded_fraction']:.3g}")
+    row("  rule change", lambda e: "-" if "quadrature_difference" not in e["over_D"]
+        else f"{e['over_D']['quadrature_difference']:.1e}")
     row("  relative", lambda e: f"{e['over_D']['relative_error']:.4g}")
     for p in ("1", "2"):
         row(f"Problem {p} velocity norm", lambda e, p=p: f"{e['table1'][p]['velocity_norm']:.6f}")
