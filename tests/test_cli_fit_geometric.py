@@ -175,7 +175,8 @@ def test_ur5_half_width_given_is_not_converged_but_written(tmp_path, capsys):
     assert main(argv) == 3
     captured = capsys.readouterr()
     summary = json.loads(captured.out)
-    assert summary["status"] == "not_converged" and "not resolved" in summary["reason"] and "finer rule" in summary["reason"]
+    assert summary["status"] == "not_converged"
+    assert "not resolved" in summary["reason"] and "finer rule" in summary["reason"]
     assert summary["error"]["quadrature_error"] > 0.05
     assert "not_converged" in captured.err and "Traceback" not in captured.err
     assert path.is_file()
