@@ -195,8 +195,12 @@ class Codistribution(ABC):
         if np.any(det < self.singular_tol):
             finite = np.all(np.isfinite(w), axis=(1, 2))
             i = int(np.argmin(np.where(finite, det, -1.0)))
-            raise singular_forms_error(self.leaf, points[i], float(det[i]), self.singular_tol)
+            raise self.singular_error(points[i], float(det[i]))
         return w
+
+    def singular_error(self, x: np.ndarray, det: float) -> CodistributionError:
+        """The error :meth:`check` raises at x, where the normalisation's |det| is ``det``."""
+        return singular_forms_error(self.leaf, x, det, self.singular_tol)
 
     def leaf_sweep(self, points: np.ndarray, leaf: int) -> Callable[[np.ndarray], np.ndarray]:
         """ω at fixed points whose leaf coordinate alone changes, for r = 1.
@@ -334,15 +338,7 @@ class TaskCodistribution(Codistribution):
         JL = J[:, :, list(self.leaf)]
         N = points.shape[0]
         w = np.zeros((N, self.r, self.n))
-        try:
-            sol = np.linalg.solve(JO, -JL)  # (N, m, r)
-        except np.linalg.LinAlgError:  # some block exactly singular: mark those points inf
-            sol = np.empty((N, len(self.others), self.r))
-            for i in range(N):
-                try:
-                    sol[i] = np.linalg.solve(JO[i], -JL[i])
-                except np.linalg.LinAlgError:
-                    sol[i] = np.inf
+        sol = _solve_or_inf(JO, -JL)  # (N, m, r); inf where a block is exactly singular
         w[:, :, list(self.others)] = np.swapaxes(sol, 1, 2)
         w[:, np.arange(self.r), list(self.leaf)] = 1.0
         return w
@@ -467,22 +463,21 @@ class DirectedCodistribution(Codistribution):
     def __repr__(self) -> str:
         return f"DirectedCodistribution({self.base!r}, directions={np.round(self.directions, 6).tolist()})"
 
-    def evaluate_unchecked(self, points: np.ndarray) -> np.ndarray:
-        """(ω_b V)⁻¹ ω_b at validated points, shape (N, r, n); non-finite where ω_b V is singular."""
-        wb = self.base.evaluate_unchecked(points)
+    def _normalised(self, wb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(ω = (ω_b V)⁻¹ ω_b, G = ω_b V) from the base's forms; ω non-finite where G is singular."""
         G = wb @ self.directions  # (N, r, r)
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            if self.r == 1:
-                return wb / G
-            return _solve_or_inf(G, wb)
+            return (wb / G if self.r == 1 else _solve_or_inf(G, wb)), G
+
+    def evaluate_unchecked(self, points: np.ndarray) -> np.ndarray:
+        """(ω_b V)⁻¹ ω_b at validated points, shape (N, r, n); non-finite where ω_b V is singular."""
+        return self._normalised(self.base.evaluate_unchecked(points))[0]
 
     def jacobian_unchecked(self, points: np.ndarray, step: float = 1e-6) -> np.ndarray:
         """∂ω from the base's ∂ω_b (class docstring), shape (N, r, n, n)."""
-        wb = self.base.evaluate_unchecked(points)
+        w, G = self._normalised(self.base.evaluate_unchecked(points))
         Db = self.base.jacobian_unchecked(points, step)  # (N, r, n_j, n_l)
-        G = wb @ self.directions
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            w = wb / G if self.r == 1 else _solve_or_inf(G, wb)
             DbV = np.einsum("nijl,ja->nial", Db, self.directions)  # (N, r, r, n_l)
             inner = Db - np.einsum("nial,naj->nijl", DbV, w)
             if self.r == 1:
@@ -499,11 +494,7 @@ class DirectedCodistribution(Codistribution):
                 message) or the directions' is (naming them).
         """
         pts, single = as_points(x, self.n, "x")
-        wb = self.base.check(pts, self.base.evaluate_unchecked(pts))
-        G = wb @ self.directions
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            w = wb / G if self.r == 1 else _solve_or_inf(G, wb)
-        w = self.check(pts, w)
+        w = self.check(pts, self._normalised(self.base.check(pts, self.base.evaluate_unchecked(pts)))[0])
         return w[0] if single else w
 
     def orientation(self, points: np.ndarray) -> np.ndarray | None:
@@ -514,7 +505,7 @@ class DirectedCodistribution(Codistribution):
         base = self.base.orientation(points)
         if base is None:
             return None
-        G = self.base.evaluate_unchecked(points) @ self.directions
+        G = self._normalised(self.base.evaluate_unchecked(points))[1]
         with np.errstate(all="ignore"):
             return np.asarray(base * (G[:, 0, 0] if self.r == 1 else np.linalg.det(G)))
 
@@ -522,18 +513,13 @@ class DirectedCodistribution(Codistribution):
         """``leaf direction(s) [[...]]``, for messages."""
         return f"leaf direction(s) {np.round(self.directions.T, 6).tolist()}"
 
-    def check(self, points: np.ndarray, w: np.ndarray) -> np.ndarray:
-        """As :meth:`Codistribution.check`, naming the leaf directions in the error."""
-        det = self._leaf_det(w)
-        if np.any(det < self.singular_tol):
-            finite = np.all(np.isfinite(w), axis=(1, 2))
-            i = int(np.argmin(np.where(finite, det, -1.0)))
-            raise CodistributionError(
-                f"omega cannot be normalised on the {self.normalisation()} at "
-                f"x = {np.round(points[i], 6).tolist()}: the null space of J is (nearly) orthogonal to them "
-                f"(leaf |det| = {max(float(det[i]), 0.0):.2e} < {self.singular_tol:.0e}); choose other directions"
-            )
-        return w
+    def singular_error(self, x: np.ndarray, det: float) -> CodistributionError:
+        """The error of :meth:`Codistribution.check`, naming the leaf directions."""
+        return CodistributionError(
+            f"omega cannot be normalised on the {self.normalisation()} at "
+            f"x = {np.round(np.asarray(x, dtype=float), 6).tolist()}: the null space of J is (nearly) orthogonal "
+            f"to them (leaf |det| = {max(det, 0.0):.2e} < {self.singular_tol:.0e}); choose other directions"
+        )
 
 
 def _solve_or_inf(G: np.ndarray, B: np.ndarray) -> np.ndarray:
