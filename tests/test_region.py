@@ -126,3 +126,9 @@ def test_around_clips_unlimited_joints_to_the_bound():
     assert box.lower.tolist() == [996.0, -3.0] and box.upper.tolist() == [1000.0, 3.0]
     with pytest.raises(InvalidValueError, match=r"center must be within ±1000.*: x1 has -1001"):
         Region.around([-1001.0, 0.0], 3.0)
+
+
+def test_embed_sets_the_given_coordinates_and_centres_the_others():
+    box = Region([0.0, -1.0, 2.0], [1.0, 1.0, 4.0])
+    X = box.embed([2, 0], np.array([[2.5, 0.1], [3.5, 0.9]]))
+    assert X.tolist() == [[0.1, 0.0, 2.5], [0.9, 0.0, 3.5]]

@@ -148,16 +148,15 @@ def geometric_approximation_error(
                             "max_steps": max_steps}
     out = _error(design, design.codistribution, region, rule, chunk_size, differential, info)
     counts = np.concatenate(steps) if steps else np.zeros(1)
-    info.update(median_steps=float(np.median(counts)), largest_steps=int(np.max(counts)))
+    info = {**info, "median_steps": float(np.median(counts)), "largest_steps": int(np.max(counts))}
     if out.excluded_points:
         # the fine rule's ∫ ‖ω‖² is over all of the region: with points left out, E stays on one rule
-        info["omega_rule"] = "the same rule (points were left out)"
-        return replace(out, integration=info)
-    fine = _omega_norm_sq(design.codistribution, region, omega_rule or GradedGaussRule(), chunk_size)
-    error = out.error - out.omega_norm_sq + fine  # ∫ ‖ω‖² on the fine rule, the cross terms on ``rule``
-    info["omega_rule"] = (omega_rule or GradedGaussRule()).to_dict()
-    info["cross_terms"] = out.error - out.omega_norm_sq
-    return replace(out, error=error, relative_error=error / fine, omega_norm_sq=fine, integration=info)
+        return replace(out, integration={**info, "omega_rule": "the same rule (points were left out)"})
+    fine_rule = omega_rule or GradedGaussRule()
+    fine = _omega_norm_sq(design.codistribution, region, fine_rule, chunk_size)
+    cross = out.error - out.omega_norm_sq  # E = ∫ ‖ω‖² on the fine rule + the cross terms on ``rule``
+    return replace(out, error=cross + fine, relative_error=(cross + fine) / fine, omega_norm_sq=fine,
+                   integration={**info, "omega_rule": fine_rule.to_dict(), "cross_terms": cross})
 
 
 def _omega_norm_sq(codistribution: Codistribution, region: Region, rule: QuadratureRule, chunk_size: int) -> float:
@@ -169,8 +168,7 @@ def _omega_norm_sq(codistribution: Codistribution, region: Region, rule: Quadrat
     ind = [j for j in range(region.n) if j not in dep]
     total = 0.0
     for pts, w in rule.chunks(region, dep, chunk_size):
-        X = np.repeat(region.center[None], pts.shape[0], axis=0)
-        X[:, dep] = pts
+        X = region.embed(dep, pts)
         total += float(np.sum(w * np.sum(codistribution.value(X) ** 2, axis=(1, 2))))
     return total * (float(np.prod(region.widths[ind])) if ind else 1.0)
 
@@ -202,8 +200,7 @@ def _error(
     total = omega_sq = excluded = 0.0
     count = left_out = 0
     for pts, w in rule.chunks(region, dep, chunk_size):
-        X = np.repeat(region.center[None], pts.shape[0], axis=0)
-        X[:, dep] = pts
+        X = region.embed(dep, pts)
         W = codistribution.value(X)
         D, keep = differential(X)
         if keep is not None:

@@ -60,7 +60,7 @@ from .geometric import GeometricAugmenter
 from .region_check import inspect_region
 
 __all__ = ["FREE_PARAMETERS", "QUADRATURE_TOLERANCE", "FoliationDesign", "FoliationError", "distribution_error",
-           "foliation_error", "foliation_parameters", "optimise_foliation", "quadrature_change", "resolution_status"]
+           "foliation_error", "foliation_parameters", "optimise_foliation", "resolution_status", "resolved_error"]
 
 #: What an optimisation may change.
 FREE_PARAMETERS = ("zero_leaf", "direction")
@@ -166,8 +166,7 @@ class _Nodes:
         rule = GaussRule(order)
         rule.check_size(region, self.dependent)  # refuses a rule too large to hold
         pts, w = (np.concatenate(a) for a in zip(*rule.chunks(region, self.dependent, 1 << 16), strict=True))
-        self.X = np.repeat(region.center[None], pts.shape[0], axis=0)
-        self.X[:, self.dependent] = pts
+        self.X = region.embed(self.dependent, pts)
         self.w = w * (float(np.prod(region.widths[rest])) if rest else 1.0)
         self.volume = region.volume
 
@@ -218,8 +217,9 @@ class _Parameters:
         self.design = design
         n, r = design.n, design.r
         leaf = set(design.leaf) if design.direction is None else set()
-        self.c_coords = [j for j in nodes.dependent if j not in leaf] if "zero_leaf" in free else []
-        self.u_coords = [j for j in nodes.dependent if j not in leaf] if "direction" in free else []
+        movable = [j for j in nodes.dependent if j not in leaf]  # a leaf coordinate's entry of c or U does nothing
+        self.c_coords = movable if "zero_leaf" in free else []
+        self.u_coords = movable if "direction" in free else []
         V0 = np.eye(n)[:, list(design.leaf)] if design.direction is None else np.array(design.direction)
         self.V0 = V0
         bounds = [(float(region.lower[j]), float(region.upper[j])) for j in self.c_coords]
@@ -360,13 +360,14 @@ def resolution_status(change: float, order: int) -> tuple[Status, str]:
         "(its characteristics run off); shrink the region or choose other leaf coordinates")
 
 
-def quadrature_change(design: GeometricAugmenter, region: Region, order: int) -> float:
-    """The relative change of E(h) on Gauss ``order`` + 2 nodes, and with twice the RK4 steps,
-    against Gauss ``order`` (the larger of the two)."""
+def resolved_error(design: GeometricAugmenter, region: Region, order: int) -> tuple[FoliationError, float]:
+    """E(h) on Gauss ``order`` nodes and its relative change on Gauss ``order`` + 2 nodes or
+    with twice the RK4 steps (the larger of the two)."""
     nodes = _Nodes(design, region, order)
-    e = nodes.error(design).error
+    error = nodes.error(design)
     finer = _Nodes(design, region, order + 2).error(design).error
-    return max(_change(e, finer), _change(e, nodes.error(design.with_steps(2 * design.steps)).error))
+    return error, max(_change(error.error, finer),
+                      _change(error.error, nodes.error(design.with_steps(2 * design.steps)).error))
 
 
 def _change(value: float, better: float) -> float:

@@ -353,7 +353,8 @@ class GeometricAugmenter(Augmenter):
         (:func:`~extjac.augmenters.adaptive.integrate_backward`, Dormand–Prince 5(4), the
         error of z and s controlled). A point whose characteristic meets a configuration
         where ω is singular (leaves the regular region; also when a step goes over
-        such a place, which ω turning by 90° or more within the step gives away), or
+        such a place, which the codistribution's orientation changing sign, or ω turning
+        by 90° or more, within the step gives away), or
         that needs more than ``max_steps`` steps, is reported unresolved instead of raising.
 
         Args:
@@ -384,8 +385,8 @@ class GeometricAugmenter(Augmenter):
             extra[:, 0, 0] = o
             return np.concatenate([w, extra], axis=1)
 
-        out = integrate_backward(rhs, self._start_with_sensitivity(pts), rtol=positive(rtol, "rtol"),
-                                 atol=positive(atol, "atol"), max_steps=max_steps, monitor=forms)
+        out = integrate_backward(rhs, self._start_with_sensitivity(pts), rtol=rtol, atol=atol, max_steps=max_steps,
+                                 monitor=forms)
         y = np.where(out.resolved[:, None, None], out.y, np.nan)  # an unresolved row has no value
         return Characteristics(y[:, :, 0], y[:, :, 1:], out.resolved, out.steps)
 

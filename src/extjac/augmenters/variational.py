@@ -365,8 +365,7 @@ def _dependent_moments(
     total = rule.size(region, dep)
     done = 0
     for pts, w in rule.chunks(region, dep, chunk_size):
-        X = np.repeat(region.center[None], pts.shape[0], axis=0)
-        X[:, dep] = pts
+        X = region.embed(dep, pts)
         try:
             W = codistribution.value(X)
         except CodistributionError as exc:

@@ -25,11 +25,11 @@ from .._io import to_jsonable
 from ..augmenters.base import DesignInfo
 from ..augmenters.foliation_design import (
     FoliationDesign,
-    foliation_error,
+    FoliationError,
     foliation_parameters,
     optimise_foliation,
-    quadrature_change,
     resolution_status,
+    resolved_error,
 )
 from ..augmenters.geometric import GeometricAugmenter
 from ..augmenters.geometric_file import save_design
@@ -77,7 +77,7 @@ def run_geometric(args: argparse.Namespace, outputs: Outputs, robot: Robot, task
 
     ``plan(args)`` is the fit's plan (region, ω, choices; :func:`extjac.cli.fit.plan_fit`).
     """
-    design, region, choices, closed = _planned_design(args, robot, task, plan)
+    design, region, choices, closed, checked = _planned_design(args, robot, task, plan)
     free = ("zero_leaf", "direction") if args.optimize_direction else ("zero_leaf",)
     result: FoliationDesign | None = None
     if args.optimize or args.optimize_direction:
@@ -89,8 +89,8 @@ def run_geometric(args: argparse.Namespace, outputs: Outputs, robot: Robot, task
         "foliation": foliation_parameters(design), "choices": choices,
     }
     if result is None:
-        quadrature = quadrature_change(design, region, ORDER)
-        summary["error"] = foliation_error(design, region, ORDER).to_dict() | {"quadrature_error": quadrature}
+        error, quadrature = checked or resolved_error(design, region, ORDER)
+        summary["error"] = error.to_dict() | {"quadrature_error": quadrature}
         status, reason = resolution_status(quadrature, ORDER)
     else:
         summary["optimisation"] = result.to_dict()
@@ -111,32 +111,36 @@ def run_geometric(args: argparse.Namespace, outputs: Outputs, robot: Robot, task
 
 def _planned_design(
     args: argparse.Namespace, robot: Robot, task: FrameTaskMap, plan: Callable[[argparse.Namespace], Any]
-) -> tuple[GeometricAugmenter, Region, dict[str, Any], bool]:
+) -> tuple[GeometricAugmenter, Region, dict[str, Any], bool, tuple[FoliationError, float] | None]:
     """The starting design and its region: the middle half of D on POLYCRANK; else the
     planned box, whose default half-width is halved (up to HALVINGS times) while the
-    quadrature does not resolve the design's E(h) there."""
+    quadrature does not resolve the design's E(h) there. Last, the design's E(h) and its
+    change (:func:`~extjac.augmenters.foliation_design.resolved_error`) where the halving
+    computed them, else None."""
     p = plan(args)
     if polycrank.is_paper_task(task) and args.region is None and args.center is None:
         middle = polycrank.middle_of_d()
         p.choices["region"] = ("the middle half of D (over all of D, E(h) is dominated by omega's growth near "
                                "its singular faces, which no smooth h follows)")
-        return _design(args, robot, task, p.codistribution, middle), middle, p.choices, p.closed
+        return _design(args, robot, task, p.codistribution, middle), middle, p.choices, p.closed, None
     tried: list[str] = []
     for _ in range(HALVINGS + 1):
         design = _design(args, robot, task, p.codistribution, p.region)
         if args.region is not None or args.half_width is not None or p.half_width is None:
-            return design, p.region, p.choices, p.closed
-        quadrature = quadrature_change(design, p.region, ORDER)
+            return design, p.region, p.choices, p.closed, None
+        checked = resolved_error(design, p.region, ORDER)
+        quadrature = checked[1]
         if resolution_status(quadrature, ORDER)[0].success or len(tried) == HALVINGS:
             break
-        tried.append(f"{p.half_width:g} rad (Gauss {ORDER} and {ORDER + 2} differ by {100 * quadrature:.3g} %)")
+        tried.append(f"{p.half_width:g} rad (a finer rule or twice the RK4 steps changes E by "
+                     f"{100 * quadrature:.3g} %)")
         smaller = argparse.Namespace(**vars(args))
         smaller.half_width = p.half_width / 2
         p = plan(smaller)
     if tried:
         p.choices["half_width"]["reason"] = (f"halved {len(tried)} time(s): the geometric design's E(h) was not "
                                              f"resolved on the larger boxes ({'; '.join(tried)})")
-    return design, p.region, p.choices, p.closed
+    return design, p.region, p.choices, p.closed, checked
 
 
 def _design(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, codistribution: Any,

@@ -131,6 +131,13 @@ class Region:
         """Midpoint."""
         return 0.5 * (self.lower + self.upper)
 
+    def embed(self, coords: Sequence[int], pts: np.ndarray) -> np.ndarray:
+        """Points of the box with ``coords`` from ``pts`` (N, len(coords)) and every other
+        coordinate at the centre, shape (N, n): a rule over some coordinates, in full."""
+        X = np.repeat(self.center[None], pts.shape[0], axis=0)
+        X[:, list(coords)] = pts
+        return X
+
     def contains(self, x: ArrayLike) -> np.ndarray | bool:
         """Whether points (n,) or (N, n) lie in the box (inclusive)."""
         pts, single = as_points(x, self.n, "x")
