@@ -89,7 +89,8 @@ def test_a_frame_fixed_to_the_base_suggests_the_tip_frames(capsys):
     line = _one_line_error(capsys, ["fk", "--robot", "tiago_no_hand"], "fixed to the base")
     assert "suggested tip frames: wrist_ft_tool_link" in line and "--frame wrist_ft_tool_link" in line
     out = _json(capsys, ["fk", "--robot", "tiago_no_hand", "--frame", "wrist_ft_tool_link"])
-    assert out["frame"] == "wrist_ft_tool_link" and out["n"] == 12 and len(out["x"]) == 12
+    # the head and the wheels do not move the wrist: left out, the torso and the arm stay
+    assert out["frame"] == "wrist_ft_tool_link" and out["n"] == 8 and len(out["x"]) == 8
 
 
 def test_bad_robot_options_are_one_line(capsys):

@@ -20,7 +20,8 @@ NEW_KEYS = {"reference", "tip_frames", "finger_joints", "task_valid", "task_erro
 def _json(capsys, argv):
     assert main([*argv, "--json"]) == 0
     captured = capsys.readouterr()
-    assert captured.err == ""
+    # nothing on stderr but the line naming the joints left out (those that move no task frame)
+    assert all(line.startswith(f"extjac {argv[0]}: left out ") for line in captured.err.splitlines())
     return json.loads(captured.out)
 
 
@@ -39,9 +40,11 @@ def test_a_default_frame_fixed_to_the_base_is_described(capsys):
 
 
 def test_the_suggested_frame_then_works(capsys):
+    """The head and the wheels do not move the wrist: they are left out, 8 joints stay."""
     info = _json(capsys, ["info", "--robot", "tiago_no_hand", "--frame", "wrist_ft_tool_link"])
-    assert info["task_valid"] is True and info["task_error"] is None and info["redundancy"] == 12 - 6
-    assert info["redundancy_position"] == 9 and info["redundancy_full"] == 6
+    assert info["task_valid"] is True and info["task_error"] is None and info["redundancy"] == 8 - 6
+    assert info["redundancy_position"] == 5 and info["redundancy_full"] == 2
+    assert set(info["excluded_joints"]) == {"head_1_joint", "head_2_joint", "wheel_left_joint", "wheel_right_joint"}
 
 
 def test_baxter_as_text(capsys):
@@ -78,9 +81,13 @@ def test_the_new_keys_of_a_valid_task(capsys, panda_robot):
 
 
 def test_the_fingers_are_named_for_lock(capsys):
+    """The default frame panda_hand_tcp is not moved by the fingers: they are left out (and
+    named); with a frame they move (a finger) they stay, and are named for --lock."""
     info = _json(capsys, ["info", "--robot", "panda"])
-    assert info["dof"] == 9 and info["tip_frames"] == ["panda_hand"]
-    assert info["finger_joints"] == list(PANDA_FINGERS)
+    assert info["dof"] == 7 and info["excluded_joints"] == list(PANDA_FINGERS) and info["finger_joints"] == []
+    info = _json(capsys, ["info", "--robot", "panda", "--frame", "panda_leftfinger", "--json"][:-1])
+    assert info["dof"] == 8 and info["excluded_joints"] == ["panda_finger_joint2"]
+    assert info["finger_joints"] == ["panda_finger_joint1"]
 
 
 def test_the_joint_table(capsys):

@@ -102,8 +102,8 @@ def test_console_script_is_installed():
     ([], "extjac: error: the following arguments are required: COMMAND (see extjac --help)"),
     (["solve", "--limits", "loose"], "extjac: error: solve: argument --limits: invalid choice: 'loose' "
                                      "(choose from 'report', 'clamp', 'ignore') (see extjac solve --help)"),
-    (["fit", "--degree", "2"], "extjac: error: fit: the following arguments are required: --out "
-                               "(see extjac fit --help)"),
+    (["fit", "--memory", "0"], "extjac: error: fit: argument --memory: invalid memory size '0': give a size from "
+                               "1M to 1T such as 512M or 2G (MiB without a unit) (see extjac fit --help)"),
     (["solve", "--x0"], "extjac: error: solve: argument --x0: expected at least one argument "
                         "(see extjac solve --help)"),
     (["solve", "--gamma", "-1"], "extjac: error: solve: argument --gamma: gamma must be positive and finite, "
@@ -193,6 +193,8 @@ def test_solve_discrete_and_other_robot(capsys):
 def test_solve_bad_input(capsys, argv, fragment):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
+    # one error line, after the line naming the joints left out where some move no task frame (Panda's fingers)
+    err = [line for line in err if not line.startswith("extjac solve: left out ")]
     assert len(err) == 1 and fragment in err[0]
 
 

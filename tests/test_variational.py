@@ -73,7 +73,7 @@ def test_error_is_the_integral_it_claims():
     D = pc.region_d()
     aug = pc.eq28_augmenter()  # any polynomial: here the printed one
     small = GradedGaussRule(order=3, layers=2, ratio=0.3, smooth_order=3)
-    system = assemble_ritz(pc.codistribution(), D, MonomialBasis.full(7, 2), small)
+    system = assemble_ritz(pc.codistribution(), D, MonomialBasis.full(7, 2), small, polynomials="monomial")
     claimed = system.error(pc.eq28_augmenter_coefficients_on(system.basis))
     rule7 = small.with_faces({0: "both", 1: "both", 4: "upper"})
     total = 0.0
@@ -81,6 +81,28 @@ def test_error_is_the_integral_it_claims():
         diff = aug.differential(pts)[:, 0] - pc.omega(pts)
         total += np.sum(w * np.sum(diff**2, axis=1))
     assert abs(total / claimed - 1) < 1e-9
+
+
+def test_a_legendre_fit_claims_the_error_of_its_monomial_map(polycrank_task):
+    """Solved over Legendre polynomials (the default for a full basis), the claimed
+    E(h) is the direct quadrature of the saved monomial map's |Dh - omega|^2, and the
+    coefficients are the monomial solve's (M's condition number far smaller)."""
+    D = pc.region_d()
+    small = GradedGaussRule(order=3, layers=2, ratio=0.3, smooth_order=3)
+    basis = MonomialBasis.full(7, 2)
+    fits = {kind: fit_variational(polycrank_task, D, basis, small, codistribution=pc.codistribution(),
+                                  polynomials=kind) for kind in ("legendre", "monomial")}
+    legendre = fits["legendre"]
+    assert legendre.system.polynomials == "legendre" and legendre.augmenter.metadata["polynomials"] == "legendre"
+    rule7 = small.with_faces({0: "both", 1: "both", 4: "upper"})
+    total = 0.0
+    for pts, w in rule7.chunks(D, range(7), chunk_size=1 << 17):
+        diff = legendre.augmenter.differential(pts)[:, 0] - pc.omega(pts)
+        total += np.sum(w * np.sum(diff**2, axis=1))
+    assert abs(total / legendre.error - 1) < 1e-9
+    mono = fits["monomial"].augmenter.coefficients
+    assert np.allclose(legendre.augmenter.coefficients, mono, rtol=1e-8, atol=1e-9 * np.abs(mono).max())
+    assert legendre.condition < 1e-2 * fits["monomial"].condition
 
 
 def test_error_decreases_with_the_degree(polycrank_task):
@@ -235,39 +257,6 @@ def test_fit_of_a_fifteen_joint_chain(tmp_path):
 
 
 # --------------------------------------------------------------- memory and arguments
-def test_fit_memory_bound():
-    """The working set 8 (K² + A r n + chunk (2A + 4n²)) bytes: the chunk asked for
-    where it fits (POLYCRANK's fit), fewer points where it does not (a 100-joint
-    chain), a FitError naming sizes, limit and remedy where not even 1024 fit."""
-    from extjac.augmenters.variational import MAX_FIT_BYTES, MIN_FIT_CHUNK, fit_chunk
-    from extjac.errors import FitError
-
-    assert fit_chunk(35, 21, 1, 7, 1 << 16) == 1 << 16
-    chunk = fit_chunk(5150, 99, 94, 100, 1 << 16)
-    per_point = 8 * (2 * 99 + 4 * 100 * 100)
-    assert MIN_FIT_CHUNK <= chunk < 1 << 16
-    assert 8 * (5150**2 + 99 * 94 * 100) + chunk * per_point <= MAX_FIT_BYTES
-    assert 8 * (5150**2 + 99 * 94 * 100) + (chunk + 1) * per_point > MAX_FIT_BYTES
-    with pytest.raises(FitError) as err:
-        fit_chunk(8192, 8192, 200, 256, 1 << 16)
-    text = str(err.value)
-    assert "the fit would need" in text and "GiB (a basis of K = 8192 monomials" in text
-    assert "above the limit of 2 GiB (MAX_FIT_BYTES); use a smaller degree or fewer monomials" in text
-
-
-def test_monomial_values_without_the_large_intermediate():
-    """The chunk's monomial values, one coordinate at a time (powers by repeated
-    products), are the products numpy's prod of powers forms, to rounding."""
-    from extjac.augmenters.variational import _monomials
-
-    rng = np.random.default_rng(3)
-    pts = rng.uniform(-3, 3, size=(500, 5))
-    alphas = rng.integers(0, 4, size=(40, 5))
-    expected = np.prod(pts[:, None, :] ** alphas[None, :, :], axis=2)
-    assert np.allclose(_monomials(pts, alphas), expected, rtol=1e-14, atol=0)
-    assert np.array_equal(_monomials(pts, np.zeros((3, 5), dtype=int)), np.ones((500, 3)))
-
-
 @pytest.mark.parametrize(
     ("change", "error", "message"),
     [

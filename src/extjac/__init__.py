@@ -20,6 +20,7 @@ from .errors import (
     AugmenterError,
     BackendError,
     ChartError,
+    ClusterError,
     CodistributionError,
     ExtjacError,
     ExtjacWarning,
@@ -46,10 +47,18 @@ from .paper import polycrank
 from .paths import CirclePath, ConstantTarget, FunctionPath, TaskPath
 from .quadrature import Region
 from .regulate import Regulation, regulate
-from .robot import JointLimits, JointMap, Robot, known_robot_names, load_robot, polycrank_urdf_path
+from .robot import (
+    JointLimits,
+    JointMap,
+    Robot,
+    keep_moving_joints,
+    known_robot_names,
+    load_robot,
+    polycrank_urdf_path,
+)
 from .solver import Trajectory, solve
 from .status import LimitViolation, Singularity, Status
-from .task_maps import FrameKinematics, FrameTaskMap, TaskIdentity, TaskMap
+from .task_maps import FrameKinematics, FrameTaskMap, MultiFrameTaskMap, RobotTask, TaskIdentity, TaskMap
 
 __version__ = "0.1.0"
 
@@ -61,6 +70,7 @@ __all__ = [
     "Chart",
     "ChartError",
     "CirclePath",
+    "ClusterError",
     "Codistribution",
     "CodistributionError",
     "ConstantTarget",
@@ -84,6 +94,7 @@ __all__ = [
     "LogChart",
     "MethodOptions",
     "MonomialBasis",
+    "MultiFrameTaskMap",
     "OutOfTime",
     "OutputError",
     "PolynomialAugmenter",
@@ -97,6 +108,7 @@ __all__ = [
     "RightInverse",
     "Robot",
     "RobotLoadError",
+    "RobotTask",
     "ShapeError",
     "Singularity",
     "SingularityError",
@@ -116,6 +128,7 @@ __all__ = [
     "circle",
     "fit_variational",
     "get_chart",
+    "keep_moving_joints",
     "known_robot_names",
     "load_augmenter",
     "load_design",

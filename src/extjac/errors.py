@@ -17,6 +17,7 @@ __all__ = [
     "AugmenterError",
     "BackendError",
     "ChartError",
+    "ClusterError",
     "CodistributionError",
     "ExtjacError",
     "ExtjacWarning",
@@ -228,6 +229,10 @@ class RegionError(ExtjacError, ValueError):
 
 class FitError(ExtjacError):
     """A variational fit cannot be solved (e.g. a singular Ritz matrix)."""
+
+
+class ClusterError(ExtjacError):
+    """A Dask scheduler cannot be reached or started, or its workers failed a fit."""
 
 
 class ViewerError(ExtjacError):

@@ -39,6 +39,7 @@ E(h) of any other augmenter, by direct quadrature, is
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -50,63 +51,41 @@ import scipy.linalg
 
 from .._progress import stderr_progress
 from .._validation import describe, integer, real
+from ..cluster import ChunkRunner, InProcess
 from ..codistribution import Codistribution
-from ..errors import CodistributionError, FitError, InvalidValueError, RegionError
+from ..errors import FitError, InvalidValueError, RegionError
 from ..quadrature import GradedGaussRule, QuadratureRule, Region
 from ..task_maps import TaskMap
 from .base import DesignInfo
+from .fit_cost import DEFAULT_FIT_MEMORY, MAX_CHUNK, MIN_FIT_CHUNK, FitCost, fit_cost
+from .legendre import (
+    legendre_dependent_values,
+    legendre_gradient_terms,
+    legendre_stiffness,
+    legendre_to_monomials,
+)
 from .polynomial import MonomialBasis, PolynomialAugmenter
 from .region_check import RegionReport, inspect_region, regular_codistribution
+from .ritz_moments import FactorValues, GradientTerms, MomentJob, monomial_values
+
+#: Largest ``chunk_size`` of a fit.
+_MAX_CHUNK = 1 << 24
+#: The polynomials a fit solves in: ``legendre`` (tensor Legendre polynomials scaled
+#: to the region, :mod:`~extjac.augmenters.legendre`: a well-conditioned M at any
+#: degree), ``monomial`` (the basis's own monomials, as the paper), or ``auto``
+#: (Legendre where the basis is a lower set, as every full basis is; else monomials).
+#: The fitted map is saved in monomials either way.
+POLYNOMIALS = ("auto", "legendre", "monomial")
 
 __all__ = [
-    "MAX_FIT_BYTES",
+    "RitzPlan",
     "RitzSystem",
     "VariationalFit",
     "assemble_ritz",
     "box_moments",
     "fit_variational",
+    "plan_ritz",
 ]
-
-
-#: Largest working memory of a fit (bytes): the K × K matrix M, the moments G
-#: (A × r × n) and one chunk of quadrature points, each point holding its A monomial
-#: values and the forms ω with their evaluation (about 4 n² numbers). The chunk is
-#: made smaller to fit (down to :data:`MIN_FIT_CHUNK` points); beyond that the fit
-#: is refused before any work.
-MAX_FIT_BYTES = 1 << 31
-#: The smallest chunk of points a fit is made to evaluate at once to fit in
-#: :data:`MAX_FIT_BYTES` (fewer would cost more in overhead than in arithmetic).
-MIN_FIT_CHUNK = 1024
-#: Largest ``chunk_size`` of a fit.
-_MAX_CHUNK = 1 << 24
-
-
-def fit_chunk(K: int, A: int, r: int, n: int, chunk_size: int) -> int:
-    """The points a fit evaluates at once: ``chunk_size``, or fewer to stay within
-    :data:`MAX_FIT_BYTES`.
-
-    Memory (bytes) = 8 (K² + A r n + chunk (2 A + 4 n²)): M, the moments G, and a
-    chunk's monomial values (with one temporary column product) and forms.
-
-    Args:
-        K: Basis size. A: Distinct exponents of the gradients' dependent parts.
-        r, n: Forms and coordinates. chunk_size: The chunk asked for.
-
-    Raises:
-        FitError: Even :data:`MIN_FIT_CHUNK` points do not fit, naming the sizes, the
-            limit and what to change.
-    """
-    fixed = 8 * (K * K + A * r * n)
-    per_point = 8 * (2 * A + 4 * n * n)
-    room = (MAX_FIT_BYTES - fixed) // per_point
-    if room < min(chunk_size, MIN_FIT_CHUNK):
-        need = fixed + min(chunk_size, MIN_FIT_CHUNK) * per_point
-        raise FitError(
-            f"the fit would need {need / 2**30:.3g} GiB (a basis of K = {K} monomials: M is K x K; "
-            f"{A} moment exponents x r = {r} x n = {n}; {min(chunk_size, MIN_FIT_CHUNK)} points at once), above "
-            f"the limit of {MAX_FIT_BYTES / 2**30:.3g} GiB (MAX_FIT_BYTES); use a smaller degree or fewer monomials"
-        )
-    return int(min(chunk_size, room))
 
 
 def _gradient_exponents(E: np.ndarray) -> int:
@@ -147,6 +126,8 @@ class RitzSystem:
         rule: Description of the quadrature rule over the dependent coordinates.
         n_points: Number of quadrature points evaluated.
         report: The region inspection.
+        polynomials: ``"legendre"`` or ``"monomial"``: the functions M and N are over
+            (the basis's exponents as Legendre products, or as monomials).
     """
 
     basis: MonomialBasis
@@ -157,6 +138,7 @@ class RitzSystem:
     rule: dict[str, Any]
     n_points: int
     report: RegionReport
+    polynomials: str = "monomial"
 
     @cached_property
     def condition(self) -> float:
@@ -169,8 +151,16 @@ class RitzSystem:
         quad = np.einsum("ik,kl,il->", F, self.M, F)
         return float(quad - 2.0 * np.sum(F * self.N) + self.omega_norm_sq)
 
+    def monomial_coefficients(self, coefficients: np.ndarray) -> np.ndarray:
+        """Coefficients over this system's polynomials as coefficients of the basis's
+        monomials (the same Dh), shape (r, K)."""
+        F = np.atleast_2d(np.asarray(coefficients, dtype=float))
+        if self.polynomials == "monomial":
+            return F
+        return legendre_to_monomials(self.basis.exponents, F, self.region.lower, self.region.upper)
+
     def solve(self, cond_max: float = 1e12) -> np.ndarray:
-        """f_i* = M⁻¹ N_i, shape (r, K).
+        """f_i* = M⁻¹ N_i over this system's polynomials, shape (r, K).
 
         Raises:
             FitError: M is singular or its condition number exceeds ``cond_max``
@@ -220,38 +210,52 @@ class VariationalFit:
         }
 
 
-def assemble_ritz(
+class RitzPlan(NamedTuple):
+    """What assembling a Ritz system will do, before it does it.
+
+    Attributes:
+        report: The region's inspection.
+        rule: The rule, graded toward the faces the inspection found.
+        dependent: The coordinates ω depends on (0-based).
+        terms: The basis gradients' terms, split into dependent and independent parts.
+        job: The chunks of the moments of ω.
+        cost: Memory, chunks and flops (:func:`~extjac.augmenters.fit_cost.fit_cost`).
+        polynomials: ``"legendre"`` or ``"monomial"``.
+    """
+
+    report: RegionReport
+    rule: QuadratureRule
+    dependent: tuple[int, ...]
+    terms: GradientTerms
+    job: MomentJob
+    cost: FitCost
+    polynomials: str
+
+
+def plan_ritz(
     codistribution: Codistribution,
     region: Region,
     basis: MonomialBasis,
     rule: QuadratureRule,
     *,
-    chunk_size: int = 1 << 16,
-    progress: Callable[[int, int], None] | None = None,
+    memory: int = DEFAULT_FIT_MEMORY,
+    chunk_size: int = MAX_CHUNK,
     inspection: RegionReport | None = None,
-) -> RitzSystem:
-    """Assemble M (exact), N and ∫‖ω‖² (quadrature over the dependent coordinates).
+    polynomials: str = "auto",
+) -> RitzPlan:
+    """The plan of :func:`assemble_ritz`: the inspection, the rule, the chunks and the cost.
 
     Args:
-        codistribution: ω.
-        region: The box D.
-        basis: The monomials φ, in ω's n coordinates.
-        rule: Quadrature over the coordinates ω depends on; a
-            :class:`~extjac.quadrature.GradedGaussRule` without faces grades toward
-            the near-singular faces the inspection finds.
-        chunk_size: Points evaluated at once (bounds the memory).
-        progress: Called with (points done, total) after every chunk, or None.
-        inspection: :func:`~extjac.augmenters.region_check.inspect_region` of this
-            codistribution over this region when it has been run already (e.g. by
-            :func:`~extjac.augmenters.region_check.regular_codistribution`), or None
-            to run it.
-
-    Returns:
-        The :class:`RitzSystem`.
+        codistribution, region, basis, rule, inspection: As for :func:`assemble_ritz`.
+        memory: Budget of the working set (bytes): chunks are sized to it.
+        chunk_size: The largest chunk (points).
+        polynomials: One of :data:`POLYNOMIALS`.
 
     Raises:
         RegionError: The region does not match, or touches a singularity of ω.
-        FitError: The basis is for another number of coordinates.
+        FitError: The basis is for another number of coordinates, the fit exceeds
+            ``memory`` even with the smallest chunks, or Legendre polynomials were
+            asked for a basis that is not a lower set.
     """
     _check_fit_arguments(codistribution, region, basis, rule)
     chunk_size = integer(chunk_size, "chunk_size", minimum=1, maximum=_MAX_CHUNK)
@@ -263,17 +267,96 @@ def assemble_ritz(
     report = inspect_region(codistribution, region) if inspection is None else inspection
     if isinstance(rule, GradedGaussRule) and rule.faces is None:
         rule = rule.with_faces(report.graded_faces)
-    dep = list(report.dependent)
+    dep = tuple(report.dependent)
     ind = [j for j in range(n) if j not in dep]
+    points = rule.check_size(region, dep) if dep else 1  # before any work: a rule too large is refused
+    kind = _polynomials(basis, polynomials)
     lo, hi = region.lower, region.upper
-    rule.check_size(region, dep)  # before any work: a rule too large for the region is refused
-    terms = _gradient_terms(basis.exponents, dep, ind, lo, hi)
-    chunk_size = fit_chunk(len(basis), terms.dep_alphas.shape[0], codistribution.r, n, chunk_size)
-    M = _exact_stiffness(basis.exponents, lo, hi)
-    G, omega_sq, done = _dependent_moments(codistribution, region, rule, dep, terms.dep_alphas, chunk_size, progress)
+    values: FactorValues = monomial_values
+    if kind == "legendre":
+        terms = legendre_gradient_terms(basis.exponents, list(dep), ind, lo, hi)
+        values = functools.partial(legendre_dependent_values, lo_dep=lo[list(dep)], hi_dep=hi[list(dep)])
+    else:
+        terms = _gradient_terms(basis.exponents, list(dep), ind, lo, hi)
+    cost = fit_cost(basis_size=len(basis), factors=terms.dep_alphas.shape[0], forms=codistribution.r,
+                    coordinates=n, dependent=len(dep), points=points, memory=memory, chunk_size=chunk_size)
+    job = MomentJob(codistribution, region, rule, dep, terms.dep_alphas, cost.chunk_size, values)
+    return RitzPlan(report, rule, dep, terms, job, cost, kind)
+
+
+def _polynomials(basis: MonomialBasis, polynomials: str) -> str:
+    """``legendre`` or ``monomial`` for this basis and the choice asked for.
+
+    Raises:
+        InvalidValueError: Not one of :data:`POLYNOMIALS`.
+        FitError: ``legendre`` for a basis that is not a lower set (named by
+            :func:`~extjac.augmenters.legendre.legendre_to_monomials`).
+    """
+    if polynomials not in POLYNOMIALS:
+        raise InvalidValueError(f"polynomials must be one of {', '.join(POLYNOMIALS)}, got {describe(polynomials)}")
+    if polynomials == "monomial":
+        return "monomial"
+    try:  # the conversion back checks that the basis is a lower set
+        legendre_to_monomials(basis.exponents, np.zeros((1, len(basis))), np.zeros(basis.n), np.ones(basis.n))
+    except FitError:
+        if polynomials == "legendre":
+            raise
+        return "monomial"
+    return "legendre"
+
+
+def assemble_ritz(
+    codistribution: Codistribution,
+    region: Region,
+    basis: MonomialBasis,
+    rule: QuadratureRule,
+    *,
+    chunk_size: int = MAX_CHUNK,
+    memory: int = DEFAULT_FIT_MEMORY,
+    progress: Callable[[int, int], None] | None = None,
+    inspection: RegionReport | None = None,
+    runner: ChunkRunner | None = None,
+    polynomials: str = "auto",
+) -> RitzSystem:
+    """Assemble M (exact), N and ∫‖ω‖² (quadrature over the dependent coordinates).
+
+    Args:
+        codistribution: ω.
+        region: The box D.
+        basis: The monomials φ, in ω's n coordinates.
+        rule: Quadrature over the coordinates ω depends on; a
+            :class:`~extjac.quadrature.GradedGaussRule` without faces grades toward
+            the near-singular faces the inspection finds.
+        chunk_size: The most points evaluated at once.
+        memory: Budget of the working set (bytes): the chunks are made smaller to fit.
+        progress: Called with (points done, total) after every chunk, or None.
+        inspection: :func:`~extjac.augmenters.region_check.inspect_region` of this
+            codistribution over this region when it has been run already (e.g. by
+            :func:`~extjac.augmenters.region_check.regular_codistribution`), or None
+            to run it.
+        runner: Who computes the chunks (default: this process); the result does
+            not depend on it.
+        polynomials: One of :data:`POLYNOMIALS`.
+
+    Returns:
+        The :class:`RitzSystem`.
+
+    Raises:
+        RegionError: The region does not match, or touches a singularity of ω.
+        FitError: The basis is for another number of coordinates, or the fit exceeds ``memory``.
+        ClusterError: The runner's workers failed.
+    """
+    plan = plan_ritz(codistribution, region, basis, rule, memory=memory, chunk_size=chunk_size,
+                     inspection=inspection, polynomials=polynomials)
+    lo, hi = region.lower, region.upper
+    stiffness = legendre_stiffness if plan.polynomials == "legendre" else _exact_stiffness
+    M = stiffness(basis.exponents, lo, hi)
+    sums = (runner or InProcess()).run(plan.job, progress)
+    ind = [j for j in range(codistribution.n) if j not in plan.dependent]
     vol_ind = float(np.prod(hi[ind] - lo[ind])) if ind else 1.0
-    N = _load_vector(terms, G, codistribution.r, len(basis))
-    return RitzSystem(basis, M, N, omega_sq * vol_ind, region, rule.to_dict(), done, report)
+    N = _load_vector(plan.terms, sums.moments, codistribution.r, len(basis))
+    return RitzSystem(basis, M, N, sums.omega_norm_sq * vol_ind, region, plan.rule.to_dict(), sums.points,
+                      plan.report, plan.polynomials)
 
 
 def _check_fit_arguments(
@@ -314,24 +397,9 @@ def _exact_stiffness(E: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarra
     return M
 
 
-class _GradientTerms(NamedTuple):
-    """The nonzero terms ∂φ_k/∂x_j = E_kj x^(E_k − e_j) of the basis gradients.
-
-    Each monomial factors into the independent coordinates (integrated exactly) and
-    the dependent ones (a moment of ω by quadrature, shared by equal exponents).
-    """
-
-    k: np.ndarray  #: (T,) basis function of each term
-    j: np.ndarray  #: (T,) coordinate it is differentiated along
-    coefficient: np.ndarray  #: (T,) E_kj
-    ind_moment: np.ndarray  #: (T,) exact integral of its independent part
-    dep_alphas: np.ndarray  #: (A, len(dep)) distinct exponents of the dependent parts
-    which: np.ndarray  #: (T,) row of ``dep_alphas`` of each term
-
-
 def _gradient_terms(
     E: np.ndarray, dep: Sequence[int], ind: Sequence[int], lo: np.ndarray, hi: np.ndarray
-) -> _GradientTerms:
+) -> GradientTerms:
     """The gradient terms of the basis with exponents E (K, n), split dep / ind."""
     terms_k, terms_j = np.nonzero(E > 0)
     alphas = E[terms_k].copy()
@@ -339,70 +407,10 @@ def _gradient_terms(
     ind_moment = box_moments(alphas[:, ind], lo[ind], hi[ind]) if ind else np.ones(terms_k.size)
     dep_alphas, which = np.unique(alphas[:, dep], axis=0, return_inverse=True)
     which = np.asarray(which).reshape(-1)
-    return _GradientTerms(terms_k, terms_j, E[terms_k, terms_j], ind_moment, dep_alphas, which)
+    return GradientTerms(terms_k, terms_j, E[terms_k, terms_j], ind_moment, dep_alphas, which)
 
 
-def _dependent_moments(
-    codistribution: Codistribution,
-    region: Region,
-    rule: QuadratureRule,
-    dep: list[int],
-    dep_alphas: np.ndarray,
-    chunk_size: int,
-    progress: Callable[[int, int], None] | None,
-) -> tuple[np.ndarray, float, int]:
-    """G_a = ∫ x_dep^{α_a} ω dx_dep and ∫ ‖ω‖² dx_dep over the dependent coordinates,
-    the others at the centre (ω does not depend on them), in chunks.
-
-    Returns:
-        (G of shape (A, r, n), ∫ ‖ω‖², number of points evaluated).
-
-    Raises:
-        RegionError: ω is singular at a quadrature point (between the inspection grid points).
-    """
-    G = np.zeros((dep_alphas.shape[0], codistribution.r, codistribution.n))
-    omega_sq = 0.0
-    total = rule.size(region, dep)
-    done = 0
-    for pts, w in rule.chunks(region, dep, chunk_size):
-        X = region.embed(dep, pts)
-        try:
-            W = codistribution.value(X)
-        except CodistributionError as exc:
-            raise RegionError(f"{exc} (inside the region, between the inspection grid points)") from None
-        P = _monomials(pts, dep_alphas) * w[:, None]  # (N, A)
-        G += np.einsum("na,nrj->arj", P, W)
-        omega_sq += float(np.sum(w * np.sum(W**2, axis=(1, 2))))
-        done += pts.shape[0]
-        if progress is not None:
-            progress(done, total)
-    return G, omega_sq, done
-
-
-def _monomials(pts: np.ndarray, alphas: np.ndarray) -> np.ndarray:
-    """Π_k pts[:, k]^alphas[a, k], shape (N, A), one coordinate at a time.
-
-    The products of ``np.prod(pts[:, None] ** alphas, axis=2)`` (integer powers by
-    repeated multiplication) without its (N, A, d) intermediate (for a 100-joint
-    chain, gigabytes a chunk).
-    """
-    P = np.ones((pts.shape[0], alphas.shape[0]))
-    for k in range(alphas.shape[1]):
-        e = alphas[:, k]
-        top = int(e.max()) if e.size else 0
-        if top == 0:
-            continue
-        # the powers 1, x, x², ... by repeated products and picked per monomial: one
-        # multiplication each instead of a call to pow per entry
-        powers = np.empty((pts.shape[0], top + 1))
-        powers[:, 0] = 1.0
-        for p in range(1, top + 1):
-            powers[:, p] = powers[:, p - 1] * pts[:, k]
-        P *= powers[:, e]
-    return P
-
-
-def _load_vector(terms: _GradientTerms, G: np.ndarray, r: int, K: int) -> np.ndarray:
+def _load_vector(terms: GradientTerms, G: np.ndarray, r: int, K: int) -> np.ndarray:
     """N_ik = ∫ ∇φ_k·ω_i = Σ_j E_kj (∫ x_ind^{α_ind}) G_{a(k, j), i, j}, shape (r, K).
 
     Args:
@@ -424,11 +432,14 @@ def fit_variational(
     *,
     codistribution: Codistribution | None = None,
     leaf: Sequence[int] | None = None,
-    chunk_size: int = 1 << 16,
+    chunk_size: int = MAX_CHUNK,
+    memory: int = DEFAULT_FIT_MEMORY,
     progress: Callable[[int, int], None] | bool | None = None,
     cond_max: float = 1e12,
     label: str = "variational",
     inspection: RegionReport | None = None,
+    runner: ChunkRunner | None = None,
+    polynomials: str = "auto",
 ) -> VariationalFit:
     """Fit the augmenting map of least approximation error E(h) over ``region``.
 
@@ -443,13 +454,20 @@ def fit_variational(
         leaf: 0-based leaf coordinates for the default codistribution (default:
             chosen over the region, see
             :func:`~extjac.augmenters.region_check.regular_codistribution`).
-        chunk_size: Points evaluated at once (bounds the memory).
+        chunk_size: The most points evaluated at once.
+        memory: Budget of the working set (bytes; see
+            :mod:`~extjac.augmenters.fit_cost`): the chunks are made smaller to fit,
+            and a basis whose M alone does not fit is refused before any work.
         progress: A callable (done, total), ``True`` for a bar on stderr after 2 s,
             or None.
         cond_max: Largest acceptable condition number of M.
         label: Name of the augmenter.
         inspection: The region's inspection for ``codistribution`` when already run
             (see :func:`assemble_ritz`).
+        runner: Who computes the chunks (:func:`extjac.cluster.open_runner`; default
+            this process). The coefficients do not depend on it.
+        polynomials: What the Ritz system is solved over (:data:`POLYNOMIALS`); the
+            map is saved in monomials either way.
 
     Returns:
         :class:`VariationalFit`.
@@ -469,7 +487,8 @@ def fit_variational(
     if basis.n != task_map.n:
         raise FitError(f"the basis is in {basis.n} coordinates, the robot has {task_map.n}")
     # the memory bound before any work: A over every coordinate bounds A over the dependent ones
-    fit_chunk(len(basis), _gradient_exponents(basis.exponents), task_map.redundancy, task_map.n, chunk_size)
+    fit_cost(basis_size=len(basis), factors=_gradient_exponents(basis.exponents), forms=task_map.redundancy,
+             coordinates=task_map.n, dependent=task_map.n, points=MIN_FIT_CHUNK, memory=memory, chunk_size=chunk_size)
     if codistribution is None:
         chosen = regular_codistribution(task_map, region, leaf)
         codistribution, inspection = chosen.codistribution, chosen.report
@@ -481,10 +500,12 @@ def fit_variational(
     report = stderr_progress() if progress is True else progress if callable(progress) else None
     rule = rule or GradedGaussRule()
     system = assemble_ritz(
-        codistribution, region, basis, rule, chunk_size=chunk_size, progress=report, inspection=inspection
+        codistribution, region, basis, rule, chunk_size=chunk_size, memory=memory, progress=report,
+        inspection=inspection, runner=runner, polynomials=polynomials,
     )
-    F = system.solve(cond_max)
-    error = system.error(F)
+    solved = system.solve(cond_max)
+    error = system.error(solved)
+    F = system.monomial_coefficients(solved)
     info = DesignInfo.of_task(task_map)
     wall = time.perf_counter() - started
     metadata = {
@@ -493,6 +514,8 @@ def fit_variational(
         "rule": system.rule,
         "points": system.n_points,
         "leaf": [j + 1 for j in codistribution.leaf],
+        "polynomials": system.polynomials,
+        "condition": system.condition,
         "error": error,
         "relative_error": error / system.omega_norm_sq,
     }

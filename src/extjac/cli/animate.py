@@ -15,9 +15,17 @@ from ..methods import make_inverse
 from ..paper import polycrank
 from ..robot import Robot
 from ..solver import Trajectory, solve
-from ..task_maps import FrameTaskMap, TaskMap
+from ..task_maps import RobotTask, TaskMap
 from .codes import EXIT_INCOMPLETE, EXIT_OK
-from .options import add_method_options, add_problem_options, add_robot_options, load_task, method_help, method_options
+from .options import (
+    add_method_options,
+    add_problem_options,
+    add_robot_options,
+    frames_of,
+    load_task,
+    method_help,
+    method_options,
+)
 from .outputs import Outputs, check_output_files
 from .solve import problem_of
 from .values import real_option
@@ -87,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
         return code
 
 
-def _solve_all(args: argparse.Namespace, started: float) -> tuple[dict[str, Trajectory], str, Robot, FrameTaskMap]:
+def _solve_all(args: argparse.Namespace, started: float) -> tuple[dict[str, Trajectory], str, Robot, RobotTask]:
     robot, task = load_task(args)
     near = None if polycrank.is_paper_robot(robot) else (lambda x0: default_target(task, x0))
     problem = problem_of(args, robot, task, default_target=near)
@@ -101,10 +109,10 @@ def _solve_all(args: argparse.Namespace, started: float) -> tuple[dict[str, Traj
     return trajectories, problem.name, robot, task
 
 
-def _serve(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, trajectories: dict[str, Trajectory]) -> None:
+def _serve(args: argparse.Namespace, robot: Robot, task: RobotTask, trajectories: dict[str, Trajectory]) -> None:
     from ..viz.meshcat import build_animation
 
-    scene = build_animation(robot, trajectories, frame=task.frame, layout=args.layout)
+    scene = build_animation(robot, trajectories, frame=frames_of(task), layout=args.layout)
     try:
         print(f"meshcat viewer at {scene.url} (Ctrl-C to stop)", flush=True)
         time.sleep(args.serve_seconds if args.serve_seconds is not None else 1e9)
@@ -114,11 +122,11 @@ def _serve(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, trajector
         scene.close()
 
 
-def _write_page(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, trajectories: dict[str, Trajectory],
+def _write_page(args: argparse.Namespace, robot: Robot, task: RobotTask, trajectories: dict[str, Trajectory],
                 problem_name: str, outputs: Outputs) -> None:
     from ..viz.meshcat import write_animation_html
 
-    path = write_animation_html(robot, trajectories, args.out, frame=task.frame, layout=args.layout)
+    path = write_animation_html(robot, trajectories, args.out, frame=frames_of(task), layout=args.layout)
     outputs.wrote(args.out)
     summary = {"problem": problem_name, "out": str(path), "methods": list(trajectories),
                "status": {k: t.status.value for k, t in trajectories.items()}}

@@ -28,14 +28,17 @@ from .._progress import stderr_progress
 from ..augmenters import MonomialBasis, RegionReport, VariationalFit, fit_variational, inspect_region
 from ..augmenters.monomials import MAX_DEGREE as MONOMIAL_MAX_DEGREE
 from ..augmenters.region_check import regular_codistribution
+from ..augmenters.variational import plan_ritz
+from ..cluster import open_runner
 from ..codistribution import Codistribution, TaskCodistribution
 from ..errors import CodistributionError, InvalidValueError, RegionError
 from ..leaf_choice import leaf_names
 from ..paper import polycrank
 from ..quadrature import RULE_NAMES, GradedGaussRule, QuadratureRule, Region, SobolRule, get_rule
 from ..robot import Robot
-from ..task_maps import FrameTaskMap
+from ..task_maps import RobotTask
 from .fit_geometric import check_geometric_options, run_geometric
+from .fit_scale import add_scale_options, check_scale_options, print_plan
 from .options import add_robot_options, load_task, one_based
 from .outputs import Outputs, check_output_files
 from .values import integer_option, interval, number, positive_option
@@ -101,7 +104,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="geometric: optimisation starts, the design and seeded random zero-leaves (default 1)")
     p.add_argument("--seed", type=integer_option("seed", 0), default=0,
                    help="geometric: seed of the extra starts (default 0)")
-    p.add_argument("--out", required=True, help="where to save the augmenter (JSON)")
+    add_scale_options(p)
+    p.add_argument("--out", default=None, help="where to save the augmenter (JSON; required unless --plan)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -143,7 +147,7 @@ def _leaf_option(values: list[int], redundancy: int) -> tuple[int, ...]:
     return tuple(j - 1 for j in values)
 
 
-def plan_fit(args: argparse.Namespace, robot: Robot, task: FrameTaskMap) -> FitPlan:
+def plan_fit(args: argparse.Namespace, robot: Robot, task: RobotTask) -> FitPlan:
     """The region, ω and its leaf coordinates of a fit, each from its option or chosen.
 
     Raises:
@@ -207,7 +211,7 @@ def plan_fit(args: argparse.Namespace, robot: Robot, task: FrameTaskMap) -> FitP
 
 def _plan_on(
     args: argparse.Namespace,
-    task: FrameTaskMap,
+    task: RobotTask,
     region: Region,
     leaf: tuple[int, ...] | None,
     choices: dict[str, Any],
@@ -274,6 +278,7 @@ def run(args: argparse.Namespace) -> int:
     On an interruption the message says whether the augmenter was saved.
     """
     check_geometric_options(args)
+    check_scale_options(args)
     check_output_files(out=args.out)
     outputs = Outputs("extjac fit", args.out)
     with outputs.interruptible():
@@ -281,7 +286,6 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace, outputs: Outputs) -> int:
-    out_path = Path(args.out)
     robot, task = load_task(args)
     if args.design == "geometric":
         return run_geometric(args, outputs, robot, task, lambda a: plan_fit(a, robot, task))
@@ -292,13 +296,22 @@ def _run(args: argparse.Namespace, outputs: Outputs) -> int:
     rule = get_rule(RULE_NAMES[0] if args.rule is None else args.rule, args.points)
     plan = plan_fit(args, robot, task)
     rule = _default_rule(args, plan, rule)
-    fit = fit_variational(task, plan.region, basis, rule, codistribution=plan.codistribution,
-                          progress=stderr_progress(), inspection=plan.inspection)
+    if args.plan:
+        ritz = plan_ritz(plan.codistribution, plan.region, basis, rule, memory=args.memory,
+                         inspection=plan.inspection, polynomials=args.polynomials)
+        return print_plan(args, ritz, {"robot": robot.name, "frame": task.frame, "degree": args.degree,
+                                       "region": plan.region.to_dict(), "choices": plan.choices})
+    with open_runner(args.workers, args.scheduler) as runner:
+        fit = fit_variational(task, plan.region, basis, rule, codistribution=plan.codistribution,
+                              progress=stderr_progress(), inspection=plan.inspection, memory=args.memory,
+                              runner=runner, polynomials=args.polynomials)
+    out_path = Path(args.out)
     fit.augmenter.save(out_path)
     outputs.wrote(args.out)
     summary: dict[str, Any] = {"robot": robot.name, "frame": task.frame, "degree": args.degree, "out": str(out_path),
                                "omega": "Eq. 26 (closed form)" if plan.closed else "from the task Jacobian",
-                               "leaf": [j + 1 for j in plan.codistribution.leaf]}
+                               "leaf": [j + 1 for j in plan.codistribution.leaf],
+                               "excluded_joints": list(robot.excluded_joints)}
     summary.update(fit.to_dict())
     summary["center"] = None if plan.center is None else plan.center.tolist()
     summary["half_width"] = plan.half_width
@@ -327,7 +340,7 @@ def _print_choices(choices: dict[str, Any]) -> None:
         print(f"extjac fit: {line}", file=sys.stderr)
 
 
-def _print_text(robot: Robot, task: FrameTaskMap, region: Region, fit: VariationalFit, degree: int,
+def _print_text(robot: Robot, task: RobotTask, region: Region, fit: VariationalFit, degree: int,
                 paper: dict[str, float] | None) -> None:
     print(f"fitted {len(fit.augmenter.basis)} monomials of degree <= {degree} for robot {robot.name!r}, "
           f"frame {task.frame!r}")

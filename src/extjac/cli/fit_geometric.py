@@ -37,7 +37,7 @@ from ..errors import InvalidValueError
 from ..paper import polycrank
 from ..quadrature import Region
 from ..robot import Robot
-from ..task_maps import FrameTaskMap
+from ..task_maps import RobotTask
 from .codes import EXIT_INCOMPLETE
 from .outputs import Outputs
 
@@ -71,7 +71,7 @@ def check_geometric_options(args: argparse.Namespace) -> None:
         raise InvalidValueError("--starts needs --optimize or --optimize-direction (it counts optimisation starts)")
 
 
-def run_geometric(args: argparse.Namespace, outputs: Outputs, robot: Robot, task: FrameTaskMap,
+def run_geometric(args: argparse.Namespace, outputs: Outputs, robot: Robot, task: RobotTask,
                   plan: Callable[[argparse.Namespace], Any]) -> int:
     """Build (and optimise) the design over the planned region, save it, report E(h).
 
@@ -87,6 +87,7 @@ def run_geometric(args: argparse.Namespace, outputs: Outputs, robot: Robot, task
         "design": "geometric", "robot": robot.name, "frame": task.frame, "out": args.out,
         "omega": "Eq. 26 (closed form)" if closed else "from the task Jacobian", "region": region.to_dict(),
         "foliation": foliation_parameters(design), "choices": choices,
+        "excluded_joints": list(robot.excluded_joints),
     }
     if result is None:
         error, quadrature = checked or resolved_error(design, region, ORDER)
@@ -110,7 +111,7 @@ def run_geometric(args: argparse.Namespace, outputs: Outputs, robot: Robot, task
 
 
 def _planned_design(
-    args: argparse.Namespace, robot: Robot, task: FrameTaskMap, plan: Callable[[argparse.Namespace], Any]
+    args: argparse.Namespace, robot: Robot, task: RobotTask, plan: Callable[[argparse.Namespace], Any]
 ) -> tuple[GeometricAugmenter, Region, dict[str, Any], bool, tuple[FoliationError, float] | None]:
     """The starting design and its region: the middle half of D on POLYCRANK; else the
     planned box, whose default half-width is halved (up to HALVINGS times) while the
@@ -143,12 +144,12 @@ def _planned_design(
     return design, p.region, p.choices, p.closed, checked
 
 
-def _design(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, codistribution: Any,
+def _design(args: argparse.Namespace, robot: Robot, task: RobotTask, codistribution: Any,
             region: Region) -> GeometricAugmenter:
     return GeometricAugmenter(codistribution, _zero_leaf(args, robot, task, region), info=DesignInfo.of_task(task))
 
 
-def _zero_leaf(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, region: Region) -> np.ndarray:
+def _zero_leaf(args: argparse.Namespace, robot: Robot, task: RobotTask, region: Region) -> np.ndarray:
     """--zero-leaf, else the paper's on the paper's task, else the region's centre."""
     if args.zero_leaf is not None:
         if len(args.zero_leaf) != robot.nx:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -22,8 +23,9 @@ from .._io import to_jsonable
 from ..charts import Chart, get_chart
 from ..errors import InvalidValueError
 from ..robot import Robot
-from ..task_maps import FrameTaskMap
-from .options import add_robot_options, default_chart, load_robot_of, task_of
+from ..robot.loading import frame_names
+from ..task_maps import FRAME_SEPARATOR, MultiFrameTaskMap, RobotTask
+from .options import add_robot_options, default_chart, load_robot_of, make_task, task_of
 from .robots import finger_joints, tip_frames
 
 __all__ = ["frame_is_fixed", "info_of", "load_robot_and_task", "register"]
@@ -41,30 +43,31 @@ def _finite_or_none(values: np.ndarray) -> list[float | None]:
     return [float(v) if np.isfinite(v) else None for v in values]
 
 
-def _redundancy(robot: Robot, frame: str, chart: str | Chart) -> tuple[int | None, str | None]:
-    """r = n − m of the task (frame, chart), or None and why it is not a valid task."""
+def _redundancy(robot: Robot, frames: Sequence[str], chart: str | Chart) -> tuple[int | None, str | None]:
+    """r = n − m of the task (frames, chart), or None and why it is not a valid task."""
     try:
-        return FrameTaskMap(robot, frame, chart).redundancy, None
+        return make_task(robot, frames, chart).redundancy, None
     except InvalidValueError as exc:
         return None, " ".join(str(exc).split())
 
 
-def info_of(robot: Robot, task: FrameTaskMap | None, *, frame: str | None = None, chart: str | Chart | None = None,
-            task_error: str | None = None) -> dict[str, Any]:
+def info_of(robot: Robot, task: RobotTask | None, *, frame: str | Sequence[str] | None = None,
+            chart: str | Chart | None = None, task_error: str | None = None) -> dict[str, Any]:
     """What ``info`` reports, JSON-ready (configurations and limits in x: rad, or m
     for prismatic joints).
 
     Args:
         robot: The robot.
         task: The task, or None when it cannot be built.
-        frame, chart: The task's frame and chart when ``task`` is None (default: the
-            robot's default frame; ``default_chart``).
+        frame, chart: The task's frame (or frames) and chart when ``task`` is None
+            (default: the robot's default frame; ``default_chart``).
         task_error: Why the task cannot be built (with ``task`` None).
 
     Returns:
         The keys of every ``info`` (robot, source, dof, nq, joints, lower_limits,
         upper_limits, locked_joints, joint_map, frames, frame, chart, task_dim,
-        redundancy: None for an invalid task), and ``reference`` (x), ``tip_frames``,
+        redundancy: None for an invalid task), and ``reference`` (x), ``task_frames``
+        (the task's frames; ``frame`` joins them with ``+``), ``excluded_joints``, ``tip_frames``,
         ``finger_joints``, ``task_valid``, ``task_error``, ``redundancy_position`` and
         ``redundancy_full`` (r of the frame's m = 3 and m = 6 tasks, None when not
         valid) with ``redundancy_position_error`` and ``redundancy_full_error``, and
@@ -72,14 +75,15 @@ def info_of(robot: Robot, task: FrameTaskMap | None, *, frame: str | None = None
         compiled core is unavailable, or None).
     """
     if task is not None:
-        frame_name, chart_obj = task.frame, task.chart
+        frames, chart_obj = task.frames if isinstance(task, MultiFrameTaskMap) else (task.frame,), task.chart
     else:
-        frame_name = robot.default_frame if frame is None else frame
-        chart_obj = get_chart(default_chart(robot, frame_name) if chart is None else chart)
-    # m = 6 with the task's chart if it has angles, else the default chart (zxz or log)
-    full_chart: str | Chart = chart_obj if chart_obj.n_angles == 3 else default_chart(robot, frame_name)
-    r_position, position_error = _redundancy(robot, frame_name, "position")
-    r_full, full_error = _redundancy(robot, frame_name, full_chart)
+        frames = (robot.default_frame,) if frame is None else frame_names(frame, "--frame")
+        chart_obj = get_chart(default_chart(robot, frames) if chart is None else chart)
+    frame_name = FRAME_SEPARATOR.join(frames)
+    # m = 6 a frame with the task's chart if it has angles, else the default chart (zxz or log)
+    full_chart: str | Chart = chart_obj if chart_obj.n_angles == 3 else default_chart(robot, frames)
+    r_position, position_error = _redundancy(robot, frames, "position")
+    r_full, full_error = _redundancy(robot, frames, full_chart)
     return {
         "robot": robot.name,
         "source": robot.source,
@@ -89,11 +93,13 @@ def info_of(robot: Robot, task: FrameTaskMap | None, *, frame: str | None = None
         "lower_limits": _finite_or_none(robot.lower_limits),
         "upper_limits": _finite_or_none(robot.upper_limits),
         "locked_joints": list(robot.locked_joints),
+        "excluded_joints": list(robot.excluded_joints),
         "joint_map": "identity" if robot.joint_map.is_identity else robot.joint_map.matrix,
         "frames": robot.frame_names,
         "frame": frame_name,
+        "task_frames": list(frames),
         "chart": chart_obj.name,
-        "task_dim": 3 + chart_obj.n_angles,
+        "task_dim": len(frames) * (3 + chart_obj.n_angles),
         "redundancy": None if task is None else task.redundancy,
         "reference": robot.x_reference,
         "tip_frames": tip_frames(robot),
@@ -109,7 +115,7 @@ def info_of(robot: Robot, task: FrameTaskMap | None, *, frame: str | None = None
     }
 
 
-def load_robot_and_task(args: argparse.Namespace) -> tuple[Robot, FrameTaskMap | None, str | None]:
+def load_robot_and_task(args: argparse.Namespace) -> tuple[Robot, RobotTask | None, str | None]:
     """The robot of the robot options, its task (None if it cannot be built) and why not.
 
     An unknown robot, frame, chart or joint is still an error (exit 2), and so is a
@@ -157,14 +163,18 @@ def run(args: argparse.Namespace) -> int:
     if info["finger_joints"]:
         print("fingers    " + ", ".join(info["finger_joints"]) + "  (--lock them for an arm-only task)")
     n, m = robot.nx, info["task_dim"]
-    print(f"task       frame {info['frame']!r}, chart {info['chart']!r}: m = {m}")
+    what = "frame" if len(info["task_frames"]) == 1 else "frames"
+    print(f"task       {what} {info['frame']!r}, chart {info['chart']!r}: m = {m}")
     if task is not None:
         print(f"redundancy r = n - m = {n} - {m} = {task.redundancy}"
               + ("  (no redundancy: every method is the plain inverse)" if task.redundancy == 0 else ""))
     else:
-        hint = f"; try --frame {tips[0]}" if frame_is_fixed(robot, info["frame"]) and tips else ""
+        fixed = any(frame_is_fixed(robot, f) for f in info["task_frames"])
+        hint = f"; try --frame {tips[0]}" if fixed and tips else ""
         print(f"redundancy not a valid task: {info['task_error']}{hint}")
-    for label, m_task, key in (("position", 3, "redundancy_position"), ("full", 6, "redundancy_full")):
+    count = len(info["task_frames"])
+    for label, m_task, key in (("position", 3 * count, "redundancy_position"), ("full", 6 * count,
+                                                                              "redundancy_full")):
         r, error = info[key], info[key + "_error"]
         if r is not None:
             what = f"r = {n} - {m_task} = {r}"

@@ -10,16 +10,19 @@ files are checked and recorded by :mod:`~extjac.cli.outputs`.
 from __future__ import annotations
 
 import argparse
+import sys
 from collections.abc import Sequence
 
 import numpy as np
 
 from ..augmenters.geometric import DH_CHOICES, MAX_RK4_STEPS
-from ..errors import InvalidValueError
+from ..charts import Chart
+from ..errors import InvalidValueError, RobotLoadError
 from ..inverses import DEFAULT_COND_MAX, MAX_DAMPING
 from ..methods import METHOD_NAMES, MethodOptions
 from ..paper import polycrank
-from ..robot import Robot, load_robot
+from ..robot import Robot, keep_moving_joints, load_robot
+from ..robot.loading import frame_names
 from ..solver import (
     DEFAULT_GAMMA,
     DEFAULT_MAX_STEPS,
@@ -31,7 +34,7 @@ from ..solver import (
     THETA_MAX_RANGE,
 )
 from ..solver.limit_checks import LIMIT_MODES
-from ..task_maps import FrameTaskMap, TaskMap
+from ..task_maps import FrameTaskMap, MultiFrameTaskMap, RobotTask, TaskMap
 from .values import MAX_SEED, bounded_option, integer_option, number, positive_option, real_option
 
 __all__ = [
@@ -43,11 +46,16 @@ __all__ = [
     "add_run_options",
     "default_chart",
     "default_start",
+    "excluded_line",
+    "frames_of",
+    "leave_out_still_joints",
     "load_robot_of",
     "load_task",
+    "make_task",
     "method_help",
     "method_options",
     "one_based",
+    "task_frames",
     "task_of",
 ]
 
@@ -55,6 +63,8 @@ __all__ = [
 #: The options that take 1-based joint coordinates {Namespace attribute: option}:
 #: checked against the robot's n by :func:`load_task`, before any work.
 ONE_BASED_OPTIONS = {"leaf": "--leaf", "basis_coordinates": "--basis-coordinates"}
+#: How many of the joints left out the stderr line names (then "+N more").
+_NAMES_SHOWN = 6
 
 
 def add_robot_options(parser: argparse.ArgumentParser) -> None:
@@ -65,7 +75,14 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
         metavar="SPEC",
         help="'polycrank', an example-robot-data name (panda, ur5, ...) or a URDF path (default: polycrank)",
     )
-    parser.add_argument("--frame", default=None, help="task frame (default: 'tool' or the model's last frame)")
+    parser.add_argument(
+        "--frame",
+        action="append",
+        default=None,
+        metavar="FRAME",
+        help="task frame; repeat it for a task of several frames, stacked (e.g. --frame left_gripper --frame "
+             "right_gripper; default: the --tip frames, else 'tool' or the model's last frame)",
+    )
     parser.add_argument(
         "--chart",
         default=None,
@@ -89,25 +106,80 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--tip",
+        action="append",
         default=None,
         metavar="FRAME",
         help="keep only the joints from the base to this frame, lock the others at the reference "
-             "configuration; the default task frame (e.g. baxter's left_gripper)",
+             "configuration; the default task frame (e.g. baxter's left_gripper); repeatable: the joints moving "
+             "any of the tips are kept, and the default task is all of them",
     )
 
 
 def load_robot_of(args: argparse.Namespace) -> Robot:
-    """The robot the robot options describe."""
-    return load_robot(args.robot, tip=args.tip, lock_joints=args.lock or (), package_dirs=args.package_dir)
+    """The robot the robot options describe, without the joints that move none of the
+    task's frames (:func:`leave_out_still_joints`)."""
+    tip = None if args.tip is None else frame_names(args.tip, "--tip")
+    robot = load_robot(args.robot, tip=tip, lock_joints=args.lock or (), package_dirs=args.package_dir)
+    return leave_out_still_joints(args, robot)
 
 
-def task_of(args: argparse.Namespace, robot: Robot) -> FrameTaskMap:
-    """The task the robot options describe, on ``robot``."""
-    chart = default_chart(robot, args.frame) if args.chart is None else args.chart
-    return FrameTaskMap(robot, args.frame, chart)
+def task_frames(args: argparse.Namespace, robot: Robot) -> tuple[str, ...]:
+    """The task's frames: those of --frame, else the --tip frames, else the robot's default frame.
+
+    Raises:
+        InvalidValueError: --frame names a frame twice.
+    """
+    if args.frame is not None:
+        return frame_names(args.frame, "--frame")
+    return robot.tips or (robot.default_frame,)
 
 
-def load_task(args: argparse.Namespace) -> tuple[Robot, FrameTaskMap]:
+def leave_out_still_joints(args: argparse.Namespace, robot: Robot) -> Robot:
+    """``robot`` without the joints that move none of the task's frames (:func:`task_frames`),
+    locked at the reference configuration like --lock (:func:`~extjac.robot.keep_moving_joints`),
+    said in one line on stderr; ``robot`` itself where every joint moves a frame, or where a
+    frame is fixed to the base (the task then says so in its own words).
+
+    Raises:
+        UnknownFrameError: A task frame is not in the model (the message names it).
+    """
+    frames = task_frames(args, robot)
+    try:
+        kept = keep_moving_joints(robot, frames)
+    except RobotLoadError:
+        return robot
+    if kept is not robot:
+        print(f"extjac {getattr(args, 'command', None) or 'task'}: {excluded_line(kept.excluded_joints, frames)}",
+              file=sys.stderr)
+    return kept
+
+
+def excluded_line(excluded: Sequence[str], frames: Sequence[str]) -> str:
+    """What the CLI says of the joints it left out: how many, the frames, the first few names."""
+    count = len(excluded)
+    joints = "1 joint that does not" if count == 1 else f"{count} joints that do not"
+    names = ", ".join(excluded[:_NAMES_SHOWN]) + (f", ... (+{count - _NAMES_SHOWN} more)"
+                                                  if count > _NAMES_SHOWN else "")
+    return f"left out {joints} move {' or '.join(frames)} (locked at the reference configuration): {names}"
+
+
+def make_task(robot: Robot, frames: Sequence[str] | None, chart: str | Chart) -> RobotTask:
+    """The task of ``frames`` (None: the robot's default frame) in ``chart``: a
+    :class:`FrameTaskMap` for one frame, a :class:`MultiFrameTaskMap` for several."""
+    if frames is None or len(frames) == 1:
+        return FrameTaskMap(robot, None if frames is None else frames[0], chart)
+    return MultiFrameTaskMap(robot, frames, chart)
+
+
+def task_of(args: argparse.Namespace, robot: Robot) -> RobotTask:
+    """The task the robot options describe, on ``robot``: the --frame frames (else the
+    --tip frames, else the robot's default frame), in --chart (else :func:`default_chart`)."""
+    frames = frame_names(args.frame, "--frame") if args.frame is not None else robot.tips or None
+    chart = default_chart(robot, frames) if args.chart is None else args.chart
+    return make_task(robot, frames, chart)
+
+
+def load_task(args: argparse.Namespace) -> tuple[Robot, RobotTask]:
     """The robot and the task the robot options describe; the 1-based coordinate
     options (:data:`ONE_BASED_OPTIONS`) are checked against the robot's n here.
 
@@ -122,12 +194,22 @@ def load_task(args: argparse.Namespace) -> tuple[Robot, FrameTaskMap]:
     return robot, task_of(args, robot)
 
 
-def default_chart(robot: Robot, frame: str | None) -> str:
+def default_chart(robot: Robot, frame: str | Sequence[str] | None) -> str:
     """The chart without --chart: the paper's ZXZ on its task, else ``log``, whose only
     singularity is at rotations by π from the target (the Euler charts have gimbal
-    locks at common poses, e.g. a tool pointing down)."""
+    locks at common poses, e.g. a tool pointing down). ``frame``: the task's frame or
+    frames (None: the robot's default)."""
+    if frame is not None and not isinstance(frame, str):
+        if len(frame) != 1:
+            return "log"
+        frame = frame[0]
     paper = polycrank.is_paper_robot(robot) and (frame or robot.default_frame) == polycrank.TOOL_FRAME
     return "zxz" if paper else "log"
+
+
+def frames_of(task: RobotTask) -> str | tuple[str, ...]:
+    """What the pictures trace: the frame of a one-frame task, the frames of a multi-frame one."""
+    return task.frames if isinstance(task, MultiFrameTaskMap) else task.frame
 
 
 def default_start(robot: Robot, task: TaskMap) -> np.ndarray:

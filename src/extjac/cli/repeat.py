@@ -16,15 +16,25 @@ from .._validation import as_points
 from ..cyclic import MAX_CYCLES, RepeatResult, circle, repeat
 from ..errors import InvalidValueError
 from ..methods import make_inverse
-from ..paths import MAX_PATH_SIZE, MAX_PERIOD, MIN_PERIOD, Figure8Path, PolygonPath, SampledPath, TaskPath
+from ..paths import (
+    MAX_PATH_SIZE,
+    MAX_PERIOD,
+    MIN_PERIOD,
+    CirclePath,
+    Figure8Path,
+    PolygonPath,
+    SampledPath,
+    TaskPath,
+)
 from ..solver import DEFAULT_GAMMA, MAX_GAMMA
-from ..task_maps import TaskMap
+from ..task_maps import MultiFrameTaskMap, TaskMap
 from .codes import EXIT_INCOMPLETE, EXIT_OK
 from .options import (
     add_method_options,
     add_robot_options,
     add_run_options,
     default_start,
+    frames_of,
     load_task,
     method_help,
     method_options,
@@ -49,7 +59,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--radius", type=bounded_option("radius", 0.0, MAX_PATH_SIZE, "m"), default=0.05,
                    help="circle radius, or half the length of the figure eight (m, default 0.05)")
     p.add_argument("--waypoints", type=number, nargs="+", default=None, metavar="XYZ",
-                   help="polygon: positions x y z of its corners after the start (m), three numbers each")
+                   help="polygon: positions x y z of its corners after the start (m), three numbers each "
+                        "(with several --frame, x y z of every frame a corner)")
     p.add_argument("--csv", default=None, metavar="FILE.csv",
                    help="csv: one task point a row (position, then chart angles), closed by a periodic spline")
     p.add_argument("--period", type=bounded_option("period", MIN_PERIOD, MAX_PERIOD), default=10.0,
@@ -86,17 +97,24 @@ def check_path_options(args: argparse.Namespace) -> None:
 
 
 def path_of(args: argparse.Namespace, task: TaskMap, x0: np.ndarray) -> TaskPath:
-    """The closed path --path describes, starting at k(x0)."""
+    """The closed path --path describes, starting at k(x0); with several frames each
+    frame's position traces it in its own position coordinates (a polygon's corner is
+    then one position a frame)."""
     start = task.value(x0)
+    positions = tuple(int(o) for o in task.offsets) if isinstance(task, MultiFrameTaskMap) else (0,)
     if args.path == "circle":
-        return circle(task, x0, args.radius, args.period, args.normal)
+        if positions == (0,):
+            return circle(task, x0, args.radius, args.period, args.normal)
+        return CirclePath(start, args.radius, args.period, args.normal, positions=positions)
     if args.path == "figure8":
-        return Figure8Path(start, args.radius, args.period, args.normal)
+        return Figure8Path(start, args.radius, args.period, args.normal, positions=positions)
     if args.path == "polygon":
-        if not args.waypoints or len(args.waypoints) % 3:
-            raise InvalidValueError("--path polygon needs --waypoints x y z [x y z ...]: three numbers a corner, "
+        size = 3 * len(positions)
+        if not args.waypoints or len(args.waypoints) % size:
+            what = "three numbers a corner" if size == 3 else f"{size} numbers a corner (x y z of each frame)"
+            raise InvalidValueError(f"--path polygon needs --waypoints x y z [x y z ...]: {what}, "
                                     f"got {len(args.waypoints or [])}")
-        return PolygonPath(start, np.reshape(args.waypoints, (-1, 3)), args.period)
+        return PolygonPath(start, np.reshape(args.waypoints, (-1, size)), args.period, positions=positions)
     if args.csv is None:
         raise InvalidValueError("--path csv needs --csv FILE.csv (one task point a row)")
     return SampledPath.from_csv(args.csv, task.m, args.period)
@@ -133,7 +151,7 @@ def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
     out: dict[str, Any] = {
         "robot": robot.name, "frame": task.frame, "chart": task.chart.name, "path": args.path,
         "radius": args.radius, "period": args.period, "cycles": args.cycles, "x0": x0.tolist(),
-        "methods": {m: r.to_dict() for m, r in results.items()},
+        "methods": {m: r.to_dict() for m, r in results.items()}, "excluded_joints": list(robot.excluded_joints),
     }
     if args.plot:
         from ..viz.plots import plot_repeatability
@@ -145,7 +163,7 @@ def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
         from ..viz.meshcat import write_animation_html
 
         trajectories = {m: r.trajectory for m, r in results.items()}
-        out["animation"] = str(write_animation_html(robot, trajectories, args.animate, frame=task.frame))
+        out["animation"] = str(write_animation_html(robot, trajectories, args.animate, frame=frames_of(task)))
         outputs.wrote(args.animate)
     code = EXIT_OK if all(r.status.success for r in results.values()) else EXIT_INCOMPLETE
     for m, r in results.items():

@@ -19,7 +19,7 @@ from ..methods import make_inverse
 from ..paper import polycrank
 from ..robot import Robot
 from ..solver import DEFAULT_RTOL, DEFAULT_STEP, RTOL_RANGE, Trajectory, solve
-from ..task_maps import FrameTaskMap, TaskMap
+from ..task_maps import MultiFrameTaskMap, RobotTask, TaskMap
 from .codes import EXIT_INCOMPLETE, EXIT_OK
 from .options import (
     add_method_options,
@@ -27,6 +27,7 @@ from .options import (
     add_robot_options,
     add_run_options,
     default_start,
+    frames_of,
     load_task,
     method_help,
     method_options,
@@ -83,8 +84,9 @@ def problem_of(
             f"--problem is one of the paper's POLYCRANK problems; robot is {robot.name!r}: give --x0 and --target")
     if args.problem is None and (args.x0 is not None or args.target is not None or not polycrank.is_paper_robot(robot)):
         if args.target is None and default_target is None:
+            each = "" if not isinstance(task, MultiFrameTaskMap) else f", for each of its {len(task.frames)} frames"
             raise InvalidValueError(f"--target is required (task dimension {task.m}: position, then "
-                                    f"{task.identity.chart} angles)")
+                                    f"{task.identity.chart} angles{each})")
         x0 = np.asarray(default_start(robot, task) if args.x0 is None else args.x0, dtype=float)
         if args.target is not None:
             return Problem("custom", x0, np.asarray(args.target, dtype=float))
@@ -144,7 +146,7 @@ def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
         started=started,
     )
     out: dict[str, Any] = {"problem": problem.name, "robot": robot.name, "frame": task.frame,
-                           "chart": task.chart.name}
+                           "chart": task.chart.name, "excluded_joints": list(robot.excluded_joints)}
     out.update(traj.to_dict())
     out["method"] = args.method
     delta = delta_omega(task, traj)
@@ -166,7 +168,7 @@ def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
     return code
 
 
-def _write_pictures(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, problem: Problem,
+def _write_pictures(args: argparse.Namespace, robot: Robot, task: RobotTask, problem: Problem,
                     traj: Trajectory, outputs: Outputs) -> dict[str, str]:
     out = {}
     if args.plot:
@@ -178,12 +180,12 @@ def _write_pictures(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, 
     if args.animate:
         from ..viz.meshcat import write_animation_html
 
-        out["animation"] = str(write_animation_html(robot, {args.method: traj}, args.animate, frame=task.frame))
+        out["animation"] = str(write_animation_html(robot, {args.method: traj}, args.animate, frame=frames_of(task)))
         outputs.wrote(args.animate)
     return out
 
 
-def _print_text(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, problem: Problem, traj: Trajectory,
+def _print_text(args: argparse.Namespace, robot: Robot, task: RobotTask, problem: Problem, traj: Trajectory,
                 out: dict[str, Any]) -> None:
     paper = out.get("paper_velocity_norm")
     print(f"robot {robot.name}, frame {task.frame!r}, chart {task.chart.name!r}; problem {problem.name}; "

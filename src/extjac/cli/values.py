@@ -22,6 +22,7 @@ __all__ = [
     "integer_option",
     "interval",
     "is_numeric_value",
+    "memory_size",
     "number",
     "positive_option",
     "real_option",
@@ -217,3 +218,27 @@ def integer_option(name: str, minimum: int | None = None, maximum: int | None = 
 
     convert.__name__ = name
     return convert
+
+
+_MEMORY_UNITS = {"": 1 << 20, "k": 1 << 10, "m": 1 << 20, "g": 1 << 30, "t": 1 << 40}
+
+
+def memory_size(text: str) -> int:
+    """A memory size in bytes from ``512M``, ``1.5G``, ``800k`` or ``512`` (MiB without a
+    unit; K, M, G, T are powers of 1024, an optional trailing B or iB is allowed).
+
+    Raises:
+        argparse.ArgumentTypeError: Not a positive size, or above 1 TiB.
+    """
+    raw = text.strip().lower().removesuffix("ib").removesuffix("b")
+    unit = raw[-1:] if raw[-1:] in _MEMORY_UNITS else ""
+    try:
+        value = float(raw[: len(raw) - len(unit)])
+    except ValueError:
+        value = float("nan")
+    size = value * _MEMORY_UNITS[unit] if np.isfinite(value) else float("nan")
+    if not (np.isfinite(size) and 1 << 20 <= size <= 1 << 40):
+        raise argparse.ArgumentTypeError(
+            f"invalid memory size {_clip(text)!r}: give a size from 1M to 1T such as 512M or 2G (MiB without a unit)"
+        )
+    return int(size)

@@ -2,15 +2,22 @@
 and :class:`PolygonPath` (straight segments through waypoints), with their plane and direction helpers.
 
 Each has a ``period``, y_d(θ + period) = y_d(θ), moves the position only and holds the
-angles (if any) at their start values.
+angles (if any) at their start values. A task of several frames (a
+:class:`~extjac.task_maps.MultiFrameTaskMap`) has a position block a frame: ``positions``
+gives where each starts in the task point (its ``offsets``), and every frame's position
+traces the loop in its own position coordinates (the circle and the figure eight: the
+same curve about each frame's start; the polygon: one corner per frame at each waypoint).
 """
 
 from __future__ import annotations
 
+import itertools
+from collections.abc import Sequence
+
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import as_point, as_points, describe
+from .._validation import as_point, as_points, describe, integer
 from ..errors import InvalidValueError, ShapeError
 from .base import (
     MAX_PATH_POINTS,
@@ -41,20 +48,24 @@ class CirclePath(TaskPath):
         radius: R (m), in (0, :data:`MAX_PATH_SIZE`].
         period: θ-length of one loop, in [:data:`MIN_PERIOD`, :data:`MAX_PERIOD`].
         normal: Normal of the circle's plane (default: z, a horizontal circle).
+        positions: Where each frame's position starts in the task point (default ``(0,)``:
+            one frame); each traces the same circle about its own start.
 
     Raises:
-        ShapeError, InvalidValueError: A bad start, radius, period or normal.
+        ShapeError, InvalidValueError: A bad start, radius, period, normal or positions.
     """
 
     period: float
 
-    def __init__(self, start: ArrayLike, radius: float, period: float = 10.0, normal: ArrayLike = (0, 0, 1)):
+    def __init__(self, start: ArrayLike, radius: float, period: float = 10.0, normal: ArrayLike = (0, 0, 1),
+                 *, positions: Sequence[int] = (0,)):
         y0 = _start_point(start)
         self.start = y0
         self.radius = bounded(radius, "radius", 0.0, MAX_PATH_SIZE, "m")
         self.period = _period(period)
         self.u, self.v = _plane_basis(normal)
         self.m = y0.shape[0]
+        self.positions = _position_offsets(positions, self.m)
 
     def sample(self, theta: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         th = np.atleast_1d(np.asarray(theta, dtype=float))
@@ -62,8 +73,11 @@ class CirclePath(TaskPath):
         phi = w * th
         y = np.repeat(self.start[None], th.size, axis=0)
         dy = np.zeros_like(y)
-        y[:, :3] += self.radius * (np.outer(np.cos(phi) - 1, self.u) + np.outer(np.sin(phi), self.v))
-        dy[:, :3] = self.radius * w * (np.outer(-np.sin(phi), self.u) + np.outer(np.cos(phi), self.v))
+        shift = self.radius * (np.outer(np.cos(phi) - 1, self.u) + np.outer(np.sin(phi), self.v))
+        rate = self.radius * w * (np.outer(-np.sin(phi), self.u) + np.outer(np.cos(phi), self.v))
+        for o in self.positions:
+            y[:, o : o + 3] += shift
+            dy[:, o : o + 3] = rate
         return y, dy
 
     def __call__(self, theta: float) -> tuple[np.ndarray, np.ndarray]:
@@ -77,6 +91,26 @@ def _start_point(start: ArrayLike) -> np.ndarray:
     if len(shape) != 1 or not 3 <= shape[0] <= MAX_TASK_DIMENSION:
         raise ShapeError("start", f"a task point with a position (3 to {MAX_TASK_DIMENSION} values)", shape)
     return check_task_values(as_point(start, shape[0], "start"), "start")
+
+
+def _position_offsets(positions: Sequence[int], m: int) -> tuple[int, ...]:
+    """The start of each frame's position block, checked: distinct blocks of 3 inside the task point (m,).
+
+    Raises:
+        InvalidValueError: Not a non-empty sequence of integers, or blocks that overlap or pass m.
+    """
+    if isinstance(positions, (str, bytes)) or not isinstance(positions, Sequence) or not positions:
+        raise InvalidValueError(f"positions must be a non-empty list of offsets, got {describe(positions)}")
+    offsets = tuple(integer(o, "positions", minimum=0, maximum=max(m - 3, 0)) for o in positions)
+    ordered = sorted(offsets)
+    if m < 3 or any(b - a < 3 for a, b in itertools.pairwise(ordered)):
+        raise InvalidValueError(f"positions {list(offsets)}: blocks of 3 that do not overlap, inside {m} values")
+    return offsets
+
+
+def _position_index(positions: tuple[int, ...]) -> np.ndarray:
+    """The task point's entries of the positions, frame after frame (3 a frame)."""
+    return np.concatenate([np.arange(o, o + 3) for o in positions])
 
 
 def _plane_basis(normal: ArrayLike, axis: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -132,22 +166,25 @@ class Figure8Path(TaskPath):
         normal: Normal of the figure's plane (default: z, a horizontal figure).
         axis: Direction of the long axis u, projected onto the plane (default: the
             same in-plane direction :class:`CirclePath` starts along).
+        positions: Where each frame's position starts in the task point (default ``(0,)``);
+            each traces the same figure about its own start.
 
     Raises:
         ShapeError: ``start`` has fewer than 3 values.
-        InvalidValueError: A size or period out of range, a zero normal, or an axis
-            parallel to the normal.
+        InvalidValueError: A size or period out of range, a zero normal, an axis
+            parallel to the normal, or bad positions.
     """
 
     period: float
 
     def __init__(self, start: ArrayLike, size: float, period: float = 10.0, normal: ArrayLike = (0, 0, 1),
-                 axis: ArrayLike | None = None):
+                 axis: ArrayLike | None = None, *, positions: Sequence[int] = (0,)):
         self.start = _start_point(start)
         self.size = bounded(size, "size", 0.0, MAX_PATH_SIZE, "m")
         self.period = _period(period)
         self.u, self.v = _plane_basis(normal, axis)
         self.m = self.start.shape[0]
+        self.positions = _position_offsets(positions, self.m)
 
     def sample(self, theta: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         th = np.atleast_1d(np.asarray(theta, dtype=float))
@@ -156,8 +193,11 @@ class Figure8Path(TaskPath):
         a = self.size
         y = np.repeat(self.start[None], th.size, axis=0)
         dy = np.zeros_like(y)
-        y[:, :3] += a * (np.outer(np.sin(phi), self.u) + np.outer(0.5 * np.sin(2 * phi), self.v))
-        dy[:, :3] = a * w * (np.outer(np.cos(phi), self.u) + np.outer(np.cos(2 * phi), self.v))
+        shift = a * (np.outer(np.sin(phi), self.u) + np.outer(0.5 * np.sin(2 * phi), self.v))
+        rate = a * w * (np.outer(np.cos(phi), self.u) + np.outer(np.cos(2 * phi), self.v))
+        for o in self.positions:
+            y[:, o : o + 3] += shift
+            dy[:, o : o + 3] = rate
         return y, dy
 
     def __call__(self, theta: float) -> tuple[np.ndarray, np.ndarray]:
@@ -184,26 +224,33 @@ class PolygonPath(TaskPath):
         start: Task point at θ = 0 (usually k(x0)), shape (m,), m ≥ 3.
         waypoints: Positions (m) the tool visits in order after ``start``, shape (K, 3),
             1 ≤ K ≤ :data:`MAX_PATH_POINTS` (one waypoint: out and back along a line),
-            every |value| ≤ :data:`MAX_TASK_VALUE`.
+            every |value| ≤ :data:`MAX_TASK_VALUE`; with F frames (``positions``) shape
+            (K, 3F), each row one position a frame, and the corners, lengths L_i and
+            ramps are those of the stacked positions in R^{3F}.
         period: P, the θ-length of one loop, in [:data:`MIN_PERIOD`, :data:`MAX_PERIOD`].
+        positions: Where each frame's position starts in the task point (default ``(0,)``).
 
     Raises:
-        ShapeError: ``start`` has fewer than 3 values, or ``waypoints`` is not (K, 3).
+        ShapeError: ``start`` has fewer than 3 values, or ``waypoints`` is not (K, 3) ((K, 3F)).
         InvalidValueError: Non-finite or too large waypoints, two consecutive corners
             (the start included) closer than :data:`MIN_SIDE`, or a period out of range.
     """
 
     period: float
 
-    def __init__(self, start: ArrayLike, waypoints: ArrayLike, period: float = 10.0):
+    def __init__(self, start: ArrayLike, waypoints: ArrayLike, period: float = 10.0, *,
+                 positions: Sequence[int] = (0,)):
         self.start = _start_point(start)
         self.period = _period(period)
+        self.positions = _position_offsets(positions, self.start.shape[0])
+        self._index = index = _position_index(self.positions)
+        d = index.size
         shape = _shape(waypoints, "waypoints")
-        one = shape == (3,)  # one waypoint given as a point
-        if not one and (len(shape) != 2 or shape[1] != 3 or not 1 <= shape[0] <= MAX_PATH_POINTS):
-            raise ShapeError("waypoints", f"positions of shape (K, 3), 1 <= K <= {MAX_PATH_POINTS}", shape)
-        pts = check_task_values(as_points(waypoints, 3, "waypoints")[0], "waypoints")
-        corners = np.vstack([self.start[None, :3], pts, self.start[None, :3]])
+        one = shape == (d,)  # one waypoint given as a point
+        if not one and (len(shape) != 2 or shape[1] != d or not 1 <= shape[0] <= MAX_PATH_POINTS):
+            raise ShapeError("waypoints", f"positions of shape (K, {d}), 1 <= K <= {MAX_PATH_POINTS}", shape)
+        pts = check_task_values(as_points(waypoints, d, "waypoints")[0], "waypoints")
+        corners = np.vstack([self.start[None, index], pts, self.start[None, index]])
         lengths = np.linalg.norm(np.diff(corners, axis=0), axis=1)
         short = np.flatnonzero(~(lengths >= MIN_SIDE))
         if short.size:
@@ -232,8 +279,8 @@ class PolygonPath(TaskPath):
         ds = 0.5 * np.pi * np.sin(np.pi * tau) / T
         y = np.repeat(self.start[None], th.size, axis=0)
         dy = np.zeros_like(y)
-        y[:, :3] = self.corners[seg] + s[:, None] * delta
-        dy[:, :3] = ds[:, None] * delta
+        y[:, self._index] = self.corners[seg] + s[:, None] * delta
+        dy[:, self._index] = ds[:, None] * delta
         return y, dy
 
     def __call__(self, theta: float) -> tuple[np.ndarray, np.ndarray]:

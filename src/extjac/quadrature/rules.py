@@ -69,13 +69,33 @@ class QuadratureRule(ABC):
         return size
 
     @abstractmethod
+    def chunk_count(self, region: Region, coords: Sequence[int], chunk_size: int = 1 << 16) -> int:
+        """Number of chunks :meth:`chunks` yields for this ``chunk_size`` (1 over no coordinates)."""
+
+    @abstractmethod
+    def chunk(
+        self, region: Region, coords: Sequence[int], chunk_size: int, index: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Chunk ``index`` (0-based, below :meth:`chunk_count`) of :meth:`chunks`, made on its own.
+
+        A worker makes its points from the rule and the index alone: nothing but the
+        rule travels, and the chunk is the same whoever makes it, in whatever order.
+
+        Returns:
+            (points (N, len(coords)), weights (N,)), N ≤ ``chunk_size``.
+        """
+
     def chunks(
         self, region: Region, coords: Sequence[int], chunk_size: int = 1 << 16
     ) -> Iterator[tuple[np.ndarray, np.ndarray]]:
-        """Yield (points (N, len(coords)), weights (N,)) with N ≤ chunk_size.
+        """Yield (points (N, len(coords)), weights (N,)) with N ≤ chunk_size: every
+        :meth:`chunk` in order.
 
         The weights sum to the volume of the box restricted to ``coords``.
         """
+        cols = _coordinates(coords, region.n)
+        for index in range(self.chunk_count(region, cols, chunk_size)):
+            yield self.chunk(region, cols, chunk_size, index)
 
     def to_dict(self) -> dict[str, Any]:
         """Parameters, JSON-ready."""
@@ -99,26 +119,28 @@ class _TensorRule(QuadratureRule):
         counts = sorted({self.axis_nodes(j) for j in coords})
         return f"{'/'.join(map(str, counts))} nodes per coordinate"
 
-    def chunks(
-        self, region: Region, coords: Sequence[int], chunk_size: int = 1 << 16
-    ) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    def chunk_count(self, region: Region, coords: Sequence[int], chunk_size: int = 1 << 16) -> int:
+        cols = _coordinates(coords, region.n)
+        return max(1, -(-self.check_size(region, cols) // _chunk(chunk_size))) if cols else 1
+
+    def chunk(
+        self, region: Region, coords: Sequence[int], chunk_size: int, index: int
+    ) -> tuple[np.ndarray, np.ndarray]:
         chunk_size = _chunk(chunk_size)
-        coords = _coordinates(coords, region.n)
-        self.check_size(region, coords)
-        if not len(coords):  # nothing to integrate over: one point of weight 1 (the empty product)
-            yield np.zeros((1, 0)), np.ones(1)
-            return
-        rules = [self.one_dimensional(region, j) for j in coords]
+        cols = _coordinates(coords, region.n)
+        index = _chunk_index(index, self.chunk_count(region, cols, chunk_size))
+        if not cols:  # nothing to integrate over: one point of weight 1 (the empty product)
+            return np.zeros((1, 0)), np.ones(1)
+        rules = [self.one_dimensional(region, j) for j in cols]
         shape = tuple(r[0].size for r in rules)
-        total = int(np.prod(shape))
-        for start in range(0, total, int(chunk_size)):
-            flat = np.arange(start, min(total, start + int(chunk_size)))
-            idx = np.unravel_index(flat, shape)
-            pts = np.stack([rules[d][0][idx[d]] for d in range(len(coords))], axis=1)
-            w = np.ones(flat.size)
-            for d in range(len(coords)):
-                w = w * rules[d][1][idx[d]]
-            yield pts, w
+        start = index * chunk_size
+        flat = np.arange(start, min(math.prod(shape), start + chunk_size))
+        idx = np.unravel_index(flat, shape)
+        pts = np.stack([rules[d][0][idx[d]] for d in range(len(cols))], axis=1)
+        w = np.ones(flat.size)
+        for d in range(len(cols)):
+            w = w * rules[d][1][idx[d]]
+        return pts, w
 
 
 class GaussRule(_TensorRule):
@@ -238,27 +260,28 @@ class SobolRule(QuadratureRule):
             )
         return size
 
-    def chunks(
-        self, region: Region, coords: Sequence[int], chunk_size: int = 1 << 16
-    ) -> Iterator[tuple[np.ndarray, np.ndarray]]:
-        from scipy.stats import qmc
-
-        chunk_size = _chunk(chunk_size)
+    def chunk_count(self, region: Region, coords: Sequence[int], chunk_size: int = 1 << 16) -> int:
         cols = _coordinates(coords, region.n)
         self.check_size(region, cols)
+        return -(-self.points // _sobol_step(chunk_size)) if cols else 1
+
+    def chunk(
+        self, region: Region, coords: Sequence[int], chunk_size: int, index: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        from scipy.stats import qmc
+
+        cols = _coordinates(coords, region.n)
+        index = _chunk_index(index, self.chunk_count(region, cols, chunk_size))
         if not cols:  # nothing to integrate over: one point of weight 1 (the empty product)
-            yield np.zeros((1, 0)), np.ones(1)
-            return
+            return np.zeros((1, 0)), np.ones(1)
         lo, hi = region.lower[cols], region.upper[cols]
         volume = float(np.prod(hi - lo))
+        step = _sobol_step(chunk_size)
         sampler = qmc.Sobol(d=len(cols), scramble=True, seed=self.seed)
-        done = 0
-        step = 1 << max(0, int(np.floor(np.log2(max(1, int(chunk_size))))))
-        while done < self.points:
-            count = min(step, self.points - done)
-            u = sampler.random(count)
-            yield lo + (hi - lo) * u, np.full(count, volume / self.points)
-            done += count
+        if index:
+            sampler.fast_forward(index * step)  # the same points as drawing the chunks before it
+        count = min(step, self.points - index * step)
+        return lo + (hi - lo) * sampler.random(count), np.full(count, volume / self.points)
 
     def to_dict(self) -> dict[str, Any]:
         return {"rule": self.name, "points": self.points, "seed": self.seed}
@@ -271,6 +294,16 @@ def _count(size: int) -> str:
 
 def _chunk(chunk_size: object) -> int:
     return integer(chunk_size, "chunk_size", minimum=1, maximum=_MAX_CHUNK)
+
+
+def _chunk_index(index: object, count: int) -> int:
+    return integer(index, "chunk index", minimum=0, maximum=count - 1)
+
+
+def _sobol_step(chunk_size: object) -> int:
+    """Sobol points a chunk: the power of two at or below ``chunk_size`` (Sobol's
+    balance properties hold for blocks of 2^k points)."""
+    return 1 << (_chunk(chunk_size).bit_length() - 1)
 
 
 def _graded_faces(faces: object) -> dict[int, str]:

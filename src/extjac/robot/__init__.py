@@ -4,7 +4,7 @@ its joint limits in x, and the loaders (built-in names, example-robot-data, URDF
 from .descriptions import BUILTIN_ROBOTS, polycrank_urdf_path
 from .joint_map import JointMap
 from .limits import JointLimits
-from .loading import chain_joints, close_robot_names, known_robot_names, load_robot
+from .loading import chain_joints, close_robot_names, keep_moving_joints, known_robot_names, load_robot, moving_joints
 from .robot import FRAME_TYPE_PREFERENCE, Robot, find_frame, reference_inside_limits
 
 __all__ = [
@@ -16,8 +16,10 @@ __all__ = [
     "chain_joints",
     "close_robot_names",
     "find_frame",
+    "keep_moving_joints",
     "known_robot_names",
     "load_robot",
+    "moving_joints",
     "polycrank_urdf_path",
     "reference_inside_limits",
 ]

@@ -17,13 +17,28 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from .._validation import name_list
-from ..errors import RobotLoadError, UnknownFrameError, UnknownJointError, UnknownRobotError, URDFError
+from ..errors import (
+    InvalidValueError,
+    RobotLoadError,
+    UnknownFrameError,
+    UnknownJointError,
+    UnknownRobotError,
+    URDFError,
+)
 from .descriptions import BUILTIN_ROBOTS, builtin_joint_map, builtin_urdf_path
 from .joint_map import JointMap
 from .robot import Robot, find_frame
 from .urdf import build_from_urdf, captured_stderr, package_search_dirs
 
-__all__ = ["chain_joints", "close_robot_names", "known_robot_names", "load_robot"]
+__all__ = [
+    "chain_joints",
+    "close_robot_names",
+    "frame_names",
+    "keep_moving_joints",
+    "known_robot_names",
+    "load_robot",
+    "moving_joints",
+]
 
 #: The name Pinocchio gives the root of every model (the fixed world): no joint to lock.
 _ROOT_JOINT = "universe"
@@ -89,6 +104,88 @@ def chain_joints(model: Any, frame: str, robot: str = "") -> list[str]:
     if not chain:
         raise RobotLoadError(f"tip frame {frame!r} of {robot!r} is fixed to the base: no joint moves it")
     return chain[::-1]
+
+
+def frame_names(frames: object, name: str = "frames") -> tuple[str, ...]:
+    """One frame's name or a list of distinct names, as a non-empty tuple.
+
+    Raises:
+        InvalidValueError: Neither a str nor a list of distinct str, or an empty list.
+    """
+    names = (frames,) if isinstance(frames, str) else tuple(name_list(frames, name))
+    if not names:
+        raise InvalidValueError(f"{name} must name at least one frame")
+    return names
+
+
+def moving_joints(model: Any, frames: str | Sequence[str], robot: str = "") -> list[str]:
+    """Names of the joints that move at least one of the frames, in the model's order:
+    the union of their :func:`chain_joints`.
+
+    Raises:
+        UnknownFrameError: A frame is not in the model (the message names it).
+        RobotLoadError: A frame is fixed to the base.
+        InvalidValueError: ``frames`` neither a name nor a list of distinct names.
+    """
+    moving: set[str] = set()
+    for frame in frame_names(frames):
+        moving.update(chain_joints(model, frame, robot))
+    return [str(model.names[j]) for j in range(1, model.njoints) if model.names[j] in moving]
+
+
+def keep_moving_joints(robot: Robot, frames: str | Sequence[str]) -> Robot:
+    r"""The robot with the joints that move none of ``frames`` locked (removed from the
+    model, fixed at their value in the reference configuration ``q_reference``, as
+    ``load_robot(lock_joints=...)`` does), from the loaded model: nothing is parsed again.
+
+    A joint moves a frame when it is on the chain from the base to the frame's parent
+    joint (:func:`chain_joints`); the others cannot change the task k(x) of these frames,
+    so their columns of J are zero and they only widen the problem. The result has
+    ``excluded_joints`` (and ``locked_joints``) extended by them; where every joint moves
+    some frame it is ``robot`` itself. A joint map x = T v + c keeps the rows and columns
+    of the joints kept, T' = T_kk, with the locked joints' share in the offset,
+    c' = c_k + T_ke v_e(q_reference).
+
+    Args:
+        robot: The robot.
+        frames: A frame's name or a list of them (e.g. TIAGo's ``"arm_tool_link"``).
+
+    Returns:
+        The reduced :class:`Robot` (its ``tip`` and other attributes unchanged).
+
+    Raises:
+        UnknownFrameError: A frame is not in the model (the message names it).
+        RobotLoadError: A frame is fixed to the base (no joint moves it), or T_kk is singular.
+        InvalidValueError: ``frames`` neither a name nor a list of distinct names.
+    """
+    model = robot.model
+    moving = set(moving_joints(model, frames, robot.name))
+    excluded = [str(model.names[j]) for j in range(1, model.njoints) if model.names[j] not in moving]
+    if not excluded:
+        return robot
+    q_ref = np.asarray(robot.q_reference, dtype=float)
+    reduced, visual, collision, q_kept = _lock(model, robot.visual_model, robot.collision_model, excluded, q_ref,
+                                               robot.name)
+    return Robot(
+        name=robot.name, model=reduced, visual_model=visual, collision_model=collision,
+        joint_map=_kept_joint_map(robot, set(excluded)), source=robot.source, package_dirs=robot.package_dirs,
+        q_reference=np.array(q_kept, dtype=float), locked_joints=robot.locked_joints + tuple(excluded),
+        tip=robot.tip, excluded_joints=robot.excluded_joints + tuple(excluded),
+    )
+
+
+def _kept_joint_map(robot: Robot, excluded: set[str]) -> JointMap:
+    """The joint map of the joints kept: T_kk, and c_k + T_ke v_e with the excluded joints'
+    displacements v_e at the reference configuration (x and v share their indices)."""
+    jm, model = robot.joint_map, robot.model
+    kept_v = sorted(model.joints[j].idx_v for j in range(1, model.njoints) if model.names[j] not in excluded)
+    if jm.is_identity:
+        return JointMap.identity(len(kept_v))
+    gone_v = sorted(set(range(robot.nx)) - set(kept_v))
+    v_ref = jm.to_v(robot.x_from_q(np.asarray(robot.q_reference)))
+    T = np.asarray(jm.matrix)
+    offset = np.asarray(jm.offset)[kept_v] + T[np.ix_(kept_v, gone_v)] @ v_ref[gone_v]
+    return JointMap(T[np.ix_(kept_v, kept_v)], offset)
 
 
 def _reduce(model: Any, geometries: list[Any], ids: list[int], q_ref: np.ndarray) -> tuple[Any, list[Any]]:
@@ -167,7 +264,7 @@ def _lock(
 def load_robot(
     spec: Any,
     *,
-    tip: str | None = None,
+    tip: str | Sequence[str] | None = None,
     lock_joints: Iterable[str] = (),
     package_dirs: Sequence[str | os.PathLike] | None = None,
     joint_map: JointMap | None = None,
@@ -189,8 +286,11 @@ def load_robot(
         tip: Keep only the chain of joints from the base to this frame's parent
             joint (e.g. Baxter's ``left_gripper``, TIAGo's ``arm_tool_link``) and lock
             every other joint at the reference configuration; the frame is then the
-            robot's :attr:`~Robot.default_frame`. A floating base in the chain still
-            has to be locked through ``lock_joints`` (e.g. ``"root_joint"``).
+            robot's :attr:`~Robot.default_frame`. A list of frames keeps the joints
+            moving any of them (Baxter's ``["left_gripper", "right_gripper"]``; the
+            robot's ``tip`` is then their tuple, the first the default frame). A
+            floating base in the chain still has to be locked through ``lock_joints``
+            (e.g. ``"root_joint"``).
         lock_joints: Joint names to remove from the model, fixed at the reference
             configuration (e.g. Panda's ``panda_finger_joint1``, ``panda_finger_joint2``):
             a list of distinct names (not a single string). A name is a joint's, also
@@ -230,8 +330,9 @@ def load_robot(
     lock = name_list(lock_joints, "lock_joints")
     loaded = _load_models(spec, package_dirs, visual_model, collision_model, meshes)
     q_ref = pin.neutral(loaded.model) if loaded.q_reference is None else loaded.q_reference
-    if tip is not None:
-        chain = set(chain_joints(loaded.model, tip, loaded.name))
+    tips = None if tip is None else frame_names(tip, "tip")
+    if tips is not None:
+        chain = set(moving_joints(loaded.model, tips, loaded.name))
         model0 = loaded.model
         lock += [str(model0.names[j]) for j in range(1, model0.njoints)
                  if model0.names[j] not in chain and model0.names[j] not in lock]
@@ -252,7 +353,7 @@ def load_robot(
         package_dirs=loaded.package_dirs,
         q_reference=np.array(q_ref, dtype=float),
         locked_joints=tuple(lock),
-        tip=tip,
+        tip=None if tips is None else tips[0] if len(tips) == 1 else tips,
     )
 
 

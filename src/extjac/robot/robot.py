@@ -126,9 +126,13 @@ class Robot:
         package_dirs: Directories searched for ``package://`` resources.
         q_reference: A reference configuration (SRDF posture or neutral), shape (nq,),
             as given (possibly outside the joint limits; see :attr:`x_reference`).
-        locked_joints: Names of the joints locked when loading.
+        locked_joints: Names of the joints locked when loading (those of
+            ``excluded_joints`` included).
         tip: The frame the robot was cut at when loading (``load_robot(tip=...)``),
-            or None; it is then the :attr:`default_frame`.
+            a tuple of frames where it was cut at several, or None; the (first) tip is
+            then the :attr:`default_frame`.
+        excluded_joints: The joints :func:`~extjac.robot.keep_moving_joints` locked
+            because they move none of the task's frames (empty otherwise).
         reference_adjusted: Names of the joints :attr:`x_reference` moves to bring
             ``q_reference`` inside the joint limits (empty when it is inside).
 
@@ -147,7 +151,8 @@ class Robot:
     package_dirs: tuple[str, ...] = ()
     q_reference: np.ndarray | None = None
     locked_joints: tuple[str, ...] = ()
-    tip: str | None = None
+    tip: str | tuple[str, ...] | None = None
+    excluded_joints: tuple[str, ...] = ()
     reference_adjusted: tuple[str, ...] = field(init=False, default=())
     _x_reference: np.ndarray = field(init=False, repr=False)
     _q_index: np.ndarray = field(init=False, repr=False)
@@ -213,11 +218,18 @@ class Robot:
         return [f.name for f in self.model.frames]
 
     @property
+    def tips(self) -> tuple[str, ...]:
+        """The frames the robot was cut at when loading (:attr:`tip` as a tuple; empty for none)."""
+        if self.tip is None:
+            return ()
+        return (self.tip,) if isinstance(self.tip, str) else tuple(self.tip)
+
+    @property
     def default_frame(self) -> str:
-        """The frame used when none is given: the :attr:`tip` if the robot was cut at
-        one, else ``tool`` if it exists, else the last frame."""
-        if self.tip is not None:
-            return self.tip
+        """The frame used when none is given: the (first) :attr:`tip` if the robot was
+        cut at one, else ``tool`` if it exists, else the last frame."""
+        if self.tips:
+            return self.tips[0]
         names = self.frame_names
         return "tool" if "tool" in names else names[-1]
 

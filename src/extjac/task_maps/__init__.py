@@ -1,8 +1,9 @@
-"""Task maps k(x), J(x): the :class:`TaskMap` contract, a regular reference configuration
-for a task, and :class:`FrameTaskMap`, a robot frame's placement through Pinocchio."""
+"""Task maps k(x), J(x): the :class:`TaskMap` contract, a task's regular reference, a frame's
+placement (:class:`FrameTaskMap`) and several frames' stacked (:class:`MultiFrameTaskMap`)."""
 
 from .base import TaskIdentity, TaskMap
 from .frame import FrameKinematics, FrameTaskMap
+from .multi_frame import FRAME_SEPARATOR, MultiFrameTaskMap, RobotTask
 from .reference import (
     REFERENCE_COND_MAX,
     REFERENCE_COND_TARGET,
@@ -15,13 +16,16 @@ from .reference import (
 )
 
 __all__ = [
+    "FRAME_SEPARATOR",
     "REFERENCE_COND_MAX",
     "REFERENCE_COND_TARGET",
     "REFERENCE_MARGIN",
     "REFERENCE_RADIUS",
     "FrameKinematics",
     "FrameTaskMap",
+    "MultiFrameTaskMap",
     "ReferenceChoice",
+    "RobotTask",
     "TaskIdentity",
     "TaskMap",
     "neighbourhood_condition",

@@ -141,6 +141,11 @@ class FrameTaskMap(TaskMap):
             self._reference_choice = choice
         return self._reference_choice
 
+    def __reduce__(self) -> tuple[type[FrameTaskMap], tuple[Robot, str, Chart]]:
+        """Pickled as its robot, frame and chart: the Pinocchio data, the compiled core's
+        task and the cached reference are rebuilt where it is unpickled (a Dask worker)."""
+        return (FrameTaskMap, (self.robot, self.frame, self.chart))
+
     def __repr__(self) -> str:
         return f"FrameTaskMap(robot={self.robot.name!r}, frame={self.frame!r}, chart={self.chart.name!r})"
 

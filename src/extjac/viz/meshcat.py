@@ -26,7 +26,7 @@ from __future__ import annotations
 import contextlib
 import io
 import os
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -126,7 +126,7 @@ def build_animation(
     robot: Robot,
     trajectories: Mapping[str, Trajectory],
     *,
-    frame: str | None = None,
+    frame: str | Sequence[str] | None = None,
     layout: str = "overlay",
     colors: Mapping[str, str] | None = None,
     fps: int = 30,
@@ -141,7 +141,9 @@ def build_animation(
     Args:
         robot: The :class:`~extjac.robot.Robot`.
         trajectories: {label: :class:`~extjac.solver.Trajectory`} in x coordinates.
-        frame: The tool frame whose path is traced (default: the robot's default).
+        frame: The tool frame whose path is traced (default: the robot's default), or
+            several frames (a multi-frame task): every one's path is traced, the first
+            places the camera and ends the simple shapes.
         layout: ``"overlay"`` (semi-transparent copies in one place) or
             ``"side-by-side"`` (copies spaced along y, opaque).
         colors: {label: '#rrggbb'} (default: the figures' colours).
@@ -167,7 +169,9 @@ def build_animation(
     if not trajectories:
         raise InvalidValueError("nothing to animate: no trajectories given")
     labels = list(trajectories)
-    tool = FrameTaskMap(robot, frame, "position")
+    frames = [frame] if frame is None or isinstance(frame, str) else list(frame)
+    tools = [FrameTaskMap(robot, f, "position") for f in frames]
+    tool = tools[0]
     n_frames = max(2, round(fps * seconds))
     theta_end = max(float(t.theta[-1]) for t in trajectories.values())
     theta = np.linspace(0.0, theta_end, n_frames)
@@ -183,7 +187,7 @@ def build_animation(
                 colour = (colors or {}).get(label) or color_of(label, k)
                 offset = spacing * (k - (len(labels) - 1) / 2) if layout == "side-by-side" else 0.0
                 root = f"extjac/{_safe(label)}"
-                copies.append(_add_copy(vis, robot, tool, trajectories[label], theta, root, colour, opacity,
+                copies.append(_add_copy(vis, robot, tools, trajectories[label], theta, root, colour, opacity,
                                         offset, trace_points))
             anim = Animation(default_framerate=fps)
             _record_frames(vis, anim, copies, n_frames)
@@ -198,7 +202,7 @@ def build_animation(
 def _add_copy(
     vis: Any,
     robot: Robot,
-    tool: FrameTaskMap,
+    tools: list[FrameTaskMap],
     trajectory: Trajectory,
     theta: np.ndarray,
     root: str,
@@ -208,7 +212,7 @@ def _add_copy(
     trace_points: int,
 ) -> tuple[Any, np.ndarray]:
     """One robot copy under ``root`` in ``colour``, shifted by ``offset`` (m) along y,
-    with the trace of its tool path (``trace_points`` markers); shown at its first
+    with the trace of each tool's path (``trace_points`` markers); shown at its first
     configuration.
 
     Returns:
@@ -216,10 +220,10 @@ def _add_copy(
         no visual geometry; its configurations q at the frames' θ).
     """
     if robot.visual_model.ngeoms == 0:
-        shapes = _LinkShapes(robot, tool.frame_id, vis, root, colour, opacity)
+        shapes = _LinkShapes(robot, tools[0].frame_id, vis, root, colour, opacity)
         vis[root].set_transform(_translation([0.0, offset, 0.0]))
         Q_shapes = robot.q_from_x(_resample(trajectory, theta))
-        _add_trace(vis, root, tool.kinematics(trajectory.x).position, colour, trace_points)
+        _add_traces(vis, root, tools, trajectory, colour, trace_points)
         shapes.display(Q_shapes[0])
         return shapes, Q_shapes
 
@@ -231,7 +235,7 @@ def _add_copy(
         viz.loadViewerModel(rootNodeName=root, visual_color=hex_to_rgba(colour, opacity))
     vis[root].set_transform(_translation([0.0, offset, 0.0]))
     Q = robot.q_from_x(_resample(trajectory, theta))
-    _add_trace(vis, root, tool.kinematics(trajectory.x).position, colour, trace_points)
+    _add_traces(vis, root, tools, trajectory, colour, trace_points)
     viz.display(Q[0])
     return viz, Q
 
@@ -306,12 +310,21 @@ class _LinkShapes:
             self.viewer[f"{self._root}/shapes/{node}"].set_transform(T)
 
 
-def _add_trace(vis: Any, root: str, path_xyz: np.ndarray, colour: str, trace_points: int) -> None:
-    """The tool path (K, 3), as a line and markers, in the copy's frame."""
+def _add_traces(vis: Any, root: str, tools: list[FrameTaskMap], trajectory: Trajectory, colour: str,
+                trace_points: int) -> None:
+    """Each tool's path along the trajectory: the first under ``trace``, the others under ``trace2``, ..."""
+    for i, tool in enumerate(tools):
+        _add_trace(vis, root, tool.kinematics(trajectory.x).position, colour, trace_points,
+                   "trace" if i == 0 else f"trace{i + 1}")
+
+
+def _add_trace(vis: Any, root: str, path_xyz: np.ndarray, colour: str, trace_points: int,
+               node: str = "trace") -> None:
+    """The tool path (K, 3), as a line and markers, in the copy's frame, under ``root/node``."""
     import meshcat.geometry as g
 
     rgb = np.array(hex_to_rgba(colour)[:3])
-    vis[f"{root}/trace/line"].set_object(
+    vis[f"{root}/{node}/line"].set_object(
         g.Line(g.PointsGeometry(path_xyz.T, color=np.repeat(rgb[:, None], len(path_xyz), axis=1)),
                g.LineBasicMaterial(vertexColors=True, linewidth=3))
     )
@@ -319,9 +332,9 @@ def _add_trace(vis: Any, root: str, path_xyz: np.ndarray, colour: str, trace_poi
     sphere = g.Sphere(0.018)
     material = g.MeshLambertMaterial(color=int(colour.lstrip("#"), 16))
     for i, p in enumerate(marks):
-        node = vis[f"{root}/trace/marker{i:03d}"]
-        node.set_object(sphere, material)
-        node.set_transform(_translation(p))
+        marker = vis[f"{root}/{node}/marker{i:03d}"]
+        marker.set_object(sphere, material)
+        marker.set_transform(_translation(p))
 
 
 def _record_frames(vis: Any, anim: Any, copies: list[tuple[Any, np.ndarray]], n_frames: int) -> None:

@@ -1,0 +1,128 @@
+"""Where a fit's chunks run: this process, a local Dask cluster, or an existing scheduler.
+
+:func:`open_runner` is a context manager: a local cluster it starts (scheduler and
+worker processes listening on 127.0.0.1 only) is closed when the ``with`` block ends,
+however it ends; the worker processes also stop on their own within
+:data:`DEATH_TIMEOUT` seconds of losing their scheduler (the process that started
+them killed by a signal it cannot catch).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+from collections.abc import Iterator
+from typing import Any
+
+from .._validation import integer
+from ..errors import ClusterError, InvalidValueError
+from .runners import ChunkRunner, DaskRunner, InProcess
+
+__all__ = ["CONNECT_TIMEOUT", "DEATH_TIMEOUT", "MAX_WORKERS", "open_runner"]
+
+#: Seconds to wait for a scheduler to answer.
+CONNECT_TIMEOUT = 10.0
+#: Seconds a worker of a local cluster outlives its scheduler.
+DEATH_TIMEOUT = 10.0
+#: The most worker processes a local cluster starts.
+MAX_WORKERS = 256
+#: The loggers of Dask's distributed scheduler: quiet below errors during a fit
+#: (a worker's restart is reported by the fit, not by a page of log lines).
+_LOGGERS = ("distributed", "distributed.nanny", "distributed.worker", "distributed.scheduler", "distributed.core")
+
+
+@contextlib.contextmanager
+def open_runner(
+    workers: int | None = None, scheduler: str | None = None, *, timeout: float = CONNECT_TIMEOUT
+) -> Iterator[ChunkRunner]:
+    """The runner of a fit's chunks.
+
+    Args:
+        workers: Start a local cluster of this many single-threaded worker processes.
+        scheduler: The address of a running Dask scheduler (``tcp://host:port``).
+        timeout: Seconds to wait for the scheduler (or the local cluster) to answer.
+
+    Yields:
+        :class:`~extjac.cluster.runners.InProcess` without ``workers`` and
+        ``scheduler``, else a :class:`~extjac.cluster.runners.DaskRunner`.
+
+    Raises:
+        InvalidValueError: Both given, or ``workers`` outside 1..:data:`MAX_WORKERS`.
+        ClusterError: Dask is not installed, or the scheduler cannot be reached.
+    """
+    if workers is not None and scheduler is not None:
+        raise InvalidValueError("give either workers (a local cluster) or scheduler (an existing one), not both")
+    if workers is None and scheduler is None:
+        yield InProcess()
+        return
+    _distributed()
+    with _quiet():
+        if scheduler is not None:
+            client = _connect(scheduler, timeout)
+            try:
+                yield DaskRunner(client, scheduler)
+            finally:
+                client.close()
+            return
+        count = integer(workers, "workers", minimum=1, maximum=MAX_WORKERS)
+        cluster, client = _local_cluster(count, timeout)
+        try:
+            yield DaskRunner(client, cluster.scheduler_address)
+        finally:
+            client.close()
+            cluster.close()
+
+
+def _distributed() -> Any:
+    try:
+        import distributed
+    except ImportError:
+        raise ClusterError("fitting on workers needs Dask's distributed scheduler: install extjac[dask]") from None
+    return distributed
+
+
+def _connect(address: str, timeout: float) -> Any:
+    from distributed import Client
+
+    if not isinstance(address, str) or not address.strip():
+        raise InvalidValueError(f"scheduler must be an address such as tcp://127.0.0.1:8786, got {address!r}")
+    try:
+        return Client(address, timeout=timeout, set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as exc:
+        reason = " ".join(str(exc).split()) or type(exc).__name__
+        raise ClusterError(
+            f"could not reach the Dask scheduler at {address!r} within {timeout:g} s ({reason}); start one "
+            "(dask scheduler) or use --workers N for a local cluster"
+        ) from None
+
+
+def _local_cluster(workers: int, timeout: float) -> tuple[Any, Any]:
+    """A scheduler and ``workers`` single-threaded worker processes on 127.0.0.1."""
+    from distributed import Client, LocalCluster
+
+    cluster = LocalCluster(
+        n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
+        silence_logs=logging.ERROR, death_timeout=DEATH_TIMEOUT,
+        # one thread each: the workers share the cores, not the core's batches
+        env={"EXTJAC_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"},
+    )
+    try:
+        client = Client(cluster, timeout=timeout, set_as_default=False)
+        client.wait_for_workers(workers, timeout=max(timeout, 60.0))
+    except BaseException:
+        cluster.close()
+        raise
+    return cluster, client
+
+
+@contextlib.contextmanager
+def _quiet() -> Iterator[None]:
+    loggers = [logging.getLogger(name) for name in _LOGGERS]
+    levels = [logger.level for logger in loggers]
+    for logger in loggers:
+        logger.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        for logger, level in zip(loggers, levels, strict=True):
+            logger.setLevel(level)

@@ -1,0 +1,63 @@
+"""``extjac fit``'s scale options: --plan, --memory, --polynomials, and the refusals."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from extjac.cli import main
+from extjac.cli.values import memory_size
+
+PANDA = ["--robot", "panda", "--lock", "panda_finger_joint1", "panda_finger_joint2", "--frame", "panda_hand"]
+
+
+def test_the_plan_is_what_the_fit_then_does(capsys, tmp_path):
+    """--plan writes nothing; its points, basis size and chunks are those the fit then
+    reports, its memory is within the budget, and it estimates 1 and N workers."""
+    assert main(["fit", *PANDA, "--degree", "3", "--plan", "--json", "--workers", "2"]) == 0
+    plan = json.loads(capsys.readouterr().out)["plan"]
+    out = tmp_path / "f.json"
+    assert main(["fit", *PANDA, "--degree", "3", "--out", str(out), "--json"]) == 0
+    fit = json.loads(capsys.readouterr().out)
+    assert plan["points"] == fit["points"] and plan["basis_size"] == len(fit["coefficients"]) == 119
+    assert plan["total_bytes"] <= plan["memory"] == 512 << 20
+    assert set(plan["seconds"]) == {"1", "2"} and 0 < plan["seconds"]["2"] < plan["seconds"]["1"]
+    assert fit["inspection"] and json.loads(out.read_text())["metadata"]["polynomials"] == "legendre"
+
+
+def test_the_plan_in_text_names_every_number(capsys):
+    assert main(["fit", *PANDA, "--degree", "2", "--plan"]) == 0
+    text = capsys.readouterr().out
+    for word in ("points", "basis      K = 35 legendre polynomials", "chunks", "memory", "flops", "per point",
+                 "on 1 worker(s)"):
+        assert word in text
+
+
+def test_a_fit_over_the_memory_budget_is_refused_before_any_work(capsys, tmp_path):
+    out = tmp_path / "f.json"
+    assert main(["fit", *PANDA, "--degree", "6", "--memory", "8M", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "above the memory budget of 8 MiB" in err[0] and "raise --memory" in err[0]
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--memory", "lots"], "invalid memory size 'lots'"),
+        (["--memory", "0.5M"], "give a size from 1M to 1T"),
+        (["--plan", "--design", "geometric"], "--plan apply to the variational design"),
+        ([], "--out FILE is required"),
+        (["--workers", "0", "--plan"], "workers"),
+    ],
+)
+def test_bad_scale_options_are_one_line_exit_2(capsys, argv, message):
+    assert main(["fit", *PANDA, *argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]
+
+
+def test_memory_sizes():
+    assert memory_size("512M") == 512 << 20 and memory_size("2G") == 2 << 30 and memory_size("1.5g") == 3 << 29
+    assert memory_size("800") == 800 << 20 and memory_size("4096k") == 4 << 20 and memory_size("1GiB") == 1 << 30
