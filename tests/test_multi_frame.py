@@ -292,3 +292,23 @@ def test_every_frame_path_is_traced():
     traj = SimpleNamespace(x=np.vstack([X_BAXTER, X_BAXTER + 0.1]))  # what the traces read of a Trajectory
     viz._add_traces(_Viewer(), "root", tools, traj, "#1f77b4", 2)
     assert {"root/trace/line", "root/trace2/line", "root/trace/marker001", "root/trace2/marker001"} <= set(nodes)
+
+
+def test_a_two_arm_degree_4_fit_returns_on_both_circles(capsys, tmp_path):
+    """Degree 4 over both arms (3059 Legendre polynomials, r = 2) on the default box:
+    both hands on circles, the map comes back within 1e-9 rad; the Ritz system stays
+    well conditioned."""
+    out = tmp_path / "baxter4.json"
+    fitted = json.loads(_run(capsys, ["fit", *BAXTER, "--degree", "4", "--rule", "sobol", "--points", "4096",
+                                      "--out", str(out), "--json"]).out)
+    assert len(fitted["coefficients"]) == 3059 and fitted["condition"] < 1e4 and fitted["points"] == 4096
+    result = json.loads(_run(capsys, ["repeat", *BAXTER, "--method", str(out), "--cycles", "2", "--json"]).out)
+    run = result["methods"][str(out)]
+    assert run["status"] == "completed" and max(run["drift"]) < 1e-9
+
+
+def test_a_geometric_fit_over_too_many_coordinates_is_refused(capsys, tmp_path):
+    out = tmp_path / "g.json"
+    err = _run(capsys, ["fit", *BAXTER, "--design", "geometric", "--out", str(out)], code=2).err.strip().splitlines()
+    assert "E(h) of the geometric design needs Gauss 4 nodes over the 10 coordinates omega depends on" in err[-1]
+    assert "solve or repeat with --method geometric" in err[-1] and not out.exists()

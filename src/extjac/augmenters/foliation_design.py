@@ -68,6 +68,10 @@ FREE_PARAMETERS = ("zero_leaf", "direction")
 _WALL = 10.0
 #: Largest |E_rule / E_finer − 1| at which E(h) counts as resolved by the quadrature.
 QUADRATURE_TOLERANCE = 0.05
+#: The most Gauss nodes E(h) of a geometric design is measured on: every node integrates
+#: a characteristic, and the rule is a tensor one over the coordinates ω depends on
+#: (6 nodes over 7 coordinates pass it; a two-arm task's 10 do not).
+MAX_NODES = 1 << 18
 
 
 @dataclass(frozen=True)
@@ -164,7 +168,14 @@ class _Nodes:
         self.dependent = list(report.dependent)
         rest = [j for j in range(region.n) if j not in self.dependent]
         rule = GaussRule(order)
-        rule.check_size(region, self.dependent)  # refuses a rule too large to hold
+        size = rule.check_size(region, self.dependent)  # refuses a rule too large to hold
+        if size > MAX_NODES:
+            raise FitError(
+                f"E(h) of the geometric design needs Gauss {order} nodes over the {len(self.dependent)} coordinates "
+                f"omega depends on: {order}^{len(self.dependent)} = {size:.3g} characteristics, above the limit of "
+                f"{MAX_NODES} (MAX_NODES); the geometric method itself needs no fit: solve or repeat with "
+                "--method geometric"
+            )
         pts, w = (np.concatenate(a) for a in zip(*rule.chunks(region, self.dependent, 1 << 16), strict=True))
         self.X = region.embed(self.dependent, pts)
         self.w = w * (float(np.prod(region.widths[rest])) if rest else 1.0)

@@ -141,5 +141,6 @@ class MomentJob:
         except CodistributionError as exc:
             raise RegionError(f"{exc} (inside the region, between the inspection grid points)") from None
         F = self.values(pts, self.factors) * w[:, None]  # (N, A)
-        moments = np.einsum("na,nrj->arj", F, W)
+        # one matrix product (BLAS) rather than einsum's loops: the step that grows with A
+        moments = (F.T @ W.reshape(W.shape[0], -1)).reshape(F.shape[1], *W.shape[1:])
         return ChunkSums(moments, float(np.sum(w * np.sum(W**2, axis=(1, 2)))), int(pts.shape[0]))

@@ -141,9 +141,27 @@ class RitzSystem:
     polynomials: str = "monomial"
 
     @cached_property
+    def _cholesky(self) -> tuple[np.ndarray, bool] | None:
+        """M's Cholesky factor (scipy's cho_factor), None when M is not positive definite."""
+        try:
+            return scipy.linalg.cho_factor(self.M)
+        except np.linalg.LinAlgError:
+            return None
+
+    @cached_property
     def condition(self) -> float:
-        """Condition number of M (computed once: an SVD of M)."""
-        return float(np.linalg.cond(self.M))
+        """Condition number of M in the 1-norm, LAPACK's estimate (dpocon) from the
+        Cholesky factor the solve uses; inf when M is not positive definite.
+
+        An estimate within a small factor of the exact number, in O(K²) once M is
+        factored: an SVD of a two-arm degree-4 M (K = 3059) takes longer than the fit.
+        """
+        chol = self._cholesky
+        if chol is None:
+            return float("inf")
+        uplo = "L" if chol[1] else "U"
+        rcond, info = scipy.linalg.lapack.dpocon(chol[0], float(np.linalg.norm(self.M, 1)), uplo=uplo)
+        return float("inf") if info != 0 or rcond <= 0 else float(1.0 / rcond)
 
     def error(self, coefficients: np.ndarray) -> float:
         """E(h) for h = F φ over this basis, F of shape (r, K) or (K,)."""
@@ -171,7 +189,8 @@ class RitzSystem:
             zero = [self.basis.names[k] for k in np.flatnonzero(np.abs(np.diag(self.M)) == 0)]
             hint = f"; monomials with zero gradient: {zero}" if zero else "; is a monomial repeated?"
             raise FitError(f"the Ritz matrix M is singular (condition number {cond:.3g} > {cond_max:.3g}){hint}")
-        return scipy.linalg.solve(self.M, self.N.T, assume_a="pos").T
+        assert self._cholesky is not None  # a finite condition number: M was factored
+        return scipy.linalg.cho_solve(self._cholesky, self.N.T).T
 
 
 @dataclass(frozen=True, eq=False)

@@ -299,8 +299,12 @@ def _run(args: argparse.Namespace, outputs: Outputs) -> int:
     if args.plan:
         ritz = plan_ritz(plan.codistribution, plan.region, basis, rule, memory=args.memory,
                          inspection=plan.inspection, polynomials=args.polynomials)
-        return print_plan(args, ritz, {"robot": robot.name, "frame": task.frame, "degree": args.degree,
-                                       "region": plan.region.to_dict(), "choices": plan.choices})
+        code = print_plan(args, ritz, {"robot": robot.name, "frame": task.frame, "degree": args.degree,
+                                       "region": plan.region.to_dict(), "choices": plan.choices,
+                                       "excluded_joints": list(robot.excluded_joints)})
+        if not args.json:
+            _print_choices(plan.choices)
+        return code
     with open_runner(args.workers, args.scheduler) as runner:
         fit = fit_variational(task, plan.region, basis, rule, codistribution=plan.codistribution,
                               progress=stderr_progress(), inspection=plan.inspection, memory=args.memory,
