@@ -103,10 +103,16 @@ def test_a_fit_through_a_scheduler_equals_the_single_process_fit(shared_cluster,
 
 
 def test_a_local_cluster_of_two_workers_equals_the_single_process_fit(capsys, tmp_path):
-    """--workers 2 starts a scheduler and two worker processes on 127.0.0.1: the same coefficients."""
+    """--workers 2 starts a scheduler and two worker processes on 127.0.0.1: the same
+    coefficients. (The command runs as its own process, as a user runs it: Python's
+    multiprocessing keeps a helper process until the interpreter that used it exits.)"""
     alone = _fit(capsys, tmp_path, "alone")
-    local = _fit(capsys, tmp_path, "local", "--workers", "2")
-    assert _relative(local["coefficients"], alone["coefficients"]) <= 1e-12
+    out = tmp_path / "local.json"
+    done = subprocess.run([sys.executable, "-m", "extjac", "fit", *PANDA, "--degree", "2", "--workers", "2",
+                           "--out", str(out)], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    local = np.array(json.loads(out.read_text())["coefficients"])
+    assert _relative(local, alone["coefficients"]) <= 1e-12
 
 
 def _marked(mark: str) -> list[psutil.Process]:

@@ -164,7 +164,8 @@ class RitzSystem:
         return float("inf") if info != 0 or rcond <= 0 else float(1.0 / rcond)
 
     def error(self, coefficients: np.ndarray) -> float:
-        """E(h) for h = F φ over this basis, F of shape (r, K) or (K,)."""
+        """E(h) for h = F φ, F of shape (r, K) or (K,) over this system's polynomials
+        (:attr:`polynomials`: the basis's monomials, or its Legendre products)."""
         F = np.atleast_2d(np.asarray(coefficients, dtype=float))
         quad = np.einsum("ik,kl,il->", F, self.M, F)
         return float(quad - 2.0 * np.sum(F * self.N) + self.omega_norm_sq)
@@ -260,7 +261,7 @@ def plan_ritz(
     memory: int = DEFAULT_FIT_MEMORY,
     chunk_size: int = MAX_CHUNK,
     inspection: RegionReport | None = None,
-    polynomials: str = "auto",
+    polynomials: str = "monomial",
 ) -> RitzPlan:
     """The plan of :func:`assemble_ritz`: the inspection, the rule, the chunks and the cost.
 
@@ -268,7 +269,8 @@ def plan_ritz(
         codistribution, region, basis, rule, inspection: As for :func:`assemble_ritz`.
         memory: Budget of the working set (bytes): chunks are sized to it.
         chunk_size: The largest chunk (points).
-        polynomials: One of :data:`POLYNOMIALS`.
+        polynomials: One of :data:`POLYNOMIALS` (default the monomials themselves, so
+            that :meth:`RitzSystem.error` takes the basis's own coefficients).
 
     Raises:
         RegionError: The region does not match, or touches a singularity of ω.
@@ -335,7 +337,7 @@ def assemble_ritz(
     progress: Callable[[int, int], None] | None = None,
     inspection: RegionReport | None = None,
     runner: ChunkRunner | None = None,
-    polynomials: str = "auto",
+    polynomials: str = "monomial",
 ) -> RitzSystem:
     """Assemble M (exact), N and ∫‖ω‖² (quadrature over the dependent coordinates).
 
@@ -355,7 +357,8 @@ def assemble_ritz(
             to run it.
         runner: Who computes the chunks (default: this process); the result does
             not depend on it.
-        polynomials: One of :data:`POLYNOMIALS`.
+        polynomials: One of :data:`POLYNOMIALS` (default the monomials themselves:
+            :meth:`RitzSystem.error` then takes the basis's own coefficients).
 
     Returns:
         The :class:`RitzSystem`.

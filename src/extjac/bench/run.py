@@ -2,9 +2,10 @@
 
 Prints a table and writes JSON (``--json``): the local and global IK scenarios on
 the Panda against the peers, per-step costs on POLYCRANK and the Panda with their
-ratios to a minimal Pinocchio step, design costs, Table 1 wall times and the whole
-``extjac reproduce``; then each performance target, met or missed,
-from the ratios of this run.
+ratios to a minimal Pinocchio step, design costs, Table 1 wall times, how a fit
+scales (chunk-sum throughput against degree and dof, 1 against 2 Dask workers) and
+the whole ``extjac reproduce``; then each performance target, met or missed, from
+the ratios of this run.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +32,7 @@ from ..quadrature import Region, SobolRule
 from ..robot import Robot, load_robot
 from ..task_maps import FrameTaskMap
 from . import costs
+from .fit_scale import FitScaleConfig, fit_scale
 from .peers import EXTJAC_NAMES, PEER_NAMES, PeerUnavailable, make_solver
 from .problems import PANDA_LOCKED, make_problems
 from .scenarios import run_scenario
@@ -89,6 +91,9 @@ class BenchConfig:
         design: Measure the fits and Table 1.
         reproduce: Time the whole ``extjac reproduce``.
         tracking: Time ``repeat`` with the compiled core and with the Python reference.
+        fit_scale: Measure how a fit scales (:mod:`~extjac.bench.fit_scale`), with ``design``
+            only: these are fit timings too, so ``--skip-design`` skips them.
+        fit_scale_sizes: Its sizes.
     """
 
     problems: int = 200
@@ -99,6 +104,8 @@ class BenchConfig:
     design: bool = True
     reproduce: bool = True
     tracking: bool = True
+    fit_scale: bool = True
+    fit_scale_sizes: FitScaleConfig = field(default_factory=FitScaleConfig)
 
     def __post_init__(self) -> None:
         if self.problems < 1:
@@ -130,6 +137,9 @@ def run(config: BenchConfig) -> dict[str, Any]:
         _log("design costs and Table 1 ...")
         results["design"] = costs.design_costs()
         results["table1_seconds"] = costs.table1_costs()
+    if config.design and config.fit_scale:
+        _log("fit scale: chunk-sum throughput, 1 and 2 workers ...")
+        results["fit_scale"] = fit_scale(config.fit_scale_sizes, log=_log)
     if config.reproduce:
         _log("the whole 'extjac reproduce' ...")
         results["reproduce"] = _time_reproduce()
@@ -247,10 +257,23 @@ def targets(results: dict[str, Any]) -> list[dict[str, Any]]:
             gain = design["panda_degree2_fit"]["points_per_second"] / design["panda_degree2_fit_python"][
                 "points_per_second"]
             add("Panda degree-2 fit: core points/s / Python points/s", gain, 5.0, gain >= 5.0, "x")
+    _fit_scale_targets(results, add)
     rep = results.get("reproduce")
     if rep:
         add("extjac reproduce", rep["seconds"], 60.0, rep["seconds"] <= 60.0 and rep["exit_code"] == 0, "s")
     return out
+
+
+def _fit_scale_targets(results: dict[str, Any], add: Any) -> None:
+    """The fit on 2 workers at least 1.5x faster than on 1 (judged as measured, on a shared machine too:
+    the report's worker CPU utilisation says whether the cores were free), and the same sums."""
+    speedup = results.get("fit_scale", {}).get("speedup", {})
+    if "2" in speedup.get("speedup", {}):
+        s = speedup["speedup"]["2"]
+        add("fit on 2 workers / on 1 (speed-up of the chunk sums)", s, 1.5, s >= 1.5, "x")
+    if "max_relative_difference" in speedup:
+        diff = speedup["max_relative_difference"]
+        add("fit on workers: sums / this process's sums (max relative difference)", diff, 1e-12, diff <= 1e-12)
 
 
 def _ik_targets(results: dict[str, Any], add: Any) -> None:
@@ -307,6 +330,8 @@ def format_report(results: dict[str, Any]) -> str:
                          f"{f['points_per_second'] / 1e6:6.2f} M points/s")
         lines.append("  Table 1 columns (both problems): " + ", ".join(
             f"{k} {v:.3f} s" for k, v in results["table1_seconds"].items()))
+    if "fit_scale" in results:
+        lines += _fit_scale_report(results["fit_scale"])
     if "reproduce" in results:
         lines.append(f"  extjac reproduce (whole job): {results['reproduce']['seconds']:.1f} s "
                      f"(exit {results['reproduce']['exit_code']})")
@@ -318,3 +343,25 @@ def format_report(results: dict[str, Any]) -> str:
             lines.append(f"  [{'met' if t['met'] else 'MISSED'}] {t['target']}: {t['measured']:.3g}{t['unit']} "
                          f"(bound {t['bound']:g}{t['unit']})")
     return "\n".join(lines)
+
+
+def _fit_scale_report(fs: dict[str, Any]) -> list[str]:
+    """The fit-scale table: throughput per (robot, degree), then 1 against 2 workers."""
+    lines = ["", f"fit scale: chunk sums of the moments of ω, this process ({fs['threads']} thread(s) for ω), "
+                 "median; flop rate = the cost model's flops of the chunks / seconds",
+             f"  {'robot':<7s} {'deg':>3s} {'K':>5s} {'A':>5s} {'n':>3s} {'r':>2s} {'d':>3s} {'points':>7s} "
+             f"{'seconds':>8s} {'points/s':>10s} {'GFlop/s':>8s}"]
+    for t in fs["throughput"]:
+        lines.append(f"  {t['robot']:<7s} {t['degree']:3d} {t['K']:5d} {t['A']:5d} {t['n']:3d} {t['r']:2d} {t['d']:3d} "
+                     f"{t['points']:7d} {t['seconds']:8.3f} {t['points_per_second']:10,.0f} "
+                     f"{t['flop_rate'] / 1e9:8.2f}")
+    sp = fs["speedup"]
+    if "skipped" in sp:
+        return [*lines, f"  workers: skipped ({sp['skipped']})"]
+    lines.append(f"  {sp['robot']} degree {sp['degree']} (K = {sp['K']}), {sp['points']} points in {sp['chunks']} "
+                 f"chunks: this process {sp['in_process_seconds']:.2f} s")
+    for r in sp["runs"]:
+        lines.append(f"    {r['workers']} worker(s): {r['seconds']:6.2f} s  {sp['speedup'][str(r['workers'])]:5.2f}x  "
+                     f"start-up {r['startup_seconds']:5.2f} s  CPU utilisation {r['worker_cpu_utilisation']:4.2f}  "
+                     f"max rel. diff {r['max_relative_difference']:.1e}")
+    return lines
