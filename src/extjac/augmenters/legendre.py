@@ -180,13 +180,17 @@ def legendre_dependent_values(
     dep_alphas = np.asarray(dep_alphas, dtype=np.int64)
     w = _widths(lo_dep, hi_dep)
     lo = np.asarray(lo_dep, dtype=float)
-    F = np.ones((pts.shape[0], dep_alphas.shape[0]))
+    # factor-major (A, N), and only the factors with a nonzero code along each coordinate
+    # (a degree-d factor has at most d of them): rows gathered whole, several times faster
+    F = np.ones((dep_alphas.shape[0], pts.shape[0]))
     for c in range(dep_alphas.shape[1]):
         codes = dep_alphas[:, c]
-        if codes.size == 0 or not np.any(codes):
+        nonzero = np.flatnonzero(codes)
+        if nonzero.size == 0:
             continue
-        F *= _legendre_table(2.0 * (pts[:, c] - lo[c]) / w[c] - 1.0, int(codes.max()) // 2, 2.0 / w[c])[:, codes]
-    return F
+        table = _legendre_table(2.0 * (pts[:, c] - lo[c]) / w[c] - 1.0, int(codes.max()) // 2, 2.0 / w[c])
+        F[nonzero] *= np.ascontiguousarray(table.T)[codes[nonzero]]
+    return F.T
 
 
 def _legendre_table(s: np.ndarray, top: int, scale: float) -> np.ndarray:

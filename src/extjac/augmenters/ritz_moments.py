@@ -75,20 +75,21 @@ def monomial_values(pts: np.ndarray, alphas: np.ndarray) -> np.ndarray:
     repeated multiplication) without its (N, A, d) intermediate (for a 100-joint
     chain, gigabytes a chunk).
     """
-    P = np.ones((pts.shape[0], alphas.shape[0]))
+    # factor-major (A, N), and only the monomials containing each coordinate: rows gathered whole
+    P = np.ones((alphas.shape[0], pts.shape[0]))
     for k in range(alphas.shape[1]):
         e = alphas[:, k]
-        top = int(e.max()) if e.size else 0
-        if top == 0:
+        nonzero = np.flatnonzero(e)
+        if nonzero.size == 0:
             continue
         # the powers 1, x, x², ... by repeated products and picked per monomial: one
         # multiplication each instead of a call to pow per entry
-        powers = np.empty((pts.shape[0], top + 1))
-        powers[:, 0] = 1.0
-        for p in range(1, top + 1):
-            powers[:, p] = powers[:, p - 1] * pts[:, k]
-        P *= powers[:, e]
-    return P
+        powers = np.empty((int(e.max()) + 1, pts.shape[0]))
+        powers[0] = 1.0
+        for p in range(1, powers.shape[0]):
+            powers[p] = powers[p - 1] * pts[:, k]
+        P[nonzero] *= powers[e[nonzero]]
+    return P.T
 
 
 @dataclass(frozen=True, eq=False)
