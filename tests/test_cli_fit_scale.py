@@ -61,3 +61,16 @@ def test_bad_scale_options_are_one_line_exit_2(capsys, argv, message):
 def test_memory_sizes():
     assert memory_size("512M") == 512 << 20 and memory_size("2G") == 2 << 30 and memory_size("1.5g") == 3 << 29
     assert memory_size("800") == 800 << 20 and memory_size("4096k") == 4 << 20 and memory_size("1GiB") == 1 << 30
+
+
+def test_degree_5_needs_the_legendre_polynomials(capsys, tmp_path):
+    """On the Panda's default box, degree-5 monomials make M ill-conditioned beyond 1e12
+    (refused, saying what to use); the Legendre polynomials of the same space fit."""
+    out = tmp_path / "m.json"
+    assert main(["fit", *PANDA, "--degree", "5", "--polynomials", "monomial", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "monomials of degree 5 are ill-conditioned on this box" in err and "--polynomials legendre" in err
+    assert not out.exists()
+    assert main(["fit", *PANDA, "--degree", "5", "--out", str(out), "--json"]) == 0
+    fit = json.loads(capsys.readouterr().out)
+    assert fit["condition"] < 1e4 and len(fit["coefficients"]) == 791

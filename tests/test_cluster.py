@@ -53,7 +53,8 @@ class Cluster:
         from distributed import Client
 
         with Client(self.address, timeout=30, set_as_default=False) as client:
-            client.wait_for_workers(workers, timeout=90)
+            if workers:
+                client.wait_for_workers(workers, timeout=90)
 
     def close(self) -> None:
         for p in self.processes:
@@ -214,6 +215,20 @@ def test_an_unreachable_scheduler_is_one_line_exit_2_and_no_file(capsys, tmp_pat
     assert code == 2 and not out.exists()
     assert len(err) == 1 and "could not reach the Dask scheduler at 'tcp://127.0.0.1:9'" in err[0]
     assert "--workers N" in err[0] and "Traceback" not in err[0]
+
+
+def test_a_garbled_scheduler_address_is_one_line_exit_2(capsys, tmp_path):
+    out = tmp_path / "never.json"
+    assert main(["fit", *PANDA, "--out", str(out), "--scheduler", "garbage"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1] == ("extjac: error: --scheduler must be a Dask scheduler's address such as tcp://127.0.0.1:8786, "
+                       "got 'garbage'") and not out.exists()
+
+
+def test_a_scheduler_without_workers_is_refused_before_the_fit(tmp_path):
+    with cluster(tmp_path, 0) as c, pytest.raises(ClusterError, match=r"has no worker \(none joined within 2 s\)"), \
+            open_runner(scheduler=c.address, no_worker_timeout=2.0):
+        pass
 
 
 def test_workers_and_scheduler_exclude_each_other(capsys, tmp_path):

@@ -9,14 +9,14 @@ from extjac.errors import FitError
 
 
 def test_the_chunk_fills_the_budget_and_no_more():
-    """Memory 8 (K² + A r n) + 8 c (2A + 4n²) ≤ budget with c as large as that allows
+    """Memory 8 (3K² + A r n) + 8 c (2A + 4n²) ≤ budget with c as large as that allows
     (a 100-joint chain); the chunk asked for where it fits (POLYCRANK's fit)."""
     small = fit_cost(basis_size=35, factors=21, forms=1, coordinates=7, dependent=5, points=4_700_000)
     assert small.chunk_size == 1 << 16 and small.chunks == -(-4_700_000 // (1 << 16))
     budget = 1 << 30
     cost = fit_cost(basis_size=5150, factors=99, forms=94, coordinates=100, dependent=100, points=1 << 20,
                     memory=budget)
-    fixed, per_point = 8 * (5150**2 + 99 * 94 * 100), 8 * (2 * 99 + 4 * 100 * 100)
+    fixed, per_point = 8 * (3 * 5150**2 + 99 * 94 * 100), 8 * (2 * 99 + 4 * 100 * 100)
     assert MIN_FIT_CHUNK <= cost.chunk_size < 1 << 16
     assert fixed + cost.chunk_size * per_point <= budget < fixed + (cost.chunk_size + 1) * per_point
     assert cost.total_bytes == fixed + cost.chunk_size * per_point and cost.memory == budget
@@ -26,7 +26,7 @@ def test_a_fit_over_the_budget_is_refused_with_what_to_change():
     with pytest.raises(FitError) as err:
         fit_cost(basis_size=38760, factors=8000, forms=2, coordinates=14, dependent=14, points=1 << 20)
     text = str(err.value)
-    assert "M is K x K with K = 38760 basis functions: 11.2 GiB" in text
+    assert "M is K x K with K = 38760 basis functions: 11.2 GiB, three times over with its factor" in text
     assert f"above the memory budget of {DEFAULT_FIT_MEMORY >> 20} MiB" in text
     assert "lower --degree, use fewer --basis-coordinates, or raise --memory" in text
 
@@ -45,3 +45,40 @@ def test_flops_and_estimates_follow_the_formula():
     assert timed.seconds(4) == pytest.approx(0.025 + solve, rel=1e-12)
     assert set(timed.to_dict((1, 2))["seconds"]) == {"1", "2"}
     assert matrix_flop_rate(64, 1) > 0
+
+
+@pytest.mark.parametrize(("robot", "degree", "polynomials", "budget"),
+                         [("panda", 5, "legendre", 24 << 20), ("panda", 4, "monomial", 20 << 20),
+                          ("baxter", 3, "legendre", 64 << 20)])
+def test_a_fit_stays_within_its_modelled_memory(robot, degree, polynomials, budget):
+    """The arrays a whole fit allocates (numpy's, as tracemalloc sees them), at their peak,
+    stay within the plan's working set, plus 16 MiB for the rest of the process's objects."""
+    import tracemalloc
+
+    from extjac import FrameTaskMap, load_robot
+    from extjac.augmenters import MonomialBasis, fit_variational
+    from extjac.augmenters.region_check import regular_codistribution
+    from extjac.augmenters.variational import plan_ritz
+    from extjac.quadrature import Region, SobolRule
+    from extjac.task_maps import MultiFrameTaskMap
+
+    if robot == "panda":
+        arm = load_robot("panda", lock_joints=["panda_finger_joint1", "panda_finger_joint2"])
+        task = FrameTaskMap(arm, "panda_hand", "log")
+    else:
+        arm = load_robot("baxter", tip=["left_gripper", "right_gripper"])
+        task = MultiFrameTaskMap(arm, ["left_gripper", "right_gripper"], "log")
+    region = Region.around(task.reference, 0.4, arm.lower_limits, arm.upper_limits)
+    chosen = regular_codistribution(task, region, None)
+    basis, rule = MonomialBasis.full(task.n, degree), SobolRule(1 << 13)
+    plan = plan_ritz(chosen.codistribution, region, basis, rule, memory=budget, inspection=chosen.report,
+                     polynomials=polynomials)
+    assert plan.cost.chunks > 1  # the budget, not the rule, sizes the chunks
+    tracemalloc.start()
+    try:
+        fit_variational(task, region, basis, rule, codistribution=chosen.codistribution, inspection=chosen.report,
+                        memory=budget, polynomials=polynomials)
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert peak <= plan.cost.total_bytes + (16 << 20), (peak / 2**20, plan.cost.total_bytes / 2**20)

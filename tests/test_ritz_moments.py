@@ -42,9 +42,11 @@ def test_a_sobol_chunk_made_alone_is_that_part_of_the_sequence():
 def test_a_gauss_chunk_made_alone_matches_the_whole_rule():
     region = Region([0.0, -1.0, 2.0], [1.0, 1.0, 3.0])
     rule = GaussRule(5)
-    whole = [np.concatenate(a) for a in zip(*rule.chunks(region, [0, 1, 2], 1 << 10), strict=True)]
+    axes = [rule.one_dimensional(region, j) for j in range(3)]  # the whole tensor rule, row-major
+    grid = np.stack([g.ravel() for g in np.meshgrid(*(a[0] for a in axes), indexing="ij")], axis=1)
+    weights = np.prod(np.stack([g.ravel() for g in np.meshgrid(*(a[1] for a in axes), indexing="ij")]), axis=0)
     pts, w = rule.chunk(region, [0, 1, 2], 17, 4)
-    assert np.array_equal(pts, whole[0][68:85]) and np.array_equal(w, whole[1][68:85])
+    assert np.array_equal(pts, grid[68:85]) and np.allclose(w, weights[68:85], rtol=1e-15, atol=0)
     assert rule.chunk_count(region, [0, 1, 2], 17) == -(-125 // 17)
 
 

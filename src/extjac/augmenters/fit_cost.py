@@ -8,12 +8,14 @@ coordinates, P points over the d coordinates ω depends on, and m = n − r:
 
 .. math::
 
-    \text{memory} &= 8\,(K^2 + A r n) + 8\,c\,(2A + 4n^2) \text{ bytes, for chunks of } c \text{ points},\\
+    \text{memory} &= 8\,(3K^2 + A r n) + 8\,c\,(2A + 4n^2) \text{ bytes, for chunks of } c \text{ points},\\
     \text{flops}  &= P\,\bigl(\underbrace{\tfrac23 m^3 + 2 m^2 n}_{\omega}
                      + \underbrace{A d}_{\text{factors}} + \underbrace{2 A r n}_{\text{moments}}\bigr)
                      + \underbrace{2 K^2 n + \tfrac13 K^3}_{M \text{ and its solve}}.
 
-The chunk c is the largest that keeps the memory within the budget (at most
+The three K × K matrices are M, its Cholesky factor and, for Legendre polynomials,
+the map back to monomials (for monomials, M's assembly's temporaries, kept as
+large). The chunk c is the largest that keeps the memory within the budget (at most
 :data:`MAX_CHUNK` points); below :data:`MIN_FIT_CHUNK` points the fit is refused
 before any work. The time is estimated from measurements on this machine, not
 from the flop count: the seconds a point of the sample chunk took, and the rate of
@@ -52,7 +54,7 @@ class FitCost(NamedTuple):
         points: P, quadrature points over the dependent coordinates.
         basis_size: K. factors: A. forms: r. coordinates: n. dependent: d.
         chunk_size: c, points a chunk. chunks: ⌈P / c⌉.
-        fixed_bytes: 8 (K² + A r n): M and the moments.
+        fixed_bytes: 8 (3K² + A r n): M, its factor (and the map to monomials) and the moments.
         chunk_bytes: 8 c (2A + 4n²): one chunk's factors and forms.
         memory: The budget (bytes).
         flops: The module's flop count.
@@ -77,7 +79,8 @@ class FitCost(NamedTuple):
 
     @property
     def total_bytes(self) -> int:
-        """The working set of the process that holds M (bytes)."""
+        """The working set of the process that holds M (bytes), the largest of: M with its
+    factor and the moments, plus one chunk."""
         return self.fixed_bytes + self.chunk_bytes
 
     def seconds(self, workers: int) -> float | None:
@@ -120,14 +123,15 @@ def fit_cost(
     """
     memory = integer(memory, "memory", minimum=1, maximum=MAX_FIT_MEMORY)
     K, A, r, n = basis_size, max(1, factors), forms, coordinates
-    fixed = 8 * (K * K + A * r * n)
+    fixed = 8 * (3 * K * K + A * r * n)
     per_point = 8 * (2 * A + 4 * n * n)
     smallest = max(1, min(points, MIN_FIT_CHUNK))
     room = (memory - fixed) // per_point
     if room < smallest:
         need = fixed + smallest * per_point
         raise FitError(
-            f"the fit needs {_gib(need)} (M is K x K with K = {K} basis functions: {_gib(8 * K * K)}; "
+            f"the fit needs {_gib(need)} (M is K x K with K = {K} basis functions: {_gib(8 * K * K)}, three "
+            f"times over with its factor; "
             f"{smallest} points at once: {_gib(smallest * per_point)}), above the memory budget of {_gib(memory)}; "
             "lower --degree, use fewer --basis-coordinates, or raise --memory"
         )

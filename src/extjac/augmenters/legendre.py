@@ -143,20 +143,54 @@ def legendre_gradient_terms(
     derived = np.where(ind_rows % 2 == 1, 2.0, 0.0)
     ind_moment = np.prod(np.where(ind_flags == 1, derived, plain), axis=1)
     keep = ind_moment != 0.0
-    codes = 2 * rows[keep][:, dep] + flags[keep][:, dep]
+    source, codes, coefficient = _plain_factors(terms_j[keep], rows[keep][:, dep], dep, w)
     if codes.shape[1] == 0:
         # no dependent coordinate: one empty factor F = 1 shared by every term
         dep_alphas, which = np.zeros((1 if codes.shape[0] else 0, 0), dtype=np.int64), np.zeros(codes.shape[0], int)
     else:
         dep_alphas, which = np.unique(codes, axis=0, return_inverse=True)
-    return GradientTerms(
-        terms_k[keep],
-        terms_j[keep],
-        np.ones(int(np.count_nonzero(keep))),
-        ind_moment[keep],
-        dep_alphas,
-        np.asarray(which).reshape(-1),
-    )
+    return GradientTerms(terms_k[keep][source], terms_j[keep][source], coefficient, ind_moment[keep][source],
+                         dep_alphas, np.asarray(which).reshape(-1))
+
+
+def _plain_factors(
+    j: np.ndarray, dep_rows: np.ndarray, dep: list[int], w: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The terms' dependent factors as products of P_e alone: a derivative factor
+    (2/w_j) P'_e(s_j) along a dependent coordinate is Σ (2/w_j)(2q+1) P_q(s_j) over
+    q = e − 1, e − 3, … ≥ 0, one term each.
+
+    Without this, the factors with a derivative would be distinct from those without,
+    and there would be several times as many moments of ω to sum (36 instead of 6
+    factors for POLYCRANK's degree 2, whose monomials have 6); with it they are the
+    Legendre products of the monomials' own exponents.
+
+    Args:
+        j: Each term's differentiated coordinate, shape (T,).
+        dep_rows: Each term's exponents along the dependent coordinates, shape (T, d).
+        dep: The dependent coordinates.
+        w: The box's widths, shape (n,).
+
+    Returns:
+        (the source term of each new term (T',), codes 2q of the new terms (T', d), their
+        coefficients (T',)).
+    """
+    position = {c: i for i, c in enumerate(dep)}
+    col = np.array([position.get(int(c), -1) for c in j], dtype=np.int64)
+    e = np.zeros(j.size, dtype=np.int64)
+    along = np.flatnonzero(col >= 0)
+    e[along] = dep_rows[along, col[along]]
+    count = np.where(col >= 0, (e + 1) // 2, 1)  # a P'_e along ind stays one term
+    source = np.repeat(np.arange(j.size), count)
+    step = np.arange(source.size) - np.repeat(np.cumsum(count) - count, count)  # 0, 1, ... within a term
+    codes = 2 * dep_rows[source]
+    coefficient = np.ones(source.size)
+    derived = col[source] >= 0
+    q = e[source] - 1 - 2 * step
+    rows, cols = np.flatnonzero(derived), col[source][derived]
+    codes[rows, cols] = 2 * q[derived]
+    coefficient[derived] = 2.0 / w[j[source][derived]] * (2 * q[derived] + 1)
+    return source, codes, coefficient
 
 
 def legendre_dependent_values(

@@ -188,7 +188,13 @@ class RitzSystem:
         cond = self.condition
         if not np.isfinite(cond) or cond > cond_max:
             zero = [self.basis.names[k] for k in np.flatnonzero(np.abs(np.diag(self.M)) == 0)]
-            hint = f"; monomials with zero gradient: {zero}" if zero else "; is a monomial repeated?"
+            if zero:
+                hint = f"; monomials with zero gradient: {zero}"
+            elif self.polynomials == "monomial" and np.isfinite(cond) and self.basis.degree > 2:
+                hint = (f"; monomials of degree {self.basis.degree} are ill-conditioned on this box: solve over "
+                        "Legendre polynomials (polynomials='legendre', --polynomials legendre)")
+            else:
+                hint = "; is a monomial repeated?"
             raise FitError(f"the Ritz matrix M is singular (condition number {cond:.3g} > {cond_max:.3g}){hint}")
         assert self._cholesky is not None  # a finite condition number: M was factored
         return scipy.linalg.cho_solve(self._cholesky, self.N.T).T
@@ -302,7 +308,8 @@ def plan_ritz(
     cost = fit_cost(basis_size=len(basis), factors=terms.dep_alphas.shape[0], forms=codistribution.r,
                     coordinates=n, dependent=len(dep), points=points, memory=memory, chunk_size=chunk_size)
     job = MomentJob(codistribution, region, rule, dep, terms.dep_alphas, cost.chunk_size, values)
-    return RitzPlan(report, rule, dep, terms, job, cost, kind)
+    # the rule's own count: a Sobol rule rounds its chunks down to a power of two
+    return RitzPlan(report, rule, dep, terms, job, cost._replace(chunks=job.chunks), kind)
 
 
 def _polynomials(basis: MonomialBasis, polynomials: str) -> str:
@@ -414,8 +421,13 @@ def _exact_stiffness(E: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarra
         c = E[k, j].astype(float)
         lowered = E[k].copy()
         lowered[:, j] -= 1
-        pair = lowered[:, None, :] + lowered[None, :, :]
-        M[np.ix_(k, k)] += np.outer(c, c) * box_moments(pair, lo, hi)
+        # rows in blocks: the pairs' exponents and moments take a few (rows, |k|, n)
+        # arrays, kept near one K x K matrix in all (the memory model counts 3 of them)
+        rows = max(1, (K * K) // (6 * max(1, k.size) * n))
+        for start in range(0, k.size, rows):
+            b = slice(start, start + rows)
+            pair = lowered[b, None, :] + lowered[None, :, :]
+            M[np.ix_(k[b], k)] += np.outer(c[b], c) * box_moments(pair, lo, hi)
     return M
 
 
@@ -482,7 +494,8 @@ def fit_variational(
             and a basis whose M alone does not fit is refused before any work.
         progress: A callable (done, total), ``True`` for a bar on stderr after 2 s,
             or None.
-        cond_max: Largest acceptable condition number of M.
+        cond_max: Largest acceptable condition number of M (in the 1-norm, see
+            :attr:`RitzSystem.condition`).
         label: Name of the augmenter.
         inspection: The region's inspection for ``codistribution`` when already run
             (see :func:`assemble_ritz`).

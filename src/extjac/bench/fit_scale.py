@@ -91,6 +91,11 @@ class FitScaleConfig:
     speedup_repeats: int = 3
     workers: tuple[int, ...] = (1, 2)
 
+    def sizes(self, robot: str) -> tuple[tuple[int, ...], int]:
+        """The degrees and the Sobol points of ``robot``'s throughput runs."""
+        return {"panda": (self.panda_degrees, self.panda_points),
+                "baxter": (self.baxter_degrees, self.baxter_points)}[robot]
+
     def __post_init__(self) -> None:
         if self.speedup_robot not in ROBOTS:
             raise InvalidValueError(f"speedup_robot must be one of {', '.join(ROBOTS)}, got {self.speedup_robot!r}")
@@ -221,14 +226,14 @@ def fit_scale(config: FitScaleConfig | None = None, log: Callable[[str], None] |
     say = log or (lambda _: None)
     started = time.perf_counter()
     setups = {robot: _Setup(robot) for robot in {"panda", "baxter", config.speedup_robot}
-              if robot == config.speedup_robot or getattr(config, f"{robot}_degrees")}
+              if robot == config.speedup_robot or config.sizes(robot)[0]}
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     rows: list[dict[str, Any]] = []
     for robot in ROBOTS:
-        for degree in getattr(config, f"{robot}_degrees"):
+        degrees, points = config.sizes(robot)
+        for degree in degrees:
             say(f"fit scale: {robot} degree {degree} chunk sums, this process ...")
-            rows.append(_throughput(setups[robot], degree, getattr(config, f"{robot}_points"), config.repeats,
-                                    warm_up=not rows))
+            rows.append(_throughput(setups[robot], degree, points, config.repeats, warm_up=not rows))
     say(f"fit scale: {config.speedup_robot} degree {config.speedup_degree} on {config.workers} local worker(s) ...")
     try:
         speedup = _speedup(setups[config.speedup_robot], config)

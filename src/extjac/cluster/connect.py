@@ -16,7 +16,7 @@ from typing import Any
 
 from .._validation import integer
 from ..errors import ClusterError, InvalidValueError
-from .runners import ChunkRunner, DaskRunner, InProcess
+from .runners import NO_WORKER_TIMEOUT, ChunkRunner, DaskRunner, InProcess
 
 __all__ = ["CONNECT_TIMEOUT", "DEATH_TIMEOUT", "MAX_WORKERS", "open_runner"]
 
@@ -33,7 +33,8 @@ _LOGGERS = ("distributed", "distributed.nanny", "distributed.worker", "distribut
 
 @contextlib.contextmanager
 def open_runner(
-    workers: int | None = None, scheduler: str | None = None, *, timeout: float = CONNECT_TIMEOUT
+    workers: int | None = None, scheduler: str | None = None, *, timeout: float = CONNECT_TIMEOUT,
+    no_worker_timeout: float = NO_WORKER_TIMEOUT,
 ) -> Iterator[ChunkRunner]:
     """The runner of a fit's chunks.
 
@@ -41,6 +42,8 @@ def open_runner(
         workers: Start a local cluster of this many single-threaded worker processes.
         scheduler: The address of a running Dask scheduler (``tcp://host:port``).
         timeout: Seconds to wait for the scheduler (or the local cluster) to answer.
+        no_worker_timeout: Seconds a scheduler may be without a worker, before the fit
+            and during it.
 
     Yields:
         :class:`~extjac.cluster.runners.InProcess` without ``workers`` and
@@ -48,7 +51,8 @@ def open_runner(
 
     Raises:
         InvalidValueError: Both given, or ``workers`` outside 1..:data:`MAX_WORKERS`.
-        ClusterError: Dask is not installed, or the scheduler cannot be reached.
+        ClusterError: Dask is not installed, the scheduler cannot be reached, or no
+            worker joins it within ``no_worker_timeout`` seconds.
     """
     if workers is not None and scheduler is not None:
         raise InvalidValueError("give either workers (a local cluster) or scheduler (an existing one), not both")
@@ -60,14 +64,15 @@ def open_runner(
         if scheduler is not None:
             client = _connect(scheduler, timeout)
             try:
-                yield DaskRunner(client, scheduler)
+                _wait_for_a_worker(client, scheduler, no_worker_timeout)
+                yield DaskRunner(client, scheduler, no_worker_timeout)
             finally:
                 client.close()
             return
         count = integer(workers, "workers", minimum=1, maximum=MAX_WORKERS)
         cluster, client = _local_cluster(count, timeout)
         try:
-            yield DaskRunner(client, cluster.scheduler_address)
+            yield DaskRunner(client, cluster.scheduler_address, no_worker_timeout)
         finally:
             client.close()
             cluster.close()
@@ -83,9 +88,14 @@ def _distributed() -> Any:
 
 def _connect(address: str, timeout: float) -> Any:
     from distributed import Client
+    from distributed.comm import get_address_host_port
 
-    if not isinstance(address, str) or not address.strip():
-        raise InvalidValueError(f"scheduler must be an address such as tcp://127.0.0.1:8786, got {address!r}")
+    try:
+        get_address_host_port(address)  # before any connection: a Client that fails half-built lingers
+    except (TypeError, ValueError):
+        raise InvalidValueError(
+            f"--scheduler must be a Dask scheduler's address such as tcp://127.0.0.1:8786, got {address!r}"
+        ) from None
     try:
         return Client(address, timeout=timeout, set_as_default=False)
     except (OSError, TimeoutError, ValueError) as exc:
@@ -96,12 +106,28 @@ def _connect(address: str, timeout: float) -> Any:
         ) from None
 
 
+def _wait_for_a_worker(client: Any, address: str, timeout: float) -> None:
+    """Return once the scheduler has a worker.
+
+    Raises:
+        ClusterError: None joined within ``timeout`` seconds.
+    """
+    try:
+        client.wait_for_workers(1, timeout=timeout)
+    except TimeoutError:
+        raise ClusterError(
+            f"the Dask scheduler at {address!r} has no worker (none joined within {timeout:g} s); start some "
+            f"(dask worker {address}) or use --workers N for a local cluster; nothing was saved"
+        ) from None
+
+
 def _local_cluster(workers: int, timeout: float) -> tuple[Any, Any]:
     """A scheduler and ``workers`` single-threaded worker processes on 127.0.0.1."""
     from distributed import Client, LocalCluster
 
     cluster = LocalCluster(
-        n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
+        n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+        dashboard_address=None, scheduler_kwargs={"dashboard": False},  # no web page, no fixed port
         silence_logs=logging.ERROR, death_timeout=DEATH_TIMEOUT,
         # one thread each: the workers share the cores, not the core's batches
         env={"EXTJAC_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"},
