@@ -34,6 +34,8 @@ from .region import Region, _coordinates
 MAX_RULE_POINTS = 1 << 31
 #: Largest ``chunk_size``: points evaluated at once.
 _MAX_CHUNK = 1 << 24
+#: The most 1-D rules a tensor rule keeps (regions x coordinates) for its chunks.
+_AXIS_CACHE = 256
 #: scipy's Sobol sequence has direction numbers for at most this many coordinates.
 _SOBOL_MAX_DIM = 21201
 
@@ -123,6 +125,22 @@ class _TensorRule(QuadratureRule):
         cols = _coordinates(coords, region.n)
         return max(1, -(-self.check_size(region, cols) // _chunk(chunk_size))) if cols else 1
 
+    def _axes(self, region: Region, cols: Sequence[int]) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The 1-D rules along ``cols``, made once per region and coordinate: every chunk
+        reads them, and a graded rule's take longer to make than a small chunk to sum."""
+        cache: dict[tuple[tuple[float, ...], tuple[float, ...], int], tuple[np.ndarray, np.ndarray]]
+        cache = self.__dict__.setdefault("_axis_cache", {})
+        box = (tuple(region.lower.tolist()), tuple(region.upper.tolist()))
+        out = []
+        for j in cols:
+            key = (*box, int(j))
+            if key not in cache:
+                if len(cache) >= _AXIS_CACHE:
+                    cache.clear()
+                cache[key] = self.one_dimensional(region, j)
+            out.append(cache[key])
+        return out
+
     def chunk(
         self, region: Region, coords: Sequence[int], chunk_size: int, index: int
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -131,7 +149,7 @@ class _TensorRule(QuadratureRule):
         index = _chunk_index(index, self.chunk_count(region, cols, chunk_size))
         if not cols:  # nothing to integrate over: one point of weight 1 (the empty product)
             return np.zeros((1, 0)), np.ones(1)
-        rules = [self.one_dimensional(region, j) for j in cols]
+        rules = self._axes(region, cols)
         shape = tuple(r[0].size for r in rules)
         start = index * chunk_size
         flat = np.arange(start, min(math.prod(shape), start + chunk_size))
