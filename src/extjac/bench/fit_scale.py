@@ -73,7 +73,8 @@ class FitScaleConfig:
         repeats: Runs per throughput median.
         speedup_robot: Robot of the speed-up job (one of :data:`ROBOTS`).
         speedup_degree: Its basis degree.
-        speedup_points: Its Sobol points (2^16: some 5 s in one process on a 2-core machine).
+        speedup_points: Its Sobol points (2^18: some 2 s in one process on a 2-core machine, long
+            enough that the scheduling of its chunks is a small part).
         speedup_chunk: Points a chunk of it (several chunks, so that two workers share them).
         speedup_repeats: Runs per worker-count median.
         workers: The local clusters' worker counts (the first is the speed-up's base).
@@ -85,9 +86,9 @@ class FitScaleConfig:
     baxter_points: int = 1 << 13
     repeats: int = 3
     speedup_robot: str = "baxter"
-    speedup_degree: int = 3
-    speedup_points: int = 1 << 16
-    speedup_chunk: int = 1 << 12
+    speedup_degree: int = 4
+    speedup_points: int = 1 << 18
+    speedup_chunk: int = 1 << 14
     speedup_repeats: int = 3
     workers: tuple[int, ...] = (1, 2)
 
