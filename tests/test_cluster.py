@@ -256,3 +256,21 @@ def test_the_job_travels_without_the_meshes():
     assert back.codistribution.task_map.robot.visual_model.ngeoms == 0
     a, b = plan.job.chunk(2), back.chunk(2)
     assert np.array_equal(a.moments, b.moments) and a.omega_norm_sq == b.omega_norm_sq
+
+
+def test_a_local_cluster_leaves_this_process_environment_as_it_was():
+    """distributed sets OMP_NUM_THREADS and the like for the workers it spawns; the
+    process that started the cluster (and its later subprocesses) keeps its own. (In a
+    process of its own: multiprocessing's helper process lives as long as its interpreter.)"""
+    child = """
+import os
+from extjac.cluster import open_runner
+before = dict(os.environ)
+with open_runner(workers=1) as runner:
+    inside = dict(os.environ) == before and runner.workers == 1
+print(inside, dict(os.environ) == before)
+"""
+    env = {k: v for k, v in os.environ.items() if k not in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
+    done = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True, timeout=300, env=env)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["True", "True"]

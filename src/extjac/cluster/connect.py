@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import logging
+import os
 from collections.abc import Iterator
 from typing import Any
 
@@ -125,13 +126,21 @@ def _local_cluster(workers: int, timeout: float) -> tuple[Any, Any]:
     """A scheduler and ``workers`` single-threaded worker processes on 127.0.0.1."""
     from distributed import Client, LocalCluster
 
-    cluster = LocalCluster(
-        n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-        dashboard_address=None, scheduler_kwargs={"dashboard": False},  # no web page, no fixed port
-        silence_logs=logging.ERROR, death_timeout=DEATH_TIMEOUT,
-        # one thread each: the workers share the cores, not the core's batches
-        env={"EXTJAC_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"},
-    )
+    # distributed sets OMP_NUM_THREADS and the like in this process's environment for the
+    # workers it spawns and leaves them there: every later subprocess of ours would run
+    # single-threaded; the workers get theirs through ``env``
+    saved = dict(os.environ)
+    try:
+        cluster = LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+            dashboard_address=None, scheduler_kwargs={"dashboard": False},  # no web page, no fixed port
+            silence_logs=logging.ERROR, death_timeout=DEATH_TIMEOUT,
+            # one thread each: the workers share the cores, not the core's batches
+            env={"EXTJAC_THREADS": "1", "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"},
+        )
+    finally:
+        os.environ.clear()
+        os.environ.update(saved)
     try:
         client = Client(cluster, timeout=timeout, set_as_default=False)
         client.wait_for_workers(workers, timeout=max(timeout, 60.0))
