@@ -34,7 +34,7 @@ from scipy.special import comb
 
 from ..errors import FitError
 from .monomials import _monomial_name
-from .ritz_moments import GradientTerms
+from .ritz_moments import GradientTerms, factor_products
 
 __all__ = [
     "legendre_dependent_values",
@@ -214,17 +214,12 @@ def legendre_dependent_values(
     dep_alphas = np.asarray(dep_alphas, dtype=np.int64)
     w = _widths(lo_dep, hi_dep)
     lo = np.asarray(lo_dep, dtype=float)
-    # factor-major (A, N), and only the factors with a nonzero code along each coordinate
-    # (a degree-d factor has at most d of them): rows gathered whole, several times faster
-    F = np.ones((dep_alphas.shape[0], pts.shape[0]))
-    for c in range(dep_alphas.shape[1]):
-        codes = dep_alphas[:, c]
-        nonzero = np.flatnonzero(codes)
-        if nonzero.size == 0:
-            continue
-        table = _legendre_table(2.0 * (pts[:, c] - lo[c]) / w[c] - 1.0, int(codes.max()) // 2, 2.0 / w[c])
-        F[nonzero] *= np.ascontiguousarray(table.T)[codes[nonzero]]
-    return F.T
+
+    def table(c: int, top: int) -> np.ndarray:
+        s = 2.0 * (pts[:, c] - lo[c]) / w[c] - 1.0
+        return np.ascontiguousarray(_legendre_table(s, top // 2, 2.0 / w[c]).T)
+
+    return factor_products(pts.shape[0], dep_alphas, table)
 
 
 def _legendre_table(s: np.ndarray, top: int, scale: float) -> np.ndarray:

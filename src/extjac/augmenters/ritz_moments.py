@@ -26,7 +26,7 @@ from ..codistribution import Codistribution
 from ..errors import CodistributionError, RegionError
 from ..quadrature import QuadratureRule, Region
 
-__all__ = ["ChunkSums", "GradientTerms", "MomentJob", "monomial_values"]
+__all__ = ["ChunkSums", "GradientTerms", "MomentJob", "factor_products", "monomial_values"]
 
 #: The values of the dependent factors at points: (points (N, d), factors (A, d)) → (N, A).
 FactorValues = Callable[[np.ndarray, np.ndarray], np.ndarray]
@@ -68,28 +68,42 @@ class ChunkSums(NamedTuple):
                          self.points + other.points)
 
 
-def monomial_values(pts: np.ndarray, alphas: np.ndarray) -> np.ndarray:
-    """Π_k pts[:, k]^alphas[a, k], shape (N, A), one coordinate at a time.
+def factor_products(
+    points: int, codes: np.ndarray, table: Callable[[int, int], np.ndarray]
+) -> np.ndarray:
+    """Π_c table(c)[codes[a, c]]: the factors' values, shape (points, A), one coordinate at a time.
 
-    The products of ``np.prod(pts[:, None] ** alphas, axis=2)`` (integer powers by
-    repeated multiplication) without its (N, A, d) intermediate (for a 100-joint
-    chain, gigabytes a chunk).
+    Factor-major (A, points) inside, and along each coordinate only the factors with a
+    nonzero code (a degree-d factor has at most d of them), whole rows gathered: no
+    (points, A, d) intermediate (for a 100-joint chain, gigabytes a chunk), and several
+    times faster than gathering every column.
+
+    Args:
+        points: N.
+        codes: Integer codes (A, d); code 0 is the factor 1 along that coordinate.
+        table: ``table(c, top)``, the values along coordinate c of every code up to
+            ``top``, shape (≥ top + 1, N).
     """
-    # factor-major (A, N), and only the monomials containing each coordinate: rows gathered whole
-    P = np.ones((alphas.shape[0], pts.shape[0]))
-    for k in range(alphas.shape[1]):
-        e = alphas[:, k]
-        nonzero = np.flatnonzero(e)
-        if nonzero.size == 0:
-            continue
-        # the powers 1, x, x², ... by repeated products and picked per monomial: one
-        # multiplication each instead of a call to pow per entry
-        powers = np.empty((int(e.max()) + 1, pts.shape[0]))
-        powers[0] = 1.0
-        for p in range(1, powers.shape[0]):
-            powers[p] = powers[p - 1] * pts[:, k]
-        P[nonzero] *= powers[e[nonzero]]
-    return P.T
+    F = np.ones((codes.shape[0], points))
+    for c in range(codes.shape[1]):
+        nonzero = np.flatnonzero(codes[:, c])
+        if nonzero.size:
+            F[nonzero] *= table(c, int(codes[:, c].max()))[codes[nonzero, c]]
+    return F.T
+
+
+def monomial_values(pts: np.ndarray, alphas: np.ndarray) -> np.ndarray:
+    """Π_k pts[:, k]^alphas[a, k], shape (N, A): :func:`factor_products` of the powers
+    1, x, x², … made by repeated products (one multiplication each, no pow)."""
+
+    def powers(c: int, top: int) -> np.ndarray:
+        out = np.empty((top + 1, pts.shape[0]))
+        out[0] = 1.0
+        for p in range(1, top + 1):
+            out[p] = out[p - 1] * pts[:, c]
+        return out
+
+    return factor_products(pts.shape[0], np.asarray(alphas), powers)
 
 
 @dataclass(frozen=True, eq=False)

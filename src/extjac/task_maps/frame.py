@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .. import backend
-from .._validation import as_point, as_points, check_finite, describe, plain_vector
+from .._validation import as_points, check_finite, describe, plain_point
 from ..charts import Chart, EulerChart, LogChart, PositionChart, get_chart
 from ..errors import InvalidValueError, ShapeError
 from ..robot import JointLimits, Robot
@@ -278,13 +278,9 @@ class FrameTaskMap(TaskMap):
     def value_and_jacobian(
         self, x: ArrayLike, reference: ArrayLike | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
-        point = plain_vector(x, self.n)
-        if point is not None:
-            # the solvers' hot path: skip the batch machinery for one finite point
-            ref = None if reference is None else plain_vector(reference, self.m)
-            if reference is not None and ref is None:
-                ref = as_point(reference, self.m, "reference")  # converts it, or names what is wrong
-            return self.value_and_jacobian_one(point, ref)
+        one = plain_point(x, reference, self.n, self.m)
+        if one is not None:  # the solvers' hot path: skip the batch machinery for one finite point
+            return self.value_and_jacobian_one(*one)
         single = np.ndim(x) == 1
         kin = self.kinematics(x)
         N = kin.position.shape[0]

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any, TypeAlias
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import as_point, as_points, name_list, plain_vector
+from .._validation import as_point, as_points, name_list, plain_point
 from ..charts import Chart, get_chart
 from ..errors import InvalidValueError, ShapeError
 from ..robot import JointLimits, Robot
@@ -157,13 +157,9 @@ class MultiFrameTaskMap(TaskMap):
         self, x: ArrayLike, reference: ArrayLike | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
         """k(x) and J(x) together, each frame's computed once."""
-        point = plain_vector(x, self.n)
-        if point is not None:
-            # the solvers' hot path: one finite point skips the batch machinery
-            ref = None if reference is None else plain_vector(reference, self.m)
-            if reference is not None and ref is None:
-                ref = as_point(reference, self.m, "reference")  # converts it, or names what is wrong
-            return self.value_and_jacobian_one(point, ref)
+        one = plain_point(x, reference, self.n, self.m)
+        if one is not None:  # the solvers' hot path: skip the batch machinery for one finite point
+            return self.value_and_jacobian_one(*one)
         pts, single = self._points(x)
         refs = self._split_reference(reference, pts.shape[0])
         parts = [t.value_and_jacobian(pts, r) for t, r in zip(self.tasks, refs, strict=True)]
