@@ -40,3 +40,22 @@ def test_figure_into_a_missing_directory(trajectories, tmp_path):
 
     with pytest.raises(OutputError, match="does not exist"):
         plot_trajectories(trajectories, tmp_path / "nope" / "p.png")
+
+
+def test_a_joint_that_does_not_move_reads_plain_ticks(trajectories):
+    """POLYCRANK's x3 stays at π/2 to rounding on Problem 1: its panel's tick labels are
+    plain numbers of a few digits, with no offset or exponent written beside the axis."""
+    from extjac.viz.plots import trajectory_figure
+
+    fig = trajectory_figure(trajectories, "Problem 1")
+    fig.canvas.draw()
+    x3 = fig.axes[2]
+    assert x3.get_title() == "x3"
+    assert np.ptp(np.concatenate([t.x[:, 2] for t in trajectories.values()])) < 1e-6  # the signal is constant
+    labels = [t.get_text().replace("\u2212", "-") for t in x3.get_yticklabels() if t.get_text()]
+    assert x3.yaxis.get_offset_text().get_text() == ""
+    assert labels and all(len(text.split(".")[-1]) <= 3 for text in labels), labels
+    low, high = x3.get_ylim()
+    assert low < np.pi / 2 < high and high - low >= 0.01
+    for ax in fig.axes[:2]:  # moving joints keep their own range
+        assert ax.yaxis.get_offset_text().get_text() == ""

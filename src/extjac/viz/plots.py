@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -58,6 +58,24 @@ def _save(fig: Figure, path: str | os.PathLike) -> Path:
     return write_bytes_atomic(path, buf.getvalue())
 
 
+#: A signal whose range is below this (rad) is drawn as constant: on a window of
+#: :data:`FLAT_WINDOW` around its mean, so that its ticks read 1.570, 1.571, not
+#: 1.5707963267935 … 1.5707963267960 (a joint that does not move, to rounding).
+FLAT_RANGE = 1e-6
+#: Half-height (rad) of the window of a constant signal.
+FLAT_WINDOW = 0.01
+
+
+def _plain_axis(ax: Any, values: np.ndarray) -> None:
+    """Plain y tick labels (no offset, no scientific notation); a near-constant signal
+    on a window around its mean."""
+    finite = values[np.isfinite(values)]
+    if finite.size and float(np.ptp(finite)) < FLAT_RANGE:
+        middle = float(np.mean(finite))
+        ax.set_ylim(middle - FLAT_WINDOW, middle + FLAT_WINDOW)
+    ax.ticklabel_format(axis="y", useOffset=False, style="plain")
+
+
 def plot_trajectories(
     trajectories: Mapping[str, Trajectory],
     path: str | os.PathLike,
@@ -75,6 +93,14 @@ def plot_trajectories(
     Returns:
         The path written.
     """
+    return _save(trajectory_figure(trajectories, title, joint_names), path)
+
+
+def trajectory_figure(
+    trajectories: Mapping[str, Trajectory], title: str = "", joint_names: Sequence[str] | None = None
+) -> Figure:
+    """The figure of :func:`plot_trajectories`: a panel per joint (rad against θ), then
+    the squared joint speed (rad² against θ)."""
     items = list(trajectories.items())
     n: int = items[0][1].x.shape[1]
     cols = 4
@@ -89,7 +115,7 @@ def plot_trajectories(
         ax.set_title(names[i], fontsize=10)
         ax.set_xlabel("θ")
         ax.set_ylabel(f"{names[i]} [rad]")
-        ax.ticklabel_format(axis="y", useOffset=False)
+        _plain_axis(ax, np.concatenate([traj.x[:, i] for _, traj in items]))
         ax.grid(alpha=0.3)
     ax = axes[n]
     for k, (label, traj) in enumerate(items):
@@ -103,7 +129,7 @@ def plot_trajectories(
         ax.set_visible(False)
     if title:
         fig.suptitle(title, fontsize=12)
-    return _save(fig, path)
+    return fig
 
 
 def plot_repeatability(
