@@ -59,3 +59,30 @@ def test_a_joint_that_does_not_move_reads_plain_ticks(trajectories):
     assert low < np.pi / 2 < high and high - low >= 0.01
     for ax in fig.axes[:2]:  # moving joints keep their own range
         assert ax.yaxis.get_offset_text().get_text() == ""
+
+
+def test_the_repeat_figure_shows_the_drift_beside_every_joint(tmp_path):
+    """pinv against Eq. 28 on POLYCRANK's circle: a drift panel, then one panel a joint
+    with both methods' lines over the loops, every axis labelled with its unit."""
+    import extjac
+    from extjac.cyclic import repeat
+    from extjac.inverses import ExtendedJacobian, PseudoInverse
+    from extjac.paper import polycrank as pc
+    from extjac.paths import CirclePath
+    from extjac.viz.plots import plot_repeat_motion, repeat_motion_figure
+
+    task = extjac.FrameTaskMap(extjac.load_robot("polycrank"), "tool", "zxz")
+    x0 = np.array(pc.PROBLEM_1.x0)
+    path = CirclePath(task.value(x0), radius=0.05, period=10.0)
+    results = {"pinv": repeat(task, PseudoInverse(), x0, path, 3),
+               "eq28": repeat(task, ExtendedJacobian(pc.eq28_augmenter()), x0, path, 3)}
+    out = plot_repeat_motion(results, tmp_path / "r.png", title="POLYCRANK")
+    assert_real_png(out, (1200, 620))
+    fig = repeat_motion_figure(results, "POLYCRANK")
+    shown = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(shown) == 8 and shown[0].get_yscale() == "log" and shown[0].get_xlabel() == "cycle"
+    for i, ax in enumerate(shown[1:]):
+        assert ax.get_title() == f"x{i + 1}" and ax.get_ylabel() == f"x{i + 1} [rad]"
+        assert ax.get_xlabel() == "loop (θ / period)" and len(ax.get_lines()) == 2
+        for line in ax.get_lines():  # over the three loops
+            assert line.get_xdata()[0] == 0 and abs(line.get_xdata()[-1] - 3) < 1e-9

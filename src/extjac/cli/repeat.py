@@ -154,10 +154,10 @@ def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
         "methods": {m: r.to_dict() for m, r in results.items()}, "excluded_joints": list(robot.excluded_joints),
     }
     if args.plot:
-        from ..viz.plots import plot_repeatability
+        from ..viz.plots import plot_repeat_motion
 
-        title = f"{robot.name}: drift after each loop of a {args.radius:g} m circle"
-        out["plot"] = str(plot_repeatability({m: r.drift for m, r in results.items()}, args.plot, title=title))
+        title = f"{robot.name}: drift after each loop of a {args.radius:g} m circle, and the joints over the loops"
+        out["plot"] = str(plot_repeat_motion(results, args.plot, title=title))
         outputs.wrote(args.plot)
     if args.animate:
         from ..viz.meshcat import write_animation_html

@@ -21,9 +21,11 @@ from .._io import write_bytes_atomic
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
+    from ..cyclic import RepeatResult
     from ..solver import Trajectory
 
-__all__ = ["COLORS", "color_of", "plot_repeatability", "plot_trajectories"]
+__all__ = ["COLORS", "color_of", "plot_repeat_motion", "plot_repeatability", "plot_trajectories",
+           "repeat_motion_figure", "trajectory_figure"]
 
 #: Colours of the paper's four algorithms (and a cycle for others).
 COLORS = {
@@ -146,16 +148,72 @@ def plot_repeatability(
     """
     fig = _figure((8, 5))
     ax = fig.subplots()
+    _drift_panel(ax, drifts)
+    ax.set_title(title)
+    return _save(fig, path)
+
+
+def plot_repeat_motion(
+    results: Mapping[str, RepeatResult],
+    path: str | os.PathLike,
+    title: str = "Repeatability on a closed task path",
+    joint_names: Sequence[str] | None = None,
+) -> Path:
+    """The drift after each loop beside what every joint does over the loops.
+
+    The first panel is :func:`plot_repeatability`'s (‖x − x0‖ after each loop, rad, log
+    scale); then one panel per joint, x_j (rad) against the loops θ / P, one line per
+    method in the figures' colours: the pseudo-inverse's joints wander from loop to
+    loop, an extended Jacobian's retrace the same curve.
+
+    Args:
+        results: {label: :class:`~extjac.cyclic.RepeatResult`}.
+        path: PNG file to write (1200 px wide, 310 px a row of four panels).
+        title: Figure title.
+        joint_names: Names for the panels (default x1..xn).
+    """
+    return _save(repeat_motion_figure(results, title, joint_names), path)
+
+
+def repeat_motion_figure(
+    results: Mapping[str, RepeatResult], title: str = "", joint_names: Sequence[str] | None = None
+) -> Figure:
+    """The figure of :func:`plot_repeat_motion`."""
+    items = list(results.items())
+    n = int(items[0][1].trajectory.x.shape[1])
+    cols = 4
+    rows = int(np.ceil((n + 1) / cols))
+    fig = _figure((12, 3.1 * rows))
+    axes = fig.subplots(rows, cols, squeeze=False).ravel()
+    names = list(joint_names) if joint_names else [f"x{i + 1}" for i in range(n)]
+    _drift_panel(axes[0], {label: r.drift for label, r in items})
+    for i in range(n):
+        ax = axes[i + 1]
+        for k, (label, r) in enumerate(items):
+            ax.plot(r.trajectory.theta / r.period, r.trajectory.x[:, i], color=color_of(label, k), lw=1.2,
+                    label=label)
+        ax.set_title(names[i], fontsize=10)
+        ax.set_xlabel("loop (θ / period)")
+        ax.set_ylabel(f"{names[i]} [rad]")
+        _plain_axis(ax, np.concatenate([r.trajectory.x[:, i] for _, r in items]))
+        ax.grid(alpha=0.3)
+    for ax in axes[n + 1:]:
+        ax.set_visible(False)
+    if title:
+        fig.suptitle(title, fontsize=12)
+    return fig
+
+
+def _drift_panel(ax: Any, drifts: Mapping[str, ArrayLike]) -> None:
+    """‖x − x0‖ after each cycle, log scale (values below 1e-16 drawn at 1e-16)."""
+    from matplotlib.ticker import MaxNLocator
+
     floor = 1e-16
     for k, (label, d) in enumerate(drifts.items()):
         d = np.maximum(np.asarray(d, dtype=float), floor)
         ax.semilogy(np.arange(1, d.size + 1), d, "o-", color=color_of(label, k), lw=1.8, label=label)
-    from matplotlib.ticker import MaxNLocator
-
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("cycle")
     ax.set_ylabel("‖x − x0‖ after the cycle [rad]")
-    ax.set_title(title)
     ax.grid(alpha=0.3, which="both")
-    ax.legend()
-    return _save(fig, path)
+    ax.legend(fontsize=8)
