@@ -39,7 +39,7 @@ def test_exit_code_and_files(reproduced):
     code, results, out = reproduced
     assert code == 0
     expected = {"problem1.png", "problem2.png", "repeatability.png", "animation_problem1.html",
-                "animation_problem2.html", "results.json", "variational.json"}
+                "animation_problem2.html", "results.json", "variational.json", "index.html"}
     assert expected <= {p.name for p in out.iterdir()}
     assert not [p for p in out.iterdir() if p.name.startswith(".")]  # no temporaries left
     on_disk = json.loads((out / "results.json").read_text())
@@ -84,6 +84,47 @@ def test_pngs_open_and_are_not_blank(reproduced, name, size):
         px = np.asarray(img.convert("RGB")).astype(int)
     background = np.median(px.reshape(-1, 3), axis=0)
     assert np.mean(np.abs(px - background).sum(axis=2) > 30) > 0.03
+
+
+def test_the_report_page_holds_every_result(reproduced):
+    """index.html: Table 1 with the paper's printed numbers beside extjac's, Eq. 28, the
+    three figures embedded as the PNGs on disk, links to both animations."""
+    import base64
+    import re
+
+    _, results, out = reproduced
+    page = (out / "index.html").read_text()
+    assert results["files"]["report"] == str(out / "index.html")
+    for problem, row in results["table1"].items():
+        for algorithm, cell in row.items():
+            assert f"{cell['velocity_norm']:.6f} / {pc.TABLE1[problem][algorithm]:.6f}" in page
+    for name, printed in pc.EQ28_COEFFICIENTS.items():
+        assert f"<td class=name>{name}</td><td>{results['eq28'][name]['fitted']:.6f}</td><td>{printed:.6f}</td>" in page
+    images = re.findall(r"src='data:image/png;base64,([^']+)'", page)
+    on_disk = [(out / f).read_bytes() for f in ("problem1.png", "problem2.png", "repeatability.png")]
+    assert sorted(base64.b64decode(i) for i in images) == sorted(on_disk)
+    assert "href='animation_problem1.html'" in page and "href='animation_problem2.html'" in page
+
+
+def test_the_report_page_renders_in_a_browser(reproduced, tmp_path):
+    """Headless Chromium opens index.html from the folder (no server): the DOM has Table 1,
+    and the screenshot shows the figures' pinv blue, which only the embedded PNGs draw."""
+    import subprocess
+
+    from test_meshcat import chromium
+
+    exe = chromium()
+    page = reproduced[2] / "index.html"
+    flags = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-sync",
+             f"--user-data-dir={tmp_path / 'profile'}", "--virtual-time-budget=3000"]
+    dom = subprocess.run([*flags, "--dump-dom", page.as_uri()], capture_output=True, text=True, timeout=120).stdout
+    assert "Table 1: velocity norms" in dom and "0.645166" in dom and "<img" in dom
+    png = tmp_path / "page.png"
+    subprocess.run([*flags, "--window-size=1300,4200", f"--screenshot={png}", page.as_uri()], capture_output=True,
+                   timeout=120, check=False)
+    px = np.asarray(Image.open(png).convert("RGB")).astype(int)
+    blue = np.array([0x1F, 0x4E, 0x9C])  # COLORS["pinv"]
+    assert np.count_nonzero(np.abs(px - blue).sum(axis=2) < 40) > 500
 
 
 def test_text_report(reproduced):

@@ -116,6 +116,9 @@ def _reproduce(out_dir: Path, animation: bool, say: Say, files: dict[str, str]) 
     if animation:
         write_animations(out, robot, trajectories, files, say)
 
+    from .report_page import REPORT_PAGE, write_report_page
+
+    files["report"] = str(out / REPORT_PAGE)
     results = {
         "table1": table,
         "eq28": eq28_comparison(fit),
@@ -130,6 +133,7 @@ def _reproduce(out_dir: Path, animation: bool, say: Say, files: dict[str, str]) 
         "files": files,
         "wall_time": time.perf_counter() - started,
     }
+    write_report_page(results, out)
     write_json_atomic(out / "results.json", to_jsonable(results))
     files["results"] = str(out / "results.json")
     return results
