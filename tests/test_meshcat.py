@@ -242,3 +242,27 @@ def test_cylinder_rotation_takes_y_to_the_link():
         R = _y_to(d)
         assert np.allclose(R @ [0.0, 1.0, 0.0], d, atol=1e-12)
         assert np.allclose(R.T @ R, np.eye(3), atol=1e-12) and np.isclose(np.linalg.det(R), 1.0)
+
+
+def test_the_legend_is_on_the_rendered_page(polycrank_robot, problem1, tmp_path):
+    """Every method's name, velocity norm and drift are in the page's DOM as Chromium
+    renders it (not only in meshcat's scene tree), in a box whose colour swatches, the
+    figures' colours, are drawn in the top-left corner of the screenshot."""
+    from extjac.viz.plots import COLORS
+
+    exe = chromium()
+    trajs = {k: problem1[k] for k in ("pinv", "eq28")}
+    page = write_animation_html(polycrank_robot, trajs, tmp_path / "legend.html", drift={"pinv": 0.16, "eq28": 1e-11})
+    profile = tmp_path / "profile-dom"
+    dom = subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
+                          "--use-angle=swiftshader", "--no-first-run", f"--user-data-dir={profile}",
+                          "--virtual-time-budget=3000", "--dump-dom", page.as_uri()],
+                         capture_output=True, text=True, timeout=120).stdout
+    for label in trajs:
+        assert f"{label}: velocity norm {trajs[label].velocity_norm:.4g}" in dom
+    assert "drift 0.16 rad" in dom and "drift 1e-11 rad" in dom
+    px = screenshot(exe, page, tmp_path / "legend.png", tmp_path)
+    corner = px[:80, :400]
+    for label in trajs:
+        rgb = np.array([int(COLORS[label][i:i + 2], 16) for i in (1, 3, 5)])
+        assert np.count_nonzero(np.abs(corner - rgb).sum(axis=2) < 30) >= 100, label  # a 14 x 14 swatch

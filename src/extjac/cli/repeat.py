@@ -163,7 +163,9 @@ def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
         from ..viz.meshcat import write_animation_html
 
         trajectories = {m: r.trajectory for m, r in results.items()}
-        out["animation"] = str(write_animation_html(robot, trajectories, args.animate, frame=frames_of(task)))
+        drift = {m: float(max(r.drift, default=0.0)) for m, r in results.items()}
+        out["animation"] = str(write_animation_html(robot, trajectories, args.animate, drift=drift,
+                                                    frame=frames_of(task)))
         outputs.wrote(args.animate)
     code = EXIT_OK if all(r.status.success for r in results.values()) else EXIT_INCOMPLETE
     for m, r in results.items():

@@ -44,7 +44,7 @@ if TYPE_CHECKING:
     from ..solver import Trajectory
     from ..task_maps import FrameTaskMap
 
-__all__ = ["AnimationScene", "build_animation", "hex_to_rgba", "write_animation_html"]
+__all__ = ["AnimationScene", "build_animation", "hex_to_rgba", "legend_html", "write_animation_html"]
 
 LAYOUTS = ("overlay", "side-by-side")
 #: Seconds to wait for each reply of the meshcat server before giving up on it.
@@ -393,12 +393,21 @@ def _translation(p: ArrayLike) -> np.ndarray:
 
 
 def write_animation_html(
-    robot: Robot, trajectories: Mapping[str, Trajectory], path: str | os.PathLike[str], **options: Any
+    robot: Robot, trajectories: Mapping[str, Trajectory], path: str | os.PathLike[str],
+    drift: Mapping[str, float] | None = None, **options: Any,
 ) -> Path:
-    """Write a self-contained static HTML animation (no server needed to view it).
+    """Write a self-contained static HTML animation (no server needed to view it), with
+    a legend on the page: each method's colour (the figures'), name and velocity norm
+    ∫‖dx/dθ‖² dθ, and its drift when given.
 
     Takes the options of :func:`build_animation`; its server is stopped once the page
     is exported. The page is written atomically.
+
+    Args:
+        robot, trajectories: As for :func:`build_animation`.
+        path: The page to write.
+        drift: {label: the largest ‖x − x0‖ after a loop (rad)} for the legend, or None.
+        options: :func:`build_animation`'s keyword options.
 
     Returns:
         The path written.
@@ -409,5 +418,28 @@ def write_animation_html(
             html = scene.vis.static_html()
     finally:
         scene.close()
-    return write_text_atomic(path, html)
+    legend = legend_html(trajectories, options.get("colors"), drift)
+    return write_text_atomic(path, html.replace("</body>", legend + "</body>", 1))
+
+
+def legend_html(
+    trajectories: Mapping[str, Trajectory], colors: Mapping[str, str] | None = None,
+    drift: Mapping[str, float] | None = None,
+) -> str:
+    """The page's legend: a box in the top-left corner, one row a method (its colour as
+    in :func:`build_animation` and the figures, its name, velocity norm, drift)."""
+    import html as markup
+
+    from .plots import color_of
+
+    rows = []
+    for k, (label, traj) in enumerate(trajectories.items()):
+        colour = (colors or {}).get(label) or color_of(label, k)
+        moved = "" if drift is None or label not in drift else f", drift {drift[label]:.2g} rad"
+        rows.append(f"<div><span style='display:inline-block;width:14px;height:14px;background:{colour};"
+                    f"margin-right:6px;vertical-align:middle'></span>{markup.escape(label)}: velocity norm "
+                    f"{traj.velocity_norm:.4g}{moved}</div>")
+    return ("<div id='extjac-legend' style='position:fixed;top:10px;left:10px;z-index:10;background:rgba(255,255,"
+            "255,0.92);padding:8px 10px;border-radius:6px;font:14px system-ui,sans-serif;color:#222'>"
+            + "".join(rows) + "</div>")
 
