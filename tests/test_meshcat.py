@@ -247,7 +247,8 @@ def test_cylinder_rotation_takes_y_to_the_link():
 def test_the_legend_is_on_the_rendered_page(polycrank_robot, problem1, tmp_path):
     """Every method's name, velocity norm and drift are in the page's DOM as Chromium
     renders it (not only in meshcat's scene tree), in a box whose colour swatches, the
-    figures' colours, are drawn in the top-left corner of the screenshot."""
+    figures' colours, are drawn in the top-left corner of the screenshot; a floor is
+    drawn under the robots."""
     from extjac.viz.plots import COLORS
 
     exe = chromium()
@@ -266,3 +267,6 @@ def test_the_legend_is_on_the_rendered_page(polycrank_robot, problem1, tmp_path)
     for label in trajs:
         rgb = np.array([int(COLORS[label][i:i + 2], 16) for i in (1, 3, 5)])
         assert np.count_nonzero(np.abs(corner - rgb).sum(axis=2) < 30) >= 100, label  # a 14 x 14 swatch
+    bottom = px[300:]  # the floor under the robots: grey (r = g = b), where the background is blue
+    grey = (np.ptp(bottom, axis=2) < 12) & (bottom.min(axis=2) > 120)
+    assert np.mean(grey) > 0.2

@@ -370,8 +370,8 @@ def _place_camera(
     vis: Any, tool: FrameTaskMap, trajectories: Mapping[str, Trajectory], spacing: float, count: int
 ) -> None:
     """Frame the robots: meshcat 0.3's camera orbits the world origin, so the scene is
-    shifted to put the middle of the motion there (the floor grid, which would not
-    follow, is hidden)."""
+    shifted to put the middle of the motion there (meshcat's grid, which would not
+    follow, is hidden; a floor of our own at z = 0 moves with the scene)."""
     points = np.vstack([tool.kinematics(t.x[[0, -1]]).position for t in trajectories.values()])
     target = points.mean(axis=0)
     target[2] *= 0.55
@@ -380,9 +380,20 @@ def _place_camera(
     shift = _translation(-target)
     vis["extjac"].set_transform(shift)
     vis["/Grid"].set_property("visible", False)
+    _add_floor(vis, target, span)
     vis["/Axes"].set_property("visible", False)
     # the camera's frame is y-up: (a, b, c) here is (a, -c, b) in the world
     vis["/Cameras/default/rotated/<object>"].set_property("position", [0.4 * span, 0.5 * span, 0.5 * span])
+
+
+def _add_floor(vis: Any, target: np.ndarray, span: float) -> None:
+    """A light square at the world's z = 0 under the robots (one object: a few bytes of
+    the page), 2 span wide, centred below the middle of the motion."""
+    import meshcat.geometry as g
+
+    vis["extjac/floor"].set_object(g.Box([2.0 * span, 2.0 * span, 0.002]),
+                                   g.MeshLambertMaterial(color=0xD8D8D8))
+    vis["extjac/floor"].set_transform(_translation([target[0], target[1], -0.002]))
 
 
 def _translation(p: ArrayLike) -> np.ndarray:
