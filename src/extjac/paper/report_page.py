@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import Any
 
 from .._io import write_bytes_atomic
-from .experiments import ALGORITHMS
 
 __all__ = ["REPORT_PAGE", "write_report_page"]
 
@@ -64,10 +63,11 @@ def _table(head: list[str], rows: list[list[str]], names: int = 1) -> str:
 
 
 def _table1(table: Mapping[str, Any]) -> str:
-    head = ["Problem"] + [f"{a}: extjac / paper / diff" for a in ALGORITHMS]
+    algorithms = list(next(iter(table.values())))  # the columns in the order the experiments ran them
+    head = ["Problem"] + [f"{a}: extjac / paper / diff" for a in algorithms]
     rows = [[f"Problem {name}"] + [
         f"{row[a]['velocity_norm']:.6f} / {row[a]['paper']:.6f} / {100 * row[a]['relative_difference']:+.3f} %"
-        for a in ALGORITHMS] for name, row in table.items()]
+        for a in algorithms] for name, row in table.items()]
     return ("<h2>Table 1: velocity norms ∫‖dx/dθ‖² dθ over [0, 10] (γ = 1)</h2>" + _table(head, rows)
             + "<p class='note'>The paper's non-optimal map was random and unpublished: only its order of magnitude "
               "compares.</p>")
