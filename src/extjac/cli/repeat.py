@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -39,7 +40,7 @@ from .options import (
     method_help,
     method_options,
 )
-from .outputs import Outputs, check_output_files
+from .outputs import Outputs, check_output_directory, check_output_files
 from .values import bounded_option, integer_option, number
 
 __all__ = ["MAX_CYCLES", "PATHS", "check_path_options", "path_of", "register"]
@@ -77,7 +78,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="one or more of " + method_help("pinv"))
     add_method_options(p)
     add_run_options(p)
-    p.add_argument("--plot", default=None, metavar="FILE.png", help="draw the drift per cycle")
+    p.add_argument("--plot", default=None, metavar="FILE.png",
+                   help="draw the drift after each loop beside every joint over the loops")
+    p.add_argument("--report", default=None, metavar="DIR",
+                   help="write DIR/index.html: the loops' table, figure and animation on one page (no server)")
     p.add_argument("--animate", default=None, metavar="FILE.html",
                    help="also write a static meshcat animation of the cycles")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -130,7 +134,10 @@ def run(args: argparse.Namespace) -> int:
     started = time.monotonic()
     check_path_options(args)
     check_output_files(plot=args.plot, animate=args.animate)
-    outputs = Outputs("extjac repeat", args.plot, args.animate)
+    if args.report is not None:
+        check_output_directory("--report", args.report)
+    page = None if args.report is None else str(Path(args.report) / "index.html")  # the report's page
+    outputs = Outputs("extjac repeat", args.plot, args.animate, page)
     with outputs.interruptible():
         return _run(args, started, outputs)
 
@@ -159,6 +166,12 @@ def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
         title = f"{robot.name}: drift after each loop of a {args.radius:g} m circle, and the joints over the loops"
         out["plot"] = str(plot_repeat_motion(results, args.plot, title=title))
         outputs.wrote(args.plot)
+    if args.report:
+        from ..viz.repeat_report import write_repeat_report  # matplotlib and meshcat: only when asked
+
+        title = f"extjac repeat: {robot.name}, {args.cycles} loops of {args.path}"
+        out["report"] = write_repeat_report(robot, results, args.report, title, frames_of(task))
+        outputs.wrote(out["report"]["report"])
     if args.animate:
         from ..viz.meshcat import write_animation_html
 
