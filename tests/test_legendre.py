@@ -10,6 +10,7 @@ import pytest
 from numpy.polynomial import legendre as npleg
 
 from extjac.augmenters.legendre import (
+    check_lower_set,
     legendre_dependent_values,
     legendre_gradient_terms,
     legendre_stiffness,
@@ -190,6 +191,17 @@ def test_monomial_conversion_refuses_a_non_lower_set() -> None:
         legendre_to_monomials(np.array([[1, 0], [1, 0]]), np.ones(2), np.zeros(2), np.ones(2))
     with pytest.raises(FitError, match="widths"):
         legendre_stiffness(np.array([[1, 0]]), np.zeros(2), np.array([1.0, 0.0]))
+
+
+def test_the_lower_set_check_is_the_conversions() -> None:
+    """check_lower_set refuses what the conversion refuses, with the same message, and
+    passes a full basis (with or without its constant)."""
+    with pytest.raises(FitError, match=r"monomial x1\*x2 is missing \(it is below x1\^2\*x2\)"):
+        check_lower_set(np.array([[1, 0], [2, 1], [0, 1]]))
+    with pytest.raises(FitError, match="repeated"):
+        check_lower_set(np.array([[1, 0], [1, 0]]))
+    check_lower_set(MonomialBasis.full(4, 3).exponents)
+    check_lower_set(MonomialBasis.full(3, 2, min_degree=0).exponents)
 
 
 def test_condition_panda_like_degree_5() -> None:

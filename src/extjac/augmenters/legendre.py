@@ -37,6 +37,7 @@ from .monomials import _monomial_name
 from .ritz_moments import GradientTerms, factor_products
 
 __all__ = [
+    "check_lower_set",
     "legendre_dependent_values",
     "legendre_gradient_terms",
     "legendre_stiffness",
@@ -274,6 +275,20 @@ def legendre_to_monomials(E: np.ndarray, F: np.ndarray, lo: np.ndarray, hi: np.n
     np.add.at(T, (k[kept], target[kept]), value[kept])
     G = F2 @ T
     return G if F_arr.ndim == 2 else G[0]
+
+
+def check_lower_set(E: np.ndarray) -> None:
+    """Refuse exponent rows :func:`legendre_to_monomials` cannot write back: not a lower
+    set apart from the zero row, or a repeated row (the same check, without building the
+    K × K map).
+
+    Raises:
+        FitError: Naming the first missing monomial and a row needing it, or the repetition.
+    """
+    E = np.asarray(E, dtype=np.int64)
+    top = int(E.max()) if E.size else 0
+    k, beta, _ = _sub_exponents(E, np.ones((E.shape[1], top + 1, top + 1)))
+    _row_index(E, beta, k)
 
 
 def _power_coefficients(top: int, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:

@@ -59,6 +59,7 @@ from ..task_maps import TaskMap
 from .base import DesignInfo
 from .fit_cost import DEFAULT_FIT_MEMORY, MAX_CHUNK, MIN_FIT_CHUNK, FitCost, fit_cost
 from .legendre import (
+    check_lower_set,
     legendre_dependent_values,
     legendre_gradient_terms,
     legendre_stiffness,
@@ -241,17 +242,14 @@ class RitzPlan(NamedTuple):
 
     Attributes:
         report: The region's inspection.
-        rule: The rule, graded toward the faces the inspection found.
-        dependent: The coordinates ω depends on (0-based).
         terms: The basis gradients' terms, split into dependent and independent parts.
-        job: The chunks of the moments of ω.
+        job: The chunks of the moments of ω (over the rule graded toward the faces the
+            inspection found, on the coordinates ω depends on).
         cost: Memory, chunks and flops (:func:`~extjac.augmenters.fit_cost.fit_cost`).
         polynomials: ``"legendre"`` or ``"monomial"``.
     """
 
     report: RegionReport
-    rule: QuadratureRule
-    dependent: tuple[int, ...]
     terms: GradientTerms
     job: MomentJob
     cost: FitCost
@@ -309,7 +307,7 @@ def plan_ritz(
                     coordinates=n, dependent=len(dep), points=points, memory=memory, chunk_size=chunk_size)
     job = MomentJob(codistribution, region, rule, dep, terms.dep_alphas, cost.chunk_size, values)
     # the rule's own count: a Sobol rule rounds its chunks down to a power of two
-    return RitzPlan(report, rule, dep, terms, job, cost._replace(chunks=job.chunks), kind)
+    return RitzPlan(report, terms, job, cost._replace(chunks=job.chunks), kind)
 
 
 def _polynomials(basis: MonomialBasis, polynomials: str) -> str:
@@ -318,14 +316,14 @@ def _polynomials(basis: MonomialBasis, polynomials: str) -> str:
     Raises:
         InvalidValueError: Not one of :data:`POLYNOMIALS`.
         FitError: ``legendre`` for a basis that is not a lower set (named by
-            :func:`~extjac.augmenters.legendre.legendre_to_monomials`).
+            :func:`~extjac.augmenters.legendre.check_lower_set`).
     """
     if polynomials not in POLYNOMIALS:
         raise InvalidValueError(f"polynomials must be one of {', '.join(POLYNOMIALS)}, got {describe(polynomials)}")
     if polynomials == "monomial":
         return "monomial"
-    try:  # the conversion back checks that the basis is a lower set
-        legendre_to_monomials(basis.exponents, np.zeros((1, len(basis))), np.zeros(basis.n), np.ones(basis.n))
+    try:
+        check_lower_set(basis.exponents)
     except FitError:
         if polynomials == "legendre":
             raise
@@ -381,10 +379,10 @@ def assemble_ritz(
     stiffness = legendre_stiffness if plan.polynomials == "legendre" else _exact_stiffness
     M = stiffness(basis.exponents, lo, hi)
     sums = (runner or InProcess()).run(plan.job, progress)
-    ind = [j for j in range(codistribution.n) if j not in plan.dependent]
+    ind = [j for j in range(codistribution.n) if j not in plan.job.dependent]
     vol_ind = float(np.prod(hi[ind] - lo[ind])) if ind else 1.0
     N = _load_vector(plan.terms, sums.moments, codistribution.r, len(basis))
-    return RitzSystem(basis, M, N, sums.omega_norm_sq * vol_ind, region, plan.rule.to_dict(), sums.points,
+    return RitzSystem(basis, M, N, sums.omega_norm_sq * vol_ind, region, plan.job.rule.to_dict(), sums.points,
                       plan.report, plan.polynomials)
 
 
