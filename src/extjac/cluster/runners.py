@@ -44,10 +44,6 @@ class ChunkRunner(ABC):
         """Processes computing chunks (for the cost model's estimate)."""
 
     @abstractmethod
-    def describe(self) -> str:
-        """Where the chunks run, for messages and reports."""
-
-    @abstractmethod
     def run(self, job: MomentJob, progress: Progress | None = None) -> ChunkSums:
         """The sums of all of ``job``'s chunks, added in index order.
 
@@ -63,9 +59,6 @@ class InProcess(ChunkRunner):
     @property
     def workers(self) -> int:
         return 1
-
-    def describe(self) -> str:
-        return "this process"
 
     def run(self, job: MomentJob, progress: Progress | None = None) -> ChunkSums:
         total = job.empty()
@@ -98,9 +91,6 @@ class DaskRunner(ChunkRunner):
     def workers(self) -> int:
         return max(1, len(self.client.scheduler_info()["workers"]))
 
-    def describe(self) -> str:
-        return f"{self.workers} Dask worker(s) of the scheduler at {self.address}"
-
     def run(self, job: MomentJob, progress: Progress | None = None) -> ChunkSums:
         count = job.chunks
         data = self.client.scatter(dumps_kinematic(job), broadcast=True, hash=False)
@@ -118,7 +108,7 @@ class DaskRunner(ChunkRunner):
         from distributed import wait
         from distributed.client import FuturesCancelledError
 
-        count, early = len(chunks.index), {}
+        count, early = job.chunks, {}
         total, following, idle_since = job.empty(), 0, None
         while pending:
             try:

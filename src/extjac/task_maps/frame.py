@@ -21,9 +21,9 @@ from .. import backend
 from .._validation import as_points, check_finite, describe, plain_point
 from ..charts import Chart, EulerChart, LogChart, PositionChart, get_chart
 from ..errors import InvalidValueError, ShapeError
-from ..robot import JointLimits, Robot
-from .base import TaskIdentity, TaskMap
-from .reference import ReferenceChoice, regular_reference
+from ..robot import Robot
+from .base import TaskIdentity
+from .reference import RobotTaskMap
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -62,7 +62,7 @@ def _check_arguments(robot: object, frame: object) -> None:
         )
 
 
-class FrameTaskMap(TaskMap):
+class FrameTaskMap(RobotTaskMap):
     """Position and chart angles of one frame of a robot, through Pinocchio.
 
     Args:
@@ -112,34 +112,7 @@ class FrameTaskMap(TaskMap):
         # looked up once: attribute chains cost a visible share of a step
         self._model, self._oMf = robot.model, self._data.oMf
         self._frame_jacobian, self._rf = pin.computeFrameJacobian, pin.LOCAL_WORLD_ALIGNED
-        self._reference_choice: ReferenceChoice | None = None
         self._core: tuple[tuple[Chart, float | None], Any] | None = None  # (what it was built for, the core's)
-
-    @property
-    def joint_limits(self) -> JointLimits:
-        """The robot's joint limits, in x."""
-        return self.robot.joint_limits
-
-    @property
-    def reference(self) -> np.ndarray:
-        """A regular reference configuration x inside the joint limits, shape (n,).
-
-        The robot's reference where the spatial Jacobian is well conditioned there
-        (κ ≤ :data:`REFERENCE_COND_MAX`) and it lies :data:`REFERENCE_MARGIN` inside
-        the limits, else the nearby configuration :func:`regular_reference` finds
-        (see :attr:`reference_choice` for which and why). Computed once per task map
-        (the robot is immutable); each call returns a fresh copy.
-        """
-        return self.reference_choice.x.copy()
-
-    @property
-    def reference_choice(self) -> ReferenceChoice:
-        """How :attr:`reference` was chosen (:class:`ReferenceChoice`), computed once."""
-        if self._reference_choice is None:
-            choice = regular_reference(self, self.robot.x_reference)
-            choice.x.setflags(write=False)
-            self._reference_choice = choice
-        return self._reference_choice
 
     def __reduce__(self) -> tuple[type[FrameTaskMap], tuple[Robot, str, Chart]]:
         """Pickled as its robot, frame and chart: the Pinocchio data, the compiled core's

@@ -22,10 +22,10 @@ from numpy.typing import ArrayLike
 from .._validation import as_point, as_points, name_list, plain_point
 from ..charts import Chart, get_chart
 from ..errors import InvalidValueError, ShapeError
-from ..robot import JointLimits, Robot
-from .base import TaskIdentity, TaskMap
+from ..robot import Robot
+from .base import TaskIdentity
 from .frame import FrameTaskMap
-from .reference import ReferenceChoice, regular_reference
+from .reference import RobotTaskMap
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -48,7 +48,7 @@ def _frame_names(frames: object) -> tuple[str, ...]:
     return names
 
 
-class MultiFrameTaskMap(TaskMap):
+class MultiFrameTaskMap(RobotTaskMap):
     """The stacked placements of several frames of one robot, in one chart.
 
     Args:
@@ -89,31 +89,9 @@ class MultiFrameTaskMap(TaskMap):
                 "task (e.g. --chart position)"
             )
         self.identity = TaskIdentity(robot.name, self.frame, chart_obj.name)
-        self._reference_choice: ReferenceChoice | None = None
 
     def __repr__(self) -> str:
         return f"MultiFrameTaskMap(robot={self.robot.name!r}, frames={list(self.frames)!r}, chart={self.chart.name!r})"
-
-    @property
-    def joint_limits(self) -> JointLimits:
-        """The robot's joint limits, in x."""
-        return self.robot.joint_limits
-
-    @property
-    def reference(self) -> np.ndarray:
-        """A regular reference configuration of the stacked task, shape (n,): as
-        :attr:`FrameTaskMap.reference`, :func:`regular_reference` of the stacked spatial
-        Jacobian from the robot's reference (computed once; a fresh copy each call)."""
-        return self.reference_choice.x.copy()
-
-    @property
-    def reference_choice(self) -> ReferenceChoice:
-        """How :attr:`reference` was chosen (:class:`ReferenceChoice`), computed once."""
-        if self._reference_choice is None:
-            choice = regular_reference(self, self.robot.x_reference)
-            choice.x.setflags(write=False)
-            self._reference_choice = choice
-        return self._reference_choice
 
     def core_task(self) -> Any | None:
         """None: the compiled core serves one frame; the solvers call this map's Python
@@ -137,14 +115,10 @@ class MultiFrameTaskMap(TaskMap):
             raise ShapeError("reference", f"shape ({self.m},) or ({N}, {self.m})", np.shape(reference))
         return [pts[0, s] if single else pts[:, s] for s in self._slices]
 
-    def _points(self, x: ArrayLike) -> tuple[np.ndarray, bool]:
-        pts, single = as_points(x, self.n, "x")
-        return pts, single
-
     def value(self, x: ArrayLike, reference: ArrayLike | None = None) -> np.ndarray:
         """k(x) = (k_1(x), ..., k_F(x)), shape (m,) or (N, m): a block a frame, its position (m)
         then its chart angles (rad)."""
-        pts, single = self._points(x)
+        pts, single = as_points(x, self.n, "x")
         refs = self._split_reference(reference, pts.shape[0])
         k = np.concatenate([t.value(pts, r) for t, r in zip(self.tasks, refs, strict=True)], axis=1)
         return k[0] if single else k
@@ -160,7 +134,7 @@ class MultiFrameTaskMap(TaskMap):
         one = plain_point(x, reference, self.n, self.m)
         if one is not None:  # the solvers' hot path: skip the batch machinery for one finite point
             return self.value_and_jacobian_one(*one)
-        pts, single = self._points(x)
+        pts, single = as_points(x, self.n, "x")
         refs = self._split_reference(reference, pts.shape[0])
         parts = [t.value_and_jacobian(pts, r) for t, r in zip(self.tasks, refs, strict=True)]
         k = np.concatenate([p[0] for p in parts], axis=1)
@@ -180,7 +154,7 @@ class MultiFrameTaskMap(TaskMap):
     def spatial_jacobian(self, x: ArrayLike) -> np.ndarray:
         """The frames' chart-free Jacobians stacked (position rows, then world angular
         velocity rows, a frame a block), shape (m, n) or (N, m, n)."""
-        pts, single = self._points(x)
+        pts, single = as_points(x, self.n, "x")
         J = np.concatenate([t.spatial_jacobian(pts) for t in self.tasks], axis=1)
         return J[0] if single else J
 

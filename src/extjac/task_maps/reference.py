@@ -32,7 +32,7 @@ from ..quadrature import Region, probe_points
 from .base import TaskMap
 
 if TYPE_CHECKING:
-    from ..robot import JointLimits, JointMap
+    from ..robot import JointLimits, JointMap, Robot
 
 __all__ = [
     "REFERENCE_COND_MAX",
@@ -40,6 +40,7 @@ __all__ = [
     "REFERENCE_MARGIN",
     "REFERENCE_RADIUS",
     "ReferenceChoice",
+    "RobotTaskMap",
     "neighbourhood_condition",
     "regular_reference",
     "spatial_condition",
@@ -331,3 +332,40 @@ def _pattern_search(
             if best <= cond_target:
                 break
     return v, best, refined
+
+
+class RobotTaskMap(TaskMap):
+    """A task of a robot's frames: the robot's joint limits, and a regular reference
+    configuration chosen once by :func:`regular_reference` (the robot is immutable).
+
+    Subclasses set ``robot`` and implement the task map's values.
+    """
+
+    robot: Robot
+    _reference_choice: ReferenceChoice | None = None
+
+    @property
+    def joint_limits(self) -> JointLimits:
+        """The robot's joint limits, in x."""
+        return self.robot.joint_limits
+
+    @property
+    def reference(self) -> np.ndarray:
+        """A regular reference configuration x inside the joint limits, shape (n,).
+
+        The robot's reference where the spatial Jacobian is well conditioned there
+        (κ ≤ :data:`REFERENCE_COND_MAX`) and it lies :data:`REFERENCE_MARGIN` inside
+        the limits, else the nearby configuration :func:`regular_reference` finds
+        (see :attr:`reference_choice` for which and why). Computed once per task map;
+        each call returns a fresh copy.
+        """
+        return self.reference_choice.x.copy()
+
+    @property
+    def reference_choice(self) -> ReferenceChoice:
+        """How :attr:`reference` was chosen (:class:`ReferenceChoice`), computed once."""
+        if self._reference_choice is None:
+            choice = regular_reference(self, self.robot.x_reference)
+            choice.x.setflags(write=False)
+            self._reference_choice = choice
+        return self._reference_choice
