@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .. import backend
-from .._validation import as_points, check_finite, describe, plain_point
+from .._validation import as_points, check_finite, describe
 from ..charts import Chart, EulerChart, LogChart, PositionChart, get_chart
 from ..errors import InvalidValueError, ShapeError
 from ..robot import Robot
@@ -248,12 +248,9 @@ class FrameTaskMap(RobotTaskMap):
             raise InvalidValueError("placement: the rotation block is not a rotation matrix")
         return np.concatenate([H[:3, 3], self.chart.angles(R[None])[0]])
 
-    def value_and_jacobian(
-        self, x: ArrayLike, reference: ArrayLike | None = None
+    def _batch_value_and_jacobian(
+        self, x: ArrayLike, reference: ArrayLike | None
     ) -> tuple[np.ndarray, np.ndarray]:
-        one = plain_point(x, reference, self.n, self.m)
-        if one is not None:  # the solvers' hot path: skip the batch machinery for one finite point
-            return self.value_and_jacobian_one(*one)
         single = np.ndim(x) == 1
         kin = self.kinematics(x)
         N = kin.position.shape[0]

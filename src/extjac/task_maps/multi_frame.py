@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any, TypeAlias
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import as_point, as_points, name_list, plain_point
+from .._validation import as_point, as_points, name_list
 from ..charts import Chart, get_chart
 from ..errors import InvalidValueError, ShapeError
 from ..robot import Robot
@@ -127,13 +127,10 @@ class MultiFrameTaskMap(RobotTaskMap):
         """J(x), the frames' Jacobians stacked, shape (m, n) or (N, m, n)."""
         return self.value_and_jacobian(x, reference)[1]
 
-    def value_and_jacobian(
-        self, x: ArrayLike, reference: ArrayLike | None = None
+    def _batch_value_and_jacobian(
+        self, x: ArrayLike, reference: ArrayLike | None
     ) -> tuple[np.ndarray, np.ndarray]:
         """k(x) and J(x) together, each frame's computed once."""
-        one = plain_point(x, reference, self.n, self.m)
-        if one is not None:  # the solvers' hot path: skip the batch machinery for one finite point
-            return self.value_and_jacobian_one(*one)
         pts, single = as_points(x, self.n, "x")
         refs = self._split_reference(reference, pts.shape[0])
         parts = [t.value_and_jacobian(pts, r) for t, r in zip(self.tasks, refs, strict=True)]

@@ -21,13 +21,14 @@ configuration, computed once per task map.
 
 from __future__ import annotations
 
+from abc import abstractmethod
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import as_point, as_points, integer, positive, real
+from .._validation import as_point, as_points, integer, plain_point, positive, real
 from ..quadrature import Region, probe_points
 from .base import TaskMap
 
@@ -338,7 +339,9 @@ class RobotTaskMap(TaskMap):
     """A task of a robot's frames: the robot's joint limits, and a regular reference
     configuration chosen once by :func:`regular_reference` (the robot is immutable).
 
-    Subclasses set ``robot`` and implement the task map's values.
+    Subclasses set ``robot`` and implement the task map's values, with
+    :meth:`value_and_jacobian_one` for one point and :meth:`_batch_value_and_jacobian`
+    for the rest.
     """
 
     robot: Robot
@@ -369,3 +372,17 @@ class RobotTaskMap(TaskMap):
             choice.x.setflags(write=False)
             self._reference_choice = choice
         return self._reference_choice
+
+    def value_and_jacobian(
+        self, x: ArrayLike, reference: ArrayLike | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        one = plain_point(x, reference, self.n, self.m)
+        if one is not None:  # the solvers' hot path: skip the batch machinery for one finite point
+            return self.value_and_jacobian_one(*one)
+        return self._batch_value_and_jacobian(x, reference)
+
+    @abstractmethod
+    def _batch_value_and_jacobian(
+        self, x: ArrayLike, reference: ArrayLike | None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """k(x), J(x) at configurations (n,) or (N, n), checked here."""
