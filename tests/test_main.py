@@ -301,7 +301,7 @@ def test_solve_with_plot_and_animation(capsys, tmp_path):
                  "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["plot"] == str(png) and png.stat().st_size > 10_000
-    assert out["animation"] == str(html) and html.stat().st_size > 500_000
+    assert out["animation"] == str(html) and "extjac-viewer" in html.read_text()
 
 
 def test_solve_plot_into_a_missing_directory(capsys, tmp_path):
@@ -315,6 +315,16 @@ def test_animate_static_page(capsys, tmp_path):
                  "--out", str(html), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["methods"] == ["pinv", "geometric"] and html.is_file()
+    assert out["layout"] == "side-by-side" and out["page_bytes"] == html.stat().st_size
+    assert out["page_budget_bytes"] == 1_000_000 and out["within_budget"] is True and out["mesh_triangles"] == 0
+
+
+def test_animate_says_the_page_size_against_its_budget(capsys, tmp_path):
+    html = tmp_path / "a.html"
+    assert main(["animate", "--methods", "pinv", "--out", str(html)]) == 0
+    line = capsys.readouterr().out.strip()
+    size = html.stat().st_size / 1e6
+    assert line == f"wrote {html} ({size:.2f} MB of a 1 MB budget, overlay)"
 
 
 def test_animate_serve_prints_a_loopback_url(capsys):

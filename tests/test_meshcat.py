@@ -32,15 +32,23 @@ def chromium():
     return exe
 
 
-def screenshot(exe, page, png, tmp_path, budget_ms=3000):
+def screenshot(exe, page, png, tmp_path, budget_ms=3000, url=None):
     profile = tmp_path / f"profile-{png.stem}"
     cmd = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
            "--use-angle=swiftshader", "--disable-background-networking", "--disable-component-update",
            "--disable-sync", "--no-first-run", f"--user-data-dir={profile}", f"--virtual-time-budget={budget_ms}",
-           "--window-size=800,600", f"--screenshot={png}", page.as_uri()]
+           "--window-size=800,600", f"--screenshot={png}", url or page.as_uri()]
     subprocess.run(cmd, capture_output=True, timeout=120, check=False)
     assert png.is_file(), f"chromium wrote no screenshot of {page}"
     return np.asarray(Image.open(png).convert("RGB")).astype(int)
+
+
+def dump_dom(exe, page, tmp_path, url=None):
+    profile = tmp_path / "profile-dom"
+    return subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
+                           "--use-angle=swiftshader", "--no-first-run", f"--user-data-dir={profile}",
+                           "--virtual-time-budget=3000", "--dump-dom", url or page.as_uri()],
+                          capture_output=True, text=True, timeout=120).stdout
 
 
 def changed(a, b):
@@ -52,13 +60,42 @@ def problem1(problem1_trajectories):
     return problem1_trajectories
 
 
+def page_data(page):
+    """(the commands, the buffers as numpy arrays) a page replays: the format the page's
+    loader reads, decoded here on its own (base64, gzip, JSON with array references)."""
+    import base64
+    import gzip
+    import json
+    import re
+
+    text = page.read_text()
+
+    def part(name):
+        found = re.search(rf"<script type='application/octet-stream' id='{name}'>([A-Za-z0-9+/=]+)</script>", text)
+        assert found, f"no {name} in {page}"
+        return gzip.decompress(base64.b64decode(found.group(1)))
+
+    scene = json.loads(part("extjac-scene"))
+    blob = part("extjac-buffers")
+    arrays = [np.frombuffer(blob, dtype=kind, count=count, offset=offset) for kind, offset, count in scene["buffers"]]
+    return scene["commands"], arrays
+
+
+def commands(page):
+    return page_data(page)[0]
+
+
+def array(ref, arrays):
+    return arrays[ref["$b"]]
+
+
 @pytest.fixture(scope="module")
 def pages(polycrank_robot, problem1, tmp_path_factory):
     folder = tmp_path_factory.mktemp("pages")
-    robot_page = write_animation_html(polycrank_robot, problem1, folder / "anim.html")
+    robot_page = write_animation_html(polycrank_robot, problem1, folder / "anim.html").path
     # the same robot standing at another configuration (a one-sample "trajectory")
     other = {"pinv": _still(problem1["pinv"], np.array(pc.PROBLEM_2.x0))}
-    other_page = write_animation_html(polycrank_robot, other, folder / "other.html")
+    other_page = write_animation_html(polycrank_robot, other, folder / "other.html").path
     return robot_page, other_page, _empty_page(folder / "empty.html")
 
 
@@ -81,12 +118,20 @@ def _empty_page(path):
     return path
 
 
-def test_static_page_is_self_contained(pages):
-    html = pages[0].read_text()
-    assert html.lstrip().startswith("<!DOCTYPE html>")
-    assert "MeshCat.Viewer" in html and "handle_command" in html
-    assert "http://" not in html.split("<script>", 2)[-1][:2000]  # no fetched assets in the scene part
-    assert len(html) > 500_000  # viewer code and scene inline
+def test_static_page_is_self_contained_and_made_without_a_server(polycrank_robot, problem1, tmp_path):
+    import base64
+    import gzip
+    import re
+
+    written = write_animation_html(polycrank_robot, problem1, tmp_path / "anim.html")
+    assert not psutil.Process().children(recursive=True)  # no meshcat server was started
+    html = written.path.read_text()
+    assert html.startswith("<!DOCTYPE html>") and written.size == written.path.stat().st_size
+    viewer = re.search(r"id='extjac-viewer'>([A-Za-z0-9+/=]+)<", html).group(1)
+    assert b"MeshCat" in gzip.decompress(base64.b64decode(viewer))  # meshcat's viewer, inline
+    assert "http://" not in html and "https://" not in html.split("extjac-viewer")[0]  # nothing fetched
+    cmds = commands(written.path)
+    assert {c["type"] for c in cmds} >= {"set_object", "set_transform", "set_property", "set_animation"}
 
 
 def test_browser_shows_the_robot_and_its_motion(pages, tmp_path):
@@ -99,18 +144,145 @@ def test_browser_shows_the_robot_and_its_motion(pages, tmp_path):
     pixels = empty.shape[0] * empty.shape[1]
     assert changed(late, empty) > 0.015 * pixels  # the robot is drawn
     assert changed(other, empty) > 0.015 * pixels
-    assert changed(late, early) > 200  # the animation plays
+    assert changed(late, early) > 200  # the animation plays by itself
     assert changed(other, late) > 200  # another configuration looks different
 
 
-def test_animation_of_a_mesh_robot(panda_robot, pages, tmp_path):
+def test_frames_along_the_tool_path_look_different(pages, tmp_path):
+    """``page.html#frame=K`` opens the page paused at frame K: the first frame, one
+    half-way along the tool path and the last are three different pictures, and the
+    same frame twice is the same picture."""
+    exe = chromium()
+    page = pages[0]
+
+    def at(frame, name):
+        return screenshot(exe, page, tmp_path / f"{name}.png", tmp_path, url=f"{page.as_uri()}#frame={frame}")
+
+    first, middle, last, first_again = at(0, "f0"), at(90, "f90"), at(179, "f179"), at(0, "f0b")
+    assert changed(middle, first) > 200 and changed(last, middle) > 200 and changed(last, first) > 200
+    assert changed(first_again, first) < 20
+
+
+def test_the_page_has_play_pause_and_a_frame_slider(pages, tmp_path):
+    """The controls are in the page as Chromium renders it, and ``#frame=K`` moved the
+    slider and its label to frame K (the page's script ran and sought the animation)."""
+    exe = chromium()
+    dom = dump_dom(exe, pages[0], tmp_path, url=f"{pages[0].as_uri()}#frame=42")
+    assert "id=\"extjac-play\"" in dom and "id=\"extjac-time\"" in dom
+    assert 'max="179"' in dom and "frame 42 / 179" in dom and 'data-extjac-ready="1"' in dom
+
+
+def test_page_size_budgets(polycrank_robot, panda_robot, problem1, tmp_path):
+    """POLYCRANK's two-method page is under 1 MB; a three-method Panda page with its
+    meshes under 5 MB, each mesh stored once for the three copies."""
+    poly = write_animation_html(polycrank_robot, problem1, tmp_path / "poly.html")
+    assert poly.budget == 1_000_000 and poly.size <= 1_000_000 and poly.within_budget, poly
+    task = extjac.FrameTaskMap(panda_robot, "panda_hand", "position")
+    x0 = panda_robot.x_reference
+    moves = {"pinv": [0.05, 0.05, -0.05], "geometric": [-0.05, 0.08, 0.0], "variational": [0.0, -0.06, 0.06]}
+    trajs = {m: solve(task, PseudoInverse(), x0, task.value(x0) + np.array(d), theta_max=4.0, n_samples=41)
+             for m, d in moves.items()}
+    panda = write_animation_html(panda_robot, trajs, tmp_path / "panda.html", frame="panda_hand")
+    assert panda.budget == 5_000_000 and panda.size <= 5_000_000 and panda.within_budget, panda
+    cmds, arrays = page_data(panda.path)
+    meshes = [c for c in cmds if c["type"] == "set_object" and "/visuals/" in c["path"]]
+    assert len(meshes) == 3 * panda_robot.visual_model.ngeoms
+    vertex_refs = {m["object"]["geometries"][0]["data"]["attributes"]["position"]["array"]["$b"] for m in meshes}
+    assert len(vertex_refs) <= panda_robot.visual_model.ngeoms  # stored once, not once a copy
+    triangles = sum(len(array(m["object"]["geometries"][0]["data"]["index"]["array"], arrays)) // 3
+                    for m in meshes[: panda_robot.visual_model.ngeoms])
+    assert triangles == panda.triangles and 40_000 < triangles <= 62_000
+
+
+def test_a_page_above_its_budget_says_so(polycrank_robot, problem1, tmp_path):
+    with pytest.warns(extjac.ExtjacWarning, match=r"above its 1 MB budget"):
+        page = write_animation_html(polycrank_robot, problem1, tmp_path / "long.html", seconds=120.0)
+    assert not page.within_budget and page.path.is_file()
+
+
+def test_layouts(polycrank_robot, problem1, tmp_path):
+    """Several copies stand side by side by default (they share their base and start),
+    one copy in place; overlaid copies are pushed apart in depth (polygon offsets), so
+    their coincident faces do not z-fight."""
+    auto = write_animation_html(polycrank_robot, problem1, tmp_path / "auto.html")
+    single = write_animation_html(polycrank_robot, {"pinv": problem1["pinv"]}, tmp_path / "one.html")
+    overlay = write_animation_html(polycrank_robot, problem1, tmp_path / "overlay.html", layout="overlay")
+    assert (auto.layout, single.layout, overlay.layout) == ("side-by-side", "overlay", "overlay")
+
+    def roots(page):
+        return {c["path"]: c["matrix"][13] for c in commands(page.path) if c["type"] == "set_transform"
+                and c["path"] in ("/meshcat/extjac/pinv", "/meshcat/extjac/eq28")}
+
+    side = roots(auto)
+    assert side["/meshcat/extjac/pinv"] == -side["/meshcat/extjac/eq28"] != 0.0  # y offsets about the middle
+    assert set(roots(overlay).values()) == {0.0}
+
+    def offsets(page, label):
+        return {(c["object"]["materials"][0]["polygonOffsetFactor"], c["object"]["materials"][0]["opacity"])
+                for c in commands(page.path) if c["type"] == "set_object"
+                and c["path"].startswith(f"/meshcat/extjac/{label}/visuals/")}
+
+    assert offsets(overlay, "pinv") == {(0.0, 0.55)} and offsets(overlay, "eq28") == {(1.0, 0.55)}
+    assert offsets(auto, "eq28") == {(1.0, 1.0)}
+
+
+def test_the_tool_path_is_a_tube_with_start_and_target_markers(polycrank_robot, problem1, tmp_path):
+    """Each copy's tool path is a tube (not a one-pixel line) whose rings sit on the
+    path of the tool frame, a sphere where it starts and a larger, near-black one at
+    its end."""
+    page = write_animation_html(polycrank_robot, problem1, tmp_path / "path.html").path
+    cmds, arrays = page_data(page)
+    objects = {c["path"]: c["object"] for c in cmds if c["type"] == "set_object"}
+    placed = {c["path"]: np.array(c["matrix"]).reshape(4, 4).T for c in cmds if c["type"] == "set_transform"}
+    tool = extjac.FrameTaskMap(polycrank_robot, "tool", "position")
+    path = tool.kinematics(problem1["pinv"].x).position
+    tube = objects["/meshcat/extjac/pinv/trace/tube"]["geometries"][0]["data"]
+    vertices = array(tube["attributes"]["position"]["array"], arrays).reshape(-1, 3)
+    distance = np.min(np.linalg.norm(vertices[:, None, :] - path[None, :, :], axis=2), axis=1)
+    radius = distance.max()
+    assert 0.005 < radius < 0.05 and np.all(distance > 0.9 * radius)  # every vertex on a ring about the path
+    start = objects["/meshcat/extjac/pinv/trace/start"]["geometries"][0]["radius"]
+    end = objects["/meshcat/extjac/pinv/trace/end"]
+    assert np.isclose(start, 2 * radius, rtol=0.05)
+    assert np.isclose(end["geometries"][0]["radius"], 3 * radius, rtol=0.05)
+    assert end["materials"][0]["color"] == 0x202020
+    assert np.allclose(placed["/meshcat/extjac/pinv/trace/end"][:3, 3], path[-1], atol=1e-6)
+    assert np.allclose(placed["/meshcat/extjac/pinv/trace/start"][:3, 3], path[0], atol=1e-6)
+
+
+def test_animation_keys_are_float32_arrays_of_every_frame(polycrank_robot, problem1, tmp_path):
+    """Each animated node's track holds one float32 key a frame, and its last position
+    is where Pinocchio places that geometry at the trajectory's end."""
+    import pinocchio as pin
+
+    page = write_animation_html(polycrank_robot, problem1, tmp_path / "keys.html", seconds=1.0).path
+    cmds, arrays = page_data(page)
+    (animation,) = [c for c in cmds if c["type"] == "set_animation"]
+    name = polycrank_robot.visual_model.geometryObjects[3].name
+    clip = next(a["clip"] for a in animation["animations"] if a["path"] == f"/meshcat/extjac/eq28/visuals/{name}")
+    position = next(t for t in clip["tracks"] if t["name"] == ".position")
+    times, values = array(position["times"], arrays), array(position["values"], arrays).reshape(-1, 3)
+    assert times.dtype == np.float32 and np.array_equal(times, np.arange(30, dtype=np.float32))
+    model, visual = polycrank_robot.model, polycrank_robot.visual_model
+    data, vdata = model.createData(), pin.GeometryData(visual)
+    pin.forwardKinematics(model, data, polycrank_robot.q_from_x(problem1["eq28"].x[-1]))
+    pin.updateGeometryPlacements(model, data, visual, vdata)
+    side = next(c["matrix"][13] for c in cmds if c["type"] == "set_transform" and c["path"] == "/meshcat/extjac/eq28")
+    assert np.allclose(values[-1], vdata.oMg[3].translation, atol=1e-5)  # in the copy's frame
+    assert side != 0.0  # which is itself shifted
+
+
+def test_animation_of_a_mesh_robot(panda_robot, tmp_path):
+    """Panda's meshes, decimated for display, in a side-by-side page Chromium renders."""
     task = extjac.FrameTaskMap(panda_robot, "panda_hand", "position")
     x0 = panda_robot.x_reference
     traj = solve(task, PseudoInverse(), x0, task.value(x0) + np.array([0.05, 0.05, -0.05]), theta_max=4.0, n_samples=41)
     page = write_animation_html(panda_robot, {"pinv": traj, "copy": traj}, tmp_path / "panda.html",
-                                frame="panda_hand", layout="side-by-side", seconds=1.0)
-    # the meshes travel inside the page: much bigger than POLYCRANK's primitives
-    assert page.stat().st_size > 2 * pages[0].stat().st_size
+                                frame="panda_hand", seconds=1.0)
+    assert page.layout == "side-by-side" and 0 < page.triangles <= 62_000
+    kinds = {c["object"]["geometries"][0]["type"] for c in commands(page.path)
+             if c["type"] == "set_object" and "/visuals/" in c["path"]}
+    assert kinds == {"BufferGeometry"}
 
 
 def test_live_server_binds_to_loopback(polycrank_robot, problem1):
@@ -158,17 +330,6 @@ def test_bad_layout(polycrank_robot, problem1):
 # ------------------------------------------------------------- robots without visual geometry
 
 
-def commands(page):
-    """The meshcat commands a static page replays (msgpack, inline as base64)."""
-    import base64
-    import re
-
-    import umsgpack
-
-    blobs = re.findall(r"octet-binary;base64,([A-Za-z0-9+/=]+)", page.read_text())
-    return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
-
-
 @pytest.fixture(scope="module")
 def bare_robot(polycrank_robot):
     """POLYCRANK's kinematics with no geometry at all (as when its meshes are missing)."""
@@ -179,7 +340,7 @@ def bare_robot(polycrank_robot):
 
 @pytest.fixture(scope="module")
 def shapes_page(bare_robot, problem1, tmp_path_factory):
-    return write_animation_html(bare_robot, problem1, tmp_path_factory.mktemp("shapes") / "shapes.html")
+    return write_animation_html(bare_robot, problem1, tmp_path_factory.mktemp("shapes") / "shapes.html").path
 
 
 def test_a_robot_without_meshes_is_drawn_as_simple_shapes(bare_robot, problem1, shapes_page, pages):
@@ -226,22 +387,10 @@ def test_animation_of_a_urdf_whose_meshes_are_missing(tmp_path):
     x0 = np.array([0.2, 0.5, -0.6, 0.4])
     traj = solve(task, PseudoInverse(), x0, task.value(x0) + np.array([0.02, 0.02, -0.02]), theta_max=2.0,
                  n_samples=21)
-    page = write_animation_html(robot, {"pinv": traj}, tmp_path / "tiny.html", frame="tip", seconds=0.5)
+    page = write_animation_html(robot, {"pinv": traj}, tmp_path / "tiny.html", frame="tip", seconds=0.5).path
     kinds = [c["object"]["geometries"][0]["type"] for c in commands(page) if c["type"] == "set_object"
              and "/shapes/" in c["path"]]
     assert kinds.count("SphereGeometry") == 5 and kinds.count("CylinderGeometry") == 5
-
-
-def test_cylinder_rotation_takes_y_to_the_link():
-    from extjac.viz.meshcat import _y_to
-
-    rng = np.random.default_rng(0)
-    directions = [np.array([0.0, 1.0, 0.0]), np.array([0.0, -1.0, 0.0])] + list(rng.normal(size=(20, 3)))
-    for d in directions:
-        d = d / np.linalg.norm(d)
-        R = _y_to(d)
-        assert np.allclose(R @ [0.0, 1.0, 0.0], d, atol=1e-12)
-        assert np.allclose(R.T @ R, np.eye(3), atol=1e-12) and np.isclose(np.linalg.det(R), 1.0)
 
 
 def test_the_legend_is_on_the_rendered_page(polycrank_robot, problem1, tmp_path):
@@ -253,12 +402,9 @@ def test_the_legend_is_on_the_rendered_page(polycrank_robot, problem1, tmp_path)
 
     exe = chromium()
     trajs = {k: problem1[k] for k in ("pinv", "eq28")}
-    page = write_animation_html(polycrank_robot, trajs, tmp_path / "legend.html", drift={"pinv": 0.16, "eq28": 1e-11})
-    profile = tmp_path / "profile-dom"
-    dom = subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
-                          "--use-angle=swiftshader", "--no-first-run", f"--user-data-dir={profile}",
-                          "--virtual-time-budget=3000", "--dump-dom", page.as_uri()],
-                         capture_output=True, text=True, timeout=120).stdout
+    page = write_animation_html(polycrank_robot, trajs, tmp_path / "legend.html",
+                                drift={"pinv": 0.16, "eq28": 1e-11}).path
+    dom = dump_dom(exe, page, tmp_path)
     for label in trajs:
         assert f"{label}: velocity norm {trajs[label].velocity_norm:.4g}" in dom
     assert "drift 0.16 rad" in dom and "drift 1e-11 rad" in dom

@@ -290,8 +290,8 @@ def test_every_frame_path_is_traced():
     robot = load_robot("baxter", tip=list(GRIPPERS))
     tools = [FrameTaskMap(robot, f, "position") for f in GRIPPERS]
     traj = SimpleNamespace(x=np.vstack([X_BAXTER, X_BAXTER + 0.1]))  # what the traces read of a Trajectory
-    viz._add_traces(_Viewer(), "root", tools, traj, "#1f77b4", 2)
-    assert {"root/trace/line", "root/trace2/line", "root/trace/marker001", "root/trace2/marker001"} <= set(nodes)
+    viz._add_traces(_Viewer(), "root", tools, traj, "#1f77b4", 0.01, 0)
+    assert {"root/trace/tube", "root/trace2/tube", "root/trace/end", "root/trace2/end"} <= set(nodes)
 
 
 def test_a_two_arm_degree_4_fit_returns_on_both_circles(capsys, tmp_path):

@@ -145,8 +145,10 @@ def test_panda_end_to_end_from_the_command_line(tmp_path, capsys):
     rep = json.loads(capsys.readouterr().out)["methods"]
     assert rep[str(h)]["drift"][-1] < 1e-8 and rep["pinv"]["drift"][-1] > 1e-3
     page = tmp_path / "panda.html"
+    capsys.readouterr()
     assert main(["animate"] + PANDA + target + ["--methods", "pinv", str(h), "--out", str(page)]) == 0
-    assert page.stat().st_size > 1_000_000
+    assert "MB of a 5 MB budget" in capsys.readouterr().out  # drawn from its meshes
+    assert 500_000 < page.stat().st_size < 5_000_000  # the meshes in it, decimated, once for both copies
 
 
 def test_xarm7_end_to_end(tmp_path, capsys):
@@ -274,8 +276,10 @@ def test_ur5_position_only_from_the_command_line(tmp_path, capsys):
         assert main(["solve"] + robot + ["--x0"] + x0 + target + ["--method", method, "--json"]) == 0
         assert json.loads(capsys.readouterr().out)["status"] == "completed"
     page = tmp_path / "ur5.html"
+    capsys.readouterr()
     assert main(["animate"] + robot + ["--x0"] + x0 + target + ["--methods", "pinv", str(h), "--out", str(page)]) == 0
-    assert page.stat().st_size > 1_000_000
+    assert "MB of a 5 MB budget" in capsys.readouterr().out  # drawn from its meshes
+    assert 500_000 < page.stat().st_size < 5_000_000
     # the geometric design for r = 3 (Python reference), its zero-leaf through the start: a run to the target
     capsys.readouterr()  # what animate printed
     assert main(["solve"] + robot + ["--x0"] + x0 + target + ["--method", "geometric", "--zero-leaf"] + x0

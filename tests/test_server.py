@@ -206,26 +206,26 @@ def test_a_short_serve_ends_normally():
 def test_static_export_leaves_no_process(tmp_path, capsys):
     page = tmp_path / "anim.html"
     assert main(["animate", "--methods", "pinv", "--out", str(page)]) == 0
-    assert capsys.readouterr().out == f"wrote {page}\n"
-    assert "MeshCat.Viewer" in page.read_text()
+    assert capsys.readouterr().out.startswith(f"wrote {page} (")
+    assert "extjac-viewer" in page.read_text()
     assert not psutil.Process().children(recursive=True)
 
 
-def test_static_export_listens_on_loopback_only(tmp_path):
-    """Every socket the export's process tree listens on while it runs is on loopback."""
+def test_static_export_starts_no_server(tmp_path):
+    """A static page is made without a server: the export's process starts no child
+    and listens on no socket while it runs."""
     page = tmp_path / "anim.html"
-    seen, processes = [], {}
+    seen, children = [], set()
     with command("-m", "extjac", "animate", "--out", str(page)) as proc:
         while proc.poll() is None:
             with contextlib.suppress(psutil.NoSuchProcess):
-                processes |= {p.pid: p for p in tree(proc.pid)}
-                seen += listening(processes.values())
+                processes = tree(proc.pid)
+                children |= {p.pid for p in processes if p.pid != proc.pid}
+                seen += listening(processes)
             time.sleep(0.01)
         assert proc.returncode == 0, proc.stderr.read()
-    assert seen, "the export's server was never seen listening"
-    assert {ip for _, ip, _ in seen} <= LOOPBACK, seen
+    assert not seen and not children, (seen, children)
     assert page.stat().st_size > 100_000
-    all_gone(processes.values(), {port for _, _, port in seen})
 
 
 # ------------------------------------------------------------------ each safety net alone

@@ -44,8 +44,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="methods to show: " + method_help("pinv eq28 on the paper's task, pinv nonoptimal "
                                                           "on a redundant one, pinv otherwise"))
     add_method_options(p)
-    p.add_argument("--layout", choices=LAYOUTS, default=LAYOUTS[0],
-                   help="semi-transparent copies in one place, or copies side by side")
+    p.add_argument("--layout", choices=LAYOUTS, default="auto",
+                   help="copies side by side, or semi-transparent in one place (default auto: side by side "
+                        "for several methods, which share their base and start)")
     p.add_argument("--out", default=None, metavar="FILE.html", help="write a self-contained static page")
     p.add_argument("--serve", action="store_true", help="start a meshcat server on 127.0.0.1 and play")
     p.add_argument("--serve-seconds", type=real_option("serve_seconds", low=0.0), default=None,
@@ -126,11 +127,14 @@ def _write_page(args: argparse.Namespace, robot: Robot, task: RobotTask, traject
                 problem_name: str, outputs: Outputs) -> None:
     from ..viz.meshcat import write_animation_html
 
-    path = write_animation_html(robot, trajectories, args.out, frame=frames_of(task), layout=args.layout)
+    written = write_animation_html(robot, trajectories, args.out, frame=frames_of(task), layout=args.layout)
     outputs.wrote(args.out)
-    summary = {"problem": problem_name, "out": str(path), "methods": list(trajectories),
-               "status": {k: t.status.value for k, t in trajectories.items()}}
-    print(json.dumps(summary) if args.json else f"wrote {path}")
+    summary = {"problem": problem_name, "out": str(written.path), "methods": list(trajectories),
+               "status": {k: t.status.value for k, t in trajectories.items()}, "layout": written.layout,
+               "page_bytes": written.size, "page_budget_bytes": written.budget,
+               "within_budget": written.within_budget, "mesh_triangles": written.triangles}
+    size = f"{written.size / 1e6:.2f} MB of a {written.budget / 1e6:g} MB budget"
+    print(json.dumps(summary) if args.json else f"wrote {written.path} ({size}, {written.layout})")
 
 
 def _exit_code(trajectories: dict[str, Trajectory]) -> int:

@@ -178,7 +178,7 @@ def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
         trajectories = {m: r.trajectory for m, r in results.items()}
         drift = {m: float(max(r.drift, default=0.0)) for m, r in results.items()}
         out["animation"] = str(write_animation_html(robot, trajectories, args.animate, drift=drift,
-                                                    frame=frames_of(task)))
+                                                    frame=frames_of(task)).path)
         outputs.wrote(args.animate)
     code = EXIT_OK if all(r.status.success for r in results.values()) else EXIT_INCOMPLETE
     for m, r in results.items():

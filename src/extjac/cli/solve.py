@@ -180,7 +180,8 @@ def _write_pictures(args: argparse.Namespace, robot: Robot, task: RobotTask, pro
     if args.animate:
         from ..viz.meshcat import write_animation_html
 
-        out["animation"] = str(write_animation_html(robot, {args.method: traj}, args.animate, frame=frames_of(task)))
+        out["animation"] = str(write_animation_html(robot, {args.method: traj}, args.animate,
+                                                    frame=frames_of(task)).path)
         outputs.wrote(args.animate)
     return out
 

@@ -1,24 +1,23 @@
 """meshcat animations of trajectories on a robot's visual model.
 
-Several algorithms are shown at once — semi-transparent copies of the robot in one
-place (``layout="overlay"``) or side by side (``"side-by-side"``) — each with a trace
-of its tool path. The robot is drawn through Pinocchio's MeshcatVisualizer and
-animated with meshcat's Animation, so it works for any robot :func:`load_robot`
-loads, meshes included. A robot without visual geometry (a URDF whose meshes could
-not be found) is drawn as simple shapes instead: a sphere at every joint and a
-cylinder between successive joint origins, up to the traced tool frame.
+Several algorithms are shown at once — copies of the robot side by side
+(``layout="side-by-side"``, the default for several copies: they share their base
+and start configuration, so in one place they would hide each other) or
+semi-transparent in one place (``"overlay"``) — each with its tool path drawn as a
+tube, a marker where it starts and a larger one where it ends (the target). The robot
+is drawn from its visual model (meshes decimated for display,
+:mod:`extjac.viz.robot_geometry`), or as simple shapes when it has none, and
+animated with meshcat's Animation, so it works for any robot :func:`load_robot` loads.
 
 Two outputs:
 
-* :func:`write_animation_html` — a self-contained static HTML page (meshcat's
-  static export: viewer code, geometry and animation inline) that opens in a
-  browser with no server;
+* :func:`write_animation_html` — a light self-contained page
+  (:mod:`extjac.viz.static_page`: meshes stored once, compressed) with a legend and
+  play/pause/slider controls; made without a server;
 * :func:`build_animation` — a live meshcat server on 127.0.0.1 playing the
-  animation; returns the :class:`AnimationScene` (its URL; close it to stop).
-
-Both run a meshcat server, a child process owned by
-:class:`~extjac.viz.server.MeshcatServer`: it listens on 127.0.0.1 only (web and
-ZeroMQ) and never outlives extjac.
+  animation; returns the :class:`AnimationScene` (its URL; close it to stop). The
+  server is a child process owned by :class:`~extjac.viz.server.MeshcatServer`: it
+  listens on 127.0.0.1 only (web and ZeroMQ) and never outlives extjac.
 """
 
 from __future__ import annotations
@@ -26,6 +25,7 @@ from __future__ import annotations
 import contextlib
 import io
 import os
+import warnings
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,19 +36,26 @@ from numpy.typing import ArrayLike
 
 from .._io import write_text_atomic
 from .._validation import describe
-from ..errors import InvalidValueError, ViewerError
+from ..errors import ExtjacWarning, InvalidValueError, ViewerError
+from .robot_geometry import LinkShapes, RobotGeometry, copy_material, display_geometry
 from .server import MeshcatServer
+from .static_page import PAGE_BUDGET_MESHES, PAGE_BUDGET_SHAPES, CommandLog, scene_page
 
 if TYPE_CHECKING:
     from ..robot import Robot
     from ..solver import Trajectory
     from ..task_maps import FrameTaskMap
 
-__all__ = ["AnimationScene", "build_animation", "hex_to_rgba", "legend_html", "write_animation_html"]
+__all__ = ["AnimationPage", "AnimationScene", "build_animation", "hex_to_rgba", "legend_html", "page_budget",
+           "write_animation_html"]
 
-LAYOUTS = ("overlay", "side-by-side")
+LAYOUTS = ("auto", "overlay", "side-by-side")
 #: Seconds to wait for each reply of the meshcat server before giving up on it.
 REPLY_TIMEOUT_S = 60.0
+#: Points of a tool path drawn as a tube (the path is subsampled to at most this many).
+TUBE_POINTS = 240
+#: The colour of the marker where a tool path ends.
+TARGET_COLOUR = "#202020"
 
 
 def hex_to_rgba(color: str, alpha: float = 1.0) -> list[float]:
@@ -67,6 +74,7 @@ class AnimationScene:
         frames: Number of animation frames.
         labels: The algorithms shown, in order.
         server: The server child process this scene started (stopped by :meth:`close`).
+        layout: The layout drawn ("overlay" or "side-by-side").
     """
 
     vis: Any
@@ -74,12 +82,49 @@ class AnimationScene:
     frames: int
     labels: list[str]
     server: MeshcatServer
+    layout: str
 
     def close(self) -> None:
         """Disconnect and stop the meshcat server child process (again: nothing to do)."""
         with contextlib.suppress(Exception):
             self.vis.window.zmq_socket.close(linger=0)
         self.server.close()
+
+
+@dataclass(frozen=True)
+class AnimationPage:
+    """A static animation page written.
+
+    Attributes:
+        path: The page.
+        size: Its size (bytes).
+        budget: The size it aims at (bytes): :func:`page_budget`.
+        frames: Number of animation frames.
+        layout: The layout drawn ("overlay" or "side-by-side").
+        triangles: Triangles of the distinct meshes drawn (0 for primitives or shapes).
+    """
+
+    path: Path
+    size: int
+    budget: int
+    frames: int
+    layout: str
+    triangles: int
+
+    @property
+    def within_budget(self) -> bool:
+        """Whether the page is no larger than its budget."""
+        return self.size <= self.budget
+
+
+def page_budget(robot: Robot) -> int:
+    """The size (bytes) an animation page of ``robot`` aims at: 5 MB when it is drawn
+    from meshes, 1 MB from primitives or simple shapes."""
+    import coal
+
+    meshes = any(isinstance(o.geometry, (coal.BVHModelBase, coal.ConvexBase))
+                 for o in robot.visual_model.geometryObjects)
+    return PAGE_BUDGET_MESHES if meshes else PAGE_BUDGET_SHAPES
 
 
 def _start_visualizer() -> tuple[Any, MeshcatServer]:
@@ -122,17 +167,75 @@ def _resample(traj: Trajectory, theta: np.ndarray) -> np.ndarray:
     return np.stack([np.interp(t, traj.theta, traj.x[:, j]) for j in range(traj.x.shape[1])], axis=1)
 
 
+@dataclass(frozen=True)
+class _Drawn:
+    """What :func:`_draw_scene` drew: frames, layout and mesh triangles."""
+
+    frames: int
+    layout: str
+    triangles: int
+
+
+def _check(layout: str, trajectories: Mapping[str, Trajectory]) -> None:
+    if layout not in LAYOUTS:
+        raise InvalidValueError(f"unknown layout {describe(layout)}; expected one of {', '.join(LAYOUTS)}")
+    if not trajectories:
+        raise InvalidValueError("nothing to animate: no trajectories given")
+
+
+def _draw_scene(
+    vis: Any, robot: Robot, trajectories: Mapping[str, Trajectory], *, frame: str | Sequence[str] | None,
+    layout: str, colors: Mapping[str, str] | None, fps: int, seconds: float, alpha: float,
+) -> _Drawn:
+    """Every copy, its tool paths, the floor, the camera and the animation into ``vis``."""
+    from meshcat.animation import Animation
+
+    from ..task_maps import FrameTaskMap
+    from .plots import color_of
+
+    labels = list(trajectories)
+    frames = [frame] if frame is None or isinstance(frame, str) else list(frame)
+    tools = [FrameTaskMap(robot, f, "position") for f in frames]
+    n_frames = max(2, round(fps * seconds))
+    theta = np.linspace(0.0, max(float(t.theta[-1]) for t in trajectories.values()), n_frames)
+    if layout == "auto":
+        layout = "side-by-side" if len(labels) > 1 else "overlay"
+    spacing = _spacing(tools[0], trajectories) if layout == "side-by-side" else 0.0
+    target, span = _view(tools[0], trajectories, spacing, len(labels))
+    geometry = display_geometry(robot) if robot.visual_model.ngeoms else []
+    opacity = alpha if layout == "overlay" and len(labels) > 1 else 1.0
+    copies = []
+    for k, label in enumerate(labels):
+        colour = (colors or {}).get(label) or color_of(label, k)
+        root = f"extjac/{_safe(label)}"
+        material = copy_material(colour, opacity, k)
+        drawer: RobotGeometry | LinkShapes
+        if geometry:
+            drawer = RobotGeometry(robot, geometry, vis, root, material)
+        else:
+            drawer = LinkShapes(robot, tools[0].frame_id, vis, root, material)
+        vis[root].set_transform(_translation([0.0, spacing * (k - (len(labels) - 1) / 2), 0.0]))
+        _add_traces(vis, root, tools, trajectories[label], colour, 0.005 * span, k)
+        Q = robot.q_from_x(_resample(trajectories[label], theta))
+        drawer.display(Q[0])
+        copies.append((drawer, Q))
+    anim = Animation(default_framerate=fps)
+    _record_frames(vis, anim, copies, n_frames)
+    _place_camera(vis, target, span, layout)
+    vis.set_animation(anim, play=True, repetitions=1000)
+    return _Drawn(n_frames, layout, sum(g.triangles[1] for g in geometry))
+
+
 def build_animation(
     robot: Robot,
     trajectories: Mapping[str, Trajectory],
     *,
     frame: str | Sequence[str] | None = None,
-    layout: str = "overlay",
+    layout: str = "auto",
     colors: Mapping[str, str] | None = None,
     fps: int = 30,
     seconds: float = 6.0,
     alpha: float = 0.55,
-    trace_points: int = 60,
 ) -> AnimationScene:
     """Load one robot copy per trajectory into a new meshcat scene and animate them.
 
@@ -144,13 +247,13 @@ def build_animation(
         frame: The tool frame whose path is traced (default: the robot's default), or
             several frames (a multi-frame task): every one's path is traced, the first
             places the camera and ends the simple shapes.
-        layout: ``"overlay"`` (semi-transparent copies in one place) or
-            ``"side-by-side"`` (copies spaced along y, opaque).
+        layout: ``"auto"`` (side by side for several copies, else in place),
+            ``"overlay"`` (semi-transparent copies in one place) or ``"side-by-side"``
+            (copies spaced along y, opaque).
         colors: {label: '#rrggbb'} (default: the figures' colours).
         fps, seconds: Frame rate and length of the animation (the θ range of the
             longest trajectory is mapped onto it).
         alpha: Opacity of the copies in the overlay layout.
-        trace_points: Number of markers along each tool path.
 
     Returns:
         The :class:`AnimationScene` (close it to stop the server).
@@ -159,199 +262,131 @@ def build_animation(
         InvalidValueError: An unknown layout, or no trajectories.
         ViewerError: The meshcat server cannot be started, or stops answering.
     """
-    from meshcat.animation import Animation
-
-    from ..task_maps import FrameTaskMap
-    from .plots import color_of
-
-    if layout not in LAYOUTS:
-        raise InvalidValueError(f"unknown layout {describe(layout)}; expected one of {', '.join(LAYOUTS)}")
-    if not trajectories:
-        raise InvalidValueError("nothing to animate: no trajectories given")
-    labels = list(trajectories)
-    frames = [frame] if frame is None or isinstance(frame, str) else list(frame)
-    tools = [FrameTaskMap(robot, f, "position") for f in frames]
-    tool = tools[0]
-    n_frames = max(2, round(fps * seconds))
-    theta_end = max(float(t.theta[-1]) for t in trajectories.values())
-    theta = np.linspace(0.0, theta_end, n_frames)
-
+    _check(layout, trajectories)
     vis, server = _start_visualizer()
-    scene = AnimationScene(vis, vis.url(), n_frames, labels, server)
     try:
         with _server_replies():
-            spacing = _spacing(tool, trajectories) if layout == "side-by-side" else 0.0
-            opacity = alpha if layout == "overlay" and len(labels) > 1 else 1.0
-            copies = []
-            for k, label in enumerate(labels):
-                colour = (colors or {}).get(label) or color_of(label, k)
-                offset = spacing * (k - (len(labels) - 1) / 2) if layout == "side-by-side" else 0.0
-                root = f"extjac/{_safe(label)}"
-                copies.append(_add_copy(vis, robot, tools, trajectories[label], theta, root, colour, opacity,
-                                        offset, trace_points))
-            anim = Animation(default_framerate=fps)
-            _record_frames(vis, anim, copies, n_frames)
-            _place_camera(vis, tool, trajectories, spacing, len(labels))
-            vis.set_animation(anim, play=True, repetitions=1000)
+            drawn = _draw_scene(vis, robot, trajectories, frame=frame, layout=layout, colors=colors, fps=fps,
+                                seconds=seconds, alpha=alpha)
     except BaseException:  # Ctrl-C too: the server goes with the scene
-        scene.close()
+        server.close()
+        with contextlib.suppress(Exception):
+            vis.window.zmq_socket.close(linger=0)
         raise
-    return scene
+    return AnimationScene(vis, vis.url(), drawn.frames, list(trajectories), server, drawn.layout)
 
 
-def _add_copy(
-    vis: Any,
-    robot: Robot,
-    tools: list[FrameTaskMap],
-    trajectory: Trajectory,
-    theta: np.ndarray,
-    root: str,
-    colour: str,
-    opacity: float,
-    offset: float,
-    trace_points: int,
-) -> tuple[Any, np.ndarray]:
-    """One robot copy under ``root`` in ``colour``, shifted by ``offset`` (m) along y,
-    with the trace of each tool's path (``trace_points`` markers); shown at its first
-    configuration.
+def write_animation_html(
+    robot: Robot, trajectories: Mapping[str, Trajectory], path: str | os.PathLike[str],
+    drift: Mapping[str, float] | None = None, **options: Any,
+) -> AnimationPage:
+    """Write a self-contained static HTML animation (no server needed to make or view
+    it), with a legend on the page: each method's colour (the figures'), name and
+    velocity norm ∫‖dx/dθ‖² dθ, and its drift when given; and play/pause and a frame
+    slider (``page.html#frame=K`` opens it paused at frame K). The page is written
+    atomically.
+
+    Args:
+        robot, trajectories: As for :func:`build_animation`.
+        path: The page to write.
+        drift: {label: the largest ‖x − x0‖ after a loop (rad)} for the legend, or None.
+        options: :func:`build_animation`'s keyword options.
 
     Returns:
-        (its Pinocchio ``MeshcatVisualizer``, or its simple shapes when the robot has
-        no visual geometry; its configurations q at the frames' θ).
+        The :class:`AnimationPage`: where, its size against its budget, the layout drawn.
+
+    Warns:
+        ExtjacWarning: The page is larger than its :func:`page_budget`.
     """
-    if robot.visual_model.ngeoms == 0:
-        shapes = _LinkShapes(robot, tools[0].frame_id, vis, root, colour, opacity)
-        vis[root].set_transform(_translation([0.0, offset, 0.0]))
-        Q_shapes = robot.q_from_x(_resample(trajectory, theta))
-        _add_traces(vis, root, tools, trajectory, colour, trace_points)
-        shapes.display(Q_shapes[0])
-        return shapes, Q_shapes
+    import meshcat
 
-    from pinocchio.visualize import MeshcatVisualizer
-
-    viz = MeshcatVisualizer(robot.model, robot.collision_model, robot.visual_model)
-    viz.initViewer(viewer=vis)
-    with contextlib.redirect_stderr(io.StringIO()):
-        viz.loadViewerModel(rootNodeName=root, visual_color=hex_to_rgba(colour, opacity))
-    vis[root].set_transform(_translation([0.0, offset, 0.0]))
-    Q = robot.q_from_x(_resample(trajectory, theta))
-    _add_traces(vis, root, tools, trajectory, colour, trace_points)
-    viz.display(Q[0])
-    return viz, Q
-
-
-def _y_to(direction: np.ndarray) -> np.ndarray:
-    """The rotation (3, 3) taking the y axis (meshcat's cylinder axis) to a unit vector."""
-    y = np.array([0.0, 1.0, 0.0])
-    c = float(y @ direction)
-    if c < -1.0 + 1e-12:
-        return np.diag([1.0, -1.0, -1.0])  # half a turn about x
-    v = np.cross(y, direction)
-    K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-    return np.eye(3) + K + K @ K / (1.0 + c)
-
-
-class _LinkShapes:
-    """A robot without visual geometry, drawn as simple shapes under ``root/shapes``.
-
-    A sphere at every joint frame and at the tool frame, and a cylinder between
-    the origins of each joint and its parent (the first from the world origin) and
-    from the tool's joint to the tool frame, stretched to their distance in every
-    frame (a prismatic joint changes it). Sizes follow the robot's reach: the
-    spheres' radius is 2.5 % of the summed link lengths at the zero configuration
-    (8 mm to 40 mm), the cylinders' 60 % of that.
-
-    Like Pinocchio's ``MeshcatVisualizer`` it has a ``viewer`` it draws into and
-    ``display(q)``, so the animation records it in the same way.
-    """
-
-    def __init__(self, robot: Robot, tool_frame: int, viewer: Any, root: str, colour: str, opacity: float):
-        import meshcat.geometry as g
-
-        self.viewer = viewer
-        self._model = model = robot.model
-        self._data = model.createData()
-        self._tool = tool_frame
-        self._root = root
-        tool_joint = int(model.frames[tool_frame].parentJoint)
-        # (node, parent joint, child joint or -1 for the tool frame)
-        self._links = [(f"link{j:03d}", int(model.parents[j]), j) for j in range(1, model.njoints)]
-        self._links.append(("link_tool", tool_joint, -1))
-        reach = sum(float(np.linalg.norm(model.jointPlacements[j].translation)) for j in range(1, model.njoints))
-        reach += float(np.linalg.norm(model.frames[tool_frame].placement.translation))
-        radius = float(np.clip(0.025 * reach, 0.008, 0.04))
-        material = g.MeshLambertMaterial(color=int(colour.lstrip("#"), 16), opacity=opacity,
-                                         transparent=opacity < 1.0)
-        self._joints = [f"joint{j:03d}" for j in range(1, model.njoints)] + ["joint_tool"]
-        for node in self._joints:
-            viewer[f"{root}/shapes/{node}"].set_object(g.Sphere(radius), material)
-        for node, _, _ in self._links:  # unit height, stretched by display()
-            viewer[f"{root}/shapes/{node}"].set_object(g.Cylinder(1.0, 0.6 * radius), material)
-
-    def display(self, q: np.ndarray) -> None:
-        """Place every shape at configuration q (nq,)."""
-        import pinocchio as pin
-
-        model, data = self._model, self._data
-        pin.forwardKinematics(model, data, q)
-        tool = pin.updateFramePlacement(model, data, self._tool).homogeneous
-        frames = [data.oMi[j].homogeneous for j in range(1, model.njoints)] + [tool]
-        for node, T in zip(self._joints, frames, strict=True):
-            self.viewer[f"{self._root}/shapes/{node}"].set_transform(T)
-        for node, parent, child in self._links:
-            a = data.oMi[parent].translation
-            b = tool[:3, 3] if child < 0 else data.oMi[child].translation
-            length = float(np.linalg.norm(b - a))
-            T = np.eye(4)
-            if length > 1e-9:  # a zero-length link is a zero-height cylinder
-                T[:3, :3] = _y_to((b - a) / length)
-            T[:3, :3] = T[:3, :3] @ np.diag([1.0, max(length, 1e-9), 1.0])
-            T[:3, 3] = 0.5 * (a + b)
-            self.viewer[f"{self._root}/shapes/{node}"].set_transform(T)
+    options = {"frame": None, "layout": "auto", "colors": None, "fps": 30, "seconds": 6.0, "alpha": 0.55,
+               **options}
+    _check(options["layout"], trajectories)
+    log = CommandLog()
+    drawn = _draw_scene(meshcat.Visualizer(window=log), robot, trajectories, **options)
+    legend = legend_html(trajectories, options["colors"], drift)
+    text = scene_page(log.commands, title=f"extjac: {robot.name}", frames=drawn.frames, fps=options["fps"],
+                      overlay=legend)
+    written = write_text_atomic(path, text)
+    result = AnimationPage(written, written.stat().st_size, page_budget(robot), drawn.frames, drawn.layout,
+                           drawn.triangles)
+    if not result.within_budget:
+        warnings.warn(f"the animation page {written} is {result.size / 1e6:.2f} MB, above its "
+                      f"{result.budget / 1e6:g} MB budget (fewer frames, seconds or methods make it lighter)",
+                      ExtjacWarning, stacklevel=2)
+    return result
 
 
 def _add_traces(vis: Any, root: str, tools: list[FrameTaskMap], trajectory: Trajectory, colour: str,
-                trace_points: int) -> None:
+                radius: float, layer: int) -> None:
     """Each tool's path along the trajectory: the first under ``trace``, the others under ``trace2``, ..."""
     for i, tool in enumerate(tools):
-        _add_trace(vis, root, tool.kinematics(trajectory.x).position, colour, trace_points,
-                   "trace" if i == 0 else f"trace{i + 1}")
+        _add_trace(vis, f"{root}/{'trace' if i == 0 else f'trace{i + 1}'}",
+                   tool.kinematics(trajectory.x).position, colour, radius, layer)
 
 
-def _add_trace(vis: Any, root: str, path_xyz: np.ndarray, colour: str, trace_points: int,
-               node: str = "trace") -> None:
-    """The tool path (K, 3), as a line and markers, in the copy's frame, under ``root/node``."""
+def _add_trace(vis: Any, node: str, path_xyz: np.ndarray, colour: str, radius: float, layer: int) -> None:
+    """The tool path (K, 3) in the copy's frame under ``node``: a tube of ``radius`` (m)
+    and a sphere of twice that where it starts, in a darker shade of the copy's colour
+    (to stand out against the robot), and a near-black sphere of three times that
+    where it ends (the target)."""
     import meshcat.geometry as g
 
-    rgb = np.array(hex_to_rgba(colour)[:3])
-    vis[f"{root}/{node}/line"].set_object(
-        g.Line(g.PointsGeometry(path_xyz.T, color=np.repeat(rgb[:, None], len(path_xyz), axis=1)),
-               g.LineBasicMaterial(vertexColors=True, linewidth=3))
-    )
-    marks = path_xyz[np.linspace(0, len(path_xyz) - 1, min(trace_points, len(path_xyz))).astype(int)]
-    sphere = g.Sphere(0.018)
-    material = g.MeshLambertMaterial(color=int(colour.lstrip("#"), 16))
-    for i, p in enumerate(marks):
-        marker = vis[f"{root}/{node}/marker{i:03d}"]
-        marker.set_object(sphere, material)
-        marker.set_transform(_translation(p))
+    shade = "#" + "".join(f"{round(0.55 * int(colour[i:i + 2], 16)):02x}" for i in (1, 3, 5))
+    material = copy_material(shade, 1.0, layer)
+    tube = _tube(path_xyz, radius)
+    if tube is not None:
+        vis[f"{node}/tube"].set_object(g.TriangularMeshGeometry(*tube), material)
+    for name, p, size, m in (("start", path_xyz[0], 2.0, material),
+                             ("end", path_xyz[-1], 3.0, copy_material(TARGET_COLOUR, 1.0, layer))):
+        vis[f"{node}/{name}"].set_object(g.Sphere(size * radius), m)
+        vis[f"{node}/{name}"].set_transform(_translation(p))
+
+
+def _tube(path_xyz: np.ndarray, radius: float, sides: int = 8) -> tuple[np.ndarray, np.ndarray] | None:
+    """(vertices, triangles) of a tube of ``radius`` around the polyline (K, 3), its
+    rings carried along by parallel transport (no twist); None for a path that does
+    not move."""
+    step = np.linalg.norm(np.diff(path_xyz, axis=0), axis=1)
+    keep = np.concatenate([[True], step > 1e-9 * max(1.0, float(np.max(step, initial=0.0)))])
+    points = path_xyz[keep]
+    if len(points) < 2:
+        return None
+    points = points[np.unique(np.linspace(0, len(points) - 1, min(TUBE_POINTS, len(points))).astype(int))]
+    tangent = np.gradient(points, axis=0)
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    normal = np.cross(tangent[0], np.eye(3)[int(np.argmin(np.abs(tangent[0])))])
+    rings = []
+    angles = np.linspace(0.0, 2 * np.pi, sides, endpoint=False)
+    for p, t in zip(points, tangent, strict=True):
+        normal = normal - (normal @ t) * t
+        normal /= np.linalg.norm(normal)
+        binormal = np.cross(t, normal)
+        rings.append(p + radius * (np.cos(angles)[:, None] * normal + np.sin(angles)[:, None] * binormal))
+    vertices = np.vstack(rings)
+    i = np.arange(len(points) - 1)[:, None] * sides
+    j = np.arange(sides)[None, :]
+    a, b = i + j, i + (j + 1) % sides
+    faces = np.concatenate([np.stack([a, b, a + sides], -1), np.stack([b, b + sides, a + sides], -1)]).reshape(-1, 3)
+    return vertices, faces
 
 
 def _record_frames(vis: Any, anim: Any, copies: list[tuple[Any, np.ndarray]], n_frames: int) -> None:
     """Every copy's configuration in every animation frame.
 
-    Pinocchio's visualizer draws into its ``viewer``; pointing it at the frame's
-    recorder for one call records the display instead of sending it.
+    The drawers draw into their ``viewer``; pointing it at the frame's recorder for
+    one call records the display instead of sending it.
     """
     for f in range(n_frames):
         with anim.at_frame(vis, f) as frame_vis:
-            for viz, Q in copies:
-                live = viz.viewer
-                viz.viewer = frame_vis
+            for drawer, Q in copies:
+                live = drawer.viewer
+                drawer.viewer = frame_vis
                 try:
-                    viz.display(Q[f])
+                    drawer.display(Q[f])
                 finally:
-                    viz.viewer = live
+                    drawer.viewer = live
 
 
 def _safe(label: str) -> str:
@@ -366,24 +401,29 @@ def _spacing(tool: FrameTaskMap, trajectories: Mapping[str, Trajectory]) -> floa
     return max(0.6, 2.2 * reach)
 
 
-def _place_camera(
-    vis: Any, tool: FrameTaskMap, trajectories: Mapping[str, Trajectory], spacing: float, count: int
-) -> None:
-    """Frame the robots: meshcat 0.3's camera orbits the world origin, so the scene is
-    shifted to put the middle of the motion there (meshcat's grid, which would not
-    follow, is hidden; a floor of our own at z = 0 moves with the scene)."""
+def _view(tool: FrameTaskMap, trajectories: Mapping[str, Trajectory], spacing: float,
+          count: int) -> tuple[np.ndarray, float]:
+    """(the point the camera looks at, the width of the scene (m)): the middle of the
+    motion, lowered towards the floor, and the robots' reach or row of copies."""
     points = np.vstack([tool.kinematics(t.x[[0, -1]]).position for t in trajectories.values()])
     target = points.mean(axis=0)
     target[2] *= 0.55
     reach = float(np.max(np.linalg.norm(points, axis=1)))
-    span = max(1.2, 1.6 * reach, 0.8 * spacing * count)
-    shift = _translation(-target)
-    vis["extjac"].set_transform(shift)
+    return target, max(1.2, 1.6 * reach, 0.8 * spacing * count)
+
+
+def _place_camera(vis: Any, target: np.ndarray, span: float, layout: str) -> None:
+    """Frame the robots: meshcat 0.3's camera orbits the world origin, so the scene is
+    shifted to put ``target`` there (meshcat's grid, which would not follow, is
+    hidden; a floor of our own at z = 0 moves with the scene). Copies side by side
+    along y are seen from the x side, one beside the other."""
+    vis["extjac"].set_transform(_translation(-target))
     vis["/Grid"].set_property("visible", False)
     _add_floor(vis, target, span)
     vis["/Axes"].set_property("visible", False)
     # the camera's frame is y-up: (a, b, c) here is (a, -c, b) in the world
-    vis["/Cameras/default/rotated/<object>"].set_property("position", [0.4 * span, 0.5 * span, 0.5 * span])
+    where = [0.72, 0.4, 0.24] if layout == "side-by-side" else [0.4, 0.5, 0.5]
+    vis["/Cameras/default/rotated/<object>"].set_property("position", [w * span for w in where])
 
 
 def _add_floor(vis: Any, target: np.ndarray, span: float) -> None:
@@ -401,36 +441,6 @@ def _translation(p: ArrayLike) -> np.ndarray:
     T = np.eye(4)
     T[:3, 3] = p
     return T
-
-
-def write_animation_html(
-    robot: Robot, trajectories: Mapping[str, Trajectory], path: str | os.PathLike[str],
-    drift: Mapping[str, float] | None = None, **options: Any,
-) -> Path:
-    """Write a self-contained static HTML animation (no server needed to view it), with
-    a legend on the page: each method's colour (the figures'), name and velocity norm
-    ∫‖dx/dθ‖² dθ, and its drift when given.
-
-    Takes the options of :func:`build_animation`; its server is stopped once the page
-    is exported. The page is written atomically.
-
-    Args:
-        robot, trajectories: As for :func:`build_animation`.
-        path: The page to write.
-        drift: {label: the largest ‖x − x0‖ after a loop (rad)} for the legend, or None.
-        options: :func:`build_animation`'s keyword options.
-
-    Returns:
-        The path written.
-    """
-    scene = build_animation(robot, trajectories, **options)
-    try:
-        with _server_replies():
-            html = scene.vis.static_html()
-    finally:
-        scene.close()
-    legend = legend_html(trajectories, options.get("colors"), drift)
-    return write_text_atomic(path, html.replace("</body>", legend + "</body>", 1))
 
 
 def legend_html(
@@ -453,4 +463,3 @@ def legend_html(
     return ("<div id='extjac-legend' style='position:fixed;top:10px;left:10px;z-index:10;background:rgba(255,255,"
             "255,0.92);padding:8px 10px;border-radius:6px;font:14px system-ui,sans-serif;color:#222'>"
             + "".join(rows) + "</div>")
-
