@@ -416,3 +416,109 @@ def test_the_legend_is_on_the_rendered_page(polycrank_robot, problem1, tmp_path)
     bottom = px[300:]  # the floor under the robots: grey (r = g = b), where the background is blue
     grey = (np.ptp(bottom, axis=2) < 12) & (bottom.min(axis=2) > 120)
     assert np.mean(grey) > 0.2
+
+
+SLIDER = """<robot name="slider"><link name="base"/><link name="l1"/><link name="l0"/><link name="l2"/>
+  <link name="tip"/>
+  <joint name="turn" type="revolute"><parent link="base"/><child link="l1"/><origin xyz="0 0 0.3"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="lift" type="revolute"><parent link="l1"/><child link="l0"/><origin xyz="0 0 0.1"/>
+    <axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+  <joint name="slide" type="prismatic"><parent link="l0"/><child link="l2"/><origin xyz="0.1 0 0"/>
+    <axis xyz="1 0 0"/><limit lower="0" upper="0.6" effort="1" velocity="1"/></joint>
+  <joint name="tipj" type="fixed"><parent link="l2"/><child link="tip"/><origin xyz="0.1 0 0"/></joint>
+</robot>"""
+
+
+def test_a_prismatic_link_is_stretched_in_every_frame(tmp_path):
+    """Simple shapes: the cylinder to a prismatic joint carries a scale track whose
+    length along its axis is the joint's distance in that frame (meshcat's frame
+    recorder alone would keep the first frame's length)."""
+    import dataclasses
+
+    urdf = tmp_path / "slider.urdf"
+    urdf.write_text(SLIDER)
+    robot = extjac.load_robot(urdf)
+    assert robot.visual_model.ngeoms == 0
+    x = np.stack([np.linspace(0.0, 1.0, 11), np.linspace(0.0, 0.3, 11), np.linspace(0.0, 0.5, 11)], axis=1)
+    traj = _still(problem_like(), x[0])
+    traj = dataclasses.replace(traj, theta=np.linspace(0.0, 1.0, 11), x=x)
+    page = write_animation_html(robot, {"slide": traj}, tmp_path / "slide.html", frame="tip", fps=10,
+                                seconds=1.0).path
+    cmds, arrays = page_data(page)
+    (animation,) = [c for c in cmds if c["type"] == "set_animation"]
+    clips = {a["path"]: a["clip"] for a in animation["animations"]}
+    link = robot.model.getJointId("slide")
+    tracks = {t["name"]: t for t in clips[f"/meshcat/extjac/slide/shapes/link{link:03d}"]["tracks"]}
+    scale = array(tracks[".scale"]["values"], arrays).reshape(-1, 3)
+    frames = np.linspace(0.0, 1.0, 10)
+    expected = 0.1 + np.interp(frames, traj.theta, x[:, 2])  # the joint's offset plus its travel (m)
+    assert np.allclose(scale[:, 1], expected, atol=1e-6) and np.allclose(scale[:, [0, 2]], 1.0)
+    # joints' spheres are rigid: no scale track
+    assert ".scale" not in {t["name"] for t in clips[f"/meshcat/extjac/slide/shapes/joint{link:03d}"]["tracks"]}
+
+
+def problem_like():
+    """A one-method Trajectory to replace fields of (the first of Problem 1's, solved here)."""
+    from extjac.solver import solve as run
+
+    task = extjac.FrameTaskMap(extjac.load_robot("polycrank"), "tool", "position")
+    x0 = np.array(pc.PROBLEM_1.x0)
+    return run(task, PseudoInverse(), x0, task.value(x0), theta_max=0.1, n_samples=3)
+
+
+def test_the_floor_is_below_a_robot_that_reaches_below_its_base(tmp_path):
+    """UR5's forearm hangs below z = 0 at this start: the floor goes below its lowest
+    joint, where otherwise it sits at z = 0."""
+    import pinocchio as pin
+
+    robot = extjac.load_robot("ur5")
+    task = extjac.FrameTaskMap(robot, robot.default_frame, "position")
+    x0 = np.array([0.0, 0.4, 1.8, 0.0, 0.0, 0.0])
+    traj = solve(task, PseudoInverse(), x0, task.value(x0) + np.array([0.0, 0.03, 0.0]), theta_max=2.0,
+                 n_samples=11)
+    data = robot.model.createData()
+    lowest = np.inf
+    for x in traj.x:
+        pin.forwardKinematics(robot.model, data, robot.q_from_x(x))
+        lowest = min(lowest, min(data.oMi[j].translation[2] for j in range(robot.model.njoints)))
+    assert lowest < -0.1
+    cmds = commands(write_animation_html(robot, {"pinv": traj}, tmp_path / "ur5.html", seconds=0.5).path)
+    floor = [c["matrix"][14] for c in cmds if c["type"] == "set_transform" and c["path"] == "/meshcat/extjac/floor"]
+    assert floor[-1] < lowest
+
+
+def test_side_by_side_copies_do_not_overlap(polycrank_robot, problem1, tmp_path):
+    """Every joint of one copy stays on its own side of the next copy along y, in every
+    frame (the copies' offsets read from the page, the joints from Pinocchio)."""
+    import pinocchio as pin
+
+    page = write_animation_html(polycrank_robot, problem1, tmp_path / "side.html", seconds=1.0).path
+    offsets = {c["path"].rsplit("/", 1)[1]: c["matrix"][13] for c in commands(page) if c["type"] == "set_transform"
+               and c["path"] in ("/meshcat/extjac/pinv", "/meshcat/extjac/eq28")}
+    data = polycrank_robot.model.createData()
+
+    def ys(label):
+        out = []
+        for x in problem1[label].x:
+            pin.forwardKinematics(polycrank_robot.model, data, polycrank_robot.q_from_x(x))
+            out += [data.oMi[j].translation[1] + offsets[label] for j in range(polycrank_robot.model.njoints)]
+        return np.array(out)
+
+    left, right = sorted(("pinv", "eq28"), key=lambda k: offsets[k])
+    assert ys(left).max() + 0.2 < ys(right).min()
+
+
+def test_pages_are_the_same_however_often_they_are_made(polycrank_robot, problem1, tmp_path):
+    first = write_animation_html(polycrank_robot, problem1, tmp_path / "a.html", seconds=0.5).path
+    second = write_animation_html(polycrank_robot, problem1, tmp_path / "b.html", seconds=0.5).path
+    assert first.read_bytes() == second.read_bytes()
+
+
+def test_a_trajectory_with_nan_is_refused(polycrank_robot, problem1, tmp_path):
+    import dataclasses
+
+    bad = dataclasses.replace(problem1["pinv"], x=problem1["pinv"].x * np.nan)
+    with pytest.raises(extjac.InvalidValueError, match=r"cannot animate 'pinv': its trajectory holds non-finite"):
+        write_animation_html(polycrank_robot, {"pinv": bad}, tmp_path / "nan.html")
+    assert not (tmp_path / "nan.html").exists()

@@ -88,10 +88,10 @@ def test_primitives_are_drawn_as_primitives(polycrank_robot):
 
 
 class _Recorder:
-    """A meshcat viewer stand-in keeping each node's object and transform."""
+    """A meshcat viewer stand-in keeping each node's object."""
 
     def __init__(self):
-        self.objects, self.transforms = {}, {}
+        self.objects = {}
 
     def __getitem__(self, path):
         outer = self
@@ -100,26 +100,39 @@ class _Recorder:
             def set_object(self, geometry, material):
                 outer.objects[path] = (geometry, material)
 
-            def set_transform(self, matrix):
-                outer.transforms[path] = np.array(matrix)
-
         return _Node()
 
 
-def test_geometry_is_placed_where_pinocchio_places_it(polycrank_robot):
+def _pinocchio_placements(robot, q):
+    data, vdata = robot.model.createData(), pin.GeometryData(robot.visual_model)
+    pin.forwardKinematics(robot.model, data, q)
+    pin.updateGeometryPlacements(robot.model, data, robot.visual_model, vdata)
+    return vdata.oMg
+
+
+def test_primitives_are_placed_where_pinocchio_places_them(polycrank_robot):
     robot = polycrank_robot
     viewer = _Recorder()
     drawer = RobotGeometry(robot, display_geometry(robot), viewer, "copy", copy_material("#1f4e9c", 1.0, 0))
     q = robot.q_from_x(np.array([0.8, 2.3, 1.5, 0.1, 2.0, 0.5, 1.5]))
-    drawer.display(q)
-    data, vdata = robot.model.createData(), pin.GeometryData(robot.visual_model)
-    pin.forwardKinematics(robot.model, data, q)
-    pin.updateGeometryPlacements(robot.model, data, robot.visual_model, vdata)
+    placed = {p.node: p for p in drawer.placements(q)}
+    oMg = _pinocchio_placements(robot, q)
     for i, o in enumerate(robot.visual_model.geometryObjects):
-        T = viewer.transforms[f"copy/visuals/{o.name}"]
-        assert np.allclose(T[:3, :3], vdata.oMg[i].rotation @ np.diag(o.meshScale), atol=1e-12)
-        assert np.allclose(T[:3, 3], vdata.oMg[i].translation, atol=1e-12)
-    assert set(viewer.objects) == set(viewer.transforms)
+        where = placed[f"copy/visuals/{o.name}"]
+        assert np.allclose(where.matrix[:3, :3], oMg[i].rotation @ np.diag(o.meshScale), atol=1e-12)
+        assert np.allclose(where.matrix[:3, 3], oMg[i].translation, atol=1e-12)
+        assert where.scaled == (not np.allclose(o.meshScale, 1.0))
+    assert set(viewer.objects) == set(placed)
+
+
+def test_scaled_meshes_are_placed_without_scaling_again(scaled_robot):
+    """The scaled mesh's vertices carry its scale: its placement is Pinocchio's, rigid."""
+    viewer = _Recorder()
+    drawer = RobotGeometry(scaled_robot, display_geometry(scaled_robot), viewer, "c", copy_material("#000000", 1, 0))
+    q = np.array([0.4])
+    oMg = _pinocchio_placements(scaled_robot, q)
+    for i, where in enumerate(drawer.placements(q)):
+        assert not where.scaled and np.allclose(where.matrix, oMg[i].homogeneous, atol=1e-12)
 
 
 def test_copies_get_distinct_depth_offsets():
@@ -131,6 +144,8 @@ def test_copies_get_distinct_depth_offsets():
     assert [m["polygonOffsetUnits"] for m in lowered] == [0.0, 4.0, 8.0]
     assert lowered[1]["color"] == 0x2A9D3A and lowered[1]["opacity"] == 0.55 and lowered[1]["transparent"] is True
     assert copy_material("#2a9d3a", 1.0, 0).lower(None)["transparent"] is False
+    # see-through copies write no depth: where they coincide they blend instead of hiding one another
+    assert lowered[1]["depthWrite"] is False and copy_material("#2a9d3a", 1.0, 1).lower(None)["depthWrite"] is True
 
 
 def test_cylinder_rotation_takes_y_to_the_link():

@@ -88,5 +88,21 @@ def test_the_page_holds_the_compressed_scene_controls_and_overlay():
     assert b"MeshCat" in gzip.decompress(base64.b64decode(parts["extjac-viewer"]))
     assert "<div id='legend'>x</div>" in text and "id='extjac-play'" in text and "max='4'" in text
     assert "const anim = viewer.animator, fps = 10, last = 4;" in text
-    # the same scene makes the same page (no time stamps)
-    assert scene_page(commands, title="t <1>", frames=5, fps=10, overlay="<div id='legend'>x</div>") == text
+
+
+def test_the_same_scene_built_twice_makes_the_same_page():
+    """meshcat gives every object a fresh time- and host-based id; the page numbers
+    them in order, so two builds of one scene are byte for byte the same page, and a
+    geometry shared by copies keeps one id."""
+    first, second = _scene(), _scene()
+    assert first[0]["object"]["geometries"][0]["uuid"] != second[0]["object"]["geometries"][0]["uuid"]
+    page = scene_page(first, title="t", frames=5, fps=10)
+    assert page == scene_page(second, title="t", frames=5, fps=10)
+    commands, _ = _decoded(*encode_commands(first))
+    ids = [c["object"]["geometries"][0]["uuid"] for c in commands[:3]]
+    assert len(set(ids)) == 1 and ids[0].startswith("extjac-")
+    for c in commands[:3]:
+        assert c["object"]["object"]["geometry"] == ids[0]
+        assert c["object"]["object"]["material"] == c["object"]["materials"][0]["uuid"]
+    assert not re.search(r"[0-9a-f]{8}-[0-9a-f]{4}-", scene_page(first, title="t", frames=5, fps=10).split(
+        "extjac-viewer")[0] + json.dumps(commands))

@@ -46,8 +46,7 @@ if TYPE_CHECKING:
     from ..solver import Trajectory
     from ..task_maps import FrameTaskMap
 
-__all__ = ["AnimationPage", "AnimationScene", "build_animation", "hex_to_rgba", "legend_html", "page_budget",
-           "write_animation_html"]
+__all__ = ["AnimationPage", "AnimationScene", "build_animation", "legend_html", "page_budget", "write_animation_html"]
 
 LAYOUTS = ("auto", "overlay", "side-by-side")
 #: Seconds to wait for each reply of the meshcat server before giving up on it.
@@ -56,12 +55,6 @@ REPLY_TIMEOUT_S = 60.0
 TUBE_POINTS = 240
 #: The colour of the marker where a tool path ends.
 TARGET_COLOUR = "#202020"
-
-
-def hex_to_rgba(color: str, alpha: float = 1.0) -> list[float]:
-    """'#rrggbb' → [r, g, b, alpha] in 0..1."""
-    c = color.lstrip("#")
-    return [int(c[i : i + 2], 16) / 255 for i in (0, 2, 4)] + [float(alpha)]
 
 
 @dataclass(frozen=True)
@@ -101,7 +94,8 @@ class AnimationPage:
         budget: The size it aims at (bytes): :func:`page_budget`.
         frames: Number of animation frames.
         layout: The layout drawn ("overlay" or "side-by-side").
-        triangles: Triangles of the distinct meshes drawn (0 for primitives or shapes).
+        triangles: Triangles of one copy's meshes as drawn (0 for primitives or shapes);
+            identical meshes (two fingers) count twice, though the page stores them once.
     """
 
     path: Path
@@ -181,6 +175,9 @@ def _check(layout: str, trajectories: Mapping[str, Trajectory]) -> None:
         raise InvalidValueError(f"unknown layout {describe(layout)}; expected one of {', '.join(LAYOUTS)}")
     if not trajectories:
         raise InvalidValueError("nothing to animate: no trajectories given")
+    for label, traj in trajectories.items():
+        if not (np.all(np.isfinite(traj.x)) and np.all(np.isfinite(traj.theta))):
+            raise InvalidValueError(f"cannot animate {describe(label)}: its trajectory holds non-finite values")
 
 
 def _draw_scene(
@@ -200,8 +197,10 @@ def _draw_scene(
     theta = np.linspace(0.0, max(float(t.theta[-1]) for t in trajectories.values()), n_frames)
     if layout == "auto":
         layout = "side-by-side" if len(labels) > 1 else "overlay"
-    spacing = _spacing(tools[0], trajectories) if layout == "side-by-side" else 0.0
-    target, span = _view(tools[0], trajectories, spacing, len(labels))
+    Qs = [robot.q_from_x(_resample(traj, theta)) for traj in trajectories.values()]
+    points = np.stack([_robot_points(robot, Q) for Q in Qs])  # (copies, frames, points, 3)
+    spacing = _spacing(points) if layout == "side-by-side" else 0.0
+    target, span = _view(points[:, [0, -1]], spacing, len(labels))
     geometry = display_geometry(robot) if robot.visual_model.ngeoms else []
     opacity = alpha if layout == "overlay" and len(labels) > 1 else 1.0
     copies = []
@@ -216,12 +215,13 @@ def _draw_scene(
             drawer = LinkShapes(robot, tools[0].frame_id, vis, root, material)
         vis[root].set_transform(_translation([0.0, spacing * (k - (len(labels) - 1) / 2), 0.0]))
         _add_traces(vis, root, tools, trajectories[label], colour, 0.005 * span, k)
-        Q = robot.q_from_x(_resample(trajectories[label], theta))
-        drawer.display(Q[0])
-        copies.append((drawer, Q))
+        for where in drawer.placements(Qs[k][0]):
+            vis[where.node].set_transform(where.matrix)
+        copies.append((drawer, Qs[k]))
     anim = Animation(default_framerate=fps)
     _record_frames(vis, anim, copies, n_frames)
     _place_camera(vis, target, span, layout)
+    _add_floor(vis, target, span, min(0.0, float(points[..., 2].min()) - 0.03 * span))
     vis.set_animation(anim, play=True, repetitions=1000)
     return _Drawn(n_frames, layout, sum(g.triangles[1] for g in geometry))
 
@@ -354,13 +354,21 @@ def _tube(path_xyz: np.ndarray, radius: float, sides: int = 8) -> tuple[np.ndarr
     if len(points) < 2:
         return None
     points = points[np.unique(np.linspace(0, len(points) - 1, min(TUBE_POINTS, len(points))).astype(int))]
-    tangent = np.gradient(points, axis=0)
+    segment = np.diff(points, axis=0)
+    segment /= np.linalg.norm(segment, axis=1, keepdims=True)
+    # at a point, the bisector of its two segments; where the path turns straight back, the next segment
+    tangent = np.vstack([segment[:1], segment[:-1] + segment[1:], segment[-1:]])
+    turn = np.linalg.norm(tangent, axis=1) < 1e-6
+    tangent[turn] = np.vstack([segment, segment[-1:]])[turn]
     tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
     normal = np.cross(tangent[0], np.eye(3)[int(np.argmin(np.abs(tangent[0])))])
     rings = []
     angles = np.linspace(0.0, 2 * np.pi, sides, endpoint=False)
+    binormal = np.cross(tangent[0], normal)
     for p, t in zip(points, tangent, strict=True):
-        normal = normal - (normal @ t) * t
+        projected = normal - (normal @ t) * t
+        # a right-angle turn towards the normal: carry the binormal instead
+        normal = projected if np.linalg.norm(projected) > 1e-6 else np.cross(binormal, t)
         normal /= np.linalg.norm(normal)
         binormal = np.cross(t, normal)
         rings.append(p + radius * (np.cos(angles)[:, None] * normal + np.sin(angles)[:, None] * binormal))
@@ -372,21 +380,22 @@ def _tube(path_xyz: np.ndarray, radius: float, sides: int = 8) -> tuple[np.ndarr
     return vertices, faces
 
 
-def _record_frames(vis: Any, anim: Any, copies: list[tuple[Any, np.ndarray]], n_frames: int) -> None:
-    """Every copy's configuration in every animation frame.
-
-    The drawers draw into their ``viewer``; pointing it at the frame's recorder for
-    one call records the display instead of sending it.
-    """
+def _record_frames(vis: Any, anim: Any, copies: list[tuple[RobotGeometry | LinkShapes, np.ndarray]],
+                   n_frames: int) -> None:
+    """Every copy's placements in every animation frame: position and rotation, and the
+    scale as a track of its own where a placement carries one (meshcat's recorder
+    drops it from the transform)."""
     for f in range(n_frames):
         with anim.at_frame(vis, f) as frame_vis:
             for drawer, Q in copies:
-                live = drawer.viewer
-                drawer.viewer = frame_vis
-                try:
-                    drawer.display(Q[f])
-                finally:
-                    drawer.viewer = live
+                for where in drawer.placements(Q[f]):
+                    T = where.matrix
+                    if where.scaled:
+                        scale = np.linalg.norm(T[:3, :3], axis=0)
+                        T = T.copy()
+                        T[:3, :3] = T[:3, :3] / scale
+                        frame_vis[where.node].set_property("scale", "vector3", scale.tolist())
+                    frame_vis[where.node].set_transform(T)
 
 
 def _safe(label: str) -> str:
@@ -394,46 +403,61 @@ def _safe(label: str) -> str:
     return "".join(c if c.isalnum() or c in "-_" else "_" for c in label) or "robot"
 
 
-def _spacing(tool: FrameTaskMap, trajectories: Mapping[str, Trajectory]) -> float:
-    """Distance between side-by-side copies: the reach of the tool plus a margin."""
-    x = next(iter(trajectories.values())).x[0]
-    reach = float(np.linalg.norm(tool.kinematics(x).position[0][:2]))
-    return max(0.6, 2.2 * reach)
+def _robot_points(robot: Robot, Q: np.ndarray) -> np.ndarray:
+    """(frames, points, 3): the origins of the robot's joints and visual geometry (m) at
+    each configuration of Q — what the camera, the floor and the spacing go by (the
+    geometry's, so that parts locked out of the chain count too)."""
+    import pinocchio as pin
+
+    model, visual = robot.model, robot.visual_model
+    data, vdata = model.createData(), pin.GeometryData(visual)
+    out = np.empty((len(Q), model.njoints + visual.ngeoms, 3))
+    for f, q in enumerate(Q):
+        pin.forwardKinematics(model, data, q)
+        pin.updateGeometryPlacements(model, data, visual, vdata)
+        for j in range(model.njoints):
+            out[f, j] = data.oMi[j].translation
+        for g in range(visual.ngeoms):
+            out[f, model.njoints + g] = vdata.oMg[g].translation
+    return out
 
 
-def _view(tool: FrameTaskMap, trajectories: Mapping[str, Trajectory], spacing: float,
-          count: int) -> tuple[np.ndarray, float]:
-    """(the point the camera looks at, the width of the scene (m)): the middle of the
-    motion, lowered towards the floor, and the robots' reach or row of copies."""
-    points = np.vstack([tool.kinematics(t.x[[0, -1]]).position for t in trajectories.values()])
-    target = points.mean(axis=0)
-    target[2] *= 0.55
-    reach = float(np.max(np.linalg.norm(points, axis=1)))
-    return target, max(1.2, 1.6 * reach, 0.8 * spacing * count)
+def _spacing(points: np.ndarray) -> float:
+    """Distance (m) between side-by-side copies: the widest the robots get along y in
+    the motion, plus a margin for the links' thickness."""
+    return max(0.6, 1.2 * float(np.max(np.ptp(points[..., 1], axis=-1))) + 0.3)
+
+
+def _view(points: np.ndarray, spacing: float, count: int) -> tuple[np.ndarray, float]:
+    """(the point the camera looks at, the width of the scene (m)) from the robots'
+    points (copies, frames, points, 3) where the motion starts and ends: the middle of
+    their box, and its largest side or the row of copies."""
+    flat = points.reshape(-1, 3)
+    low, high = flat.min(axis=0), flat.max(axis=0)
+    return 0.5 * (low + high), max(0.8, 1.3 * float(np.max(high - low)), 0.8 * spacing * count)
 
 
 def _place_camera(vis: Any, target: np.ndarray, span: float, layout: str) -> None:
     """Frame the robots: meshcat 0.3's camera orbits the world origin, so the scene is
-    shifted to put ``target`` there (meshcat's grid, which would not follow, is
-    hidden; a floor of our own at z = 0 moves with the scene). Copies side by side
-    along y are seen from the x side, one beside the other."""
+    shifted to put ``target`` there (meshcat's grid and axes, which would not follow,
+    are hidden). Copies side by side along y are seen from the x side, one beside the
+    other."""
     vis["extjac"].set_transform(_translation(-target))
     vis["/Grid"].set_property("visible", False)
-    _add_floor(vis, target, span)
     vis["/Axes"].set_property("visible", False)
     # the camera's frame is y-up: (a, b, c) here is (a, -c, b) in the world
     where = [0.72, 0.4, 0.24] if layout == "side-by-side" else [0.4, 0.5, 0.5]
     vis["/Cameras/default/rotated/<object>"].set_property("position", [w * span for w in where])
 
 
-def _add_floor(vis: Any, target: np.ndarray, span: float) -> None:
-    """A light square at the world's z = 0 under the robots (one object: a few bytes of
-    the page), 2 span wide, centred below the middle of the motion."""
+def _add_floor(vis: Any, target: np.ndarray, span: float, height: float) -> None:
+    """A light square at z = ``height`` (m; 0, or below the lowest the robots reach),
+    2 span wide, centred below the middle of the motion (one object: a few bytes)."""
     import meshcat.geometry as g
 
     vis["extjac/floor"].set_object(g.Box([2.0 * span, 2.0 * span, 0.002]),
                                    g.MeshLambertMaterial(color=0xD8D8D8))
-    vis["extjac/floor"].set_transform(_translation([target[0], target[1], -0.002]))
+    vis["extjac/floor"].set_transform(_translation([target[0], target[1], height - 0.002]))
 
 
 def _translation(p: ArrayLike) -> np.ndarray:

@@ -1,8 +1,9 @@
 """A robot drawn in a meshcat scene: its visual model (meshes decimated for display),
 or simple shapes when it has none, in one colour per copy.
 
-Both drawers have a ``viewer`` they draw into and ``display(q)``, so an animation
-records them by pointing ``viewer`` at its frame recorder for one call.
+Both drawers load their objects into a meshcat viewer once and give the
+:class:`Placement` of every node at a configuration (``placements(q)``): the scene
+applies those live or records them as animation frames.
 
 Every copy of a robot reuses the same geometry objects (one decimated mesh per visual
 geometry), so a page that stores each distinct buffer once stores the meshes once,
@@ -15,7 +16,7 @@ from __future__ import annotations
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 
@@ -24,7 +25,7 @@ from ..errors import ExtjacWarning
 if TYPE_CHECKING:
     from ..robot import Robot
 
-__all__ = ["DISPLAY_TRIANGLES", "DisplayGeometry", "LinkShapes", "RobotGeometry", "copy_material",
+__all__ = ["DISPLAY_TRIANGLES", "DisplayGeometry", "LinkShapes", "Placement", "RobotGeometry", "copy_material",
            "display_geometry", "mesh_arrays", "y_to"]
 
 #: Triangles of all of a robot's distinct display meshes together; larger meshes are
@@ -32,6 +33,21 @@ __all__ = ["DISPLAY_TRIANGLES", "DisplayGeometry", "LinkShapes", "RobotGeometry"
 DISPLAY_TRIANGLES = 60_000
 #: A mesh is never decimated below this many triangles.
 MIN_MESH_TRIANGLES = 200
+
+
+class Placement(NamedTuple):
+    """Where one node of a drawn robot goes.
+
+    Attributes:
+        node: Its meshcat path.
+        matrix: Its 4 × 4 transform (m), a scale included.
+        scaled: Whether the transform carries a scale (an animation must record it as
+            its own track: meshcat's frame recorder keeps position and rotation only).
+    """
+
+    node: str
+    matrix: np.ndarray
+    scaled: bool
 
 
 @dataclass(frozen=True)
@@ -45,6 +61,7 @@ class DisplayGeometry:
         scaled: Whether the placement is scaled by the object's ``meshScale``
             (primitives; a mesh's vertices are stored scaled already).
         triangles: (source, drawn) triangle counts of a mesh; (0, 0) for a primitive.
+        scale: The object's ``meshScale`` applied to a primitive's placement, or None.
     """
 
     name: str
@@ -53,15 +70,26 @@ class DisplayGeometry:
     scaled: bool
     triangles: tuple[int, int]
 
+    def scale_of(self, visual_model: Any) -> np.ndarray | None:
+        """The scale (3,) its placement carries: a primitive's ``meshScale`` when it is
+        not one, else None."""
+        if not self.scaled:
+            return None
+        scale = np.asarray(visual_model.geometryObjects[self.index].meshScale, dtype=float)
+        return None if np.allclose(scale, 1.0, rtol=0.0, atol=1e-12) else scale
+
 
 def copy_material(colour: str, opacity: float, layer: int) -> Any:
     """The Phong material of copy number ``layer`` in ``colour`` ('#rrggbb'): copies are
     pushed back in depth by ``layer`` polygon-offset units each, so coincident faces of
-    overlaid copies resolve the same way in every pixel instead of striping."""
+    opaque copies resolve the same way in every pixel instead of striping. A
+    see-through copy (``opacity`` < 1) writes no depth: coincident copies then blend,
+    both visible, in every pixel alike."""
     import meshcat.geometry as g
 
-    return g.MeshPhongMaterial(color=int(colour.lstrip("#"), 16), opacity=opacity, transparent=opacity < 1.0,
-                               polygonOffset=True, polygonOffsetFactor=float(layer),
+    see_through = opacity < 1.0
+    return g.MeshPhongMaterial(color=int(colour.lstrip("#"), 16), opacity=opacity, transparent=see_through,
+                               depthWrite=not see_through, polygonOffset=True, polygonOffsetFactor=float(layer),
                                polygonOffsetUnits=float(4 * layer))
 
 
@@ -133,28 +161,24 @@ class RobotGeometry:
     def __init__(self, robot: Robot, geometry: Sequence[DisplayGeometry], viewer: Any, root: str, material: Any):
         import pinocchio as pin
 
-        self.viewer = viewer
         self._model, self._visual = robot.model, robot.visual_model
         self._data, self._visual_data = robot.model.createData(), pin.GeometryData(robot.visual_model)
-        self._root = root
-        self._geometry = list(geometry)
-        for item in self._geometry:
-            viewer[self._node(item)].set_object(item.geometry, material)
+        self._items = [(f"{root}/visuals/{item.name}", item.index, item.scale_of(robot.visual_model))
+                       for item in geometry]
+        for item, (node, _, _) in zip(geometry, self._items, strict=True):
+            viewer[node].set_object(item.geometry, material)
 
-    def _node(self, item: DisplayGeometry) -> str:
-        return f"{self._root}/visuals/{item.name}"
-
-    def display(self, q: np.ndarray) -> None:
-        """Place every drawn geometry at configuration q (nq,)."""
+    def placements(self, q: np.ndarray) -> list[Placement]:
+        """Every drawn geometry's placement at configuration q (nq,)."""
         import pinocchio as pin
 
         pin.forwardKinematics(self._model, self._data, q)
         pin.updateGeometryPlacements(self._model, self._data, self._visual, self._visual_data)
-        for item in self._geometry:
-            T = self._visual_data.oMg[item.index].homogeneous
-            if item.scaled:
-                T = T @ np.diag([*self._visual.geometryObjects[item.index].meshScale, 1.0])
-            self.viewer[self._node(item)].set_transform(T)
+        out = []
+        for node, index, scale in self._items:
+            T = self._visual_data.oMg[index].homogeneous
+            out.append(Placement(node, T if scale is None else T @ np.diag([*scale, 1.0]), scale is not None))
+        return out
 
 
 def y_to(direction: np.ndarray) -> np.ndarray:
@@ -182,7 +206,6 @@ class LinkShapes:
     def __init__(self, robot: Robot, tool_frame: int, viewer: Any, root: str, material: Any):
         import meshcat.geometry as g
 
-        self.viewer = viewer
         self._model = model = robot.model
         self._data = model.createData()
         self._tool = tool_frame
@@ -197,19 +220,19 @@ class LinkShapes:
         self._joints = [f"joint{j:03d}" for j in range(1, model.njoints)] + ["joint_tool"]
         for node in self._joints:
             viewer[f"{root}/shapes/{node}"].set_object(g.Sphere(radius), material)
-        for node, _, _ in self._links:  # unit height, stretched by display()
+        for node, _, _ in self._links:  # unit height, stretched by placements()
             viewer[f"{root}/shapes/{node}"].set_object(g.Cylinder(1.0, 0.6 * radius), material)
 
-    def display(self, q: np.ndarray) -> None:
-        """Place every shape at configuration q (nq,)."""
+    def placements(self, q: np.ndarray) -> list[Placement]:
+        """Every shape's placement at configuration q (nq,): the cylinders scaled along
+        their axis to the link's length."""
         import pinocchio as pin
 
         model, data = self._model, self._data
         pin.forwardKinematics(model, data, q)
         tool = pin.updateFramePlacement(model, data, self._tool).homogeneous
         frames = [data.oMi[j].homogeneous for j in range(1, model.njoints)] + [tool]
-        for node, T in zip(self._joints, frames, strict=True):
-            self.viewer[f"{self._root}/shapes/{node}"].set_transform(T)
+        out = [Placement(f"{self._root}/shapes/{node}", T, False) for node, T in zip(self._joints, frames, strict=True)]
         for node, parent, child in self._links:
             a = data.oMi[parent].translation
             b = tool[:3, 3] if child < 0 else data.oMi[child].translation
@@ -219,4 +242,5 @@ class LinkShapes:
                 T[:3, :3] = y_to((b - a) / length)
             T[:3, :3] = T[:3, :3] @ np.diag([1.0, max(length, 1e-9), 1.0])
             T[:3, 3] = 0.5 * (a + b)
-            self.viewer[f"{self._root}/shapes/{node}"].set_transform(T)
+            out.append(Placement(f"{self._root}/shapes/{node}", T, True))
+        return out

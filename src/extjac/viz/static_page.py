@@ -75,14 +75,29 @@ class _Buffers:
         return b"".join(self._chunks)
 
 
-def _lowered(value: Any, buffers: _Buffers) -> Any:
-    """A lowered command as JSON values, its binary arrays replaced by references."""
+def _collect_uuids(value: Any, found: dict[str, str]) -> None:
+    """Number every object, geometry and material id in order of first appearance."""
+    if isinstance(value, dict):
+        if isinstance(value.get("uuid"), str):
+            found.setdefault(value["uuid"], f"extjac-{len(found)}")
+        for v in value.values():
+            _collect_uuids(v, found)
+    elif isinstance(value, (list, tuple)):
+        for v in value:
+            _collect_uuids(v, found)
+
+
+def _lowered(value: Any, buffers: _Buffers, ids: dict[str, str]) -> Any:
+    """A lowered command as JSON values, its binary arrays replaced by references and
+    its ids (meshcat makes time- and host-based ones) by ``ids``."""
     import umsgpack
 
     if isinstance(value, dict):
-        return {k: _lowered(v, buffers) for k, v in value.items()}
+        return {k: _lowered(v, buffers, ids) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_lowered(v, buffers) for v in value]
+        return [_lowered(v, buffers, ids) for v in value]
+    if isinstance(value, str):
+        return ids.get(value, value)
     if isinstance(value, umsgpack.Ext):
         return buffers.ref(_EXT_KINDS[value.type], value.data)
     if isinstance(value, (bytes, bytearray)):
@@ -110,9 +125,12 @@ def _animation(command: dict[str, Any], buffers: _Buffers) -> dict[str, Any]:
 
 def encode_commands(commands: Sequence[dict[str, Any]]) -> tuple[bytes, bytes]:
     """(JSON of the commands and the buffer table, the buffers' bytes): every binary
-    array a reference into the buffers, stored once."""
+    array a reference into the buffers, stored once; ids numbered in order, so that
+    the same scene gives the same bytes on any machine at any time."""
     buffers = _Buffers()
-    out = [_lowered(_animation(c, buffers) if c["type"] == "set_animation" else c, buffers) for c in commands]
+    ids: dict[str, str] = {}
+    _collect_uuids(commands, ids)
+    out = [_lowered(_animation(c, buffers) if c["type"] == "set_animation" else c, buffers, ids) for c in commands]
     text = json.dumps({"buffers": buffers.table, "commands": out}, separators=(",", ":"), allow_nan=False)
     return text.encode("utf-8"), buffers.blob()
 
