@@ -12,6 +12,7 @@ import time
 import numpy as np
 import pytest
 
+import extjac
 from extjac.cli import get_parser, main
 
 
@@ -536,3 +537,21 @@ def test_a_closed_stdout_is_no_traceback(tmp_path):
     finally:
         os.close(write)
     assert out.stderr == "" and out.returncode == 141
+
+
+def test_animate_moves_a_robot_with_unbounded_joints():
+    """Kinova's continuous joints have no middle: animate's default target still moves
+    the tool (it used to stay put, its step NaN), and no warning is raised."""
+    import warnings
+
+    from extjac.cli.animate import default_target
+
+    robot = extjac.load_robot("kinova")
+    task = extjac.FrameTaskMap(robot, robot.default_frame, "log")
+    box = task.joint_limits
+    assert not np.all(np.isfinite(box.lower))  # the case at hand
+    x0 = robot.x_reference
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        target = default_target(task, x0)
+    assert np.all(np.isfinite(target)) and np.linalg.norm(target - task.value(x0)) > 0.05

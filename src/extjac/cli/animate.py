@@ -61,7 +61,10 @@ def default_target(task: TaskMap, x0: ArrayLike) -> np.ndarray:
     a limit, as a reference configuration may be, then moves away from it)."""
     x = np.asarray(x0, dtype=float)
     box = task.joint_limits
-    inward = np.sign((box.lower + box.upper) / 2 - x)
+    bounded = np.isfinite(box.lower) & np.isfinite(box.upper)
+    middle = x.copy()  # an unbounded joint has no middle: it moves the positive way
+    middle[bounded] = (box.lower[bounded] + box.upper[bounded]) / 2
+    inward = np.sign(middle - x)
     moved = box.clamp(x + 0.3 * np.where(inward == 0, 1.0, inward))
     return task.value(moved if box.contains(moved) else x)
 
