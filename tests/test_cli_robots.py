@@ -96,13 +96,26 @@ def test_a_urdf_file_and_the_finger_heuristic(capsys, tmp_path):
     assert tip_frames(locked) == ["hand"] and finger_joints(locked) == []
 
 
-def test_a_robot_that_cannot_be_loaded_is_listed_with_the_reason(capsys, tmp_path):
+def test_a_file_that_is_no_robot_is_one_line_and_exit_2(capsys, tmp_path):
     bad = tmp_path / "bad.urdf"
     bad.write_text('<robot name="r"><link name="a"/><joint name="j" type="revolute"></robot>')
-    assert main(["robots", str(bad)]) == 0
+    assert main(["robots", str(bad)]) == 2
     captured = capsys.readouterr()
-    assert "cannot load: cannot load URDF" in captured.out and "Traceback" not in captured.out + captured.err
-    (entry,) = _json(capsys, ["robots", str(bad), "--json"])["robots"]
+    assert captured.out == ""
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("extjac: error: cannot load URDF")
+
+
+def test_a_robot_extjac_cannot_move_is_listed_with_the_reason(capsys, tmp_path):
+    """A URDF that loads but has a joint extjac cannot drive (a planar one): listed,
+    with the reason, exit 0."""
+    planar = tmp_path / "planar.urdf"
+    planar.write_text('<robot name="r"><link name="a"/><link name="b"/><joint name="j" type="planar">'
+                      '<parent link="a"/><child link="b"/></joint></robot>')
+    assert main(["robots", str(planar)]) == 0
+    captured = capsys.readouterr()
+    assert "cannot load:" in captured.out and "Traceback" not in captured.out + captured.err
+    (entry,) = _json(capsys, ["robots", str(planar), "--json"])["robots"]
     assert entry["loaded"] is False and entry["reason"].startswith("cannot load:") and entry["tip_frames"] == []
 
 

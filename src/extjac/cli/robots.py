@@ -30,12 +30,14 @@ the usual candidates for ``--lock``.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import re
 from pathlib import Path
 from typing import Any
 
 from .._io import to_jsonable
+from ..errors import UnsupportedJointError
 from ..robot import BUILTIN_ROBOTS, Robot, known_robot_names, load_robot
 
 __all__ = [
@@ -236,11 +238,14 @@ def run(args: argparse.Namespace) -> int:
     details = bool(args.details or args.names)
     names = list(args.names) if args.names else known_robot_names()
     if args.names:
-        # an unknown name that is no file either: one line and exit 2, before any work
+        # an unknown name that is no file, or a file that is no robot (unreadable, not a
+        # URDF): one line and exit 2, before any work; a robot extjac cannot move (a
+        # floating base) is listed with the reason
         known = set(known_robot_names())
         for name in names:
-            if name not in known and not Path(name).expanduser().exists():
-                load_robot(name)  # raises UnknownRobotError, with the close names
+            if name not in known:
+                with contextlib.suppress(UnsupportedJointError):
+                    load_robot(name)  # UnknownRobotError with the close names, URDFError, ...
     entries = [robot_entry(n, details) for n in names]
     if args.json:
         print(json.dumps(to_jsonable({"details": details, "count": len(entries), "robots": entries})))
