@@ -328,6 +328,19 @@ def test_animate_says_the_page_size_against_its_budget(capsys, tmp_path):
     assert line == f"wrote {html} ({size:.2f} MB of a 1 MB budget, overlay)"
 
 
+def test_animate_frame_rate_and_length(capsys, tmp_path):
+    """--fps and --seconds set the animation's frames (the slider's range on the page)."""
+    html = tmp_path / "a.html"
+    assert main(["animate", "--methods", "pinv", "--fps", "10", "--seconds", "2", "--out", str(html)]) == 0
+    capsys.readouterr()
+    assert "max='19'" in html.read_text()
+    for flag, value, said in (("--fps", "0", "fps must be at least 1, got 0"),
+                              ("--seconds", "1e9", "seconds must be finite and in [0.1, 600], got 1e+09")):
+        assert main(["animate", flag, value, "--out", str(tmp_path / "b.html")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and said in err[0] and not (tmp_path / "b.html").exists()
+
+
 def test_animate_serve_prints_a_loopback_url(capsys):
     assert main(["animate", "--methods", "pinv", "--serve", "--serve-seconds", "0"]) == 0
     assert "meshcat viewer at http://127.0.0.1:" in capsys.readouterr().out

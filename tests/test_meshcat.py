@@ -522,3 +522,19 @@ def test_a_trajectory_with_nan_is_refused(polycrank_robot, problem1, tmp_path):
     with pytest.raises(extjac.InvalidValueError, match=r"cannot animate 'pinv': its trajectory holds non-finite"):
         write_animation_html(polycrank_robot, {"pinv": bad}, tmp_path / "nan.html")
     assert not (tmp_path / "nan.html").exists()
+
+
+@pytest.mark.parametrize("options, message", [
+    ({"fps": 0}, r"fps must be an integer in \[1, 120\] frames a second, got 0"),
+    ({"fps": 2.5}, r"fps must be an integer"),
+    ({"fps": True}, r"fps must be an integer"),
+    ({"seconds": 0.0}, r"seconds must be in \[0.1, 600\] s, got 0.0"),
+    ({"seconds": float("nan")}, r"seconds must be in"),
+    ({"seconds": "6"}, r"seconds must be in"),
+])
+def test_bad_frame_rates_and_lengths_are_refused(polycrank_robot, problem1, tmp_path, options, message):
+    with pytest.raises(extjac.InvalidValueError, match=message):
+        write_animation_html(polycrank_robot, problem1, tmp_path / "x.html", **options)
+    with pytest.raises(extjac.InvalidValueError, match=message):
+        build_animation(polycrank_robot, problem1, **options)
+    assert not (tmp_path / "x.html").exists() and not psutil.Process().children(recursive=True)

@@ -28,14 +28,14 @@ from .options import (
 )
 from .outputs import Outputs, check_output_files
 from .solve import problem_of
-from .values import real_option
+from .values import integer_option, real_option
 
 __all__ = ["register"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``animate`` subcommand."""
-    from ..viz.meshcat import LAYOUTS
+    from ..viz.meshcat import LAYOUTS, MAX_FPS, MAX_SECONDS, MIN_SECONDS
 
     p = sub.add_parser("animate", help="animate several methods on one problem with meshcat")
     add_robot_options(p)
@@ -47,6 +47,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--layout", choices=LAYOUTS, default="auto",
                    help="copies side by side, or semi-transparent in one place (default auto: side by side "
                         "for several methods, which share their base and start)")
+    p.add_argument("--seconds", type=real_option("seconds", low=MIN_SECONDS, high=MAX_SECONDS), default=6.0,
+                   help="length of the animation (default 6; the run's theta range is mapped onto it)")
+    p.add_argument("--fps", type=integer_option("fps", 1, MAX_FPS), default=30,
+                   help="frames a second (default 30); fewer frames or seconds make a lighter page")
     p.add_argument("--out", default=None, metavar="FILE.html", help="write a self-contained static page")
     p.add_argument("--serve", action="store_true", help="start a meshcat server on 127.0.0.1 and play")
     p.add_argument("--serve-seconds", type=real_option("serve_seconds", low=0.0), default=None,
@@ -116,7 +120,8 @@ def _solve_all(args: argparse.Namespace, started: float) -> tuple[dict[str, Traj
 def _serve(args: argparse.Namespace, robot: Robot, task: RobotTask, trajectories: dict[str, Trajectory]) -> None:
     from ..viz.meshcat import build_animation
 
-    scene = build_animation(robot, trajectories, frame=frames_of(task), layout=args.layout)
+    scene = build_animation(robot, trajectories, frame=frames_of(task), layout=args.layout, fps=args.fps,
+                            seconds=args.seconds)
     try:
         print(f"meshcat viewer at {scene.url} (Ctrl-C to stop)", flush=True)
         time.sleep(args.serve_seconds if args.serve_seconds is not None else 1e9)
@@ -130,7 +135,8 @@ def _write_page(args: argparse.Namespace, robot: Robot, task: RobotTask, traject
                 problem_name: str, outputs: Outputs) -> None:
     from ..viz.meshcat import write_animation_html
 
-    written = write_animation_html(robot, trajectories, args.out, frame=frames_of(task), layout=args.layout)
+    written = write_animation_html(robot, trajectories, args.out, frame=frames_of(task), layout=args.layout,
+                                   fps=args.fps, seconds=args.seconds)
     outputs.wrote(args.out)
     summary = {"problem": problem_name, "out": str(written.path), "methods": list(trajectories),
                "status": {k: t.status.value for k, t in trajectories.items()}, "layout": written.layout,

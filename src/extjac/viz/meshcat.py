@@ -53,6 +53,9 @@ LAYOUTS = ("auto", "overlay", "side-by-side")
 REPLY_TIMEOUT_S = 60.0
 #: Points of a tool path drawn as a tube (the path is subsampled to at most this many).
 TUBE_POINTS = 240
+#: Frame rates (frames a second) and lengths (s) an animation may have.
+MAX_FPS = 120
+MIN_SECONDS, MAX_SECONDS = 0.1, 600.0
 #: The colour of the marker where a tool path ends.
 TARGET_COLOUR = "#202020"
 
@@ -170,7 +173,12 @@ class _Drawn:
     triangles: int
 
 
-def _check(layout: str, trajectories: Mapping[str, Trajectory]) -> None:
+def _check(layout: str, trajectories: Mapping[str, Trajectory], fps: object, seconds: object) -> None:
+    if isinstance(fps, bool) or not isinstance(fps, (int, np.integer)) or not 1 <= fps <= MAX_FPS:
+        raise InvalidValueError(f"fps must be an integer in [1, {MAX_FPS}] frames a second, got {describe(fps)}")
+    if isinstance(seconds, bool) or not isinstance(seconds, (int, float, np.number)) \
+            or not MIN_SECONDS <= float(seconds) <= MAX_SECONDS:
+        raise InvalidValueError(f"seconds must be in [{MIN_SECONDS:g}, {MAX_SECONDS:g}] s, got {describe(seconds)}")
     if layout not in LAYOUTS:
         raise InvalidValueError(f"unknown layout {describe(layout)}; expected one of {', '.join(LAYOUTS)}")
     if not trajectories:
@@ -262,7 +270,7 @@ def build_animation(
         InvalidValueError: An unknown layout, or no trajectories.
         ViewerError: The meshcat server cannot be started, or stops answering.
     """
-    _check(layout, trajectories)
+    _check(layout, trajectories, fps, seconds)
     vis, server = _start_visualizer()
     try:
         with _server_replies():
@@ -302,7 +310,7 @@ def write_animation_html(
 
     options = {"frame": None, "layout": "auto", "colors": None, "fps": 30, "seconds": 6.0, "alpha": 0.55,
                **options}
-    _check(options["layout"], trajectories)
+    _check(options["layout"], trajectories, options["fps"], options["seconds"])
     log = CommandLog()
     drawn = _draw_scene(meshcat.Visualizer(window=log), robot, trajectories, **options)
     legend = legend_html(trajectories, options["colors"], drift)
@@ -313,7 +321,8 @@ def write_animation_html(
                            drawn.triangles)
     if not result.within_budget:
         warnings.warn(f"the animation page {written} is {result.size / 1e6:.2f} MB, above its "
-                      f"{result.budget / 1e6:g} MB budget (fewer frames, seconds or methods make it lighter)",
+                      f"{result.budget / 1e6:g} MB budget (fewer frames a second, seconds or methods make "
+                      "it lighter)",
                       ExtjacWarning, stacklevel=2)
     return result
 
