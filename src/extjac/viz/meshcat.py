@@ -259,15 +259,17 @@ def build_animation(
             ``"overlay"`` (semi-transparent copies in one place) or ``"side-by-side"``
             (copies spaced along y, opaque).
         colors: {label: '#rrggbb'} (default: the figures' colours).
-        fps, seconds: Frame rate and length of the animation (the θ range of the
-            longest trajectory is mapped onto it).
+        fps, seconds: Frame rate (an integer in [1, MAX_FPS] frames a second) and
+            length (s, in [MIN_SECONDS, MAX_SECONDS]) of the animation; the θ range of
+            the longest trajectory is mapped onto it.
         alpha: Opacity of the copies in the overlay layout.
 
     Returns:
         The :class:`AnimationScene` (close it to stop the server).
 
     Raises:
-        InvalidValueError: An unknown layout, or no trajectories.
+        InvalidValueError: An unknown layout, a frame rate or length out of range, no
+            trajectories, or one with non-finite values.
         ViewerError: The meshcat server cannot be started, or stops answering.
     """
     _check(layout, trajectories, fps, seconds)
