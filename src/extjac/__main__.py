@@ -1,6 +1,6 @@
 """``python -m extjac``: the command line (:mod:`extjac.cli`)."""
 
-from .cli import main
+from ._entry import main
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -16,6 +16,7 @@ result does not depend on who computed which chunk.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -26,7 +27,8 @@ from ..codistribution import Codistribution
 from ..errors import CodistributionError, RegionError
 from ..quadrature import QuadratureRule, Region
 
-__all__ = ["ChunkSums", "GradientTerms", "MomentJob", "factor_products", "monomial_values"]
+__all__ = ["ChunkRunner", "ChunkSums", "GradientTerms", "InProcess", "MomentJob", "factor_products",
+           "monomial_values"]
 
 #: The values of the dependent factors at points: (points (N, d), factors (A, d)) → (N, A).
 FactorValues = Callable[[np.ndarray, np.ndarray], np.ndarray]
@@ -159,3 +161,41 @@ class MomentJob:
         # one matrix product (BLAS) rather than einsum's loops: the step that grows with A
         moments = (F.T @ W.reshape(W.shape[0], -1)).reshape(F.shape[1], *W.shape[1:])
         return ChunkSums(moments, float(np.sum(w * np.sum(W**2, axis=(1, 2)))), int(pts.shape[0]))
+
+
+#: Called with (points summed, total points) as a runner adds chunks.
+Progress = Callable[[int, int], None]
+
+
+class ChunkRunner(ABC):
+    """Computes every chunk of a job and adds the sums in index order."""
+
+    @property
+    @abstractmethod
+    def workers(self) -> int:
+        """Processes computing chunks (for the cost model's estimate)."""
+
+    @abstractmethod
+    def run(self, job: MomentJob, progress: Progress | None = None) -> ChunkSums:
+        """The sums of all of ``job``'s chunks, added in index order.
+
+        Args:
+            job: The chunks.
+            progress: Called with (points summed, total points) as chunks are added.
+        """
+
+
+class InProcess(ChunkRunner):
+    """Every chunk in this process, one after the other."""
+
+    @property
+    def workers(self) -> int:
+        return 1
+
+    def run(self, job: MomentJob, progress: Progress | None = None) -> ChunkSums:
+        total = job.empty()
+        for index in range(job.chunks):
+            total = total.plus(job.chunk(index))
+            if progress is not None:
+                progress(total.points, job.points)
+        return total

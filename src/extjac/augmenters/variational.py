@@ -51,7 +51,6 @@ import scipy.linalg
 
 from .._progress import stderr_progress
 from .._validation import describe, integer, real
-from ..cluster import ChunkRunner, InProcess
 from ..codistribution import Codistribution
 from ..errors import FitError, InvalidValueError, RegionError
 from ..quadrature import GradedGaussRule, QuadratureRule, Region
@@ -67,7 +66,7 @@ from .legendre import (
 )
 from .polynomial import MonomialBasis, PolynomialAugmenter
 from .region_check import RegionReport, inspect_region, regular_codistribution
-from .ritz_moments import FactorValues, GradientTerms, MomentJob, monomial_values
+from .ritz_moments import ChunkRunner, FactorValues, GradientTerms, InProcess, MomentJob, monomial_values
 
 #: Largest ``chunk_size`` of a fit.
 _MAX_CHUNK = 1 << 24

@@ -1,11 +1,12 @@
 """Who computes a fit's chunks: this process, or the workers of a Dask cluster.
 
-A :class:`ChunkRunner` takes a :class:`~extjac.augmenters.ritz_moments.MomentJob`
-and returns the sums of all its chunks, added in the order of the chunks' indices:
-the same numbers whoever computed which chunk. :class:`InProcess` computes them one
-after the other; :class:`DaskRunner` sends the job once to every worker (the robot
-without its meshes: the kinematics is all a chunk needs) and the chunk indices as
-tasks, so the points are made on the workers.
+A :class:`~extjac.augmenters.ritz_moments.ChunkRunner` takes a
+:class:`~extjac.augmenters.ritz_moments.MomentJob` and returns the sums of all its
+chunks, added in the order of the chunks' indices: the same numbers whoever computed
+which chunk. :class:`~extjac.augmenters.ritz_moments.InProcess` (defined beside the
+job, re-exported here) computes them one after the other; :class:`DaskRunner` sends
+the job once to every worker (the robot without its meshes: the kinematics is all a
+chunk needs) and the chunk indices as tasks, so the points are made on the workers.
 """
 
 from __future__ import annotations
@@ -15,11 +16,9 @@ import functools
 import io
 import pickle
 import time
-from abc import ABC, abstractmethod
-from collections.abc import Callable
 from typing import Any
 
-from ..augmenters.ritz_moments import ChunkSums, MomentJob
+from ..augmenters.ritz_moments import ChunkRunner, ChunkSums, InProcess, MomentJob, Progress
 from ..errors import ClusterError
 from ..robot import Robot
 
@@ -31,43 +30,6 @@ NO_WORKER_TIMEOUT = 60.0
 MAX_RESUBMITS = 3
 #: Seconds between looks at the scheduler while no chunk finishes.
 _POLL = 1.0
-
-Progress = Callable[[int, int], None]
-
-
-class ChunkRunner(ABC):
-    """Computes every chunk of a job and adds the sums in index order."""
-
-    @property
-    @abstractmethod
-    def workers(self) -> int:
-        """Processes computing chunks (for the cost model's estimate)."""
-
-    @abstractmethod
-    def run(self, job: MomentJob, progress: Progress | None = None) -> ChunkSums:
-        """The sums of all of ``job``'s chunks, added in index order.
-
-        Args:
-            job: The chunks.
-            progress: Called with (points summed, total points) as chunks are added.
-        """
-
-
-class InProcess(ChunkRunner):
-    """Every chunk in this process, one after the other."""
-
-    @property
-    def workers(self) -> int:
-        return 1
-
-    def run(self, job: MomentJob, progress: Progress | None = None) -> ChunkSums:
-        total = job.empty()
-        for index in range(job.chunks):
-            total = total.plus(job.chunk(index))
-            if progress is not None:
-                progress(total.points, job.points)
-        return total
-
 
 class DaskRunner(ChunkRunner):
     """The chunks as tasks of a Dask cluster (``dask.distributed``).

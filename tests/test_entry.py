@@ -1,0 +1,82 @@
+"""The ``extjac`` command's entry point: a Ctrl-C while the command line loads is one
+line and exit 130; ``import extjac`` loads nothing heavy until a name is used."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+
+from extjac import _entry
+from extjac.cli.codes import EXIT_INTERRUPTED
+
+INTERRUPTED_IMPORT = textwrap.dedent("""
+    import sys
+
+    class Interrupt:  # a Ctrl-C just as numpy starts to load
+        def find_spec(self, name, path=None, target=None):
+            if name == "numpy":
+                raise KeyboardInterrupt
+            return None
+
+    sys.meta_path.insert(0, Interrupt())
+    from extjac._entry import main
+    sys.exit(main(["fit", "--out", sys.argv[1]]))
+""")
+
+
+def test_a_ctrl_c_while_loading_is_one_line_and_exit_130(tmp_path):
+    out = tmp_path / "h.json"
+    done = subprocess.run([sys.executable, "-c", INTERRUPTED_IMPORT, str(out)], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 130 == EXIT_INTERRUPTED == _entry.EXIT_INTERRUPTED
+    assert done.stderr == "extjac: interrupted while starting; nothing was done\n" and done.stdout == ""
+    assert not out.exists()
+
+
+def test_import_extjac_loads_no_dependency_until_a_name_is_used():
+    probe = ("import sys, extjac; before = {m for m in ('numpy', 'scipy', 'pinocchio') if m in sys.modules}; "
+             "extjac.FrameTaskMap; after = {m for m in ('numpy', 'pinocchio') if m in sys.modules}; "
+             "print(sorted(before), sorted(after), 'FrameTaskMap' in dir(extjac))")
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=True)
+    assert done.stdout.strip() == "[] ['numpy', 'pinocchio'] True"
+
+
+def test_the_entry_point_runs_the_command_line(capsys):
+    assert _entry.main(["info"]) == 0
+    assert "polycrank" in capsys.readouterr().out.lower()
+
+
+def test_python_dash_m_extjac_uses_the_entry_point():
+    done = subprocess.run([sys.executable, "-m", "extjac", "solve", "--gamma", "x"], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1 and "Traceback" not in done.stderr
+
+
+EACH_MODULE_ALONE = textwrap.dedent("""
+    import importlib, pkgutil, sys
+    import extjac
+
+    names = sorted(m.name for m in pkgutil.walk_packages(extjac.__path__, "extjac.")
+                   if not m.name.endswith("_meshcat_server"))
+    failed = []
+    for name in names:
+        for loaded in [k for k in sys.modules if k.startswith("extjac.") and k != "extjac._core"]:
+            del sys.modules[loaded]
+        try:
+            importlib.import_module(name)
+        except Exception as exc:  # report them all
+            failed.append(f"{name}: {type(exc).__name__}: {exc}")
+    print(len(names))
+    print("\\n".join(failed))
+""")
+
+
+def test_every_module_imports_on_its_own():
+    """Each module imported first, in a process where nothing of extjac is loaded yet (a
+    Dask worker unpickling a job starts from the job's module): no import cycle that
+    only the package's old eager imports hid."""
+    done = subprocess.run([sys.executable, "-c", EACH_MODULE_ALONE], capture_output=True, text=True, timeout=600,
+                          check=True)
+    count, *failed = done.stdout.strip().splitlines()
+    assert int(count) > 90 and failed == [], failed
