@@ -7,17 +7,30 @@ import subprocess
 import sys
 import textwrap
 
+import pytest
+
 from extjac import _entry
 from extjac.cli.codes import EXIT_INTERRUPTED
 
 INTERRUPTED_IMPORT = textwrap.dedent("""
-    import sys
+    import os, signal, sys, time
+
+    HOW = sys.argv[2]
 
     class Interrupt:  # a Ctrl-C just as numpy starts to load
         def find_spec(self, name, path=None, target=None):
-            if name == "numpy":
-                raise KeyboardInterrupt
-            return None
+            if name != "numpy":
+                return None
+            if HOW == "broken":  # no Ctrl-C: an installation without numpy
+                raise ImportError("no numpy here")
+            try:
+                os.kill(os.getpid(), signal.SIGINT)
+                time.sleep(5)
+            except KeyboardInterrupt:
+                if HOW == "converted":  # as numpy's own loading turns it into an ImportError
+                    raise ImportError("PyCapsule_Import could not import module datetime") from None
+                raise
+            raise AssertionError("the signal never came")
 
     sys.meta_path.insert(0, Interrupt())
     from extjac._entry import main
@@ -25,21 +38,46 @@ INTERRUPTED_IMPORT = textwrap.dedent("""
 """)
 
 
-def test_a_ctrl_c_while_loading_is_one_line_and_exit_130(tmp_path):
-    out = tmp_path / "h.json"
-    done = subprocess.run([sys.executable, "-c", INTERRUPTED_IMPORT, str(out)], capture_output=True, text=True,
+def _interrupted(out, how):
+    return subprocess.run([sys.executable, "-c", INTERRUPTED_IMPORT, str(out), how], capture_output=True, text=True,
                           timeout=120)
-    assert done.returncode == 130 == EXIT_INTERRUPTED == _entry.EXIT_INTERRUPTED
+
+
+@pytest.mark.parametrize("how", ["plain", "converted"])
+def test_a_ctrl_c_while_loading_is_one_line_and_exit_130(tmp_path, how):
+    out = tmp_path / "h.json"
+    done = _interrupted(out, how)
+    assert done.returncode == 130 == EXIT_INTERRUPTED == _entry.EXIT_INTERRUPTED, done.stderr
     assert done.stderr == "extjac: interrupted while starting; nothing was done\n" and done.stdout == ""
     assert not out.exists()
 
 
+def test_an_import_error_without_a_ctrl_c_is_not_called_an_interruption(tmp_path):
+    done = _interrupted(tmp_path / "h.json", "broken")
+    assert done.returncode == 1 and "ImportError: no numpy here" in done.stderr
+    assert "interrupted" not in done.stderr
+
+
+def test_the_console_script_is_the_entry_point():
+    from importlib.metadata import entry_points
+
+    (script,) = [e for e in entry_points(group="console_scripts") if e.name == "extjac"]
+    assert script.value == "extjac._entry:main"
+
+
 def test_import_extjac_loads_no_dependency_until_a_name_is_used():
+    """And the names resolve as before the package was lazy: a module of the same name
+    (``extjac.regulate``) does not take over its function, and the package's modules
+    are its attributes."""
     probe = ("import sys, extjac; before = {m for m in ('numpy', 'scipy', 'pinocchio') if m in sys.modules}; "
              "extjac.FrameTaskMap; after = {m for m in ('numpy', 'pinocchio') if m in sys.modules}; "
              "print(sorted(before), sorted(after), 'FrameTaskMap' in dir(extjac))")
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=True)
     assert done.stdout.strip() == "[] ['numpy', 'pinocchio'] True"
+    probe = ("import extjac, types; from extjac import Regulation, regulate; from extjac import *; "
+             "print(callable(regulate), isinstance(extjac.solver, types.ModuleType), extjac.solve is solve)")
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=True)
+    assert done.stdout.strip() == "True True True"
 
 
 def test_the_entry_point_runs_the_command_line(capsys):
@@ -61,7 +99,7 @@ EACH_MODULE_ALONE = textwrap.dedent("""
                    if not m.name.endswith("_meshcat_server"))
     failed = []
     for name in names:
-        for loaded in [k for k in sys.modules if k.startswith("extjac.") and k != "extjac._core"]:
+        for loaded in [k for k in sys.modules if k.split(".")[0] == "extjac" and k != "extjac._core"]:
             del sys.modules[loaded]
         try:
             importlib.import_module(name)

@@ -525,12 +525,15 @@ def test_a_trajectory_with_nan_is_refused(polycrank_robot, problem1, tmp_path):
 
 
 @pytest.mark.parametrize("options, message", [
-    ({"fps": 0}, r"fps must be an integer in \[1, 120\] frames a second, got 0"),
-    ({"fps": 2.5}, r"fps must be an integer"),
-    ({"fps": True}, r"fps must be an integer"),
-    ({"seconds": 0.0}, r"seconds must be in \[0.1, 600\] s, got 0.0"),
-    ({"seconds": float("nan")}, r"seconds must be in"),
-    ({"seconds": "6"}, r"seconds must be in"),
+    ({"fps": 0}, r"fps \(frames a second\) must be an integer in \[1, 120\], got 0"),
+    ({"fps": 2.5}, r"fps \(frames a second\) must be an integer"),
+    ({"fps": True}, r"fps \(frames a second\) must be an integer"),
+    ({"seconds": 0.0}, r"seconds must be a finite number in \[0.1, 600.0\], got 0.0"),
+    ({"seconds": float("nan")}, r"seconds must be a finite number"),
+    ({"seconds": "6"}, r"seconds must be a finite number"),
+    ({"seconds": 10**400}, r"seconds must be a finite number"),
+    ({"seconds": np.timedelta64(6, "s")}, r"seconds must be a finite number"),
+    ({"seconds": np.complex128(6 + 1j)}, r"seconds must be a finite number"),
 ])
 def test_bad_frame_rates_and_lengths_are_refused(polycrank_robot, problem1, tmp_path, options, message):
     with pytest.raises(extjac.InvalidValueError, match=message):

@@ -87,3 +87,12 @@ def test_points():
         as_point([1, np.nan], 2, "x0")
     with pytest.raises(InvalidValueError, match="target: expected numbers, got 'abc'"):
         as_point("abc", 2, "target")
+
+
+def test_a_duration_is_no_real_number():
+    """numpy's timedelta64 is an integer type; as a number it is refused with the usual
+    message, not a TypeError from float()."""
+    from extjac._validation import real
+
+    with pytest.raises(InvalidValueError, match=r"seconds must be a finite number in \[0.1, 600.0\], got"):
+        real(np.timedelta64(6, "s"), "seconds", minimum=0.1, maximum=600.0)

@@ -6,10 +6,13 @@ The curated public API: robots, task maps, augmenting-map designs, right inverse
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+import sys
+from types import ModuleType
 
+TYPE_CHECKING = False  # not typing's: nothing here may take time before the command line's guard
 if TYPE_CHECKING:
+    from typing import Any
+
     from .augmenters import (
         Augmenter,
         FoliationDesign,
@@ -187,11 +190,17 @@ __all__ = [
 
 
 def __getattr__(name: str) -> Any:
-    """A public name, imported from its module on first use (then kept)."""
+    """A public name, imported from its module on first use (then kept); or one of the
+    package's modules (``extjac.solver``), imported."""
+    import importlib
+    import importlib.util
+
     if name in _SUBMODULES:
         value: Any = importlib.import_module(_SUBMODULES[name], __name__)
     elif name in _MODULE_OF:
         value = getattr(importlib.import_module(_MODULE_OF[name], __name__), name)
+    elif not name.startswith("__") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
+        return importlib.import_module(f".{name}", __name__)
     else:
         raise AttributeError(f"module 'extjac' has no attribute {name!r}")
     globals()[name] = value
@@ -201,3 +210,17 @@ def __getattr__(name: str) -> Any:
 def __dir__() -> list[str]:
     """The module's names and every public one, loaded or not."""
     return sorted(set(globals()) | set(__all__))
+
+
+class _Package(ModuleType):
+    """The package, whose public names a module of the same name (``regulate``) cannot
+    take over: importing ``extjac.regulate`` binds the module to the package's attribute,
+    which here stays the function (as the eager imports before left it)."""
+
+    def __setattr__(self, name: str, value: object) -> None:
+        if name in _MODULE_OF and isinstance(value, ModuleType):
+            return
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package

@@ -102,8 +102,9 @@ def _real_scalar(value: object) -> float | None:
     array), else None; booleans are not numbers here. Too large for a float: inf."""
     if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
         value = value.item()
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.integer, np.floating)):
-        return None
+    if isinstance(value, (bool, np.bool_, np.timedelta64)) or not isinstance(
+            value, (numbers.Real, np.integer, np.floating)):
+        return None  # numpy's timedelta64 is an integer type, but a duration is no number here
     try:
         return float(value)
     except OverflowError:

@@ -48,9 +48,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="copies side by side, or semi-transparent in one place (default auto: side by side "
                         "for several methods, which share their base and start)")
     p.add_argument("--seconds", type=real_option("seconds", low=MIN_SECONDS, high=MAX_SECONDS), default=6.0,
-                   help="length of the animation (default 6; the run's theta range is mapped onto it)")
+                   help=f"length of the animation in seconds, in [{MIN_SECONDS:g}, {MAX_SECONDS:g}] (default 6; "
+                        "the run's theta range is mapped onto it)")
     p.add_argument("--fps", type=integer_option("fps", 1, MAX_FPS), default=30,
-                   help="frames a second (default 30); fewer frames or seconds make a lighter page")
+                   help=f"frames a second, an integer in [1, {MAX_FPS}] (default 30); fewer frames or seconds "
+                        "make a lighter page")
     p.add_argument("--out", default=None, metavar="FILE.html", help="write a self-contained static page")
     p.add_argument("--serve", action="store_true", help="start a meshcat server on 127.0.0.1 and play")
     p.add_argument("--serve-seconds", type=real_option("serve_seconds", low=0.0), default=None,

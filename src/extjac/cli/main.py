@@ -183,9 +183,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         number when ended by SIGTERM (143) or SIGHUP (129).
     """
     try:
-        args = _parse(argv)
+        args = _parse(argv)  # loads the subcommands' modules: a Ctrl-C may come here too
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        return _interrupted([], ": interrupted while starting; nothing was done")
     with _signals_raised() as received:
         try:
             with warnings.catch_warnings():

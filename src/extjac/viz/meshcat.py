@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .._io import write_text_atomic
-from .._validation import describe
+from .._validation import describe, integer, real
 from ..errors import ExtjacWarning, InvalidValueError, ViewerError
 from .robot_geometry import LinkShapes, RobotGeometry, copy_material, display_geometry
 from .server import MeshcatServer
@@ -174,11 +174,8 @@ class _Drawn:
 
 
 def _check(layout: str, trajectories: Mapping[str, Trajectory], fps: object, seconds: object) -> None:
-    if isinstance(fps, bool) or not isinstance(fps, (int, np.integer)) or not 1 <= fps <= MAX_FPS:
-        raise InvalidValueError(f"fps must be an integer in [1, {MAX_FPS}] frames a second, got {describe(fps)}")
-    if isinstance(seconds, bool) or not isinstance(seconds, (int, float, np.number)) \
-            or not MIN_SECONDS <= float(seconds) <= MAX_SECONDS:
-        raise InvalidValueError(f"seconds must be in [{MIN_SECONDS:g}, {MAX_SECONDS:g}] s, got {describe(seconds)}")
+    integer(fps, "fps (frames a second)", minimum=1, maximum=MAX_FPS)
+    real(seconds, "seconds", minimum=MIN_SECONDS, maximum=MAX_SECONDS)
     if layout not in LAYOUTS:
         raise InvalidValueError(f"unknown layout {describe(layout)}; expected one of {', '.join(LAYOUTS)}")
     if not trajectories:
