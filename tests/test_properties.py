@@ -58,6 +58,10 @@ def test_pinocchio_equals_closed_form_equals_yourdfpy(q):
     closed = pc.kinematics(x)
     k = TASK.value(x, reference=closed)
     assert np.max(np.abs(k - closed)) <= 1e-12
+    # trimesh's scene graph keeps an edge whose new transform is within its tolerance of
+    # the old one: from the previous example's q it could keep a stale one. A step of
+    # 1 rad first makes every edge new.
+    URDF.update_cfg(q + 1.0)
     URDF.update_cfg(q)
     T = URDF.get_transform("tool", URDF.base_link)
     kin = TASK.kinematics(x)
