@@ -105,20 +105,9 @@ def trajectory_figure(
     the squared joint speed (rad² against θ)."""
     items = list(trajectories.items())
     n: int = items[0][1].x.shape[1]
-    cols = 4
-    rows = int(np.ceil((n + 1) / cols))
-    fig = _figure((12, 3.1 * rows))
-    axes = fig.subplots(rows, cols, squeeze=False).ravel()
-    names = list(joint_names) if joint_names else [f"x{i + 1}" for i in range(n)]
+    fig, axes, names = _panel_grid(n, joint_names)
     for i in range(n):
-        ax = axes[i]
-        for k, (label, traj) in enumerate(items):
-            ax.plot(traj.theta, traj.x[:, i], color=color_of(label, k), lw=1.6, label=label)
-        ax.set_title(names[i], fontsize=10)
-        ax.set_xlabel("θ")
-        ax.set_ylabel(f"{names[i]} [rad]")
-        _plain_axis(ax, np.concatenate([traj.x[:, i] for _, traj in items]))
-        ax.grid(alpha=0.3)
+        _joint_panel(axes[i], names[i], [(label, traj.theta, traj.x[:, i]) for label, traj in items], "θ", 1.6)
     ax = axes[n]
     for k, (label, traj) in enumerate(items):
         ax.plot(traj.theta, traj.speed_squared, color=color_of(label, k), lw=1.6, label=label)
@@ -127,11 +116,7 @@ def trajectory_figure(
     ax.set_ylabel("‖dx/dθ‖² [rad²]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="upper right")
-    for ax in axes[n + 1 :]:
-        ax.set_visible(False)
-    if title:
-        fig.suptitle(title, fontsize=12)
-    return fig
+    return _finish(fig, axes[n + 1 :], title)
 
 
 def plot_repeatability(
@@ -181,23 +166,39 @@ def repeat_motion_figure(
     """The figure of :func:`plot_repeat_motion`."""
     items = list(results.items())
     n = int(items[0][1].trajectory.x.shape[1])
-    cols = 4
-    rows = int(np.ceil((n + 1) / cols))
-    fig = _figure((12, 3.1 * rows))
-    axes = fig.subplots(rows, cols, squeeze=False).ravel()
-    names = list(joint_names) if joint_names else [f"x{i + 1}" for i in range(n)]
+    fig, axes, names = _panel_grid(n, joint_names)
     _drift_panel(axes[0], {label: r.drift for label, r in items})
     for i in range(n):
-        ax = axes[i + 1]
-        for k, (label, r) in enumerate(items):
-            ax.plot(r.trajectory.theta / r.period, r.trajectory.x[:, i], color=color_of(label, k), lw=1.2,
-                    label=label)
-        ax.set_title(names[i], fontsize=10)
-        ax.set_xlabel("loop (θ / period)")
-        ax.set_ylabel(f"{names[i]} [rad]")
-        _plain_axis(ax, np.concatenate([r.trajectory.x[:, i] for _, r in items]))
-        ax.grid(alpha=0.3)
-    for ax in axes[n + 1:]:
+        curves = [(label, r.trajectory.theta / r.period, r.trajectory.x[:, i]) for label, r in items]
+        _joint_panel(axes[i + 1], names[i], curves, "loop (θ / period)", 1.2)
+    return _finish(fig, axes[n + 1 :], title)
+
+
+def _panel_grid(n: int, joint_names: Sequence[str] | None) -> tuple[Figure, np.ndarray, list[str]]:
+    """A figure of n + 1 panels, four a row (12 in wide, 3.1 in a row), its axes
+    flattened, and the n joints' names (default x1..xn)."""
+    rows = int(np.ceil((n + 1) / 4))
+    fig = _figure((12, 3.1 * rows))
+    names = list(joint_names) if joint_names else [f"x{i + 1}" for i in range(n)]
+    return fig, fig.subplots(rows, 4, squeeze=False).ravel(), names
+
+
+def _joint_panel(ax: Any, name: str, curves: Sequence[tuple[str, np.ndarray, np.ndarray]], xlabel: str,
+                 lw: float) -> None:
+    """One joint's panel: a (label, abscissa, x_j in rad) curve a method, in the figures'
+    colours, with plain tick labels."""
+    for k, (label, t, values) in enumerate(curves):
+        ax.plot(t, values, color=color_of(label, k), lw=lw, label=label)
+    ax.set_title(name, fontsize=10)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(f"{name} [rad]")
+    _plain_axis(ax, np.concatenate([values for _, _, values in curves]))
+    ax.grid(alpha=0.3)
+
+
+def _finish(fig: Figure, unused: np.ndarray, title: str) -> Figure:
+    """The figure with its ``unused`` panels hidden and its title."""
+    for ax in unused:
         ax.set_visible(False)
     if title:
         fig.suptitle(title, fontsize=12)
