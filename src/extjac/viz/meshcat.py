@@ -37,7 +37,7 @@ from numpy.typing import ArrayLike
 from .._io import write_text_atomic
 from .._validation import describe, integer, real
 from ..errors import ExtjacWarning, InvalidValueError, ViewerError
-from .robot_geometry import LinkShapes, RobotGeometry, copy_material, display_geometry
+from .robot_geometry import LinkShapes, RobotGeometry, copy_material, display_geometry, is_mesh
 from .server import MeshcatServer
 from .static_page import PAGE_BUDGET_MESHES, PAGE_BUDGET_SHAPES, CommandLog, scene_page
 
@@ -117,10 +117,7 @@ class AnimationPage:
 def page_budget(robot: Robot) -> int:
     """The size (bytes) an animation page of ``robot`` aims at: 5 MB when it is drawn
     from meshes, 1 MB from primitives or simple shapes."""
-    import coal
-
-    meshes = any(isinstance(o.geometry, (coal.BVHModelBase, coal.ConvexBase))
-                 for o in robot.visual_model.geometryObjects)
+    meshes = any(is_mesh(o.geometry) for o in robot.visual_model.geometryObjects)
     return PAGE_BUDGET_MESHES if meshes else PAGE_BUDGET_SHAPES
 
 

@@ -26,7 +26,7 @@ if TYPE_CHECKING:
     from ..robot import Robot
 
 __all__ = ["DISPLAY_TRIANGLES", "DisplayGeometry", "LinkShapes", "Placement", "RobotGeometry", "copy_material",
-           "display_geometry", "mesh_arrays", "y_to"]
+           "display_geometry", "is_mesh", "mesh_arrays", "y_to"]
 
 #: Triangles of all of a robot's distinct display meshes together; larger meshes are
 #: decimated (quadric error) to share this budget in proportion to their size.
@@ -61,7 +61,6 @@ class DisplayGeometry:
         scaled: Whether the placement is scaled by the object's ``meshScale``
             (primitives; a mesh's vertices are stored scaled already).
         triangles: (source, drawn) triangle counts of a mesh; (0, 0) for a primitive.
-        scale: The object's ``meshScale`` applied to a primitive's placement, or None.
     """
 
     name: str
@@ -91,6 +90,14 @@ def copy_material(colour: str, opacity: float, layer: int) -> Any:
     return g.MeshPhongMaterial(color=int(colour.lstrip("#"), 16), opacity=opacity, transparent=see_through,
                                depthWrite=not see_through, polygonOffset=True, polygonOffsetFactor=float(layer),
                                polygonOffsetUnits=float(4 * layer))
+
+
+def is_mesh(geometry: Any) -> bool:
+    """Whether a geometry Pinocchio loaded is a mesh (a BVH model or a convex hull), drawn
+    decimated, rather than a primitive shape."""
+    import coal
+
+    return isinstance(geometry, (coal.BVHModelBase, coal.ConvexBase))
 
 
 def mesh_arrays(mesh: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -130,8 +137,7 @@ def display_geometry(robot: Robot, triangles: int = DISPLAY_TRIANGLES) -> list[D
     from pinocchio.visualize import MeshcatVisualizer
 
     objects = list(robot.visual_model.geometryObjects)
-    meshes = {i: mesh_arrays(o.geometry) for i, o in enumerate(objects)
-              if isinstance(o.geometry, (coal.BVHModelBase, coal.ConvexBase))}
+    meshes = {i: mesh_arrays(o.geometry) for i, o in enumerate(objects) if is_mesh(o.geometry)}
     total = sum(len(f) for _, f in meshes.values())
     share = min(1.0, triangles / total) if total else 1.0
     primitives = MeshcatVisualizer(robot.model, robot.collision_model, robot.visual_model)
