@@ -87,10 +87,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _blocks(task: RobotTask) -> list[slice]:
     """Each frame's entries of k: one block for a one-frame task."""
-    if not isinstance(task, MultiFrameTaskMap):
-        return [slice(0, task.m)]
-    ends = [*task.offsets[1:], task.m]
-    return [slice(int(o), int(e)) for o, e in zip(task.offsets, ends, strict=True)]
+    return list(task.blocks) if isinstance(task, MultiFrameTaskMap) else [slice(0, task.m)]
 
 
 def _numbers(values: np.ndarray) -> str:

@@ -64,6 +64,7 @@ class MultiFrameTaskMap(RobotTaskMap):
         tasks: The :class:`FrameTaskMap` of each frame.
         offsets: Where each frame's block starts in k, shape (F,) (its position is
             k[o:o + 3]).
+        blocks: Each frame's entries of k, as slices.
 
     Raises:
         InvalidValueError: ``frames`` not a list of distinct names; a frame fixed to the
@@ -80,7 +81,7 @@ class MultiFrameTaskMap(RobotTaskMap):
         self.frame = FRAME_SEPARATOR.join(names)
         sizes = [t.m for t in self.tasks]
         self.offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(int)
-        self._slices = tuple(slice(int(o), int(o) + s) for o, s in zip(self.offsets, sizes, strict=True))
+        self.blocks = tuple(slice(int(o), int(o) + s) for o, s in zip(self.offsets, sizes, strict=True))
         self.n, self.m = robot.nx, int(sum(sizes))
         if self.m > self.n:
             raise InvalidValueError(
@@ -109,11 +110,11 @@ class MultiFrameTaskMap(RobotTaskMap):
             return [None] * len(self.tasks)
         if N is None:
             ref = as_point(reference, self.m, "reference")
-            return [ref[s] for s in self._slices]
+            return [ref[s] for s in self.blocks]
         pts, single = as_points(reference, self.m, "reference")
         if pts.shape[0] not in (1, N):
             raise ShapeError("reference", f"shape ({self.m},) or ({N}, {self.m})", np.shape(reference))
-        return [pts[0, s] if single else pts[:, s] for s in self._slices]
+        return [pts[0, s] if single else pts[:, s] for s in self.blocks]
 
     def value(self, x: ArrayLike, reference: ArrayLike | None = None) -> np.ndarray:
         """k(x) = (k_1(x), ..., k_F(x)), shape (m,) or (N, m): a block a frame, its position (m)
@@ -145,7 +146,7 @@ class MultiFrameTaskMap(RobotTaskMap):
         each frame's one-point path (the core's where available), stacked. Nothing is
         checked here, as for :meth:`FrameTaskMap.value_and_jacobian_one`."""
         parts = [t.value_and_jacobian_one(x, None if reference is None else reference[s])
-                 for t, s in zip(self.tasks, self._slices, strict=True)]
+                 for t, s in zip(self.tasks, self.blocks, strict=True)]
         return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
 
     def spatial_jacobian(self, x: ArrayLike) -> np.ndarray:
