@@ -174,7 +174,7 @@ def make_task(robot: Robot, frames: Sequence[str] | None, chart: str | Chart) ->
 def task_of(args: argparse.Namespace, robot: Robot) -> RobotTask:
     """The task the robot options describe, on ``robot``: the --frame frames (else the
     --tip frames, else the robot's default frame), in --chart (else :func:`default_chart`)."""
-    frames = frame_names(args.frame, "--frame") if args.frame is not None else robot.tips or None
+    frames = task_frames(args, robot)
     chart = default_chart(robot, frames) if args.chart is None else args.chart
     return make_task(robot, frames, chart)
 
