@@ -33,6 +33,7 @@ from .urdf import build_from_urdf, captured_stderr, package_search_dirs
 __all__ = [
     "chain_joints",
     "close_robot_names",
+    "frame_list",
     "frame_names",
     "keep_moving_joints",
     "known_robot_names",
@@ -106,16 +107,25 @@ def chain_joints(model: Any, frame: str, robot: str = "") -> list[str]:
     return chain[::-1]
 
 
+def frame_list(frames: object, name: str = "frames") -> tuple[str, ...]:
+    """A list of distinct frame names, as a non-empty tuple.
+
+    Raises:
+        InvalidValueError: Not a list of str (a single str included), empty, or a name twice.
+    """
+    names = tuple(name_list(frames, name))
+    if not names:
+        raise InvalidValueError(f"{name} must name at least one frame")
+    return names
+
+
 def frame_names(frames: object, name: str = "frames") -> tuple[str, ...]:
-    """One frame's name or a list of distinct names, as a non-empty tuple.
+    """One frame's name or a list of distinct names (:func:`frame_list`), as a non-empty tuple.
 
     Raises:
         InvalidValueError: Neither a str nor a list of distinct str, or an empty list.
     """
-    names = (frames,) if isinstance(frames, str) else tuple(name_list(frames, name))
-    if not names:
-        raise InvalidValueError(f"{name} must name at least one frame")
-    return names
+    return (frames,) if isinstance(frames, str) else frame_list(frames, name)
 
 
 def moving_joints(model: Any, frames: str | Sequence[str], robot: str = "") -> list[str]:

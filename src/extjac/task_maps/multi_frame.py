@@ -19,10 +19,11 @@ from typing import TYPE_CHECKING, Any, TypeAlias
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import as_point, as_points, name_list
+from .._validation import as_point, as_points
 from ..charts import Chart, get_chart
 from ..errors import InvalidValueError, ShapeError
 from ..robot import Robot
+from ..robot.loading import frame_list
 from .base import TaskIdentity
 from .frame import FrameTaskMap
 from .reference import RobotTaskMap
@@ -34,18 +35,6 @@ __all__ = ["FRAME_SEPARATOR", "MultiFrameTaskMap", "RobotTask"]
 
 #: What joins the frames' names in a multi-frame task's ``frame`` (its identity, summaries, files).
 FRAME_SEPARATOR = "+"
-
-
-def _frame_names(frames: object) -> tuple[str, ...]:
-    """The frames as a tuple of distinct names (at least one).
-
-    Raises:
-        InvalidValueError: Not a list of str (a single str included), empty, or a name twice.
-    """
-    names = tuple(name_list(frames, "frames"))
-    if not names:
-        raise InvalidValueError("frames must name at least one frame")
-    return names
 
 
 class MultiFrameTaskMap(RobotTaskMap):
@@ -74,7 +63,7 @@ class MultiFrameTaskMap(RobotTaskMap):
     """
 
     def __init__(self, robot: Robot, frames: Sequence[str], chart: str | Chart = "log"):
-        names = _frame_names(frames)
+        names = frame_list(frames)
         chart_obj = get_chart(chart)
         self.tasks = tuple(FrameTaskMap(robot, f, chart_obj) for f in names)
         self.robot, self.frames, self.chart = robot, names, chart_obj
