@@ -69,6 +69,11 @@ class RepeatResult:
     cycle_ends: np.ndarray
 
     @property
+    def largest_drift(self) -> float:
+        """The largest ‖x(kP) − x0‖ (rad) after a cycle; 0 before any cycle completed."""
+        return float(max(self.drift, default=0.0))
+
+    @property
     def drift_per_cycle(self) -> np.ndarray:
         """Increase of the distance from the start in each cycle (first: the first distance)."""
         return np.diff(np.concatenate([[0.0], self.drift]))

@@ -176,7 +176,7 @@ def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
         from ..viz.meshcat import write_animation_html
 
         trajectories = {m: r.trajectory for m, r in results.items()}
-        drift = {m: float(max(r.drift, default=0.0)) for m, r in results.items()}
+        drift = {m: r.largest_drift for m, r in results.items()}
         out["animation"] = str(write_animation_html(robot, trajectories, args.animate, drift=drift,
                                                     frame=frames_of(task)).path)
         outputs.wrote(args.animate)

@@ -47,7 +47,7 @@ def write_repeat_report(
     out = ensure_directory(Path(directory))
     page_path, figure_path, animation_path = (out / name for name in REPEAT_FILES)
     plot_repeat_motion(results, figure_path, title=title)
-    drift = {m: float(max(r.drift, default=0.0)) for m, r in results.items()}
+    drift = {m: r.largest_drift for m, r in results.items()}
     write_animation_html(robot, {m: r.trajectory for m, r in results.items()}, animation_path, drift=drift,
                          frame=frames)
     cycles = max(len(r.drift) for r in results.values())
