@@ -14,7 +14,7 @@ import numpy as np
 from .._io import to_jsonable
 from .._progress import stderr_progress
 from .._validation import as_points
-from ..cyclic import MAX_CYCLES, RepeatResult, circle, repeat
+from ..cyclic import MAX_CYCLES, RepeatResult, repeat
 from ..errors import InvalidValueError
 from ..methods import make_inverse
 from ..paths import (
@@ -107,8 +107,6 @@ def path_of(args: argparse.Namespace, task: TaskMap, x0: np.ndarray) -> TaskPath
     start = task.value(x0)
     positions = tuple(int(o) for o in task.offsets) if isinstance(task, MultiFrameTaskMap) else (0,)
     if args.path == "circle":
-        if positions == (0,):
-            return circle(task, x0, args.radius, args.period, args.normal)
         return CirclePath(start, args.radius, args.period, args.normal, positions=positions)
     if args.path == "figure8":
         return Figure8Path(start, args.radius, args.period, args.normal, positions=positions)

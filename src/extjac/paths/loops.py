@@ -75,9 +75,7 @@ class CirclePath(TaskPath):
         dy = np.zeros_like(y)
         shift = self.radius * (np.outer(np.cos(phi) - 1, self.u) + np.outer(np.sin(phi), self.v))
         rate = self.radius * w * (np.outer(-np.sin(phi), self.u) + np.outer(np.cos(phi), self.v))
-        for o in self.positions:
-            y[:, o : o + 3] += shift
-            dy[:, o : o + 3] = rate
+        _move_positions(y, dy, self.positions, shift, rate)
         return y, dy
 
     def __call__(self, theta: float) -> tuple[np.ndarray, np.ndarray]:
@@ -106,6 +104,14 @@ def _position_offsets(positions: Sequence[int], m: int) -> tuple[int, ...]:
     if m < 3 or any(b - a < 3 for a, b in itertools.pairwise(ordered)):
         raise InvalidValueError(f"positions {list(offsets)}: blocks of 3 that do not overlap, inside {m} values")
     return offsets
+
+
+def _move_positions(y: np.ndarray, dy: np.ndarray, positions: tuple[int, ...], shift: np.ndarray,
+                    rate: np.ndarray) -> None:
+    """Every frame's position block of y (N, m) moved by ``shift`` (N, 3), its rate in dy set to ``rate``."""
+    for o in positions:
+        y[:, o : o + 3] += shift
+        dy[:, o : o + 3] = rate
 
 
 def _position_index(positions: tuple[int, ...]) -> np.ndarray:
@@ -195,9 +201,7 @@ class Figure8Path(TaskPath):
         dy = np.zeros_like(y)
         shift = a * (np.outer(np.sin(phi), self.u) + np.outer(0.5 * np.sin(2 * phi), self.v))
         rate = a * w * (np.outer(np.cos(phi), self.u) + np.outer(np.cos(2 * phi), self.v))
-        for o in self.positions:
-            y[:, o : o + 3] += shift
-            dy[:, o : o + 3] = rate
+        _move_positions(y, dy, self.positions, shift, rate)
         return y, dy
 
     def __call__(self, theta: float) -> tuple[np.ndarray, np.ndarray]:
