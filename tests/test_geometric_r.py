@@ -139,26 +139,34 @@ def test_leaf_coordinates_must_match_the_codistribution(case):
 
 # ------------------------------------------------------------------- r = 1 unchanged
 
-#: h and Dh of the r = 1 designs before r > 1 was added (Python backend, float.hex), at the
-#: first of three points in the middle half of D evaluated as one batch: the closed form
-#: (Eq. 26, collocation) and ω from the task map (RK4) with the zero-leaf at x6 = 0.5.
+#: h and Dh of the r = 1 designs before r > 1 was added (Python backend; 17 digits, which
+#: give back the float), at the first of three points in the middle half of D evaluated as
+#: one batch: the closed form (Eq. 26, collocation) and ω from the task map (RK4) with the
+#: zero-leaf at x6 = 0.5.
 R1_BEFORE = {
-    "x": ["0x1.0679b19482360p+0", "0x1.4c9842edf2e7ep+1", "0x1.984960cec0d80p+0", "0x1.3c4ce1b042bfap-1",
-          "0x1.00ce641644deap+1", "0x1.6382729ddbe2dp-1", "0x1.6d5199b723d7ap+0"],
-    "closed h": ["0x1.0cd0a1fba27f9p+0"],
-    "closed fd": ["0x1.116581781d940p-1", "-0x1.b2ebdf84ed3ffp-4", "0x1.06ea266aad700p-3", "0x1.4b3a20234c620p+0",
-                  "-0x1.b3ae90fa2b49fp-1", "0x0.0p+0", "0x0.0p+0"],
-    "closed sensitivity": ["0x1.116581780c502p-1", "-0x1.b2ebdf851401ap-4", "0x1.06ea266ae1e5bp-3",
-                           "0x1.4b3a2023506d5p+0", "-0x1.b3ae90fa3a658p-1", "0x0.0p+0", "0x0.0p+0"],
-    "task h": ["0x1.0cd0a1f8ff387p+0"],
-    "task fd": ["0x1.1165819ffaa80p-1", "-0x1.b2ebe64682affp-4", "0x1.06ea26ad6f480p-3", "0x1.4b3a202d1f080p+0",
-                "-0x1.b3ae911929dbfp-1", "0x0.0p+0", "0x0.0p+0"],
-    "task sensitivity": ["0x1.1165819fbcf22p-1", "-0x1.b2ebe645f6508p-4", "0x1.06ea26ad5b48ep-3",
-                         "0x1.4b3a202d0fa55p+0", "-0x1.b3ae9118bea4dp-1", "0x0.0p+0", "0x0.0p+0"],
+    "x": [1.0252943980760492, 2.5983966504916785, 1.594869661785964, 0.6177740600263626,
+          2.0062985523925265, 0.6943546121310128, 1.4270263740653193],
+    "closed h": [1.0500584830610917],
+    "closed fd": [0.5339775523305335, -0.10618197738843092, 0.1283762933068644, 1.2938556753328,
+                  -0.8509412103063773, 0.0, 0.0],
+    "closed sensitivity": [0.5339775523226822, -0.10618197739063398, 0.12837629331282838,
+                           1.2938556753364783, -0.8509412103132474, 0.0, 0.0],
+    "task h": [1.0500584824469301],
+    "task fd": [0.5339775569712657, -0.10618200255718689, 0.1283762952497547, 1.2938556776198595,
+                -0.8509412139146021, 0.0, 0.0],
+    "task sensitivity": [0.533977556943203, -0.10618200254920762, 0.12837629524748134,
+                         1.2938556776058665, -0.8509412138658462, 0.0, 0.0],
 }
 
 
-def test_polycrank_r1_bit_for_bit(polycrank_task):
+#: How close a rerun must come, by what each value is. x, h and the sensitivity Dh are a few hundred
+#: floating-point operations of order-1 numbers (collocation or RK4): another CPU's SIMD kernels
+#: (numpy picks them per CPU) or a reordered sum move them by a few ulps, far below 1e-12 relative.
+#: Central differences divide such a change in h (~1e-15) by 2 fd_step = 2e-5: up to ~1e-10 in Dh.
+R1_TOLERANCE = {"x": 1e-12, "h": 1e-12, "sensitivity": 1e-12, "fd": 1e-9}
+
+
+def test_polycrank_r1_unchanged(polycrank_task):
     D = pc.region_d()
     X = D.lower + D.widths * np.random.default_rng(5).uniform(0.25, 0.75, size=(3, 7))
     c = pc.zero_leaf_point()
@@ -169,4 +177,5 @@ def test_polycrank_r1_bit_for_bit(polycrank_task):
         for dh in ("fd", "sensitivity"):
             got[f"{label} {dh}"] = aug.with_dh(dh).differential(X)[0]
     for key, expected in R1_BEFORE.items():
-        assert [float(v).hex() for v in np.ravel(got[key])] == expected, key
+        tol = R1_TOLERANCE[key.split()[-1]]
+        np.testing.assert_allclose(np.ravel(got[key]), expected, rtol=tol, atol=tol, err_msg=key)
