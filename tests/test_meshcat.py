@@ -5,50 +5,22 @@ from __future__ import annotations
 import contextlib
 import io
 import os
-import shutil
 import signal
-import subprocess
 
 import numpy as np
 import psutil
 import pytest
-from PIL import Image
 
 import extjac
+from browser import LOADED, browser
 from extjac import polycrank as pc
 from extjac.inverses import PseudoInverse
 from extjac.solver import solve
 from extjac.viz.meshcat import build_animation, write_animation_html
 from extjac.viz.server import MeshcatServer
 
-
-def chromium():
-    """The headless browser, or skip (fail when EXTJAC_REQUIRE_BROWSER=1, as in CI)."""
-    exe = shutil.which("chromium") or shutil.which("chromium-browser")
-    if exe is None:
-        if os.environ.get("EXTJAC_REQUIRE_BROWSER") == "1":
-            pytest.fail("EXTJAC_REQUIRE_BROWSER=1 but no chromium executable was found")
-        pytest.skip("no chromium on this machine (install Debian's chromium package to run browser tests)")
-    return exe
-
-
-def screenshot(exe, page, png, tmp_path, budget_ms=3000, url=None):
-    profile = tmp_path / f"profile-{png.stem}"
-    cmd = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
-           "--use-angle=swiftshader", "--disable-background-networking", "--disable-component-update",
-           "--disable-sync", "--no-first-run", f"--user-data-dir={profile}", f"--virtual-time-budget={budget_ms}",
-           "--window-size=800,600", f"--screenshot={png}", url or page.as_uri()]
-    subprocess.run(cmd, capture_output=True, timeout=120, check=False)
-    assert png.is_file(), f"chromium wrote no screenshot of {page}"
-    return np.asarray(Image.open(png).convert("RGB")).astype(int)
-
-
-def dump_dom(exe, page, tmp_path, url=None):
-    profile = tmp_path / "profile-dom"
-    return subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
-                           "--use-angle=swiftshader", "--no-first-run", f"--user-data-dir={profile}",
-                           "--virtual-time-budget=3000", "--dump-dom", url or page.as_uri()],
-                          capture_output=True, text=True, timeout=120).stdout
+#: The animation has played for a while by itself (3 s, or half of a shorter one).
+PLAYED = "window.extjacViewer.animator.time >= Math.min(3, window.extjacViewer.animator.duration / 2)"
 
 
 def changed(a, b):
@@ -135,12 +107,12 @@ def test_static_page_is_self_contained_and_made_without_a_server(polycrank_robot
 
 
 def test_browser_shows_the_robot_and_its_motion(pages, tmp_path):
-    exe = chromium()
     robot_page, other_page, empty_page = pages
-    empty = screenshot(exe, empty_page, tmp_path / "empty.png", tmp_path)
-    early = screenshot(exe, robot_page, tmp_path / "early.png", tmp_path, budget_ms=300)
-    late = screenshot(exe, robot_page, tmp_path / "late.png", tmp_path, budget_ms=4000)
-    other = screenshot(exe, other_page, tmp_path / "other.png", tmp_path)
+    with browser(tmp_path) as b:
+        empty = b.shot(empty_page.as_uri(), tmp_path / "empty.png", ready=LOADED)
+        early = b.shot(robot_page.as_uri(), tmp_path / "early.png")
+        late = b.shot(robot_page.as_uri(), tmp_path / "late.png", then=PLAYED)
+        other = b.shot(other_page.as_uri(), tmp_path / "other.png")
     pixels = empty.shape[0] * empty.shape[1]
     assert changed(late, empty) > 0.015 * pixels  # the robot is drawn
     assert changed(other, empty) > 0.015 * pixels
@@ -152,13 +124,12 @@ def test_frames_along_the_tool_path_look_different(pages, tmp_path):
     """``page.html#frame=K`` opens the page paused at frame K: the first frame, one
     half-way along the tool path and the last are three different pictures, and the
     same frame twice is the same picture."""
-    exe = chromium()
     page = pages[0]
+    with browser(tmp_path) as b:
+        def at(frame, name):
+            return b.shot(f"{page.as_uri()}#frame={frame}", tmp_path / f"{name}.png")
 
-    def at(frame, name):
-        return screenshot(exe, page, tmp_path / f"{name}.png", tmp_path, url=f"{page.as_uri()}#frame={frame}")
-
-    first, middle, last, first_again = at(0, "f0"), at(90, "f90"), at(179, "f179"), at(0, "f0b")
+        first, middle, last, first_again = at(0, "f0"), at(90, "f90"), at(179, "f179"), at(0, "f0b")
     assert changed(middle, first) > 200 and changed(last, middle) > 200 and changed(last, first) > 200
     assert changed(first_again, first) < 20
 
@@ -166,8 +137,8 @@ def test_frames_along_the_tool_path_look_different(pages, tmp_path):
 def test_the_page_has_play_pause_and_a_frame_slider(pages, tmp_path):
     """The controls are in the page as Chromium renders it, and ``#frame=K`` moved the
     slider and its label to frame K (the page's script ran and sought the animation)."""
-    exe = chromium()
-    dom = dump_dom(exe, pages[0], tmp_path, url=f"{pages[0].as_uri()}#frame=42")
+    with browser(tmp_path) as b:
+        dom = b.page_dom(f"{pages[0].as_uri()}#frame=42")
     assert "id=\"extjac-play\"" in dom and "id=\"extjac-time\"" in dom
     assert 'max="179"' in dom and "frame 42 / 179" in dom and 'data-extjac-ready="1"' in dom
 
@@ -364,10 +335,10 @@ def test_a_robot_without_meshes_is_drawn_as_simple_shapes(bare_robot, problem1, 
 
 
 def test_browser_shows_the_simple_shapes_moving(shapes_page, pages, tmp_path):
-    exe = chromium()
-    empty = screenshot(exe, pages[2], tmp_path / "empty.png", tmp_path)
-    early = screenshot(exe, shapes_page, tmp_path / "early.png", tmp_path, budget_ms=300)
-    late = screenshot(exe, shapes_page, tmp_path / "late.png", tmp_path, budget_ms=4000)
+    with browser(tmp_path) as b:
+        empty = b.shot(pages[2].as_uri(), tmp_path / "empty.png", ready=LOADED)
+        early = b.shot(shapes_page.as_uri(), tmp_path / "early.png")
+        late = b.shot(shapes_page.as_uri(), tmp_path / "late.png", then=PLAYED)
     pixels = empty.shape[0] * empty.shape[1]
     assert changed(late, empty) > 0.005 * pixels  # the arm is drawn
     assert changed(late, early) > 100  # and moves
@@ -400,15 +371,15 @@ def test_the_legend_is_on_the_rendered_page(polycrank_robot, problem1, tmp_path)
     drawn under the robots."""
     from extjac.viz.plots import COLORS
 
-    exe = chromium()
     trajs = {k: problem1[k] for k in ("pinv", "eq28")}
     page = write_animation_html(polycrank_robot, trajs, tmp_path / "legend.html",
                                 drift={"pinv": 0.16, "eq28": 1e-11}).path
-    dom = dump_dom(exe, page, tmp_path)
+    with browser(tmp_path) as b:
+        dom = b.page_dom(page.as_uri())
+        px = b.shot(page.as_uri(), tmp_path / "legend.png")
     for label in trajs:
         assert f"{label}: velocity norm {trajs[label].velocity_norm:.4g}" in dom
     assert "drift 0.16 rad" in dom and "drift 1e-11 rad" in dom
-    px = screenshot(exe, page, tmp_path / "legend.png", tmp_path)
     corner = px[:80, :400]
     for label in trajs:
         rgb = np.array([int(COLORS[label][i:i + 2], 16) for i in (1, 3, 5)])

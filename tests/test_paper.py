@@ -109,20 +109,13 @@ def test_the_report_page_holds_every_result(reproduced):
 def test_the_report_page_renders_in_a_browser(reproduced, tmp_path):
     """Headless Chromium opens index.html from the folder (no server): the DOM has Table 1,
     and the screenshot shows the figures' pinv blue, which only the embedded PNGs draw."""
-    import subprocess
+    from browser import LOADED, browser
 
-    from test_meshcat import chromium
-
-    exe = chromium()
-    page = reproduced[2] / "index.html"
-    flags = [exe, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-sync",
-             f"--user-data-dir={tmp_path / 'profile'}", "--virtual-time-budget=3000"]
-    dom = subprocess.run([*flags, "--dump-dom", page.as_uri()], capture_output=True, text=True, timeout=120).stdout
-    assert "Table 1: velocity norms" in dom and "0.645166" in dom and "<img" in dom
-    png = tmp_path / "page.png"
-    subprocess.run([*flags, "--window-size=1300,4200", f"--screenshot={png}", page.as_uri()], capture_output=True,
-                   timeout=120, check=False)
-    px = np.asarray(Image.open(png).convert("RGB")).astype(int)
+    url = (reproduced[2] / "index.html").as_uri()
+    with browser(tmp_path) as b:
+        dom = b.page_dom(url, ready=LOADED)
+        assert "Table 1: velocity norms" in dom and "0.645166" in dom and "<img" in dom
+        px = b.shot(url, tmp_path / "page.png", ready=LOADED, size=(1300, 4200))
     blue = np.array([0x1F, 0x4E, 0x9C])  # COLORS["pinv"]
     assert np.count_nonzero(np.abs(px - blue).sum(axis=2) < 40) > 500
 
