@@ -32,32 +32,29 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from .._io import write_text_atomic
 from .._validation import describe, integer, real
 from ..errors import ExtjacWarning, InvalidValueError, ViewerError
+from .framing import add_floor, copy_spacing, place_camera, robot_points, scene_view, translation
+from .legend import legend_html
 from .robot_geometry import LinkShapes, RobotGeometry, copy_material, display_geometry, is_mesh
 from .server import MeshcatServer
 from .static_page import PAGE_BUDGET_MESHES, PAGE_BUDGET_SHAPES, CommandLog, scene_page
+from .tool_path import add_traces
 
 if TYPE_CHECKING:
     from ..robot import Robot
     from ..solver import Trajectory
-    from ..task_maps import FrameTaskMap
 
-__all__ = ["AnimationPage", "AnimationScene", "build_animation", "legend_html", "page_budget", "write_animation_html"]
+__all__ = ["AnimationPage", "AnimationScene", "build_animation", "page_budget", "write_animation_html"]
 
 LAYOUTS = ("auto", "overlay", "side-by-side")
 #: Seconds to wait for each reply of the meshcat server before giving up on it.
 REPLY_TIMEOUT_S = 60.0
-#: Points of a tool path drawn as a tube (the path is subsampled to at most this many).
-TUBE_POINTS = 240
 #: Frame rates (frames a second) and lengths (s) an animation may have.
 MAX_FPS = 120
 MIN_SECONDS, MAX_SECONDS = 0.1, 600.0
-#: The colour of the marker where a tool path ends.
-TARGET_COLOUR = "#202020"
 
 
 @dataclass(frozen=True)
@@ -200,9 +197,9 @@ def _draw_scene(
     if layout == "auto":
         layout = "side-by-side" if len(labels) > 1 else "overlay"
     Qs = [robot.q_from_x(_resample(traj, theta)) for traj in trajectories.values()]
-    points = np.stack([_robot_points(robot, Q) for Q in Qs])  # (copies, frames, points, 3)
-    spacing = _spacing(points) if layout == "side-by-side" else 0.0
-    target, span = _view(points[:, [0, -1]], spacing, len(labels))
+    points = np.stack([robot_points(robot, Q) for Q in Qs])  # (copies, frames, points, 3)
+    spacing = copy_spacing(points) if layout == "side-by-side" else 0.0
+    target, span = scene_view(points[:, [0, -1]], spacing, len(labels))
     geometry = display_geometry(robot) if robot.visual_model.ngeoms else []
     opacity = alpha if layout == "overlay" and len(labels) > 1 else 1.0
     copies = []
@@ -215,15 +212,15 @@ def _draw_scene(
             drawer = RobotGeometry(robot, geometry, vis, root, material)
         else:
             drawer = LinkShapes(robot, tools[0].frame_id, vis, root, material)
-        vis[root].set_transform(_translation([0.0, spacing * (k - (len(labels) - 1) / 2), 0.0]))
-        _add_traces(vis, root, tools, trajectories[label], colour, 0.005 * span, k)
+        vis[root].set_transform(translation([0.0, spacing * (k - (len(labels) - 1) / 2), 0.0]))
+        add_traces(vis, root, tools, trajectories[label], colour, 0.005 * span, k)
         for where in drawer.placements(Qs[k][0]):
             vis[where.node].set_transform(where.matrix)
         copies.append((drawer, Qs[k]))
     anim = Animation(default_framerate=fps)
     _record_frames(vis, anim, copies, n_frames)
-    _place_camera(vis, target, span, layout)
-    _add_floor(vis, target, span, min(0.0, float(points[..., 2].min()) - 0.03 * span))
+    place_camera(vis, target, span, layout)
+    add_floor(vis, target, span, min(0.0, float(points[..., 2].min()) - 0.03 * span))
     vis.set_animation(anim, play=True, repetitions=1000)
     return _Drawn(n_frames, layout, sum(g.triangles[1] for g in geometry))
 
@@ -323,68 +320,6 @@ def write_animation_html(
     return result
 
 
-def _add_traces(vis: Any, root: str, tools: list[FrameTaskMap], trajectory: Trajectory, colour: str,
-                radius: float, layer: int) -> None:
-    """Each tool's path along the trajectory: the first under ``trace``, the others under ``trace2``, ..."""
-    for i, tool in enumerate(tools):
-        _add_trace(vis, f"{root}/{'trace' if i == 0 else f'trace{i + 1}'}",
-                   tool.kinematics(trajectory.x).position, colour, radius, layer)
-
-
-def _add_trace(vis: Any, node: str, path_xyz: np.ndarray, colour: str, radius: float, layer: int) -> None:
-    """The tool path (K, 3) in the copy's frame under ``node``: a tube of ``radius`` (m)
-    and a sphere of twice that where it starts, in a darker shade of the copy's colour
-    (to stand out against the robot), and a near-black sphere of three times that
-    where it ends (the target)."""
-    import meshcat.geometry as g
-
-    shade = "#" + "".join(f"{round(0.55 * int(colour[i:i + 2], 16)):02x}" for i in (1, 3, 5))
-    material = copy_material(shade, 1.0, layer)
-    tube = _tube(path_xyz, radius)
-    if tube is not None:
-        vis[f"{node}/tube"].set_object(g.TriangularMeshGeometry(*tube), material)
-    for name, p, size, m in (("start", path_xyz[0], 2.0, material),
-                             ("end", path_xyz[-1], 3.0, copy_material(TARGET_COLOUR, 1.0, layer))):
-        vis[f"{node}/{name}"].set_object(g.Sphere(size * radius), m)
-        vis[f"{node}/{name}"].set_transform(_translation(p))
-
-
-def _tube(path_xyz: np.ndarray, radius: float, sides: int = 8) -> tuple[np.ndarray, np.ndarray] | None:
-    """(vertices, triangles) of a tube of ``radius`` around the polyline (K, 3), its
-    rings carried along by parallel transport (no twist); None for a path that does
-    not move."""
-    step = np.linalg.norm(np.diff(path_xyz, axis=0), axis=1)
-    keep = np.concatenate([[True], step > 1e-9 * max(1.0, float(np.max(step, initial=0.0)))])
-    points = path_xyz[keep]
-    if len(points) < 2:
-        return None
-    points = points[np.unique(np.linspace(0, len(points) - 1, min(TUBE_POINTS, len(points))).astype(int))]
-    segment = np.diff(points, axis=0)
-    segment /= np.linalg.norm(segment, axis=1, keepdims=True)
-    # at a point, the bisector of its two segments; where the path turns straight back, the next segment
-    tangent = np.vstack([segment[:1], segment[:-1] + segment[1:], segment[-1:]])
-    turn = np.linalg.norm(tangent, axis=1) < 1e-6
-    tangent[turn] = np.vstack([segment, segment[-1:]])[turn]
-    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
-    normal = np.cross(tangent[0], np.eye(3)[int(np.argmin(np.abs(tangent[0])))])
-    rings = []
-    angles = np.linspace(0.0, 2 * np.pi, sides, endpoint=False)
-    binormal = np.cross(tangent[0], normal)
-    for p, t in zip(points, tangent, strict=True):
-        projected = normal - (normal @ t) * t
-        # a right-angle turn towards the normal: carry the binormal instead
-        normal = projected if np.linalg.norm(projected) > 1e-6 else np.cross(binormal, t)
-        normal /= np.linalg.norm(normal)
-        binormal = np.cross(t, normal)
-        rings.append(p + radius * (np.cos(angles)[:, None] * normal + np.sin(angles)[:, None] * binormal))
-    vertices = np.vstack(rings)
-    i = np.arange(len(points) - 1)[:, None] * sides
-    j = np.arange(sides)[None, :]
-    a, b = i + j, i + (j + 1) % sides
-    faces = np.concatenate([np.stack([a, b, a + sides], -1), np.stack([b, b + sides, a + sides], -1)]).reshape(-1, 3)
-    return vertices, faces
-
-
 def _record_frames(vis: Any, anim: Any, copies: list[tuple[RobotGeometry | LinkShapes, np.ndarray]],
                    n_frames: int) -> None:
     """Every copy's placements in every animation frame: position and rotation, and the
@@ -406,89 +341,3 @@ def _record_frames(vis: Any, anim: Any, copies: list[tuple[RobotGeometry | LinkS
 def _safe(label: str) -> str:
     """A label as a meshcat path component."""
     return "".join(c if c.isalnum() or c in "-_" else "_" for c in label) or "robot"
-
-
-def _robot_points(robot: Robot, Q: np.ndarray) -> np.ndarray:
-    """(frames, points, 3): the origins of the robot's joints and visual geometry (m) at
-    each configuration of Q — what the camera, the floor and the spacing go by (the
-    geometry's, so that parts locked out of the chain count too)."""
-    import pinocchio as pin
-
-    model, visual = robot.model, robot.visual_model
-    data, vdata = model.createData(), pin.GeometryData(visual)
-    out = np.empty((len(Q), model.njoints + visual.ngeoms, 3))
-    for f, q in enumerate(Q):
-        pin.forwardKinematics(model, data, q)
-        pin.updateGeometryPlacements(model, data, visual, vdata)
-        for j in range(model.njoints):
-            out[f, j] = data.oMi[j].translation
-        for g in range(visual.ngeoms):
-            out[f, model.njoints + g] = vdata.oMg[g].translation
-    return out
-
-
-def _spacing(points: np.ndarray) -> float:
-    """Distance (m) between side-by-side copies: the widest the robots get along y in
-    the motion, plus a margin for the links' thickness."""
-    return max(0.6, 1.2 * float(np.max(np.ptp(points[..., 1], axis=-1))) + 0.3)
-
-
-def _view(points: np.ndarray, spacing: float, count: int) -> tuple[np.ndarray, float]:
-    """(the point the camera looks at, the width of the scene (m)) from the robots'
-    points (copies, frames, points, 3) where the motion starts and ends: the middle of
-    their box, and its largest side or the row of copies."""
-    flat = points.reshape(-1, 3)
-    low, high = flat.min(axis=0), flat.max(axis=0)
-    return 0.5 * (low + high), max(0.8, 1.3 * float(np.max(high - low)), 0.8 * spacing * count)
-
-
-def _place_camera(vis: Any, target: np.ndarray, span: float, layout: str) -> None:
-    """Frame the robots: meshcat 0.3's camera orbits the world origin, so the scene is
-    shifted to put ``target`` there (meshcat's grid and axes, which would not follow,
-    are hidden). Copies side by side along y are seen from the x side, one beside the
-    other."""
-    vis["extjac"].set_transform(_translation(-target))
-    vis["/Grid"].set_property("visible", False)
-    vis["/Axes"].set_property("visible", False)
-    # the camera's frame is y-up: (a, b, c) here is (a, -c, b) in the world
-    where = [0.72, 0.4, 0.24] if layout == "side-by-side" else [0.4, 0.5, 0.5]
-    vis["/Cameras/default/rotated/<object>"].set_property("position", [w * span for w in where])
-
-
-def _add_floor(vis: Any, target: np.ndarray, span: float, height: float) -> None:
-    """A light square at z = ``height`` (m; 0, or below the lowest the robots reach),
-    2 span wide, centred below the middle of the motion (one object: a few bytes)."""
-    import meshcat.geometry as g
-
-    vis["extjac/floor"].set_object(g.Box([2.0 * span, 2.0 * span, 0.002]),
-                                   g.MeshLambertMaterial(color=0xD8D8D8))
-    vis["extjac/floor"].set_transform(_translation([target[0], target[1], height - 0.002]))
-
-
-def _translation(p: ArrayLike) -> np.ndarray:
-    """The 4 × 4 homogeneous transform of a translation p (m)."""
-    T = np.eye(4)
-    T[:3, 3] = p
-    return T
-
-
-def legend_html(
-    trajectories: Mapping[str, Trajectory], colors: Mapping[str, str] | None = None,
-    drift: Mapping[str, float] | None = None,
-) -> str:
-    """The page's legend: a box in the top-left corner, one row a method (its colour as
-    in :func:`build_animation` and the figures, its name, velocity norm, drift)."""
-    import html as markup
-
-    from .plots import color_of
-
-    rows = []
-    for k, (label, traj) in enumerate(trajectories.items()):
-        colour = (colors or {}).get(label) or color_of(label, k)
-        moved = "" if drift is None or label not in drift else f", drift {drift[label]:.2g} rad"
-        rows.append(f"<div><span style='display:inline-block;width:14px;height:14px;background:{colour};"
-                    f"margin-right:6px;vertical-align:middle'></span>{markup.escape(label)}: velocity norm "
-                    f"{traj.velocity_norm:.4g}{moved}</div>")
-    return ("<div id='extjac-legend' style='position:fixed;top:10px;left:10px;z-index:10;background:rgba(255,255,"
-            "255,0.92);padding:8px 10px;border-radius:6px;font:14px system-ui,sans-serif;color:#222'>"
-            + "".join(rows) + "</div>")
