@@ -6,10 +6,10 @@ import pytest
 
 import extjac
 from extjac import polycrank as pc
+from extjac.augmenters.polynomial import NONOPTIMAL_SEED
 from extjac.errors import AugmenterError, InvalidValueError
 from extjac.inverses import ExtendedJacobian, PseudoInverse
 from extjac.methods import MethodOptions, make_inverse
-from extjac.paper.polycrank import NONOPTIMAL_SEED
 
 
 def test_named_methods(polycrank_task):

@@ -12,9 +12,9 @@ import extjac
 from extjac import backend
 from extjac import polycrank as pc
 from extjac.augmenters import DesignInfo, MonomialBasis, PolynomialAugmenter, random_polynomial_augmenter
+from extjac.augmenters.polynomial import NONOPTIMAL_SEED
 from extjac.errors import InvalidValueError, ShapeError, SingularityError
 from extjac.inverses import ExtendedJacobian, PseudoInverse
-from extjac.paper.polycrank import NONOPTIMAL_SEED
 from extjac.paths import CirclePath
 from extjac.solver import solve
 

@@ -9,6 +9,8 @@ from __future__ import annotations
 import sys
 from types import ModuleType
 
+from . import paper  # noqa: F401  (registers the paper's POLYCRANK as a known task; light)
+
 TYPE_CHECKING = False  # not typing's: nothing here may take time before the command line's guard
 if TYPE_CHECKING:
     from typing import Any

@@ -25,6 +25,7 @@ __all__ = [
     "InputFileError",
     "Interrupted",
     "InvalidValueError",
+    "NoRegularLeafError",
     "OutOfTime",
     "OutputError",
     "RegionError",
@@ -225,6 +226,19 @@ class CodistributionError(ExtjacError, ValueError):
 
 class RegionError(ExtjacError, ValueError):
     """A region of joint space is empty, inverted, not finite, or touches a singularity."""
+
+
+class NoRegularLeafError(RegionError):
+    """The inspection of a region refused every leaf choice tried.
+
+    Attributes:
+        refused: (leaf coordinates, 0-based; the inspection's message) of each choice
+            tried, best-scored first.
+    """
+
+    def __init__(self, message: str, refused: Sequence[tuple[tuple[int, ...], str]]):
+        super().__init__(message)
+        self.refused = tuple(refused)
 
 
 class FitError(ExtjacError):

@@ -1,37 +1,40 @@
 """Named inverse-kinematics methods: how a method's name becomes a right inverse.
 
-``pinv`` is the pseudo-inverse; ``eq28`` the extended Jacobian with the paper's printed
-Eq. 28 (POLYCRANK's tool frame only); ``nonoptimal`` the extended Jacobian with a
-seeded random quadratic map (the paper's "non-optimal" column); ``geometric`` the
-differential-geometric design; a path to a ``.json`` file an augmenter saved by
-extjac (e.g. by a fit).
+Each name is registered once (:func:`register_method`) with a factory
+(task, :class:`MethodOptions`) → :class:`~extjac.inverses.RightInverse`: ``pinv`` the
+pseudo-inverse; ``nonoptimal`` the extended Jacobian with a seeded random quadratic map
+(the paper's "non-optimal" column); ``geometric`` the differential-geometric design.
+A known task adds its own (:attr:`extjac.known_tasks.KnownTask.methods`: the paper's
+``eq28``, the extended Jacobian with the printed Eq. 28). A path to a ``.json`` file is
+an augmenter saved by extjac (e.g. by a fit).
 """
 
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ._registry import Registry, RegistryNames
 from ._validation import as_point, describe, integer
 from .augmenters.augmenter_file import read_document
-from .augmenters.base import Augmenter
+from .augmenters.base import Augmenter, DesignInfo
 from .augmenters.geometric import DH_CHOICES, MAX_RK4_STEPS, GeometricAugmenter
 from .augmenters.geometric_file import geometric_fields
-from .augmenters.polynomial import augmenter_from_document, nonoptimal_augmenter
+from .augmenters.polynomial import NONOPTIMAL_SEED, augmenter_from_document, nonoptimal_augmenter
 from .codistribution import Codistribution, TaskCodistribution
 from .errors import AugmenterError, InvalidValueError
 from .inverses import DEFAULT_COND_MAX, ExtendedJacobian, PseudoInverse, RightInverse, check_cond_max, check_damping
-from .paper import polycrank
+from .known_tasks import closed_form_codistribution, known_task_of, known_tasks
 from .quadrature.region import check_coordinate_bound
 from .task_maps import TaskMap
 
-__all__ = ["MAX_RK4_STEPS", "METHOD_NAMES", "MethodOptions", "load_design", "make_inverse"]
+__all__ = ["MAX_RK4_STEPS", "METHOD_NAMES", "MethodFactory", "MethodOptions", "load_design", "make_inverse",
+           "register_method"]
 
-#: Method names understood besides augmenter files.
-METHOD_NAMES = ("pinv", "eq28", "nonoptimal", "geometric")
 #: Largest leaf coordinate (0-based) accepted before the task is known: the task
 #: then checks it against its own number of joints.
 _MAX_LEAF = 10_000
@@ -44,14 +47,14 @@ class MethodOptions:
     Attributes:
         seed: Seed of the ``nonoptimal`` random map, an integer ≥ 0 (default: one
             that stays regular on the paper's problems,
-            :data:`extjac.paper.polycrank.NONOPTIMAL_SEED`).
+            :data:`~extjac.augmenters.polynomial.NONOPTIMAL_SEED`).
         cond_max: Condition number counted as singular, a finite number > 1.
         leaf: ``geometric``: 0-based leaf coordinate(s), an integer ≥ 0 or one per
             redundant dimension (checked against the task when the method is made;
-            default x4 for the paper's task, else chosen automatically); stored as a tuple.
+            default: a known task's leaf, else chosen automatically); stored as a tuple.
         zero_leaf: ``geometric``: a point of the zero-leaf, finite numbers within
             ±:data:`~extjac.quadrature.region.MAX_COORDINATE` (one per joint coordinate;
-            default: the paper's for its task, else the task's reference configuration).
+            default: a known task's zero-leaf, else the task's reference configuration).
         dh: ``geometric``: how Dh is computed, one of ``DH_CHOICES`` ("auto": the
             sensitivity in the compiled core, else differences).
         steps: ``geometric``: RK4 steps of the characteristic equation where RK4 is
@@ -63,7 +66,7 @@ class MethodOptions:
         InvalidValueError: A field of the wrong type or outside its range, naming it.
     """
 
-    seed: int = polycrank.NONOPTIMAL_SEED
+    seed: int = NONOPTIMAL_SEED
     cond_max: float = DEFAULT_COND_MAX
     leaf: int | tuple[int, ...] | None = None
     zero_leaf: tuple[float, ...] | None = None
@@ -109,6 +112,38 @@ def _zero_leaf(value: object) -> tuple[float, ...]:
     return tuple(float(v) for v in point)
 
 
+#: How a named method makes its right inverse for a task, with the methods' settings.
+MethodFactory = Callable[[TaskMap, MethodOptions], RightInverse]
+
+_METHODS: Registry[MethodFactory] = Registry("method")
+
+
+def register_method(name: str, factory: MethodFactory) -> None:
+    """Register the method ``name``: ``factory(task, options)`` makes its right inverse.
+
+    Raises:
+        InvalidValueError: ``name`` is not a lower-case name, or is registered already.
+    """
+    _METHODS.register(name, factory)
+
+
+def _methods() -> dict[str, MethodFactory]:
+    """Every named method: the pseudo-inverse, the known tasks' own methods, then the
+    designs of any task, in the order registered."""
+    registered = _METHODS.entries()
+    out = {"pinv": registered.pop("pinv")}
+    for known in known_tasks():
+        for name, factory in known.methods.items():
+            out.setdefault(name, factory)
+    for name, factory in registered.items():
+        out.setdefault(name, factory)
+    return out
+
+
+#: The method names understood besides augmenter files (a live view of the registry).
+METHOD_NAMES = RegistryNames(lambda: _methods())
+
+
 def make_inverse(method: str, task_map: TaskMap, options: MethodOptions | None = None) -> RightInverse:
     """The right inverse called ``method`` for ``task_map``.
 
@@ -129,42 +164,59 @@ def make_inverse(method: str, task_map: TaskMap, options: MethodOptions | None =
             f"the task has no redundancy (n = {task_map.n} joints, task dimension {task_map.m}): "
             f"there is nothing to augment, so {text!r} does not apply; pinv is the plain inverse here"
         )
+    methods = _methods()
     inverse: RightInverse
-    if text == "pinv":
-        inverse = PseudoInverse(opts.cond_max, damping=opts.damping)
-    elif text == "eq28":
-        inverse = ExtendedJacobian(polycrank.eq28_augmenter(), opts.cond_max)
-    elif text == "nonoptimal":
-        inverse = ExtendedJacobian(nonoptimal_augmenter(task_map, opts.seed), opts.cond_max, name="nonoptimal")
-    elif text == "geometric":
-        inverse = ExtendedJacobian(geometric_augmenter(task_map, opts), opts.cond_max)
+    if text in methods:
+        inverse = methods[text](task_map, opts)
     elif text.endswith(".json") or Path(text).is_file():
         inverse = ExtendedJacobian(load_design(text, task_map), opts.cond_max)
     else:
         raise InvalidValueError(
-            f"unknown method {describe(text)}: expected one of {', '.join(METHOD_NAMES)} or an augmenter .json file"
+            f"unknown method {describe(text)}: expected one of {', '.join(methods)} or an augmenter .json file"
         )
     inverse.check_task(task_map)
     return inverse
 
 
+def _pinv(task_map: TaskMap, opts: MethodOptions) -> RightInverse:
+    return PseudoInverse(opts.cond_max, damping=opts.damping)
+
+
+def _nonoptimal(task_map: TaskMap, opts: MethodOptions) -> RightInverse:
+    return ExtendedJacobian(nonoptimal_augmenter(task_map, opts.seed), opts.cond_max, name="nonoptimal")
+
+
+def _geometric(task_map: TaskMap, opts: MethodOptions) -> RightInverse:
+    return ExtendedJacobian(geometric_augmenter(task_map, opts), opts.cond_max)
+
+
+register_method("pinv", _pinv)
+register_method("nonoptimal", _nonoptimal)
+register_method("geometric", _geometric)
+
+
 def geometric_augmenter(task_map: TaskMap, options: MethodOptions | None = None) -> GeometricAugmenter:
     """The differential-geometric design for ``task_map`` (any r ≥ 1).
 
-    On the paper's task with its leaf coordinate it is Section 5.1's design (Eq. 26 in
-    closed form, the paper's zero-leaf); elsewhere ω comes from the task Jacobian and
-    the zero-leaf passes through the task's reference configuration.
+    On a known task with ω in closed form on its leaf coordinates (the paper's, Section
+    5.1: Eq. 26, leaf x4) ω is that closed form and the zero-leaf the known task's;
+    elsewhere ω comes from the task Jacobian and the zero-leaf passes through the task's
+    reference configuration.
     """
     opts = MethodOptions() if options is None else options
-    if polycrank.paper_codistribution(task_map, opts.leaf) is not None:
-        return polycrank.geometric_augmenter(steps=opts.steps, dh=opts.dh, zero_leaf=opts.zero_leaf)
+    closed = closed_form_codistribution(task_map, opts.leaf)
+    known = known_task_of(task_map)
+    if closed is not None and known is not None:
+        point = np.array(known.zero_leaf) if opts.zero_leaf is None else opts.zero_leaf
+        return GeometricAugmenter(closed, point, known.leaf, steps=opts.steps, dh=opts.dh,
+                                  info=DesignInfo(known.robot, known.frame, known.chart))
     zero_leaf = task_map.reference if opts.zero_leaf is None else np.asarray(opts.zero_leaf, dtype=float)
     return GeometricAugmenter(task_map, zero_leaf, opts.leaf, opts.steps, opts.dh)
 
 
 def load_design(path: str | os.PathLike, task_map: TaskMap) -> Augmenter:
     """An augmenter file for ``task_map``: a polynomial map, or a geometric design whose ω
-    comes from the task (Eq. 26 in closed form on the paper's task with its leaf x4).
+    comes from the task (in closed form on a known task with its leaf: the paper's Eq. 26, x4).
 
     Raises:
         AugmenterError: The file is unreadable or malformed (one line naming it and the
@@ -177,7 +229,7 @@ def load_design(path: str | os.PathLike, task_map: TaskMap) -> Augmenter:
     if (fields.info.n, fields.info.r) != (task_map.n, task_map.redundancy):
         raise AugmenterError(f"{source}: the design is for n = {fields.info.n}, r = {fields.info.r}; the task has "
                              f"n = {task_map.n}, r = {task_map.redundancy}")
-    cod: Codistribution | None = polycrank.paper_codistribution(task_map, fields.leaf)
+    cod: Codistribution | None = closed_form_codistribution(task_map, fields.leaf)
     if cod is None:
         cod = TaskCodistribution(task_map, leaf=fields.leaf)
     try:

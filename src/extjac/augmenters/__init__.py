@@ -4,6 +4,7 @@ variational (Ritz) fit, geometric and its optimised foliation) and the augmenter
 from .approximation import ApproximationError, approximation_error, geometric_approximation_error
 from .augmenter_file import FORMAT_NAME, FORMAT_VERSION
 from .base import Augmenter, DesignInfo
+from .fit_plan import FitOptions, FitPlan, plan_fit
 from .foliation_design import FoliationDesign, FoliationError, foliation_error, optimise_foliation
 from .geometric import GeometricAugmenter
 from .geometric_file import save_design
@@ -18,6 +19,8 @@ __all__ = [
     "ApproximationError",
     "Augmenter",
     "DesignInfo",
+    "FitOptions",
+    "FitPlan",
     "FoliationDesign",
     "FoliationError",
     "GeometricAugmenter",
@@ -35,6 +38,7 @@ __all__ = [
     "load_augmenter",
     "nonoptimal_augmenter",
     "optimise_foliation",
+    "plan_fit",
     "random_polynomial_augmenter",
     "save_design",
 ]

@@ -37,12 +37,18 @@ from .base import Augmenter, DesignInfo
 from .monomials import MonomialBasis
 
 __all__ = [
+    "NONOPTIMAL_SEED",
     "MonomialBasis",
     "PolynomialAugmenter",
     "load_augmenter",
     "nonoptimal_augmenter",
     "random_polynomial_augmenter",
 ]
+
+#: Default seed of the "non-optimal" random map. The paper's random map is not
+#: published; with this seed the map's extended Jacobian stays regular along both of
+#: the paper's POLYCRANK problems (several seeds in 0..7 run into algorithmic singularities).
+NONOPTIMAL_SEED = 6
 
 
 def _affine_differential(E: np.ndarray, F: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:

@@ -50,7 +50,7 @@ import numpy as np
 
 from .._validation import integer, positive
 from ..codistribution import Codistribution, TaskCodistribution
-from ..errors import InvalidValueError, RegionError
+from ..errors import InvalidValueError, NoRegularLeafError, RegionError
 from ..leaf_choice import LEAF_SAMPLES, LeafChoice, choose_leaf, leaf_names
 from ..quadrature import Region
 
@@ -247,8 +247,9 @@ def regular_codistribution(
     Raises:
         CodistributionError: Bad leaf coordinates, no redundancy, or no leaf choice
             regular on the sample.
-        RegionError: The region does not match the task, or the inspection refused
-            every choice tried (the best one's message, naming the others).
+        RegionError: The region does not match the task.
+        NoRegularLeafError: The inspection refused every choice tried (the best one's
+            message, naming the others; each choice and its refusal in ``refused``).
     """
     attempts = integer(attempts, "attempts", minimum=1)
     if leaf is not None:
@@ -267,7 +268,7 @@ def regular_codistribution(
             continue
         return RegularCodistribution(codistribution, report, choice, tuple(rejected))
     others = "; ".join(f"leaf {leaf_names(c)}: {m}" for c, m in rejected[1:])
-    raise RegionError(rejected[0][1] + (f" (other leaf choices tried: {others})" if others else ""))
+    raise NoRegularLeafError(rejected[0][1] + (f" (other leaf choices tried: {others})" if others else ""), rejected)
 
 
 

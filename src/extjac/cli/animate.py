@@ -11,8 +11,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import Interrupted, InvalidValueError
+from ..known_tasks import known_task, known_task_of
 from ..methods import make_inverse
-from ..paper import polycrank
 from ..robot import Robot
 from ..solver import Trajectory, solve
 from ..task_maps import RobotTask, TaskMap
@@ -76,10 +76,12 @@ def default_target(task: TaskMap, x0: ArrayLike) -> np.ndarray:
 
 
 def default_methods(task: TaskMap) -> list[str]:
-    """What ``animate`` shows without --methods: the paper's comparison on its task,
-    the pseudo-inverse beside a (random) extended Jacobian where there is redundancy."""
-    if polycrank.is_paper_task(task):
-        return ["pinv", "eq28"]
+    """What ``animate`` shows without --methods: a known task's comparison (the paper's
+    pinv and eq28 on its task), else the pseudo-inverse beside a (random) extended
+    Jacobian where there is redundancy."""
+    known = known_task_of(task)
+    if known is not None and known.compare_methods:
+        return list(known.compare_methods)
     return ["pinv", "nonoptimal"] if task.redundancy > 0 else ["pinv"]
 
 
@@ -107,7 +109,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _solve_all(args: argparse.Namespace, started: float) -> tuple[dict[str, Trajectory], str, Robot, RobotTask]:
     robot, task = load_task(args)
-    near = None if polycrank.is_paper_robot(robot) else (lambda x0: default_target(task, x0))
+    known = known_task(robot)
+    near = None if known is not None and not known.target_near_start else (lambda x0: default_target(task, x0))
     problem = problem_of(args, robot, task, default_target=near)
     options = method_options(args)
     trajectories: dict[str, Trajectory] = {}

@@ -6,8 +6,10 @@ to minimise E(h) over the region, ``--optimize-direction`` also tilts the leaves
 (:func:`~extjac.augmenters.foliation_design.optimise_foliation`). The file it writes is a
 method like any augmenter file (``solve``, ``repeat``, ``animate --method FILE``).
 
-On POLYCRANK the default region is the middle half of D: over the whole of D, E(h) is
-dominated by ω's growth near the singular faces, which no smooth h follows.
+The region is the fit's plan (:func:`~extjac.augmenters.fit_plan.plan_fit`; on POLYCRANK's
+task the middle half of D: over the whole of D, E(h) is dominated by ω's growth near the
+singular faces, which no smooth h follows); a default box is halved further while the
+design's E(h) is not resolved there.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +25,7 @@ import numpy as np
 
 from .._io import to_jsonable
 from ..augmenters.base import DesignInfo
+from ..augmenters.fit_plan import Decision, FitOptions, FitPlan, plan_fit
 from ..augmenters.foliation_design import (
     FoliationDesign,
     FoliationError,
@@ -33,12 +36,14 @@ from ..augmenters.foliation_design import (
 )
 from ..augmenters.geometric import GeometricAugmenter
 from ..augmenters.geometric_file import save_design
+from ..codistribution import Codistribution
 from ..errors import InvalidValueError
-from ..paper import polycrank
+from ..known_tasks import known_task_of
 from ..quadrature import Region
 from ..robot import Robot
 from ..task_maps import RobotTask
 from .codes import EXIT_INCOMPLETE
+from .options import option_name
 from .outputs import Outputs
 
 __all__ = ["check_geometric_options", "run_geometric"]
@@ -72,12 +77,13 @@ def check_geometric_options(args: argparse.Namespace) -> None:
 
 
 def run_geometric(args: argparse.Namespace, outputs: Outputs, robot: Robot, task: RobotTask,
-                  plan: Callable[[argparse.Namespace], Any]) -> int:
+                  options: FitOptions) -> int:
     """Build (and optimise) the design over the planned region, save it, report E(h).
 
-    ``plan(args)`` is the fit's plan (region, ω, choices; :func:`extjac.cli.fit.plan_fit`).
+    ``options``: the fit's choices (:func:`~extjac.augmenters.fit_plan.plan_fit` plans on them).
     """
-    design, region, choices, closed, checked = _planned_design(args, robot, task, plan)
+    design, plan, checked = _planned_design(args, robot, task, options)
+    region, choices = plan.region, plan.choices(option_name)
     free = ("zero_leaf", "direction") if args.optimize_direction else ("zero_leaf",)
     result: FoliationDesign | None = None
     if args.optimize or args.optimize_direction:
@@ -85,7 +91,7 @@ def run_geometric(args: argparse.Namespace, outputs: Outputs, robot: Robot, task
         design = result.augmenter
     summary: dict[str, Any] = {
         "design": "geometric", "robot": robot.name, "frame": task.frame, "out": args.out,
-        "omega": "Eq. 26 (closed form)" if closed else "from the task Jacobian", "region": region.to_dict(),
+        "omega": plan.omega_name, "region": region.to_dict(),
         "foliation": foliation_parameters(design), "choices": choices,
         "excluded_joints": list(robot.excluded_joints),
     }
@@ -111,51 +117,46 @@ def run_geometric(args: argparse.Namespace, outputs: Outputs, robot: Robot, task
 
 
 def _planned_design(
-    args: argparse.Namespace, robot: Robot, task: RobotTask, plan: Callable[[argparse.Namespace], Any]
-) -> tuple[GeometricAugmenter, Region, dict[str, Any], bool, tuple[FoliationError, float] | None]:
-    """The starting design and its region: the middle half of D on POLYCRANK; else the
+    args: argparse.Namespace, robot: Robot, task: RobotTask, options: FitOptions
+) -> tuple[GeometricAugmenter, FitPlan, tuple[FoliationError, float] | None]:
+    """The starting design and its plan: a given or known region as planned; else the
     planned box, whose default half-width is halved (up to HALVINGS times) while the
     quadrature does not resolve the design's E(h) there. Last, the design's E(h) and its
     change (:func:`~extjac.augmenters.foliation_design.resolved_error`) where the halving
     computed them, else None."""
-    p = plan(args)
-    if polycrank.is_paper_task(task) and args.region is None and args.center is None:
-        middle = polycrank.middle_of_d()
-        p.choices["region"] = ("the middle half of D (over all of D, E(h) is dominated by omega's growth near "
-                               "its singular faces, which no smooth h follows)")
-        return _design(args, robot, task, p.codistribution, middle), middle, p.choices, p.closed, None
+    p = plan_fit(task, options)
     tried: list[str] = []
+    checked = None
     for _ in range(HALVINGS + 1):
         design = _design(args, robot, task, p.codistribution, p.region)
-        if args.region is not None or args.half_width is not None or p.half_width is None:
-            return design, p.region, p.choices, p.closed, None
+        if options.region is not None or options.half_width is not None or p.half_width is None:
+            return design, p, None
         checked = resolved_error(design, p.region, ORDER)
         quadrature = checked[1]
         if resolution_status(quadrature, ORDER)[0].success or len(tried) == HALVINGS:
             break
         tried.append(f"{p.half_width:g} rad (a finer rule or twice the RK4 steps changes E by "
                      f"{100 * quadrature:.3g} %)")
-        smaller = argparse.Namespace(**vars(args))
-        smaller.half_width = p.half_width / 2
-        p = plan(smaller)
+        p = plan_fit(task, replace(options, half_width=p.half_width / 2))
     if tried:
-        p.choices["half_width"]["reason"] = (f"halved {len(tried)} time(s): the geometric design's E(h) was not "
-                                             f"resolved on the larger boxes ({'; '.join(tried)})")
-    return design, p.region, p.choices, p.closed, checked
+        p = replace(p, half_width_why=Decision(False, f"halved {len(tried)} time(s): the geometric design's E(h) "
+                                                      f"was not resolved on the larger boxes ({'; '.join(tried)})"))
+    return design, p, checked
 
 
-def _design(args: argparse.Namespace, robot: Robot, task: RobotTask, codistribution: Any,
+def _design(args: argparse.Namespace, robot: Robot, task: RobotTask, codistribution: Codistribution,
             region: Region) -> GeometricAugmenter:
     return GeometricAugmenter(codistribution, _zero_leaf(args, robot, task, region), info=DesignInfo.of_task(task))
 
 
 def _zero_leaf(args: argparse.Namespace, robot: Robot, task: RobotTask, region: Region) -> np.ndarray:
-    """--zero-leaf, else the paper's on the paper's task, else the region's centre."""
+    """--zero-leaf, else a known task's (the paper's on its task), else the region's centre."""
     if args.zero_leaf is not None:
         if len(args.zero_leaf) != robot.nx:
             raise InvalidValueError(f"--zero-leaf: expected {robot.nx} values, got {len(args.zero_leaf)}")
         return np.asarray(args.zero_leaf, dtype=float)
-    return polycrank.zero_leaf_point() if polycrank.is_paper_task(task) else region.center
+    known = known_task_of(task)
+    return region.center if known is None else np.array(known.zero_leaf)
 
 
 def _print_text(summary: dict[str, Any], result: FoliationDesign | None) -> None:

@@ -19,8 +19,8 @@ from ..augmenters.geometric import DH_CHOICES, MAX_RK4_STEPS
 from ..charts import Chart
 from ..errors import InvalidValueError, RobotLoadError
 from ..inverses import DEFAULT_COND_MAX, MAX_DAMPING
+from ..known_tasks import known_task, known_tasks
 from ..methods import METHOD_NAMES, MethodOptions
-from ..paper import polycrank
 from ..robot import Robot, keep_moving_joints, load_robot
 from ..robot.loading import frame_names
 from ..solver import (
@@ -55,6 +55,7 @@ __all__ = [
     "method_help",
     "method_options",
     "one_based",
+    "option_name",
     "task_frames",
     "task_of",
 ]
@@ -195,16 +196,16 @@ def load_task(args: argparse.Namespace) -> tuple[Robot, RobotTask]:
 
 
 def default_chart(robot: Robot, frame: str | Sequence[str] | None) -> str:
-    """The chart without --chart: the paper's ZXZ on its task, else ``log``, whose only
-    singularity is at rotations by π from the target (the Euler charts have gimbal
-    locks at common poses, e.g. a tool pointing down). ``frame``: the task's frame or
-    frames (None: the robot's default)."""
+    """The chart without --chart: a known task's (the paper's ZXZ on its task), else
+    ``log``, whose only singularity is at rotations by π from the target (the Euler
+    charts have gimbal locks at common poses, e.g. a tool pointing down). ``frame``: the
+    task's frame or frames (None: the robot's default)."""
     if frame is not None and not isinstance(frame, str):
         if len(frame) != 1:
             return "log"
         frame = frame[0]
-    paper = polycrank.is_paper_robot(robot) and (frame or robot.default_frame) == polycrank.TOOL_FRAME
-    return "zxz" if paper else "log"
+    known = known_task(robot, frame or robot.default_frame)
+    return "log" if known is None else known.chart
 
 
 def frames_of(task: RobotTask) -> str | tuple[str, ...]:
@@ -213,17 +214,19 @@ def frames_of(task: RobotTask) -> str | tuple[str, ...]:
 
 
 def default_start(robot: Robot, task: TaskMap) -> np.ndarray:
-    """Where a run starts without --x0: Problem 1's x0 on POLYCRANK, else the task's
-    reference configuration (regular for the task, inside the joint limits)."""
-    if polycrank.is_paper_robot(robot):
-        return np.array(polycrank.PROBLEM_1.x0)
-    return np.array(task.reference)
+    """Where a run starts without --x0: a known robot's default start (Problem 1's x0 on
+    POLYCRANK), else the task's reference configuration (regular for the task, inside
+    the joint limits)."""
+    known = known_task(robot)
+    return np.array(task.reference) if known is None else known.start
 
 
 def add_problem_options(p: argparse.ArgumentParser) -> None:
     """--problem, --x0, --target, --gamma, --theta-max."""
-    p.add_argument("--problem", choices=sorted(polycrank.PROBLEMS), default=None,
-                   help="the paper's POLYCRANK problem (default 1)")
+    known = [k for k in known_tasks() if k.problems]
+    p.add_argument("--problem", choices=sorted({name for k in known for name in k.problems}), default=None,
+                   help="; ".join(f"{k.name} problem (default {k.default_problem})" for k in known)
+                   or "a known task's problem")
     p.add_argument("--x0", type=number, nargs="+", default=None, metavar="X", help="initial configuration (rad)")
     p.add_argument("--target", type=number, nargs="+", default=None, metavar="Y",
                    help="target task point: position (m), then chart angles (rad)")
@@ -285,6 +288,12 @@ def method_options(args: argparse.Namespace) -> MethodOptions:
         steps=args.steps,
         damping=args.damping,
     )
+
+
+def option_name(name: str) -> str:
+    """How the command line names a library's choice that the user gave (``half_width``
+    → ``--half-width``), e.g. in a fit plan's reasons."""
+    return "--" + name.replace("_", "-")
 
 
 def one_based(values: Sequence[int], n: int, option: str) -> list[int]:

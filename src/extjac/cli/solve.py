@@ -15,8 +15,8 @@ from .._io import to_jsonable
 from .._progress import stderr_progress
 from ..codistribution import Codistribution, TaskCodistribution
 from ..errors import ExtjacError, InvalidValueError
+from ..known_tasks import closed_form_codistribution, known_task, known_task_of, known_tasks
 from ..methods import make_inverse
-from ..paper import polycrank
 from ..robot import Robot
 from ..solver import DEFAULT_RTOL, DEFAULT_STEP, RTOL_RANGE, Trajectory, solve
 from ..task_maps import MultiFrameTaskMap, RobotTask, TaskMap
@@ -36,10 +36,6 @@ from .outputs import Outputs, check_output_files
 from .values import positive_option, real_option
 
 __all__ = ["Problem", "problem_of", "register"]
-
-#: The Table 1 column of each named method.
-_TABLE1_COLUMN = {"pinv": "pinv", "eq28": "variational", "nonoptimal": "nonoptimal", "geometric": "geometric"}
-
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``solve`` subcommand."""
@@ -76,13 +72,16 @@ def problem_of(
     task: TaskMap,
     default_target: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> Problem:
-    """The problem of --problem / --x0 / --target: one of the paper's on POLYCRANK
-    (Problem 1 by default there), possibly modified, else a custom one, whose target
-    without --target is ``default_target(x0)`` if given (else --target is required)."""
-    if args.problem is not None and not polycrank.is_paper_robot(robot):
-        raise InvalidValueError(
-            f"--problem is one of the paper's POLYCRANK problems; robot is {robot.name!r}: give --x0 and --target")
-    if args.problem is None and (args.x0 is not None or args.target is not None or not polycrank.is_paper_robot(robot)):
+    """The problem of --problem / --x0 / --target: one of a known robot's problems
+    (its default one without --problem: Problem 1 on POLYCRANK), possibly modified, else
+    a custom one, whose target without --target is ``default_target(x0)`` if given
+    (else --target is required)."""
+    known = known_task(robot)
+    problems = {} if known is None else known.problems
+    if args.problem is not None and args.problem not in problems:
+        which = " or ".join(f"{k.name} problems" for k in known_tasks() if k.problems) or "a known task's problems"
+        raise InvalidValueError(f"--problem is one of {which}; robot is {robot.name!r}: give --x0 and --target")
+    if args.problem is None and (args.x0 is not None or args.target is not None or known is None or not problems):
         if args.target is None and default_target is None:
             each = "" if not isinstance(task, MultiFrameTaskMap) else f", for each of its {len(task.frames)} frames"
             raise InvalidValueError(f"--target is required (task dimension {task.m}: position, then "
@@ -92,7 +91,8 @@ def problem_of(
             return Problem("custom", x0, np.asarray(args.target, dtype=float))
         assert default_target is not None  # checked above
         return Problem("custom", x0, np.asarray(default_target(x0), dtype=float))
-    paper = polycrank.PROBLEMS[args.problem or "1"]
+    assert known is not None  # it has problems
+    paper = problems[args.problem or known.default_problem]
     modified = args.x0 is not None or args.target is not None
     x0 = paper.x0 if args.x0 is None else args.x0
     target = paper.target if args.target is None else args.target
@@ -105,7 +105,8 @@ def delta_omega(task: TaskMap, traj: Trajectory) -> float | None:
     if task.redundancy < 1:
         return None
     try:
-        codist: Codistribution = polycrank.paper_codistribution(task) or TaskCodistribution(task)
+        closed = closed_form_codistribution(task)
+        codist: Codistribution = TaskCodistribution(task) if closed is None else closed
         w = codist.value(traj.x[[0, -1]])
     except ExtjacError:
         return None
@@ -113,12 +114,12 @@ def delta_omega(task: TaskMap, traj: Trajectory) -> float | None:
 
 
 def paper_velocity_norm(args: argparse.Namespace, task: TaskMap, problem: Problem, traj: Trajectory) -> float | None:
-    """Table 1's velocity norm of the same problem and method, where the run is the paper's."""
-    column = _TABLE1_COLUMN.get(args.method)
-    if (polycrank.is_paper_task(task) and problem.name in polycrank.TABLE1 and column and not traj.discrete
-            and args.gamma == polycrank.TABLE1_GAMMA and args.theta_max == polycrank.TABLE1_THETA_MAX):
-        return polycrank.TABLE1[problem.name][column]
-    return None
+    """The published velocity norm (the paper's Table 1) of the same problem and method,
+    where the run is a published one of a known task."""
+    known = known_task_of(task)
+    if known is None or known.published is None or traj.discrete:
+        return None
+    return known.published.velocity_norm(problem.name, args.method, args.gamma, args.theta_max)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -197,7 +198,9 @@ def _print_text(args: argparse.Namespace, robot: Robot, task: RobotTask, problem
     print(f"task error        {traj.initial_task_error:.3e} -> {traj.final_task_error:.3e}"
           f"   (tolerance {traj.tolerance:g})")
     if "delta_omega_norm" in out:
-        ref = polycrank.DELTA_OMEGA_NORM.get(problem.name) if args.method == "geometric" and paper is not None else None
+        known = known_task_of(task)
+        published = None if known is None or paper is None else known.published
+        ref = None if published is None else published.delta_omega_norms.get(args.method, {}).get(problem.name)
         print(f"|delta omega|     {out['delta_omega_norm']:.6f}" + (f"   (paper {ref:.6f})" if ref else ""))
     print("x final           " + " ".join(f"{v:.6f}" for v in traj.x_final))
     print(f"wall time         {traj.wall_time:.3f} s ({traj.n_evaluations} evaluations)")

@@ -27,6 +27,7 @@ from ..augmenters import (
     fit_variational,
     nonoptimal_augmenter,
 )
+from ..augmenters.polynomial import NONOPTIMAL_SEED
 from ..cyclic import RepeatResult, circle, repeat
 from ..errors import Interrupted
 from ..inverses import ExtendedJacobian, PseudoInverse, RightInverse
@@ -145,7 +146,7 @@ def paper_inverses(task: TaskMap, fit: VariationalFit, geometric: GeometricAugme
         "pinv": PseudoInverse(),
         "geometric": ExtendedJacobian(geometric),
         "variational": ExtendedJacobian(fit.augmenter, name="variational"),
-        "nonoptimal": ExtendedJacobian(nonoptimal_augmenter(task, pc.NONOPTIMAL_SEED), name="nonoptimal"),
+        "nonoptimal": ExtendedJacobian(nonoptimal_augmenter(task, NONOPTIMAL_SEED), name="nonoptimal"),
     }
 
 
