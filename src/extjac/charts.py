@@ -20,22 +20,26 @@ from __future__ import annotations
 import math
 import warnings
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 import pinocchio as pin
 from scipy.spatial.transform import Rotation
 
+from ._registry import Registry
 from ._validation import describe, positive, real
 from .errors import ChartError, ExtjacWarning, InvalidValueError
 
-__all__ = ["CHART_NAMES", "Chart", "EulerChart", "LogChart", "PositionChart", "get_chart"]
+__all__ = ["CHART_NAMES", "Chart", "EulerChart", "LogChart", "PositionChart", "get_chart", "register_chart"]
 
 _TWO_PI = 2.0 * np.pi
 
 
 class Chart(ABC):
-    """An orientation chart.
+    """An orientation chart. Charts are frozen (a changed setting is a new chart) and
+    registered by name (:func:`register_chart`).
 
     Attributes:
         name: The chart's name, as accepted by :func:`get_chart`.
@@ -77,6 +81,7 @@ class Chart(ABC):
         return f"{type(self).__name__}({self.name!r})"
 
 
+@dataclass(frozen=True, repr=False)
 class PositionChart(Chart):
     """Position-only tasks: no angles."""
 
@@ -97,38 +102,60 @@ class PositionChart(Chart):
         return np.zeros(0), np.zeros((0, angular.shape[1]))
 
 
+@dataclass(frozen=True, repr=False)
 class EulerChart(Chart):
     """Intrinsic Euler angles R = R_a(α) R_b(β) R_c(γ) for a sequence "abc".
 
     Args:
         sequence: Three axis letters, e.g. ``"zxz"`` (proper Euler angles) or
-            ``"zyx"`` (Tait–Bryan). Case-insensitive; always intrinsic.
+            ``"zyx"`` (Tait–Bryan). Case-insensitive (stored lower-case); always intrinsic.
         singular_tol: |det E⁻¹| below which the chart counts as singular
             (gimbal lock: sin β = 0 for proper, cos β = 0 for Tait–Bryan angles).
+
+    Raises:
+        ChartError: Not a sequence of three axes with no axis twice in a row.
+        InvalidValueError: ``singular_tol`` not positive and finite.
     """
 
+    sequence: str
+    singular_tol: float = 1e-9
     n_angles = 3
+    # derived from the sequence in __post_init__ (not arguments, not compared)
+    proper: bool = field(init=False, compare=False)
+    _scipy_seq: str = field(init=False, compare=False)
+    _axes: tuple[np.ndarray, ...] = field(init=False, compare=False)
+    _ijk: tuple[int, int, int, int] = field(init=False, compare=False)
+    _parity: float = field(init=False, compare=False)
+    _axes_list: list[tuple[float, ...]] = field(init=False, compare=False)
+    _cross_list: tuple[float, ...] = field(init=False, compare=False)
 
-    def __init__(self, sequence: str, singular_tol: float = 1e-9):
+    def __post_init__(self) -> None:
+        """Check the sequence and the tolerance; derive what the closed forms use."""
+        sequence = self.sequence
         if not isinstance(sequence, str):
             raise ChartError(f"an Euler sequence must be a string such as 'zxz', got {describe(sequence)}")
         seq = sequence.lower()
         if len(seq) != 3 or set(seq) - set("xyz") or seq[0] == seq[1] or seq[1] == seq[2]:
             raise ChartError(f"invalid Euler sequence {sequence!r}; valid charts: {', '.join(CHART_NAMES)}")
-        self.name = seq
-        self._scipy_seq = seq.upper()  # upper case: intrinsic rotations in scipy
-        self.proper = seq[0] == seq[2]
-        self.singular_tol = positive(singular_tol, "singular_tol")
         axes = {"x": np.array([1.0, 0, 0]), "y": np.array([0, 1.0, 0]), "z": np.array([0, 0, 1.0])}
-        self._axes = [axes[a] for a in seq]
         # for the one-point closed form: axis indices i, j (and k, the third axis),
         # the parity s of (i, j, k), and e_a × e_b for the second column of B
         i, j = "xyz".index(seq[0]), "xyz".index(seq[1])
         k = 3 - i - j
-        self._ijk = (i, j, k, "xyz".index(seq[2]))
-        self._parity = 1.0 if (i, j, k) in ((0, 1, 2), (1, 2, 0), (2, 0, 1)) else -1.0
-        self._axes_list = [tuple(float(v) for v in a) for a in self._axes]
-        self._cross_list = tuple(float(v) for v in np.cross(self._axes[0], self._axes[1]))
+        derived = {
+            "sequence": seq,
+            "name": seq,
+            "singular_tol": positive(self.singular_tol, "singular_tol"),
+            "_scipy_seq": seq.upper(),  # upper case: intrinsic rotations in scipy
+            "proper": seq[0] == seq[2],
+            "_axes": tuple(axes[a] for a in seq),
+            "_ijk": (i, j, k, "xyz".index(seq[2])),
+            "_parity": 1.0 if (i, j, k) in ((0, 1, 2), (1, 2, 0), (2, 0, 1)) else -1.0,
+            "_axes_list": [tuple(float(v) for v in axes[a]) for a in seq],
+            "_cross_list": tuple(float(v) for v in np.cross(axes[seq[0]], axes[seq[1]])),
+        }
+        for name, value in derived.items():  # frozen: set once, through object
+            object.__setattr__(self, name, value)
 
     def _alternative(self, a: np.ndarray) -> np.ndarray:
         """The other angle triple of the same rotation."""
@@ -275,6 +302,7 @@ def _axis_rotation(axis: str, angle: np.ndarray) -> np.ndarray:
     return R
 
 
+@dataclass(frozen=True, repr=False)
 class LogChart(Chart):
     r"""Orientation by the SO(3) logarithm relative to a reference (e.g. the target).
 
@@ -288,14 +316,20 @@ class LogChart(Chart):
     θ = ‖v‖.
     """
 
+    singular_margin: float = 1e-6
     name = "log"
     n_angles = 3
 
-    def __init__(self, singular_margin: float = 1e-6):
-        margin = real(singular_margin, "singular_margin", minimum=0.0, maximum=math.pi)
+    def __post_init__(self) -> None:
+        """Check the margin (rad), in (0, π).
+
+        Raises:
+            InvalidValueError: A margin outside (0, π) or not a number.
+        """
+        margin = real(self.singular_margin, "singular_margin", minimum=0.0, maximum=math.pi)
         if not 0 < margin < math.pi:
-            raise InvalidValueError(f"singular_margin must be in (0, pi) rad, got {describe(singular_margin)}")
-        self.singular_margin = margin
+            raise InvalidValueError(f"singular_margin must be in (0, pi) rad, got {describe(self.singular_margin)}")
+        object.__setattr__(self, "singular_margin", margin)
 
     @staticmethod
     def _reference(reference: np.ndarray | None, n: int) -> np.ndarray:
@@ -361,13 +395,30 @@ def core_singular_error(chart: str, angles: tuple[float, float, float], measure:
                       f"(|det| = {measure:.2e}, gimbal lock); use another chart for this orientation")
 
 
-_EULER = ["zxz", "xyz", "xzy", "yxz", "yzx", "zxy", "zyx", "xyx", "xzx", "yxy", "yzy", "zyz"]
-#: Names accepted by :func:`get_chart`.
-CHART_NAMES = ("position", *_EULER, "log")
+_CHARTS: Registry[Callable[[], Chart]] = Registry("chart")
+
+
+def register_chart(name: str, factory: Callable[[], Chart]) -> None:
+    """Register the chart ``name``: :func:`get_chart` makes it by calling ``factory()``.
+
+    Raises:
+        InvalidValueError: ``name`` is not a lower-case name, or is registered already.
+    """
+    _CHARTS.register(name, factory)
+
+
+register_chart("position", PositionChart)
+for _sequence in ("zxz", "xyz", "xzy", "yxz", "yzx", "zxy", "zyx", "xyx", "xzx", "yxy", "yzy", "zyz"):
+    register_chart(_sequence, partial(EulerChart, _sequence))
+register_chart("log", LogChart)
+
+#: Names accepted by :func:`get_chart` (a live view of the registry).
+CHART_NAMES = _CHARTS.names
 
 
 def get_chart(chart: str | Chart) -> Chart:
-    """A chart by name (``"position"``, ``"zxz"``, ``"zyx"``, ...) or the chart itself.
+    """A chart by name (``"position"``, ``"zxz"``, ``"zyx"``, ``"log"``, or any name
+    registered with :func:`register_chart`) or the chart itself.
 
     Raises:
         ChartError: Unknown name, listing the valid ones.
@@ -376,11 +427,7 @@ def get_chart(chart: str | Chart) -> Chart:
         return chart
     if not isinstance(chart, str):
         raise ChartError(f"chart must be a name or a Chart, got {type(chart).__name__}")
-    name = chart.lower().strip()
-    if name == "position":
-        return PositionChart()
-    if name in _EULER:
-        return EulerChart(name)
-    if name == "log":
-        return LogChart()
-    raise ChartError(f"unknown chart {describe(chart)}; valid charts: {', '.join(CHART_NAMES)}")
+    factory = _CHARTS.get(chart.lower().strip())
+    if factory is None:
+        raise ChartError(f"unknown chart {describe(chart)}; valid charts: {', '.join(CHART_NAMES)}")
+    return factory()
