@@ -9,7 +9,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from extjac.charts import CHART_NAMES, EulerChart, LogChart, PositionChart, get_chart
-from extjac.errors import ChartError, ExtjacWarning
+from extjac.errors import ChartError, ExtjacWarning, InvalidValueError
 
 EULER = [c for c in CHART_NAMES if c not in ("position", "log")]
 
@@ -183,3 +183,29 @@ def test_gimbal_lock_is_one_extjac_warning_naming_the_chart():
     assert [type(w.message) for w in caught] == [ExtjacWarning]
     assert "chart 'zxz' is singular (gimbal lock)" in str(caught[0].message)
     assert np.all(np.isfinite(angles))
+
+
+def test_charts_come_from_the_registry(monkeypatch):
+    from extjac import charts
+
+    assert list(CHART_NAMES) == ["position", "zxz", "xyz", "xzy", "yxz", "yzx", "zxy", "zyx", "xyx", "xzx", "yxy",
+                                 "yzy", "zyz", "log"]
+    monkeypatch.setattr(charts._CHARTS, "_entries", charts._CHARTS.entries())  # this test's registrations only
+    charts.register_chart("zxz-strict", lambda: EulerChart("zxz", singular_tol=1e-3))
+    assert "zxz-strict" in CHART_NAMES and get_chart("ZXZ-strict") == EulerChart("zxz", 1e-3)
+    with pytest.raises(ChartError, match="valid charts: position, zxz, .*, log, zxz-strict"):
+        get_chart("zxy-strict")
+    with pytest.raises(InvalidValueError, match="chart 'log' is registered already"):
+        charts.register_chart("log", LogChart)
+
+
+def test_charts_are_frozen_values():
+    import dataclasses
+
+    chart = get_chart("ZXZ")
+    assert chart == EulerChart("zxz") and chart.sequence == "zxz" and hash(chart) == hash(EulerChart("zxz"))
+    assert chart != EulerChart("zxz", singular_tol=1e-6) and LogChart() == LogChart(1e-6) != LogChart(1e-3)
+    assert repr(chart) == "EulerChart('zxz')" and PositionChart() == get_chart("position")
+    for obj, name in ((chart, "singular_tol"), (LogChart(), "singular_margin")):
+        with pytest.raises(dataclasses.FrozenInstanceError):
+            setattr(obj, name, 0.5)

@@ -95,3 +95,20 @@ def test_zero_leaf_stops_at_the_coordinate_bound():
     assert MethodOptions(zero_leaf=(1000.0, -1000.0, 0, 0, 0, 0, 0)).zero_leaf == (1000.0, -1000.0, 0, 0, 0, 0, 0)
     with pytest.raises(InvalidValueError, match=r"zero_leaf must be within ±1000 .*: x2 has -1e\+200"):
         MethodOptions(zero_leaf=(0, -1e200, 0, 0, 0, 0, 0))
+
+
+def test_methods_come_from_the_registry(monkeypatch, polycrank_task):
+    from extjac import methods
+
+    assert list(methods.METHOD_NAMES) == ["pinv", "eq28", "nonoptimal", "geometric"]
+    monkeypatch.setattr(methods._METHODS, "_entries", methods._METHODS.entries())  # this test's registrations only
+    methods.register_method("damped", lambda task, options: PseudoInverse(options.cond_max, damping=0.2))
+    assert list(methods.METHOD_NAMES) == ["pinv", "eq28", "nonoptimal", "geometric", "damped"]
+    inverse = make_inverse("damped", polycrank_task, MethodOptions(cond_max=1e6))
+    assert isinstance(inverse, PseudoInverse) and inverse.damping == 0.2
+    with pytest.raises(InvalidValueError, match="expected one of pinv, eq28, nonoptimal, geometric, damped"):
+        make_inverse("dampd", polycrank_task)
+    with pytest.raises(InvalidValueError, match="method 'damped' is registered already"):
+        methods.register_method("damped", lambda task, options: PseudoInverse())
+    with pytest.raises(InvalidValueError, match="a method name must be a non-empty lower-case string, got 'Big'"):
+        methods.register_method("Big", lambda task, options: PseudoInverse())
