@@ -188,12 +188,12 @@ def test_gimbal_lock_is_one_extjac_warning_naming_the_chart():
 def test_charts_come_from_the_registry(monkeypatch):
     from extjac import charts
 
-    assert list(CHART_NAMES) == ["position", "zxz", "xyz", "xzy", "yxz", "yzx", "zxy", "zyx", "xyx", "xzx", "yxy",
-                                 "yzy", "zyz", "log"]
+    assert list(CHART_NAMES)[:14] == ["position", "zxz", "xyz", "xzy", "yxz", "yzx", "zxy", "zyx", "xyx", "xzx",
+                                      "yxy", "yzy", "zyz", "log"]  # then any others registered (the docs')
     monkeypatch.setattr(charts._CHARTS, "_entries", charts._CHARTS.entries())  # this test's registrations only
     charts.register_chart("zxz-strict", lambda: EulerChart("zxz", singular_tol=1e-3))
     assert "zxz-strict" in CHART_NAMES and get_chart("ZXZ-strict") == EulerChart("zxz", 1e-3)
-    with pytest.raises(ChartError, match="valid charts: position, zxz, .*, log, zxz-strict"):
+    with pytest.raises(ChartError, match="valid charts: position, zxz, .*, log, (.*, )?zxz-strict$"):
         get_chart("zxy-strict")
     with pytest.raises(InvalidValueError, match="chart 'log' is registered already"):
         charts.register_chart("log", LogChart)

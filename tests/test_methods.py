@@ -100,13 +100,14 @@ def test_zero_leaf_stops_at_the_coordinate_bound():
 def test_methods_come_from_the_registry(monkeypatch, polycrank_task):
     from extjac import methods
 
-    assert list(methods.METHOD_NAMES) == ["pinv", "eq28", "nonoptimal", "geometric"]
+    names = list(methods.METHOD_NAMES)  # others may have registered more (the docs' examples)
+    assert names[:4] == ["pinv", "eq28", "nonoptimal", "geometric"]
     monkeypatch.setattr(methods._METHODS, "_entries", methods._METHODS.entries())  # this test's registrations only
     methods.register_method("damped", lambda task, options: PseudoInverse(options.cond_max, damping=0.2))
-    assert list(methods.METHOD_NAMES) == ["pinv", "eq28", "nonoptimal", "geometric", "damped"]
+    assert list(methods.METHOD_NAMES) == [*names, "damped"]
     inverse = make_inverse("damped", polycrank_task, MethodOptions(cond_max=1e6))
     assert isinstance(inverse, PseudoInverse) and inverse.damping == 0.2
-    with pytest.raises(InvalidValueError, match="expected one of pinv, eq28, nonoptimal, geometric, damped"):
+    with pytest.raises(InvalidValueError, match="one of pinv, eq28, nonoptimal, geometric, .*damped or an augmenter"):
         make_inverse("dampd", polycrank_task)
     with pytest.raises(InvalidValueError, match="method 'damped' is registered already"):
         methods.register_method("damped", lambda task, options: PseudoInverse())
