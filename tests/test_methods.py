@@ -6,10 +6,10 @@ import pytest
 
 import extjac
 from extjac import polycrank as pc
+from extjac.augmenters.polynomial import NONOPTIMAL_SEED
 from extjac.errors import AugmenterError, InvalidValueError
 from extjac.inverses import ExtendedJacobian, PseudoInverse
 from extjac.methods import MethodOptions, make_inverse
-from extjac.paper.polycrank import NONOPTIMAL_SEED
 
 
 def test_named_methods(polycrank_task):
@@ -95,3 +95,21 @@ def test_zero_leaf_stops_at_the_coordinate_bound():
     assert MethodOptions(zero_leaf=(1000.0, -1000.0, 0, 0, 0, 0, 0)).zero_leaf == (1000.0, -1000.0, 0, 0, 0, 0, 0)
     with pytest.raises(InvalidValueError, match=r"zero_leaf must be within ±1000 .*: x2 has -1e\+200"):
         MethodOptions(zero_leaf=(0, -1e200, 0, 0, 0, 0, 0))
+
+
+def test_methods_come_from_the_registry(monkeypatch, polycrank_task):
+    from extjac import methods
+
+    names = list(methods.METHOD_NAMES)  # others may have registered more (the docs' examples)
+    assert names[:4] == ["pinv", "eq28", "nonoptimal", "geometric"]
+    monkeypatch.setattr(methods._METHODS, "_entries", methods._METHODS.entries())  # this test's registrations only
+    methods.register_method("damped", lambda task, options: PseudoInverse(options.cond_max, damping=0.2))
+    assert list(methods.METHOD_NAMES) == [*names, "damped"]
+    inverse = make_inverse("damped", polycrank_task, MethodOptions(cond_max=1e6))
+    assert isinstance(inverse, PseudoInverse) and inverse.damping == 0.2
+    with pytest.raises(InvalidValueError, match="one of pinv, eq28, nonoptimal, geometric, .*damped or an augmenter"):
+        make_inverse("dampd", polycrank_task)
+    with pytest.raises(InvalidValueError, match="method 'damped' is registered already"):
+        methods.register_method("damped", lambda task, options: PseudoInverse())
+    with pytest.raises(InvalidValueError, match="a method name must be a non-empty lower-case string, got 'Big'"):
+        methods.register_method("Big", lambda task, options: PseudoInverse())
