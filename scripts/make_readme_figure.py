@@ -1,9 +1,9 @@
-"""Regenerate the figure shown in the README (scripts/readme/repeatability.png).
+"""Regenerate the figure shown in the README (docs/images/repeatability.png).
 
     python scripts/make_readme_figure.py
 
 It runs ``extjac reproduce`` into a temporary directory and copies its
-repeatability figure here.
+repeatability figure there (the README and the documentation show it).
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from pathlib import Path
 
 from extjac.paper.experiments import reproduce
 
-HERE = Path(__file__).resolve().parent / "readme"
+HERE = Path(__file__).resolve().parents[1] / "docs" / "images"
 
 
 def main() -> int:
