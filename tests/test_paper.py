@@ -144,15 +144,17 @@ def test_reproduce_into_an_unwritable_place(tmp_path, capsys):
 
 
 def test_readme_shows_this_table(reproduced):
-    """The Table 1 block in the README is what reproduce prints (to its 6 digits)."""
+    """The Table 1 block in the README and on the paper's page is what reproduce prints (to its 6 digits)."""
     from pathlib import Path
 
     from extjac.paper.report import format_report
 
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    root = Path(__file__).resolve().parents[1]
     printed = [line for line in format_report(reproduced[1]).splitlines() if line.startswith("Problem ")][:2]
-    for line in printed:
-        assert line in readme
+    for shown in (root / "README.md", root / "docs" / "paper.md"):  # the README and the paper's page
+        text = shown.read_text()
+        for line in printed:
+            assert line in text, shown.name
 
 
 def test_interrupted_reproduce_keeps_earlier_outputs(reproduced, monkeypatch, capsys):

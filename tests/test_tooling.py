@@ -26,8 +26,8 @@ def _tool(name: str) -> str:
 
 
 def test_ruff_is_clean():
-    done = subprocess.run([_tool("ruff"), "check", "src", "tests", "scripts"], cwd=ROOT, capture_output=True,
-                          text=True, check=False)
+    done = subprocess.run([_tool("ruff"), "check", "src", "tests", "scripts", "examples", "docs/hooks"], cwd=ROOT,
+                          capture_output=True, text=True, check=False)
     assert done.returncode == 0, done.stdout + done.stderr
 
 
