@@ -30,14 +30,11 @@ markdown_extensions:
   - tables
   - toc:
       permalink: true
+  # formulas stay TeX, readable as they are: the site loads nothing from elsewhere
   - pymdownx.arithmatex:
       generic: true
   - pymdownx.highlight
   - pymdownx.superfences
-
-extra_javascript:
-  - javascripts/mathjax.js
-  - https://cdn.jsdelivr.net/npm/mathjax@3/es5/tex-mml-chtml.js
 
 # the command-line reference is generated from the argparse parsers at build time
 hooks:
