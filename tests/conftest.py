@@ -28,10 +28,11 @@ def problem1_trajectories(polycrank_task):
     """Problem 1 solved with the pseudo-inverse and the printed Eq. 28 (201 samples)."""
     from extjac import polycrank as pc
     from extjac.inverses import ExtendedJacobian, PseudoInverse
-    from extjac.solver import solve
+    from extjac.solver import SolveOptions, solve
 
     p = pc.PROBLEM_1
     return {
-        "pinv": solve(polycrank_task, PseudoInverse(), p.x0, p.target, n_samples=201),
-        "eq28": solve(polycrank_task, ExtendedJacobian(pc.eq28_augmenter()), p.x0, p.target, n_samples=201),
+        "pinv": solve(polycrank_task, PseudoInverse(), p.x0, p.target, SolveOptions(n_samples=201)),
+        "eq28": solve(polycrank_task, ExtendedJacobian(pc.eq28_augmenter()), p.x0, p.target,
+                      SolveOptions(n_samples=201)),
     }

@@ -14,12 +14,12 @@ from extjac import errors
 from extjac.cyclic import circle, repeat
 from extjac.inverses import PseudoInverse
 from extjac.paths import Figure8Path, PolygonPath, SampledPath
-from extjac.solver import solve
+from extjac.solver import SolveOptions, solve
 
 
 def _pinv(**kwargs):
-    """Problem 1 with the pseudo-inverse and ``kwargs``."""
-    return solve(task(), PseudoInverse(), P1.x0, P1.target, **kwargs)
+    """Problem 1 with the pseudo-inverse and ``SolveOptions(**kwargs)``."""
+    return solve(task(), PseudoInverse(), P1.x0, P1.target, SolveOptions(**kwargs))
 
 
 def _start():

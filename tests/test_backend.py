@@ -30,7 +30,7 @@ from extjac import backend
 from extjac.errors import BackendError, ExtjacWarning
 from extjac.methods import make_inverse
 from extjac.paper import polycrank as pc
-from extjac.solver import solve
+from extjac.solver import SolveOptions, solve
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -57,7 +57,7 @@ SOLVE_PROBLEM_1 = textwrap.dedent("""
         from extjac.errors import ExtjacWarning
         from extjac.methods import make_inverse
         from extjac.paper import polycrank as pc
-        from extjac.solver import solve
+        from extjac.solver import SolveOptions, solve
 
         task = extjac.FrameTaskMap(extjac.load_robot("polycrank"), "tool", "zxz")
         p = pc.PROBLEM_1
@@ -115,7 +115,7 @@ def problem1_core(polycrank_task):
         pytest.skip(f"no compiled core to compare with: {backend.unavailable_reason()}")
     p = pc.PROBLEM_1
     with backend.use("core"):
-        return solve(polycrank_task, make_inverse("pinv", polycrank_task), p.x0, p.target, n_samples=201)
+        return solve(polycrank_task, make_inverse("pinv", polycrank_task), p.x0, p.target, SolveOptions(n_samples=201))
 
 
 @pytest.fixture
@@ -167,7 +167,7 @@ def test_core_backend_without_core_raises():
         from extjac.errors import BackendError
         from extjac.methods import make_inverse
         from extjac.paper import polycrank as pc
-        from extjac.solver import solve
+        from extjac.solver import SolveOptions, solve
 
         task = extjac.FrameTaskMap(extjac.load_robot("polycrank"), "tool", "zxz")
         try:
@@ -269,10 +269,10 @@ def test_use_switches_objects_made_before(polycrank_task, problem1_core):
             assert polycrank_task.core_task() is not None
             assert inverse.core_inverse() is not None
         assert polycrank_task.core_task() is None
-        python = solve(polycrank_task, inverse, p.x0, p.target, n_samples=201)
+        python = solve(polycrank_task, inverse, p.x0, p.target, SolveOptions(n_samples=201))
     with backend.use("core"):
         assert polycrank_task.core_task() is not None
-        core = solve(polycrank_task, inverse, p.x0, p.target, n_samples=201)
+        core = solve(polycrank_task, inverse, p.x0, p.target, SolveOptions(n_samples=201))
     np.testing.assert_array_equal(core.x, problem1_core.x)  # the core is deterministic
     np.testing.assert_allclose(python.x, core.x, rtol=0, atol=1e-9)
 

@@ -29,7 +29,7 @@ from extjac.cli import main
 from extjac.inverses import PseudoInverse
 from extjac.methods import MethodOptions, make_inverse
 from extjac.quadrature import Region
-from extjac.solver import solve
+from extjac.solver import SolveOptions, solve
 
 BASE_CASES = [
     Case("missing URDF", errors.URDFError, "missing.urdf: file not found",
@@ -108,10 +108,10 @@ BASE_CASES = [
          lambda t: solve(task(), make_inverse("geometric", task(), MethodOptions(leaf=2)), P1.x0, P1.target),
          lambda t: ["solve", "--method", "geometric", "--leaf", "3"]),
     Case("negative gamma", errors.InvalidValueError, "gamma must be positive and finite, got -1",
-         lambda t: solve(task(), PseudoInverse(), P1.x0, P1.target, gamma=-1.0),
+         lambda t: solve(task(), PseudoInverse(), P1.x0, P1.target, SolveOptions(gamma=-1.0)),
          lambda t: ["solve", "--gamma", "-1"]),
     Case("negative theta_max", errors.InvalidValueError, "theta_max must be positive and finite, got -10",
-         lambda t: solve(task(), PseudoInverse(), P1.x0, P1.target, theta_max=-10.0),
+         lambda t: solve(task(), PseudoInverse(), P1.x0, P1.target, SolveOptions(theta_max=-10.0)),
          lambda t: ["solve", "--theta-max", "-10"]),
     Case("unknown method", errors.InvalidValueError, "unknown method 'pinw'",
          lambda t: make_inverse("pinw", task()), lambda t: ["solve", "--method", "pinw"]),
@@ -191,7 +191,7 @@ def test_path_through_an_algorithmic_singularity(tmp_path, capsys):
 def test_limits_stop_a_solve(capsys):
     assert main(["solve", "--max-steps", "3", "--json"]) == 3
     assert json.loads(capsys.readouterr().out)["status"] == "max_steps"
-    traj = solve(task(), PseudoInverse(), P1.x0, P1.target, time_budget=1e-4)
+    traj = solve(task(), PseudoInverse(), P1.x0, P1.target, SolveOptions(time_budget=1e-4))
     assert traj.status == "timeout" and np.all(np.isfinite(traj.x))
 
 
@@ -199,9 +199,9 @@ HUGE = 10**5000  # Python refuses to print it: a message built with repr() of it
 
 
 @pytest.mark.parametrize("call", [
-    lambda: solve(task(), PseudoInverse(), P1.x0, P1.target, rtol=HUGE),
-    lambda: solve(task(), PseudoInverse(), P1.x0, P1.target, limits=HUGE),
-    lambda: solve(task(), PseudoInverse(), P1.x0, P1.target, discrete=HUGE),
+    lambda: solve(task(), PseudoInverse(), P1.x0, P1.target, SolveOptions(rtol=HUGE)),
+    lambda: solve(task(), PseudoInverse(), P1.x0, P1.target, SolveOptions(limits=HUGE)),
+    lambda: solve(task(), PseudoInverse(), P1.x0, P1.target, SolveOptions(discrete=HUGE)),
     lambda: PseudoInverse(cond_max=HUGE),
     lambda: MethodOptions(zero_leaf=HUGE),
     lambda: extjac.quadrature.get_rule(HUGE),

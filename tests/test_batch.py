@@ -1,5 +1,5 @@
 """Many point-to-point problems in one call (extjac.batch.regulate_many): row for row the
-answers of extjac.regulate.regulate, on both backends and any number of threads."""
+answers of extjac.regulation.regulate, on both backends and any number of threads."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from extjac.augmenters.polynomial import random_polynomial_augmenter
 from extjac.batch import regulate_many
 from extjac.errors import InvalidValueError, ShapeError
 from extjac.inverses import ExtendedJacobian, PseudoInverse
-from extjac.regulate import regulate
+from extjac.regulation import RegulateOptions, regulate
 from extjac.status import Status
 
 BACKENDS = ["python"] + (["core"] if backend.available() else [])
@@ -39,8 +39,8 @@ def test_rows_are_the_answers_of_regulate(panda_robot, hand, which, method):
     inverse = PseudoInverse() if method == "pinv" else ExtendedJacobian(polynomial)
     X0, Y, _ = _problems(panda_robot, hand, 40)
     with backend.use(which):
-        batch = regulate_many(hand, inverse, X0, Y, tolerance=1e-9)
-        rows = [regulate(hand, inverse, X0[i], Y[i], tolerance=1e-9) for i in range(len(X0))]
+        batch = regulate_many(hand, inverse, X0, Y, RegulateOptions(tolerance=1e-9))
+        rows = [regulate(hand, inverse, X0[i], Y[i], RegulateOptions(tolerance=1e-9)) for i in range(len(X0))]
     assert len(batch) == 40 and batch.x.shape == (40, 7)
     assert list(batch.status) == [r.status for r in rows]
     assert np.array_equal(batch.iterations, [r.iterations for r in rows])
@@ -52,7 +52,7 @@ def test_rows_are_the_answers_of_regulate(panda_robot, hand, which, method):
 
 def test_the_answers_reach_their_targets_checked_by_pinocchio(panda_robot, hand):
     X0, Y, _ = _problems(panda_robot, hand, 30, seed=1)
-    batch = regulate_many(hand, PseudoInverse(), X0, Y, tolerance=1e-9)
+    batch = regulate_many(hand, PseudoInverse(), X0, Y, RegulateOptions(tolerance=1e-9))
     assert batch.success.all()
     data, fid = panda_robot.model.createData(), hand.frame_id
     for x, y in zip(batch.x, Y, strict=True):
@@ -112,6 +112,6 @@ def test_bad_batches_are_named(panda_robot, hand, change, error, fragment):
     args = {"x0": np.tile(panda_robot.x_reference, (3, 1)), "targets": np.tile(hand.value(panda_robot.x_reference),
                                                                              (3, 1))}
     args.update(change)
-    x0, targets = args.pop("x0"), args.pop("targets")
+    x0, targets, threads = args.pop("x0"), args.pop("targets"), args.pop("threads", 1)
     with pytest.raises(error, match=fragment):
-        regulate_many(hand, PseudoInverse(), x0, targets, **args)
+        regulate_many(hand, PseudoInverse(), x0, targets, RegulateOptions(**args), threads=threads)

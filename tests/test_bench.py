@@ -228,8 +228,8 @@ def test_step_costs_report_every_step_and_the_baseline_is_a_newton_step(panda):
 
     robot = extjac.load_robot("polycrank")
     p1 = pc.PROBLEM_1
-    out = costs.step_costs(robot, "tool", "zxz", np.array(p1.x0), np.array(p1.target), pc.eq28_augmenter(),
-                           {"fd": pc.geometric_augmenter(dh="fd")}, repeats=2, inner=2)
+    out = costs.step_costs(extjac.FrameTaskMap(robot, "tool", "zxz"), np.array(p1.x0), np.array(p1.target),
+                           pc.eq28_augmenter(), {"fd": pc.geometric_augmenter(dh="fd")}, repeats=2, inner=2)
     for name in ("pinv", "extended_polynomial", "geometric_fd"):
         assert out[f"{name}_us"] > 0 and out[f"{name}_ratio"] > 0
     assert set(out["geometric_over_pinv"]) == {"fd"}

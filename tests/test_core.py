@@ -30,7 +30,7 @@ from extjac import backend
 from extjac.augmenters.polynomial import random_polynomial_augmenter
 from extjac.errors import ChartError, ExtjacWarning
 from extjac.inverses import ExtendedJacobian, PseudoInverse, RightInverse
-from extjac.regulate import regulate
+from extjac.regulation import RegulateOptions, regulate
 from extjac.solver.step import one_step
 from extjac.status import Status
 from helpers import regular_polycrank_configurations
@@ -362,7 +362,8 @@ def test_regulate_random_problems(panda_log: extjac.FrameTaskMap) -> None:
             core, ref = both(regulate, panda_log, inverse, x0, target)
             if ref.iterations > NEWTON_ITERATIONS:
                 classes["long"] += 1
-                core, ref = both(regulate, panda_log, inverse, x0, target, max_iterations=WANDER_PREFIX)
+                prefix = RegulateOptions(max_iterations=WANDER_PREFIX)
+                core, ref = both(regulate, panda_log, inverse, x0, target, prefix)
                 assert core.status is ref.status is Status.NOT_CONVERGED
                 assert_close(core.x, ref.x, atol=1e-9, what="x after the first steps")
             elif ref.status in (Status.ALGORITHMIC_SINGULARITY, Status.KINEMATIC_SINGULARITY):
@@ -396,7 +397,7 @@ def test_regulate_limit_modes(panda_log: extjac.FrameTaskMap, limits: str) -> No
     for inverse in regulation_inverses(panda_log):
         for x0, target in outside_problems(panda_log, 20, seed=81):
             x0 = x0 if limits != "clamp" else panda_log.joint_limits.clamp(x0)
-            core, ref = both(regulate, panda_log, inverse, x0, target, limits=limits)
+            core, ref = both(regulate, panda_log, inverse, x0, target, RegulateOptions(limits=limits))
             assert_same_regulation(core, ref)
             seen.add(ref.status)
             if limits == "clamp":
@@ -413,8 +414,8 @@ def test_regulate_clamps_through_a_joint_map(robots: dict[str, extjac.Robot]) ->
     X = regular_polycrank_configurations(40, seed=92)
     for a in range(20):
         target = task.value(X[2 * a + 1])
-        core, ref = both(regulate, task, inverse, X[2 * a], target, limits="clamp",
-                         max_iterations=int(rng.integers(5, 40)))
+        core, ref = both(regulate, task, inverse, X[2 * a], target,
+                         RegulateOptions(limits="clamp", max_iterations=int(rng.integers(5, 40))))
         assert_same_regulation(core, ref)
 
 
@@ -425,7 +426,7 @@ def test_regulate_from_a_kinematic_singularity(panda_log: extjac.FrameTaskMap) -
         assert np.linalg.cond(panda_log.spatial_jacobian(x0)) > 1e12
     target = problems(panda_log, 1, seed=101)[0][1]
     for inverse in regulation_inverses(panda_log):
-        core, ref = both(regulate, panda_log, inverse, x0, target, limits="ignore")
+        core, ref = both(regulate, panda_log, inverse, x0, target, RegulateOptions(limits="ignore"))
         assert ref.status is Status.KINEMATIC_SINGULARITY
         assert_same_regulation(core, ref)
 

@@ -24,7 +24,7 @@ from extjac.errors import ChartError
 from extjac.inverses import ExtendedJacobian, PseudoInverse
 from extjac.methods import make_inverse
 from extjac.paths import ConstantTarget, FunctionPath
-from extjac.solver import core_tracking, solve
+from extjac.solver import SolveOptions, core_tracking, solve
 from extjac.solver.step import one_step
 from extjac.solver.system import IKSystem
 
@@ -121,10 +121,10 @@ def test_a_failed_integration_has_the_same_status(polycrank_task, core_steps):
 
 def test_the_step_budget_is_honoured(polycrank_task, core_steps):
     p = pc.PROBLEM_1
-    core = solve(polycrank_task, PseudoInverse(), p.x0, p.target, max_steps=7)
+    core = solve(polycrank_task, PseudoInverse(), p.x0, p.target, SolveOptions(max_steps=7))
     assert core_steps == [7]
     with backend.use("python"):
-        ref = solve(polycrank_task, PseudoInverse(), p.x0, p.target, max_steps=7)
+        ref = solve(polycrank_task, PseudoInverse(), p.x0, p.target, SolveOptions(max_steps=7))
     assert core.status == ref.status == "max_steps"
     assert "after the maximum of 7 steps" in core.message
 
@@ -187,12 +187,12 @@ def test_the_python_loop_runs_where_the_core_cannot(polycrank_task, core_steps):
     y0 = polycrank_task.value(p.x0)
     target = ConstantTarget(p.target)
     user = FunctionPath(lambda theta: (y0, np.zeros(6)), m=6, period=10.0)
-    solve(polycrank_task, PseudoInverse(), p.x0, user, theta_max=1.0)
-    solve(polycrank_task, PseudoInverse(), p.x0, target, theta_max=1.0, limits="clamp")
+    solve(polycrank_task, PseudoInverse(), p.x0, user, SolveOptions(theta_max=1.0))
+    solve(polycrank_task, PseudoInverse(), p.x0, target, SolveOptions(theta_max=1.0, limits="clamp"))
     with backend.use("python"):
-        solve(polycrank_task, PseudoInverse(), p.x0, target, theta_max=1.0)
+        solve(polycrank_task, PseudoInverse(), p.x0, target, SolveOptions(theta_max=1.0))
     assert core_steps == []
-    solve(polycrank_task, PseudoInverse(), p.x0, target, theta_max=1.0)
+    solve(polycrank_task, PseudoInverse(), p.x0, target, SolveOptions(theta_max=1.0))
     assert sum(core_steps) > 0
 
 

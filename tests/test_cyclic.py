@@ -9,7 +9,7 @@ import pytest
 
 import extjac
 from extjac import polycrank as pc
-from extjac.cyclic import circle, repeat
+from extjac.cyclic import RepeatOptions, circle, repeat
 from extjac.errors import InvalidValueError, ShapeError
 from extjac.inverses import ExtendedJacobian, PseudoInverse
 from extjac.paths import FunctionPath
@@ -18,8 +18,9 @@ from extjac.paths import FunctionPath
 def test_repeat_on_polycrank(polycrank_task):
     x0 = pc.PROBLEM_1.x0
     path = circle(polycrank_task, x0, 0.05, period=10.0)
-    pinv = repeat(polycrank_task, PseudoInverse(), x0, path, cycles=3, samples_per_cycle=40)
-    ext = repeat(polycrank_task, ExtendedJacobian(pc.eq28_augmenter()), x0, path, cycles=3, samples_per_cycle=40)
+    pinv = repeat(polycrank_task, PseudoInverse(), x0, path, cycles=3, options=RepeatOptions(samples_per_cycle=40))
+    ext = repeat(polycrank_task, ExtendedJacobian(pc.eq28_augmenter()), x0, path, cycles=3,
+                 options=RepeatOptions(samples_per_cycle=40))
     assert pinv.drift.shape == (3,) and np.all(np.diff(pinv.drift) > 0) and pinv.drift[0] > 1e-2
     assert np.max(ext.drift) < 1e-8
     assert ext.trajectory.theta[-1] == 30.0 and ext.max_tracking_error < 1e-8
@@ -44,8 +45,9 @@ def test_user_defined_closed_path(polycrank_task):
         return y, dy
 
     path = FunctionPath(eight, m=6, period=8.0)
-    ext = repeat(polycrank_task, ExtendedJacobian(pc.eq28_augmenter()), x0, path, cycles=2, samples_per_cycle=40)
-    pinv = repeat(polycrank_task, PseudoInverse(), x0, path, cycles=2, samples_per_cycle=40)
+    ext = repeat(polycrank_task, ExtendedJacobian(pc.eq28_augmenter()), x0, path, cycles=2,
+                 options=RepeatOptions(samples_per_cycle=40))
+    pinv = repeat(polycrank_task, PseudoInverse(), x0, path, cycles=2, options=RepeatOptions(samples_per_cycle=40))
     assert np.max(ext.drift) < 1e-8 and pinv.drift[-1] > 1e-4
 
 
@@ -75,9 +77,11 @@ def test_repeat_bad_input(polycrank_task):
 ])
 def test_repeat_parameters_out_of_range(polycrank_task, kwargs, error, fragment):
     x0 = pc.PROBLEM_1.x0
-    args = {"inverse": PseudoInverse(), "x0": x0, "path": circle(polycrank_task, x0, 0.05), "cycles": 2, **kwargs}
+    args = {"inverse": PseudoInverse(), "x0": x0, "path": circle(polycrank_task, x0, 0.05), "cycles": 2}
+    args.update({k: v for k, v in kwargs.items() if k in args})
+    settings = {k: v for k, v in kwargs.items() if k not in args}
     with pytest.raises(error, match=fragment):
-        repeat(polycrank_task, **args)
+        repeat(polycrank_task, options=RepeatOptions(**settings), **args)
 
 
 def test_circle_checks_its_start(polycrank_task):
@@ -90,8 +94,8 @@ def test_circle_checks_its_start(polycrank_task):
 def test_repeat_counts_the_budget_from_started(polycrank_task):
     """The caller's set-up spent the budget: the cycles stop at once, ``timeout``, no cycle done."""
     x0 = pc.PROBLEM_1.x0
-    res = repeat(polycrank_task, PseudoInverse(), x0, circle(polycrank_task, x0, 0.05), 2, time_budget=1.0,
-                 started=time.monotonic() - 5.0)
+    res = repeat(polycrank_task, PseudoInverse(), x0, circle(polycrank_task, x0, 0.05), 2,
+                 RepeatOptions(time_budget=1.0), started=time.monotonic() - 5.0)
     assert res.status == "timeout" and res.drift.shape == (0,) and res.trajectory.theta.tolist() == [0.0]
     assert res.to_dict()["cycles"] == 0
 

@@ -66,9 +66,9 @@ def test_the_console_script_is_the_entry_point():
 
 
 def test_import_extjac_loads_no_dependency_until_a_name_is_used():
-    """And the names resolve as before the package was lazy: a module of the same name
-    (``extjac.regulate``) does not take over its function, and the package's modules
-    are its attributes."""
+    """And the names resolve as before the package was lazy: a function stays the
+    function once its module is imported (``extjac.regulate`` after ``extjac.regulation``),
+    and the package's modules are its attributes."""
     probe = ("import sys, extjac; before = {m for m in ('numpy', 'scipy', 'pinocchio') if m in sys.modules}; "
              "extjac.FrameTaskMap; after = {m for m in ('numpy', 'pinocchio') if m in sys.modules}; "
              "print(sorted(before), sorted(after), 'FrameTaskMap' in dir(extjac))")
@@ -78,6 +78,17 @@ def test_import_extjac_loads_no_dependency_until_a_name_is_used():
              "print(callable(regulate), isinstance(extjac.solver, types.ModuleType), extjac.solve is solve)")
     done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=True)
     assert done.stdout.strip() == "True True True"
+
+
+def test_no_module_of_the_package_is_named_like_a_public_name():
+    """Importing such a module would bind it to the package in place of the name
+    (``extjac.regulate`` the module instead of the function)."""
+    import pkgutil
+
+    import extjac
+
+    modules = {m.name for m in pkgutil.iter_modules(extjac.__path__)}
+    assert not modules & set(extjac.__all__), sorted(modules & set(extjac.__all__))
 
 
 def test_the_entry_point_runs_the_command_line(capsys):

@@ -17,7 +17,7 @@ from PIL import Image
 import extjac
 from extjac import polycrank as pc
 from extjac.inverses import PseudoInverse
-from extjac.solver import solve
+from extjac.solver import SolveOptions, solve
 from extjac.viz.meshcat import build_animation, write_animation_html
 from extjac.viz.server import MeshcatServer
 
@@ -180,7 +180,8 @@ def test_page_size_budgets(polycrank_robot, panda_robot, problem1, tmp_path):
     task = extjac.FrameTaskMap(panda_robot, "panda_hand", "position")
     x0 = panda_robot.x_reference
     moves = {"pinv": [0.05, 0.05, -0.05], "geometric": [-0.05, 0.08, 0.0], "variational": [0.0, -0.06, 0.06]}
-    trajs = {m: solve(task, PseudoInverse(), x0, task.value(x0) + np.array(d), theta_max=4.0, n_samples=41)
+    trajs = {m: solve(task, PseudoInverse(), x0, task.value(x0) + np.array(d),
+                      SolveOptions(theta_max=4.0, n_samples=41))
              for m, d in moves.items()}
     panda = write_animation_html(panda_robot, trajs, tmp_path / "panda.html", frame="panda_hand")
     assert panda.budget == 5_000_000 and panda.size <= 5_000_000 and panda.within_budget, panda
@@ -276,7 +277,8 @@ def test_animation_of_a_mesh_robot(panda_robot, tmp_path):
     """Panda's meshes, decimated for display, in a side-by-side page Chromium renders."""
     task = extjac.FrameTaskMap(panda_robot, "panda_hand", "position")
     x0 = panda_robot.x_reference
-    traj = solve(task, PseudoInverse(), x0, task.value(x0) + np.array([0.05, 0.05, -0.05]), theta_max=4.0, n_samples=41)
+    traj = solve(task, PseudoInverse(), x0, task.value(x0) + np.array([0.05, 0.05, -0.05]),
+                 SolveOptions(theta_max=4.0, n_samples=41))
     page = write_animation_html(panda_robot, {"pinv": traj, "copy": traj}, tmp_path / "panda.html",
                                 frame="panda_hand", seconds=1.0)
     assert page.layout == "side-by-side" and 0 < page.triangles <= 62_000
@@ -385,8 +387,8 @@ def test_animation_of_a_urdf_whose_meshes_are_missing(tmp_path):
         robot = extjac.load_robot(urdf)
     task = extjac.FrameTaskMap(robot, "tip", "position")
     x0 = np.array([0.2, 0.5, -0.6, 0.4])
-    traj = solve(task, PseudoInverse(), x0, task.value(x0) + np.array([0.02, 0.02, -0.02]), theta_max=2.0,
-                 n_samples=21)
+    traj = solve(task, PseudoInverse(), x0, task.value(x0) + np.array([0.02, 0.02, -0.02]),
+                 SolveOptions(theta_max=2.0, n_samples=21))
     page = write_animation_html(robot, {"pinv": traj}, tmp_path / "tiny.html", frame="tip", seconds=0.5).path
     kinds = [c["object"]["geometries"][0]["type"] for c in commands(page) if c["type"] == "set_object"
              and "/shapes/" in c["path"]]
@@ -460,11 +462,12 @@ def test_a_prismatic_link_is_stretched_in_every_frame(tmp_path):
 
 def problem_like():
     """A one-method Trajectory to replace fields of (the first of Problem 1's, solved here)."""
+    from extjac.solver import SolveOptions
     from extjac.solver import solve as run
 
     task = extjac.FrameTaskMap(extjac.load_robot("polycrank"), "tool", "position")
     x0 = np.array(pc.PROBLEM_1.x0)
-    return run(task, PseudoInverse(), x0, task.value(x0), theta_max=0.1, n_samples=3)
+    return run(task, PseudoInverse(), x0, task.value(x0), SolveOptions(theta_max=0.1, n_samples=3))
 
 
 def test_the_floor_is_below_a_robot_that_reaches_below_its_base(tmp_path):
@@ -475,8 +478,8 @@ def test_the_floor_is_below_a_robot_that_reaches_below_its_base(tmp_path):
     robot = extjac.load_robot("ur5")
     task = extjac.FrameTaskMap(robot, robot.default_frame, "position")
     x0 = np.array([0.0, 0.4, 1.8, 0.0, 0.0, 0.0])
-    traj = solve(task, PseudoInverse(), x0, task.value(x0) + np.array([0.0, 0.03, 0.0]), theta_max=2.0,
-                 n_samples=11)
+    traj = solve(task, PseudoInverse(), x0, task.value(x0) + np.array([0.0, 0.03, 0.0]),
+                 SolveOptions(theta_max=2.0, n_samples=11))
     data = robot.model.createData()
     lowest = np.inf
     for x in traj.x:

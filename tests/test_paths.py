@@ -115,10 +115,11 @@ def test_closed_path_is_closed_and_periodic(name):
 ], ids=["figure8", "polygon", "sampled"])
 def test_new_paths_are_tracked_repeatably_on_polycrank(polycrank_task, make):
     from extjac import polycrank as pc
-    from extjac.cyclic import repeat
+    from extjac.cyclic import RepeatOptions, repeat
     from extjac.inverses import ExtendedJacobian
 
     x0 = np.array(pc.PROBLEM_1.x0)
     path = make(polycrank_task.value(x0))
-    r = repeat(polycrank_task, ExtendedJacobian(pc.eq28_augmenter()), x0, path, cycles=2, samples_per_cycle=20)
+    r = repeat(polycrank_task, ExtendedJacobian(pc.eq28_augmenter()), x0, path, cycles=2,
+               options=RepeatOptions(samples_per_cycle=20))
     assert r.status == "completed" and np.max(r.drift) < 1e-7 and r.max_tracking_error < 1e-6

@@ -44,12 +44,12 @@ def test_a_run_shorter_than_the_delay_prints_nothing(monkeypatch):
 def test_a_solve_reports_its_progress_in_theta(polycrank_task):
     from extjac import polycrank as pc
     from extjac.inverses import PseudoInverse
-    from extjac.solver import solve
+    from extjac.solver import SolveOptions, solve
 
     seen: list[tuple[int, int]] = []
     for discrete in (False, True):
         seen.clear()
-        solve(polycrank_task, PseudoInverse(), pc.PROBLEM_1.x0, pc.PROBLEM_1.target, discrete=discrete,
+        solve(polycrank_task, PseudoInverse(), pc.PROBLEM_1.x0, pc.PROBLEM_1.target, SolveOptions(discrete=discrete),
               progress=lambda done, total: seen.append((done, total)))
         done = [d for d, _ in seen]
         assert done == sorted(set(done)) and done[-1] == 100 and {t for _, t in seen} == {100}

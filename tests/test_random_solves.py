@@ -27,7 +27,7 @@ from extjac.augmenters import MonomialBasis, fit_variational
 from extjac.errors import ExtjacWarning, SingularityError
 from extjac.inverses import ExtendedJacobian, PseudoInverse, RightInverse
 from extjac.quadrature import GaussRule, Region
-from extjac.solver import solve
+from extjac.solver import SolveOptions, solve
 from extjac.status import Status
 from extjac.task_maps import FrameTaskMap
 from helpers import PANDA_FINGERS
@@ -36,8 +36,8 @@ from helpers import PANDA_FINGERS
 SOLVES = 1000
 TOLERANCE = 1e-3
 THETA_MAX = 8.0
-RUN = dict(theta_max=THETA_MAX, tolerance=TOLERANCE, max_steps=60, n_samples=11, rtol=1e-5, atol=1e-6)
-DISCRETE = dict(theta_max=THETA_MAX, tolerance=TOLERANCE, max_steps=80, discrete=True, step=1.0)
+RUN = SolveOptions(theta_max=THETA_MAX, tolerance=TOLERANCE, max_steps=60, n_samples=11, rtol=1e-5, atol=1e-6)
+DISCRETE = SolveOptions(theta_max=THETA_MAX, tolerance=TOLERANCE, max_steps=80, discrete=True, step=1.0)
 #: The condition number counted as singular: lower than the default (1e8), so that a
 #: run heading into a singularity stops after fewer (ever shorter) steps. Two solves in
 #: a hundred keep the default, where a run can end with a failed integration instead.
@@ -129,7 +129,7 @@ def _random_solves(setup: Setup, seed: int) -> dict[str, int]:
             target = _target(setup, rng)
             inverse = setup.inverses[method + (" default" if i % 100 < 2 else "")]
             try:
-                traj = solve(setup.task, inverse, x0, target, **options)
+                traj = solve(setup.task, inverse, x0, target, options)
             except SingularityError as err:  # documented: a start that is itself singular
                 assert err.singularity.condition > inverse.cond_max and np.array_equal(err.singularity.x, x0)
                 counts["singular start"] = counts.get("singular start", 0) + 1
@@ -170,7 +170,7 @@ def test_a_discrete_step_onto_a_gimbal_lock(polycrank):
     """Problem 1 with a target at the ZXZ chart's gimbal lock (middle angle 0): Newton's
     first step lands on it. Status ``chart_singularity``, the iterates kept."""
     target = [0.3, 0.51, 1.6, 1.5708, 0.0, 1.5708]
-    traj = solve(polycrank.task, PseudoInverse(), pc.PROBLEM_1.x0, target, discrete=True)
+    traj = solve(polycrank.task, PseudoInverse(), pc.PROBLEM_1.x0, target, SolveOptions(discrete=True))
     assert traj.status is Status.CHART_SINGULARITY and traj.singularity.kind == "chart"
     assert traj.theta.tolist() == [0.0, 1.0] and np.all(np.isfinite(traj.task_error))
     assert np.allclose(traj.x[0], pc.PROBLEM_1.x0)
@@ -179,7 +179,7 @@ def test_a_discrete_step_onto_a_gimbal_lock(polycrank):
 def test_a_discrete_run_far_from_its_target_is_not_completed(polycrank):
     """172 m from the target at θmax: judged against the tolerance, as a continuous run is."""
     target = [100.0, 100.0, 100.0, 1.0, 1.0, 1.0]
-    free = solve(polycrank.task, PseudoInverse(), pc.PROBLEM_1.x0, target, discrete=True, limits="ignore")
+    free = solve(polycrank.task, PseudoInverse(), pc.PROBLEM_1.x0, target, SolveOptions(discrete=True, limits="ignore"))
     assert free.status is Status.NOT_CONVERGED and free.final_task_error > 100
-    reported = solve(polycrank.task, PseudoInverse(), pc.PROBLEM_1.x0, target, discrete=True)
+    reported = solve(polycrank.task, PseudoInverse(), pc.PROBLEM_1.x0, target, SolveOptions(discrete=True))
     assert reported.status is Status.OUTSIDE_LIMITS and "above the tolerance" in reported.message

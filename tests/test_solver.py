@@ -16,7 +16,7 @@ from extjac.errors import InvalidValueError, ShapeError, SingularityError
 from extjac.inverses import ExtendedJacobian, PseudoInverse
 from extjac.paper.polycrank import NONOPTIMAL_SEED
 from extjac.paths import CirclePath
-from extjac.solver import solve
+from extjac.solver import SolveOptions, solve
 
 
 def nonoptimal(seed=NONOPTIMAL_SEED):
@@ -29,7 +29,7 @@ def runs(polycrank_task):
     out = {}
     for p in pc.PROBLEMS.values():
         for inv in (PseudoInverse(), ExtendedJacobian(pc.eq28_augmenter()), nonoptimal()):
-            out[p.name, inv.name] = solve(polycrank_task, inv, p.x0, p.target, gamma=1.0, theta_max=10.0)
+            out[p.name, inv.name] = solve(polycrank_task, inv, p.x0, p.target, SolveOptions(gamma=1.0, theta_max=10.0))
     return out
 
 
@@ -86,11 +86,11 @@ def test_extended_jacobian_keeps_h_constant(runs):
 
 def test_discrete_algorithm(polycrank_task):
     p = pc.PROBLEM_1
-    traj = solve(polycrank_task, PseudoInverse(), p.x0, p.target, discrete=True)
+    traj = solve(polycrank_task, PseudoInverse(), p.x0, p.target, SolveOptions(discrete=True))
     assert traj.status == "completed" and traj.discrete
     assert traj.x.shape == (11, 7) and traj.theta[-1] == 10
     assert traj.final_task_error < 1e-12  # γ = 1, Δθ = 1: Newton's method
-    small = solve(polycrank_task, PseudoInverse(), p.x0, p.target, discrete=True, step=0.01)
+    small = solve(polycrank_task, PseudoInverse(), p.x0, p.target, SolveOptions(discrete=True, step=0.01))
     # with a small step the discrete algorithm approaches the continuous one
     assert abs(small.velocity_norm / pc.TABLE1["1"]["pinv"] - 1) < 2e-2
 
@@ -104,7 +104,7 @@ def loops(polycrank_task):
     path = CirclePath(polycrank_task.value(x0), radius=0.05, period=10.0)
     out = {}
     for inv in (PseudoInverse(), ExtendedJacobian(pc.eq28_augmenter())):
-        out[inv.name] = solve(polycrank_task, inv, x0, path, theta_max=50.0, n_samples=501)
+        out[inv.name] = solve(polycrank_task, inv, x0, path, SolveOptions(theta_max=50.0, n_samples=501))
     return out
 
 
@@ -139,7 +139,7 @@ def test_running_into_an_algorithmic_singularity_stops_cleanly(polycrank_task):
     assert np.all(np.isfinite(traj.x)) and np.all(np.isfinite(traj.dx)) and np.isfinite(traj.velocity_norm)
     assert traj.theta[-1] == pytest.approx(s.theta)
     assert "algorithmic singularity" in traj.message and "theta = " in traj.message
-    disc = solve(polycrank_task, inv, p.x0, p.target, discrete=True, step=0.01)
+    disc = solve(polycrank_task, inv, p.x0, p.target, SolveOptions(discrete=True, step=0.01))
     assert disc.status == "algorithmic_singularity" and disc.singularity.kind == "algorithmic"
     assert "changed sign" in disc.message and abs(disc.singularity.theta - s.theta) < 0.05
     assert np.all(np.isfinite(disc.x))
@@ -160,6 +160,8 @@ def test_start_at_an_algorithmic_singularity_is_refused(polycrank_task):
 
 
 # ----------------------------------------------------------------------------- bad input
+#: What test_bad_input gives solve itself; the rest goes into its SolveOptions.
+CALL_ARGUMENTS = ("x0", "target", "progress", "started")
 
 
 @pytest.mark.parametrize("kwargs, error, fragment", [
@@ -203,10 +205,30 @@ def test_start_at_an_algorithmic_singularity_is_refused(polycrank_task):
     ({"started": "now"}, InvalidValueError, "started"),
 ])
 def test_bad_input(polycrank_task, kwargs, error, fragment):
-    args = {"x0": pc.PROBLEM_1.x0, "target": pc.PROBLEM_1.target}
-    args.update(kwargs)
+    """Each bad value refused with its message, by solve or by the SolveOptions it is given in."""
+    call = {"x0": pc.PROBLEM_1.x0, "target": pc.PROBLEM_1.target}
+    call.update({k: v for k, v in kwargs.items() if k in CALL_ARGUMENTS})
+    settings = {k: v for k, v in kwargs.items() if k not in CALL_ARGUMENTS}
     with pytest.raises(error, match=fragment):
-        solve(polycrank_task, PseudoInverse(), **args)
+        solve(polycrank_task, PseudoInverse(), options=SolveOptions(**settings), **call)
+
+
+
+def test_the_options_are_checked_once_and_stay_checked(polycrank_task):
+    """SolveOptions are frozen, converted when made (an integral float is an int), and
+    checked again when replaced; solve takes nothing else as its options."""
+    import dataclasses
+
+    options = SolveOptions(gamma=2, n_samples=11.0)
+    assert options.gamma == 2.0 and type(options.gamma) is float and type(options.n_samples) is int
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        options.gamma = 3.0  # type: ignore[misc]
+    with pytest.raises(InvalidValueError, match="theta_max must be positive"):
+        dataclasses.replace(options, theta_max=-1.0)
+    assert SolveOptions() == SolveOptions(gamma=1.0, theta_max=10.0, n_samples=1001, limits="report")
+    p = pc.PROBLEM_1
+    with pytest.raises(InvalidValueError, match=r"options must be SolveOptions\(...\) or None, got \{'gamma': 2\}"):
+        solve(polycrank_task, PseudoInverse(), p.x0, p.target, {"gamma": 2})  # type: ignore[arg-type]
 
 
 def test_operands_that_are_not_a_task_or_an_inverse(polycrank_task):
@@ -228,13 +250,14 @@ def test_the_budget_counts_the_sampling_too(polycrank_task, which, samples, budg
     p = pc.PROBLEM_1
     started = time.monotonic()
     with backend.use(which):
-        traj = solve(polycrank_task, PseudoInverse(), p.x0, p.target, n_samples=samples, time_budget=budget)
+        traj = solve(polycrank_task, PseudoInverse(), p.x0, p.target,
+                     SolveOptions(n_samples=samples, time_budget=budget))
     elapsed = time.monotonic() - started
     assert traj.status == "timeout" and "ran out while the trajectory was sampled" in traj.message
     assert elapsed < budget + 1.0 and traj.wall_time <= elapsed  # a small overshoot, not the many seconds
     assert traj.theta.size == samples and traj.theta[-1] == 10.0
     assert np.all(np.isfinite(traj.dx)) and np.all(np.isfinite(traj.task_error))
-    reference = solve(polycrank_task, PseudoInverse(), p.x0, p.target, n_samples=11)
+    reference = solve(polycrank_task, PseudoInverse(), p.x0, p.target, SolveOptions(n_samples=11))
     coarse = slice(None, None, (samples - 1) // 10)
     # the trajectory itself is exact; dx/dθ and the error are interpolated where time ran out
     assert np.allclose(traj.x[coarse], reference.x, atol=1e-9)
@@ -248,10 +271,11 @@ def test_the_budget_counts_from_started(polycrank_task):
     """A budget already spent before the call (the caller's set-up): the run stops at
     once with its start, status ``timeout``."""
     p = pc.PROBLEM_1
-    traj = solve(polycrank_task, PseudoInverse(), p.x0, p.target, time_budget=1.0, started=time.monotonic() - 2.0)
+    traj = solve(polycrank_task, PseudoInverse(), p.x0, p.target, SolveOptions(time_budget=1.0),
+                 started=time.monotonic() - 2.0)
     assert traj.status == "timeout" and traj.theta.tolist() == [0.0] and np.array_equal(traj.x[0], p.x0)
     assert np.all(np.isfinite(traj.dx)) and traj.wall_time >= 2.0
-    disc = solve(polycrank_task, PseudoInverse(), p.x0, p.target, discrete=True, time_budget=1.0,
+    disc = solve(polycrank_task, PseudoInverse(), p.x0, p.target, SolveOptions(discrete=True, time_budget=1.0),
                  started=time.monotonic() - 2.0)
     assert disc.status == "timeout" and disc.theta.tolist() == [0.0]
     fresh = solve(polycrank_task, PseudoInverse(), p.x0, p.target, started=time.monotonic())
@@ -273,7 +297,7 @@ def test_a_path_that_turns_non_finite_is_refused_not_passed_on(polycrank_task):
 
     for discrete in (False, True):
         with pytest.raises(InvalidValueError, match="the target path gives non-finite values at theta = 5"):
-            solve(polycrank_task, PseudoInverse(), pc.PROBLEM_1.x0, Broken(), discrete=discrete)
+            solve(polycrank_task, PseudoInverse(), pc.PROBLEM_1.x0, Broken(), SolveOptions(discrete=discrete))
 
 
 def test_a_discrete_run_at_the_largest_gain_stays_finite(polycrank_task):
@@ -282,8 +306,8 @@ def test_a_discrete_run_at_the_largest_gain_stays_finite(polycrank_task):
     converged."""
     p = pc.PROBLEM_1
     target = np.r_[900.0, -900.0, 900.0, p.target[3:]]
-    traj = solve(polycrank_task, PseudoInverse(), p.x0, target, discrete=True, gamma=1.99, theta_max=1e3,
-                 limits="ignore")
+    traj = solve(polycrank_task, PseudoInverse(), p.x0, target,
+                 SolveOptions(discrete=True, gamma=1.99, theta_max=1e3, limits="ignore"))
     assert traj.status == "not_converged" and traj.final_task_error > 1e3 and np.abs(traj.x).max() > 1e5
     for values in (traj.x, traj.dx, traj.task_error, [traj.velocity_norm]):
         assert np.all(np.isfinite(values))
@@ -343,7 +367,7 @@ XARM_TARGET = np.array([0.2, -0.4, 0.3, 0.0, 1.5, 0.0])
 
 def test_a_motion_through_the_joint_limits_is_outside_limits(xarm7_task):
     """Newton's steps reach the target, but joint 7 passes 2π on the way: not a solution."""
-    traj = solve(xarm7_task, PseudoInverse(), XARM_X0, XARM_TARGET, discrete=True)
+    traj = solve(xarm7_task, PseudoInverse(), XARM_X0, XARM_TARGET, SolveOptions(discrete=True))
     assert traj.final_task_error < 1e-12  # the task is met ...
     v = traj.limit_violation  # ... by a motion the arm cannot make
     assert traj.status == "outside_limits" and not traj.status.success
@@ -354,18 +378,18 @@ def test_a_motion_through_the_joint_limits_is_outside_limits(xarm7_task):
 
 
 def test_ignoring_the_limits_leaves_the_task_error(xarm7_task):
-    traj = solve(xarm7_task, PseudoInverse(), XARM_X0, XARM_TARGET, limits="ignore", tolerance=1e-4)
+    traj = solve(xarm7_task, PseudoInverse(), XARM_X0, XARM_TARGET, SolveOptions(limits="ignore", tolerance=1e-4))
     # the continuous run ends at 1.2e-4 > 1e-4: not converged, whatever the limits
     assert traj.limit_violation is None and traj.status == "not_converged"
     assert "above the tolerance 0.0001" in traj.message and traj.final_task_error > 1e-4
-    assert solve(xarm7_task, PseudoInverse(), XARM_X0, XARM_TARGET, limits="ignore").status == "completed"
+    assert solve(xarm7_task, PseudoInverse(), XARM_X0, XARM_TARGET, SolveOptions(limits="ignore")).status == "completed"
 
 
 @pytest.mark.parametrize("discrete", [False, True])
 def test_clamped_motions_stay_inside_the_limits(xarm7_task, discrete):
     from extjac.solver.limit_checks import first_violation
 
-    traj = solve(xarm7_task, PseudoInverse(), XARM_X0, XARM_TARGET, limits="clamp", discrete=discrete)
+    traj = solve(xarm7_task, PseudoInverse(), XARM_X0, XARM_TARGET, SolveOptions(limits="clamp", discrete=discrete))
     box = xarm7_task.joint_limits
     assert first_violation(box, traj.x, traj.theta, tol=1e-6 if not discrete else 1e-12) is None
     # inside the limits the target is out of reach: honest, not "completed"
@@ -379,12 +403,12 @@ def test_the_paper_runs_end_within_the_default_tolerance(polycrank_task):
     assert traj.status == "completed" and traj.final_task_error < DEFAULT_TOLERANCE == traj.tolerance
     # Eq. 2 divides the error by e^{γ θmax}: a tighter tolerance needs a longer run
     assert solve(polycrank_task, PseudoInverse(), pc.PROBLEM_1.x0, pc.PROBLEM_1.target,
-                 tolerance=1e-6).status == "not_converged"
+                 SolveOptions(tolerance=1e-6)).status == "not_converged"
 
 
 def test_bad_limit_mode(polycrank_task):
     with pytest.raises(extjac.InvalidValueError, match="limits must be 'report', 'clamp' or 'ignore', got 'cut'"):
-        solve(polycrank_task, PseudoInverse(), pc.PROBLEM_1.x0, pc.PROBLEM_1.target, limits="cut")
+        solve(polycrank_task, PseudoInverse(), pc.PROBLEM_1.x0, pc.PROBLEM_1.target, SolveOptions(limits="cut"))
 
 
 def test_an_excursion_between_two_samples_is_caught():
@@ -393,7 +417,7 @@ def test_an_excursion_between_two_samples_is_caught():
     robot = extjac.load_robot("polycrank")
     task = extjac.FrameTaskMap(robot, "tool", "zxz")
     p = pc.PROBLEM_1
-    free = solve(task, PseudoInverse(), p.x0, p.target, limits="ignore")
+    free = solve(task, PseudoInverse(), p.x0, p.target, SolveOptions(limits="ignore"))
     V = robot.joint_map.to_v(free.x)
     peak = V.max(axis=0) - np.maximum(V[0], V[-1])
     j = int(np.argmax(peak))  # the joint whose motion rises most above both its ends
@@ -402,7 +426,7 @@ def test_an_excursion_between_two_samples_is_caught():
     model.upperPositionLimit[j] = max(V[0, j], V[-1, j]) + 0.5 * peak[j]
     limited = extjac.load_robot(model, joint_map=robot.joint_map, name=robot.name)
     limited_task = extjac.FrameTaskMap(limited, "tool", "zxz")
-    coarse = solve(limited_task, PseudoInverse(), p.x0, p.target, n_samples=3)
+    coarse = solve(limited_task, PseudoInverse(), p.x0, p.target, SolveOptions(n_samples=3))
     fine = solve(limited_task, PseudoInverse(), p.x0, p.target)
     assert coarse.status == fine.status == "outside_limits"
     assert coarse.limit_violation.coordinate == fine.limit_violation.coordinate == j
@@ -414,7 +438,7 @@ def test_the_budget_holds_when_one_batch_of_the_inverse_is_expensive(polycrank_t
     # 100,000 RK4 steps: one batch of samples of this design takes far longer than the budget
     geo = ExtendedJacobian(pc.geometric_augmenter(steps=100_000, dh=dh))
     began = time.monotonic()
-    traj = solve(polycrank_task, geo, pc.PROBLEM_1.x0, pc.PROBLEM_1.target, time_budget=1.5)
+    traj = solve(polycrank_task, geo, pc.PROBLEM_1.x0, pc.PROBLEM_1.target, SolveOptions(time_budget=1.5))
     assert time.monotonic() - began < 1.5 + 2.0
     assert traj.status == "timeout" and "wall-clock budget" in traj.message
     assert np.all(np.isfinite(traj.dx)) and np.all(np.isfinite(traj.x))
@@ -428,7 +452,7 @@ def test_the_budget_holds_when_even_the_start_check_is_expensive(panda_robot):
     target = task.value(x0) + np.array([0.03, 0.02, -0.02, 0.0, 0.0, 0.0])
     for discrete in (False, True):
         began = time.monotonic()
-        traj = solve(task, geo, x0, target, time_budget=1.0, discrete=discrete)
+        traj = solve(task, geo, x0, target, SolveOptions(time_budget=1.0, discrete=discrete))
         assert time.monotonic() - began < 1.0 + 2.0
         assert traj.status == "timeout"
         assert np.all(np.isfinite(traj.dx))

@@ -6,9 +6,6 @@ The curated public API: robots, task maps, augmenting-map designs, right inverse
 
 from __future__ import annotations
 
-import sys
-from types import ModuleType
-
 TYPE_CHECKING = False  # not typing's: nothing here may take time before the command line's guard
 if TYPE_CHECKING:
     from typing import Any
@@ -27,7 +24,7 @@ if TYPE_CHECKING:
     from .batch import Regulations, regulate_many
     from .charts import CHART_NAMES, Chart, EulerChart, LogChart, PositionChart, get_chart
     from .codistribution import Codistribution, DirectedCodistribution, TaskCodistribution
-    from .cyclic import RepeatResult, circle, repeat
+    from .cyclic import RepeatOptions, RepeatResult, circle, repeat
     from .errors import (
         AugmenterError,
         BackendError,
@@ -58,7 +55,7 @@ if TYPE_CHECKING:
     from .paper import polycrank
     from .paths import CirclePath, ConstantTarget, FunctionPath, TaskPath
     from .quadrature import Region
-    from .regulate import Regulation, regulate
+    from .regulation import RegulateOptions, Regulation, regulate
     from .robot import (
         JointLimits,
         JointMap,
@@ -68,7 +65,7 @@ if TYPE_CHECKING:
         load_robot,
         polycrank_urdf_path,
     )
-    from .solver import Trajectory, solve
+    from .solver import SolveOptions, Trajectory, solve
     from .status import LimitViolation, Singularity, Status
     from .task_maps import FrameKinematics, FrameTaskMap, MultiFrameTaskMap, RobotTask, TaskIdentity, TaskMap
 
@@ -83,7 +80,7 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     ".batch": ("Regulations", "regulate_many"),
     ".charts": ("CHART_NAMES", "Chart", "EulerChart", "LogChart", "PositionChart", "get_chart"),
     ".codistribution": ("Codistribution", "DirectedCodistribution", "TaskCodistribution"),
-    ".cyclic": ("RepeatResult", "circle", "repeat"),
+    ".cyclic": ("RepeatOptions", "RepeatResult", "circle", "repeat"),
     ".errors": (
         "AugmenterError", "BackendError", "ChartError", "ClusterError", "CodistributionError", "ExtjacError",
         "ExtjacWarning", "FitError", "InputFileError", "Interrupted", "InvalidValueError", "OutOfTime", "OutputError",
@@ -94,12 +91,12 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     ".methods": ("MethodOptions", "load_design", "make_inverse"),
     ".paths": ("CirclePath", "ConstantTarget", "FunctionPath", "TaskPath"),
     ".quadrature": ("Region",),
-    ".regulate": ("Regulation", "regulate"),
+    ".regulation": ("RegulateOptions", "Regulation", "regulate"),
     ".robot": (
         "JointLimits", "JointMap", "Robot", "keep_moving_joints", "known_robot_names", "load_robot",
         "polycrank_urdf_path"
     ),
-    ".solver": ("Trajectory", "solve"),
+    ".solver": ("SolveOptions", "Trajectory", "solve"),
     ".status": ("LimitViolation", "Singularity", "Status"),
     ".task_maps": ("FrameKinematics", "FrameTaskMap", "MultiFrameTaskMap", "RobotTask", "TaskIdentity", "TaskMap"),
 }
@@ -146,8 +143,10 @@ __all__ = [
     "PseudoInverse",
     "Region",
     "RegionError",
+    "RegulateOptions",
     "Regulation",
     "Regulations",
+    "RepeatOptions",
     "RepeatResult",
     "RightInverse",
     "Robot",
@@ -156,6 +155,7 @@ __all__ = [
     "ShapeError",
     "Singularity",
     "SingularityError",
+    "SolveOptions",
     "Status",
     "TaskCodistribution",
     "TaskIdentity",
@@ -210,17 +210,3 @@ def __getattr__(name: str) -> Any:
 def __dir__() -> list[str]:
     """The module's names and every public one, loaded or not."""
     return sorted(set(globals()) | set(__all__))
-
-
-class _Package(ModuleType):
-    """The package, whose public names a module of the same name (``regulate``) cannot
-    take over: importing ``extjac.regulate`` binds the module to the package's attribute,
-    which here stays the function (as the eager imports before left it)."""
-
-    def __setattr__(self, name: str, value: object) -> None:
-        if name in _MODULE_OF and isinstance(value, ModuleType):
-            return
-        super().__setattr__(name, value)
-
-
-sys.modules[__name__].__class__ = _Package

@@ -1,10 +1,10 @@
 r"""Many point-to-point IK problems in one call: :func:`regulate_many`.
 
-Each row is one regulation (:func:`extjac.regulate.regulate`: the discrete algorithm
+Each row is one regulation (:func:`extjac.regulation.regulate`: the discrete algorithm
 x ← x − γ J#(x)(k(x) − y_d) until the task error is within tolerance), from its own
 start toward its own target (or one target for all). With the compiled core the
 whole batch runs in C++ without the GIL, on ``threads`` threads; with the Python
-backend it is a loop over :func:`~extjac.regulate.regulate`. The answers are the
+backend it is a loop over :func:`~extjac.regulation.regulate`. The answers are the
 same either way, row for row.
 """
 
@@ -22,7 +22,15 @@ from ._validation import as_points, integer
 from .errors import BackendError, ShapeError
 from .inverses import RightInverse
 from .paths import check_task_values
-from .regulate import _CORE_STATUS, Regulation, RegulationSettings, check_regulation_settings, core_answer, regulate
+from .regulation import (
+    _CORE_STATUS,
+    RegulateOptions,
+    Regulation,
+    RegulationSettings,
+    check_regulation_settings,
+    core_answer,
+    regulate,
+)
 from .solver.system import check_operands
 from .status import LimitViolation, Status
 from .task_maps import TaskMap
@@ -64,7 +72,7 @@ class Regulations:
         return len(self.status)
 
     def __getitem__(self, i: int) -> Regulation:
-        """Problem i as a :class:`~extjac.regulate.Regulation`."""
+        """Problem i as a :class:`~extjac.regulation.Regulation`."""
         return Regulation(self.x[i].copy(), self.status[i], int(self.iterations[i]), float(self.position_error[i]),
                           float(self.orientation_error[i]), float(self.condition[i]), self.limit_violation[i])
 
@@ -74,22 +82,18 @@ def regulate_many(
     inverse: RightInverse,
     x0: ArrayLike,
     targets: ArrayLike,
+    options: RegulateOptions | None = None,
     *,
-    tolerance: float = 1e-6,
-    orientation_tolerance: float | None = None,
-    max_iterations: int = 100,
-    gain: float = 1.0,
-    limits: str = "report",
     threads: int = 1,
 ) -> Regulations:
     """Solve N point-to-point problems: row i from ``x0[i]`` toward ``targets[i]``.
 
     Args:
-        task_map, inverse: As for :func:`~extjac.regulate.regulate`.
+        task_map, inverse: As for :func:`~extjac.regulation.regulate`.
         x0: Starts (rad), shape (N, n), or (n,) for one start shared by every target.
         targets: Targets y_d, shape (N, m), or (m,) for one target shared by every start.
-        tolerance, orientation_tolerance, max_iterations, gain, limits: As for
-            :func:`~extjac.regulate.regulate`, the same for every row.
+        options: As for :func:`~extjac.regulation.regulate`
+            (:class:`~extjac.regulation.RegulateOptions`), the same for every row.
         threads: Threads of the compiled core, 1 to :data:`MAX_THREADS` (``0``: one per core);
             the Python backend uses one.
 
@@ -98,7 +102,7 @@ def regulate_many(
 
     Raises:
         ShapeError: Starts and targets of different counts (other than 1), or of the wrong width.
-        InvalidValueError: As :func:`~extjac.regulate.regulate`, and a bad ``threads``.
+        InvalidValueError: As :func:`~extjac.regulation.regulate`, and a bad ``threads``.
     """
     check_operands(task_map, inverse)
     X0, _ = as_points(x0, task_map.n, "x0")
@@ -108,15 +112,12 @@ def regulate_many(
     if X0.shape[0] not in (1, N) or Y.shape[0] not in (1, N):
         raise ShapeError("targets", f"{X0.shape[0]} rows (one per start) or 1", Y.shape)
     threads = integer(threads, "threads", minimum=0, maximum=MAX_THREADS) or (os.cpu_count() or 1)
-    settings = check_regulation_settings(task_map, inverse, tolerance, orientation_tolerance, max_iterations, gain,
-                                         limits)
+    settings = check_regulation_settings(task_map, inverse, options)
     core_task = task_map.core_task()
     core_inverse = None if core_task is None else inverse.core_inverse()
     X0 = np.ascontiguousarray(np.broadcast_to(X0, (N, task_map.n)))
     if core_inverse is None:
-        rows = [regulate(task_map, inverse, X0[i], Y[min(i, Y.shape[0] - 1)], tolerance=settings.tol_p,
-                         orientation_tolerance=settings.tol_o, max_iterations=settings.max_iterations,
-                         gain=settings.gain, limits=limits) for i in range(N)]
+        rows = [regulate(task_map, inverse, X0[i], Y[min(i, Y.shape[0] - 1)], options) for i in range(N)]
         return _stacked(rows, task_map.n)
     return _core_batch(task_map, core_task, core_inverse, X0, Y, settings, threads)
 
@@ -144,7 +145,7 @@ def _core_batch(task_map: TaskMap, task: Any, inverse: Any, X0: np.ndarray, Y: n
                        errors[:, 2].copy(), tuple(violations))
 
 
-#: The core's codes of a chart singularity and of convergence (see regulate._CORE_STATUS).
+#: The core's codes of a chart singularity and of convergence (see regulation._CORE_STATUS).
 _CHART_CODE = _CORE_STATUS.index(Status.CHART_SINGULARITY)
 _CONVERGED_CODE = _CORE_STATUS.index(Status.CONVERGED)
 

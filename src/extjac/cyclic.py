@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ._validation import as_point, integer
+from ._validation import as_point, describe, integer
 from .errors import InvalidValueError
 from .inverses import RightInverse
 from .paths import CirclePath, TaskPath
@@ -31,17 +31,58 @@ from .solver import (
     DEFAULT_TOLERANCE,
     MAX_N_SAMPLES,
     THETA_MAX_RANGE,
+    SolveOptions,
     Trajectory,
     solve,
 )
+from .solver.options import check_setting
 from .solver.system import check_operands
 from .status import Status
 from .task_maps import TaskMap
 
-__all__ = ["MAX_CYCLES", "RepeatResult", "circle", "repeat"]
+__all__ = ["MAX_CYCLES", "RepeatOptions", "RepeatResult", "circle", "repeat"]
 
 #: The most cycles of one run.
 MAX_CYCLES = 10_000
+
+
+@dataclass(frozen=True)
+class RepeatOptions:
+    """How :func:`repeat` tracks its loops; every field is checked when the options are
+    made, as :class:`~extjac.solver.SolveOptions` checks the field of the same name.
+
+    Attributes:
+        samples_per_cycle: Trajectory samples per cycle (cycle ends are samples),
+            1 to ``MAX_N_SAMPLES - 1`` (``samples_per_cycle × cycles`` below the
+            solver's sample limit, checked by :func:`repeat`).
+        gamma: Gain of the error feedback, in (0, :data:`~extjac.solver.MAX_GAMMA`].
+        max_steps: Largest number of integrator steps over all cycles.
+        time_budget: Wall-clock budget in seconds (> 0), for the whole run.
+        tolerance: Task error (m and rad) the tracking must end within (> 0).
+        limits: ``"report"`` (a motion that leaves the joint limits is
+            ``OUTSIDE_LIMITS``), ``"clamp"`` or ``"ignore"``, as for
+            :class:`~extjac.solver.SolveOptions`.
+
+    Raises:
+        InvalidValueError: A field out of its range (the message names it, its value
+            and the range).
+    """
+
+    samples_per_cycle: int = 100
+    gamma: float = DEFAULT_GAMMA
+    max_steps: int = DEFAULT_MAX_STEPS
+    time_budget: float = DEFAULT_TIME_BUDGET
+    tolerance: float = DEFAULT_TOLERANCE
+    limits: str = "report"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "samples_per_cycle", integer(self.samples_per_cycle, "samples_per_cycle", minimum=1,
+                                                              maximum=MAX_N_SAMPLES - 1))
+        for name in ("gamma", "max_steps", "time_budget", "tolerance", "limits"):
+            object.__setattr__(self, name, check_setting(name, getattr(self, name)))
+
+
+_DEFAULT_OPTIONS = RepeatOptions()
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,13 +157,8 @@ def repeat(
     x0: ArrayLike,
     path: TaskPath,
     cycles: int = 5,
+    options: RepeatOptions | None = None,
     *,
-    gamma: float = DEFAULT_GAMMA,
-    samples_per_cycle: int = 100,
-    max_steps: int = DEFAULT_MAX_STEPS,
-    time_budget: float = DEFAULT_TIME_BUDGET,
-    tolerance: float = DEFAULT_TOLERANCE,
-    limits: str = "report",
     progress: Callable[[int, int], None] | None = None,
     started: float | None = None,
 ) -> RepeatResult:
@@ -135,18 +171,16 @@ def repeat(
         path: A closed :class:`~extjac.paths.TaskPath` with a ``period``.
         cycles: Number of cycles, 1 to :data:`MAX_CYCLES`; ``period × cycles`` is the
             run's θmax (at most that of :func:`~extjac.solver.solve`).
-        gamma: Gain of the error feedback (as for :func:`~extjac.solver.solve`).
-        samples_per_cycle: Trajectory samples per cycle (cycle ends are samples), ≥ 1,
-            ``samples_per_cycle × cycles`` below the solver's sample limit.
-        max_steps, time_budget, tolerance, limits, started: As for
-            :func:`~extjac.solver.solve` (the tracking error at the end must be within
-            ``tolerance``; a motion that leaves the joint limits is ``OUTSIDE_LIMITS``
-            unless ``limits`` says otherwise; the budget counts from ``started``).
+        options: How the loops are tracked (:class:`RepeatOptions`: samples per cycle,
+            γ, the step and time limits, the task tolerance, what to do with the
+            joint limits); default ``RepeatOptions()``.
         progress: Called as ``progress(done, 100)`` with the percentage of the cycles done.
+        started: The :func:`time.monotonic` instant the time budget counts from
+            (default: this call), as for :func:`~extjac.solver.solve`.
 
     Raises:
-        InvalidValueError: Not a closed path, a count or another parameter out of its
-            range (as for :func:`~extjac.solver.solve`).
+        InvalidValueError: Not a closed path, a bad count or options, or a run longer
+            than the solver allows (as for :func:`~extjac.solver.solve`).
         ShapeError: x0 is not one point of n values.
     """
     check_operands(task_map, inverse)
@@ -159,7 +193,11 @@ def repeat(
             "the path has no period: give a closed path (e.g. CirclePath, or FunctionPath(..., period=P))")
     period = float(raw)
     cycles = integer(cycles, "cycles", minimum=1, maximum=MAX_CYCLES)
-    per_cycle = integer(samples_per_cycle, "samples_per_cycle", minimum=1, maximum=MAX_N_SAMPLES - 1)
+    if options is None:
+        options = _DEFAULT_OPTIONS
+    elif not isinstance(options, RepeatOptions):
+        raise InvalidValueError(f"options must be RepeatOptions(...) or None, got {describe(options)}")
+    per_cycle = options.samples_per_cycle
     if per_cycle * cycles + 1 > MAX_N_SAMPLES:
         raise InvalidValueError(f"samples_per_cycle * cycles must be below {MAX_N_SAMPLES}, got "
                                 f"{per_cycle} * {cycles} = {per_cycle * cycles}")
@@ -167,9 +205,10 @@ def repeat(
         raise InvalidValueError(f"period * cycles (the run's theta_max) must be at most {THETA_MAX_RANGE[1]:g}, got "
                                 f"{period:g} * {cycles} = {period * cycles:g}")
     x0 = as_point(x0, task_map.n, "x0")
-    traj = solve(task_map, inverse, x0, path, gamma=gamma, theta_max=period * cycles,
-                 n_samples=per_cycle * cycles + 1, max_steps=max_steps, time_budget=time_budget,
-                 tolerance=tolerance, limits=limits, progress=progress, started=started)
+    run = SolveOptions(gamma=options.gamma, theta_max=period * cycles, n_samples=per_cycle * cycles + 1,
+                       max_steps=options.max_steps, time_budget=options.time_budget, tolerance=options.tolerance,
+                       limits=options.limits)
+    traj = solve(task_map, inverse, x0, path, run, progress=progress, started=started)
     done = int(np.floor(traj.theta[-1] / period + 1e-9))
     idx = [int(np.argmin(np.abs(traj.theta - period * k))) for k in range(1, done + 1)]
     ends = traj.x[idx].reshape(len(idx), x0.shape[0])

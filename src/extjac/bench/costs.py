@@ -68,14 +68,13 @@ def _extjac_step(task: TaskMap, inverse: RightInverse, x: np.ndarray, y: np.ndar
     return step
 
 
-def step_costs(robot: Robot, frame: str, chart: str, x: np.ndarray, y_goal: np.ndarray, polynomial: Augmenter,
+def step_costs(task: FrameTaskMap, x: np.ndarray, y_goal: np.ndarray, polynomial: Augmenter,
                geometric: dict[str, Augmenter], repeats: int = 21, inner: int = 200) -> dict[str, Any]:
     """Median cost of one step of each algorithm and its ratio to the minimal step.
 
     Args:
-        robot: The robot.
-        frame: Tool frame.
-        chart: The task's chart (POLYCRANK: the paper's ``zxz``; Panda: ``log``).
+        task: The robot's tool frame and the task's chart (POLYCRANK: the paper's
+            ``zxz``; Panda: ``log``); the baseline steps the same frame of the same robot.
         x: The configuration of the step (rad).
         y_goal: The task target y_d.
         polynomial: A polynomial augmenter for the extended-Jacobian step.
@@ -87,9 +86,8 @@ def step_costs(robot: Robot, frame: str, chart: str, x: np.ndarray, y_goal: np.n
         {"minimal_pinocchio_us", "<name>_us", "<name>_ratio", ...}.
     """
     from ..inverses import ExtendedJacobian, PseudoInverse
-    from ..task_maps import FrameTaskMap
 
-    task = FrameTaskMap(robot, frame, chart)
+    robot = task.robot
     q = robot.q_from_x(x)
     target = _se3_of_target(task, y_goal)  # the baseline regulates toward the same placement
     fns: dict[str, tuple[Callable[[], object], int]] = {
@@ -164,12 +162,14 @@ def batch_costs(task: FrameTaskMap, inverse: RightInverse, seeds: np.ndarray, ta
     import os
 
     from ..batch import regulate_many
+    from ..regulation import RegulateOptions
 
+    options = RegulateOptions(tolerance=tol)
     out: dict[str, Any] = {"problems": int(seeds.shape[0])}
     for threads in sorted({1, os.cpu_count() or 1}):
-        regulate_many(task, inverse, seeds[:4], targets[:4], tolerance=tol, threads=threads)  # warm-up
+        regulate_many(task, inverse, seeds[:4], targets[:4], options, threads=threads)  # warm-up
         t0 = time.perf_counter()
-        batch = regulate_many(task, inverse, seeds, targets, tolerance=tol, threads=threads)
+        batch = regulate_many(task, inverse, seeds, targets, options, threads=threads)
         seconds = time.perf_counter() - t0
         out[f"threads_{threads}"] = {"seconds": seconds, "solves_per_second": seeds.shape[0] / seconds,
                                      "solves_per_second_per_core": seeds.shape[0] / seconds / threads,

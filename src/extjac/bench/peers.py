@@ -37,7 +37,7 @@ import numpy as np
 
 from .. import backend
 from ..errors import ExtjacError
-from ..regulate import regulate
+from ..regulation import RegulateOptions, regulate
 from ..robot import Robot
 
 if TYPE_CHECKING:
@@ -173,6 +173,7 @@ class ExtjacSolver(Solver):
         self.name = ("extjac-pinv" if augmenter is None else "extjac-fitted") + ("-python" if python else "")
         self.library = f"extjac {_version('extjac')} ({'Python' if python else backend.active()})"
         self.tol, self.max_iterations = tol, max_iterations
+        self._options = RegulateOptions(tolerance=tol, max_iterations=max_iterations)
         self._python = python
         self._data = robot.model.createData()
 
@@ -181,8 +182,7 @@ class ExtjacSolver(Solver):
 
     def solve(self, prepared: np.ndarray, seed: np.ndarray) -> np.ndarray | None:
         with backend.use("python") if self._python else contextlib.nullcontext():
-            res = regulate(self.task, self.inverse, seed, prepared, tolerance=self.tol,
-                           max_iterations=self.max_iterations)
+            res = regulate(self.task, self.inverse, seed, prepared, self._options)
         return res.x if res.success else None
 
     def fk(self, q: np.ndarray) -> np.ndarray:

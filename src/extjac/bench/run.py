@@ -195,7 +195,7 @@ def _step_costs(panda: Robot, fitted: Augmenter) -> dict[str, Any]:
     # chart-free Jacobian loses rank and ω through Pinocchio cannot be normalised
     steps = {
         "polycrank": costs.step_costs(
-            polycrank, "tool", "zxz", np.array(p1.x0), np.array(p1.target), pc.eq28_augmenter(),
+            tool, np.array(p1.x0), np.array(p1.target), pc.eq28_augmenter(),
             {dh: GeometricAugmenter(tool, np.array(p1.x0), pc.LEAF_COORDINATE, dh=dh) for dh in DH_CHOICES},
         )
     }
@@ -203,7 +203,7 @@ def _step_costs(panda: Robot, fitted: Augmenter) -> dict[str, Any]:
     x = panda.x_reference + 0.1
     y = hand.value(panda.x_reference + 0.3)
     geo: dict[str, Augmenter] = {dh: GeometricAugmenter(hand, panda.x_reference, dh=dh) for dh in DH_CHOICES}
-    steps["panda"] = costs.step_costs(panda, "panda_hand", "log", x, y, fitted, geo, inner=120)
+    steps["panda"] = costs.step_costs(hand, x, y, fitted, geo, inner=120)
     return steps
 
 

@@ -14,7 +14,7 @@ from ..errors import Interrupted, InvalidValueError
 from ..methods import make_inverse
 from ..paper import polycrank
 from ..robot import Robot
-from ..solver import Trajectory, solve
+from ..solver import SolveOptions, Trajectory, solve
 from ..task_maps import RobotTask, TaskMap
 from .codes import EXIT_INCOMPLETE, EXIT_OK
 from .options import (
@@ -110,12 +110,12 @@ def _solve_all(args: argparse.Namespace, started: float) -> tuple[dict[str, Traj
     near = None if polycrank.is_paper_robot(robot) else (lambda x0: default_target(task, x0))
     problem = problem_of(args, robot, task, default_target=near)
     options = method_options(args)
+    run = SolveOptions(gamma=args.gamma, theta_max=args.theta_max, max_steps=args.max_steps,
+                       time_budget=args.time_budget)
     trajectories: dict[str, Trajectory] = {}
     for method in args.methods or default_methods(task):
         inverse = make_inverse(method, task, options)
-        trajectories[method] = solve(task, inverse, problem.x0, problem.target, gamma=args.gamma,
-                                     theta_max=args.theta_max, max_steps=args.max_steps,
-                                     time_budget=args.time_budget, started=started)
+        trajectories[method] = solve(task, inverse, problem.x0, problem.target, run, started=started)
     return trajectories, problem.name, robot, task
 
 

@@ -14,7 +14,7 @@ import numpy as np
 from .._io import to_jsonable
 from .._progress import stderr_progress
 from .._validation import as_points
-from ..cyclic import MAX_CYCLES, RepeatResult, repeat
+from ..cyclic import MAX_CYCLES, RepeatOptions, RepeatResult, repeat
 from ..errors import InvalidValueError
 from ..methods import make_inverse
 from ..paths import (
@@ -146,13 +146,13 @@ def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
     as_points(x0, task.n, "x0")  # checked here, before the path evaluates k(x0)
     path = path_of(args, task, x0)
     options = method_options(args)
+    run = RepeatOptions(gamma=args.gamma, max_steps=args.max_steps, time_budget=args.time_budget,
+                        tolerance=args.tolerance, limits=args.limits)
     results: dict[str, RepeatResult] = {}
     for method in args.method:
-        results[method] = repeat(task, make_inverse(method, task, options), x0, path, args.cycles, gamma=args.gamma,
-                                 max_steps=args.max_steps, time_budget=args.time_budget,
-                                 tolerance=args.tolerance, limits=args.limits, started=started,
-                                 progress=None if args.json else stderr_progress(label=f"repeat ({method})",
-                                                                                  unit="% of the cycles"))
+        progress = None if args.json else stderr_progress(label=f"repeat ({method})", unit="% of the cycles")
+        results[method] = repeat(task, make_inverse(method, task, options), x0, path, args.cycles, run,
+                                 progress=progress, started=started)
     out: dict[str, Any] = {
         "robot": robot.name, "frame": task.frame, "chart": task.chart.name, "path": args.path,
         "radius": args.radius, "period": args.period, "cycles": args.cycles, "x0": x0.tolist(),

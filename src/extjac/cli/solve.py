@@ -18,7 +18,7 @@ from ..errors import ExtjacError, InvalidValueError
 from ..methods import make_inverse
 from ..paper import polycrank
 from ..robot import Robot
-from ..solver import DEFAULT_RTOL, DEFAULT_STEP, RTOL_RANGE, Trajectory, solve
+from ..solver import DEFAULT_RTOL, DEFAULT_STEP, RTOL_RANGE, SolveOptions, Trajectory, solve
 from ..task_maps import MultiFrameTaskMap, RobotTask, TaskMap
 from .codes import EXIT_INCOMPLETE, EXIT_OK
 from .options import (
@@ -138,10 +138,11 @@ def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
     robot, task = load_task(args)
     problem = problem_of(args, robot, task)
     inverse = make_inverse(args.method, task, method_options(args))
+    options = SolveOptions(gamma=args.gamma, theta_max=args.theta_max, discrete=args.discrete, step=args.step,
+                           rtol=args.rtol, max_steps=args.max_steps, time_budget=args.time_budget,
+                           tolerance=args.tolerance, limits=args.limits)
     traj = solve(
-        task, inverse, problem.x0, problem.target, gamma=args.gamma, theta_max=args.theta_max,
-        discrete=args.discrete, step=args.step, rtol=args.rtol, max_steps=args.max_steps,
-        time_budget=args.time_budget, tolerance=args.tolerance, limits=args.limits,
+        task, inverse, problem.x0, problem.target, options,
         progress=None if args.json else stderr_progress(label=f"solve ({args.method})", unit="% of theta_max"),
         started=started,
     )

@@ -27,11 +27,11 @@ from ..augmenters import (
     fit_variational,
     nonoptimal_augmenter,
 )
-from ..cyclic import RepeatResult, circle, repeat
+from ..cyclic import RepeatOptions, RepeatResult, circle, repeat
 from ..errors import Interrupted
 from ..inverses import ExtendedJacobian, PseudoInverse, RightInverse
 from ..robot import Robot, load_robot
-from ..solver import Trajectory, solve
+from ..solver import SolveOptions, Trajectory, solve
 from ..task_maps import FrameTaskMap, TaskMap
 from . import polycrank as pc
 from .foliation import foliation_comparison
@@ -54,7 +54,8 @@ def repeatability(
 ) -> dict[str, RepeatResult]:
     """Track a horizontal circle of the tool ``cycles`` times from x0 with each inverse."""
     path = circle(task, x0, radius, period)
-    return {label: repeat(task, inverse, x0, path, cycles, samples_per_cycle=50) for label, inverse in inverses.items()}
+    options = RepeatOptions(samples_per_cycle=50)
+    return {label: repeat(task, inverse, x0, path, cycles, options) for label, inverse in inverses.items()}
 
 
 def reproduce(
@@ -168,14 +169,14 @@ def table1(
 ) -> tuple[dict[str, dict[str, Any]], dict[str, dict[str, Trajectory]]]:
     """Problems 1 and 2 with every algorithm: Table 1's rows and the trajectories."""
     codist = pc.codistribution()
+    table1 = SolveOptions(gamma=pc.TABLE1_GAMMA, theta_max=pc.TABLE1_THETA_MAX)
     table: dict[str, dict[str, Any]] = {}
     trajectories: dict[str, dict[str, Trajectory]] = {}
     for problem in pc.PROBLEMS.values():
         table[problem.name], trajectories[problem.name] = {}, {}
         for label, inverse in inverses.items():
             say(f"Problem {problem.name}: {label}")
-            traj = solve(task, inverse, problem.x0, problem.target, gamma=pc.TABLE1_GAMMA,
-                         theta_max=pc.TABLE1_THETA_MAX)
+            traj = solve(task, inverse, problem.x0, problem.target, table1)
             trajectories[problem.name][label] = traj
             w = codist.value(traj.x[[0, -1]])
             paper = pc.TABLE1[problem.name][label]

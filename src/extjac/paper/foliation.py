@@ -31,7 +31,7 @@ from ..augmenters.foliation_design import FoliationDesign, foliation_error, foli
 from ..cyclic import RepeatResult
 from ..inverses import ExtendedJacobian, RightInverse
 from ..quadrature import GaussRule, GradedGaussRule, Region
-from ..solver import solve
+from ..solver import SolveOptions, solve
 from ..task_maps import TaskMap
 from . import polycrank as pc
 
@@ -124,8 +124,9 @@ def _problems(task: TaskMap, inverse: RightInverse) -> dict[str, Any]:
     """Table 1's velocity norm and ‖Δω‖ (Eq. 26) for Problems 1 and 2."""
     codist = pc.codistribution()
     rows: dict[str, Any] = {}
+    table1 = SolveOptions(gamma=pc.TABLE1_GAMMA, theta_max=pc.TABLE1_THETA_MAX)
     for problem in pc.PROBLEMS.values():
-        traj = solve(task, inverse, problem.x0, problem.target, gamma=pc.TABLE1_GAMMA, theta_max=pc.TABLE1_THETA_MAX)
+        traj = solve(task, inverse, problem.x0, problem.target, table1)
         w = codist.value(traj.x[[0, -1]])
         rows[problem.name] = {"velocity_norm": traj.velocity_norm, "status": traj.status.value,
                               "final_task_error": traj.final_task_error,

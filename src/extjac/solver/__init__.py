@@ -1,11 +1,12 @@
 """The inverse-kinematics solver: :func:`solve` runs the continuous (Eq. 2) or discrete
-(Eq. 3) algorithm for any right inverse and returns a :class:`Trajectory`."""
+(Eq. 3) algorithm for any right inverse, as its :class:`SolveOptions` say, and returns a :class:`Trajectory`."""
 
-from .solver import (
+from .options import (
     ATOL_RANGE,
     DEFAULT_ATOL,
     DEFAULT_GAMMA,
     DEFAULT_MAX_STEPS,
+    DEFAULT_N_SAMPLES,
     DEFAULT_RTOL,
     DEFAULT_STEP,
     DEFAULT_THETA_MAX,
@@ -17,8 +18,9 @@ from .solver import (
     MAX_STEPS_LIMIT,
     RTOL_RANGE,
     THETA_MAX_RANGE,
-    solve,
+    SolveOptions,
 )
+from .solver import solve
 from .trajectory import Trajectory
 
 __all__ = [
@@ -26,6 +28,7 @@ __all__ = [
     "DEFAULT_ATOL",
     "DEFAULT_GAMMA",
     "DEFAULT_MAX_STEPS",
+    "DEFAULT_N_SAMPLES",
     "DEFAULT_RTOL",
     "DEFAULT_STEP",
     "DEFAULT_THETA_MAX",
@@ -37,6 +40,7 @@ __all__ = [
     "MAX_STEPS_LIMIT",
     "RTOL_RANGE",
     "THETA_MAX_RANGE",
+    "SolveOptions",
     "Trajectory",
     "solve",
 ]

@@ -11,7 +11,7 @@ converges quadratically from a nearby start; with an extended Jacobian every ste
 also keeps Dh Δx = 0, so the answer stays (to second order in the step) on the leaf
 h(x) = h(x0): the same start and target give the same answer whatever came before.
 
-It is the lean sibling of :func:`extjac.solver.solve` (``discrete=True``): no
+It is the lean sibling of :func:`extjac.solver.solve` (``SolveOptions(discrete=True)``): no
 trajectory is kept, one Pinocchio call and a few LAPACK calls per iteration.
 
 With the ``log`` chart the angular error is Log(R_dᵀ R), so the orientation
@@ -22,13 +22,14 @@ from __future__ import annotations
 
 import math
 import warnings
+from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from . import backend
-from ._validation import as_point, integer, plain_vector
+from ._validation import as_point, describe, integer, plain_vector
 from ._validation import positive as _positive
 from .errors import BackendError, ChartError, InvalidValueError
 from .inverses import RightInverse
@@ -39,7 +40,7 @@ from .solver.system import check_operands
 from .status import LimitViolation, Status
 from .task_maps import TaskMap
 
-__all__ = ["MAX_ITERATIONS", "STATUSES", "Regulation", "regulate"]
+__all__ = ["MAX_ITERATIONS", "STATUSES", "RegulateOptions", "Regulation", "regulate"]
 
 #: The most iterations a regulation may be allowed (Newton's method needs a handful).
 MAX_ITERATIONS = 10_000_000
@@ -53,6 +54,66 @@ STATUSES = (
     Status.CHART_SINGULARITY,
     Status.OUTSIDE_LIMITS,
 )
+
+
+def _gain(gain: float) -> float:
+    """γ, checked to lie in (0, 2) (a float 1 needs no check: the common case)."""
+    if type(gain) is float and gain == 1.0:
+        return gain
+    gain = _positive(gain, "gain")
+    if gain >= 2:
+        raise InvalidValueError(f"gain must be in (0, 2) for the iteration to converge, got {gain}")
+    return gain
+
+
+@dataclass(frozen=True)
+class RegulateOptions:
+    """When :func:`regulate` (and :func:`~extjac.batch.regulate_many`) stop, and how they
+    step; every field is checked when the options are made, with a message naming it,
+    its value and its valid range.
+
+    Attributes:
+        tolerance: Bound on the position error (m), > 0.
+        orientation_tolerance: Bound on the angle error (rad), > 0; None (default):
+            ``tolerance``.
+        max_iterations: Largest number of steps, 0 to :data:`MAX_ITERATIONS`.
+        gain: γ in (0, 2); 1 is Newton's step.
+        limits: What to do with the task map's ``joint_limits``: ``"report"`` (default)
+            iterates freely and reports ``"outside_limits"`` if the answer is outside
+            them; ``"clamp"`` projects every iterate onto the limits (as KDL's
+            joint-limited Newton solver does), which keeps the answer inside but
+            leaves the leaf of h at the steps where a joint is clamped; ``"ignore"``
+            does neither.
+
+    Raises:
+        InvalidValueError: A field out of its range.
+    """
+
+    tolerance: float = 1e-6
+    orientation_tolerance: float | None = None
+    max_iterations: int = 100
+    gain: float = 1.0
+    limits: str = "report"
+
+    def __post_init__(self) -> None:
+        checked = (
+            ("tolerance", _positive(self.tolerance, "tolerance")),
+            ("orientation_tolerance", None if self.orientation_tolerance is None
+             else _positive(self.orientation_tolerance, "orientation_tolerance")),
+            ("gain", _gain(self.gain)),
+            ("max_iterations", integer(self.max_iterations, "max_iterations", minimum=0, maximum=MAX_ITERATIONS)),
+            ("limits", check_limit_mode(self.limits)),
+        )
+        for name, value in checked:
+            object.__setattr__(self, name, value)
+
+    @property
+    def angle_tolerance(self) -> float:
+        """The bound on the angle error (rad): ``orientation_tolerance``, else ``tolerance``."""
+        return self.tolerance if self.orientation_tolerance is None else self.orientation_tolerance
+
+
+_DEFAULT_OPTIONS = RegulateOptions()
 
 
 class Regulation(NamedTuple):
@@ -101,12 +162,7 @@ def regulate(
     inverse: RightInverse,
     x0: ArrayLike,
     target: ArrayLike,
-    *,
-    tolerance: float = 1e-6,
-    orientation_tolerance: float | None = None,
-    max_iterations: int = 100,
-    gain: float = 1.0,
-    limits: str = "report",
+    options: RegulateOptions | None = None,
 ) -> Regulation:
     """Drive k(x) to a fixed target with the discrete algorithm (Eq. 3).
 
@@ -117,29 +173,23 @@ def regulate(
         inverse: The right inverse (``PseudoInverse()``, ``ExtendedJacobian(h)``).
         x0: Start (rad), one point of shape (n,).
         target: y_d, one point of shape (m,), every |value| ≤ :data:`~extjac.paths.MAX_TASK_VALUE`.
-        tolerance: Bound on the position error (m), > 0.
-        orientation_tolerance: Bound on the angle error (rad), > 0; default ``tolerance``.
-        max_iterations: Largest number of steps, 0 to :data:`MAX_ITERATIONS`.
-        gain: γ in (0, 2); 1 is Newton's step.
-        limits: What to do with the task map's ``joint_limits``: ``"report"`` (default) iterates freely and
-            reports ``"outside_limits"`` if the answer is outside them; ``"clamp"``
-            projects every iterate onto the limits (as KDL's joint-limited Newton
-            solver does), which keeps the answer inside but leaves the leaf of h
-            at the steps where a joint is clamped; ``"ignore"`` does neither.
+        options: When to stop and how to step (:class:`RegulateOptions`: the
+            position and angle tolerances, the most iterations, the gain γ, what to
+            do with the joint limits); default ``RegulateOptions()``: 1e-6 m and rad,
+            100 Newton steps, the limits reported.
 
     Returns:
         A :class:`Regulation`; never NaN: a singular step stops with the singularity
         status and the last regular configuration.
 
     Raises:
-        ShapeError, InvalidValueError: Bad x0, target, tolerances, gain or count.
+        ShapeError, InvalidValueError: Bad x0, target or options.
         AugmenterError: The inverse's augmenter was made for another task.
     """
     check_operands(task_map, inverse)
     x = _one_point(x0, task_map.n, "x0").copy()
     y = check_task_values(_one_point(target, task_map.m, "target"), "target")
-    settings = check_regulation_settings(task_map, inverse, tolerance, orientation_tolerance, max_iterations, gain,
-                                         limits)
+    settings = check_regulation_settings(task_map, inverse, options)
     core_task = task_map.core_task()
     core_inverse = None if core_task is None else inverse.core_inverse()
     if core_inverse is not None:
@@ -167,22 +217,23 @@ class RegulationSettings(NamedTuple):
     clamp: bool
 
 
-def check_regulation_settings(task_map: TaskMap, inverse: RightInverse, tolerance: float,
-                              orientation_tolerance: float | None, max_iterations: int, gain: float,
-                              limits: str) -> RegulationSettings:
-    """The settings of :func:`regulate`, checked (see its arguments).
+def check_regulation_settings(task_map: TaskMap, inverse: RightInverse,
+                              options: RegulateOptions | None) -> RegulationSettings:
+    """The settings of a regulation: ``options`` (default ``RegulateOptions()``) for
+    this task and inverse.
 
     Raises:
-        InvalidValueError: A bad tolerance, gain, count or limit mode.
+        InvalidValueError: ``options`` is not a :class:`RegulateOptions` (or None).
         AugmenterError: The inverse's augmenter was made for another task.
     """
-    tol_p = _positive(tolerance, "tolerance")
-    tol_o = tol_p if orientation_tolerance is None else _positive(orientation_tolerance, "orientation_tolerance")
-    gain_ = _gain(gain)
-    iterations = integer(max_iterations, "max_iterations", minimum=0, maximum=MAX_ITERATIONS)
+    if options is None:
+        options = _DEFAULT_OPTIONS
+    elif not isinstance(options, RegulateOptions):
+        raise InvalidValueError(f"options must be RegulateOptions(...) or None, got {describe(options)}")
     inverse.check_task(task_map)
-    box = task_map.joint_limits if check_limit_mode(limits) != "ignore" else None
-    return RegulationSettings(tol_p, tol_o, iterations, gain_, box, box is not None and limits == "clamp")
+    box = task_map.joint_limits if options.limits != "ignore" else None
+    return RegulationSettings(options.tolerance, options.angle_tolerance, options.max_iterations, options.gain, box,
+                              box is not None and options.limits == "clamp")
 
 
 def _python_regulation(task_map: TaskMap, inverse: RightInverse, x: np.ndarray, y: np.ndarray,
@@ -274,16 +325,6 @@ def _errors(task_map: TaskMap, x: np.ndarray, y: np.ndarray, p_rows: int) -> tup
         warnings.filterwarnings("ignore", message=".*gimbal lock")  # scipy's, or the chart's own
         e = task_map.value(x, reference=y) - y
     return float(np.linalg.norm(e[:p_rows])), float(np.linalg.norm(e[p_rows:]))
-
-
-def _gain(gain: float) -> float:
-    """γ, checked to lie in (0, 2) (a float 1 needs no check: the common case)."""
-    if type(gain) is float and gain == 1.0:
-        return gain
-    gain = _positive(gain, "gain")
-    if gain >= 2:
-        raise InvalidValueError(f"gain must be in (0, 2) for the iteration to converge, got {gain}")
-    return gain
 
 
 def _one_point(value: ArrayLike, size: int, name: str) -> np.ndarray:

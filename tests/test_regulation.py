@@ -1,4 +1,4 @@
-"""Point-to-point IK with the discrete algorithm run to convergence (extjac.regulate)."""
+"""Point-to-point IK with the discrete algorithm run to convergence (extjac.regulation)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import extjac
 from extjac import polycrank as pc
 from extjac.errors import InvalidValueError, ShapeError
 from extjac.inverses import ExtendedJacobian, PseudoInverse
-from extjac.regulate import STATUSES, regulate
+from extjac.regulation import STATUSES, RegulateOptions, regulate
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +35,7 @@ def test_pinv_reaches_a_nearby_placement_checked_by_pinocchio(panda_robot, hand,
     goal = panda_robot.x_reference + rng.uniform(-0.5, 0.5, 7)
     target = _placement(panda_robot, "panda_hand", goal)
     start = goal + rng.uniform(-0.3, 0.3, 7)
-    res = regulate(hand, PseudoInverse(), start, hand.target(target), tolerance=1e-9)
+    res = regulate(hand, PseudoInverse(), start, hand.target(target), RegulateOptions(tolerance=1e-9))
     assert res.status == "converged" and res.success
     assert res.iterations <= 7  # Newton: quadratic convergence from 0.3 rad
     pos, ang = _errors(panda_robot, "panda_hand", res.x, target)
@@ -47,7 +47,7 @@ def test_extended_jacobian_regulation_on_polycrank_problem1():
     task = extjac.FrameTaskMap(extjac.load_robot("polycrank"), "tool", "zxz")
     p = pc.PROBLEM_1
     for inverse in (PseudoInverse(), ExtendedJacobian(pc.eq28_augmenter())):
-        res = regulate(task, inverse, p.x0, p.target, tolerance=1e-10)
+        res = regulate(task, inverse, p.x0, p.target, RegulateOptions(tolerance=1e-10))
         assert res.success, res
         assert np.max(np.abs(pc.kinematics(res.x) - p.target)) <= 1e-10
 
@@ -61,7 +61,7 @@ def test_extended_jacobian_keeps_h_to_second_order():
     p = pc.PROBLEM_1
 
     def drift(inverse, gain):
-        res = regulate(task, inverse, p.x0, p.target, gain=gain, max_iterations=5000, tolerance=1e-9)
+        res = regulate(task, inverse, p.x0, p.target, RegulateOptions(gain=gain, max_iterations=5000, tolerance=1e-9))
         assert res.success
         return abs(float(h.value(res.x)[0] - h.value(p.x0)[0]))
 
@@ -90,7 +90,7 @@ def test_chart_singularity_is_a_status():
 
 def test_max_iterations(hand, panda_robot):
     target = hand.target(_placement(panda_robot, "panda_hand", panda_robot.x_reference + 0.3))
-    res = regulate(hand, PseudoInverse(), panda_robot.x_reference, target, max_iterations=1)
+    res = regulate(hand, PseudoInverse(), panda_robot.x_reference, target, RegulateOptions(max_iterations=1))
     assert res.status == "not_converged" and res.iterations == 1 and res.position_error > 1e-6
 
 
@@ -103,9 +103,9 @@ def test_answer_outside_the_limits_is_reported_or_clamped(hand, panda_robot):
     target = hand.target(_placement(panda_robot, "panda_hand", goal))
     free = regulate(hand, PseudoInverse(), start, target)
     assert free.status == "outside_limits" and not free.success and free.x[0] > panda_robot.upper_limits[0]
-    ignored = regulate(hand, PseudoInverse(), start, target, limits="ignore")
+    ignored = regulate(hand, PseudoInverse(), start, target, RegulateOptions(limits="ignore"))
     assert ignored.status == "converged"
-    clamped = regulate(hand, PseudoInverse(), start, target, limits="clamp")
+    clamped = regulate(hand, PseudoInverse(), start, target, RegulateOptions(limits="clamp"))
     assert clamped.x[0] <= panda_robot.upper_limits[0] + 1e-12
     assert clamped.status in STATUSES
 
@@ -134,7 +134,7 @@ def test_bad_inputs_are_named(hand, panda_robot, kwargs, error, fragment):
     args = {"x0": panda_robot.x_reference, "target": hand.value(panda_robot.x_reference)}
     x0, target = kwargs.pop("x0", args["x0"]), kwargs.pop("target", args["target"])
     with pytest.raises(error, match=fragment):
-        regulate(hand, PseudoInverse(), x0, target, **kwargs)
+        regulate(hand, PseudoInverse(), x0, target, RegulateOptions(**kwargs))
 
 
 def test_operands_that_are_not_a_task_or_an_inverse(hand, panda_robot):
@@ -150,7 +150,7 @@ def test_a_diverging_iteration_is_not_converged_and_finite(hand, panda_robot):
     is a status of the vocabulary and a finite configuration, never NaN."""
     x0 = panda_robot.x_reference
     far = hand.value(x0) + [900.0, -900.0, 900.0, 0, 0, 0]
-    res = regulate(hand, PseudoInverse(), x0, far, gain=1.99, max_iterations=2000, limits="ignore")
+    res = regulate(hand, PseudoInverse(), x0, far, RegulateOptions(gain=1.99, max_iterations=2000, limits="ignore"))
     assert res.status in STATUSES and res.status != "converged"
     assert np.all(np.isfinite(res.x)) and np.isfinite(res.position_error)
 
