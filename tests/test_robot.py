@@ -142,7 +142,7 @@ def test_load_from_urdf_with_package_meshes():
 
 def test_load_from_pinocchio_model_and_robot_wrapper(polycrank_robot):
     model = polycrank_robot.model
-    r1 = extjac.load_robot(model, visual_model=polycrank_robot.visual_model)
+    r1 = extjac.load_robot(pin.RobotWrapper(model, visual_model=polycrank_robot.visual_model))
     assert r1.nx == 7 and r1.visual_model.ngeoms == polycrank_robot.visual_model.ngeoms
     wrapper = pin.RobotWrapper(model, polycrank_robot.collision_model, polycrank_robot.visual_model)
     r2 = extjac.load_robot(wrapper, joint_map=polycrank_robot.joint_map)

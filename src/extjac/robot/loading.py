@@ -278,8 +278,6 @@ def load_robot(
     lock_joints: Iterable[str] = (),
     package_dirs: Sequence[str | os.PathLike] | None = None,
     joint_map: JointMap | None = None,
-    visual_model: Any = None,
-    collision_model: Any = None,
     name: str | None = None,
     meshes: str = "optional",
 ) -> Robot:
@@ -291,8 +289,9 @@ def load_robot(
             * ``"polycrank"``: the paper's POLYCRANK, with x the absolute joint angles;
             * an example-robot-data name such as ``"panda"`` or ``"ur5"``;
             * the path of a URDF file;
-            * a ``pinocchio.Model`` (give its geometry models as keyword arguments) or
-              a ``pinocchio.RobotWrapper``.
+            * a ``pinocchio.Model`` (kinematics only), or a ``pinocchio.RobotWrapper``,
+              which carries the geometry models with the model:
+              ``pin.RobotWrapper(model, collision_model, visual_model)``.
         tip: Keep only the chain of joints from the base to this frame's parent
             joint (e.g. Baxter's ``left_gripper``, TIAGo's ``arm_tool_link``) and lock
             every other joint at the reference configuration; the frame is then the
@@ -310,7 +309,6 @@ def load_robot(
             ``AMENT_PREFIX_PATH``'s ``share`` folders.
         joint_map: x = T v(q) + c; default identity, POLYCRANK's absolute angles for
             ``"polycrank"``.
-        visual_model, collision_model: Geometry models accompanying a ``pinocchio.Model``.
         name: Name to give the robot (default: derived from ``spec``).
         meshes: For a URDF: ``"optional"`` (default) loads the kinematics when a mesh
             cannot be found, with one :class:`~extjac.errors.ExtjacWarning` and empty
@@ -338,7 +336,7 @@ def load_robot(
     import pinocchio as pin
 
     lock = name_list(lock_joints, "lock_joints")
-    loaded = _load_models(spec, package_dirs, visual_model, collision_model, meshes)
+    loaded = _load_models(spec, package_dirs, meshes)
     q_ref = pin.neutral(loaded.model) if loaded.q_reference is None else loaded.q_reference
     tips = None if tip is None else frame_names(tip, "tip")
     if tips is not None:
@@ -380,17 +378,12 @@ class _Models(NamedTuple):
     joint_map: JointMap | None = None
 
 
-def _load_models(
-    spec: Any, package_dirs: Sequence[str | os.PathLike] | None, visual_model: Any, collision_model: Any,
-    meshes: str = "optional",
-) -> _Models:
+def _load_models(spec: Any, package_dirs: Sequence[str | os.PathLike] | None, meshes: str = "optional") -> _Models:
     import pinocchio as pin
     from pinocchio.robot_wrapper import RobotWrapper
 
     if isinstance(spec, pin.Model):
-        visual = visual_model if visual_model is not None else pin.GeometryModel()
-        collision = collision_model if collision_model is not None else pin.GeometryModel()
-        return _Models(spec, visual, collision, spec.name or "model", "pinocchio.Model")
+        return _Models(spec, pin.GeometryModel(), pin.GeometryModel(), spec.name or "model", "pinocchio.Model")
     if isinstance(spec, RobotWrapper):
         visual = spec.visual_model if spec.visual_model is not None else pin.GeometryModel()
         collision = spec.collision_model if spec.collision_model is not None else pin.GeometryModel()
