@@ -61,7 +61,7 @@ SOLVE_PROBLEM_1 = textwrap.dedent("""
 
         task = extjac.FrameTaskMap(extjac.load_robot("polycrank"), "tool", "zxz")
         p = pc.PROBLEM_1
-        trajectory = solve(task, make_inverse("pinv", task), p.x0, p.target, n_samples=201)
+        trajectory = solve(task, make_inverse("pinv", task), p.x0, p.target, SolveOptions(n_samples=201))
     print(json.dumps({
         "file": extjac.__file__,
         "active": extjac.backend.active(),
