@@ -27,6 +27,7 @@ import pytest
 
 import extjac
 from extjac import backend
+from extjac.augmenters.geometric_settings import GeometricSettings
 from extjac.augmenters.polynomial import random_polynomial_augmenter
 from extjac.errors import ChartError, ExtjacWarning
 from extjac.inverses import ExtendedJacobian, PseudoInverse, RightInverse
@@ -519,7 +520,7 @@ def test_the_deadline_is_the_callers_own(panda_robot):
     from extjac.errors import OutOfTime
 
     task = extjac.FrameTaskMap(panda_robot, "panda_hand", "log")
-    geo = GeometricAugmenter(task, panda_robot.x_reference, dh="sensitivity", steps=20_000)
+    geo = GeometricAugmenter(task, panda_robot.x_reference, settings=GeometricSettings(dh="sensitivity", steps=20_000))
     x = panda_robot.x_reference + 0.1
     inside = threading.Event()
     result: dict[str, object] = {}
@@ -536,7 +537,8 @@ def test_the_deadline_is_the_callers_own(panda_robot):
     t = threading.Thread(target=expired)
     t.start()
     inside.wait()
-    result["free"] = GeometricAugmenter(task, panda_robot.x_reference, dh="sensitivity").differential_one(x)
+    free = GeometricAugmenter(task, panda_robot.x_reference, settings=GeometricSettings(dh="sensitivity"))
+    result["free"] = free.differential_one(x)
     t.join()
     assert result["expired"] == "OutOfTime" and np.all(np.isfinite(result["free"]))
 
@@ -558,12 +560,16 @@ def test_a_changed_parameter_rebuilds_the_core_object(panda_robot):
     geo = GeometricAugmenter(extjac.FrameTaskMap(panda_robot, "panda_hand", "log"), panda_robot.x_reference)
     xp = panda_robot.x_reference + 0.1
     geo.value(xp)
-    geo.steps = 1
+    with pytest.raises(AttributeError, match="frozen"):  # a changed setting is a new design, with its own core twin
+        geo.steps = 1
+    one_step = geo.with_settings(steps=1)
     with backend.use("python"):
-        one_step_h = geo.value(xp)
-    assert np.allclose(geo.value(xp), one_step_h, rtol=0, atol=1e-12)
+        one_step_h = one_step.value(xp)
+    assert np.allclose(one_step.value(xp), one_step_h, rtol=0, atol=1e-12)
     poly = random_polynomial_augmenter(7, 3, seed=2, scale=0.1)
     assert isinstance(poly, PolynomialAugmenter)
     poly.differential_one(xp)
     with pytest.raises(ValueError):
         poly.coefficients[0, 0] = 5.0  # read-only: the cached differentials stay right
+    with pytest.raises(AttributeError, match="frozen"):
+        poly.coefficients = np.zeros_like(poly.coefficients)

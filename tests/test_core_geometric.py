@@ -19,6 +19,7 @@ from extjac import backend
 from extjac import polycrank as pc
 from extjac._deadline import deadline
 from extjac.augmenters.geometric import GeometricAugmenter
+from extjac.augmenters.geometric_settings import GeometricSettings
 from extjac.errors import CodistributionError, OutOfTime
 from extjac.inverses import ExtendedJacobian
 from helpers import PANDA_FINGERS
@@ -58,7 +59,7 @@ def case(request, panda_robot):
 
 def design(case, dh: str = "fd") -> GeometricAugmenter:
     task, c, leaf, _ = case
-    return GeometricAugmenter(task, zero_leaf=c, leaf=leaf, dh=dh)
+    return GeometricAugmenter(task, zero_leaf=c, leaf=leaf, settings=GeometricSettings(dh=dh))
 
 
 # ------------------------------------------------------------ ∂J of the core task
@@ -124,9 +125,9 @@ def test_fd_differential_matches_the_reference(case):
     with backend.use("python"):
         ref = geo.differential(X)
     assert D.shape == ref.shape == (X.shape[0], 1, X.shape[1])
-    assert np.max(np.abs(D - ref)) <= 1e-12 / geo.fd_step  # h's rounding / (2 fd_step), twice
+    assert np.max(np.abs(D - ref)) <= 1e-12 / geo.settings.fd_step  # h's rounding / (2 fd_step), twice
     for x, d in zip(X[:4], D[:4], strict=True):
-        assert np.max(np.abs(geo.differential_one(x) - d)) <= 1e-12 / geo.fd_step
+        assert np.max(np.abs(geo.differential_one(x) - d)) <= 1e-12 / geo.settings.fd_step
 
 
 def test_sensitivity_matches_the_reference_and_differences_of_h(case):
@@ -168,7 +169,7 @@ def test_extended_step_inverts_the_extended_jacobian(case, dh):
 def singular_design(dh: str) -> GeometricAugmenter:
     """POLYCRANK with leaf x3, along which the null space has no component."""
     task = extjac.FrameTaskMap(extjac.load_robot("polycrank"), "tool", "zxz")
-    return GeometricAugmenter(task, pc.zero_leaf_point(), leaf=2, dh=dh)
+    return GeometricAugmenter(task, pc.zero_leaf_point(), leaf=2, settings=GeometricSettings(dh=dh))
 
 
 @pytest.mark.parametrize("dh", ["fd", "sensitivity"])
@@ -214,8 +215,8 @@ def test_sensitivity_where_the_zero_leaf_makes_the_other_columns_singular():
     task = extjac.FrameTaskMap(robot, chart="position")
     rng = np.random.default_rng(1)
     X = robot.x_reference + rng.uniform(-0.3, 0.3, size=(3, task.n))
-    sens = GeometricAugmenter(task, zero_leaf=robot.x_reference, dh="sensitivity", steps=16)
-    fd = GeometricAugmenter(task, zero_leaf=robot.x_reference, dh="fd", steps=16, fd_step=1e-6)
+    sens = GeometricAugmenter(task, robot.x_reference, settings=GeometricSettings(dh="sensitivity", steps=16))
+    fd = GeometricAugmenter(task, robot.x_reference, settings=GeometricSettings(dh="fd", steps=16, fd_step=1e-6))
     core = sens.differential(X)
     with backend.use("python"):
         reference = sens.differential(X)

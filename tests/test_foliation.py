@@ -10,7 +10,9 @@ import pytest
 import extjac
 from extjac import backend
 from extjac import polycrank as pc
-from extjac.augmenters.geometric import GeometricAugmenter, leaf_directions
+from extjac.augmenters.geometric import GeometricAugmenter
+from extjac.augmenters.geometric_settings import GeometricSettings
+from extjac.augmenters.leaves import leaf_directions
 from extjac.codistribution import DirectedCodistribution, TaskCodistribution
 from extjac.errors import AugmenterError, CodistributionError
 from extjac.inverses import ExtendedJacobian
@@ -37,7 +39,8 @@ def test_direction_along_a_coordinate_is_the_coordinate_design():
     X = middle_points()
     c = pc.region_d().center
     coordinate = pc.geometric_augmenter(zero_leaf=c, dh="sensitivity").with_steps(32)
-    along = GeometricAugmenter(pc.codistribution(), c, direction=E4, steps=32, dh="sensitivity")
+    along = GeometricAugmenter(pc.codistribution(), c, settings=GeometricSettings(steps=32, dh="sensitivity"),
+                               direction=E4)
     assert along.direction is not None and coordinate.direction is None
     assert np.max(np.abs(along.value(X) - coordinate.value(X))) <= 1e-12
     assert np.max(np.abs(along.differential(X) - coordinate.differential(X))) <= 1e-10
@@ -64,7 +67,8 @@ def test_directed_forms_jacobian_against_differences():
 @pytest.mark.parametrize("dh", ["fd", "sensitivity"])
 def test_directed_dh_agrees_with_differences_of_h(dh):
     X = middle_points()
-    aug = GeometricAugmenter(pc.codistribution(), pc.region_d().center, direction=tilted(), steps=32, dh=dh)
+    aug = GeometricAugmenter(pc.codistribution(), pc.region_d().center, settings=GeometricSettings(steps=32, dh=dh),
+                             direction=tilted())
     assert np.max(np.abs(aug.differential(X) - differences_of_h(aug, X))) <= 1e-6
 
 
@@ -89,7 +93,7 @@ def test_three_plane_leaves_on_a_position_only_ur5(ur5):
     with backend.use("python"):
         leaf = TaskCodistribution(ur5).leaf
         V = np.eye(ur5.n)[:, list(leaf)] + 0.05 * np.random.default_rng(4).standard_normal((ur5.n, 3))
-        aug = GeometricAugmenter(ur5, ur5.reference, direction=V, dh="sensitivity")
+        aug = GeometricAugmenter(ur5, ur5.reference, direction=V, settings=GeometricSettings(dh="sensitivity"))
         assert aug.direction.shape == (6, 3) and np.allclose(aug.direction.T @ aug.direction, np.eye(3), atol=1e-14)
         X = ur5.reference + np.random.default_rng(5).uniform(-0.2, 0.2, size=(5, ur5.n))
         assert np.max(np.abs(aug.differential(X) - differences_of_h(aug, X))) <= 1e-6
@@ -142,7 +146,8 @@ def test_a_direction_across_the_null_space_is_singular():
 
 def test_directed_designs_refuse_collocation_and_k():
     with pytest.raises(AugmenterError, match="along a direction"):
-        GeometricAugmenter(pc.codistribution(), pc.region_d().center, direction=tilted(), integrator="collocation")
+        GeometricAugmenter(pc.codistribution(), pc.region_d().center,
+                           settings=GeometricSettings(integrator="collocation"), direction=tilted())
     aug = GeometricAugmenter(pc.codistribution(), pc.region_d().center, direction=tilted())
     with pytest.raises(AugmenterError, match="direction"):
         _ = aug.k

@@ -10,6 +10,7 @@ import pytest
 import extjac
 from extjac import polycrank as pc
 from extjac.augmenters.geometric import GeometricAugmenter
+from extjac.augmenters.geometric_settings import GeometricSettings
 from extjac.codistribution import TaskCodistribution
 from extjac.errors import AugmenterError, CodistributionError, ShapeError
 from extjac.inverses import ExtendedJacobian
@@ -111,7 +112,7 @@ def test_two_dh_methods_agree(geo, points, integrator, tol):
 
 
 def test_chebyshev_integration_matrix_is_exact_on_polynomials():
-    from extjac.augmenters.geometric import chebyshev_integration
+    from extjac.augmenters.collocation import chebyshev_integration
 
     t, S = chebyshev_integration(12)
     assert t[0] == 0.0 and np.isclose(t[-1], 1.0) and np.all(np.diff(t) > 0)
@@ -132,8 +133,8 @@ def test_collocation_against_a_fine_rk4_reference(geo, points, dh):
 
 
 def test_points_that_do_not_converge_fall_back_to_rk4(geo, points):
-    one_sweep = geo._replace(integrator="collocation", max_sweeps=1)
-    rk4 = geo.with_steps(geo.steps)
+    one_sweep = geo.with_settings(integrator="collocation", max_sweeps=1)
+    rk4 = geo.with_steps(geo.settings.steps)
     assert np.array_equal(one_sweep.value(points[:5]), rk4.value(points[:5]))
 
 
@@ -141,7 +142,7 @@ def test_auto_uses_collocation_for_small_batches_and_rk4_for_large(geo, points):
     x = points[0]
     assert np.array_equal(geo.value(x), geo.with_integrator("collocation").value(x))
     big = np.repeat(points, 2, axis=0)  # 80 points > AUTO_COLLOCATION_MAX
-    assert np.array_equal(geo.value(big), geo.with_steps(geo.steps).value(big))
+    assert np.array_equal(geo.value(big), geo.with_steps(geo.settings.steps).value(big))
 
 
 def test_sensitivity_with_finite_difference_domega_from_pinocchio(polycrank_task, geo, points):
@@ -153,7 +154,7 @@ def test_sensitivity_with_finite_difference_domega_from_pinocchio(polycrank_task
     x6 = 0.5 leaves h unchanged and keeps the Pinocchio path regular."""
     c = pc.zero_leaf_point()
     c[5] = 0.5
-    pin = GeometricAugmenter(TaskCodistribution(polycrank_task, leaf=(3,)), c, 3, dh="sensitivity")
+    pin = GeometricAugmenter(TaskCodistribution(polycrank_task, leaf=(3,)), c, 3, GeometricSettings(dh="sensitivity"))
     x = points[:5]
     assert np.allclose(pin.value(x), geo.value(x), atol=1e-10)
     assert np.allclose(pin.differential(x), geo.differential(x), atol=1e-6)
@@ -190,7 +191,7 @@ def test_table1_geometric_column(polycrank_task, geo, problem, tol):
 
 def test_panda_geometric_design(panda_robot):
     task = extjac.FrameTaskMap(panda_robot, "panda_hand", "zxz")
-    aug = GeometricAugmenter(task, panda_robot.x_reference, steps=8)
+    aug = GeometricAugmenter(task, panda_robot.x_reference, settings=GeometricSettings(steps=8))
     assert aug.info.robot == "panda" and aug.r == 1
     x = panda_robot.x_reference + 0.1
     inv = ExtendedJacobian(aug)
@@ -211,7 +212,7 @@ def test_redundancy_above_one_needs_as_many_leaf_coordinates_and_rk4(panda_robot
     with pytest.raises(CodistributionError, match=r"need 4 distinct leaf coordinate\(s\)"):
         GeometricAugmenter(task, panda_robot.x_reference, leaf=2)
     with pytest.raises(AugmenterError, match="along a coordinate only; this design has r = 4"):
-        GeometricAugmenter(task, panda_robot.x_reference, integrator="collocation")
+        GeometricAugmenter(task, panda_robot.x_reference, settings=GeometricSettings(integrator="collocation"))
 
 
 def test_leaf_coordinate_where_omega_vanishes(polycrank_task):
@@ -224,7 +225,7 @@ def test_bad_parameters(geo):
     with pytest.raises(ShapeError, match="zero_leaf: expected 7 values, got 3"):
         GeometricAugmenter(pc.codistribution(), [1.0, 2.0, 3.0])
     with pytest.raises(AugmenterError, match="unknown Dh method 'ad'"):
-        GeometricAugmenter(pc.codistribution(), pc.zero_leaf_point(), dh="ad")
+        GeometricAugmenter(pc.codistribution(), pc.zero_leaf_point(), settings=GeometricSettings(dh="ad"))
     with pytest.raises(AugmenterError, match="differs from the codistribution"):
         GeometricAugmenter(pc.codistribution(), pc.zero_leaf_point(), leaf=2)
 
@@ -252,7 +253,8 @@ def test_start_where_omega_is_singular_is_refused(polycrank_task, geo):
 def test_design_parameters_are_checked(kwargs, error, message):
     from extjac import errors
 
+    settings = {key: kwargs.pop(key) for key in ("steps", "fd_step", "nodes", "max_sweeps") if key in kwargs}
     args = {"zero_leaf": pc.zero_leaf_point(), **kwargs}
     with pytest.raises(getattr(errors, error)) as err:
-        GeometricAugmenter(pc.codistribution(), **args)
+        GeometricAugmenter(pc.codistribution(), settings=GeometricSettings(**settings), **args)
     assert message in str(err.value)

@@ -16,8 +16,9 @@ import pytest
 
 import extjac
 from extjac import polycrank as pc
-from extjac.augmenters.geometric import MAX_RK4_STEPS, GeometricAugmenter
+from extjac.augmenters.geometric import GeometricAugmenter
 from extjac.augmenters.geometric_file import geometric_document, save_design
+from extjac.augmenters.geometric_settings import MAX_RK4_STEPS, GeometricSettings
 from extjac.augmenters.polynomial import load_augmenter
 from extjac.errors import AugmenterError
 from extjac.inverses import ExtendedJacobian
@@ -74,7 +75,7 @@ def test_polycrank_round_trip_is_the_same_design(tmp_path, polycrank_task):
     assert isinstance(loaded, GeometricAugmenter)
     assert loaded.leaf == original.leaf == (pc.LEAF_COORDINATE,)
     assert np.array_equal(loaded.zero_leaf, original.zero_leaf)  # exact: JSON keeps doubles
-    assert (loaded.steps, loaded.dh, loaded.direction) == (original.steps, original.dh, None)
+    assert (loaded.settings, loaded.direction) == (original.settings, None)
     assert type(loaded.codistribution).__name__ == "FunctionCodistribution"  # Eq. 26 in closed form
     assert (loaded.info.robot, loaded.info.frame, loaded.info.n, loaded.info.r) == ("polycrank", "tool", 7, 1)
     assert_same_map(loaded, original, middle_points())
@@ -83,7 +84,7 @@ def test_polycrank_round_trip_is_the_same_design(tmp_path, polycrank_task):
 def test_non_default_steps_and_dh_survive(tmp_path, polycrank_task):
     original = pc.geometric_augmenter(steps=24, dh="sensitivity")
     loaded = load_design(save_design(original, tmp_path / "g.json"), polycrank_task)
-    assert (loaded.steps, loaded.dh) == (24, "sensitivity")
+    assert (loaded.settings.steps, loaded.settings.dh) == (24, "sensitivity")
     assert_same_map(loaded, original, middle_points(3))
 
 
@@ -93,12 +94,12 @@ def test_directed_design_round_trip(tmp_path, polycrank_task):
     dividing h's ulps by 2e-5: measured 1.1e-11) are compared to their arithmetic; the
     sensitivity's Dh, h and the direction to TOL."""
     v = np.eye(7)[3] + 0.05 * np.random.default_rng(1).standard_normal(7)
-    original = GeometricAugmenter(pc.codistribution(), pc.region_d().center, direction=v / np.linalg.norm(v),
-                                  steps=24, dh="sensitivity")
+    original = GeometricAugmenter(pc.codistribution(), pc.region_d().center, None, GeometricSettings(24, "sensitivity"),
+                                  direction=v / np.linalg.norm(v))
     path = save_design(original, tmp_path / "d.json")
     assert len(json.loads(path.read_text())["direction"]) == 1  # r lists of n numbers
     loaded = load_design(path, polycrank_task)
-    assert loaded.direction is not None and loaded.dh == "sensitivity"
+    assert loaded.direction is not None and loaded.settings.dh == "sensitivity"
     assert np.max(np.abs(loaded.direction - original.direction)) <= TOL
     assert np.max(np.abs(loaded.zero_leaf - original.zero_leaf)) <= 4 * np.finfo(float).eps
     X = middle_points()

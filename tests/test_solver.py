@@ -12,6 +12,7 @@ import extjac
 from extjac import backend
 from extjac import polycrank as pc
 from extjac.augmenters import DesignInfo, MonomialBasis, PolynomialAugmenter, random_polynomial_augmenter
+from extjac.augmenters.geometric_settings import GeometricSettings
 from extjac.errors import InvalidValueError, ShapeError, SingularityError
 from extjac.inverses import ExtendedJacobian, PseudoInverse
 from extjac.paper.polycrank import NONOPTIMAL_SEED
@@ -424,7 +425,7 @@ def test_the_budget_holds_when_even_the_start_check_is_expensive(panda_robot):
     # a Pinocchio ω is integrated by RK4 even at one point: 100,000 steps take minutes
     task = extjac.FrameTaskMap(panda_robot, "panda_hand", "log")
     x0 = panda_robot.x_reference
-    geo = ExtendedJacobian(extjac.GeometricAugmenter(task, x0, steps=100_000))
+    geo = ExtendedJacobian(extjac.GeometricAugmenter(task, x0, settings=GeometricSettings(steps=100_000)))
     target = task.value(x0) + np.array([0.03, 0.02, -0.02, 0.0, 0.0, 0.0])
     for discrete in (False, True):
         began = time.monotonic()

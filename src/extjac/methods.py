@@ -18,8 +18,9 @@ import numpy as np
 from ._validation import as_point, describe, integer
 from .augmenters.augmenter_file import read_document
 from .augmenters.base import Augmenter
-from .augmenters.geometric import DH_CHOICES, MAX_RK4_STEPS, GeometricAugmenter
+from .augmenters.geometric import GeometricAugmenter
 from .augmenters.geometric_file import geometric_fields
+from .augmenters.geometric_settings import DH_CHOICES, MAX_RK4_STEPS, GeometricSettings
 from .augmenters.polynomial import augmenter_from_document, nonoptimal_augmenter
 from .codistribution import Codistribution, TaskCodistribution
 from .errors import AugmenterError, InvalidValueError
@@ -159,7 +160,7 @@ def geometric_augmenter(task_map: TaskMap, options: MethodOptions | None = None)
     if polycrank.paper_codistribution(task_map, opts.leaf) is not None:
         return polycrank.geometric_augmenter(steps=opts.steps, dh=opts.dh, zero_leaf=opts.zero_leaf)
     zero_leaf = task_map.reference if opts.zero_leaf is None else np.asarray(opts.zero_leaf, dtype=float)
-    return GeometricAugmenter(task_map, zero_leaf, opts.leaf, opts.steps, opts.dh)
+    return GeometricAugmenter(task_map, zero_leaf, opts.leaf, GeometricSettings(steps=opts.steps, dh=opts.dh))
 
 
 def load_design(path: str | os.PathLike, task_map: TaskMap) -> Augmenter:
@@ -181,8 +182,8 @@ def load_design(path: str | os.PathLike, task_map: TaskMap) -> Augmenter:
     if cod is None:
         cod = TaskCodistribution(task_map, leaf=fields.leaf)
     try:
-        design = GeometricAugmenter(cod, fields.zero_leaf, fields.leaf, fields.steps, fields.dh, info=fields.info,
-                                    direction=fields.direction)
+        settings = GeometricSettings(steps=fields.steps, dh=fields.dh)
+        design = GeometricAugmenter(cod, fields.zero_leaf, fields.leaf, settings, fields.info, fields.direction)
     except (AugmenterError, InvalidValueError) as exc:  # a field the constructor checks (direction, zero_leaf)
         raise AugmenterError(f"{source}: {exc}") from None
     design.check_compatible(task_map)

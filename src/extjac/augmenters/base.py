@@ -5,12 +5,16 @@ r = n − m, into the square extended Jacobian [J; Dh]. Everything the solver ne
 from an augmenter is :meth:`Augmenter.value` and :meth:`Augmenter.differential`,
 batched over configurations; the rest (the robot and frame it was designed for) is
 metadata used to refuse a map made for another task.
+
+Augmenters are frozen: a changed setting is a new map (e.g.
+:meth:`~extjac.augmenters.geometric.GeometricAugmenter.with_dh`), so the compiled twin
+a map builds when it is made (:meth:`Augmenter.core_augmenter`) never goes stale.
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import FrozenInstanceError, dataclass
 from typing import Any
 
 import numpy as np
@@ -51,11 +55,25 @@ class DesignInfo:
 class Augmenter(ABC):
     """An augmenting map h(x) ∈ R^r with differential Dh(x) ∈ R^{r×n}.
 
-    Subclasses set ``info`` (a :class:`DesignInfo`) and implement ``value`` and
-    ``differential``; both accept x of shape (n,) or (N, n).
+    Subclasses set ``info`` (a :class:`DesignInfo`) and their other fields once, in
+    ``__init__``, through :meth:`_set` (assignment raises afterwards), and implement
+    ``value`` and ``differential``; both accept x of shape (n,) or (N, n).
     """
 
     info: DesignInfo
+
+    def __setattr__(self, name: str, value: object) -> None:
+        raise FrozenInstanceError(
+            f"cannot assign to {name!r}: a {type(self).__name__} is frozen; make a new one with the changed setting"
+        )
+
+    def __delattr__(self, name: str) -> None:
+        raise FrozenInstanceError(f"cannot delete {name!r}: a {type(self).__name__} is frozen")
+
+    def _set(self, **fields: object) -> None:
+        """Set fields while the map is being made (``__init__``): the only writes it takes."""
+        for name, value in fields.items():
+            object.__setattr__(self, name, value)
 
     @property
     def n(self) -> int:
@@ -95,9 +113,9 @@ class Augmenter(ABC):
         return self.differential(x)
 
     def core_augmenter(self) -> Any | None:
-        """This map in the compiled core (an ``extjac._core.Augmenter``), or None: then
-        the solvers call :meth:`differential_one`. None by default and with the
-        Python backend."""
+        """This map in the compiled core (an ``extjac._core.Augmenter``, built when the map
+        was made), or None: then the solvers call :meth:`differential_one`. None by
+        default and with the Python backend."""
         return None
 
     def check_compatible(self, task_map: TaskMap) -> None:

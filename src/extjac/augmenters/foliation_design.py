@@ -325,7 +325,8 @@ def optimise_foliation(
     finer = _Nodes(design, region, order + 2)
     quadrature = {"before": _change(before.error, finer.error(design, ref).error),
                   "after": _change(after.error, finer.error(optimised, ref).error),
-                  "rk4_steps": _change(after.error, nodes.error(optimised.with_steps(2 * optimised.steps), ref).error)}
+                  "rk4_steps": _change(after.error,
+                                       nodes.error(optimised.with_steps(2 * optimised.settings.steps), ref).error)}
     optimiser = {"method": "L-BFGS-B", "starts": starts, "seed": seed, "runs": runs,
                  "evaluations": objective.calls, "walls": objective.walls, "rule": f"Gauss {order} per coordinate",
                  "finer_rule": f"Gauss {order + 2} per coordinate", "nodes": before.points}
@@ -378,7 +379,7 @@ def resolved_error(design: GeometricAugmenter, region: Region, order: int) -> tu
     error = nodes.error(design)
     finer = _Nodes(design, region, order + 2).error(design).error
     return error, max(_change(error.error, finer),
-                      _change(error.error, nodes.error(design.with_steps(2 * design.steps)).error))
+                      _change(error.error, nodes.error(design.with_steps(2 * design.settings.steps)).error))
 
 
 def _change(value: float, better: float) -> float:

@@ -31,7 +31,8 @@ from .augmenter_file import (
     json_text,
 )
 from .base import DesignInfo
-from .geometric import DH_CHOICES, MAX_RK4_STEPS, GeometricAugmenter
+from .geometric import GeometricAugmenter
+from .geometric_settings import DH_CHOICES, MAX_RK4_STEPS
 from .monomials import MAX_COORDINATES
 
 __all__ = ["GeometricFields", "geometric_document", "geometric_fields", "save_design"]
@@ -61,7 +62,8 @@ def geometric_document(design: GeometricAugmenter, metadata: Mapping[str, Any] |
         "format": FORMAT_NAME, "version": FORMAT_VERSION, "type": "geometric", "label": "geometric",
         "robot": design.info.robot, "frame": design.info.frame, "chart": design.info.chart,
         "n": design.n, "r": design.r, "leaf": [j + 1 for j in design.leaf],
-        "zero_leaf": design.zero_leaf.tolist(), "steps": design.steps, "dh": design.dh, "metadata": plain,
+        "zero_leaf": design.zero_leaf.tolist(), "steps": design.settings.steps, "dh": design.settings.dh,
+        "metadata": plain,
     }
     if design.direction is not None:
         doc["direction"] = design.direction.T.tolist()

@@ -90,6 +90,13 @@ class PolynomialAugmenter(Augmenter):
             values, or a malformed region.
     """
 
+    basis: MonomialBasis
+    coefficients: np.ndarray  #: (r, K), read-only
+    label: str
+    metadata: dict[str, Any]
+    _fitted_region: tuple[np.ndarray, np.ndarray] | None
+    _core: Any | None  #: the compiled twin (``extjac._core.Polynomial``), or None
+
     def __init__(
         self,
         basis: MonomialBasis,
@@ -104,15 +111,16 @@ class PolynomialAugmenter(Augmenter):
             raise AugmenterError(f"info must be a DesignInfo or None, got {type(info).__name__}")
         if not isinstance(label, str):
             raise AugmenterError(f"label must be a string, got {type(label).__name__}")
-        F = _coefficient_matrix(coefficients, basis)
-        F.setflags(write=False)  # the cached differentials (Python and core) are built from it
-        self.basis = basis
-        self.coefficients = F
+        F = _coefficient_matrix(coefficients, basis)  # read-only: the differentials (Python, core) are built from it
         base = info or DesignInfo()
-        self.info = DesignInfo(base.robot, base.frame, base.chart, basis.n, F.shape[0])
-        self.label = label
-        self.metadata, self._fitted_region = checked_metadata(metadata, basis.n)
-        self._core: tuple[np.ndarray, Any] | None = None
+        checked, region = checked_metadata(metadata, basis.n)
+        self._set(basis=basis, coefficients=F, info=DesignInfo(base.robot, base.frame, base.chart, basis.n, F.shape[0]),
+                  label=label, metadata=checked, _fitted_region=region, _core=_core_polynomial(basis, F))
+
+    def __reduce__(self) -> tuple[type[PolynomialAugmenter], tuple[Any, ...]]:
+        """Pickled as its basis, coefficients, info, label and metadata: the compiled twin
+        is built again where it is unpickled (a Dask worker)."""
+        return (PolynomialAugmenter, (self.basis, self.coefficients, self.info, self.label, self.metadata))
 
     @property
     def name(self) -> str:
@@ -135,14 +143,11 @@ class PolynomialAugmenter(Augmenter):
         return D[0] if single else D
 
     def core_augmenter(self) -> Any | None:
-        module = backend.core()
-        if module is None:
+        """The core's ``Polynomial`` for h = F φ, built when the map was made; None with
+        the Python backend (chosen at every call, :func:`extjac.backend.use`)."""
+        if self._core is None or backend.core() is None:
             return None
-        # built for these coefficients (read-only, so only a new array changes them)
-        if self._core is None or self._core[0] is not self.coefficients:
-            self._core = (self.coefficients, module.Polynomial(
-                np.ascontiguousarray(self.basis.exponents, dtype=np.int32), np.array(self.coefficients)))
-        return self._core[1]
+        return self._core
 
     def differential_one(self, x: np.ndarray) -> np.ndarray:
         core = self.core_augmenter()
@@ -224,6 +229,14 @@ class PolynomialAugmenter(Augmenter):
             return cls(basis, F, info, label=label, metadata=metadata)
         except AugmenterError as exc:  # a check polynomial_fields does not cover
             raise AugmenterError(f"{source}: {exc}") from None
+
+
+def _core_polynomial(basis: MonomialBasis, F: np.ndarray) -> Any | None:
+    """The compiled twin of h = F φ, or None where the core is not the backend in use."""
+    module = backend.core()
+    if module is None:
+        return None
+    return module.Polynomial(np.ascontiguousarray(basis.exponents, dtype=np.int32), np.array(F))
 
 
 def _coefficient_matrix(coefficients: ArrayLike, basis: MonomialBasis) -> np.ndarray:

@@ -25,7 +25,8 @@ import numpy as np
 
 from .. import backend
 from ..augmenters import Augmenter, MonomialBasis, fit_variational
-from ..augmenters.geometric import DH_CHOICES, GeometricAugmenter
+from ..augmenters.geometric import GeometricAugmenter
+from ..augmenters.geometric_settings import DH_CHOICES, GeometricSettings
 from ..errors import InvalidValueError
 from ..paper import polycrank as pc
 from ..quadrature import Region, SobolRule
@@ -196,13 +197,15 @@ def _step_costs(panda: Robot, fitted: Augmenter) -> dict[str, Any]:
     steps = {
         "polycrank": costs.step_costs(
             polycrank, "tool", "zxz", np.array(p1.x0), np.array(p1.target), pc.eq28_augmenter(),
-            {dh: GeometricAugmenter(tool, np.array(p1.x0), pc.LEAF_COORDINATE, dh=dh) for dh in DH_CHOICES},
+            {dh: GeometricAugmenter(tool, np.array(p1.x0), pc.LEAF_COORDINATE, GeometricSettings(dh=dh))
+             for dh in DH_CHOICES},
         )
     }
     hand = FrameTaskMap(panda, "panda_hand", "log")
     x = panda.x_reference + 0.1
     y = hand.value(panda.x_reference + 0.3)
-    geo: dict[str, Augmenter] = {dh: GeometricAugmenter(hand, panda.x_reference, dh=dh) for dh in DH_CHOICES}
+    geo: dict[str, Augmenter] = {dh: GeometricAugmenter(hand, panda.x_reference, settings=GeometricSettings(dh=dh))
+                                 for dh in DH_CHOICES}
     steps["panda"] = costs.step_costs(panda, "panda_hand", "log", x, y, fitted, geo, inner=120)
     return steps
 

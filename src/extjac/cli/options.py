@@ -15,7 +15,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..augmenters.geometric import DH_CHOICES, MAX_RK4_STEPS
+from ..augmenters.geometric_settings import DH_CHOICES, MAX_RK4_STEPS
 from ..charts import Chart
 from ..errors import InvalidValueError, RobotLoadError
 from ..inverses import DEFAULT_COND_MAX, MAX_DAMPING

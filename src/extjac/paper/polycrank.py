@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike
 from .._validation import as_points
 from ..augmenters.base import DesignInfo
 from ..augmenters.geometric import GeometricAugmenter
+from ..augmenters.geometric_settings import GeometricSettings
 from ..augmenters.polynomial import MonomialBasis, PolynomialAugmenter
 from ..codistribution import FunctionCodistribution
 from ..quadrature import Region
@@ -434,7 +435,8 @@ def geometric_augmenter(
     (a, b, 0, ·, c, 0, 0), or through the point ``zero_leaf`` when given."""
     point = zero_leaf_point(a, b, c) if zero_leaf is None else zero_leaf
     return GeometricAugmenter(
-        codistribution(), point, LEAF_COORDINATE, steps=steps, dh=dh, info=DesignInfo(ROBOT_NAME, TOOL_FRAME, "zxz"),
+        codistribution(), point, LEAF_COORDINATE, GeometricSettings(steps=steps, dh=dh),
+        info=DesignInfo(ROBOT_NAME, TOOL_FRAME, "zxz"),
     )
 
 
