@@ -8,7 +8,7 @@ import pytest
 from extjac import polycrank as pc
 from extjac.augmenters.approximation import approximation_error
 from extjac.augmenters.polynomial import MonomialBasis
-from extjac.augmenters.variational import assemble_ritz
+from extjac.augmenters.ritz import assemble_ritz
 from extjac.codistribution import FunctionCodistribution
 from extjac.errors import FitError
 from extjac.quadrature import GradedGaussRule, Region

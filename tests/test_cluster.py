@@ -22,7 +22,7 @@ import psutil
 import pytest
 
 from extjac import FrameTaskMap, load_robot
-from extjac.augmenters import MonomialBasis, fit_variational
+from extjac.augmenters import FitOptions, MonomialBasis, fit_variational
 from extjac.cli import main
 from extjac.cluster import DaskRunner, InProcess, dumps_kinematic, open_runner
 from extjac.errors import ClusterError
@@ -174,7 +174,7 @@ def test_a_worker_killed_mid_fit_has_its_chunks_computed_again(tmp_path):
     other computes the rest and the coefficients are those of the fit in this process."""
     task, basis, rule = _panda_task(), MonomialBasis.full(7, 2), GaussRule(3)
     region = _region(task)
-    alone = fit_variational(task, region, basis, rule, chunk_size=16, runner=InProcess())
+    alone = fit_variational(task, region, basis, rule, options=FitOptions(chunk_size=16), runner=InProcess())
     with cluster(tmp_path, 2, nanny=False) as c, open_runner(scheduler=c.address) as runner:
         assert isinstance(runner, DaskRunner)
         pids = list(runner.client.run(os.getpid).values())
@@ -185,7 +185,8 @@ def test_a_worker_killed_mid_fit_has_its_chunks_computed_again(tmp_path):
                 os.kill(pids[0], signal.SIGKILL)
                 killed.append(pids[0])
 
-        far = fit_variational(task, region, basis, rule, chunk_size=16, runner=runner, progress=progress)
+        far = fit_variational(task, region, basis, rule, options=FitOptions(chunk_size=16), runner=runner,
+                              progress=progress)
         assert killed and far.system.n_points == alone.system.n_points
     assert _relative(far.augmenter.coefficients, alone.augmenter.coefficients) <= 1e-12
 
@@ -204,8 +205,8 @@ def test_a_cluster_that_loses_every_worker_fails_the_fit_with_a_message(tmp_path
         # the scheduler sees the worker go (its job is lost with it) or waits for one in vain
         lost = r"(lost every worker holding the fit's job|has had no worker for 2 s) with \d+ of \d+ chunks left"
         with pytest.raises(ClusterError, match=lost + "; the fit was abandoned and nothing was saved"):
-            fit_variational(task, region, MonomialBasis.full(7, 2), GaussRule(3), chunk_size=16, runner=short,
-                            progress=progress)
+            fit_variational(task, region, MonomialBasis.full(7, 2), GaussRule(3), options=FitOptions(chunk_size=16),
+                            runner=short, progress=progress)
 
 
 def test_an_unreachable_scheduler_is_one_line_exit_2_and_no_file(capsys, tmp_path):
@@ -241,15 +242,15 @@ def test_the_job_travels_without_the_meshes():
     megabyte (its meshes alone are hundreds), and computes the same chunk."""
     import pickle
 
-    from extjac.augmenters.variational import plan_ritz
+    from extjac.augmenters.ritz import plan_ritz
 
     task = _panda_task()
     assert task.robot.visual_model.ngeoms > 0
     from extjac.augmenters.region_check import regular_codistribution
 
     chosen = regular_codistribution(task, _region(task), None)
-    plan = plan_ritz(chosen.codistribution, _region(task), MonomialBasis.full(7, 2), GaussRule(3),
-                     inspection=chosen.report, chunk_size=64)
+    plan = plan_ritz(chosen, _region(task), MonomialBasis.full(7, 2), GaussRule(3),
+                     FitOptions(chunk_size=64, polynomials="monomial"))
     payload = dumps_kinematic(plan.job)
     assert len(payload) < 1 << 20
     back = pickle.loads(payload)

@@ -56,9 +56,9 @@ def test_a_fit_stays_within_its_modelled_memory(robot, degree, polynomials, budg
     import tracemalloc
 
     from extjac import FrameTaskMap, load_robot
-    from extjac.augmenters import MonomialBasis, fit_variational
+    from extjac.augmenters import FitOptions, MonomialBasis, fit_variational
     from extjac.augmenters.region_check import regular_codistribution
-    from extjac.augmenters.variational import plan_ritz
+    from extjac.augmenters.ritz import plan_ritz
     from extjac.quadrature import Region, SobolRule
     from extjac.task_maps import MultiFrameTaskMap
 
@@ -71,13 +71,12 @@ def test_a_fit_stays_within_its_modelled_memory(robot, degree, polynomials, budg
     region = Region.around(task.reference, 0.4, arm.lower_limits, arm.upper_limits)
     chosen = regular_codistribution(task, region, None)
     basis, rule = MonomialBasis.full(task.n, degree), SobolRule(1 << 13)
-    plan = plan_ritz(chosen.codistribution, region, basis, rule, memory=budget, inspection=chosen.report,
-                     polynomials=polynomials)
+    options = FitOptions(memory=budget, polynomials=polynomials)
+    plan = plan_ritz(chosen, region, basis, rule, options)
     assert plan.cost.chunks > 1  # the budget, not the rule, sizes the chunks
     tracemalloc.start()
     try:
-        fit_variational(task, region, basis, rule, codistribution=chosen.codistribution, inspection=chosen.report,
-                        memory=budget, polynomials=polynomials)
+        fit_variational(task, region, basis, rule, codistribution=chosen, options=options)
         _, peak = tracemalloc.get_traced_memory()
     finally:
         tracemalloc.stop()

@@ -17,7 +17,7 @@ from extjac.augmenters.legendre import (
     legendre_to_monomials,
 )
 from extjac.augmenters.monomials import MonomialBasis
-from extjac.augmenters.variational import _exact_stiffness
+from extjac.augmenters.ritz import _exact_stiffness
 from extjac.errors import FitError
 
 #: The Panda-like box: half-width 0.5 around a typical configuration (rad).

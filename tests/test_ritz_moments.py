@@ -7,8 +7,9 @@ import pytest
 from scipy.stats import qmc
 
 from extjac.augmenters import MonomialBasis
+from extjac.augmenters.fit_options import FitOptions
+from extjac.augmenters.ritz import plan_ritz
 from extjac.augmenters.ritz_moments import ChunkSums, MomentJob, monomial_values
-from extjac.augmenters.variational import plan_ritz
 from extjac.cluster import InProcess
 from extjac.paper import polycrank
 from extjac.quadrature import GaussRule, Region, SobolRule
@@ -52,7 +53,7 @@ def test_a_gauss_chunk_made_alone_matches_the_whole_rule():
 
 def _polycrank_job(chunk_size: int) -> MomentJob:
     plan = plan_ritz(polycrank.codistribution(), polycrank.region_d(), MonomialBasis.full(7, 2), SobolRule(1 << 12),
-                     chunk_size=chunk_size)
+                     FitOptions(chunk_size=chunk_size, polynomials="monomial"))
     return plan.job
 
 

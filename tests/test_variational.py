@@ -13,8 +13,10 @@ import pytest
 
 import extjac
 from extjac import polycrank as pc
+from extjac.augmenters.fit_options import FitOptions
 from extjac.augmenters.polynomial import MonomialBasis
-from extjac.augmenters.variational import assemble_ritz, box_moments, fit_variational
+from extjac.augmenters.ritz import assemble_ritz, box_moments
+from extjac.augmenters.variational import fit_variational
 from extjac.errors import FitError, RegionError
 from extjac.inverses import ExtendedJacobian
 from extjac.quadrature import GradedGaussRule, Region, SobolRule
@@ -73,7 +75,7 @@ def test_error_is_the_integral_it_claims():
     D = pc.region_d()
     aug = pc.eq28_augmenter()  # any polynomial: here the printed one
     small = GradedGaussRule(order=3, layers=2, ratio=0.3, smooth_order=3)
-    system = assemble_ritz(pc.codistribution(), D, MonomialBasis.full(7, 2), small, polynomials="monomial")
+    system = assemble_ritz(pc.codistribution(), D, MonomialBasis.full(7, 2), small, FitOptions(polynomials="monomial"))
     claimed = system.error(pc.eq28_augmenter_coefficients_on(system.basis))
     rule7 = small.with_faces({0: "both", 1: "both", 4: "upper"})
     total = 0.0
@@ -91,7 +93,7 @@ def test_a_legendre_fit_claims_the_error_of_its_monomial_map(polycrank_task):
     small = GradedGaussRule(order=3, layers=2, ratio=0.3, smooth_order=3)
     basis = MonomialBasis.full(7, 2)
     fits = {kind: fit_variational(polycrank_task, D, basis, small, codistribution=pc.codistribution(),
-                                  polynomials=kind) for kind in ("legendre", "monomial")}
+                                  options=FitOptions(polynomials=kind)) for kind in ("legendre", "monomial")}
     legendre = fits["legendre"]
     assert legendre.system.polynomials == "legendre" and legendre.augmenter.metadata["polynomials"] == "legendre"
     rule7 = small.with_faces({0: "both", 1: "both", 4: "upper"})
@@ -129,7 +131,8 @@ def test_exact_moments():
 
 def test_sobol_and_pinocchio_path_give_a_rough_eq28(polycrank_task):
     """Through Pinocchio's Jacobian and Sobol points: right shape, few-percent accuracy."""
-    fit = fit_variational(polycrank_task, pc.region_d(), MonomialBasis.full(7, 2), SobolRule(1 << 15), leaf=(3,))
+    fit = fit_variational(polycrank_task, pc.region_d(), MonomialBasis.full(7, 2), SobolRule(1 << 15),
+                          options=FitOptions(leaf=(3,)))
     c = fit.augmenter.coefficients_by_name()
     assert fit.system.rule["rule"] == "sobol" and fit.system.n_points == 1 << 15
     assert abs(c["x5"] / pc.EQ28_COEFFICIENTS["x5"] - 1) < 0.1
@@ -201,24 +204,25 @@ def test_fit_without_a_leaf_chooses_one_the_inspection_accepts():
     fit = fit_variational(task, region, MonomialBasis.full(7, 1), CHEAP)
     assert fit.augmenter.metadata["leaf"] == [1] and fit.system.report == chosen.report
     with pytest.raises(RegionError, match="singular"):
-        fit_variational(task, region, MonomialBasis.full(7, 1), CHEAP, leaf=(2,))  # the user's choice is kept
+        # the user's choice is kept
+        fit_variational(task, region, MonomialBasis.full(7, 1), CHEAP, options=FitOptions(leaf=(2,)))
 
 
 def test_a_given_inspection_is_not_repeated_and_gives_the_same_fit(polycrank_task):
-    from extjac.augmenters.region_check import inspect_region
+    from extjac.augmenters.region_check import RegularCodistribution, inspect_region
 
     report = inspect_region(pc.codistribution(), pc.region_d())
     basis = MonomialBasis.full(7, 1)
     a = fit_variational(polycrank_task, pc.region_d(), basis, CHEAP, codistribution=pc.codistribution())
-    b = fit_variational(polycrank_task, pc.region_d(), basis, CHEAP, codistribution=pc.codistribution(),
-                        inspection=report)
+    b = fit_variational(polycrank_task, pc.region_d(), basis, CHEAP,
+                        codistribution=RegularCodistribution(pc.codistribution(), report))
     assert np.array_equal(a.augmenter.coefficients, b.augmenter.coefficients) and b.system.report is report
 
 
 def test_exact_stiffness_skips_the_zero_terms_and_equals_the_dense_sum():
     """M = Σ_j c_j c_jᵀ ∘ moments, restricted to the monomials containing x_j: the same
     numbers, bit for bit, as the sum over all K² pairs."""
-    from extjac.augmenters.variational import _exact_stiffness
+    from extjac.augmenters.ritz import _exact_stiffness
 
     rng = np.random.default_rng(3)
     lo = rng.uniform(-1, 0, size=6)
@@ -273,10 +277,11 @@ def test_fit_arguments_are_checked_before_any_work(polycrank_task, change, error
     from extjac import errors
 
     args = {"region": pc.region_d(), "basis": MonomialBasis.full(7, 2), "codistribution": pc.codistribution()}
+    options = {key: change.pop(key) for key in ("chunk_size", "cond_max", "label") if key in change}
     args.update(change)
     region, basis = args.pop("region"), args.pop("basis")
     with pytest.raises(getattr(errors, error)) as err:
-        fit_variational(polycrank_task, region, basis, **args)
+        fit_variational(polycrank_task, region, basis, options=FitOptions(**options), **args)
     assert message in str(err.value)
 
 

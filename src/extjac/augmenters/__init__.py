@@ -4,13 +4,16 @@ variational (Ritz) fit, geometric and its optimised foliation) and the augmenter
 from .approximation import ApproximationError, approximation_error, geometric_approximation_error
 from .augmenter_file import FORMAT_NAME, FORMAT_VERSION
 from .base import Augmenter, DesignInfo
+from .fit_options import FitOptions
 from .foliation_design import FoliationDesign, FoliationError, foliation_error, optimise_foliation
 from .geometric import GeometricAugmenter
 from .geometric_file import save_design
+from .geometric_settings import GeometricSettings
 from .monomials import MonomialBasis
 from .polynomial import PolynomialAugmenter, load_augmenter, nonoptimal_augmenter, random_polynomial_augmenter
 from .region_check import RegionReport, inspect_region
-from .variational import RitzSystem, VariationalFit, assemble_ritz, fit_variational
+from .ritz import RitzSystem, assemble_ritz
+from .variational import VariationalFit, fit_variational
 
 __all__ = [
     "FORMAT_NAME",
@@ -18,9 +21,11 @@ __all__ = [
     "ApproximationError",
     "Augmenter",
     "DesignInfo",
+    "FitOptions",
     "FoliationDesign",
     "FoliationError",
     "GeometricAugmenter",
+    "GeometricSettings",
     "MonomialBasis",
     "PolynomialAugmenter",
     "RegionReport",

@@ -1,6 +1,6 @@
 r"""A well-conditioned basis for the Ritz fit: tensor Legendre polynomials scaled to the box.
 
-With monomials φ_k = x^{E_k} the Ritz matrix M of :mod:`~extjac.augmenters.variational`
+With monomials φ_k = x^{E_k} the Ritz matrix M of :mod:`~extjac.augmenters.ritz`
 is a Hilbert-like Gram matrix whose condition number explodes with the degree, the
 more so when the box D = [lo, hi] is far from 0 and narrow. The same polynomial space
 is spanned by
@@ -16,7 +16,7 @@ Their orthogonality on [−1, 1],
            0, & \text{otherwise,} \end{cases}
 
 makes M sparse and close to diagonal (:func:`legendre_stiffness`). The functions here
-mirror the private ones of :mod:`~extjac.augmenters.variational` (``_exact_stiffness``,
+mirror the private ones of :mod:`~extjac.augmenters.ritz` (``_exact_stiffness``,
 ``_gradient_terms``, ``_monomials``) so a fit can use either basis; the fitted map is
 written back in monomials by :func:`legendre_to_monomials`.
 

@@ -198,22 +198,23 @@ def inspect_region(
 
 
 class RegularCodistribution(NamedTuple):
-    """ω normalised on leaf coordinates that pass the inspection of a region.
+    """ω with the inspection of a region it passed: what a fit needs to not inspect it again.
 
     Attributes:
-        codistribution: ω from the task's Jacobian, on those leaf coordinates.
+        codistribution: ω (from :func:`regular_codistribution`: from the task's
+            Jacobian, on the leaf coordinates that passed).
         report: Its :class:`RegionReport` over the region.
         choice: The :class:`~extjac.codistribution.LeafChoice` the leaf came from
-            (None when the leaf was given); its ``leaf`` is the best-scored choice,
+            (None when the leaf or ω was given); its ``leaf`` is the best-scored choice,
             which is this one unless the inspection refused it (see ``rejected``).
         rejected: (leaf, the inspection's message) for the better-scored choices
             the inspection refused, in the order tried.
     """
 
-    codistribution: TaskCodistribution
+    codistribution: Codistribution
     report: RegionReport
-    choice: LeafChoice | None
-    rejected: tuple[tuple[tuple[int, ...], str], ...]
+    choice: LeafChoice | None = None
+    rejected: tuple[tuple[tuple[int, ...], str], ...] = ()
 
 
 def regular_codistribution(

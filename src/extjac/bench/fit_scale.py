@@ -41,9 +41,10 @@ import numpy as np
 from .. import backend
 from ..augmenters import MonomialBasis
 from ..augmenters.fit_cost import MAX_CHUNK
+from ..augmenters.fit_options import FitOptions
 from ..augmenters.region_check import regular_codistribution
+from ..augmenters.ritz import RitzPlan, plan_ritz
 from ..augmenters.ritz_moments import ChunkSums
-from ..augmenters.variational import RitzPlan, plan_ritz
 from ..cluster import InProcess, open_runner
 from ..errors import ClusterError, InvalidValueError
 from ..quadrature import Region, SobolRule
@@ -122,14 +123,13 @@ class _Setup:
         robot_model = self.task.robot  # type: ignore[attr-defined]  # both task maps have their robot
         self.region = Region.around(self.task.reference, HALF_WIDTH, robot_model.lower_limits,
                                     robot_model.upper_limits)
-        chosen = regular_codistribution(self.task, self.region)
-        self.codistribution, self.report = chosen.codistribution, chosen.report
+        self.chosen = regular_codistribution(self.task, self.region)
+        self.codistribution, self.report = self.chosen.codistribution, self.chosen.report
 
     def plan(self, degree: int, points: int, chunk_size: int | None = None) -> RitzPlan:
         """The fit's plan (default chunks, as ``fit_variational`` makes them, unless ``chunk_size``)."""
-        return plan_ritz(self.codistribution, self.region, MonomialBasis.full(self.task.n, degree),
-                         SobolRule(points), inspection=self.report, polynomials="auto",  # as fit_variational
-                         chunk_size=MAX_CHUNK if chunk_size is None else chunk_size)
+        options = FitOptions(chunk_size=MAX_CHUNK if chunk_size is None else chunk_size)  # as fit_variational's
+        return plan_ritz(self.chosen, self.region, MonomialBasis.full(self.task.n, degree), SobolRule(points), options)
 
 
 def flops_of_chunks(plan: RitzPlan) -> float:

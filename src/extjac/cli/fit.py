@@ -26,9 +26,10 @@ import numpy as np
 from .._io import to_jsonable
 from .._progress import stderr_progress
 from ..augmenters import MonomialBasis, RegionReport, VariationalFit, fit_variational, inspect_region
+from ..augmenters.fit_options import FitOptions
 from ..augmenters.monomials import MAX_DEGREE as MONOMIAL_MAX_DEGREE
-from ..augmenters.region_check import regular_codistribution
-from ..augmenters.variational import plan_ritz
+from ..augmenters.region_check import RegularCodistribution, regular_codistribution
+from ..augmenters.ritz import plan_ritz
 from ..cluster import open_runner
 from ..codistribution import Codistribution, TaskCodistribution
 from ..errors import CodistributionError, InvalidValueError, RegionError
@@ -296,9 +297,11 @@ def _run(args: argparse.Namespace, outputs: Outputs) -> int:
     rule = get_rule(RULE_NAMES[0] if args.rule is None else args.rule, args.points)
     plan = plan_fit(args, robot, task)
     rule = _default_rule(args, plan, rule)
+    omega = plan.codistribution if plan.inspection is None else RegularCodistribution(plan.codistribution,
+                                                                                      plan.inspection)
+    options = FitOptions(memory=args.memory, polynomials=args.polynomials)
     if args.plan:
-        ritz = plan_ritz(plan.codistribution, plan.region, basis, rule, memory=args.memory,
-                         inspection=plan.inspection, polynomials=args.polynomials)
+        ritz = plan_ritz(omega, plan.region, basis, rule, options)
         code = print_plan(args, ritz, {"robot": robot.name, "frame": task.frame, "degree": args.degree,
                                        "region": plan.region.to_dict(), "choices": plan.choices,
                                        "excluded_joints": list(robot.excluded_joints)})
@@ -306,9 +309,8 @@ def _run(args: argparse.Namespace, outputs: Outputs) -> int:
             _print_choices(plan.choices)
         return code
     with open_runner(args.workers, args.scheduler) as runner:
-        fit = fit_variational(task, plan.region, basis, rule, codistribution=plan.codistribution,
-                              progress=stderr_progress(), inspection=plan.inspection, memory=args.memory,
-                              runner=runner, polynomials=args.polynomials)
+        fit = fit_variational(task, plan.region, basis, rule, codistribution=omega, options=options,
+                              progress=stderr_progress(), runner=runner)
     out_path = Path(args.out)
     fit.augmenter.save(out_path)
     outputs.wrote(args.out)

@@ -18,7 +18,8 @@ from typing import Any
 
 from .._io import to_jsonable
 from ..augmenters.fit_cost import DEFAULT_FIT_MEMORY, FitCost, matrix_flop_rate
-from ..augmenters.variational import POLYNOMIALS, RitzPlan
+from ..augmenters.fit_options import POLYNOMIALS
+from ..augmenters.ritz import RitzPlan
 from ..cluster import MAX_WORKERS
 from ..errors import InvalidValueError
 from .values import integer_option, memory_size
