@@ -114,7 +114,7 @@ def test_inspection_memory_stays_bounded_on_a_forty_joint_chain(tmp_path):
 
     import extjac
     from chain_robot import load_chain
-    from extjac.augmenters.region_check import MAX_FORMS_BYTES
+    from extjac.augmenters.region_singularities import MAX_FORMS_BYTES
 
     robot = load_chain(tmp_path, 40)
     task = extjac.FrameTaskMap(robot, "tool", "zxz")
