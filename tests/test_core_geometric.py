@@ -222,3 +222,20 @@ def test_sensitivity_where_the_zero_leaf_makes_the_other_columns_singular():
         reference = sens.differential(X)
     assert np.allclose(core, reference, rtol=0, atol=1e-9)
     assert np.allclose(core, fd.differential(X), rtol=0, atol=1e-8)  # differences of the core's own h
+
+
+def test_a_pickled_design_makes_its_compiled_twin_again(case):
+    """Pickled (as for a Dask worker), a design is rebuilt from what it was made of; the
+    copy has its own compiled twin and the same numbers; a setting cannot be assigned."""
+    import dataclasses
+    import pickle
+
+    geo = design(case, "sensitivity")
+    back = pickle.loads(pickle.dumps(geo))
+    assert isinstance(back.core_augmenter(), extjac._core.Geometric)
+    assert back.core_augmenter() is not geo.core_augmenter()
+    assert back.settings == geo.settings and back.leaf == geo.leaf
+    X = case[3]
+    assert np.array_equal(back.differential(X), geo.differential(X))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        geo.zero_leaf = back.zero_leaf

@@ -194,3 +194,22 @@ def test_the_builtin_joint_map_is_read_within_bounds():
     for name in ("../polycrank", "panda", None):
         with pytest.raises(InvalidValueError, match="built-in robots are: polycrank"):
             builtin_joint_map(name)
+
+
+def test_a_map_is_frozen_and_pickles_with_its_compiled_twin_made_again():
+    """A changed setting is a new map: assignment raises. Pickled (as for a Dask worker), the
+    map is rebuilt from its fields, its compiled twin (where the core runs) made anew."""
+    import dataclasses
+    import pickle
+
+    aug = pc.eq28_augmenter()
+    with pytest.raises(dataclasses.FrozenInstanceError, match="frozen"):
+        aug.label = "other"
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        del aug.metadata
+    back = pickle.loads(pickle.dumps(aug))
+    x = np.array(pc.PROBLEM_1.x0)
+    assert np.array_equal(back.coefficients, aug.coefficients) and back.info == aug.info
+    assert back.label == aug.label and back.metadata == aug.metadata
+    assert np.array_equal(back.differential_one(x), aug.differential_one(x))
+    assert (back.core_augmenter() is None) == (aug.core_augmenter() is None)
