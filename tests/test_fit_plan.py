@@ -10,7 +10,7 @@ import pytest
 
 import extjac
 from extjac import polycrank as pc
-from extjac.augmenters import FitOptions, FitPlan, plan_fit
+from extjac.augmenters import FitPlan, PlanOptions, plan_fit
 from extjac.augmenters.fit_plan import DEFAULT_HALF_WIDTH, Decision
 from extjac.errors import InvalidValueError, RegionError
 from extjac.quadrature import Region
@@ -50,25 +50,25 @@ def test_the_plan_is_frozen(polycrank_task):
     with pytest.raises(dataclasses.FrozenInstanceError):
         plan.region = pc.middle_of_d()  # type: ignore[misc]
     with pytest.raises(dataclasses.FrozenInstanceError):
-        FitOptions().half_width = 0.1  # type: ignore[misc]
+        PlanOptions().half_width = 0.1  # type: ignore[misc]
 
 
 def test_omega_from_the_task_keeps_the_papers_leaf(polycrank_task):
-    plan = plan_fit(polycrank_task, FitOptions(omega="task"))
+    plan = plan_fit(polycrank_task, PlanOptions(omega="task"))
     assert not plan.closed and plan.omega_name == "from the task Jacobian"
     assert plan.codistribution.leaf == (3,) and plan.leaf_why == Decision(False, "the paper's x4")
     assert plan.published is None  # not the published fit: omega is not Eq. 26's closed form
 
 
 def test_the_published_fit_only_at_its_degree_and_region(polycrank_task):
-    assert plan_fit(polycrank_task, FitOptions(degree=3)).published is None
-    given = plan_fit(polycrank_task, FitOptions(region=pc.middle_of_d()))
+    assert plan_fit(polycrank_task, PlanOptions(degree=3)).published is None
+    given = plan_fit(polycrank_task, PlanOptions(region=pc.middle_of_d()))
     assert given.region_why == Decision(True, "") and given.published is None
     assert given.choices(lambda name: f"--{name}")["region"] == "--region"
 
 
 def test_a_geometric_design_on_the_papers_task_plans_the_middle_of_d(polycrank_task):
-    plan = plan_fit(polycrank_task, FitOptions(design="geometric"))
+    plan = plan_fit(polycrank_task, PlanOptions(design="geometric"))
     middle = pc.middle_of_d()
     np.testing.assert_array_equal(plan.region.lower, middle.lower)
     np.testing.assert_array_equal(plan.region.upper, middle.upper)
@@ -76,30 +76,30 @@ def test_a_geometric_design_on_the_papers_task_plans_the_middle_of_d(polycrank_t
 
 
 def test_closed_form_omega_where_none_is_known_says_where_it_is(polycrank_task, panda_hand_task):
-    for task, options in ((polycrank_task, FitOptions(omega="closed-form", leaf=(2,))),
-                          (panda_hand_task, FitOptions(omega="closed-form"))):
+    for task, options in ((polycrank_task, PlanOptions(omega="closed-form", leaf=(2,))),
+                          (panda_hand_task, PlanOptions(omega="closed-form"))):
         with pytest.raises(InvalidValueError, match="Eq. 26: POLYCRANK's tool frame with a 6-D task and leaf x4"):
             plan_fit(task, options)
 
 
 def test_options_are_checked():
     with pytest.raises(InvalidValueError, match="omega must be one of auto, closed-form, task, got 'eq26'"):
-        FitOptions(omega="eq26")
+        PlanOptions(omega="eq26")
     with pytest.raises(InvalidValueError, match="design must be one of variational, geometric"):
-        FitOptions(design="polynomial")
-    assert FitOptions(center=np.zeros(2), leaf=3) == FitOptions(center=(0.0, 0.0), leaf=(3,))
+        PlanOptions(design="polynomial")
+    assert PlanOptions(center=np.zeros(2), leaf=3) == PlanOptions(center=(0.0, 0.0), leaf=(3,))
 
 
 def test_a_region_or_centre_of_the_wrong_size_is_refused(polycrank_task):
     with pytest.raises(InvalidValueError, match="region: expected 7 intervals lo,hi"):
-        plan_fit(polycrank_task, FitOptions(region=Region([0, 0], [1, 1])))
+        plan_fit(polycrank_task, PlanOptions(region=Region([0, 0], [1, 1])))
     with pytest.raises(InvalidValueError, match="center: expected 7 values, got 3"):
-        plan_fit(polycrank_task, FitOptions(center=(0.5, 0.5, 0.5)))
+        plan_fit(polycrank_task, PlanOptions(center=(0.5, 0.5, 0.5)))
 
 
 def test_panda_plans_a_box_around_its_reference(panda_hand_task):
     task = panda_hand_task
-    plan = plan_fit(task, FitOptions(rule="sobol", points=1024))
+    plan = plan_fit(task, PlanOptions(rule="sobol", points=1024))
     np.testing.assert_array_equal(plan.center, task.reference)
     assert plan.center_why is not None and plan.center_why.reason.startswith("the task's reference configuration: ")
     assert plan.half_width in [DEFAULT_HALF_WIDTH / 2**k for k in range(4)]
@@ -117,7 +117,7 @@ def test_panda_plans_a_box_around_its_reference(panda_hand_task):
 
 
 def test_a_given_half_width_is_not_halved(panda_hand_task):
-    plan = plan_fit(panda_hand_task, FitOptions(half_width=0.125, rule="sobol", points=1024))
+    plan = plan_fit(panda_hand_task, PlanOptions(half_width=0.125, rule="sobol", points=1024))
     assert plan.half_width == 0.125 and plan.half_width_why == Decision(True, "") and plan.tried == ()
 
 
@@ -125,7 +125,7 @@ def test_the_halvings_are_kept_with_each_refusal():
     """Z1 centred 0.37 rad from its straight posture: at 0.5 rad every leaf choice meets a
     singular set; the reason quotes the best choice's refusal, not the others'."""
     task = extjac.FrameTaskMap(extjac.load_robot("z1"), None, "log")
-    plan = plan_fit(task, FitOptions(center=Z1_OLD_REFERENCE, rule="sobol", points=1024))
+    plan = plan_fit(task, PlanOptions(center=Z1_OLD_REFERENCE, rule="sobol", points=1024))
     assert plan.half_width == 0.25 and [t.half_width for t in plan.tried] == [0.5]
     (tried,) = plan.tried
     assert "singular configuration of omega" in tried.reason and tried.reason.startswith(tried.first)
@@ -140,4 +140,4 @@ def test_no_regular_box_names_the_half_widths_tried(polycrank_task):
     """POLYCRANK centred on a singular configuration (x5 = π): no box around it is regular."""
     center = (0.8, 2.3, 1.5, 0.1, np.pi, 0.5, 1.5)
     with pytest.raises(RegionError, match="not regular at half-widths 0.5, 0.25, 0.125, 0.0625 rad"):
-        plan_fit(polycrank_task, FitOptions(center=center, omega="task", leaf=(3,)))
+        plan_fit(polycrank_task, PlanOptions(center=center, omega="task", leaf=(3,)))

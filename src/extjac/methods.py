@@ -22,8 +22,9 @@ from ._registry import Registry, RegistryNames
 from ._validation import as_point, describe, integer
 from .augmenters.augmenter_file import read_document
 from .augmenters.base import Augmenter, DesignInfo
-from .augmenters.geometric import DH_CHOICES, MAX_RK4_STEPS, GeometricAugmenter
+from .augmenters.geometric import GeometricAugmenter
 from .augmenters.geometric_file import geometric_fields
+from .augmenters.geometric_settings import DH_CHOICES, MAX_RK4_STEPS, GeometricSettings
 from .augmenters.polynomial import NONOPTIMAL_SEED, augmenter_from_document, nonoptimal_augmenter
 from .codistribution import Codistribution, TaskCodistribution
 from .errors import AugmenterError, InvalidValueError
@@ -208,10 +209,10 @@ def geometric_augmenter(task_map: TaskMap, options: MethodOptions | None = None)
     known = known_task_of(task_map)
     if closed is not None and known is not None:
         point = np.array(known.zero_leaf) if opts.zero_leaf is None else opts.zero_leaf
-        return GeometricAugmenter(closed, point, known.leaf, steps=opts.steps, dh=opts.dh,
+        return GeometricAugmenter(closed, point, known.leaf, GeometricSettings(steps=opts.steps, dh=opts.dh),
                                   info=DesignInfo(known.robot, known.frame, known.chart))
     zero_leaf = task_map.reference if opts.zero_leaf is None else np.asarray(opts.zero_leaf, dtype=float)
-    return GeometricAugmenter(task_map, zero_leaf, opts.leaf, opts.steps, opts.dh)
+    return GeometricAugmenter(task_map, zero_leaf, opts.leaf, GeometricSettings(steps=opts.steps, dh=opts.dh))
 
 
 def load_design(path: str | os.PathLike, task_map: TaskMap) -> Augmenter:
@@ -233,8 +234,8 @@ def load_design(path: str | os.PathLike, task_map: TaskMap) -> Augmenter:
     if cod is None:
         cod = TaskCodistribution(task_map, leaf=fields.leaf)
     try:
-        design = GeometricAugmenter(cod, fields.zero_leaf, fields.leaf, fields.steps, fields.dh, info=fields.info,
-                                    direction=fields.direction)
+        settings = GeometricSettings(steps=fields.steps, dh=fields.dh)
+        design = GeometricAugmenter(cod, fields.zero_leaf, fields.leaf, settings, fields.info, fields.direction)
     except (AugmenterError, InvalidValueError) as exc:  # a field the constructor checks (direction, zero_leaf)
         raise AugmenterError(f"{source}: {exc}") from None
     design.check_compatible(task_map)

@@ -1,6 +1,6 @@
 r"""What a fit runs on, decided once: the region, ω and its leaf coordinates, the rule.
 
-:func:`plan_fit` takes a task and the caller's choices (:class:`FitOptions`: any of a
+:func:`plan_fit` takes a task and the caller's choices (:class:`PlanOptions`: any of a
 region, a centre, a half-width, leaf coordinates, ω's source, a rule) and decides the
 rest, saying what and why in a frozen :class:`FitPlan`:
 
@@ -44,9 +44,9 @@ __all__ = [
     "MAX_DEFAULT_RULE_POINTS",
     "OMEGA_CHOICES",
     "Decision",
-    "FitOptions",
     "FitPlan",
     "HalfWidthTry",
+    "PlanOptions",
     "plan_fit",
 ]
 
@@ -70,7 +70,7 @@ DEFAULT_SOBOL_POINTS = 1 << 16
 
 
 @dataclass(frozen=True)
-class FitOptions:
+class PlanOptions:
     """The caller's choices for a fit; None (or ``"auto"``) leaves a choice to :func:`plan_fit`.
 
     Attributes:
@@ -213,7 +213,7 @@ class _Omega(NamedTuple):
     choice: LeafChoice | None
 
 
-def plan_fit(task: RobotTask, options: FitOptions | None = None) -> FitPlan:
+def plan_fit(task: RobotTask, options: PlanOptions | None = None) -> FitPlan:
     """The region, ω, its leaf coordinates and the rule of a fit of ``task``, each from
     ``options`` or chosen (the module's docstring says how).
 
@@ -223,7 +223,7 @@ def plan_fit(task: RobotTask, options: FitOptions | None = None) -> FitPlan:
         RegionError, CodistributionError: No regular region or leaf (the default box
             after its halvings, naming the half-widths tried).
     """
-    opts = FitOptions() if options is None else options
+    opts = PlanOptions() if options is None else options
     rule = None if opts.design != "variational" else get_rule(opts.rule or RULE_NAMES[0], opts.points)
     if opts.region is not None:
         if opts.region.n != task.n:
@@ -243,7 +243,7 @@ def plan_fit(task: RobotTask, options: FitOptions | None = None) -> FitPlan:
     return replace(plan, rule=chosen, rule_why=why, degree=degree, published=published)
 
 
-def _known_region(task: RobotTask, opts: FitOptions) -> tuple[Region, str] | None:
+def _known_region(task: RobotTask, opts: PlanOptions) -> tuple[Region, str] | None:
     """A known task's region without a given centre: the geometric design's on the task
     itself where it has one, else the robot's fit region."""
     if opts.center is not None:
@@ -265,7 +265,7 @@ def _published(task: RobotTask, plan: FitPlan, degree: int) -> PublishedValues |
     return known.published
 
 
-def _plan_box(task: RobotTask, opts: FitOptions) -> FitPlan:
+def _plan_box(task: RobotTask, opts: PlanOptions) -> FitPlan:
     """The default box around the centre, its half-width halved while it is not regular."""
     if opts.center is None:
         center = task.reference
@@ -321,14 +321,14 @@ def _no_regular_box(exc: Exception, tried: list[HalfWidthTry], last: float) -> E
                 "give --region, --center, --half-width or --leaf)")
 
 
-def _plan_on(task: RobotTask, opts: FitOptions, region: Region, region_why: Decision) -> FitPlan:
+def _plan_on(task: RobotTask, opts: PlanOptions, region: Region, region_why: Decision) -> FitPlan:
     """The plan on one region, without centre, half-width or rule."""
     omega = _omega_on(task, opts, region)
     return FitPlan(region, region_why, omega.codistribution, omega.closed, omega.name, omega.inspection, omega.why,
                    omega.choice)
 
 
-def _omega_on(task: RobotTask, opts: FitOptions, region: Region) -> _Omega:
+def _omega_on(task: RobotTask, opts: PlanOptions, region: Region) -> _Omega:
     """ω and its inspection on one region: a known task's closed form where it applies,
     else the task's ω on the given leaf, the known task's leaf, or leaf coordinates chosen."""
     closed = closed_form_codistribution(task, opts.leaf) if opts.omega != "task" else None
@@ -354,7 +354,7 @@ def _omega_on(task: RobotTask, opts: FitOptions, region: Region) -> _Omega:
     return _Omega(codist, False, "from the task Jacobian", chosen.report, why, chosen.choice)
 
 
-def _rule(opts: FitOptions, plan: FitPlan, rule: QuadratureRule) -> tuple[QuadratureRule, Decision]:
+def _rule(opts: PlanOptions, plan: FitPlan, rule: QuadratureRule) -> tuple[QuadratureRule, Decision]:
     """The given rule, else the graded rule unless it is too large for the coordinates ω
     depends on, then Sobol points."""
     if opts.rule is not None:

@@ -19,6 +19,7 @@ import numpy as np
 from .._io import to_jsonable
 from .._progress import stderr_progress
 from ..augmenters import MonomialBasis, VariationalFit, fit_variational
+from ..augmenters.fit_options import FitOptions
 from ..augmenters.fit_plan import (
     DEFAULT_DEGREE,
     DEFAULT_HALF_WIDTH,
@@ -27,12 +28,13 @@ from ..augmenters.fit_plan import (
     HALVINGS,
     MAX_DEFAULT_RULE_POINTS,
     OMEGA_CHOICES,
-    FitOptions,
     FitPlan,
+    PlanOptions,
     plan_fit,
 )
 from ..augmenters.monomials import MAX_DEGREE as MONOMIAL_MAX_DEGREE
-from ..augmenters.variational import plan_ritz
+from ..augmenters.region_check import RegularCodistribution
+from ..augmenters.ritz import plan_ritz
 from ..cluster import open_runner
 from ..errors import InvalidValueError
 from ..quadrature import RULE_NAMES, Region
@@ -44,7 +46,7 @@ from .options import add_robot_options, load_task, one_based, option_name
 from .outputs import Outputs, check_output_files
 from .values import integer_option, interval, number, positive_option
 
-__all__ = ["MAX_DEGREE", "MAX_POINTS", "fit_options", "register"]
+__all__ = ["MAX_DEGREE", "MAX_POINTS", "plan_options", "register"]
 
 #: The largest ``--degree`` (the basis's own limit; its size is bounded by
 #: :data:`~extjac.augmenters.monomials.MAX_BASIS_SIZE` for the coordinates it is over).
@@ -114,8 +116,8 @@ def _leaf_option(values: list[int], redundancy: int) -> tuple[int, ...]:
     return tuple(j - 1 for j in values)
 
 
-def fit_options(args: argparse.Namespace, robot: Robot, task: RobotTask) -> FitOptions:
-    """The :class:`~extjac.augmenters.fit_plan.FitOptions` of the fit's options, each
+def plan_options(args: argparse.Namespace, robot: Robot, task: RobotTask) -> PlanOptions:
+    """The :class:`~extjac.augmenters.fit_plan.PlanOptions` of the fit's options, each
     checked against the robot in the option's own terms.
 
     Raises:
@@ -131,7 +133,7 @@ def fit_options(args: argparse.Namespace, robot: Robot, task: RobotTask) -> FitO
         region = Region(lo, hi)
     if args.center is not None and len(args.center) != robot.nx:
         raise InvalidValueError(f"--center: expected {robot.nx} values, got {len(args.center)}")
-    return FitOptions(
+    return PlanOptions(
         region=region,
         center=None if args.center is None else tuple(args.center),
         half_width=args.half_width,
@@ -159,7 +161,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace, outputs: Outputs) -> int:
     robot, task = load_task(args)
-    options = fit_options(args, robot, task)
+    options = plan_options(args, robot, task)
     if args.design == "geometric":
         return run_geometric(args, outputs, robot, task, options)
     coordinates = None if args.basis_coordinates is None else one_based(args.basis_coordinates, robot.nx,
@@ -168,9 +170,11 @@ def _run(args: argparse.Namespace, outputs: Outputs) -> int:
     assert plan.rule is not None and plan.degree is not None  # a variational plan
     basis = MonomialBasis.full(robot.nx, plan.degree, coordinates=coordinates)
     choices = plan.choices(option_name)
+    omega = plan.codistribution if plan.inspection is None else RegularCodistribution(plan.codistribution,
+                                                                                      plan.inspection)
+    settings = FitOptions(memory=args.memory, polynomials=args.polynomials)
     if args.plan:
-        ritz = plan_ritz(plan.codistribution, plan.region, basis, plan.rule, memory=args.memory,
-                         inspection=plan.inspection, polynomials=args.polynomials)
+        ritz = plan_ritz(omega, plan.region, basis, plan.rule, settings)
         code = print_plan(args, ritz, {"robot": robot.name, "frame": task.frame, "degree": plan.degree,
                                        "region": plan.region.to_dict(), "choices": choices,
                                        "excluded_joints": list(robot.excluded_joints)})
@@ -178,9 +182,8 @@ def _run(args: argparse.Namespace, outputs: Outputs) -> int:
             _print_choices(choices)
         return code
     with open_runner(args.workers, args.scheduler) as runner:
-        fit = fit_variational(task, plan.region, basis, plan.rule, codistribution=plan.codistribution,
-                              progress=stderr_progress(), inspection=plan.inspection, memory=args.memory,
-                              runner=runner, polynomials=args.polynomials)
+        fit = fit_variational(task, plan.region, basis, plan.rule, codistribution=omega, options=settings,
+                              progress=stderr_progress(), runner=runner)
     out_path = Path(args.out)
     fit.augmenter.save(out_path)
     outputs.wrote(args.out)

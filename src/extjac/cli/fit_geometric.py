@@ -25,7 +25,7 @@ import numpy as np
 
 from .._io import to_jsonable
 from ..augmenters.base import DesignInfo
-from ..augmenters.fit_plan import Decision, FitOptions, FitPlan, plan_fit
+from ..augmenters.fit_plan import Decision, FitPlan, PlanOptions, plan_fit
 from ..augmenters.foliation_design import (
     FoliationDesign,
     FoliationError,
@@ -77,7 +77,7 @@ def check_geometric_options(args: argparse.Namespace) -> None:
 
 
 def run_geometric(args: argparse.Namespace, outputs: Outputs, robot: Robot, task: RobotTask,
-                  options: FitOptions) -> int:
+                  options: PlanOptions) -> int:
     """Build (and optimise) the design over the planned region, save it, report E(h).
 
     ``options``: the fit's choices (:func:`~extjac.augmenters.fit_plan.plan_fit` plans on them).
@@ -117,7 +117,7 @@ def run_geometric(args: argparse.Namespace, outputs: Outputs, robot: Robot, task
 
 
 def _planned_design(
-    args: argparse.Namespace, robot: Robot, task: RobotTask, options: FitOptions
+    args: argparse.Namespace, robot: Robot, task: RobotTask, options: PlanOptions
 ) -> tuple[GeometricAugmenter, FitPlan, tuple[FoliationError, float] | None]:
     """The starting design and its plan: a given or known region as planned; else the
     planned box, whose default half-width is halved (up to HALVINGS times) while the
