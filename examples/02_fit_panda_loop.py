@@ -14,6 +14,7 @@ import argparse
 from pathlib import Path
 
 import extjac
+from extjac.methods import load_design
 from extjac.quadrature import GaussRule
 
 
@@ -33,7 +34,7 @@ def main() -> None:
     saved = fit.augmenter.save(args.out / "panda_h.json")
     print(f"fitted {len(fit.augmenter.coefficients_by_name())} coefficients, saved {saved}")
 
-    h = extjac.load_design(saved, hand)
+    h = load_design(saved, hand)
     loop = extjac.circle(hand, x0, radius=0.05)
     result = extjac.repeat(hand, extjac.ExtendedJacobian(h), x0, loop, cycles=2 if args.quick else 10)
     print(f"{result.status}: drift after each loop {[f'{d:.1e}' for d in result.drift]} rad")

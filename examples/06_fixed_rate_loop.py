@@ -24,6 +24,8 @@ from extjac.quadrature import GaussRule
 
 #: γ Δθ of the discrete loop: the share of the task error corrected in one tick (below 2).
 GAIN_PER_TICK = 0.2
+#: A tick run as a regulation: two Newton iterations to the next target.
+TICK = extjac.RegulateOptions(max_iterations=2, tolerance=1e-12)
 
 
 def main() -> None:
@@ -43,11 +45,11 @@ def main() -> None:
     loop = extjac.circle(hand, x0, radius=0.05, period=1.0)
     report = {}
     for inverse in (extjac.PseudoInverse(), extjac.ExtendedJacobian(fit.augmenter)):
-        traj = extjac.solve(hand, inverse, x0, loop, gamma=GAIN_PER_TICK / dt, theta_max=float(loops), discrete=True,
-                            step=dt)
+        options = extjac.SolveOptions(gamma=GAIN_PER_TICK / dt, theta_max=float(loops), discrete=True, step=dt)
+        traj = extjac.solve(hand, inverse, x0, loop, options)
         x = x0.copy()
         for tick in range(1, rate * loops + 1):
-            x = extjac.regulate(hand, inverse, x, loop(tick * dt)[0], max_iterations=2, tolerance=1e-12).x
+            x = extjac.regulate(hand, inverse, x, loop(tick * dt)[0], TICK).x
         report[inverse.name] = {"solve_status": traj.status.value,
                                 "solve_drift": float(np.linalg.norm(traj.x_final - x0)),
                                 "regulate_drift": float(np.linalg.norm(x - x0))}

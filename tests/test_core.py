@@ -29,6 +29,7 @@ import extjac
 from extjac import backend
 from extjac.augmenters.geometric_settings import GeometricSettings
 from extjac.augmenters.polynomial import random_polynomial_augmenter
+from extjac.batch import regulate_many
 from extjac.errors import ChartError, ExtjacWarning
 from extjac.inverses import ExtendedJacobian, PseudoInverse, RightInverse
 from extjac.regulation import RegulateOptions, regulate
@@ -494,13 +495,13 @@ def test_python_threads_sharing_a_task_get_the_serial_answers(panda_robot):
     goals = panda_robot.x_reference + rng.uniform(-0.5, 0.5, (60, 7))
     X0, Y = goals + rng.uniform(-0.3, 0.3, goals.shape), task.value(goals)
     serial = [regulate(task, inverse, X0[i], Y[i]).x for i in range(60)]
-    batch = extjac.regulate_many(task, inverse, X0, Y, threads=2).x
+    batch = regulate_many(task, inverse, X0, Y, threads=2).x
     found: dict[tuple[int, int], np.ndarray] = {}
 
     def work(worker: int) -> None:
         for i in range(60):
             found[(worker, i)] = regulate(task, inverse, X0[i], Y[i]).x if worker % 2 else \
-                extjac.regulate_many(task, inverse, X0[i:i + 1], Y[i:i + 1], threads=2).x[0]
+                regulate_many(task, inverse, X0[i:i + 1], Y[i:i + 1], threads=2).x[0]
 
     threads = [threading.Thread(target=work, args=(w,)) for w in range(4)]
     for t in threads:

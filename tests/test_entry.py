@@ -1,5 +1,5 @@
-"""The ``extjac`` command's entry point: a Ctrl-C while the command line loads is one
-line and exit 130; ``import extjac`` loads nothing heavy until a name is used."""
+"""The ``extjac`` command's entry point: a Ctrl-C while extjac and its command line load is
+one line and exit 130; the entry point itself loads nothing heavy before its guard."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import textwrap
 
 import pytest
 
-from extjac import _entry
+import _extjac_entry as _entry
 from extjac.cli.codes import EXIT_INTERRUPTED
 
 INTERRUPTED_IMPORT = textwrap.dedent("""
@@ -33,7 +33,7 @@ INTERRUPTED_IMPORT = textwrap.dedent("""
             raise AssertionError("the signal never came")
 
     sys.meta_path.insert(0, Interrupt())
-    from extjac._entry import main
+    from _extjac_entry import main
     sys.exit(main(["fit", "--out", sys.argv[1]]))
 """)
 
@@ -62,22 +62,27 @@ def test_the_console_script_is_the_entry_point():
     from importlib.metadata import entry_points
 
     (script,) = [e for e in entry_points(group="console_scripts") if e.name == "extjac"]
-    assert script.value == "extjac._entry:main"
+    assert script.value == "_extjac_entry:main"
 
 
-def test_import_extjac_loads_no_dependency_until_a_name_is_used():
-    """And the names resolve as before the package was lazy: a function stays the
-    function once its module is imported (``extjac.regulate`` after ``extjac.regulation``),
-    and the package's modules are its attributes."""
-    probe = ("import sys, extjac; before = {m for m in ('numpy', 'scipy', 'pinocchio') if m in sys.modules}; "
-             "extjac.FrameTaskMap; after = {m for m in ('numpy', 'pinocchio') if m in sys.modules}; "
-             "print(sorted(before), sorted(after), 'FrameTaskMap' in dir(extjac))")
-    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=True)
-    assert done.stdout.strip() == "[] ['numpy', 'pinocchio'] True"
-    probe = ("import extjac, types; from extjac import Regulation, regulate; from extjac import *; "
-             "print(callable(regulate), isinstance(extjac.solver, types.ModuleType), extjac.solve is solve)")
-    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=True)
-    assert done.stdout.strip() == "True True True"
+def test_the_entry_point_loads_nothing_before_its_guard():
+    """Importing the console script's module loads neither extjac nor numpy: both load
+    inside the guard."""
+    probe = ("import sys, _extjac_entry; "
+             "print(sorted(m for m in ('extjac', 'numpy', 'scipy', 'pinocchio') if m in sys.modules))")
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300, check=True)
+    assert done.stdout.strip() == "[]"
+
+
+def test_the_package_names_what_a_user_needs_and_nothing_lazy():
+    """``import extjac`` is the short explicit list: every name of ``__all__`` is bound
+    once the import returns, and a function keeps its name beside its module."""
+    probe = ("import extjac, types; from extjac import *; "
+             "print(all(n in vars(extjac) for n in extjac.__all__), callable(extjac.regulate), "
+             "isinstance(extjac.regulation, types.ModuleType), extjac.solve is solve, len(extjac.__all__))")
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300, check=True)
+    flags, count = done.stdout.split()[:-1], int(done.stdout.split()[-1])
+    assert flags == ["True", "True", "True", "True"] and count <= 30
 
 
 def test_no_module_of_the_package_is_named_like_a_public_name():
@@ -96,7 +101,7 @@ def test_the_entry_point_runs_the_command_line(capsys):
     assert "polycrank" in capsys.readouterr().out.lower()
 
 
-def test_python_dash_m_extjac_uses_the_entry_point():
+def test_python_dash_m_extjac_runs_the_command_line():
     done = subprocess.run([sys.executable, "-m", "extjac", "solve", "--gamma", "x"], capture_output=True, text=True,
                           timeout=120)
     assert done.returncode == 2 and done.stderr.count("\n") == 1 and "Traceback" not in done.stderr

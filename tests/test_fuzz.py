@@ -22,9 +22,9 @@ from typing import Any
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import extjac
 from extjac import polycrank as pc
 from extjac.cli import main
+from extjac.robot import polycrank_urdf_path
 
 SETTINGS = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
 
@@ -201,7 +201,7 @@ def test_mutated_augmenter_files(data):
     _fuzz(["solve", "--method", "h.json", "--max-steps", "400", "--json"], files={"h.json": data})
 
 
-VALID_URDF = extjac.polycrank_urdf_path().read_text()
+VALID_URDF = polycrank_urdf_path().read_text()
 URDF_NUMBERS = list(re.finditer(r'"(-?[0-9.eE+-]+(?: -?[0-9.eE+-]+)*)"', VALID_URDF))
 URDF_TAGS = list(re.finditer(r"<(joint|link|limit|axis|origin)\b[^>]*/?>", VALID_URDF))
 

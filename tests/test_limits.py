@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from extjac import JointLimits, JointMap
 from extjac.errors import InvalidValueError, ShapeError
+from extjac.robot import JointLimits, JointMap
 
 TWO_PI = 2 * np.pi
 

@@ -14,6 +14,7 @@ import pytest
 import extjac
 from browser import LOADED, browser
 from extjac import polycrank as pc
+from extjac.errors import ExtjacWarning, InvalidValueError, ViewerError
 from extjac.inverses import PseudoInverse
 from extjac.solver import SolveOptions, solve
 from extjac.viz.meshcat import build_animation, write_animation_html
@@ -167,7 +168,7 @@ def test_page_size_budgets(polycrank_robot, panda_robot, problem1, tmp_path):
 
 
 def test_a_page_above_its_budget_says_so(polycrank_robot, problem1, tmp_path):
-    with pytest.warns(extjac.ExtjacWarning, match=r"above its 1 MB budget"):
+    with pytest.warns(ExtjacWarning, match=r"above its 1 MB budget"):
         page = write_animation_html(polycrank_robot, problem1, tmp_path / "long.html", seconds=120.0)
     assert not page.within_budget and page.path.is_file()
 
@@ -285,7 +286,7 @@ def test_a_dead_server_is_a_viewer_error(polycrank_robot, problem1, tmp_path):
     try:
         os.kill(scene.server.pid, signal.SIGKILL)
         scene.vis.window.zmq_socket.setsockopt(zmq.RCVTIMEO, 200)  # instead of REPLY_TIMEOUT_S
-        with pytest.raises(extjac.ViewerError, match=r"the meshcat server stopped answering"), \
+        with pytest.raises(ViewerError, match=r"the meshcat server stopped answering"), \
                 viewer._server_replies():
             scene.vis.static_html()
     finally:
@@ -354,7 +355,7 @@ def test_animation_of_a_urdf_whose_meshes_are_missing(tmp_path):
     urdf = tmp_path / "tinybot.urdf"
     urdf.write_text(tinybot())
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", extjac.ExtjacWarning)
+        warnings.simplefilter("ignore", ExtjacWarning)
         robot = extjac.load_robot(urdf)
     task = extjac.FrameTaskMap(robot, "tip", "position")
     x0 = np.array([0.2, 0.5, -0.6, 0.4])
@@ -493,7 +494,7 @@ def test_a_trajectory_with_nan_is_refused(polycrank_robot, problem1, tmp_path):
     import dataclasses
 
     bad = dataclasses.replace(problem1["pinv"], x=problem1["pinv"].x * np.nan)
-    with pytest.raises(extjac.InvalidValueError, match=r"cannot animate 'pinv': its trajectory holds non-finite"):
+    with pytest.raises(InvalidValueError, match=r"cannot animate 'pinv': its trajectory holds non-finite"):
         write_animation_html(polycrank_robot, {"pinv": bad}, tmp_path / "nan.html")
     assert not (tmp_path / "nan.html").exists()
 
@@ -510,8 +511,8 @@ def test_a_trajectory_with_nan_is_refused(polycrank_robot, problem1, tmp_path):
     ({"seconds": np.complex128(6 + 1j)}, r"seconds must be a finite number"),
 ])
 def test_bad_frame_rates_and_lengths_are_refused(polycrank_robot, problem1, tmp_path, options, message):
-    with pytest.raises(extjac.InvalidValueError, match=message):
+    with pytest.raises(InvalidValueError, match=message):
         write_animation_html(polycrank_robot, problem1, tmp_path / "x.html", **options)
-    with pytest.raises(extjac.InvalidValueError, match=message):
+    with pytest.raises(InvalidValueError, match=message):
         build_animation(polycrank_robot, problem1, **options)
     assert not (tmp_path / "x.html").exists() and not psutil.Process().children(recursive=True)

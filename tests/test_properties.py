@@ -20,6 +20,7 @@ from extjac.augmenters.polynomial import load_augmenter
 from extjac.codistribution import TaskCodistribution
 from extjac.inverses import ExtendedJacobian, PseudoInverse
 from extjac.quadrature import GaussRule, Region
+from extjac.robot import polycrank_urdf_path
 from helpers import PANDA_FINGERS, central_difference, wrap_angle
 
 FAST = dict(deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow,
@@ -29,7 +30,7 @@ unit7 = st.lists(st.floats(0.0, 1.0), min_size=7, max_size=7).map(np.array)
 
 ROBOT = extjac.load_robot("polycrank")
 TASK = extjac.FrameTaskMap(ROBOT, "tool", "zxz")
-URDF = yourdfpy.URDF.load(str(extjac.polycrank_urdf_path()), load_meshes=False, build_collision_scene_graph=False)
+URDF = yourdfpy.URDF.load(str(polycrank_urdf_path()), load_meshes=False, build_collision_scene_graph=False)
 PANDA = extjac.load_robot("panda", lock_joints=PANDA_FINGERS)
 HAND = extjac.FrameTaskMap(PANDA, "panda_hand", "zyx")
 PANDA_BOX = Region.around(PANDA.x_reference, 0.4, PANDA.lower_limits, PANDA.upper_limits)

@@ -23,7 +23,7 @@ from extjac.errors import (
     UnsupportedJointError,
     URDFError,
 )
-from extjac.robot import JointMap
+from extjac.robot import JointMap, polycrank_urdf_path
 from helpers import regular_polycrank_configurations
 
 # ----------------------------------------------------------------------------- POLYCRANK
@@ -50,7 +50,7 @@ def test_coordinate_changes_round_trip(polycrank_robot):
 
 
 def test_yourdfpy_gives_the_same_tool_placement(polycrank_robot):
-    path = extjac.polycrank_urdf_path()
+    path = polycrank_urdf_path()
     urdf = yourdfpy.URDF.load(str(path), load_meshes=False, build_collision_scene_graph=False)
     assert urdf.validate()
     assert urdf.actuated_joint_names == polycrank_robot.joint_names
@@ -67,7 +67,7 @@ def test_yourdfpy_gives_the_same_tool_placement(polycrank_robot):
 
 
 def test_polycrank_urdf_has_inertias_and_primitive_geometry():
-    urdf = yourdfpy.URDF.load(str(extjac.polycrank_urdf_path()), load_meshes=False)
+    urdf = yourdfpy.URDF.load(str(polycrank_urdf_path()), load_meshes=False)
     moving = [f"link{i}" for i in range(1, 8)]
     for name in moving:
         link = urdf.link_map[name]
@@ -81,7 +81,7 @@ def test_polycrank_urdf_has_inertias_and_primitive_geometry():
 
 
 def test_polycrank_description_is_found_from_any_directory(tmp_path):
-    code = "import extjac; print(extjac.polycrank_urdf_path()); print(extjac.load_robot('polycrank').nx)"
+    code = "import extjac; print(extjac.robot.polycrank_urdf_path()); print(extjac.load_robot('polycrank').nx)"
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
@@ -125,7 +125,7 @@ def test_free_flyer_robot_is_refused_clearly():
 
 
 def test_load_from_urdf_path(tmp_path):
-    robot = extjac.load_robot(str(extjac.polycrank_urdf_path()))
+    robot = extjac.load_robot(str(polycrank_urdf_path()))
     assert robot.nx == 7 and robot.joint_map.is_identity  # a plain URDF knows no x = T q
     assert robot.name == "polycrank"
 

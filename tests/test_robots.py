@@ -17,6 +17,7 @@ from extjac.errors import ExtjacWarning, InvalidValueError, URDFError
 from extjac.inverses import ExtendedJacobian, PseudoInverse
 from extjac.methods import MethodOptions, make_inverse
 from extjac.quadrature import GaussRule, Region
+from extjac.robot import polycrank_urdf_path
 from extjac.solver import solve
 from helpers import BOX_STL, central_difference
 
@@ -176,7 +177,7 @@ def test_frame_fixed_to_the_base(panda_robot):
 
 
 def test_task_larger_than_the_robot():
-    robot = extjac.load_robot(extjac.polycrank_urdf_path(), lock_joints=["joint6", "joint7"])
+    robot = extjac.load_robot(polycrank_urdf_path(), lock_joints=["joint6", "joint7"])
     with pytest.raises(InvalidValueError, match="dimension 6 .* only 5 joints"):
         extjac.FrameTaskMap(robot, "tool", "zxz")
 

@@ -408,7 +408,7 @@ def test_the_paper_runs_end_within_the_default_tolerance(polycrank_task):
 
 
 def test_bad_limit_mode(polycrank_task):
-    with pytest.raises(extjac.InvalidValueError, match="limits must be 'report', 'clamp' or 'ignore', got 'cut'"):
+    with pytest.raises(InvalidValueError, match="limits must be 'report', 'clamp' or 'ignore', got 'cut'"):
         solve(polycrank_task, PseudoInverse(), pc.PROBLEM_1.x0, pc.PROBLEM_1.target, SolveOptions(limits="cut"))
 
 

@@ -7,7 +7,9 @@ import json
 import numpy as np
 import pytest
 
-from extjac import Singularity, SingularityError, Status
+from extjac import Status
+from extjac.errors import SingularityError
+from extjac.status import Singularity
 
 
 def test_a_status_is_its_value_everywhere():

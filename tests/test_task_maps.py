@@ -26,7 +26,7 @@ def test_panda_jacobian_matches_finite_differences(panda_robot, panda_configs, c
         ref = task.value(x)
         try:
             J = task.jacobian(x, reference=ref)
-        except extjac.ChartError:
+        except ChartError:
             continue  # this orientation is at the chart's gimbal lock
         J_fd = central_difference(lambda y, ref=ref: task.value(y, reference=ref), x)
         assert np.max(np.abs(J - J_fd)) <= 1e-7

@@ -107,8 +107,8 @@ def test_no_import_cycle():
     aside, as Python runs a package's __init__ before its modules)."""
     modules = _modules()
     graph = {name: _imports(name, path, modules) for name, path in modules.items()}
-    # python -m extjac and the console script: the entry point, which loads the command line
-    assert "extjac._entry" in graph["extjac.__main__"] and "extjac.cli.main" in graph["extjac._entry"]
+    # python -m extjac: the command line
+    assert "extjac.cli.main" in graph["extjac.__main__"]
     cycle = _cycle(graph)
     assert cycle is None, " -> ".join(cycle or [])
 
@@ -116,7 +116,7 @@ def test_no_import_cycle():
 def test_the_library_does_not_import_the_command_line_or_the_benchmarks():
     modules = _modules()
     for name, path in modules.items():
-        if name.startswith(("extjac.cli", "extjac.bench", "extjac.__main__", "extjac._entry")):
+        if name.startswith(("extjac.cli", "extjac.bench", "extjac.__main__")):
             continue
         bad = {m for m in _imports(name, path, modules) if m.startswith(("extjac.cli", "extjac.bench"))}
         assert not bad, f"{name} imports {sorted(bad)}"

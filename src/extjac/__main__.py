@@ -1,6 +1,6 @@
 """``python -m extjac``: the command line (:mod:`extjac.cli`)."""
 
-from ._entry import main
+from .cli.main import main
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -1,6 +1,7 @@
-"""The ``extjac`` command's entry point: loads the command line inside a guard, so that
-a Ctrl-C while numpy, scipy and Pinocchio load is one line and exit 130, as it is
-once the command runs (a traceback otherwise)."""
+"""The ``extjac`` command's entry point: loads extjac and its command line inside a guard,
+so that a Ctrl-C while numpy, scipy and Pinocchio load is one line and exit 130, as it is
+once the command runs (a traceback otherwise). A package of its own beside ``extjac``:
+importing anything inside ``extjac`` loads those dependencies first."""
 
 from __future__ import annotations
 
@@ -29,7 +30,7 @@ def main(argv: list[str] | None = None) -> int:
     interrupts = _Interrupts()
     previous = signal.signal(signal.SIGINT, interrupts)
     try:
-        from .cli.main import main as run
+        from extjac.cli.main import main as run
     except (KeyboardInterrupt, ImportError):
         if not interrupts.seen:
             raise  # a real ImportError: a broken installation says so
