@@ -45,7 +45,7 @@ EPS = float(np.finfo(float).eps)
 N_POINTS = 50  # random configurations per robot and chart
 ATOL = 1e-12  # one-point kinematics
 SOLVE_C = 64.0  # constant of the ε κ forward-error bound of a backward-stable solve
-SCREEN = 3000.0  # extjac.inverses._SCREEN: exact conditions within this factor of cond_max
+SCREEN = 3000.0  # the core's kScreen: its conditions are the 2-norm ones within this factor of cond_max
 
 
 def both(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> tuple[Any, Any]:
@@ -188,12 +188,12 @@ def assert_same_step(inverse: RightInverse, x: np.ndarray, J: np.ndarray, v: np.
     else:
         assert sc is None
     threshold = inverse.cond_max / SCREEN
-    if cc > threshold and cp > threshold:  # both exact: the 2-norm condition number
+    assert abs(cp - kappa) <= SOLVE_C * EPS * kappa * kappa, (cp, kappa)  # the reference's: always the 2-norm one
+    if cc > threshold:  # the core's is the 2-norm one too
         assert abs(cc - cp) <= SOLVE_C * EPS * kappa * kappa, (cc, cp)
         assert abs(cc - kappa) <= SOLVE_C * EPS * kappa * kappa, (cc, kappa)
-    else:  # both only say "far from singular"; the core's κ₁ is exact, LAPACK's a lower bound
-        assert cc <= threshold and cp <= threshold, (cc, cp, threshold)
-        assert cp <= cc * (1 + 1e-10), (cp, cc)
+    else:  # the core's exact κ₁ only says "far from singular": κ₂ ≤ n κ₁ keeps the verdict
+        assert cp <= J.shape[1] * cc * (1 + 1e-10) < inverse.cond_max, (cp, cc)
         assert cc >= kappa / J.shape[1] * (1 - 1e-10), (cc, kappa)  # κ₂ ≤ n κ₁
     # J J# v = v (not damped); Dh J# v = 0 (extended): residuals of a backward-stable solve
     A = inverted_matrix(inverse, x, J) if isinstance(inverse, ExtendedJacobian) else J
@@ -542,16 +542,23 @@ def test_the_deadline_is_the_callers_own(panda_robot):
 
 
 def test_a_changed_parameter_rebuilds_the_core_object(panda_robot):
-    """The core copies what it needs; a caller changing a chart's tolerance, a design's
-    steps or a map's coefficients gets the same answer as the reference, not a stale one."""
+    """The core copies what it needs; a caller changing a chart's tolerance (a new task
+    map: the map is frozen), a design's steps or a map's coefficients gets the same
+    answer as the reference, not a stale one."""
+    from dataclasses import FrozenInstanceError
+
     from extjac.augmenters.geometric import GeometricAugmenter
     from extjac.augmenters.polynomial import PolynomialAugmenter
+    from extjac.charts import EulerChart
 
     task = extjac.FrameTaskMap(extjac.load_robot("polycrank"), "tool", "zxz")
     x = np.array([0.8, 2.356194, 1.570796, 0.0, 0.0, 0.523599, 1.570796])
     y = task.value(x + 0.05)
-    task.value_and_jacobian_one(x, y)  # the core task built with the default tolerance
-    task.chart.singular_tol = 10.0  # now every rotation is "singular"
+    task.value_and_jacobian_one(x, y)  # regular with the default tolerance
+    strict = EulerChart("zxz", singular_tol=10.0)  # every rotation is "singular"
+    with pytest.raises(FrozenInstanceError):
+        task.chart = strict
+    task = extjac.FrameTaskMap(task.robot, "tool", strict)
     for which in ("core", "python"):
         with backend.use(which), pytest.raises(ChartError):
             task.value_and_jacobian_one(x, y)

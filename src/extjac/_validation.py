@@ -130,21 +130,6 @@ def plain_vector(value: ArrayLike, size: int) -> np.ndarray | None:
     return None
 
 
-def plain_point(
-    x: ArrayLike, reference: ArrayLike | None, n: int, m: int
-) -> tuple[np.ndarray, np.ndarray | None] | None:
-    """(x, reference) for a task map's one-point hot path when x is one finite point of n
-    values (the reference then converted, or :class:`InvalidValueError` / ShapeError
-    naming what is wrong), else None: x goes through the batch machinery."""
-    point = plain_vector(x, n)
-    if point is None:
-        return None
-    ref = None if reference is None else plain_vector(reference, m)
-    if reference is not None and ref is None:
-        ref = as_point(reference, m, "reference")  # converts it, or names what is wrong
-    return point, ref
-
-
 def integer(value: object, name: str, *, minimum: int | None = None, maximum: int | None = None) -> int:
     """``value`` as an int, or :class:`InvalidValueError` naming ``name`` and the valid range.
 

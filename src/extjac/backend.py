@@ -19,7 +19,7 @@ from types import ModuleType
 
 from .errors import BackendError, ExtjacWarning
 
-__all__ = ["BACKENDS", "active", "available", "core", "threads", "unavailable_reason", "use"]
+__all__ = ["BACKENDS", "active", "available", "compiled", "core", "threads", "unavailable_reason", "use"]
 
 #: The implementations: the compiled core, and the Python reference.
 BACKENDS = ("core", "python")
@@ -87,6 +87,15 @@ def core() -> ModuleType | None:
             raise BackendError(f"the compiled core was asked for but is unavailable: {_reason}")
         _warn_once()
     return module
+
+
+def compiled() -> ModuleType | None:
+    """The core module where it can be loaded, whichever backend is selected, else None.
+
+    What an object builds its compiled twin with, once, when it is made; its hot
+    paths still ask :func:`core` at every call, so the selection stays the caller's.
+    """
+    return _load()
 
 
 def _warn_once() -> None:

@@ -12,20 +12,24 @@ Both work on one configuration (x of shape (n,), J of shape (m, n)) or a batch
 is the condition number of the matrix it inverts (J, or [J; Dh]), and
 :meth:`RightInverse.check` raises :class:`~extjac.errors.SingularityError` above
 ``cond_max``.
+
+Each is frozen (a changed setting is a new object). The batched numpy code here is
+the reference; the compiled twin (:meth:`RightInverse.core_inverse`), built once with
+the inverse, serves :meth:`RightInverse.apply_one` where the core is active.
 """
 
 from __future__ import annotations
 
 import contextlib
 from abc import ABC, abstractmethod
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.linalg import lapack
 
 from . import backend
+from ._frozen import Frozen
 from ._validation import as_points, check_finite, describe, real
 from .augmenters.base import Augmenter
 from .errors import InvalidValueError, ShapeError, SingularityError
@@ -77,13 +81,6 @@ def check_damping(value: object, name: str = "damping") -> float:
     """
     return real(value, name, minimum=0.0, maximum=MAX_DAMPING)
 
-#: The one-point path screens with LAPACK's 1-norm condition estimate and computes the
-#: exact 2-norm condition number (SVD) only when the estimate is within this factor of
-#: ``cond_max``. κ₂ ≤ n κ₁ and the estimator is a lower bound on κ₁ that is in practice
-#: within a factor of 3 (Higham 1988), so for n ≤ 100 an estimate below
-#: cond_max / 3000 cannot hide a condition number above cond_max.
-_SCREEN = 3000.0
-
 
 class OneStep(NamedTuple):
     """J#(x) v at one configuration, with what the solver checks after each step.
@@ -92,15 +89,26 @@ class OneStep(NamedTuple):
         dx: J#(x) v, shape (n,). Where the matrix cannot be inverted at all
             (``condition`` inf) it is not a step: the solvers read the infinite
             condition (or the non-finite dx) as the singularity status.
-        condition: Condition number of the inverted matrix. Exact (2-norm, SVD) when
-            it is within a factor 3000 of ``cond_max``; elsewhere LAPACK's 1-norm
-            estimate, which then only serves to say "far from singular".
+        condition: Condition number of the inverted matrix: the 2-norm one σ_max/σ_min
+            from the Python reference. The core gives it too within a factor 3000 of
+            ``cond_max``; below that it gives the exact 1-norm condition number κ₁,
+            which only serves to say "far from singular" (κ₂ ≤ n κ₁ < cond_max).
         sign: Sign of det of the inverted square matrix, or None.
     """
 
     dx: np.ndarray
     condition: float
     sign: float | None
+
+
+def _guarded(cond: float, n: int, solve: Callable[[], tuple[np.ndarray, float | None]]) -> OneStep:
+    """The step ``solve()`` gives (dx, sign) at condition ``cond``, or no step (NaN dx,
+    infinite condition, as the core answers) where the matrix cannot be inverted."""
+    if cond < np.inf:
+        with contextlib.suppress(np.linalg.LinAlgError):  # an exactly zero pivot the SVD did not see
+            dx, sign = solve()
+            return OneStep(dx, cond, sign)
+    return OneStep(np.full(n, np.nan), float("inf"), None)
 
 
 def _condition(A: np.ndarray) -> np.ndarray:
@@ -125,7 +133,7 @@ def _real_matrix(J: ArrayLike) -> np.ndarray:
     return arr
 
 
-class RightInverse(ABC):
+class RightInverse(Frozen, ABC):
     """A right inverse J#(x) of the task Jacobian.
 
     Attributes:
@@ -133,13 +141,15 @@ class RightInverse(ABC):
     """
 
     cond_max: float = DEFAULT_COND_MAX
+    #: The compiled twin, built with the inverse (None: the core does not hold it).
+    _twin: Any = None
 
     @property
     @abstractmethod
     def name(self) -> str:
         """A short name for reports (``"pinv"``, ``"eq28"``, ...)."""
 
-    def check_task(self, task_map: TaskMap) -> None:  # noqa: B027 - accepting every task is the default
+    def check_task(self, task_map: TaskMap) -> None:
         """Refuse a task this inverse cannot serve (default: accept any)."""
 
     @property
@@ -168,25 +178,29 @@ class RightInverse(ABC):
         return None
 
     def core_inverse(self) -> Any | None:
-        """This inverse in the compiled core (an ``extjac._core.Inverse``), or None: then
-        the solvers call :meth:`apply_one`. None by default and with the Python backend."""
-        return None
+        """This inverse's compiled twin (``extjac._core.Inverse``, built with it), or None: then
+        the solvers call :meth:`apply_one`. None for an inverse the core does not hold, and
+        whenever the Python backend is selected (:mod:`extjac.backend`, asked at every call)."""
+        return self._twin if backend.core() is not None else None
 
     def apply_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
         """J#(x) v at one configuration (x (n,), J (m, n), v (m,)), with its condition.
 
         The solvers' hot path: the arguments must be finite float arrays of those
-        shapes, nothing is checked here (the public :meth:`apply` checks).
-        Subclasses answer it with a few LAPACK calls. This default uses
-        :meth:`apply`, :meth:`condition` and :meth:`orientation`.
+        shapes, nothing is checked here (the public :meth:`apply` checks). The
+        compiled twin answers where the core is active, else the Python reference
+        with one point: the exact condition number, and no step (NaN dx, infinite
+        condition) where the matrix cannot be inverted.
         """
-        return OneStep(self.apply(x, J, v), float(self.condition(x, J)), self.orientation(x, J))
+        core = self.core_inverse()
+        if core is not None:
+            return OneStep(*core.step(x, J, v))
+        return self._reference_one(x, J, v)
 
-    def _exact_if_close(self, estimate: float, A: np.ndarray) -> float:
-        """The exact condition number of A when the estimate comes near ``cond_max``."""
-        if estimate * _SCREEN <= self.cond_max:
-            return estimate
-        return float(_condition(A))
+    def _reference_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
+        """The Python reference at one point. This default, for an inverse of the user's
+        own, uses :meth:`apply`, :meth:`condition` and :meth:`orientation`."""
+        return OneStep(self.apply(x, J, v), float(self.condition(x, J)), self.orientation(x, J))
 
     def _checked(self, x: ArrayLike, J: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """x and J as float arrays of matching shapes, at the public boundary.
@@ -231,7 +245,7 @@ class RightInverse(ABC):
     #: Whether the inverse needs n > m (the extended Jacobian has something to extend).
     needs_redundancy: bool = False
 
-    def _check_extension(self, J: np.ndarray) -> None:  # noqa: B027 - no constraint by default
+    def _check_extension(self, J: np.ndarray) -> None:
         """Refuse a Jacobian this inverse cannot extend (default: accept any)."""
 
     def classify(self, x: np.ndarray, J: np.ndarray) -> str:
@@ -263,7 +277,13 @@ class PseudoInverse(RightInverse):
     def __init__(self, cond_max: float = DEFAULT_COND_MAX, damping: float = 0.0):
         self.cond_max = check_cond_max(cond_max)
         self.damping = check_damping(damping)
-        self._core: tuple[tuple[float, float], Any] | None = None
+        module = backend.compiled()
+        self._twin = None if module is None else module.PseudoInverse(self.cond_max, self.damping)
+        self._freeze()
+
+    def __reduce__(self) -> tuple[type[PseudoInverse], tuple[float, float]]:
+        """Pickled as its settings: the compiled twin is built again where it is unpickled."""
+        return (PseudoInverse, (self.cond_max, self.damping))
 
     @property
     def name(self) -> str:
@@ -290,35 +310,8 @@ class PseudoInverse(RightInverse):
         w = np.linalg.solve(np.swapaxes(R, -1, -2), v[..., None])
         return (Q @ w)[..., 0]
 
-    def core_inverse(self) -> Any | None:
-        module = backend.core()
-        if module is None:
-            return None
-        key = (self.cond_max, self.damping)
-        if self._core is None or self._core[0] != key:  # attributes a caller may have changed
-            self._core = (key, module.PseudoInverse(*key))
-        return self._core[1]
-
-    def apply_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
-        core = self.core_inverse()
-        if core is not None:
-            return OneStep(*core.step(x, J, v))
-        if self.damping:
-            return super().apply_one(x, J, v)
-        # One point through LAPACK directly: numpy's batched qr and solve cost several times
-        # more for one small matrix; dgelss (SVD, one call) is slower too, as it copies J to
-        # Fortran order (J.T here needs no copy).
-        m, n = J.shape
-        qr, tau, _, info = lapack.dgeqrf(J.T)
-        R = qr[:m, :m]
-        w, info_t = lapack.dtrtrs(R, v, lower=0, trans=1)
-        rcond, _ = lapack.dtrcon(R, norm="1", uplo="U", diag="N")
-        if info or info_t or not rcond > 0:
-            return OneStep(np.full(n, np.nan), float("inf"), None)
-        y = np.zeros((n, 1))
-        y[:m, 0] = w
-        dx, _, _ = lapack.dormqr("L", "N", qr, tau, y, n)
-        return OneStep(dx[:, 0], self._exact_if_close(1.0 / rcond, J), None)
+    def _reference_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
+        return _guarded(float(self._conditions(J)), J.shape[1], lambda: (self._apply(J, v), None))
 
     def matrix(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
         x, J = self._checked(x, J)
@@ -329,6 +322,10 @@ class PseudoInverse(RightInverse):
 
     def condition(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
         x, J = self._checked(x, J)
+        return self._conditions(J)
+
+    def _conditions(self, J: np.ndarray) -> np.ndarray:
+        """κ(J), or κ(J Jᵀ + λ² I)^{1/2} when damped, of checked J (m, n) or (N, m, n)."""
         if self.damping:
             return np.sqrt(_condition(self._damped(J)))
         return _condition(J)
@@ -356,7 +353,12 @@ class ExtendedJacobian(RightInverse):
         self.augmenter = augmenter
         self.cond_max = check_cond_max(cond_max)
         self._name = name
-        self._core: tuple[tuple[float, Any], Any] | None = None
+        self._twin = _extended_twin(augmenter, self.cond_max)
+        self._freeze()
+
+    def __reduce__(self) -> tuple[type[ExtendedJacobian], tuple[Augmenter, float, str | None]]:
+        """Pickled as its augmenter and settings: the compiled twin is built again where it is unpickled."""
+        return (ExtendedJacobian, (self.augmenter, self.cond_max, self._name))
 
     @property
     def name(self) -> str:
@@ -388,54 +390,32 @@ class ExtendedJacobian(RightInverse):
         """[J; Dh(x)] of checked arguments."""
         return np.concatenate([J, self.augmenter.differential(x)], axis=-2)
 
+    @staticmethod
+    def _solve(A: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """dx with [J; Dh] dx = (v, 0), for A = [J; Dh] of shape (n, n) or (N, n, n)."""
+        r = A.shape[-1] - v.shape[-1]
+        rhs = np.concatenate([v, np.zeros(v.shape[:-1] + (r,))], axis=-1)
+        return np.linalg.solve(A, rhs[..., None])[..., 0]
+
     def apply(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> np.ndarray:
         x, J, v = self._checked_with(x, J, v)
-        JE = self._extended(x, J)
-        r = JE.shape[-1] - J.shape[-2]
-        rhs = np.concatenate([v, np.zeros(v.shape[:-1] + (r,))], axis=-1)
+        A = self._extended(x, J)
         with self._singular_as_error(x, J):
-            return np.linalg.solve(JE, rhs[..., None])[..., 0]
-
-    def core_inverse(self) -> Any | None:
-        """The core's extended Jacobian when the core holds the augmenter too, else None."""
-        augmenter = self.augmenter.core_augmenter()  # None with the Python backend
-        if augmenter is None:
-            return None
-        core = self._core
-        if core is None or core[0][1] is not augmenter or core[0][0] != self.cond_max:
-            module = backend.core()
-            assert module is not None  # the augmenter came from it
-            core = self._core = ((self.cond_max, augmenter), module.ExtendedJacobian(augmenter, self.cond_max))
-        return core[1]
+            return self._solve(A, v)
 
     def apply_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
         core = self.core_inverse()
         if core is not None:
             return OneStep(*core.step(x, J, v))
         module = backend.core()
-        if module is not None:  # an augmenter of the user's own: its Dh, the core's solve
+        if module is not None:  # an augmenter the core does not hold: its Dh, the core's solve
             return OneStep(*module.extended_step(J, self.augmenter.differential_one(x), v, self.cond_max))
-        m, n = J.shape
+        return self._reference_one(x, J, v)
+
+    def _reference_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
         A = np.concatenate((J, self.augmenter.differential_one(x)))
-        anorm = lapack.dlange("1", A)
-        lu, piv, info = lapack.dgetrf(A)
-        if info != 0 or not np.isfinite(anorm):  # an exactly zero pivot, or bad Dh
-            return OneStep(np.full(n, np.nan), float("inf"), None)
-        rcond, _ = lapack.dgecon(lu, anorm)
-        rhs = np.zeros(n)
-        rhs[:m] = v
-        dx, _ = lapack.dgetrs(lu, piv, rhs)
-        # det = Π u_ii times the sign of the row permutation (piv is 0-based)
-        flips = 0  # plain-list loops: cheaper than numpy reductions for n of about 7
-        for i, p in enumerate(piv.tolist()):
-            if p != i:
-                flips += 1
-        for d in lu.diagonal().tolist():
-            if d < 0:
-                flips += 1
-        sign = -1.0 if flips % 2 else 1.0
-        cond = self._exact_if_close(1.0 / rcond, A) if rcond > 0 else float("inf")
-        return OneStep(dx, cond, sign)
+        cond = float(_condition(A)) if np.all(np.isfinite(A)) else np.inf  # a bad Dh of the user's own
+        return _guarded(cond, J.shape[1], lambda: (self._solve(A, v), _det_sign(A)))
 
     def matrix(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
         x, J = self._checked(x, J)
@@ -446,4 +426,25 @@ class ExtendedJacobian(RightInverse):
         return _condition(self.extended(x, J))
 
     def orientation(self, x: np.ndarray, J: np.ndarray) -> float | None:
-        return float(np.sign(np.linalg.det(self.extended(x, J))))
+        return _det_sign(self.extended(x, J))
+
+
+def _det_sign(A: np.ndarray) -> float:
+    """The sign of det A (of an LU factorisation: the pivots' signs and the permutation's)."""
+    return float(np.sign(np.linalg.det(A)))
+
+
+def _extended_twin(augmenter: Augmenter, cond_max: float) -> Any | None:
+    """The core's extended Jacobian on the augmenter's compiled twin, or None where the
+    core cannot be loaded or does not hold the augmenter.
+
+    The augmenter's twin is asked for with the core selected: it was built when the
+    augmenter was made, and its :meth:`~extjac.augmenters.base.Augmenter.core_augmenter`
+    answers None while the Python backend is selected.
+    """
+    module = backend.compiled()
+    if module is None:
+        return None
+    with backend.use("core"):
+        twin = augmenter.core_augmenter()
+    return None if twin is None else module.ExtendedJacobian(twin, cond_max)

@@ -13,6 +13,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .._frozen import Frozen
 from .._validation import as_points
 from ..robot import JointLimits
 
@@ -30,13 +31,14 @@ class TaskIdentity(NamedTuple):
     chart: str = ""
 
 
-class TaskMap(ABC):
+class TaskMap(Frozen, ABC):
     """A task map k: R^n → R^m with Jacobian J = Dk, batched over configurations.
 
     The contract every design, solver and report relies on. Subclasses set ``n`` and
     ``m`` and implement :meth:`value` and :meth:`jacobian`; they override the rest
     where they know better (a robot's task knows its limits, reference configuration,
-    identity, and a chart-free Jacobian).
+    identity, and a chart-free Jacobian). The robots' maps are frozen (a changed frame
+    or chart is a new map): they end their ``__init__`` with ``self._freeze()``.
 
     Attributes:
         n: Joint-space dimension.
@@ -102,7 +104,7 @@ class TaskMap(ABC):
         return self.value_and_jacobian(x, reference)
 
     def core_task(self) -> Any | None:
-        """This map in the compiled core (``extjac._core.FrameTask``), or None: then the
+        """This map's compiled twin (``extjac._core.FrameTask``), or None: then the
         solvers call its Python methods. None by default, and whenever the Python
         backend is selected (:mod:`extjac.backend`)."""
         return None

@@ -102,17 +102,9 @@ class FrameTaskMap(RobotTaskMap):
         self.identity = TaskIdentity(robot.name, self.frame, self.chart.name)
         self._data = robot.model.createData()
         self._pin = pin
-        # one-point hot path: q = q_neutral + T⁻¹ (x − c) when every joint has one
-        # angle coordinate (no unbounded joints stored as cos/sin)
-        jm = robot.joint_map
-        self._linear_q = robot.q_is_affine_in_x
-        self._identity_map = jm.is_identity
-        self._Tinv, self._c, self._q0 = jm.inverse_matrix, jm.offset, np.array(robot.q_neutral)
-        self._q0_zero, self._c_zero = not np.any(self._q0), not np.any(self._c)
-        # looked up once: attribute chains cost a visible share of a step
-        self._model, self._oMf = robot.model, self._data.oMf
-        self._frame_jacobian, self._rf = pin.computeFrameJacobian, pin.LOCAL_WORLD_ALIGNED
-        self._core: tuple[tuple[Chart, float | None], Any] | None = None  # (what it was built for, the core's)
+        module = backend.compiled()
+        self._twin = None if module is None else _core_task(module, self)
+        self._freeze()
 
     def __reduce__(self) -> tuple[type[FrameTaskMap], tuple[Robot, str, Chart]]:
         """Pickled as its robot, frame and chart: the Pinocchio data, the compiled core's
@@ -123,17 +115,9 @@ class FrameTaskMap(RobotTaskMap):
         return f"FrameTaskMap(robot={self.robot.name!r}, frame={self.frame!r}, chart={self.chart.name!r})"
 
     def core_task(self) -> Any | None:
-        """This map in the compiled core, built on first use (None with the Python
-        backend, or for a chart of the user's own the core does not know)."""
-        module = backend.core()
-        if module is None:
-            return None
-        # the chart and its tolerance as they are now: a caller may have changed either
-        chart, core = self.chart, self._core
-        parameter = _chart_parameter(chart)
-        if core is None or core[0][0] is not chart or core[0][1] != parameter:
-            core = self._core = ((chart, parameter), _core_task(module, self, parameter))
-        return core[1]
+        """This map's compiled twin (built with it), or None: with the Python backend, or
+        for a chart of the user's own, which the core does not know."""
+        return self._twin if backend.core() is not None else None
 
     def kinematics(self, x: ArrayLike) -> FrameKinematics:
         """Frame placement and world Jacobians (in x coordinates) at configurations x.
@@ -151,16 +135,20 @@ class FrameTaskMap(RobotTaskMap):
             position, rotation, J6 = core.kinematics_batch(pts, backend.threads())
             J6 = J6.reshape(N, 6, self.n)
             return FrameKinematics(position, rotation.reshape(N, 3, 3), J6[:, :3], J6[:, 3:])
-        q_all = self.robot.q_from_x(pts)
+        return self._pinocchio_kinematics(pts)
+
+    def _pinocchio_kinematics(self, pts: np.ndarray) -> FrameKinematics:
+        """:meth:`kinematics` of checked configurations (N, n) through Pinocchio's Python API."""
         pin, model, data, fid = self._pin, self.robot.model, self._data, self.frame_id
+        q_all = self.robot.q_from_x(pts)
         N = pts.shape[0]
         position = np.empty((N, 3))
         rotation = np.empty((N, 3, 3))
         J6 = np.empty((N, 6, self.n))
-        rf = pin.LOCAL_WORLD_ALIGNED
-        # Pinocchio has no batched kinematics: one call a point
+        # Pinocchio has no batched kinematics: one call a point (computeFrameJacobian runs
+        # the forward kinematics too, so only the frame's placement is left to update)
         for i in range(N):
-            J6[i] = pin.computeFrameJacobian(model, data, q_all[i], fid, rf)
+            J6[i] = pin.computeFrameJacobian(model, data, q_all[i], fid, pin.LOCAL_WORLD_ALIGNED)
             placement = pin.updateFramePlacement(model, data, fid)
             position[i] = placement.translation
             rotation[i] = placement.rotation
@@ -201,34 +189,23 @@ class FrameTaskMap(RobotTaskMap):
     def value_and_jacobian_one(
         self, x: np.ndarray, reference: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
-        """k(x) and J(x) at one configuration: one Pinocchio call, no batch machinery.
+        """k(x) and J(x) at one configuration: the solvers' hot path.
 
-        The solvers' hot path. ``x`` must be a finite float array of shape (n,) and
-        ``reference`` None or of shape (m,): nothing is checked here (the public
-        :meth:`value_and_jacobian` checks, then comes here for one point).
-        pin.computeFrameJacobian runs the forward kinematics and updates the frame's
-        placement too, so nothing else is asked of Pinocchio.
+        ``x`` must be a finite float array of shape (n,) and ``reference`` None or of
+        shape (m,): nothing is checked here (the public :meth:`value_and_jacobian`
+        checks, then comes here for one point). The compiled twin answers where the
+        core is active, else the Python reference with one point: Pinocchio's
+        kinematics, then the chart's one-rotation angles and rows
+        (:meth:`~extjac.charts.Chart.one`).
         """
         core = self.core_task()
         if core is not None:
             return core.value_and_jacobian(x, reference)
-        if not self._linear_q:
-            q = self.robot.q_from_x(x)
-        elif self._identity_map:
-            q = x if self._q0_zero else self._q0 + x
-        elif self._q0_zero and self._c_zero:
-            q = self._Tinv @ x
-        else:
-            q = self._q0 + self._Tinv @ (x - self._c)
-        J6 = self._frame_jacobian(self._model, self._data, q, self.frame_id, self._rf)
-        if not self._identity_map:
-            J6 = J6 @ self._Tinv
-        placement = self._oMf[self.frame_id]
-        if self.m == 3:
-            return placement.translation.copy(), J6[:3]
-        a, rows = self.chart.one(placement.rotation, J6[3:], None if reference is None else reference[3:])
-        J6[3:] = rows  # J6 is Pinocchio's fresh copy: its angular rows become the chart's
-        return np.concatenate((placement.translation, a)), J6
+        kin = self._pinocchio_kinematics(x[None])
+        if self.chart.n_angles == 0:
+            return kin.position[0], kin.linear[0]
+        a, rows = self.chart.one(kin.rotation[0], kin.angular[0], None if reference is None else reference[3:])
+        return np.concatenate((kin.position[0], a)), np.concatenate((kin.linear[0], rows))
 
     def target(self, placement: pin.SE3 | ArrayLike) -> np.ndarray:
         """The task point y_d of a frame placement: position, then chart angles.
@@ -288,8 +265,9 @@ def _chart_parameter(chart: Chart) -> float | None:
     return None
 
 
-def _core_task(module: Any, task: FrameTaskMap, parameter: float | None) -> Any | None:
-    """The core's FrameTask for ``task`` with its chart's ``parameter``, or None for a chart it does not know."""
+def _core_task(module: Any, task: FrameTaskMap) -> Any | None:
+    """The core's FrameTask for ``task``, or None for a chart the core does not know."""
+    parameter = _chart_parameter(task.chart)
     if parameter is None:
         return None
     robot, jm = task.robot, task.robot.joint_map

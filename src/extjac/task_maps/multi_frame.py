@@ -79,6 +79,11 @@ class MultiFrameTaskMap(RobotTaskMap):
                 "task (e.g. --chart position)"
             )
         self.identity = TaskIdentity(robot.name, self.frame, chart_obj.name)
+        self._freeze()
+
+    def __reduce__(self) -> tuple[type[MultiFrameTaskMap], tuple[Robot, tuple[str, ...], Chart]]:
+        """Pickled as its robot, frames and chart: each frame's map is rebuilt where it is unpickled."""
+        return (MultiFrameTaskMap, (self.robot, self.frames, self.chart))
 
     def __repr__(self) -> str:
         return f"MultiFrameTaskMap(robot={self.robot.name!r}, frames={list(self.frames)!r}, chart={self.chart.name!r})"

@@ -23,12 +23,13 @@ from __future__ import annotations
 
 from abc import abstractmethod
 from collections.abc import Callable, Sequence
+from functools import cached_property
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._validation import as_point, as_points, integer, plain_point, positive, real
+from .._validation import as_point, as_points, integer, positive, real
 from ..quadrature import Region, probe_points
 from .base import TaskMap
 
@@ -337,7 +338,8 @@ def _pattern_search(
 
 class RobotTaskMap(TaskMap):
     """A task of a robot's frames: the robot's joint limits, and a regular reference
-    configuration chosen once by :func:`regular_reference` (the robot is immutable).
+    configuration chosen once by :func:`regular_reference` (the map is frozen and the
+    robot immutable, so nothing it depends on changes).
 
     Subclasses set ``robot`` and implement the task map's values, with
     :meth:`value_and_jacobian_one` for one point and :meth:`_batch_value_and_jacobian`
@@ -345,7 +347,6 @@ class RobotTaskMap(TaskMap):
     """
 
     robot: Robot
-    _reference_choice: ReferenceChoice | None = None
 
     @property
     def joint_limits(self) -> JointLimits:
@@ -364,21 +365,23 @@ class RobotTaskMap(TaskMap):
         """
         return self.reference_choice.x.copy()
 
-    @property
+    @cached_property
     def reference_choice(self) -> ReferenceChoice:
         """How :attr:`reference` was chosen (:class:`ReferenceChoice`), computed once."""
-        if self._reference_choice is None:
-            choice = regular_reference(self, self.robot.x_reference)
-            choice.x.setflags(write=False)
-            self._reference_choice = choice
-        return self._reference_choice
+        choice = regular_reference(self, self.robot.x_reference)
+        choice.x.setflags(write=False)
+        return choice
 
     def value_and_jacobian(
         self, x: ArrayLike, reference: ArrayLike | None = None
     ) -> tuple[np.ndarray, np.ndarray]:
-        one = plain_point(x, reference, self.n, self.m)
-        if one is not None:  # the solvers' hot path: skip the batch machinery for one finite point
-            return self.value_and_jacobian_one(*one)
+        """k(x) and J(x) of configurations (n,) or (N, n), checked here: one point goes
+        on to :meth:`value_and_jacobian_one` (with a reference of shape (m,)), a batch to
+        the batched evaluation."""
+        if np.ndim(x) == 1:
+            point = as_point(x, self.n, "x")
+            return self.value_and_jacobian_one(point, None if reference is None else
+                                               as_point(reference, self.m, "reference"))
         return self._batch_value_and_jacobian(x, reference)
 
     @abstractmethod
