@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import pickle
+from dataclasses import FrozenInstanceError
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import extjac
+from extjac import backend
 from extjac import polycrank as pc
 from extjac.augmenters import DesignInfo, MonomialBasis, PolynomialAugmenter, random_polynomial_augmenter
 from extjac.errors import SingularityError
@@ -21,6 +25,9 @@ AUGMENTERS = {
     "eq28": pc.eq28_augmenter(),
     "random": random_polynomial_augmenter(7, 2, seed=11, info=DesignInfo("polycrank", "tool")),
 }
+
+
+BACKENDS = ["python"] + (["core"] if backend.available() else [])
 
 
 def _regular(J, limit=1e5):
@@ -120,9 +127,10 @@ def test_names():
     assert ExtendedJacobian(pc.eq28_augmenter(), name="mine").name == "mine"
 
 
+@pytest.mark.parametrize("which", BACKENDS)
 @pytest.mark.parametrize("inverse", [PseudoInverse(), ExtendedJacobian(pc.eq28_augmenter()),
                                      ExtendedJacobian(AUGMENTERS["random"])], ids=["pinv", "eq28", "random"])
-def test_one_point_lapack_path_equals_the_batched_one(inverse):
+def test_one_point_path_equals_the_batched_one(inverse, which):
     rng = np.random.default_rng(8)
     for _ in range(100):
         x = rng.uniform(-3, 3, 7)
@@ -130,11 +138,14 @@ def test_one_point_lapack_path_equals_the_batched_one(inverse):
         if not _regular(J):
             continue
         v = rng.normal(size=6)
-        one = inverse.apply_one(x, J, v)
+        with backend.use(which):
+            one = inverse.apply_one(x, J, v)
         exact = float(inverse.condition(x, J))
         assert np.allclose(one.dx, inverse.apply(x, J, v), rtol=1e-9, atol=1e-12)
-        # the screen is a 1-norm estimate: within n of the 2-norm condition number
+        # the core's screen is its 1-norm condition: within n of the 2-norm condition number
         assert exact / 7 <= one.condition * (1 + 1e-9) and one.condition <= 7 * exact * (1 + 1e-9)
+        if which == "python":  # the reference's is the 2-norm one
+            assert one.condition == pytest.approx(exact, rel=1e-12)
         assert one.sign == inverse.orientation(x, J)
 
 
@@ -158,6 +169,71 @@ def test_one_point_exactly_singular_matrix_is_infinite_not_nan():
     x = np.array(pc.PROBLEM_1.x0)
     one = ExtendedJacobian(aug).apply_one(x, pc.jacobian(x), np.ones(6))
     assert not one.condition <= 1e8
+
+
+@pytest.mark.parametrize("which", BACKENDS)
+def test_one_point_exactly_singular_jacobian_is_no_step(which):
+    """A zero row: no step (NaN dx, infinite condition), on both paths, with or without damping's cure."""
+    J = np.zeros((3, 7))
+    J[0, 0], J[1, 1] = 1.0, 1.0
+    with backend.use(which):
+        one = PseudoInverse().apply_one(np.zeros(7), J, np.ones(3))
+        damped = PseudoInverse(damping=0.1).apply_one(np.zeros(7), J, np.ones(3))
+    assert one.condition == np.inf and np.all(np.isnan(one.dx)) and one.sign is None
+    assert np.isfinite(damped.condition) and np.allclose(J @ J.T @ J @ damped.dx + 0.01 * J @ damped.dx,
+                                                         J @ J.T @ np.ones(3), atol=1e-12)
+
+
+# ------------------------------------------------------------------ frozen
+@pytest.mark.parametrize("make, setting", [
+    (lambda: PseudoInverse(), "cond_max"),
+    (lambda: PseudoInverse(damping=0.1), "damping"),
+    (lambda: ExtendedJacobian(pc.eq28_augmenter()), "augmenter"),
+    (lambda: ExtendedJacobian(pc.eq28_augmenter()), "cond_max"),
+])
+def test_a_changed_setting_is_a_new_inverse(make, setting):
+    inverse = make()
+    before = getattr(inverse, setting)
+    with pytest.raises(FrozenInstanceError, match=rf"{type(inverse).__name__} is frozen: cannot assign to '{setting}'"):
+        setattr(inverse, setting, 10.0)
+    with pytest.raises(AttributeError):
+        delattr(inverse, setting)
+    assert getattr(inverse, setting) is before
+
+
+def test_the_compiled_twin_is_built_once_with_the_inverse():
+    if not backend.available():
+        pytest.skip(f"no compiled core: {backend.unavailable_reason()}")
+    for inverse in (PseudoInverse(cond_max=1e6, damping=0.2), ExtendedJacobian(AUGMENTERS["random"], cond_max=1e5)):
+        with backend.use("core"):
+            twin = inverse.core_inverse()
+            assert twin is not None and inverse.core_inverse() is twin
+            assert twin.cond_max == inverse.cond_max
+        with backend.use("python"):
+            assert inverse.core_inverse() is None
+
+
+def test_an_inverse_made_under_the_python_backend_has_its_twin_for_the_core():
+    if not backend.available():
+        pytest.skip(f"no compiled core: {backend.unavailable_reason()}")
+    with backend.use("python"):
+        inverses = [PseudoInverse(), ExtendedJacobian(AUGMENTERS["random"])]
+    with backend.use("core"):
+        assert all(inverse.core_inverse() is not None for inverse in inverses)
+
+
+def test_a_pseudo_inverse_pickles_as_its_settings():
+    inverse = PseudoInverse(cond_max=1e6, damping=0.2)
+    back = pickle.loads(pickle.dumps(inverse))
+    assert type(back) is PseudoInverse and (back.cond_max, back.damping) == (1e6, 0.2)
+    assert repr(back) == repr(inverse)
+    x = np.array(pc.PROBLEM_1.x0)
+    J, v = pc.jacobian(x), np.ones(6)
+    assert np.array_equal(back.apply_one(x, J, v).dx, inverse.apply_one(x, J, v).dx)
+    if backend.available():
+        with backend.use("core"):
+            assert (back.core_inverse() is None) == (inverse.core_inverse() is None)
+            assert back.core_inverse() is not inverse.core_inverse() or inverse.core_inverse() is None
 
 
 # ------------------------------------------------------------------ bad arguments

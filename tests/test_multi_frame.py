@@ -4,6 +4,8 @@ move none of the task's frames (:func:`keep_moving_joints`), and both in the CLI
 from __future__ import annotations
 
 import json
+import pickle
+from dataclasses import FrozenInstanceError
 
 import numpy as np
 import pytest
@@ -67,6 +69,17 @@ def test_values_and_jacobians_are_those_of_each_frame_stacked(arms, task):
         k1, J1 = task.value_and_jacobian_one(x)
         assert np.abs(k1 - kx).max() <= 1e-12 and np.abs(J1 - Jx).max() <= 1e-12
         assert np.abs(task.value(x) - kx).max() <= 1e-12 and np.abs(task.jacobian(x) - Jx).max() <= 1e-12
+
+
+def test_a_changed_setting_is_a_new_task_map_and_it_pickles_as_its_settings(arms, task):
+    for setting in ("frames", "chart", "tasks"):
+        with pytest.raises(FrozenInstanceError, match=f"MultiFrameTaskMap is frozen: cannot assign to '{setting}'"):
+            setattr(task, setting, None)
+    back = pickle.loads(pickle.dumps(task))
+    assert repr(back) == repr(task) and back.identity == task.identity and back.offsets.tolist() == [0, 6]
+    x = X_BAXTER
+    assert all(np.array_equal(a, b) for a, b in zip(back.value_and_jacobian_one(x), task.value_and_jacobian_one(x),
+                                                    strict=True))
 
 
 def test_the_reference_branch_is_split_per_frame(arms, task):

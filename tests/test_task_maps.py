@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import pickle
+from dataclasses import FrozenInstanceError
+
 import numpy as np
 import pytest
 import scipy.linalg
 
 import extjac
+from extjac import backend
 from extjac import polycrank as pc
 from extjac.errors import ChartError, InvalidValueError, ShapeError, UnknownFrameError
 from helpers import central_difference
@@ -45,7 +49,7 @@ def test_batched_equals_one_at_a_time(panda_robot, panda_configs):
     assert k.shape == (12, 6) and J.shape == (12, 6, 7)
     for i, x in enumerate(panda_configs):
         ki, Ji = task.value_and_jacobian(x)
-        # one point takes the hot path (closed-form angles, one Pinocchio call)
+        # one point takes the one-point path (the chart's one-rotation angles)
         assert np.allclose(ki, k[i], rtol=0, atol=1e-12) and np.allclose(Ji, J[i], rtol=0, atol=1e-12)
         assert np.array_equal(task.value(x), k[i]) and np.allclose(task.jacobian(x), J[i], rtol=0, atol=1e-12)
 
@@ -299,3 +303,37 @@ def test_complex_configurations_are_refused(polycrank_task):
         regular_reference(polycrank_task, x)
     with pytest.raises(InvalidValueError, match="radius must be positive and finite, got nan"):
         regular_reference(polycrank_task, radius=float("nan"))
+
+
+# ----------------------------------------------------------------------------- frozen
+@pytest.mark.parametrize("setting", ["chart", "frame", "frame_id", "robot", "m"])
+def test_a_changed_setting_is_a_new_task_map(polycrank_robot, setting):
+    task = extjac.FrameTaskMap(polycrank_robot, "tool", "zxz")
+    before = getattr(task, setting)
+    with pytest.raises(FrozenInstanceError, match=f"FrameTaskMap is frozen: cannot assign to '{setting}'"):
+        setattr(task, setting, extjac.charts.get_chart("log") if setting == "chart" else 0)
+    assert getattr(task, setting) is before
+
+
+def test_the_compiled_twin_is_built_once_with_the_task_map(polycrank_robot):
+    if not backend.available():
+        pytest.skip(f"no compiled core: {backend.unavailable_reason()}")
+    with backend.use("python"):
+        task = extjac.FrameTaskMap(polycrank_robot, "tool", "log")  # made under the reference: a twin all the same
+        assert task.core_task() is None
+    with backend.use("core"):
+        twin = task.core_task()
+        assert twin is not None and task.core_task() is twin
+
+
+def test_a_task_map_pickles_as_its_robot_frame_and_chart(polycrank_robot):
+    task = extjac.FrameTaskMap(polycrank_robot, "tool", "zyx")
+    reference = task.reference  # computed once, and not shipped
+    back = pickle.loads(pickle.dumps(task))
+    assert repr(back) == repr(task) and back.identity == task.identity and "reference_choice" not in vars(back)
+    assert np.array_equal(back.reference, reference)
+    x = np.array(pc.PROBLEM_1.x0)
+    for which in ["python"] + (["core"] if backend.available() else []):
+        with backend.use(which):
+            assert np.array_equal(back.value_and_jacobian_one(x)[1], task.value_and_jacobian_one(x)[1])
+            assert (back.core_task() is None) == (which == "python")
