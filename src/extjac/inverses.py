@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import contextlib
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -102,8 +102,7 @@ class OneStep(NamedTuple):
 
 
 def _guarded(cond: float, n: int, solve: Callable[[], tuple[np.ndarray, float | None]]) -> OneStep:
-    """The step ``solve()`` gives (dx, sign) at condition ``cond``, or no step (NaN dx,
-    infinite condition, as the core answers) where the matrix cannot be inverted."""
+    """The step ``solve()`` gives (dx, sign) at ``cond``, or no step (NaN dx, inf, as the core answers)."""
     if cond < np.inf:
         with contextlib.suppress(np.linalg.LinAlgError):  # an exactly zero pivot the SVD did not see
             dx, sign = solve()
@@ -111,12 +110,20 @@ def _guarded(cond: float, n: int, solve: Callable[[], tuple[np.ndarray, float | 
     return OneStep(np.full(n, np.nan), float("inf"), None)
 
 
-def _condition(A: np.ndarray) -> np.ndarray:
-    """Condition number σ_max/σ_min of each matrix (inf where σ_min = 0, also for a
-    zero matrix, whose 0/0 would otherwise be NaN)."""
-    s = np.linalg.svd(A, compute_uv=False)
+def _ratio(s: np.ndarray) -> np.ndarray:
+    """σ_max/σ_min of descending singular values (..., k); inf where σ_min = 0 (a zero matrix's 0/0 too)."""
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(s[..., -1] > 0, s[..., 0] / s[..., -1], np.inf)
+
+
+def _condition(A: np.ndarray) -> np.ndarray:
+    """Condition number σ_max/σ_min of each matrix (inf where σ_min = 0)."""
+    return _ratio(np.linalg.svd(A, compute_uv=False))
+
+
+def _pseudo_step(U: np.ndarray, g: np.ndarray, Vt: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """V diag(g) Uᵀ v, batched over leading axes (the pseudo-inverse's step from its SVD factors)."""
+    return np.einsum("...ij,...i->...j", Vt, g * np.einsum("...ji,...j->...i", U, v))
 
 
 def _real_matrix(J: ArrayLike) -> np.ndarray:
@@ -233,15 +240,6 @@ class RightInverse(Frozen, ABC):
             raise ShapeError("v", f"shape ({m},)" if Jc.ndim == 2 else f"shape ({Jc.shape[0]}, {m})", np.shape(v))
         return xc, Jc, (vp[0] if v_single else vp)
 
-    @contextlib.contextmanager
-    def _singular_as_error(self, x: np.ndarray, J: np.ndarray) -> Iterator[None]:
-        """Turn LAPACK's "singular matrix" into a :class:`SingularityError` naming where."""
-        try:
-            yield
-        except np.linalg.LinAlgError:
-            self.check(x, J)  # raises: an exactly singular matrix has an infinite condition number
-            raise
-
     #: Whether the inverse needs n > m (the extended Jacobian has something to extend).
     needs_redundancy: bool = False
 
@@ -292,43 +290,42 @@ class PseudoInverse(RightInverse):
     def __repr__(self) -> str:
         return "PseudoInverse()" if self.damping == 0 else f"PseudoInverse(damping={self.damping:g})"
 
-    def _damped(self, J: np.ndarray) -> np.ndarray:
-        m = J.shape[-2]
-        return J @ np.swapaxes(J, -1, -2) + self.damping**2 * np.eye(m)
+    # Through the SVD J = U Σ Vᵀ: J# = V diag(g) Uᵀ with g = 1/σ, or σ/(σ² + λ²) damped,
+    # and the condition from the same σ. Forming J Jᵀ would square the condition number
+    # and lose J J^{P#} = I near singularities.
+    def _factors(self, J: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """U (m, m), g (m,), Vᵀ (m, n) and κ of J (m, n), batched: κ = σ_1/σ_m (inf where σ_m = 0),
+        or damped ((σ_1² + λ²)/(σ_m² + λ²))^{1/2}, that of J Jᵀ + λ² I (eigenvalues σ² + λ²) square-rooted."""
+        U, s, Vt = np.linalg.svd(J, full_matrices=False)
+        lam2 = self.damping**2
+        if not lam2:
+            with np.errstate(divide="ignore"):
+                return U, 1.0 / s, Vt, _ratio(s)
+        return U, s / (s**2 + lam2), Vt, np.sqrt((s[..., 0] ** 2 + lam2) / (s[..., -1] ** 2 + lam2))
 
-    # Through a QR factorisation Jᵀ = Q R, J^{P#} = Q R^{-T}: forming J Jᵀ would square
-    # the condition number and lose J J^{P#} = I near singularities.
+    def _checked_factors(self, x: np.ndarray, J: np.ndarray) -> tuple[np.ndarray, ...]:
+        """:meth:`_factors` for the public methods: :class:`SingularityError` where J lost rank."""
+        factors = self._factors(J)
+        if not np.all(factors[3] < np.inf):
+            self.check(x, J)  # raises: an infinite condition number is above every cond_max
+        return factors
+
     def apply(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> np.ndarray:
         x, J, v = self._checked_with(x, J, v)
-        with self._singular_as_error(x, J):
-            return self._apply(J, v)
-
-    def _apply(self, J: np.ndarray, v: np.ndarray) -> np.ndarray:
-        if self.damping:
-            return np.einsum("...ij,...i->...j", J, np.linalg.solve(self._damped(J), v[..., None])[..., 0])
-        Q, R = np.linalg.qr(np.swapaxes(J, -1, -2))
-        w = np.linalg.solve(np.swapaxes(R, -1, -2), v[..., None])
-        return (Q @ w)[..., 0]
+        U, g, Vt, _ = self._checked_factors(x, J)
+        return _pseudo_step(U, g, Vt, v)
 
     def _reference_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
-        return _guarded(float(self._conditions(J)), J.shape[1], lambda: (self._apply(J, v), None))
+        U, g, Vt, kappa = self._factors(J)
+        return _guarded(float(kappa), J.shape[1], lambda: (_pseudo_step(U, g, Vt, v), None))
 
     def matrix(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
-        x, J = self._checked(x, J)
-        if self.damping:
-            return np.swapaxes(np.linalg.solve(self._damped(J), J), -1, -2)
-        Q, R = np.linalg.qr(np.swapaxes(J, -1, -2))
-        return np.swapaxes(np.linalg.solve(R, np.swapaxes(Q, -1, -2)), -1, -2)
+        U, g, Vt, _ = self._checked_factors(*self._checked(x, J))
+        return np.swapaxes(Vt, -1, -2) * g[..., None, :] @ np.swapaxes(U, -1, -2)
 
     def condition(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
         x, J = self._checked(x, J)
-        return self._conditions(J)
-
-    def _conditions(self, J: np.ndarray) -> np.ndarray:
-        """κ(J), or κ(J Jᵀ + λ² I)^{1/2} when damped, of checked J (m, n) or (N, m, n)."""
-        if self.damping:
-            return np.sqrt(_condition(self._damped(J)))
-        return _condition(J)
+        return self._factors(J)[3]
 
     def classify(self, x: np.ndarray, J: np.ndarray) -> str:
         return "kinematic"
@@ -400,8 +397,11 @@ class ExtendedJacobian(RightInverse):
     def apply(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> np.ndarray:
         x, J, v = self._checked_with(x, J, v)
         A = self._extended(x, J)
-        with self._singular_as_error(x, J):
+        try:
             return self._solve(A, v)
+        except np.linalg.LinAlgError:  # LAPACK's "singular matrix": a SingularityError naming where
+            self.check(x, J)  # raises: an exactly singular matrix has an infinite condition number
+            raise
 
     def apply_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
         core = self.core_inverse()
