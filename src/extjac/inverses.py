@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import contextlib
 from abc import ABC, abstractmethod
-from collections.abc import Callable
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -101,19 +100,15 @@ class OneStep(NamedTuple):
     sign: float | None
 
 
-def _guarded(cond: float, n: int, solve: Callable[[], tuple[np.ndarray, float | None]]) -> OneStep:
-    """The step ``solve()`` gives (dx, sign) at ``cond``, or no step (NaN dx, inf, as the core answers)."""
-    if cond < np.inf:
-        with contextlib.suppress(np.linalg.LinAlgError):  # an exactly zero pivot the SVD did not see
-            dx, sign = solve()
-            return OneStep(dx, cond, sign)
+def _no_step(n: int) -> OneStep:
+    """Where the matrix cannot be inverted at all: NaN dx, infinite condition (as the core answers)."""
     return OneStep(np.full(n, np.nan), float("inf"), None)
 
 
 def _ratio(s: np.ndarray) -> np.ndarray:
     """σ_max/σ_min of descending singular values (..., k); inf where σ_min = 0 (a zero matrix's 0/0 too)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(s[..., -1] > 0, s[..., 0] / s[..., -1], np.inf)
+    smin = s[..., -1]
+    return np.divide(s[..., 0], smin, out=np.full(smin.shape, np.inf), where=smin > 0)
 
 
 def _condition(A: np.ndarray) -> np.ndarray:
@@ -299,8 +294,7 @@ class PseudoInverse(RightInverse):
         U, s, Vt = np.linalg.svd(J, full_matrices=False)
         lam2 = self.damping**2
         if not lam2:
-            with np.errstate(divide="ignore"):
-                return U, 1.0 / s, Vt, _ratio(s)
+            return U, np.divide(1.0, s, out=np.full(s.shape, np.inf), where=s > 0), Vt, _ratio(s)
         return U, s / (s**2 + lam2), Vt, np.sqrt((s[..., 0] ** 2 + lam2) / (s[..., -1] ** 2 + lam2))
 
     def _checked_factors(self, x: np.ndarray, J: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -317,7 +311,7 @@ class PseudoInverse(RightInverse):
 
     def _reference_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
         U, g, Vt, kappa = self._factors(J)
-        return _guarded(float(kappa), J.shape[1], lambda: (_pseudo_step(U, g, Vt, v), None))
+        return OneStep(_pseudo_step(U, g, Vt, v), float(kappa), None) if kappa < np.inf else _no_step(J.shape[1])
 
     def matrix(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
         U, g, Vt, _ = self._checked_factors(*self._checked(x, J))
@@ -414,8 +408,13 @@ class ExtendedJacobian(RightInverse):
 
     def _reference_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
         A = np.concatenate((J, self.augmenter.differential_one(x)))
-        cond = float(_condition(A)) if np.all(np.isfinite(A)) else np.inf  # a bad Dh of the user's own
-        return _guarded(cond, J.shape[1], lambda: (self._solve(A, v), _det_sign(A)))
+        # a Dh of the user's own with NaN (the SVD does not converge; inf gives a NaN κ, so inf) or
+        # an exactly zero pivot the SVD did not see: no step
+        with contextlib.suppress(np.linalg.LinAlgError):
+            cond = float(_condition(A))
+            if cond < np.inf:
+                return OneStep(self._solve(A, v), cond, _det_sign(A))
+        return _no_step(J.shape[1])
 
     def matrix(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
         x, J = self._checked(x, J)
