@@ -12,20 +12,23 @@ Both work on one configuration (x of shape (n,), J of shape (m, n)) or a batch
 is the condition number of the matrix it inverts (J, or [J; Dh]), and
 :meth:`RightInverse.check` raises :class:`~extjac.errors.SingularityError` above
 ``cond_max``.
+
+Each is frozen (a changed setting is a new object). The batched numpy code here is
+the reference; the compiled twin (:meth:`RightInverse.core_inverse`), built once with
+the inverse, serves :meth:`RightInverse.apply_one` where the core is active.
 """
 
 from __future__ import annotations
 
 import contextlib
 from abc import ABC, abstractmethod
-from collections.abc import Iterator
 from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.linalg import lapack
 
 from . import backend
+from ._frozen import Frozen
 from ._validation import as_points, check_finite, describe, real
 from .augmenters.base import Augmenter
 from .errors import InvalidValueError, ShapeError, SingularityError
@@ -77,13 +80,6 @@ def check_damping(value: object, name: str = "damping") -> float:
     """
     return real(value, name, minimum=0.0, maximum=MAX_DAMPING)
 
-#: The one-point path screens with LAPACK's 1-norm condition estimate and computes the
-#: exact 2-norm condition number (SVD) only when the estimate is within this factor of
-#: ``cond_max``. κ₂ ≤ n κ₁ and the estimator is a lower bound on κ₁ that is in practice
-#: within a factor of 3 (Higham 1988), so for n ≤ 100 an estimate below
-#: cond_max / 3000 cannot hide a condition number above cond_max.
-_SCREEN = 3000.0
-
 
 class OneStep(NamedTuple):
     """J#(x) v at one configuration, with what the solver checks after each step.
@@ -92,9 +88,10 @@ class OneStep(NamedTuple):
         dx: J#(x) v, shape (n,). Where the matrix cannot be inverted at all
             (``condition`` inf) it is not a step: the solvers read the infinite
             condition (or the non-finite dx) as the singularity status.
-        condition: Condition number of the inverted matrix. Exact (2-norm, SVD) when
-            it is within a factor 3000 of ``cond_max``; elsewhere LAPACK's 1-norm
-            estimate, which then only serves to say "far from singular".
+        condition: Condition number of the inverted matrix: the 2-norm one σ_max/σ_min
+            from the Python reference. The core gives it too within a factor 3000 of
+            ``cond_max``; below that it gives the exact 1-norm condition number κ₁,
+            which only serves to say "far from singular" (κ₂ ≤ n κ₁ < cond_max).
         sign: Sign of det of the inverted square matrix, or None.
     """
 
@@ -103,12 +100,25 @@ class OneStep(NamedTuple):
     sign: float | None
 
 
+def _no_step(n: int) -> OneStep:
+    """Where the matrix cannot be inverted at all: NaN dx, infinite condition (as the core answers)."""
+    return OneStep(np.full(n, np.nan), float("inf"), None)
+
+
+def _ratio(s: np.ndarray) -> np.ndarray:
+    """σ_max/σ_min of descending singular values (..., k); inf where σ_min = 0 (a zero matrix's 0/0 too)."""
+    smin = s[..., -1]
+    return np.divide(s[..., 0], smin, out=np.full(smin.shape, np.inf), where=smin > 0)
+
+
 def _condition(A: np.ndarray) -> np.ndarray:
-    """Condition number σ_max/σ_min of each matrix (inf where σ_min = 0, also for a
-    zero matrix, whose 0/0 would otherwise be NaN)."""
-    s = np.linalg.svd(A, compute_uv=False)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(s[..., -1] > 0, s[..., 0] / s[..., -1], np.inf)
+    """Condition number σ_max/σ_min of each matrix (inf where σ_min = 0)."""
+    return _ratio(np.linalg.svd(A, compute_uv=False))
+
+
+def _pseudo_step(U: np.ndarray, g: np.ndarray, Vt: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """V diag(g) Uᵀ v, batched over leading axes (the pseudo-inverse's step from its SVD factors)."""
+    return np.einsum("...ij,...i->...j", Vt, g * np.einsum("...ji,...j->...i", U, v))
 
 
 def _real_matrix(J: ArrayLike) -> np.ndarray:
@@ -125,7 +135,7 @@ def _real_matrix(J: ArrayLike) -> np.ndarray:
     return arr
 
 
-class RightInverse(ABC):
+class RightInverse(Frozen, ABC):
     """A right inverse J#(x) of the task Jacobian.
 
     Attributes:
@@ -133,13 +143,15 @@ class RightInverse(ABC):
     """
 
     cond_max: float = DEFAULT_COND_MAX
+    #: The compiled twin, built with the inverse (None: the core does not hold it).
+    _twin: Any = None
 
     @property
     @abstractmethod
     def name(self) -> str:
         """A short name for reports (``"pinv"``, ``"eq28"``, ...)."""
 
-    def check_task(self, task_map: TaskMap) -> None:  # noqa: B027 - accepting every task is the default
+    def check_task(self, task_map: TaskMap) -> None:
         """Refuse a task this inverse cannot serve (default: accept any)."""
 
     @property
@@ -168,25 +180,29 @@ class RightInverse(ABC):
         return None
 
     def core_inverse(self) -> Any | None:
-        """This inverse in the compiled core (an ``extjac._core.Inverse``), or None: then
-        the solvers call :meth:`apply_one`. None by default and with the Python backend."""
-        return None
+        """This inverse's compiled twin (``extjac._core.Inverse``, built with it), or None: then
+        the solvers call :meth:`apply_one`. None for an inverse the core does not hold, and
+        whenever the Python backend is selected (:mod:`extjac.backend`, asked at every call)."""
+        return self._twin if backend.core() is not None else None
 
     def apply_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
         """J#(x) v at one configuration (x (n,), J (m, n), v (m,)), with its condition.
 
         The solvers' hot path: the arguments must be finite float arrays of those
-        shapes, nothing is checked here (the public :meth:`apply` checks).
-        Subclasses answer it with a few LAPACK calls. This default uses
-        :meth:`apply`, :meth:`condition` and :meth:`orientation`.
+        shapes, nothing is checked here (the public :meth:`apply` checks). The
+        compiled twin answers where the core is active, else the Python reference
+        with one point: the exact condition number, and no step (NaN dx, infinite
+        condition) where the matrix cannot be inverted.
         """
-        return OneStep(self.apply(x, J, v), float(self.condition(x, J)), self.orientation(x, J))
+        core = self.core_inverse()
+        if core is not None:
+            return OneStep(*core.step(x, J, v))
+        return self._reference_one(x, J, v)
 
-    def _exact_if_close(self, estimate: float, A: np.ndarray) -> float:
-        """The exact condition number of A when the estimate comes near ``cond_max``."""
-        if estimate * _SCREEN <= self.cond_max:
-            return estimate
-        return float(_condition(A))
+    def _reference_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
+        """The Python reference at one point. This default, for an inverse of the user's
+        own, uses :meth:`apply`, :meth:`condition` and :meth:`orientation`."""
+        return OneStep(self.apply(x, J, v), float(self.condition(x, J)), self.orientation(x, J))
 
     def _checked(self, x: ArrayLike, J: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         """x and J as float arrays of matching shapes, at the public boundary.
@@ -219,19 +235,10 @@ class RightInverse(ABC):
             raise ShapeError("v", f"shape ({m},)" if Jc.ndim == 2 else f"shape ({Jc.shape[0]}, {m})", np.shape(v))
         return xc, Jc, (vp[0] if v_single else vp)
 
-    @contextlib.contextmanager
-    def _singular_as_error(self, x: np.ndarray, J: np.ndarray) -> Iterator[None]:
-        """Turn LAPACK's "singular matrix" into a :class:`SingularityError` naming where."""
-        try:
-            yield
-        except np.linalg.LinAlgError:
-            self.check(x, J)  # raises: an exactly singular matrix has an infinite condition number
-            raise
-
     #: Whether the inverse needs n > m (the extended Jacobian has something to extend).
     needs_redundancy: bool = False
 
-    def _check_extension(self, J: np.ndarray) -> None:  # noqa: B027 - no constraint by default
+    def _check_extension(self, J: np.ndarray) -> None:
         """Refuse a Jacobian this inverse cannot extend (default: accept any)."""
 
     def classify(self, x: np.ndarray, J: np.ndarray) -> str:
@@ -263,7 +270,13 @@ class PseudoInverse(RightInverse):
     def __init__(self, cond_max: float = DEFAULT_COND_MAX, damping: float = 0.0):
         self.cond_max = check_cond_max(cond_max)
         self.damping = check_damping(damping)
-        self._core: tuple[tuple[float, float], Any] | None = None
+        module = backend.compiled()
+        self._twin = None if module is None else module.PseudoInverse(self.cond_max, self.damping)
+        self._freeze()
+
+    def __reduce__(self) -> tuple[type[PseudoInverse], tuple[float, float]]:
+        """Pickled as its settings: the compiled twin is built again where it is unpickled."""
+        return (PseudoInverse, (self.cond_max, self.damping))
 
     @property
     def name(self) -> str:
@@ -272,66 +285,41 @@ class PseudoInverse(RightInverse):
     def __repr__(self) -> str:
         return "PseudoInverse()" if self.damping == 0 else f"PseudoInverse(damping={self.damping:g})"
 
-    def _damped(self, J: np.ndarray) -> np.ndarray:
-        m = J.shape[-2]
-        return J @ np.swapaxes(J, -1, -2) + self.damping**2 * np.eye(m)
+    # Through the SVD J = U Σ Vᵀ: J# = V diag(g) Uᵀ with g = 1/σ, or σ/(σ² + λ²) damped,
+    # and the condition from the same σ. Forming J Jᵀ would square the condition number
+    # and lose J J^{P#} = I near singularities.
+    def _factors(self, J: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """U (m, m), g (m,), Vᵀ (m, n) and κ of J (m, n), batched: κ = σ_1/σ_m (inf where σ_m = 0),
+        or damped ((σ_1² + λ²)/(σ_m² + λ²))^{1/2}, that of J Jᵀ + λ² I (eigenvalues σ² + λ²) square-rooted."""
+        U, s, Vt = np.linalg.svd(J, full_matrices=False)
+        lam2 = self.damping**2
+        if not lam2:
+            return U, np.divide(1.0, s, out=np.full(s.shape, np.inf), where=s > 0), Vt, _ratio(s)
+        return U, s / (s**2 + lam2), Vt, np.sqrt((s[..., 0] ** 2 + lam2) / (s[..., -1] ** 2 + lam2))
 
-    # Through a QR factorisation Jᵀ = Q R, J^{P#} = Q R^{-T}: forming J Jᵀ would square
-    # the condition number and lose J J^{P#} = I near singularities.
+    def _checked_factors(self, x: np.ndarray, J: np.ndarray) -> tuple[np.ndarray, ...]:
+        """:meth:`_factors` for the public methods: :class:`SingularityError` where J lost rank."""
+        factors = self._factors(J)
+        if not np.all(factors[3] < np.inf):
+            self.check(x, J)  # raises: an infinite condition number is above every cond_max
+        return factors
+
     def apply(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> np.ndarray:
         x, J, v = self._checked_with(x, J, v)
-        with self._singular_as_error(x, J):
-            return self._apply(J, v)
+        U, g, Vt, _ = self._checked_factors(x, J)
+        return _pseudo_step(U, g, Vt, v)
 
-    def _apply(self, J: np.ndarray, v: np.ndarray) -> np.ndarray:
-        if self.damping:
-            return np.einsum("...ij,...i->...j", J, np.linalg.solve(self._damped(J), v[..., None])[..., 0])
-        Q, R = np.linalg.qr(np.swapaxes(J, -1, -2))
-        w = np.linalg.solve(np.swapaxes(R, -1, -2), v[..., None])
-        return (Q @ w)[..., 0]
-
-    def core_inverse(self) -> Any | None:
-        module = backend.core()
-        if module is None:
-            return None
-        key = (self.cond_max, self.damping)
-        if self._core is None or self._core[0] != key:  # attributes a caller may have changed
-            self._core = (key, module.PseudoInverse(*key))
-        return self._core[1]
-
-    def apply_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
-        core = self.core_inverse()
-        if core is not None:
-            return OneStep(*core.step(x, J, v))
-        if self.damping:
-            return super().apply_one(x, J, v)
-        # One point through LAPACK directly: numpy's batched qr and solve cost several times
-        # more for one small matrix; dgelss (SVD, one call) is slower too, as it copies J to
-        # Fortran order (J.T here needs no copy).
-        m, n = J.shape
-        qr, tau, _, info = lapack.dgeqrf(J.T)
-        R = qr[:m, :m]
-        w, info_t = lapack.dtrtrs(R, v, lower=0, trans=1)
-        rcond, _ = lapack.dtrcon(R, norm="1", uplo="U", diag="N")
-        if info or info_t or not rcond > 0:
-            return OneStep(np.full(n, np.nan), float("inf"), None)
-        y = np.zeros((n, 1))
-        y[:m, 0] = w
-        dx, _, _ = lapack.dormqr("L", "N", qr, tau, y, n)
-        return OneStep(dx[:, 0], self._exact_if_close(1.0 / rcond, J), None)
+    def _reference_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
+        U, g, Vt, kappa = self._factors(J)
+        return OneStep(_pseudo_step(U, g, Vt, v), float(kappa), None) if kappa < np.inf else _no_step(J.shape[1])
 
     def matrix(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
-        x, J = self._checked(x, J)
-        if self.damping:
-            return np.swapaxes(np.linalg.solve(self._damped(J), J), -1, -2)
-        Q, R = np.linalg.qr(np.swapaxes(J, -1, -2))
-        return np.swapaxes(np.linalg.solve(R, np.swapaxes(Q, -1, -2)), -1, -2)
+        U, g, Vt, _ = self._checked_factors(*self._checked(x, J))
+        return np.swapaxes(Vt, -1, -2) * g[..., None, :] @ np.swapaxes(U, -1, -2)
 
     def condition(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
         x, J = self._checked(x, J)
-        if self.damping:
-            return np.sqrt(_condition(self._damped(J)))
-        return _condition(J)
+        return self._factors(J)[3]
 
     def classify(self, x: np.ndarray, J: np.ndarray) -> str:
         return "kinematic"
@@ -356,7 +344,12 @@ class ExtendedJacobian(RightInverse):
         self.augmenter = augmenter
         self.cond_max = check_cond_max(cond_max)
         self._name = name
-        self._core: tuple[tuple[float, Any], Any] | None = None
+        self._twin = _extended_twin(augmenter, self.cond_max)
+        self._freeze()
+
+    def __reduce__(self) -> tuple[type[ExtendedJacobian], tuple[Augmenter, float, str | None]]:
+        """Pickled as its augmenter and settings: the compiled twin is built again where it is unpickled."""
+        return (ExtendedJacobian, (self.augmenter, self.cond_max, self._name))
 
     @property
     def name(self) -> str:
@@ -388,54 +381,40 @@ class ExtendedJacobian(RightInverse):
         """[J; Dh(x)] of checked arguments."""
         return np.concatenate([J, self.augmenter.differential(x)], axis=-2)
 
+    @staticmethod
+    def _solve(A: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """dx with [J; Dh] dx = (v, 0), for A = [J; Dh] of shape (n, n) or (N, n, n)."""
+        r = A.shape[-1] - v.shape[-1]
+        rhs = np.concatenate([v, np.zeros(v.shape[:-1] + (r,))], axis=-1)
+        return np.linalg.solve(A, rhs[..., None])[..., 0]
+
     def apply(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> np.ndarray:
         x, J, v = self._checked_with(x, J, v)
-        JE = self._extended(x, J)
-        r = JE.shape[-1] - J.shape[-2]
-        rhs = np.concatenate([v, np.zeros(v.shape[:-1] + (r,))], axis=-1)
-        with self._singular_as_error(x, J):
-            return np.linalg.solve(JE, rhs[..., None])[..., 0]
-
-    def core_inverse(self) -> Any | None:
-        """The core's extended Jacobian when the core holds the augmenter too, else None."""
-        augmenter = self.augmenter.core_augmenter()  # None with the Python backend
-        if augmenter is None:
-            return None
-        core = self._core
-        if core is None or core[0][1] is not augmenter or core[0][0] != self.cond_max:
-            module = backend.core()
-            assert module is not None  # the augmenter came from it
-            core = self._core = ((self.cond_max, augmenter), module.ExtendedJacobian(augmenter, self.cond_max))
-        return core[1]
+        A = self._extended(x, J)
+        try:
+            return self._solve(A, v)
+        except np.linalg.LinAlgError:  # LAPACK's "singular matrix": a SingularityError naming where
+            self.check(x, J)  # raises: an exactly singular matrix has an infinite condition number
+            raise
 
     def apply_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
         core = self.core_inverse()
         if core is not None:
             return OneStep(*core.step(x, J, v))
         module = backend.core()
-        if module is not None:  # an augmenter of the user's own: its Dh, the core's solve
+        if module is not None:  # an augmenter the core does not hold: its Dh, the core's solve
             return OneStep(*module.extended_step(J, self.augmenter.differential_one(x), v, self.cond_max))
-        m, n = J.shape
+        return self._reference_one(x, J, v)
+
+    def _reference_one(self, x: np.ndarray, J: np.ndarray, v: np.ndarray) -> OneStep:
         A = np.concatenate((J, self.augmenter.differential_one(x)))
-        anorm = lapack.dlange("1", A)
-        lu, piv, info = lapack.dgetrf(A)
-        if info != 0 or not np.isfinite(anorm):  # an exactly zero pivot, or bad Dh
-            return OneStep(np.full(n, np.nan), float("inf"), None)
-        rcond, _ = lapack.dgecon(lu, anorm)
-        rhs = np.zeros(n)
-        rhs[:m] = v
-        dx, _ = lapack.dgetrs(lu, piv, rhs)
-        # det = Π u_ii times the sign of the row permutation (piv is 0-based)
-        flips = 0  # plain-list loops: cheaper than numpy reductions for n of about 7
-        for i, p in enumerate(piv.tolist()):
-            if p != i:
-                flips += 1
-        for d in lu.diagonal().tolist():
-            if d < 0:
-                flips += 1
-        sign = -1.0 if flips % 2 else 1.0
-        cond = self._exact_if_close(1.0 / rcond, A) if rcond > 0 else float("inf")
-        return OneStep(dx, cond, sign)
+        # a Dh of the user's own with NaN (the SVD does not converge; inf gives a NaN κ, so inf) or
+        # an exactly zero pivot the SVD did not see: no step
+        with contextlib.suppress(np.linalg.LinAlgError):
+            cond = float(_condition(A))
+            if cond < np.inf:
+                return OneStep(self._solve(A, v), cond, _det_sign(A))
+        return _no_step(J.shape[1])
 
     def matrix(self, x: np.ndarray, J: np.ndarray) -> np.ndarray:
         x, J = self._checked(x, J)
@@ -446,4 +425,25 @@ class ExtendedJacobian(RightInverse):
         return _condition(self.extended(x, J))
 
     def orientation(self, x: np.ndarray, J: np.ndarray) -> float | None:
-        return float(np.sign(np.linalg.det(self.extended(x, J))))
+        return _det_sign(self.extended(x, J))
+
+
+def _det_sign(A: np.ndarray) -> float:
+    """The sign of det A (of an LU factorisation: the pivots' signs and the permutation's)."""
+    return float(np.sign(np.linalg.det(A)))
+
+
+def _extended_twin(augmenter: Augmenter, cond_max: float) -> Any | None:
+    """The core's extended Jacobian on the augmenter's compiled twin, or None where the
+    core cannot be loaded or does not hold the augmenter.
+
+    The augmenter's twin is asked for with the core selected: it was built when the
+    augmenter was made, and its :meth:`~extjac.augmenters.base.Augmenter.core_augmenter`
+    answers None while the Python backend is selected.
+    """
+    module = backend.compiled()
+    if module is None:
+        return None
+    with backend.use("core"):
+        twin = augmenter.core_augmenter()
+    return None if twin is None else module.ExtendedJacobian(twin, cond_max)
