@@ -267,3 +267,12 @@ def test_a_missing_peer_is_skipped_with_a_note(tmp_path):
     assert "trac-ik needs pytracik" in doc["skipped"]["trac-ik"]
     assert [r["solver"] for r in doc["scenarios"]["local"]["runs"]] == ["extjac-pinv"]
     assert "skipped: trac-ik" in done.stdout
+
+
+def test_the_import_time_is_measured_in_new_interpreters():
+    from extjac.bench.run import _machine, format_report, time_import
+
+    imp = time_import(runs=1)
+    assert 0 < imp["interpreter"] < imp["extjac"] and imp["dependencies"] > imp["interpreter"]
+    report = format_report({"machine": _machine(), "backend": "core", "scenarios": {}, "import": imp})
+    assert f"import extjac: {imp['extjac']:.2f} s" in report

@@ -126,6 +126,8 @@ def run(config: BenchConfig) -> dict[str, Any]:
     fitted, region, fit_seconds = fitted_panda_map(panda)
     results["panda_map"] = {"half_width": WORKING_HALF_WIDTH, "fit_seconds": fit_seconds,
                             "lower": region.lower.tolist(), "upper": region.upper.tolist()}
+    _log("import time ...")
+    results["import"] = time_import()
     if config.scenarios:
         _run_scenarios(config, panda, fitted, region, results)
     if config.steps:
@@ -208,6 +210,25 @@ def _step_costs(panda: Robot, fitted: Augmenter) -> dict[str, Any]:
                                  for dh in DH_CHOICES}
     steps["panda"] = costs.step_costs(hand, x, y, fitted, geo, inner=120)
     return steps
+
+
+#: What ``import extjac`` loads besides itself: its share of the import time is the difference.
+_DEPENDENCIES = "import numpy, scipy.linalg, scipy.integrate, pinocchio"
+
+
+def time_import(runs: int = 5) -> dict[str, float]:
+    """Median wall time (s) of ``import extjac`` in a new interpreter, of importing its
+    heavy dependencies alone, and of an empty interpreter, over ``runs`` runs each."""
+    def median_of(code: str) -> float:
+        times = []
+        for _ in range(runs):
+            t0 = time.perf_counter()
+            subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
+            times.append(time.perf_counter() - t0)
+        return float(np.median(times))
+
+    return {"extjac": median_of("import extjac"), "dependencies": median_of(_DEPENDENCIES),
+            "interpreter": median_of("pass")}
 
 
 def _time_reproduce() -> dict[str, Any]:
@@ -335,6 +356,10 @@ def format_report(results: dict[str, Any]) -> str:
             f"{k} {v:.3f} s" for k, v in results["table1_seconds"].items()))
     if "fit_scale" in results:
         lines += _fit_scale_report(results["fit_scale"])
+    if "import" in results:
+        imp = results["import"]
+        lines.append(f"  import extjac: {imp['extjac']:.2f} s in a new interpreter (numpy, scipy and Pinocchio "
+                     f"alone {imp['dependencies']:.2f} s, the interpreter {imp['interpreter']:.2f} s; medians)")
     if "reproduce" in results:
         lines.append(f"  extjac reproduce (whole job): {results['reproduce']['seconds']:.1f} s "
                      f"(exit {results['reproduce']['exit_code']})")
