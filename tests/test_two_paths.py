@@ -30,12 +30,12 @@ from typing import Any
 
 import numpy as np
 import pytest
-from extjac.regulate import regulate
 
 import extjac
 from extjac import backend
 from extjac.augmenters.polynomial import random_polynomial_augmenter
 from extjac.inverses import ExtendedJacobian, PseudoInverse, RightInverse
+from extjac.regulation import RegulateOptions, regulate
 from extjac.solver.step import one_step
 from extjac.status import Status
 from helpers import regular_polycrank_configurations
@@ -187,7 +187,7 @@ def test_a_step_and_a_regulation_agree(tasks: dict[str, extjac.FrameTaskMap], na
             assert_agree(e_c, e_p, "task error of the step")
             if np.linalg.cond(inverted(inverse, x0, J_p)) <= KAPPA_MAX:
                 assert_agree(step_c.dx, step_p.dx, "dx of the step")
-            core, ref = both(regulate, task, inverse, x0, target, limits="ignore")
+            core, ref = both(regulate, task, inverse, x0, target, RegulateOptions(limits="ignore"))
             assert core.status is ref.status and core.iterations == ref.iterations
             if ref.status is Status.CONVERGED:
                 converged += 1
