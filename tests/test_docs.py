@@ -89,6 +89,7 @@ EXPECTED = {
     "scale": lambda out: out == ["True"],
     "controller": lambda out: out == ["completed 1000 ticks", "True"],
     "troubleshooting": lambda out: out == ["['completed', 'converged']", "False"],
+    "extending": lambda out: out == ["zxz (3,)"],  # the rest of the page checks itself with asserts
 }
 
 
@@ -97,12 +98,14 @@ def test_every_page_with_code_is_checked():
 
 
 @pytest.mark.parametrize("page", PAGES_WITH_CODE, ids=[p.stem for p in PAGES_WITH_CODE])
-def test_page_python_runs(page, tmp_path, monkeypatch, capsys):
-    monkeypatch.chdir(tmp_path)  # anything a block writes stays in the test's directory
-    namespace: dict = {}
-    for block in _python_blocks(page):  # a page's blocks build on each other
-        exec(compile(block, str(page), "exec"), namespace)
-    out = capsys.readouterr().out.strip().split("\n")
+def test_page_python_runs(page, tmp_path):
+    """A page's blocks, which build on each other, run as one script in a new interpreter:
+    a page that registers a method or a chart leaves the registries of this process alone;
+    anything a block writes stays in the test's directory."""
+    script = "\n".join(_python_blocks(page))
+    done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr
+    out = done.stdout.strip().split("\n")
     check = EXPECTED[page.stem]
     result = check(out)
     assert result is None or result, out

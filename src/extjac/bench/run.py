@@ -213,7 +213,7 @@ def _step_costs(panda: Robot, fitted: Augmenter) -> dict[str, Any]:
 
 
 #: What ``import extjac`` loads besides itself: its share of the import time is the difference.
-_DEPENDENCIES = "import numpy, scipy.linalg, scipy.integrate, pinocchio"
+_DEPENDENCIES = "import numpy, scipy.linalg, scipy.integrate, scipy.optimize, scipy.spatial.transform, pinocchio"
 
 
 def time_import(runs: int = 5) -> dict[str, float]:
