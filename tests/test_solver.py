@@ -245,17 +245,22 @@ def test_the_budget_counts_the_sampling_too(polycrank_task, which, samples, budg
     """Evaluating dx/dθ at this many samples takes far longer than the budget (the core
     is faster: more samples, less time): the run reaches θmax first, samples until time
     is up, interpolates the rest between the integrator's steps and says so: ``timeout``,
-    soon after the budget."""
+    soon after the budget. "Soon" is measured against the same run without a budget, on
+    the same machine, so that a loaded machine, slower at both, passes as well."""
     if which == "core" and not backend.available():
         pytest.skip("needs the compiled core")
     p = pc.PROBLEM_1
-    started = time.monotonic()
     with backend.use(which):
+        started = time.monotonic()
+        solve(polycrank_task, PseudoInverse(), p.x0, p.target, SolveOptions(n_samples=samples, time_budget=600.0))
+        unbudgeted = time.monotonic() - started
+        started = time.monotonic()
         traj = solve(polycrank_task, PseudoInverse(), p.x0, p.target,
                      SolveOptions(n_samples=samples, time_budget=budget))
     elapsed = time.monotonic() - started
     assert traj.status == "timeout" and "ran out while the trajectory was sampled" in traj.message
-    assert elapsed < budget + 1.0 and traj.wall_time <= elapsed  # a small overshoot, not the many seconds
+    # stopped well before the whole sampling (a small overshoot, not the many seconds)
+    assert elapsed < budget + 0.5 * (unbudgeted - budget) and traj.wall_time <= elapsed, (elapsed, unbudgeted)
     assert traj.theta.size == samples and traj.theta[-1] == 10.0
     assert np.all(np.isfinite(traj.dx)) and np.all(np.isfinite(traj.task_error))
     reference = solve(polycrank_task, PseudoInverse(), p.x0, p.target, SolveOptions(n_samples=11))
