@@ -19,10 +19,12 @@ def test_every_error_derives_from_the_base():
             assert issubclass(cls, errors.ExtjacError)
 
 
-def test_every_error_is_part_of_the_public_api():
-    assert set(errors.__all__) <= set(extjac.__all__)
-    for name in errors.__all__:
-        assert getattr(extjac, name) is getattr(errors, name)
+def test_every_error_is_public_in_its_module_and_the_root_at_the_top():
+    """``except extjac.ExtjacError`` catches them all; each has its name in ``extjac.errors``."""
+    assert extjac.ExtjacError is errors.ExtjacError and "ExtjacError" in extjac.__all__
+    classes = {name for name, value in vars(errors).items() if isinstance(value, type) and not name.startswith("_")
+               and issubclass(value, (errors.ExtjacError, errors.ExtjacWarning))}
+    assert classes == {name for name in errors.__all__ if name[0].isupper()}
 
 
 def test_value_errors_are_also_value_errors():

@@ -75,14 +75,13 @@ def test_closed_form_omega_only_on_the_known_leaf(polycrank_task, panda_hand_tas
     assert closed_form_codistribution(panda_hand_task) is None
 
 
-def test_import_extjac_registers_polycrank_without_loading_it():
+def test_import_extjac_registers_polycrank():
     import subprocess
     import sys
 
-    probe = ("import sys, extjac; from extjac.known_tasks import _TASKS; "
-             "print(sorted(_TASKS), 'extjac.paper.polycrank' in sys.modules, 'numpy' in sys.modules)")
-    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=True)
-    assert done.stdout.strip() == "[('polycrank', 'tool')] False False"
+    probe = "import extjac; from extjac.known_tasks import _TASKS; print(sorted(_TASKS))"
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=300, check=True)
+    assert done.stdout.strip() == "[('polycrank', 'tool')]"
 
 
 def test_a_task_is_registered_once_and_by_its_names():

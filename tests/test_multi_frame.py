@@ -282,7 +282,7 @@ def test_every_frame_path_is_traced():
     """The animation draws one trace a frame (the first under ``trace``, as for one frame)."""
     from types import SimpleNamespace
 
-    from extjac.viz import meshcat as viz
+    from extjac.viz.tool_path import add_traces
 
     nodes: list[str] = []
 
@@ -303,7 +303,7 @@ def test_every_frame_path_is_traced():
     robot = load_robot("baxter", tip=list(GRIPPERS))
     tools = [FrameTaskMap(robot, f, "position") for f in GRIPPERS]
     traj = SimpleNamespace(x=np.vstack([X_BAXTER, X_BAXTER + 0.1]))  # what the traces read of a Trajectory
-    viz._add_traces(_Viewer(), "root", tools, traj, "#1f77b4", 0.01, 0)
+    add_traces(_Viewer(), "root", tools, traj, "#1f77b4", 0.01, 0)
     assert {"root/trace/tube", "root/trace2/tube", "root/trace/end", "root/trace2/end"} <= set(nodes)
 
 
