@@ -343,12 +343,13 @@ def _build_wheel(tmp_path: Path, **compilers: str) -> tuple[int, str, Path | Non
 
 
 def _check_wheel_without_core(wheel: Path) -> None:
-    """The Python package and the POLYCRANK description, no compiled core."""
+    """The Python package, the console script's entry, the POLYCRANK description, no compiled core."""
     names = set(zipfile.ZipFile(wheel).namelist())
     assert "extjac/descriptions/polycrank_description/urdf/polycrank.urdf" in names
     sources = {path.relative_to(REPO / "src").as_posix() for path in (REPO / "src" / "extjac").rglob("*.py")}
     assert {"extjac/__init__.py", "extjac/backend.py", "extjac/cli/main.py"} <= sources
     assert sources <= names, sorted(sources - names)
+    assert "_extjac_entry/__init__.py" in names  # the console script's guard, beside the package
     assert not [name for name in names if name.startswith("extjac/_core")]
 
 
