@@ -531,8 +531,13 @@ def _wait_for(path, proc, timeout=300.0):
 ])
 def test_an_interrupted_solve_names_what_was_written(tmp_path, sig, code, says):
     """The signal arrives while the animation is written (the plot is done): the
-    message names both, the page is not left half-written, no temporary file stays."""
-    proc = _start(["solve", "--method", "eq28", "--plot", "p.png", "--animate", "a.html"], tmp_path)
+    message names both, the page is not left half-written, no temporary file stays.
+    The Panda's page (its meshes decimated for display) takes seconds to make, so the
+    signal sent once the plot is there arrives during it, on a loaded machine too."""
+    panda = ["--robot", "panda", "--lock", "panda_finger_joint1", "panda_finger_joint2", "--frame", "panda_hand",
+             "--target", "0.3896363962", "0.1534307566", "0.6776526738", "-3.006360939", "-0.7150696626",
+             "-0.4524269004"]
+    proc = _start(["solve", *panda, "--method", "pinv", "--plot", "p.png", "--animate", "a.html"], tmp_path)
     _wait_for(tmp_path / "p.png", proc)
     proc.send_signal(sig)
     out, err = proc.communicate(timeout=120)
