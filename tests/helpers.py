@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import signal
+
 import numpy as np
 
 #: A one-triangle STL mesh, for URDFs whose meshes must exist.
@@ -74,3 +76,12 @@ def differences_of_h(aug, X: np.ndarray, step: float = 1e-4) -> np.ndarray:
         e[j] = step
         D[:, :, j] = (aug.value(X + e) - aug.value(X - e)) / (2 * step)
     return D
+
+
+def terminal_signals() -> None:
+    """In a child before it runs: SIGINT and SIGHUP back to their default dispositions,
+    as a terminal gives them. A test run started in the background (``cmd &``) or under
+    ``nohup`` passes these signals down ignored, and the child would never see the
+    signal its test sends."""
+    for sig in (signal.SIGINT, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_DFL)

@@ -14,6 +14,7 @@ import pytest
 
 import extjac
 from extjac.cli import get_parser, main
+from helpers import terminal_signals
 
 
 def test_info_polycrank_text(capsys):
@@ -513,7 +514,7 @@ def test_only_extjacs_warnings_are_labelled_extjac(capsys):
 # ------------------------------------------------------------------- signals, interruptions
 def _start(argv, folder):
     return subprocess.Popen([sys.executable, "-m", "extjac", *argv], cwd=folder, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=terminal_signals)
 
 
 def _wait_for(path, proc, timeout=300.0):

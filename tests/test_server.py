@@ -25,6 +25,7 @@ from extjac.errors import InvalidValueError, ViewerError
 from extjac.viz import server as server_module
 from extjac.viz.meshcat import build_animation
 from extjac.viz.server import MeshcatServer
+from helpers import terminal_signals
 
 pytestmark = pytest.mark.skipif(os.name != "posix", reason="process groups and signals are POSIX")
 
@@ -104,7 +105,7 @@ def command(*argv, **popen):
     """A process in a session of its own (as a terminal's foreground job), killed at the end."""
     popen.setdefault("stdin", subprocess.DEVNULL)
     proc = subprocess.Popen([sys.executable, *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            start_new_session=True, **popen)
+                            start_new_session=True, preexec_fn=terminal_signals, **popen)
     try:
         yield proc
     finally:
