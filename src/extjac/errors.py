@@ -32,6 +32,7 @@ __all__ = [
     "RobotLoadError",
     "ShapeError",
     "SingularityError",
+    "TrackingError",
     "URDFError",
     "UnknownFrameError",
     "UnknownJointError",
@@ -194,6 +195,29 @@ class SingularityError(ExtjacError):
         self.limit = singularity.limit
         self.theta = singularity.theta
         super().__init__(str(singularity))
+
+
+class TrackingError(ExtjacError):
+    """A controller's tick could not reach its target: the task error stays above the
+    tracking tolerance after the iteration cap (a target beyond reach, or too far from
+    the last tick's), or an iterate is not finite. The controller did not move.
+
+    Attributes:
+        tick: The tick (1-based) that failed.
+        residual: max |F| where Newton stopped (m, rad).
+        tolerance: The tracking tolerance it had to reach.
+    """
+
+    def __init__(self, tick: int, residual: float, tolerance: float, iterations: int):
+        self.tick = tick
+        self.residual = residual
+        self.tolerance = tolerance
+        if residual == residual and residual < float("inf"):
+            why = f"the error is still {residual:.3g} after {iterations} Newton iterations (tolerance {tolerance:.3g})"
+        else:
+            why = f"an iterate diverged to non-finite values after {iterations} Newton iterations"
+        super().__init__(f"tick {tick} cannot reach its target: {why}; the target is beyond reach or too far "
+                         f"from the last tick's (lower the speed or raise the rate)")
 
 
 class AugmenterError(ExtjacError, ValueError):

@@ -279,6 +279,15 @@ class Robot:
             tuple(self.joint_names),
         )
 
+    @cached_property
+    def velocity_limits(self) -> np.ndarray:
+        """The largest joint speeds |dv/dt| the description allows (rad/s or m/s), one per
+        coordinate, shape (n,); inf where it states none (a zero or missing URDF velocity)."""
+        limit = np.array(self.model.velocityLimit, dtype=float)  # indexed by v, as the coordinates are
+        limit[~(limit > 0) | ~np.isfinite(limit)] = np.inf
+        limit.setflags(write=False)
+        return limit
+
     @property
     def lower_limits(self) -> np.ndarray:
         """Lower corner of the smallest x box containing the joint limits, shape (n,)

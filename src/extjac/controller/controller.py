@@ -1,0 +1,172 @@
+r"""The fixed-rate controller: one frozen object per robot, task, design and rate that
+steps a repeatable arm tick by tick.
+
+Each tick solves the design's system F(x) = 0 for the next target by Newton's method
+warm-started from the last tick (:mod:`.tick`), to ``tolerance`` in every row: with
+an extended Jacobian design the augmenting rows h(x) − h₀ are fed back as the task
+rows are, so neither a lag nor round-off accumulates from loop to loop. The compiled
+core runs the whole tick (kinematics, Jacobian, chart, h and Dh, the solve) in one
+call; without it the numpy reference does (same numbers to round-off).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .. import backend
+from .._frozen import Frozen
+from .._validation import as_point
+from ..errors import InvalidValueError, TrackingError
+from ..inverses import ExtendedJacobian, PseudoInverse
+from ..task_maps import FrameTaskMap
+from .designs import ControllerDesign, Posture, design_kind
+from .options import ControllerOptions
+from .state import ControllerState
+from .tick import Tick, reference_tick
+
+__all__ = ["Controller"]
+
+
+class Controller(Frozen):
+    """A fixed-rate repeatable IK controller.
+
+    Args:
+        task_map: The task (robot, frame, chart).
+        design: A :class:`~extjac.inverses.PseudoInverse`, an
+            :class:`~extjac.inverses.ExtendedJacobian` or a
+            :class:`~extjac.controller.Posture` baseline.
+        options: Rate, tolerances, limits (default :class:`ControllerOptions`).
+        x0: The start configuration (rad), shape (n,) (default: the task's reference).
+
+    Raises:
+        InvalidValueError: A design of another kind, or x0 not finite.
+        AugmenterError: An extended Jacobian design made for another task.
+
+    Example:
+        >>> ctl = Controller(task, ExtendedJacobian(h), ControllerOptions(rate=1000.0), x0)  # doctest: +SKIP
+        >>> q = ctl.step(target)  # doctest: +SKIP
+    """
+
+    def __init__(self, task_map: FrameTaskMap, design: ControllerDesign, options: ControllerOptions | None = None,
+                 x0: ArrayLike | None = None):
+        if not isinstance(task_map, FrameTaskMap):
+            raise InvalidValueError(f"a controller runs the task of one frame (a FrameTaskMap), "
+                                    f"got {type(task_map).__name__}")
+        self.kind = design_kind(design)
+        if isinstance(design, ExtendedJacobian):
+            design.check_task(task_map)
+        self.task_map, self.design = task_map, design
+        self.options = ControllerOptions() if options is None else options
+        self._twin = _core_controller(task_map, design, self.options)
+        self._state: list[Any] = [None, None, 0, None]  # x, anchor, tick, last Tick (reference path)
+        self._freeze()
+        self.reset(task_map.reference if x0 is None else x0)
+
+    # ------------------------------------------------------------------ state
+    def anchor_of(self, x0: np.ndarray) -> np.ndarray:
+        """What the design holds fixed from x0: h(x0), x0 itself (posture) or nothing (pinv)."""
+        if isinstance(self.design, ExtendedJacobian):
+            return np.array(self.design.augmenter.value(x0), dtype=float).reshape(-1)
+        if isinstance(self.design, Posture):
+            return x0.copy()
+        return np.zeros(0)
+
+    def reset(self, x0: ArrayLike) -> None:
+        """Start (again) at x0 (rad, shape (n,)): tick 0, the anchor taken there."""
+        x = as_point(x0, self.task_map.n, "x0")
+        self.restore(ControllerState(x, self.anchor_of(x), 0))
+
+    @property
+    def state(self) -> ControllerState:
+        """The state between ticks (a copy): save it to carry on after a restart."""
+        if self._twin is not None:
+            x, anchor, tick = self._twin.state()
+            return ControllerState(x, anchor, int(tick))
+        x, anchor, tick, _ = self._state
+        return ControllerState(x.copy(), anchor.copy(), tick)
+
+    def restore(self, state: ControllerState) -> None:
+        """Carry on from a saved state.
+
+        Raises:
+            InvalidValueError: The state does not fit this controller (its sizes).
+        """
+        x = as_point(state.x, self.task_map.n, "state x")
+        anchor = np.asarray(state.anchor, dtype=float).reshape(-1)
+        size = self.anchor_of(x).size
+        if anchor.size != size or not np.all(np.isfinite(anchor)):
+            raise InvalidValueError(f"the state's anchor has {anchor.size} values; this {self.kind} controller "
+                                    f"holds {size} finite values")
+        if self._twin is not None:
+            self._twin.reset(x, anchor, int(state.tick))
+        self._state[:] = [x.copy(), anchor.copy(), int(state.tick), None]
+
+    # ------------------------------------------------------------------ ticks
+    def step(self, target: np.ndarray) -> np.ndarray:
+        """Advance one tick to ``target`` (the task value, shape (m,)) and return the
+        robot's configuration q there (Pinocchio's, shape (nq,)).
+
+        Raises:
+            InvalidValueError: A target of the wrong size or not finite.
+            SingularityError: The inverted matrix is singular at an iterate.
+            ChartError: The orientation chart is singular at an iterate.
+            TrackingError: The target cannot be reached within the tracking tolerance.
+        """
+        if self._twin is not None:
+            return self._twin.step(target)  # type: ignore[no-any-return]
+        tick = self.tick(target)
+        return self.task_map.robot.q_from_x(tick.x)
+
+    def tick(self, target: ArrayLike) -> Tick:
+        """:meth:`step`, returning what the tick did (x, iterations, residual, errors)."""
+        y = as_point(target, self.task_map.m, "target")
+        if self._twin is not None:
+            self._twin.step(y)
+            return self.last_tick()
+        x, anchor, count, _ = self._state
+        tick = reference_tick(self.task_map, self.design, x, y, anchor, self.options)
+        if not (tick.position_error <= self.options.tracking_tolerance
+                and tick.orientation_error <= self.options.tracking_tolerance and np.all(np.isfinite(tick.x))):
+            raise TrackingError(count + 1, tick.residual, self.options.tracking_tolerance, tick.iterations)
+        self._state[:] = [tick.x, anchor, count + 1, tick]
+        return tick
+
+    def last_tick(self) -> Tick:
+        """What the last tick did.
+
+        Raises:
+            InvalidValueError: No tick was taken since the start or the last restore.
+        """
+        if self._twin is not None:
+            x, iterations, residual, position, orientation, condition = self._twin.last()
+            if iterations < 0:
+                raise InvalidValueError("no tick was taken since the controller started")
+            return Tick(x, int(iterations), residual, position, orientation, condition)
+        last = self._state[3]
+        if last is None:
+            raise InvalidValueError("no tick was taken since the controller started")
+        return last  # type: ignore[no-any-return]
+
+    def __repr__(self) -> str:
+        return f"Controller({self.task_map!r}, {self.kind}, rate={self.options.rate:g} Hz)"
+
+
+def _core_controller(task_map: FrameTaskMap, design: ControllerDesign, options: ControllerOptions) -> Any | None:
+    """The compiled twin (``extjac._core.Controller``), or None: no core, a chart or an
+    augmenter the core does not hold, or the Python backend selected when it is made."""
+    module = backend.core()
+    task = task_map.core_task()
+    if module is None or task is None or not hasattr(module, "Controller"):
+        return None
+    augmenter = None
+    if isinstance(design, ExtendedJacobian):
+        augmenter = design.augmenter.core_augmenter()
+        if augmenter is None:
+            return None
+    damping = design.damping if isinstance(design, PseudoInverse) else 0.0
+    gain = design.gain if isinstance(design, Posture) else 0.0
+    return module.Controller(task, design_kind(design), augmenter, damping, gain, options.tolerance,
+                             options.max_iterations, options.tracking_tolerance, options.cond_max)

@@ -1,0 +1,119 @@
+r"""One tick of the fixed-rate controller, the numpy reference the compiled core is held to.
+
+A tick solves F(x) = 0 for the tick's target y by Newton's method from the last
+tick's x (its warm start):
+
+.. math::  x \leftarrow x - A(x)^{-1} F(x),
+
+* pseudo-inverse: F = e = k(x) − y and the minimum-norm step Δx = −J^{\#} e;
+* extended Jacobian: F = (e, h(x) − h₀), A = [J; Dh], a square solve;
+* posture: Δx = −J^{\#} e + (I − J^{\#} J)(p − x), F = (e, (I − J^{\#} J)(p − x)).
+
+It stops once every component of F is at most the tolerance (the F of the x it
+returns: the residual is always measured, never predicted) or after the iteration cap,
+so neither a lag nor round-off is carried from tick to tick.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ..errors import SingularityError
+from ..inverses import ExtendedJacobian, PseudoInverse
+from ..status import Singularity
+from ..task_maps import TaskMap
+from .designs import ControllerDesign, Posture
+from .options import ControllerOptions
+
+__all__ = ["Tick", "reference_tick"]
+
+
+class Tick(NamedTuple):
+    """What one tick did.
+
+    Attributes:
+        x: The configuration it ends at (rad), shape (n,).
+        iterations: Newton updates taken (0: x was already within the tolerance).
+        residual: max |F| at x (m, rad): task and augmenting rows together.
+        position_error: ‖p(x) − p_d‖ (m).
+        orientation_error: ‖angles(x) − angles_d‖ (rad, in the task's chart); 0 for a
+            position task.
+        condition: Condition number of the last matrix inverted (J, or [J; Dh]) at x.
+    """
+
+    x: np.ndarray
+    iterations: int
+    residual: float
+    position_error: float
+    orientation_error: float
+    condition: float
+
+
+def _pinv_parts(J: np.ndarray, damping: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """J^# (n, m), the null-space projector I − J^# J (n, n) and κ(J) (damped as the pseudo-inverse is)."""
+    U, s, Vt = np.linalg.svd(J, full_matrices=False)
+    if not s[-1] > 0:
+        return np.zeros(J.T.shape), np.eye(J.shape[1]), float("inf")
+    lam2 = damping**2
+    g = s / (s**2 + lam2)
+    cond = float(np.sqrt((s[0] ** 2 + lam2) / (s[-1] ** 2 + lam2)))
+    pinv = (Vt.T * g) @ U.T
+    return pinv, np.eye(J.shape[1]) - Vt.T @ Vt, cond
+
+
+def _newton(task_map: TaskMap, design: ControllerDesign, x: np.ndarray, y: np.ndarray, anchor: np.ndarray,
+            pull: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, float]:
+    """At x: the residual F, the Newton update Δx and the condition number of what is inverted."""
+    k, J = task_map.value_and_jacobian_one(x, y)
+    e = k - y
+    if isinstance(design, ExtendedJacobian):
+        aug = design.augmenter
+        A = np.vstack((J, aug.differential_one(x)))
+        F = np.concatenate((e, np.asarray(aug.value(x), dtype=float) - anchor))
+        s = np.linalg.svd(A, compute_uv=False)
+        cond = float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
+        dx = -np.linalg.solve(A, F) if cond < np.inf else np.full(x.shape, np.nan)
+        return F, dx, cond
+    damping = design.damping if isinstance(design, PseudoInverse) else 0.0
+    pinv, N, cond = _pinv_parts(J, damping)
+    if pull is None:
+        return e, -pinv @ e, cond
+    null = N @ (pull - x)
+    return np.concatenate((e, null)), -pinv @ e + null, cond
+
+
+def reference_tick(task_map: TaskMap, design: ControllerDesign, x: np.ndarray, y: np.ndarray,
+                   anchor: np.ndarray, options: ControllerOptions, theta: float | None = None) -> Tick:
+    """Newton from x to the target y (m,) of the tick; ``anchor`` is h₀ (an extended
+    Jacobian) or the rest configuration x₀ (the posture baseline), else empty.
+
+    Raises:
+        SingularityError: The matrix to invert is singular (condition above
+            ``options.cond_max``) at an iterate: the tick does not move.
+        ChartError: The orientation chart is singular at an iterate.
+    """
+    pull = x + design.gain * (anchor - x) if isinstance(design, Posture) else None
+    m = task_map.m
+    iterations = 0
+    while True:
+        F, dx, cond = _newton(task_map, design, x, y, anchor, pull)
+        residual = float(np.max(np.abs(F)))
+        if residual <= options.tolerance or iterations == options.max_iterations:
+            break
+        if not cond <= options.cond_max:
+            kind = "algorithmic" if isinstance(design, ExtendedJacobian) and _regular(task_map, x, y, options) \
+                else "kinematic"
+            raise SingularityError(Singularity(kind, cond, x, options.cond_max, theta))
+        x = x + dx
+        iterations += 1
+    e = F[:m]
+    return Tick(x, iterations, residual, float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:])), cond)
+
+
+def _regular(task_map: TaskMap, x: np.ndarray, y: np.ndarray, options: ControllerOptions) -> bool:
+    """Whether J itself is regular at x (an extended Jacobian's singularity is then algorithmic)."""
+    J = task_map.value_and_jacobian_one(x, y)[1]
+    s = np.linalg.svd(J, compute_uv=False)
+    return bool(s[-1] > 0 and s[0] / s[-1] <= options.cond_max)
