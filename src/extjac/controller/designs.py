@@ -14,7 +14,6 @@ A design is one of three frozen kinds, each with its own tick (:mod:`.tick`):
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Union
 
 from .._validation import real
 from ..errors import InvalidValueError
@@ -52,7 +51,7 @@ class Posture:
 
 
 #: Everything a controller can run.
-ControllerDesign = Union[PseudoInverse, ExtendedJacobian, Posture]
+ControllerDesign = PseudoInverse | ExtendedJacobian | Posture
 
 #: The kinds of design, as :func:`design_kind` names them.
 DESIGN_KINDS = ("pinv", "extended", "posture")
