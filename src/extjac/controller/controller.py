@@ -116,7 +116,7 @@ class Controller(Frozen):
             TrackingError: The target cannot be reached within the tracking tolerance.
         """
         if self._twin is not None:
-            return self._twin.step(target)  # type: ignore[no-any-return]
+            return self._twin.step(target)
         tick = self.tick(target)
         return self.task_map.robot.q_from_x(tick.x)
 
@@ -148,7 +148,7 @@ class Controller(Frozen):
         last = self._state[3]
         if last is None:
             raise InvalidValueError("no tick was taken since the controller started")
-        return last  # type: ignore[no-any-return]
+        return last
 
     def __repr__(self) -> str:
         return f"Controller({self.task_map!r}, {self.kind}, rate={self.options.rate:g} Hz)"
