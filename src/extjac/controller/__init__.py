@@ -8,8 +8,9 @@ after each loop, the tracking errors, the motion and the step times.
 from .controller import Controller
 from .designs import DESIGN_KINDS, ControllerDesign, Posture, design_kind
 from .options import LIMIT_MODES, MAX_RATE, ControllerOptions
+from .result import ControllerRun
 from .state import ControllerState
 from .tick import Tick, reference_tick
 
 __all__ = ["DESIGN_KINDS", "LIMIT_MODES", "MAX_RATE", "Controller", "ControllerDesign", "ControllerOptions",
-           "ControllerState", "Posture", "Tick", "design_kind", "reference_tick"]
+           "ControllerRun", "ControllerState", "Posture", "Tick", "design_kind", "reference_tick"]

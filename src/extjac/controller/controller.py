@@ -11,6 +11,7 @@ call; without it the numpy reference does (same numbers to round-off).
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import numpy as np
@@ -18,12 +19,13 @@ from numpy.typing import ArrayLike
 
 from .. import backend
 from .._frozen import Frozen
-from .._validation import as_point
-from ..errors import InvalidValueError, TrackingError
+from .._validation import as_point, as_points
+from ..errors import ChartError, InvalidValueError, SingularityError, TrackingError
 from ..inverses import ExtendedJacobian, PseudoInverse
 from ..task_maps import FrameTaskMap
 from .designs import ControllerDesign, Posture, design_kind
 from .options import ControllerOptions
+from .result import ControllerRun
 from .state import ControllerState
 from .tick import Tick, reference_tick
 
@@ -134,6 +136,29 @@ class Controller(Frozen):
         self._state[:] = [tick.x, anchor, count + 1, tick]
         return tick
 
+    def run(self, targets: ArrayLike) -> ControllerRun:
+        """Step through ``targets`` (K, m), one tick each, in one call; a tick that fails
+        ends the run there (its error in the result, the state at the last good tick)."""
+        Y, _ = as_points(targets, self.task_map.m, "targets")
+        if self._twin is not None:
+            X, stats, seconds, error = self._twin.run(Y)
+            return _run_of(X, stats, seconds, error)
+        ticks: list[Tick] = []
+        seconds_list: list[float] = []
+        failure: Exception | None = None
+        for y in Y:
+            start = time.perf_counter()
+            try:
+                ticks.append(self.tick(y))
+            except (SingularityError, ChartError, TrackingError) as exc:
+                failure = exc
+                break
+            seconds_list.append(time.perf_counter() - start)
+        n = self.task_map.n
+        X = np.array([t.x for t in ticks]).reshape(len(ticks), n)
+        stats = np.array([t[1:] for t in ticks], dtype=float).reshape(len(ticks), 5)
+        return _run_of(X, stats, np.array(seconds_list), failure)
+
     def last_tick(self) -> Tick:
         """What the last tick did.
 
@@ -152,6 +177,13 @@ class Controller(Frozen):
 
     def __repr__(self) -> str:
         return f"Controller({self.task_map!r}, {self.kind}, rate={self.options.rate:g} Hz)"
+
+
+def _run_of(X: np.ndarray, stats: np.ndarray, seconds: np.ndarray, error: Exception | None) -> ControllerRun:
+    """A run from its configurations, its ticks' (iterations, residual, position error,
+    orientation error, condition) as the columns of ``stats`` and their times."""
+    return ControllerRun(X, stats[:, 0].astype(int), stats[:, 1], stats[:, 2], stats[:, 3], stats[:, 4], seconds,
+                         error)
 
 
 def _core_controller(task_map: FrameTaskMap, design: ControllerDesign, options: ControllerOptions) -> Any | None:
