@@ -264,12 +264,16 @@ def add_method_options(p: argparse.ArgumentParser) -> None:
                         f"{DEFAULT_TIME_BUDGET:g})")
 
 
-def add_run_options(p: argparse.ArgumentParser) -> None:
-    """--tolerance and --limits: what a run must achieve to be ``completed``."""
+def add_run_options(p: argparse.ArgumentParser, scale: bool = False) -> None:
+    """--tolerance and --limits: what a run must achieve to be ``completed`` (``scale``:
+    the fixed-rate controller's time scaling is a choice of --limits too)."""
     p.add_argument("--tolerance", type=positive_option("tolerance"), default=DEFAULT_TOLERANCE,
                    help=f"task error (m and rad) a run must end within (default {DEFAULT_TOLERANCE:g})")
-    p.add_argument("--limits", choices=LIMIT_MODES, default=LIMIT_MODES[0],
-                   help="joint limits: report a motion that leaves them (default), clamp the motion, or ignore them")
+    choices = LIMIT_MODES + ("scale",) if scale else LIMIT_MODES
+    what = ", or (with --rate) slow the loop down where a joint would exceed its velocity limit" if scale else ""
+    p.add_argument("--limits", choices=choices, default=LIMIT_MODES[0],
+                   help=f"joint limits: report a motion that leaves them (default), clamp the motion, or ignore "
+                        f"them{what}")
 
 
 def method_help(default: str) -> str:

@@ -14,6 +14,7 @@ import numpy as np
 from .._io import to_jsonable
 from .._progress import stderr_progress
 from .._validation import as_points
+from ..controller import MAX_RATE
 from ..cyclic import MAX_CYCLES, RepeatOptions, RepeatResult, repeat
 from ..errors import InvalidValueError
 from ..methods import make_inverse
@@ -41,6 +42,7 @@ from .options import (
     method_options,
 )
 from .outputs import Outputs, check_output_directory, check_output_files
+from .repeat_rate import check_rate_options, run_at_rate
 from .values import bounded_option, integer_option, number
 
 __all__ = ["MAX_CYCLES", "PATHS", "check_path_options", "path_of", "register"]
@@ -75,9 +77,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--gamma", type=bounded_option("gamma", 0.0, MAX_GAMMA), default=DEFAULT_GAMMA,
                    help=f"gain of the error feedback (default {DEFAULT_GAMMA:g})")
     p.add_argument("--method", nargs="+", default=["pinv"], metavar="METHOD",
-                   help="one or more of " + method_help("pinv"))
+                   help="one or more of " + method_help("pinv") + "; with --rate also posture (the pseudo-inverse "
+                        "with a null-space pull to the start, as a QP-IK posture task)")
+    p.add_argument("--rate", type=bounded_option("rate", 1e-3, MAX_RATE, "Hz"), default=None, metavar="HZ",
+                   help="run the loops as the fixed-rate controller at HZ (--period is then seconds a loop); "
+                        "without it, the ODE")
+    p.add_argument("--posture-gain", type=bounded_option("posture gain", 1e-9, 1.0), default=1.0, metavar="G",
+                   help="posture: the fraction of the posture error pulled in each tick (default 1)")
     add_method_options(p)
-    add_run_options(p)
+    add_run_options(p, scale=True)
     p.add_argument("--plot", default=None, metavar="FILE.png",
                    help="draw the drift after each loop beside every joint over the loops")
     p.add_argument("--report", default=None, metavar="DIR",
@@ -131,6 +139,7 @@ def run(args: argparse.Namespace) -> int:
     """
     started = time.monotonic()
     check_path_options(args)
+    check_rate_options(args)
     check_output_files(plot=args.plot, animate=args.animate)
     if args.report is not None:
         check_output_directory("--report", args.report)
@@ -145,6 +154,8 @@ def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
     x0 = default_start(robot, task) if args.x0 is None else np.asarray(args.x0, dtype=float)
     as_points(x0, task.n, "x0")  # checked here, before the path evaluates k(x0)
     path = path_of(args, task, x0)
+    if args.rate is not None:
+        return run_at_rate(args, robot, task, x0, path, outputs)
     options = method_options(args)
     run = RepeatOptions(gamma=args.gamma, max_steps=args.max_steps, time_budget=args.time_budget,
                         tolerance=args.tolerance, limits=args.limits)

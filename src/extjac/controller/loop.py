@@ -95,7 +95,7 @@ def loop_times(controller: Controller, path: TaskPath, cycles: int) -> list[Time
     from a dry run of the loops at nominal timing (the controller's state is restored)."""
     rate = controller.options.rate
     period = float(path.period or 0.0)
-    ticks = max(3, int(round(period * rate)))
+    ticks = max(3, round(period * rate))
     thetas = np.arange(ticks + 1) * (period / ticks)
     nominal = TimeLaw(thetas[1:], ticks / rate, 1.0)
     if controller.options.limits != "scale":
@@ -141,20 +141,23 @@ def run_loop(controller: Controller, path: TaskPath, cycles: int) -> LoopResult:
             break
         drift.append(float(np.linalg.norm(X[-1] - x0)))
     return _result(controller, np.array(X), np.array(times), np.array(steps), np.array(drift),
-                   (np.array(position), np.array(orientation)), tuple(law.duration for law in laws), error)
+                   (np.array(position), np.array(orientation)), laws, error)
 
 
 def _result(controller: Controller, X: np.ndarray, times: np.ndarray, steps: np.ndarray, drift: np.ndarray,
-            errors: tuple[np.ndarray, np.ndarray], durations: tuple[float, ...], error: Exception | None
-            ) -> LoopResult:
+            errors: tuple[np.ndarray, np.ndarray], laws: list[TimeLaw], error: Exception | None) -> LoopResult:
     rate, robot = controller.options.rate, controller.task_map.robot
     limits = robot.joint_limits
     V = limits.displacements(X)
     names = limits.names
-    speed = speed_violation(V, robot.velocity_limits, rate, names)
-    position = position_violation(V, limits.v_lower, limits.v_upper, rate, names)
+    checked = controller.options.limits != "ignore"
+    speed = speed_violation(V, robot.velocity_limits, rate, names) if checked else None
+    position = position_violation(V, limits.v_lower, limits.v_upper, rate, names) if checked else None
     status, singularity = Status.COMPLETED, None
-    message = f"{drift.size} loops of {len(X) - 1} ticks at {rate:g} Hz"
+    message = f"{drift.size} loops, {len(X) - 1} ticks at {rate:g} Hz"
+    durations = tuple(law.duration for law in laws)
+    if any(law.slowdown > 1.0 for law in laws):
+        message += f" (slowed down to {max(durations):.4g} s a loop where a joint would exceed its velocity limit)"
     if isinstance(error, SingularityError):
         singularity = error.singularity
         status, message = singularity.status, f"stopped at t = {times[-1]:.6g} s: {error}"

@@ -16,8 +16,9 @@ MAX_RATE = 1e6
 #: How the joint limits are kept: ``"report"`` (checked at every tick: a joint that
 #: leaves its position or velocity limits ends the run with ``outside_limits``),
 #: ``"scale"`` (the loop's timing is slowed down where a joint would exceed its velocity
-#: limit, see :mod:`extjac.controller.time_scaling`; the path is unchanged).
-LIMIT_MODES = ("report", "scale")
+#: limit, see :mod:`extjac.controller.time_scaling`; the path is unchanged) or
+#: ``"ignore"`` (not checked).
+LIMIT_MODES = ("report", "scale", "ignore")
 
 
 @dataclass(frozen=True)
