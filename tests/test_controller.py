@@ -1,0 +1,155 @@
+"""The fixed-rate controller on a real Panda: repeatability at 1 kHz, tracking, the posture
+baseline, save and restore, bad input, velocity limits and time scaling."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from extjac.bench.run import fitted_panda_map
+from extjac.controller import Controller, ControllerOptions, ControllerState, Posture
+from extjac.controller.loop import run_loop
+from extjac.errors import InvalidValueError, TrackingError
+from extjac.inverses import ExtendedJacobian, PseudoInverse
+from extjac.paths import CirclePath
+from extjac.status import Status
+from extjac.task_maps import FrameTaskMap
+
+RATE = 1000.0
+
+
+@pytest.fixture(scope="module")
+def task(panda_robot):
+    return FrameTaskMap(panda_robot, "panda_hand", "zxz")
+
+
+@pytest.fixture(scope="module")
+def fitted(panda_robot):
+    return ExtendedJacobian(fitted_panda_map(panda_robot, points=1 << 12)[0])
+
+
+def _circle(task, radius, period=1.0):
+    return CirclePath(task.value(task.reference), radius, period, (0.0, 0.0, 1.0))
+
+
+def _tool_position(robot, q, frame="panda_hand"):
+    """The frame's position by Pinocchio directly, independently of the task map."""
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    return data.oMf[robot.model.getFrameId(frame)].translation.copy()
+
+
+@pytest.mark.parametrize("options", [dict(rate=0.0), dict(rate=-5.0), dict(rate=float("nan")), dict(rate=2e6),
+                                     dict(tolerance=0.0), dict(max_iterations=0), dict(limits="clamp"),
+                                     dict(tracking_tolerance=1e-13)])
+def test_options_refuse_bad_settings(options):
+    with pytest.raises(InvalidValueError):
+        ControllerOptions(**options)
+
+
+def test_fitted_design_comes_back_after_every_loop_and_tracks(task, fitted):
+    """10 loops of a 5 cm circle at 1 kHz: the fitted design returns to the start to 1e-9 rad
+    after each loop, and the tool stays on the circle (checked by Pinocchio directly)."""
+    ctl = Controller(task, fitted, ControllerOptions(rate=RATE), task.reference)
+    result = run_loop(ctl, _circle(task, 0.05), 10)
+    assert result.status is Status.COMPLETED and result.drift.shape == (10,)
+    assert np.max(result.drift) <= 1e-9
+    assert result.max_position_error <= 1e-6 and result.max_orientation_error <= 1e-6
+    ticks = np.arange(0, 10_001, 125)
+    targets = _circle(task, 0.05).sample(ticks / RATE)[0][:, :3]
+    tool = np.array([_tool_position(task.robot, task.robot.q_from_x(x)) for x in result.x[ticks]])
+    assert np.max(np.linalg.norm(tool - targets, axis=1)) <= 1e-6
+    # and that is a horizontal circle of diameter 0.1 m
+    assert np.ptp(tool[:, 2]) <= 1e-6
+    assert np.max(np.linalg.norm(tool[:, None, :] - tool[None, :, :], axis=2)) == pytest.approx(0.1, abs=1e-6)
+    assert result.time[-1] == pytest.approx(10.0) and result.x.shape == (10_001, 7)
+
+
+def test_pinv_drifts_and_posture_comes_back(task):
+    pinv = run_loop(Controller(task, PseudoInverse(), ControllerOptions(rate=RATE), task.reference),
+                    _circle(task, 0.05), 3)
+    posture = run_loop(Controller(task, Posture(), ControllerOptions(rate=RATE), task.reference),
+                       _circle(task, 0.05), 3)
+    assert pinv.status is Status.COMPLETED and np.all(np.diff(pinv.drift) > 0) and pinv.drift[0] > 1e-3
+    assert posture.status is Status.COMPLETED and np.max(posture.drift) <= 1e-9
+    # the pseudo-inverse moves least tick by tick; the posture pull costs a little more motion, not less than 0.9×
+    assert 0.9 * pinv.velocity_norm <= posture.velocity_norm <= 1.1 * pinv.velocity_norm
+
+
+def test_each_tick_solves_its_system_to_the_tolerance(task, fitted):
+    ctl = Controller(task, fitted, ControllerOptions(rate=RATE), task.reference)
+    h0 = fitted.augmenter.value(task.reference)
+    Y, _ = _circle(task, 0.05).sample(np.arange(1, 201) / RATE)
+    for y in Y:
+        tick = ctl.tick(y)
+        assert tick.residual <= 1e-12 and 1 <= tick.iterations <= 5
+    assert np.max(np.abs(fitted.augmenter.value(tick.x) - h0)) <= 1e-12
+    assert np.max(np.abs(task.error(tick.x, Y[-1]))) <= 1e-12
+
+
+def test_posture_tick_ends_where_the_pull_is_normal_to_the_fibre(task):
+    """With gain 1 the tick's answer minimises ‖x − x0‖ on the target's fibre to first order:
+    x − x0 lies in the row space of J(x)."""
+    ctl = Controller(task, Posture(), ControllerOptions(rate=RATE), task.reference)
+    Y, _ = _circle(task, 0.05).sample(np.arange(1, 101) / RATE)
+    for y in Y:
+        x = ctl.tick(y).x
+    J = task.jacobian(x)
+    coeffs, *_ = np.linalg.lstsq(J.T, x - task.reference, rcond=None)
+    assert np.linalg.norm(J.T @ coeffs - (x - task.reference)) <= 1e-10
+
+
+def test_state_saved_and_restored_carries_on_the_same_loop(task, fitted):
+    Y, _ = _circle(task, 0.05).sample(np.arange(1, 1001) / RATE)
+    whole = Controller(task, fitted, ControllerOptions(rate=RATE), task.reference).run(Y)
+    first = Controller(task, fitted, ControllerOptions(rate=RATE), task.reference)
+    first.run(Y[:400])
+    saved = first.state.dumps()
+    again = Controller(task, fitted, ControllerOptions(rate=RATE))  # a new process: another start
+    again.restore(ControllerState.loads(saved))
+    assert again.state.tick == 400
+    rest = again.run(Y[400:])
+    assert rest.error is None and np.max(np.abs(rest.x - whole.x[400:])) <= 1e-12
+    with pytest.raises(InvalidValueError, match="anchor"):
+        Controller(task, PseudoInverse()).restore(ControllerState.loads(saved))
+
+
+@pytest.mark.parametrize("bad", [np.full(6, np.nan), np.zeros(5), "far"])
+def test_bad_or_unreachable_targets_are_refused_and_the_state_kept(task, fitted, bad):
+    ctl = Controller(task, fitted, ControllerOptions(rate=RATE), task.reference)
+    y0 = task.value(task.reference)
+    ctl.step(y0)
+    before = ctl.state
+    target = y0 + np.array([1.5, 0, 0, 0, 0, 0]) if isinstance(bad, str) else bad
+    with pytest.raises(TrackingError if isinstance(bad, str) else ValueError):  # InvalidValueError, ShapeError
+        ctl.step(target)
+    after = ctl.state
+    assert after.tick == before.tick == 1 and np.array_equal(after.x, before.x) and np.all(np.isfinite(after.x))
+
+
+def test_a_run_ends_at_the_first_target_beyond_reach(task, fitted):
+    y0 = task.value(task.reference)
+    Y = np.vstack([y0, y0, y0 + np.array([1.5, 0, 0, 0, 0, 0]), y0])
+    run = Controller(task, fitted, ControllerOptions(rate=RATE), task.reference).run(Y)
+    assert run.ticks == 2 and isinstance(run.error, TrackingError) and run.error.tick == 3
+
+
+def test_too_fast_a_loop_is_a_limits_status_naming_the_joint(task, fitted):
+    """A 15 cm circle in 1 s asks the Panda's joint 2 for more than its 2.175 rad/s."""
+    result = run_loop(Controller(task, fitted, ControllerOptions(rate=RATE), task.reference),
+                      _circle(task, 0.15), 1)
+    assert result.status is Status.OUTSIDE_LIMITS and result.speed is not None
+    assert result.speed.limit == pytest.approx(task.robot.velocity_limits[result.speed.coordinate])
+    assert result.speed.factor > 1.2 and result.speed.joint in str(result.message)
+    assert result.to_dict()["velocity_violation"]["factor"] == pytest.approx(result.speed.factor)
+
+
+def test_time_scaling_keeps_the_path_and_the_speeds_within_limits(task, fitted):
+    opts = ControllerOptions(rate=RATE, limits="scale")
+    result = run_loop(Controller(task, fitted, opts, task.reference), _circle(task, 0.15), 2)
+    assert result.status is Status.COMPLETED and result.speed is None
+    speeds = np.abs(np.diff(result.x, axis=0)) * RATE
+    assert np.all(speeds <= task.robot.velocity_limits * (1 + 1e-9))
+    assert all(d > 1.05 for d in result.loop_durations) and np.max(result.drift) <= 1e-9
+    assert result.max_position_error <= 1e-6 and "slowed down" in result.message
