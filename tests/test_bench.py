@@ -276,3 +276,21 @@ def test_the_import_time_is_measured_in_new_interpreters():
     assert 0 < imp["interpreter"] < imp["extjac"] and imp["dependencies"] > imp["interpreter"]
     report = format_report({"machine": _machine(), "backend": "core", "scenarios": {}, "import": imp})
     assert f"import extjac: {imp['extjac']:.2f} s" in report
+
+
+def test_controller_scenario_times_every_solver_on_the_same_loop(panda, fitted):
+    """The controller scenario runs extjac's three designs, the minimal Python step and pink on
+    one loop; the repeatable ones come back, the pseudo-inverse and the one-step Python loop drift."""
+    from extjac.bench.controller import controller_costs, controller_report
+
+    data = controller_costs(panda, fitted[0])
+    runs = data["runs"]
+    assert {"pinv", "posture", "fitted", "python_step"} <= set(runs)
+    assert max(runs["fitted"]["drift"]) <= 1e-9 and max(runs["posture"]["drift"]) <= 1e-9
+    assert runs["pinv"]["drift"][0] > 1e-3 and runs["python_step"]["drift"][0] > 1e-3
+    assert all(r["median_step_us"] > 0 and r["p999_step_us"] >= r["median_step_us"] for r in runs.values())
+    assert data["ratios"]["fitted_over_python_step"] == pytest.approx(
+        runs["fitted"]["median_step_us"] / runs["python_step"]["median_step_us"])
+    if "pink_posture" in runs:  # pink's one QP a tick leaves a constant lag: its drift is small, not zero
+        assert 1e-9 < runs["pink_posture"]["drift"][-1] < 1e-4
+    assert any("controller" in line for line in controller_report(data))

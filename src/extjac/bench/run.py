@@ -33,6 +33,7 @@ from ..quadrature import Region, SobolRule
 from ..robot import Robot, load_robot
 from ..task_maps import FrameTaskMap
 from . import costs
+from .controller import controller_costs, controller_report, controller_targets
 from .fit_scale import FitScaleConfig, fit_scale
 from .peers import EXTJAC_NAMES, PEER_NAMES, PeerUnavailable, make_solver
 from .problems import PANDA_LOCKED, make_problems
@@ -41,7 +42,7 @@ from .scenarios import run_scenario
 __all__ = ["PANDA_LOCKED", "SCENARIOS", "WORKING_HALF_WIDTH", "BenchConfig", "fitted_panda_map", "run"]
 
 #: The IK scenarios on the Panda.
-SCENARIOS = ("local", "global")
+SCENARIOS = ("local", "global", "controller")
 #: Half-width (rad) of the box around the Panda's home posture the map is fitted on
 #: (and the local scenario's working box): a wider box contains configurations
 #: where the automatic leaf normalisation of ω is singular, which the fit refuses.
@@ -128,8 +129,11 @@ def run(config: BenchConfig) -> dict[str, Any]:
                             "lower": region.lower.tolist(), "upper": region.upper.tolist()}
     _log("import time ...")
     results["import"] = time_import()
-    if config.scenarios:
+    if set(config.scenarios) - {"controller"}:
         _run_scenarios(config, panda, fitted, region, results)
+    if "controller" in config.scenarios:
+        _log("controller: fixed-rate loops against a minimal Python step and pink ...")
+        results["controller"] = controller_costs(panda, fitted)
     if config.steps:
         _log("per-step costs ...")
         results["steps"] = _step_costs(panda, fitted)
@@ -160,7 +164,7 @@ def _run_scenarios(config: BenchConfig, panda: Robot, fitted: Augmenter, region:
             except PeerUnavailable as exc:
                 results["skipped"][name] = str(exc)
                 _log(f"skipping {name}: {exc}")
-        for scenario in config.scenarios:
+        for scenario in (s for s in config.scenarios if s != "controller"):
             problems = make_problems(panda, "panda_hand", scenario, config.problems, config.seed,
                                      working_box=(region.lower, region.upper))
             _log(f"{scenario}: {problems.description}")
@@ -261,6 +265,8 @@ def targets(results: dict[str, Any]) -> list[dict[str, Any]]:
         out.append({"target": what, "measured": value, "bound": bound, "met": bool(met), "unit": unit})
 
     _ik_targets(results, add)
+    if "controller" in results:
+        controller_targets(results["controller"], add)
     for robot, st in results.get("steps", {}).items():
         geometric_bound = 10.0 if robot == "polycrank" else 50.0
         for name in ("pinv", "extended_polynomial"):
@@ -354,6 +360,8 @@ def format_report(results: dict[str, Any]) -> str:
                          f"{f['points_per_second'] / 1e6:6.2f} M points/s")
         lines.append("  Table 1 columns (both problems): " + ", ".join(
             f"{k} {v:.3f} s" for k, v in results["table1_seconds"].items()))
+    if "controller" in results:
+        lines += controller_report(results["controller"])
     if "fit_scale" in results:
         lines += _fit_scale_report(results["fit_scale"])
     if "import" in results:

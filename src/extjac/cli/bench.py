@@ -32,7 +32,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=integer_option("seed", 0, MAX_SEED), default=defaults.seed,
                    help="seed of the problem sets")
     p.add_argument("--scenarios", nargs="*", default=list(SCENARIOS), choices=SCENARIOS,
-                   help="IK scenarios on the Panda (default both; none: only the costs)")
+                   help="scenarios on the Panda: local and global IK, the fixed-rate controller (default all; "
+                        "none: only the costs)")
     p.add_argument("--solvers", nargs="*", default=list(solvers),
                    help=f"solvers to compare (default all: {', '.join(solvers)})")
     p.add_argument("--skip-steps", action="store_true", help="no per-step costs")
