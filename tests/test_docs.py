@@ -87,7 +87,7 @@ EXPECTED = {
     "designs": lambda out: out == ["(1,) (1, 7)", "True (1,)"],
     "robots": lambda out: out == ["7 tool", "3 4"],
     "scale": lambda out: out == ["True"],
-    "controller": lambda out: out == ["completed 1000 ticks", "True"],
+    "controller": lambda out: out == ["True", "completed True"],
     "troubleshooting": lambda out: out == ["['completed', 'converged']", "False"],
     "extending": lambda out: out == ["zxz (3,)"],  # the rest of the page checks itself with asserts
 }
