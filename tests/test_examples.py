@@ -81,13 +81,12 @@ def test_05_position_only(tmp_path):
 def test_06_fixed_rate_loop(tmp_path):
     _, where = _run(_script(6), tmp_path)
     report = json.loads((where / "fixed_rate.json").read_text())
-    assert report["rate_hz"] == 100 and report["loops"] == 1
-    pinv, fitted = report["pinv"], report["variational"]
-    assert pinv["solve_status"] == fitted["solve_status"] == "completed"
-    # without feedback on h the fitted map drifts at second order in the step: far less
-    # than the pseudo-inverse, but not zero
-    assert fitted["solve_drift"] < 0.1 * pinv["solve_drift"]
-    assert fitted["regulate_drift"] < 0.01 * pinv["regulate_drift"]
+    assert report["rate_hz"] == 100 and report["loops"] == 2
+    pinv, posture, fitted = report["pinv"], report["posture"], report["fitted"]
+    assert pinv["status"] == posture["status"] == fitted["status"] == "completed"
+    # with feedback on h every tick, the fitted design comes back; the pseudo-inverse drifts
+    assert max(fitted["drift"]) <= 1e-9 and max(posture["drift"]) <= 1e-9 and pinv["drift"][0] > 1e-3
+    assert fitted["max_position_error"] <= 1e-6
 
 
 def test_07_dask_fit(tmp_path):
