@@ -1,9 +1,5 @@
-"""The fixed-rate controller: a repeatable arm stepped tick by tick, as a robot runs it.
-
-:class:`Controller` (frozen, with a compiled twin) steps one tick a call;
-:func:`run_loop` tracks a closed path at the controller's rate and reports the drift
-after each loop, the tracking errors, the motion and the step times.
-"""
+"""The fixed-rate controller: :class:`Controller` steps a repeatable arm tick by tick,
+:func:`~extjac.controller.loop.run_loop` tracks a closed path at its rate."""
 
 from .controller import Controller
 from .designs import DESIGN_KINDS, ControllerDesign, Posture, design_kind
