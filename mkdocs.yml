@@ -11,6 +11,7 @@ nav:
   - Any robot: robots.md
   - Fits at scale: scale.md
   - The fixed-rate loop: controller.md
+  - In pink: pink.md
   - Performance: performance.md
   - Troubleshooting: troubleshooting.md
   - Examples: examples.md

@@ -89,7 +89,8 @@ EXPECTED = {
     "scale": lambda out: out == ["True"],
     "controller": lambda out: out == ["completed 1000 ticks", "True"],
     "troubleshooting": lambda out: out == ["['completed', 'converged']", "False"],
-    "extending": lambda out: out == ["zxz (3,)"],  # the rest of the page checks itself with asserts
+    "extending": lambda out: out == ["zxz (3,)"],
+    "pink": lambda out: out == ["True"],  # the rest of the page checks itself with asserts
 }
 
 
