@@ -67,7 +67,7 @@ class ExtendedJacobianTask(Task):
     circle of the Panda hand a second at 1 kHz), the same after every loop. The
     recommended use is two ``solve_ik`` a tick to the same target (a second Newton
     iteration, what extjac's :class:`~extjac.controller.Controller` does): the residual
-    falls to round-off, q comes back to ~1e-13 rad and the pose is tracked exactly.
+    falls to round-off: q comes back to ~1e-13 rad and the pose is tracked to ~1e-13.
 
     Args:
         augmenter: The map h (r × n), e.g. a fit's ``augmenter`` or
