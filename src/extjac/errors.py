@@ -31,6 +31,7 @@ __all__ = [
     "RegionError",
     "RobotLoadError",
     "ShapeError",
+    "SimulationError",
     "SingularityError",
     "TrackingError",
     "URDFError",
@@ -275,6 +276,11 @@ class ClusterError(ExtjacError):
 
 class ViewerError(ExtjacError):
     """The meshcat viewer could not be started or used."""
+
+
+class SimulationError(ExtjacError):
+    """A simulated robot cannot be built or run: MuJoCo is not installed (the ``sim``
+    extra), a joint has no MuJoCo counterpart, or the simulation diverged."""
 
 
 class OutOfTime(ExtjacError):
