@@ -30,7 +30,7 @@ def _run(script: Path, tmp_path: Path, *extra: str) -> tuple[str, Path]:
 
 def test_examples_are_numbered_in_order():
     numbers = [int(script.name[:2]) for script in EXAMPLES]
-    assert numbers == list(range(1, len(EXAMPLES) + 1)) and len(EXAMPLES) >= 7
+    assert numbers == list(range(1, len(EXAMPLES) + 1)) and len(EXAMPLES) >= 8
 
 
 def _script(number: int) -> Path:
@@ -95,3 +95,13 @@ def test_07_dask_fit(tmp_path):
     difference = float(out.split("largest coefficient difference ")[1].split()[0])
     assert difference <= 1e-12  # the chunks' sums are added in order: the same fit
     assert (where / "panda_h_dask.json").is_file()
+
+
+def test_08_mujoco_loop(tmp_path):
+    pytest.importorskip("mujoco")  # the sim extra
+    out, where = _run(_script(8), tmp_path)
+    report = json.loads((where / "mujoco_loop.json").read_text())
+    assert report["rate_hz"] == 1000 and report["loops"] == 3
+    assert [line.split()[0] for line in out.splitlines()] == ["fitted", "pinv", "posture"]
+    # the simulated joints come back for the repeatable designs, not for the pseudo-inverse
+    assert report["fitted"][-1] <= 1e-5 and report["posture"][-1] <= 1e-5 and report["pinv"][-1] > 1e-2
