@@ -153,3 +153,11 @@ def test_time_scaling_keeps_the_path_and_the_speeds_within_limits(task, fitted):
     assert np.all(speeds <= task.robot.velocity_limits * (1 + 1e-9))
     assert all(d > 1.05 for d in result.loop_durations) and np.max(result.drift) <= 1e-9
     assert result.max_position_error <= 1e-6 and "slowed down" in result.message
+
+
+def test_a_loop_needs_a_closed_path(task):
+    from extjac.paths import ConstantTarget
+
+    ctl = Controller(task, PseudoInverse(), ControllerOptions(rate=RATE), task.reference)
+    with pytest.raises(InvalidValueError, match="closed path"):
+        run_loop(ctl, ConstantTarget(task.value(task.reference)), 1)

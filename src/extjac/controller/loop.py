@@ -9,12 +9,12 @@ norm Σ‖Δx‖²/Δt is the discrete ∫‖ẋ‖² dt of the ODE's runs.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from ..errors import ChartError, SingularityError, TrackingError
+from ..errors import ChartError, InvalidValueError, SingularityError, TrackingError
 from ..paths import TaskPath
 from ..status import LimitViolation, Singularity, Status
 from .controller import Controller
@@ -60,7 +60,7 @@ class LoopResult:
     message: str
     speed: SpeedViolation | None = None
     position: LimitViolation | None = None
-    singularity: Singularity | None = field(default=None)
+    singularity: Singularity | None = None
 
     @property
     def median_step_us(self) -> float:
@@ -94,7 +94,9 @@ def loop_times(controller: Controller, path: TaskPath, cycles: int) -> list[Time
     would exceed its velocity limit (the controller's ``limits`` option ``"scale"``),
     from a dry run of the loops at nominal timing (the controller's state is restored)."""
     rate = controller.options.rate
-    period = float(path.period or 0.0)
+    if path.period is None:
+        raise InvalidValueError("a controller's loop needs a closed path with a period (its seconds a loop)")
+    period = float(path.period)
     ticks = max(3, round(period * rate))
     thetas = np.arange(ticks + 1) * (period / ticks)
     nominal = TimeLaw(thetas[1:], ticks / rate, 1.0)
