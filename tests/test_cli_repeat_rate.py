@@ -60,7 +60,7 @@ def test_too_fast_is_exit_3_naming_the_joint_and_scale_fixes_it(capsys, design_f
 
 @pytest.mark.parametrize("argv, message", [
     (["--rate", "0"], "rate"), (["--rate", "nan"], "rate"), (["--rate", "-3"], "rate"), (["--rate", "2e6"], "rate"),
-    (["--limits", "scale"], "--rate"), (["--method", "posture"], "--rate"),
+    (["--limits", "scale"], "--rate"), (["--limits", "qp"], "--rate"), (["--method", "posture"], "--rate"),
     (["--rate", "100", "--limits", "clamp"], "clamp"), (["--rate", "100", "--animate", "a.html"], "--animate"),
     (["--rate", "100", "--posture-gain", "2"], "posture"),
 ])

@@ -161,3 +161,31 @@ def test_a_loop_needs_a_closed_path(task):
     ctl = Controller(task, PseudoInverse(), ControllerOptions(rate=RATE), task.reference)
     with pytest.raises(InvalidValueError, match="closed path"):
         run_loop(ctl, ConstantTarget(task.value(task.reference)), 1)
+
+
+def test_velocity_qp_keeps_the_speeds_and_the_leaf_and_says_it_fell_behind(panda_robot, fitted):
+    """A 12 cm circle in 1 s is 1.13x too fast for the Panda: with limits 'qp' every joint
+    stays within its velocity limit, the extended design stays on its leaf h = h(x0) at
+    every tick (the rows are equalities), and the run says how far behind it fell."""
+    task = FrameTaskMap(panda_robot, "panda_hand", "log")  # zxz is near its gimbal lock on this circle
+    x0 = task.reference
+    path = CirclePath(task.value(x0), 0.12, 1.0, (0.0, 0.0, 1.0))
+    result = run_loop(Controller(task, fitted, ControllerOptions(rate=RATE, limits="qp"), x0), path, 1)
+    speeds = np.abs(np.diff(result.x, axis=0)) * RATE
+    assert np.all(speeds <= task.robot.velocity_limits * (1 + 1e-9)) and result.speed is None
+    h = fitted.augmenter.value(result.x)
+    assert np.max(np.abs(h - h[0])) <= 1e-10
+    assert result.status is Status.NOT_CONVERGED and "held the arm back" in result.message
+    assert result.max_position_error > 1e-3
+
+
+def test_velocity_qp_changes_nothing_on_a_loop_within_the_limits(task, fitted):
+    plain = run_loop(Controller(task, fitted, ControllerOptions(rate=RATE), task.reference), _circle(task, 0.05), 1)
+    qp = run_loop(Controller(task, fitted, ControllerOptions(rate=RATE, limits="qp"), task.reference),
+                  _circle(task, 0.05), 1)
+    assert qp.status is Status.COMPLETED and np.max(np.abs(qp.x - plain.x)) <= 1e-12
+
+
+def test_velocity_qp_refuses_the_posture_baseline(task):
+    with pytest.raises(InvalidValueError, match="posture"):
+        Controller(task, Posture(), ControllerOptions(rate=RATE, limits="qp"))

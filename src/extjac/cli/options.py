@@ -269,8 +269,9 @@ def add_run_options(p: argparse.ArgumentParser, scale: bool = False) -> None:
     the fixed-rate controller's time scaling is a choice of --limits too)."""
     p.add_argument("--tolerance", type=positive_option("tolerance"), default=DEFAULT_TOLERANCE,
                    help=f"task error (m and rad) a run must end within (default {DEFAULT_TOLERANCE:g})")
-    choices = LIMIT_MODES + ("scale",) if scale else LIMIT_MODES
-    what = ", or (with --rate) slow the loop down where a joint would exceed its velocity limit" if scale else ""
+    choices = LIMIT_MODES + ("scale", "qp") if scale else LIMIT_MODES
+    what = (", or with --rate: scale (slow the loop down where a joint would exceed its velocity limit) or qp "
+            "(a velocity QP keeps the rows, falling behind the path)") if scale else ""
     p.add_argument("--limits", choices=choices, default=LIMIT_MODES[0],
                    help=f"joint limits: report a motion that leaves them (default), clamp the motion, or ignore "
                         f"them{what}")

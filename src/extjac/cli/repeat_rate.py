@@ -31,14 +31,15 @@ def check_rate_options(args: argparse.Namespace) -> None:
         InvalidValueError: Naming the option, what it is for and what to use instead.
     """
     if args.rate is None:
-        if args.limits == "scale":
-            raise InvalidValueError("--limits scale slows a fixed-rate loop down: add --rate HZ, or use "
-                                    "--limits report, clamp or ignore")
+        if args.limits in ("scale", "qp"):
+            raise InvalidValueError(f"--limits {args.limits} keeps a fixed-rate loop within the velocity limits: "
+                                    f"add --rate HZ, or use --limits report, clamp or ignore")
         if "posture" in args.method:
             raise InvalidValueError("--method posture is the fixed-rate baseline of QP-based IK: add --rate HZ")
         return
     if args.limits == "clamp":
-        raise InvalidValueError("--limits clamp is for the ODE run; with --rate use --limits report, scale or ignore")
+        raise InvalidValueError("--limits clamp is for the ODE run; with --rate use --limits report, scale, qp or "
+                                "ignore")
     for option, value in (("--report", args.report), ("--animate", args.animate)):
         if value is not None:
             raise InvalidValueError(f"{option} draws the ODE's run; with --rate use --plot, or leave --rate out")

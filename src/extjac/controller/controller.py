@@ -28,6 +28,7 @@ from .options import ControllerOptions
 from .result import ControllerRun
 from .state import ControllerState
 from .tick import Tick, reference_tick
+from .velocity_qp import QP_MARGIN, progress_step
 
 __all__ = ["Controller"]
 
@@ -58,6 +59,9 @@ class Controller(Frozen):
             raise InvalidValueError(f"a controller runs the task of one frame (a FrameTaskMap), "
                                     f"got {type(task_map).__name__}")
         self.kind = design_kind(design)
+        if options is not None and options.limits == "qp" and isinstance(design, Posture):
+            raise InvalidValueError("limits 'qp' runs the pseudo-inverse and extended Jacobian designs; the posture "
+                                    "baseline's pull is not a row to keep: use limits 'scale' or 'report'")
         if isinstance(design, ExtendedJacobian):
             design.check_task(task_map)
         self.task_map, self.design = task_map, design
@@ -117,10 +121,44 @@ class Controller(Frozen):
             ChartError: The orientation chart is singular at an iterate.
             TrackingError: The target cannot be reached within the tracking tolerance.
         """
+        if self.options.limits == "qp":
+            return self._limited_step(target)
         if self._twin is not None:
             return self._twin.step(target)
         tick = self.tick(target)
         return self.task_map.robot.q_from_x(tick.x)
+
+    def _limited_step(self, target: np.ndarray) -> np.ndarray:
+        """:meth:`step` within the velocity limits: the plain tick where it is slow enough,
+        else the velocity QP's share of the way, then Newton to that intermediate target."""
+        saved = self.state
+        robot = self.task_map.robot
+        v_of_x = robot.joint_map.inverse_matrix
+        limit = robot.velocity_limits / self.options.rate
+        q = self.step_unlimited(target)
+        if np.all(np.abs(v_of_x @ (self.state.x - saved.x)) <= limit * (1 + 1e-9)):
+            return q
+        self.restore(saved)
+        y = as_point(target, self.task_map.m, "target")
+        k, A, F = self._rows(saved.x, y, saved.anchor)
+        dx, s = progress_step(A, F, v_of_x, QP_MARGIN * limit)
+        self.restore(ControllerState(saved.x + dx, saved.anchor, saved.tick))
+        return self.step_unlimited(k - s * (k - y))
+
+    def step_unlimited(self, target: np.ndarray) -> np.ndarray:
+        """:meth:`step` without the velocity QP, whatever the ``limits`` option."""
+        if self._twin is not None:
+            return self._twin.step(target)
+        return self.task_map.robot.q_from_x(self.tick(target).x)
+
+    def _rows(self, x: np.ndarray, y: np.ndarray, anchor: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """k(x), and the design's rows A and residual F at x for the target y."""
+        k, J = self.task_map.value_and_jacobian_one(x, y)
+        if isinstance(self.design, ExtendedJacobian):
+            aug = self.design.augmenter
+            h = np.asarray(aug.value(x), dtype=float).reshape(-1)
+            return k, np.vstack((J, aug.differential_one(x))), np.concatenate((k - y, h - anchor))
+        return k, J, k - y
 
     def tick(self, target: ArrayLike) -> Tick:
         """:meth:`step`, returning what the tick did (x, iterations, residual, errors)."""
@@ -140,7 +178,7 @@ class Controller(Frozen):
         """Step through ``targets`` (K, m), one tick each, in one call; a tick that fails
         ends the run there (its error in the result, the state at the last good tick)."""
         Y, _ = as_points(targets, self.task_map.m, "targets")
-        if self._twin is not None:
+        if self._twin is not None and self.options.limits != "qp":
             X, stats, seconds, error = self._twin.run(Y)
             return _run_of(X, stats, seconds, error)
         ticks: list[Tick] = []
@@ -149,7 +187,8 @@ class Controller(Frozen):
         for y in Y:
             start = time.perf_counter()
             try:
-                ticks.append(self.tick(y))
+                self.step(y)
+                ticks.append(self.last_tick())
             except (SingularityError, ChartError, TrackingError) as exc:
                 failure = exc
                 break

@@ -19,6 +19,7 @@ from ..paths import TaskPath
 from ..status import LimitViolation, Singularity, Status
 from .controller import Controller
 from .limits import SpeedViolation, position_violation, speed_violation
+from .tick import Tick
 from .time_scaling import TimeLaw, scale_loop
 
 __all__ = ["LoopResult", "loop_times", "run_loop"]
@@ -137,13 +138,23 @@ def run_loop(controller: Controller, path: TaskPath, cycles: int) -> LoopResult:
             X.append(tick.x)
             t += 1.0 / rate
             times.append(t)
-            position.append(tick.position_error)
-            orientation.append(tick.orientation_error)
+            p_err, o_err = _errors(controller, tick, y)
+            position.append(p_err)
+            orientation.append(o_err)
         if error is not None:
             break
         drift.append(float(np.linalg.norm(X[-1] - x0)))
     return _result(controller, np.array(X), np.array(times), np.array(steps), np.array(drift),
                    (np.array(position), np.array(orientation)), laws, error)
+
+
+def _errors(controller: Controller, tick: Tick, y: np.ndarray) -> tuple[float, float]:
+    """The tick's position and orientation errors to the path's target: the tick's own,
+    except where the velocity QP may have aimed it at a point behind the target."""
+    if controller.options.limits != "qp":
+        return tick.position_error, tick.orientation_error
+    e = controller.task_map.error(tick.x, y)
+    return float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:]))
 
 
 def _result(controller: Controller, X: np.ndarray, times: np.ndarray, steps: np.ndarray, drift: np.ndarray,
@@ -170,8 +181,26 @@ def _result(controller: Controller, X: np.ndarray, times: np.ndarray, steps: np.
     elif speed is not None or position is not None:
         status = Status.OUTSIDE_LIMITS
         message = "; ".join(str(v) for v in (speed, position) if v is not None)
+    elif controller.options.limits == "qp":
+        status, message = _behind(controller, errors, len(X) - 1, message)
     dX = np.diff(X, axis=0)
     return LoopResult(
         controller.design.name, rate, drift, X, times, float(np.sum(dX**2) * rate),
         float(np.max(errors[0], initial=0.0)), float(np.max(errors[1], initial=0.0)), steps,
         durations, status, message, speed, position, singularity)
+
+
+def _behind(controller: Controller, errors: tuple[np.ndarray, np.ndarray], ticks: int, message: str
+            ) -> tuple[Status, str]:
+    """The status of a run whose velocity QP may have held the arm back: completed if it
+    caught up by the end, within the tracking tolerance; how far behind it was at most."""
+    tol = controller.options.tracking_tolerance
+    worst = float(max(np.max(errors[0], initial=0.0), np.max(errors[1], initial=0.0)))
+    if worst <= tol:
+        return Status.COMPLETED, message
+    held = int(np.sum((errors[0] > tol) | (errors[1] > tol)))
+    message += f"; the velocity QP held the arm back at {held} of {ticks} ticks, at most {worst:.3g} behind its target"
+    if ticks and max(errors[0][-1], errors[1][-1]) <= tol:
+        return Status.COMPLETED, message + ", caught up by the end"
+    return Status.NOT_CONVERGED, message + (f", still {max(errors[0][-1], errors[1][-1]):.3g} behind at the end "
+                                            "(time scaling, limits 'scale', slows the loop down instead)")

@@ -16,9 +16,10 @@ MAX_RATE = 1e6
 #: How the joint limits are kept: ``"report"`` (checked at every tick: a joint that
 #: leaves its position or velocity limits ends the run with ``outside_limits``),
 #: ``"scale"`` (the loop's timing is slowed down where a joint would exceed its velocity
-#: limit, see :mod:`extjac.controller.time_scaling`; the path is unchanged) or
-#: ``"ignore"`` (not checked).
-LIMIT_MODES = ("report", "scale", "ignore")
+#: limit, see :mod:`extjac.controller.time_scaling`; the path is unchanged), ``"qp"``
+#: (a tick too fast for a joint takes the largest part of its way the velocity limits
+#: allow, see :mod:`extjac.controller.velocity_qp`) or ``"ignore"`` (not checked).
+LIMIT_MODES = ("report", "scale", "qp", "ignore")
 
 
 @dataclass(frozen=True)
