@@ -62,7 +62,8 @@ def test_too_fast_is_exit_3_naming_the_joint_and_scale_fixes_it(capsys, design_f
     (["--rate", "0"], "rate"), (["--rate", "nan"], "rate"), (["--rate", "-3"], "rate"), (["--rate", "2e6"], "rate"),
     (["--limits", "scale"], "--rate"), (["--limits", "qp"], "--rate"), (["--method", "posture"], "--rate"),
     (["--rate", "100", "--limits", "clamp"], "clamp"), (["--rate", "100", "--animate", "a.html"], "--animate"),
-    (["--rate", "100", "--posture-gain", "2"], "posture"),
+    (["--rate", "100", "--posture-gain", "2"], "posture"), (["--rate", "1", "--period", "1"], "ticks"),
+    (["--rate", "100", "--gamma", "2"], "--gamma"), (["--rate", "1e6", "--period", "1000"], "ticks"),
 ])
 def test_bad_rate_options_are_one_line_and_exit_2(capsys, tmp_path, monkeypatch, argv, message):
     monkeypatch.chdir(tmp_path)

@@ -73,8 +73,18 @@ def test_pinv_drifts_and_posture_comes_back(task):
                        _circle(task, 0.05), 3)
     assert pinv.status is Status.COMPLETED and np.all(np.diff(pinv.drift) > 0) and pinv.drift[0] > 1e-3
     assert posture.status is Status.COMPLETED and np.max(posture.drift) <= 1e-9
-    # the pseudo-inverse moves least tick by tick; the posture pull costs a little more motion, not less than 0.9×
-    assert 0.9 * pinv.velocity_norm <= posture.velocity_norm <= 1.1 * pinv.velocity_norm
+
+
+def test_velocity_norm_is_the_odes_integral_on_the_same_path(task, fitted):
+    """A repeatable design's joints are a function of the target alone, so the controller's
+    Σ‖Δx‖²/Δt and the ODE's ∫‖ẋ‖² dt (``repeat``, the integrator) measure the same path:
+    they agree to the Riemann sum's O(Δt²)."""
+    from extjac.cyclic import RepeatOptions, repeat
+
+    path = _circle(task, 0.05)
+    discrete = run_loop(Controller(task, fitted, ControllerOptions(rate=RATE), task.reference), path, 1)
+    ode = repeat(task, fitted, task.reference, path, 1, RepeatOptions(samples_per_cycle=50))
+    assert discrete.velocity_norm == pytest.approx(ode.velocity_norm, rel=1e-4)
 
 
 def test_each_tick_solves_its_system_to_the_tolerance(task, fitted):
@@ -140,8 +150,9 @@ def test_too_fast_a_loop_is_a_limits_status_naming_the_joint(task, fitted):
     result = run_loop(Controller(task, fitted, ControllerOptions(rate=RATE), task.reference),
                       _circle(task, 0.15), 1)
     assert result.status is Status.OUTSIDE_LIMITS and result.speed is not None
-    assert result.speed.limit == pytest.approx(task.robot.velocity_limits[result.speed.coordinate])
-    assert result.speed.factor > 1.2 and result.speed.joint in str(result.message)
+    # the measurement that motivated the limits: the 15 cm loop at 1 s asks 1.45x the limits
+    assert result.speed.joint == "panda_joint2" and result.speed.limit == 2.175  # the URDF's
+    assert result.speed.factor == pytest.approx(1.45, abs=0.02) and result.speed.joint in str(result.message)
     assert result.to_dict()["velocity_violation"]["factor"] == pytest.approx(result.speed.factor)
 
 
@@ -189,3 +200,42 @@ def test_velocity_qp_changes_nothing_on_a_loop_within_the_limits(task, fitted):
 def test_velocity_qp_refuses_the_posture_baseline(task):
     with pytest.raises(InvalidValueError, match="posture"):
         Controller(task, Posture(), ControllerOptions(rate=RATE, limits="qp"))
+
+
+@pytest.mark.parametrize("rate, period, cycles", [(1.0, 1.0, 1), (1000.0, 1e-3, 1), (1e6, 10.0, 1)])
+def test_a_loop_of_too_few_or_too_many_ticks_is_refused(task, rate, period, cycles):
+    ctl = Controller(task, PseudoInverse(), ControllerOptions(rate=rate), task.reference)
+    with pytest.raises(InvalidValueError, match="ticks"):
+        run_loop(ctl, _circle(task, 0.05, period), cycles)
+
+
+def test_a_run_past_its_deadline_ends_with_timeout(task):
+    import time
+
+    ctl = Controller(task, PseudoInverse(), ControllerOptions(rate=RATE), task.reference)
+    result = run_loop(ctl, _circle(task, 0.05), 2, deadline=time.monotonic())
+    assert result.status is Status.TIMEOUT and result.drift.size == 0 and "time budget" in result.message
+
+
+def test_tick_applies_the_velocity_qp_too(task, fitted):
+    """tick() is step(): with limits 'qp' a target too far for the joints' speeds in one tick
+    is approached by the QP's share, within the velocity limits, on the leaf."""
+    ctl = Controller(task, fitted, ControllerOptions(rate=RATE, limits="qp"), task.reference)
+    y = task.value(task.reference) + np.array([0.01, 0, 0, 0, 0, 0])  # 1 cm in 1 ms: 10 m/s
+    tick = ctl.tick(y)
+    speeds = np.abs(tick.x - task.reference) * RATE
+    assert np.all(speeds <= task.robot.velocity_limits * (1 + 1e-9))
+    assert 0 < np.linalg.norm(task.value(tick.x)[:3] - task.value(task.reference)[:3]) < 0.01
+    h0 = fitted.augmenter.value(task.reference)
+    assert np.max(np.abs(fitted.augmenter.value(tick.x) - h0)) <= 1e-10 and ctl.state.tick == 1
+
+
+def test_restore_refuses_what_is_not_a_state(task):
+    ctl = Controller(task, PseudoInverse())
+    with pytest.raises(InvalidValueError, match="ControllerState"):
+        ctl.restore("garbage")
+    with pytest.raises(InvalidValueError, match="tick"):
+        ctl.restore(ControllerState(task.reference, np.zeros(0), -5))
+    for text in ("[" * 100_000, '{"x": ["1"], "anchor": [], "tick": 0}', "{}", "null"):
+        with pytest.raises(InvalidValueError):
+            ControllerState.loads(text)

@@ -155,7 +155,7 @@ def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
     as_points(x0, task.n, "x0")  # checked here, before the path evaluates k(x0)
     path = path_of(args, task, x0)
     if args.rate is not None:
-        return run_at_rate(args, robot, task, x0, path, outputs)
+        return run_at_rate(args, robot, task, x0, path, outputs, started)
     options = method_options(args)
     run = RepeatOptions(gamma=args.gamma, max_steps=args.max_steps, time_budget=args.time_budget,
                         tolerance=args.tolerance, limits=args.limits)

@@ -11,11 +11,13 @@ import numpy as np
 
 from .._io import to_jsonable
 from ..controller import Controller, ControllerDesign, ControllerOptions, Posture
-from ..controller.loop import LoopResult, run_loop
+from ..controller.loop import MAX_TICKS, LoopResult, run_loop
 from ..errors import InvalidValueError
 from ..methods import make_inverse
 from ..paths import TaskPath
 from ..robot import Robot
+from ..solver import DEFAULT_GAMMA
+from ..solver.options import DEFAULT_MAX_STEPS
 from ..task_maps import FrameTaskMap, TaskMap
 from .codes import EXIT_INCOMPLETE, EXIT_OK
 from .options import method_options
@@ -43,12 +45,23 @@ def check_rate_options(args: argparse.Namespace) -> None:
     for option, value in (("--report", args.report), ("--animate", args.animate)):
         if value is not None:
             raise InvalidValueError(f"{option} draws the ODE's run; with --rate use --plot, or leave --rate out")
+    for option, value, default in (("--gamma", args.gamma, DEFAULT_GAMMA), ("--max-steps", args.max_steps,
+                                                                          DEFAULT_MAX_STEPS)):
+        if value != default:
+            raise InvalidValueError(f"{option} is the ODE's; with --rate every tick solves to 1e-12 (leave {option} "
+                                    f"out, or leave --rate out)")
+    ticks = args.rate * args.period
+    if ticks < 3 or ticks * args.cycles > MAX_TICKS:
+        raise InvalidValueError(f"--period {args.period:g} at --rate {args.rate:g} is {ticks:.6g} ticks a loop, "
+                                f"{ticks * args.cycles:.6g} in all: a loop needs at least 3 ticks and a run at most "
+                                f"{MAX_TICKS:g}")
     if args.tolerance < 1e-12 or args.tolerance > 1.0:
         raise InvalidValueError(f"--tolerance must be in [1e-12, 1] with --rate (each tick solves to 1e-12), "
                                 f"got {args.tolerance:g}")
 
 
 def _design(method: str, task: TaskMap, args: argparse.Namespace) -> ControllerDesign:
+    """The design --method names: the posture baseline, or a named method or design file."""
     if method == "posture":
         return Posture(gain=args.posture_gain)
     inverse = make_inverse(method, task, method_options(args))
@@ -56,7 +69,7 @@ def _design(method: str, task: TaskMap, args: argparse.Namespace) -> ControllerD
 
 
 def run_at_rate(args: argparse.Namespace, robot: Robot, task: TaskMap, x0: np.ndarray, path: TaskPath,
-                outputs: Outputs) -> int:
+                outputs: Outputs, started: float) -> int:
     """Run every --method as the controller at --rate over --cycles loops of ``path``; print the report."""
     if not isinstance(task, FrameTaskMap):
         raise InvalidValueError("--rate runs the task of one frame: give one --frame")
@@ -65,7 +78,7 @@ def run_at_rate(args: argparse.Namespace, robot: Robot, task: TaskMap, x0: np.nd
     results: dict[str, LoopResult] = {}
     for method in args.method:
         controller = Controller(task, _design(method, task, args), options, x0)
-        results[method] = run_loop(controller, path, args.cycles)
+        results[method] = run_loop(controller, path, args.cycles, deadline=started + args.time_budget)
     out: dict[str, Any] = {
         "robot": robot.name, "frame": task.frame, "chart": task.chart.name, "path": args.path,
         "radius": args.radius, "period": args.period, "rate": args.rate, "cycles": args.cycles, "x0": x0.tolist(),
@@ -91,7 +104,10 @@ def run_at_rate(args: argparse.Namespace, robot: Robot, task: TaskMap, x0: np.nd
 
 
 def _print_table(args: argparse.Namespace, robot: Robot, task: FrameTaskMap, results: dict[str, LoopResult]) -> None:
-    print(f"robot {robot.name}, frame {task.frame!r}: {args.cycles} loops of {args.period:g} s at {args.rate:g} Hz")
+    """One row a method: status, velocity norm, median step, largest errors, drift a loop."""
+    ticks = round(args.rate * args.period)
+    print(f"robot {robot.name}, frame {task.frame!r}: {args.cycles} loops of {ticks} ticks at {args.rate:g} Hz "
+          f"({ticks / args.rate:g} s a loop before any time scaling)")
     print(f"{'method':<14s} {'status':<15s} {'velocity norm':>13s} {'step µs':>8s} {'max err m':>9s} "
           f"{'rad':>8s}  distance from the start after each loop (rad)")
     for m, r in results.items():

@@ -100,6 +100,11 @@ class Controller(Frozen):
         Raises:
             InvalidValueError: The state does not fit this controller (its sizes).
         """
+        if not isinstance(state, ControllerState):
+            raise InvalidValueError(f"restore takes a ControllerState (e.g. ControllerState.loads(text)), "
+                                    f"got {type(state).__name__}")
+        if type(state.tick) is not int or state.tick < 0:
+            raise InvalidValueError(f"the state's tick must be an integer ≥ 0, got {state.tick!r}")
         x = as_point(state.x, self.task_map.n, "state x")
         anchor = np.asarray(state.anchor, dtype=float).reshape(-1)
         size = self.anchor_of(x).size
@@ -123,33 +128,40 @@ class Controller(Frozen):
         """
         if self.options.limits == "qp":
             return self._limited_step(target)
-        if self._twin is not None:
-            return self._twin.step(target)
-        tick = self.tick(target)
-        return self.task_map.robot.q_from_x(tick.x)
+        return self.step_unlimited(target)
 
     def _limited_step(self, target: np.ndarray) -> np.ndarray:
-        """:meth:`step` within the velocity limits: the plain tick where it is slow enough,
-        else the velocity QP's share of the way, then Newton to that intermediate target."""
+        """:meth:`step` within the velocity limits: the plain tick where it is slow enough
+        (and reaches its target), else the velocity QP's share of the way, then Newton to
+        that intermediate target. On any failure the state is the last tick's."""
         saved = self.state
         robot = self.task_map.robot
         v_of_x = robot.joint_map.inverse_matrix
         limit = robot.velocity_limits / self.options.rate
-        q = self.step_unlimited(target)
-        if np.all(np.abs(v_of_x @ (self.state.x - saved.x)) <= limit * (1 + 1e-9)):
-            return q
+        try:
+            q = self.step_unlimited(target)
+            if np.all(np.abs(v_of_x @ (self.state.x - saved.x)) <= limit * (1 + 1e-9)):
+                return q
+        except TrackingError:  # too far for one tick: the QP's share of the way may be reachable
+            pass
         self.restore(saved)
         y = as_point(target, self.task_map.m, "target")
-        k, A, F = self._rows(saved.x, y, saved.anchor)
-        dx, s = progress_step(A, F, v_of_x, QP_MARGIN * limit)
-        self.restore(ControllerState(saved.x + dx, saved.anchor, saved.tick))
-        return self.step_unlimited(k - s * (k - y))
+        try:
+            k, A, F = self._rows(saved.x, y, saved.anchor)
+            dx, s = progress_step(A, F, v_of_x, QP_MARGIN * limit)
+            if s is None:
+                raise TrackingError(saved.tick + 1, float(np.max(np.abs(F))), self.options.tracking_tolerance, 0)
+            self.restore(ControllerState(saved.x + dx, saved.anchor, saved.tick))
+            return self.step_unlimited(k - s * (k - y))
+        except Exception:
+            self.restore(saved)
+            raise
 
     def step_unlimited(self, target: np.ndarray) -> np.ndarray:
         """:meth:`step` without the velocity QP, whatever the ``limits`` option."""
         if self._twin is not None:
             return self._twin.step(target)
-        return self.task_map.robot.q_from_x(self.tick(target).x)
+        return self.task_map.robot.q_from_x(self._reference(target).x)
 
     def _rows(self, x: np.ndarray, y: np.ndarray, anchor: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """k(x), and the design's rows A and residual F at x for the target y."""
@@ -162,16 +174,19 @@ class Controller(Frozen):
 
     def tick(self, target: ArrayLike) -> Tick:
         """:meth:`step`, returning what the tick did (x, iterations, residual, errors)."""
+        self.step(as_point(target, self.task_map.m, "target"))
+        return self.last_tick()
+
+    def _reference(self, target: ArrayLike) -> Tick:
+        """One tick of the numpy reference (:func:`~.tick.reference_tick`), checked."""
         y = as_point(target, self.task_map.m, "target")
-        if self._twin is not None:
-            self._twin.step(y)
-            return self.last_tick()
         x, anchor, count, _ = self._state
         tick = reference_tick(self.task_map, self.design, x, y, anchor, self.options)
         if not (tick.position_error <= self.options.tracking_tolerance
                 and tick.orientation_error <= self.options.tracking_tolerance and np.all(np.isfinite(tick.x))):
-            raise TrackingError(count + 1, tick.residual, self.options.tracking_tolerance, tick.iterations)
-        self._state[:] = [tick.x, anchor, count + 1, tick]
+            error = max(tick.position_error, tick.orientation_error)
+            raise TrackingError(count + 1, error, self.options.tracking_tolerance, tick.iterations)
+        self._state[:] = [tick.x.copy(), anchor, count + 1, tick]
         return tick
 
     def run(self, targets: ArrayLike) -> ControllerRun:
@@ -207,11 +222,11 @@ class Controller(Frozen):
         if self._twin is not None:
             x, iterations, residual, position, orientation, condition = self._twin.last()
             if iterations < 0:
-                raise InvalidValueError("no tick was taken since the controller started")
+                raise InvalidValueError("no tick was taken since the controller started or was restored")
             return Tick(x, int(iterations), residual, position, orientation, condition)
         last = self._state[3]
         if last is None:
-            raise InvalidValueError("no tick was taken since the controller started")
+            raise InvalidValueError("no tick was taken since the controller started or was restored")
         return last
 
     def __repr__(self) -> str:

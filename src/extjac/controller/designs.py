@@ -32,7 +32,7 @@ class Posture:
 
     iterated to convergence within the tick (p fixed for the tick). With α = 1 (the
     default, a dead-beat posture task) the tick ends at the point of the target's
-    fibre nearest x₀ to first order: the limit of a QP ``min ‖J Δx − e‖² + c²‖Δx − (x₀ − x)‖²``
+    fibre nearest x₀ to first order: the limit of a QP ``min ‖J Δx + e‖² + c²‖Δx − (x₀ − x)‖²`` (e = k(x) − y)
     as its posture cost c → 0.
 
     Attributes:

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ChartError, InvalidValueError, SingularityError, TrackingError
+from ..errors import ChartError, InvalidValueError, OutOfTime, SingularityError, TrackingError
 from ..paths import TaskPath
 from ..status import LimitViolation, Singularity, Status
 from .controller import Controller
@@ -22,7 +22,10 @@ from .limits import SpeedViolation, position_violation, speed_violation
 from .tick import Tick
 from .time_scaling import TimeLaw, scale_loop
 
-__all__ = ["LoopResult", "loop_times", "run_loop"]
+__all__ = ["MAX_TICKS", "LoopResult", "loop_times", "run_loop"]
+
+#: The most ticks one run keeps (its joint path alone is MAX_TICKS × n × 8 bytes).
+MAX_TICKS = 2_000_000
 
 
 @dataclass(frozen=True)
@@ -98,7 +101,11 @@ def loop_times(controller: Controller, path: TaskPath, cycles: int) -> list[Time
     if path.period is None:
         raise InvalidValueError("a controller's loop needs a closed path with a period (its seconds a loop)")
     period = float(path.period)
-    ticks = max(3, round(period * rate))
+    ticks = round(period * rate)
+    if ticks < 3 or ticks * cycles > MAX_TICKS:
+        raise InvalidValueError(f"a loop of {period:g} s at {rate:g} Hz is {period * rate:.6g} ticks, {cycles} loops "
+                                f"{period * rate * cycles:.6g}: a loop needs at least 3 ticks, a run at most "
+                                f"{MAX_TICKS:g}; change the period, the rate or the number of loops")
     thetas = np.arange(ticks + 1) * (period / ticks)
     nominal = TimeLaw(thetas[1:], ticks / rate, 1.0)
     if controller.options.limits != "scale":
@@ -116,17 +123,28 @@ def loop_times(controller: Controller, path: TaskPath, cycles: int) -> list[Time
     return laws
 
 
-def run_loop(controller: Controller, path: TaskPath, cycles: int) -> LoopResult:
+def run_loop(controller: Controller, path: TaskPath, cycles: int, deadline: float = float("inf")) -> LoopResult:
     """Track the closed ``path`` (its θ in seconds, one loop a period) ``cycles`` times
-    from the controller's state, one :meth:`~Controller.step` a tick, each call timed."""
+    from the controller's state, one :meth:`~Controller.step` a tick, each call timed;
+    past ``deadline`` (a :func:`time.monotonic` instant) the run ends with ``timeout``.
+
+    Raises:
+        InvalidValueError: A path without a period, a loop shorter than 3 ticks, or a run
+            longer than :data:`MAX_TICKS`.
+    """
     rate = controller.options.rate
     laws = loop_times(controller, path, cycles)
     x0 = controller.state.x
     X, times, steps, position, orientation = [x0], [0.0], [], [], []
-    drift, error, t = [], None, 0.0
+    drift: list[float] = []
+    error: Exception | None = None
+    t = 0.0
     for law in laws:
         targets = path.sample(law.theta)[0]
-        for y in targets:
+        for i, y in enumerate(targets):
+            if i % 256 == 0 and time.monotonic() > deadline:
+                error = OutOfTime(f"the time budget ran out at t = {t:.6g} s")
+                break
             start = time.perf_counter_ns()
             try:
                 controller.step(y)
@@ -159,6 +177,8 @@ def _errors(controller: Controller, tick: Tick, y: np.ndarray) -> tuple[float, f
 
 def _result(controller: Controller, X: np.ndarray, times: np.ndarray, steps: np.ndarray, drift: np.ndarray,
             errors: tuple[np.ndarray, np.ndarray], laws: list[TimeLaw], error: Exception | None) -> LoopResult:
+    """The result of a run from what it recorded: limits checked on the whole joint path,
+    the status from the error that ended it (if any), the limits, or the QP's lag."""
     rate, robot = controller.options.rate, controller.task_map.robot
     limits = robot.joint_limits
     V = limits.displacements(X)
@@ -167,17 +187,20 @@ def _result(controller: Controller, X: np.ndarray, times: np.ndarray, steps: np.
     speed = speed_violation(V, robot.velocity_limits, rate, names) if checked else None
     position = position_violation(V, limits.v_lower, limits.v_upper, rate, names) if checked else None
     status, singularity = Status.COMPLETED, None
-    message = f"{drift.size} loops, {len(X) - 1} ticks at {rate:g} Hz"
+    message = f"{drift.size} loop{'' if drift.size == 1 else 's'}, {len(X) - 1} ticks at {rate:g} Hz"
     durations = tuple(law.duration for law in laws)
     if any(law.slowdown > 1.0 for law in laws):
         message += f" (slowed down to {max(durations):.4g} s a loop where a joint would exceed its velocity limit)"
+    failed = f"stopped at t = {times[-1] + 1.0 / rate:.6g} s: {error}"  # the tick that failed
     if isinstance(error, SingularityError):
         singularity = error.singularity
-        status, message = singularity.status, f"stopped at t = {times[-1]:.6g} s: {error}"
+        status, message = singularity.status, failed
     elif isinstance(error, ChartError):
-        status, message = Status.CHART_SINGULARITY, f"stopped at t = {times[-1]:.6g} s: {error}"
+        status, message = Status.CHART_SINGULARITY, failed
     elif isinstance(error, TrackingError):
-        status, message = Status.NOT_CONVERGED, f"stopped at t = {times[-1]:.6g} s: {error}"
+        status, message = Status.NOT_CONVERGED, failed
+    elif isinstance(error, OutOfTime):
+        status, message = Status.TIMEOUT, f"stopped: {error}"
     elif speed is not None or position is not None:
         status = Status.OUTSIDE_LIMITS
         message = "; ".join(str(v) for v in (speed, position) if v is not None)

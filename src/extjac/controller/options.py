@@ -13,8 +13,8 @@ __all__ = ["LIMIT_MODES", "MAX_RATE", "ControllerOptions"]
 #: The highest control rate accepted (Hz): above it a tick is shorter than the core's step.
 MAX_RATE = 1e6
 
-#: How the joint limits are kept: ``"report"`` (checked at every tick: a joint that
-#: leaves its position or velocity limits ends the run with ``outside_limits``),
+#: How the joint limits are kept: ``"report"`` (a loop's joint path is checked at every
+#: tick: one that leaves its position or velocity limits ends ``outside_limits``),
 #: ``"scale"`` (the loop's timing is slowed down where a joint would exceed its velocity
 #: limit, see :mod:`extjac.controller.time_scaling`; the path is unchanged), ``"qp"``
 #: (a tick too fast for a joint takes the largest part of its way the velocity limits

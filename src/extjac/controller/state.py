@@ -44,14 +44,13 @@ class ControllerState(NamedTuple):
         """
         try:
             doc = json.loads(text)
-        except (TypeError, ValueError) as exc:
+        except (TypeError, ValueError, RecursionError) as exc:
             raise InvalidValueError(f"a controller state must be a JSON object: {exc}") from None
         if not isinstance(doc, dict) or set(doc) != {"x", "anchor", "tick"}:
             raise InvalidValueError("a controller state is a JSON object with exactly x, anchor and tick")
-        try:
-            x, anchor = np.array(doc["x"], dtype=float), np.array(doc["anchor"], dtype=float)
-        except (TypeError, ValueError):
-            raise InvalidValueError("a controller state's x and anchor must be lists of numbers") from None
+        if not all(isinstance(v, list) and all(type(a) in (int, float) for a in v) for v in (doc["x"], doc["anchor"])):
+            raise InvalidValueError("a controller state's x and anchor must be flat lists of numbers")
+        x, anchor = np.array(doc["x"], dtype=float), np.array(doc["anchor"], dtype=float)
         tick = doc["tick"]
         if type(tick) is not int or tick < 0:
             raise InvalidValueError(f"a controller state's tick must be an integer ≥ 0, got {tick!r}")

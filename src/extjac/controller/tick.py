@@ -52,7 +52,8 @@ class Tick(NamedTuple):
 
 
 def _pinv_parts(J: np.ndarray, damping: float) -> tuple[np.ndarray, np.ndarray, float]:
-    """J^# (n, m), the null-space projector I − J^# J (n, n) and κ(J) (damped as the pseudo-inverse is)."""
+    """J^# (n, m), the null-space projector I − V Vᵀ of J (n, n; I − J^# J when undamped) and
+    κ(J) (damped as the pseudo-inverse is; inf where J loses rank, damped or not)."""
     U, s, Vt = np.linalg.svd(J, full_matrices=False)
     if not s[-1] > 0:
         return np.zeros(J.T.shape), np.eye(J.shape[1]), float("inf")
@@ -109,7 +110,7 @@ def reference_tick(task_map: TaskMap, design: ControllerDesign, x: np.ndarray, y
         x = x + dx
         iterations += 1
     e = F[:m]
-    return Tick(x, iterations, residual, float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:])), cond)
+    return Tick(x.copy(), iterations, residual, float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:])), cond)
 
 
 def _regular(task_map: TaskMap, x: np.ndarray, y: np.ndarray, options: ControllerOptions) -> bool:

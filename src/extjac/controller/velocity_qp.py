@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InvalidValueError
-
 __all__ = ["PROGRESS_WEIGHT", "QP_MARGIN", "progress_step"]
 
 #: W over the largest motion the bounds admit: the weight of progress against motion.
@@ -31,7 +29,8 @@ PROGRESS_WEIGHT = 1e4
 QP_MARGIN = 0.95
 
 
-def progress_step(A: np.ndarray, F: np.ndarray, v_of_x: np.ndarray, bound: np.ndarray) -> tuple[np.ndarray, float]:
+def progress_step(A: np.ndarray, F: np.ndarray, v_of_x: np.ndarray, bound: np.ndarray
+                  ) -> tuple[np.ndarray, float | None]:
     """(Δx, s) of the QP above, solved in the coordinates that satisfy the equalities:
     Δx = s d + N w with d = −A⁺F (in the row space of A) and N an orthonormal basis of
     its null space, so the QP left over (w, s) has only inequalities.
@@ -42,8 +41,10 @@ def progress_step(A: np.ndarray, F: np.ndarray, v_of_x: np.ndarray, bound: np.nd
         v_of_x: T⁻¹, the joint displacements' change per change of x, shape (n, n).
         bound: The largest |Δv| a tick, μ v̄ / f, shape (n,) (inf where none).
 
-    Raises:
-        InvalidValueError: The QP solver found no solution.
+    Returns:
+        Δx and s; s is None where the QP solver found no solution (Δx is then 0).
+        With the weight W, s is W / (‖Δx‖² + W) of the largest progress the bounds allow
+        where that is not 1: a few parts in 10⁴ less, traded for a well-conditioned QP.
     """
     from qpsolvers import solve_qp
 
@@ -62,6 +63,6 @@ def progress_step(A: np.ndarray, F: np.ndarray, v_of_x: np.ndarray, bound: np.nd
     h = np.concatenate((bound[finite], bound[finite], [1.0, 0.0]))
     z = solve_qp(P, q, G=G, h=h, solver="daqp")
     if z is None or not np.all(np.isfinite(z)):
-        raise InvalidValueError("the velocity QP found no solution for this tick")
+        return np.zeros(A.shape[1]), None
     s = float(np.clip(z[free], 0.0, 1.0))
     return s * d + N @ z[:free], s
