@@ -10,6 +10,7 @@
 
 #include <thread>
 
+#define EXTJAC_IMPORT_ARRAY  // this file imports NumPy's C API for the module (arrays.hpp)
 #include "extjac/arrays.hpp"
 #include "extjac/bindings.hpp"
 #include "extjac/deadline.hpp"
@@ -34,13 +35,20 @@ double python_deadline() {
   return instant;
 }
 
-[[noreturn]] void raise_chart_error(const Chart &chart, const ChartSingular &sing) {
+nb::object chart_error(const Chart &chart, const ChartSingular &sing) {
   // the message is built by extjac.charts, the same as the Python path's
-  nb::object error = nb::module_::import_("extjac.charts")
-                         .attr("core_singular_error")(chart.name, nb::make_tuple(sing.angles[0], sing.angles[1],
-                                                                                 sing.angles[2]), sing.measure);
+  return nb::module_::import_("extjac.charts")
+      .attr("core_singular_error")(chart.name, nb::make_tuple(sing.angles[0], sing.angles[1], sing.angles[2]),
+                                   sing.measure);
+}
+
+[[noreturn]] void raise_error(const nb::object &error) {
   PyErr_SetObject(reinterpret_cast<PyObject *>(Py_TYPE(error.ptr())), error.ptr());
   throw nb::python_error();
+}
+
+[[noreturn]] void raise_chart_error(const Chart &chart, const ChartSingular &sing) {
+  raise_error(chart_error(chart, sing));
 }
 
 namespace {
@@ -262,6 +270,17 @@ NB_MODULE(_core, m) {
   nb::class_<Augmenter>(m, "Augmenter")
       .def_prop_ro("n", &Augmenter::n)
       .def_prop_ro("r", &Augmenter::r)
+      .def("value",
+           [](Augmenter &a, nb::handle x) {
+             VectorXd xv, h;
+             arrays::vector_in(x, a.n(), "x", xv);
+             {
+               CallScope scope(a.long_running() ? python_deadline() : std::numeric_limits<double>::infinity());
+               a.value(xv, h);
+             }
+             return arrays::vector_out(h);
+           },
+           "x"_a)
       .def("differential", [](Augmenter &a, Vec x) {
         MatrixXd Dh;
         CallScope scope(a.long_running() ? python_deadline() : std::numeric_limits<double>::infinity());
@@ -269,11 +288,7 @@ NB_MODULE(_core, m) {
         return RowMatrix(Dh);
       });
   nb::class_<Polynomial, Augmenter>(m, "Polynomial")
-      .def(nb::init<const IntMatrix &, const MatrixXd &>(), "exponents"_a, "coefficients"_a)
-      .def("value", [](const Polynomial &p, Vec x) {
-        CallScope scope;
-        return p.value(x);
-      });
+      .def(nb::init<const IntMatrix &, const MatrixXd &>(), "exponents"_a, "coefficients"_a);
 
   nb::class_<Inverse>(m, "Inverse")
       .def_prop_ro("cond_max", &Inverse::cond_max)
@@ -295,4 +310,5 @@ NB_MODULE(_core, m) {
 
   bind_geometric(m);
   bind_tracking(m);
+  bind_controller(m);
 }

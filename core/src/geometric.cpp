@@ -191,25 +191,24 @@ void Geometric::rhs(double t, const MatrixXd &X, const MatrixXd &Xt, const Matri
 
 void Geometric::integrate(const MatrixXd &X, bool sensitivity, MatrixXd &U) {
   const int n = task_.n(), k = o_.leaf, B = static_cast<int>(X.cols());
-  MatrixXd Xt = X.colwise() - o_.zero_leaf;
-  Xt.row(k).setZero();
+  Xt_ = X.colwise() - o_.zero_leaf;
+  Xt_.row(k).setZero();
   U.setZero(sensitivity ? 1 + n : 1, B);
   U.row(0) = X.row(k);
   if (sensitivity) U.row(1 + k).setOnes();  // s(1) = e_k
-  MatrixXd K1, K2, K3, K4, Y;
   const double dt = -1.0 / o_.steps;
   double t = 1.0;
   const bool timed = std::isfinite(deadline_);
   for (int step = 0; step < o_.steps; ++step) {
     if ((timed && monotonic_seconds() > deadline_) || past_global_deadline()) throw DeadlinePassed();
-    rhs(t, X, Xt, U, sensitivity, K1);
-    Y = U + dt / 2 * K1;
-    rhs(t + dt / 2, X, Xt, Y, sensitivity, K2);
-    Y = U + dt / 2 * K2;
-    rhs(t + dt / 2, X, Xt, Y, sensitivity, K3);
-    Y = U + dt * K3;
-    rhs(t + dt, X, Xt, Y, sensitivity, K4);
-    U = U + dt / 6 * (K1 + 2 * K2 + 2 * K3 + K4);
+    rhs(t, X, Xt_, U, sensitivity, K1_);
+    Y_ = U + dt / 2 * K1_;
+    rhs(t + dt / 2, X, Xt_, Y_, sensitivity, K2_);
+    Y_ = U + dt / 2 * K2_;
+    rhs(t + dt / 2, X, Xt_, Y_, sensitivity, K3_);
+    Y_ = U + dt * K3_;
+    rhs(t + dt, X, Xt_, Y_, sensitivity, K4_);
+    U += dt / 6 * (K1_ + 2 * K2_ + 2 * K3_ + K4_);
     t += dt;
   }
 }
@@ -247,7 +246,22 @@ MatrixXd Geometric::differentials(const MatrixXd &X) {
   return U.bottomRows(task_.n()).transpose();
 }
 
-void Geometric::differential(const VectorXd &x, MatrixXd &Dh) { Dh = differentials(x); }
+void Geometric::value(const VectorXd &x, VectorXd &h) {
+  X1_ = x;
+  integrate(X1_, false, U1_);
+  h.resize(1);
+  h[0] = U1_(0, 0);
+}
+
+void Geometric::differential(const VectorXd &x, MatrixXd &Dh) {
+  X1_ = x;
+  if (!o_.sensitivity) {
+    Dh = fd_differentials(X1_);
+    return;
+  }
+  integrate(X1_, true, U1_);
+  Dh = U1_.bottomRows(task_.n()).transpose();
+}
 
 // ------------------------------------------------------------------- bindings
 namespace {
@@ -302,11 +316,6 @@ void bind_geometric(nb::module_ &m) {
              new (self) Geometric(task, o);
            },
            "task"_a, "leaf"_a, "zero_leaf"_a, "steps"_a, "sensitivity"_a, "fd_step"_a, "singular_tol"_a)
-      .def("value",
-           [](Geometric &g, const VectorXd &x, double deadline) {
-             return timed(g, deadline, [&] { return g.values(x)[0]; });
-           },
-           "x"_a, "deadline"_a = inf)
       .def("differential",
            [](Geometric &g, const VectorXd &x, double deadline) {
              return RowMatrixXd(timed(g, deadline, [&] { return g.differentials(x); }));

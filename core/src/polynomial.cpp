@@ -17,6 +17,25 @@ Polynomial::Polynomial(const Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, 
                        const MatrixXd &coefficients)
     : E_(exponents), F_(coefficients) {
   const int K = static_cast<int>(E_.rows()), n = static_cast<int>(E_.cols()), r = static_cast<int>(F_.rows());
+  factor_start_.push_back(0);
+  for (int k = 0; k < K; ++k) {
+    for (int j = 0; j < n; ++j) {
+      if (E_(k, j) == 0) continue;
+      factor_index_.push_back(j);
+      factor_power_.push_back(E_(k, j));
+    }
+    factor_start_.push_back(static_cast<int>(factor_index_.size()));
+  }
+  // degree ≤ 2: φ_k = xp[i] xp[j], xp = (x, 1), i ≤ j (x_i², x_i x_j, x_i · 1 or 1 · 1)
+  quadratic_ = K == 0 || E_.rowwise().sum().maxCoeff() <= 2;
+  xp_ = VectorXd::Ones(n + 1);
+  for (int k = 0; k < K && quadratic_; ++k) {
+    int first = n, second = n;
+    for (int j = n - 1; j >= 0; --j)
+      for (int p = 0; p < E_(k, j); ++p) (second == n ? second : first) = j;
+    pair_.push_back(first);
+    pair_.push_back(second);
+  }
   affine_ = K == 0 || E_.rowwise().sum().maxCoeff() <= 2;
   if (!affine_) return;
   // a linear monomial x_j gives its coefficient to b[:, j]; x_i x_j (i ≠ j) gives c x_j
@@ -43,22 +62,29 @@ Polynomial::Polynomial(const Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, 
   }
 }
 
-VectorXd Polynomial::value(const VectorXd &x) const {
+void Polynomial::value(const VectorXd &x, VectorXd &h) {
+  // φ_k = Π_j x_j^e_kj over the factors with e_kj > 0, in the order of j: the product
+  // numpy takes, less its factors of 1 (which change no bit)
   const int K = static_cast<int>(E_.rows()), n = static_cast<int>(E_.cols());
-  VectorXd phi(K);
-  for (int k = 0; k < K; ++k) {
-    double p = 1.0;
-    for (int j = 0; j < n; ++j) p *= ipow(x[j], E_(k, j));
-    phi[k] = p;
+  phi_.resize(K);
+  if (quadratic_) {
+    xp_.head(n) = x;  // xp_[n] = 1: the factor of an absent variable
+    for (int k = 0; k < K; ++k) phi_[k] = xp_[pair_[2 * k]] * xp_[pair_[2 * k + 1]];
+  } else {
+    for (int k = 0; k < K; ++k) {
+      double p = 1.0;
+      for (int f = factor_start_[k]; f < factor_start_[k + 1]; ++f) p *= ipow(x[factor_index_[f]], factor_power_[f]);
+      phi_[k] = p;
+    }
   }
-  return F_ * phi;
+  h.noalias() = F_.lazyProduct(phi_);
 }
 
 void Polynomial::differential(const VectorXd &x, MatrixXd &Dh) {
   const int K = static_cast<int>(E_.rows()), n = static_cast<int>(E_.cols()), r = static_cast<int>(F_.rows());
   Dh.resize(r, n);
   if (affine_) {
-    Sx_.noalias() = S_ * x;
+    Sx_.noalias() = S_.lazyProduct(x);
     for (int row = 0; row < r; ++row) Dh.row(row) = b_.row(row) + Sx_.segment(row * n, n).transpose();
     return;
   }

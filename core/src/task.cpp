@@ -79,6 +79,10 @@ void FrameTask::frame_jacobian(const VectorXd &x) {
 bool FrameTask::value_and_jacobian(const VectorXd &x, const double *ref, VectorXd &k, MatrixXd &J,
                                    ChartSingular &sing) {
   frame_jacobian(x);
+  return value_and_jacobian_again(ref, k, J, sing);
+}
+
+bool FrameTask::value_and_jacobian_again(const double *ref, VectorXd &k, MatrixXd &J, ChartSingular &sing) {
   const pinocchio::SE3 &M = data_.oMf[frame_id_];
   k.resize(m_);
   J.resize(m_, n_);

@@ -1,9 +1,14 @@
 // NumPy arrays in and out of the hot bindings through NumPy's C API: nanobind's own
 // conversion makes each returned array through numpy.asarray, which costs more than a
-// whole task-map evaluation. Only bindings.cpp includes this (it imports the API).
+// whole task-map evaluation. The API's table is one for the module: bindings.cpp
+// defines EXTJAC_IMPORT_ARRAY and imports it; every other file only uses it.
 #pragma once
 
 #define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
+#define PY_ARRAY_UNIQUE_SYMBOL extjac_numpy_api
+#ifndef EXTJAC_IMPORT_ARRAY
+#define NO_IMPORT_ARRAY
+#endif
 #include <nanobind/nanobind.h>
 #include <numpy/arrayobject.h>
 

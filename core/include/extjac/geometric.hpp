@@ -46,7 +46,9 @@ class Geometric : public Augmenter {
 
   int n() const override { return task_.n(); }
   int r() const override { return 1; }
-  // Dh(x), 1 × n; throws SingularForms (or DeadlinePassed past deadline()).
+  // h(x) (1 value) and Dh(x) (1 × n), as values and differentials of the one column x;
+  // throw SingularForms (or DeadlinePassed past the deadline).
+  void value(const VectorXd &x, VectorXd &h) override;
   void differential(const VectorXd &x, MatrixXd &Dh) override;
   std::shared_ptr<Augmenter> clone() const override { return std::make_shared<Geometric>(*this); }
 
@@ -69,6 +71,8 @@ class Geometric : public Augmenter {
   MatrixXd J6_, Jv_, dJv_, dJu_, JO_;
   Eigen::PartialPivLU<MatrixXd> lu_;
   VectorXd p_, w_, rhs_, sol_, lambda_, XO_, uv_, wX_, saved_p_, saved_w_;
+  MatrixXd Xt_, K1_, K2_, K3_, K4_, Y_;  // integrate's
+  MatrixXd X1_, U1_;                     // value's and differential's one column
   Eigen::Vector3d position_;
   Matrix3 rotation_;
   // every joint revolute or prismatic: ∂J from J alone (screw_contraction), else

@@ -80,6 +80,10 @@ class FrameTask {
 
   // k (m) and J (m × n) at x, the angles on the branch of ref (m values, or nullptr).
   bool value_and_jacobian(const VectorXd &x, const double *ref, VectorXd &k, MatrixXd &J, ChartSingular &sing);
+  // The same at the x of the last kinematics this task ran (value_and_jacobian,
+  // spatial_jacobian, placement_and_jacobian), the angles on the branch of another ref:
+  // the chart again on the placement and Jacobian kept, no kinematics.
+  bool value_and_jacobian_again(const double *ref, VectorXd &k, MatrixXd &J, ChartSingular &sing);
   // The chart-free Jacobian: position rows, then world angular rows when the chart has
   // angles (3 × n or 6 × n); placement_and_jacobian gives the placement too.
   void spatial_jacobian(const VectorXd &x, MatrixXd &J);

@@ -191,7 +191,7 @@ def _core_controller(task_map: FrameTaskMap, design: ControllerDesign, options: 
     augmenter the core does not hold, or the Python backend selected when it is made."""
     module = backend.core()
     task = task_map.core_task()
-    if module is None or task is None or not hasattr(module, "Controller"):
+    if module is None or task is None:
         return None
     augmenter = None
     if isinstance(design, ExtendedJacobian):
