@@ -31,7 +31,7 @@ _RATE, _LOOPS, _FRAME = 1000.0, 2, "panda_hand"
 def controller_costs(panda: Robot, fitted: Augmenter) -> dict[str, Any]:
     """Step times, drift and motion of extjac's controller (pinv, posture, fitted), of a
     minimal Python Pinocchio step and of pink with a posture task (where installed)."""
-    task = FrameTaskMap(panda, _FRAME, "zxz")
+    task = FrameTaskMap(panda, _FRAME, "log")  # the default chart: zxz is near its gimbal lock at the reference
     x0 = task.reference
     path = CirclePath(task.value(x0), 0.05, 1.0, (0.0, 0.0, 1.0))
     out: dict[str, Any] = {"rate": _RATE, "loops": _LOOPS, "radius": 0.05, "period": 1.0, "runs": {}}
