@@ -134,5 +134,5 @@ def controller_targets(data: dict[str, Any], add: Any) -> None:
     if "pink_posture" in data["runs"]:
         pink = data["ratios"]["pink_over_fitted"]
         add("controller: pink (posture task) step / fitted step", pink, 50.0, pink >= 50.0, "x")
-        motion = fitted["velocity_norm"] / data["runs"]["pink_posture"]["velocity_norm"]
-        add("controller: fitted velocity norm / pink posture task's", motion, 1.0, motion <= 1.0, "x")
+        more = 100.0 * (fitted["velocity_norm"] / data["runs"]["pink_posture"]["velocity_norm"] - 1.0)
+        add("controller: fitted velocity norm above pink posture task's", more, 0.0, more <= 0.0, "%")
