@@ -239,3 +239,13 @@ def test_restore_refuses_what_is_not_a_state(task):
     for text in ("[" * 100_000, '{"x": ["1"], "anchor": [], "tick": 0}', "{}", "null"):
         with pytest.raises(InvalidValueError):
             ControllerState.loads(text)
+
+
+def test_a_loop_that_leaves_the_position_limits_names_the_joint_and_the_time(task):
+    """The pseudo-inverse drifts on a 15 cm loop until panda_joint7 passes its upper limit:
+    time scaling cannot help a path that leaves the position limits."""
+    opts = ControllerOptions(rate=RATE, limits="scale")
+    result = run_loop(Controller(task, PseudoInverse(), opts, task.reference), _circle(task, 0.15), 10)
+    assert result.status is Status.OUTSIDE_LIMITS and result.position is not None
+    upper = task.robot.joint_limits.v_upper[result.position.coordinate]
+    assert result.position.value > upper and "position limits at t =" in result.message

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..status import LimitViolation
 
-__all__ = ["SpeedViolation", "position_violation", "speed_violation"]
+__all__ = ["SpeedViolation", "position_message", "position_violation", "speed_violation"]
 
 
 @dataclass(frozen=True)
@@ -74,3 +74,10 @@ def position_violation(V: np.ndarray, lower: np.ndarray, upper: np.ndarray, rate
     bound = float(upper[j] if above[worst, j] > below[worst, j] else lower[j])
     name = names[j] if j < len(names) else f"x{j + 1}"
     return LimitViolation(name, j, first / rate, float(V[worst, j]), bound, float(outside[worst, j]))
+
+
+def position_message(violation: LimitViolation) -> str:
+    """One line on a controller run's position-limit excess (its ``theta`` is a time in s)."""
+    side = "above its upper" if violation.value > violation.bound else "below its lower"
+    return (f"joint {violation.joint!r} leaves its position limits at t = {violation.theta:.6g} s: it reaches "
+            f"{violation.value:.6g}, {side} limit {violation.bound:.6g} by {violation.by:.3g}")

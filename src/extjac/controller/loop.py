@@ -18,7 +18,7 @@ from ..errors import ChartError, InvalidValueError, OutOfTime, SingularityError,
 from ..paths import TaskPath
 from ..status import LimitViolation, Singularity, Status
 from .controller import Controller
-from .limits import SpeedViolation, position_violation, speed_violation
+from .limits import SpeedViolation, position_message, position_violation, speed_violation
 from .tick import Tick
 from .time_scaling import TimeLaw, scale_loop
 
@@ -203,7 +203,9 @@ def _result(controller: Controller, X: np.ndarray, times: np.ndarray, steps: np.
         status, message = Status.TIMEOUT, f"stopped: {error}"
     elif speed is not None or position is not None:
         status = Status.OUTSIDE_LIMITS
-        message = "; ".join(str(v) for v in (speed, position) if v is not None)
+        message = "; ".join([str(speed)] if speed is not None else [])
+        if position is not None:
+            message += ("; " if message else "") + position_message(position)
     elif controller.options.limits == "qp":
         status, message = _behind(controller, errors, len(X) - 1, message)
     dX = np.diff(X, axis=0)
