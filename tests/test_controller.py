@@ -121,8 +121,12 @@ def test_state_saved_and_restored_carries_on_the_same_loop(task, fitted):
     assert again.state.tick == 400
     rest = again.run(Y[400:])
     assert rest.error is None and np.max(np.abs(rest.x - whole.x[400:])) <= 1e-12
-    with pytest.raises(InvalidValueError, match="anchor"):
+    assert ControllerState.loads(saved).owner == "panda/panda_hand/extended"
+    with pytest.raises(InvalidValueError, match="belongs to panda/panda_hand/extended"):
         Controller(task, PseudoInverse()).restore(ControllerState.loads(saved))
+    anonymous = ControllerState.loads(saved)._replace(owner="")  # a state of unknown owner: its sizes are checked
+    with pytest.raises(InvalidValueError, match="anchor"):
+        Controller(task, PseudoInverse()).restore(anonymous)
 
 
 @pytest.mark.parametrize("bad", [np.full(6, np.nan), np.zeros(5), "far"])

@@ -90,9 +90,15 @@ class Controller(Frozen):
         """The state between ticks (a copy): save it to carry on after a restart."""
         if self._twin is not None:
             x, anchor, tick = self._twin.state()
-            return ControllerState(x, anchor, int(tick))
+            return ControllerState(x, anchor, int(tick), self.owner)
         x, anchor, tick, _ = self._state
-        return ControllerState(x.copy(), anchor.copy(), tick)
+        return ControllerState(x.copy(), anchor.copy(), tick, self.owner)
+
+    @property
+    def owner(self) -> str:
+        """What this controller's states belong to: robot/frame/design kind."""
+        identity = self.task_map.identity
+        return f"{identity.robot}/{identity.frame}/{self.kind}"
 
     def restore(self, state: ControllerState) -> None:
         """Carry on from a saved state.
@@ -103,6 +109,8 @@ class Controller(Frozen):
         if not isinstance(state, ControllerState):
             raise InvalidValueError(f"restore takes a ControllerState (e.g. ControllerState.loads(text)), "
                                     f"got {type(state).__name__}")
+        if state.owner and state.owner != self.owner:
+            raise InvalidValueError(f"the state belongs to {state.owner}; this controller is {self.owner}")
         if type(state.tick) is not int or state.tick < 0:
             raise InvalidValueError(f"the state's tick must be an integer ≥ 0, got {state.tick!r}")
         x = as_point(state.x, self.task_map.n, "state x")
