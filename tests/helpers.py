@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import signal
 
 import numpy as np
@@ -85,3 +86,18 @@ def terminal_signals() -> None:
     signal its test sends."""
     for sig in (signal.SIGINT, signal.SIGHUP):
         signal.signal(sig, signal.SIG_DFL)
+
+
+def require_core_or_skip_module() -> None:
+    """At a test module's top: skip the module without the compiled core, or fail it where
+    EXTJAC_REQUIRE_CORE=1 says the core must be there."""
+    import pytest
+
+    from extjac import backend
+
+    if backend.available():
+        return
+    if os.environ.get("EXTJAC_REQUIRE_CORE") == "1":
+        pytest.fail(f"EXTJAC_REQUIRE_CORE=1 but the core is unavailable: {backend.unavailable_reason()}",
+                    pytrace=False)
+    pytest.skip(f"no compiled core: {backend.unavailable_reason()}", allow_module_level=True)

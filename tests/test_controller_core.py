@@ -30,7 +30,6 @@ target of the wrong shape the ShapeError of the same check (``as_point``).
 
 from __future__ import annotations
 
-import os
 from typing import Any
 
 import numpy as np
@@ -45,12 +44,9 @@ from extjac.errors import InvalidValueError, ShapeError, SingularityError, Track
 from extjac.inverses import ExtendedJacobian, PseudoInverse
 from extjac.methods import MethodOptions, make_inverse
 from extjac.paths import CirclePath
+from helpers import require_core_or_skip_module
 
-if not backend.available():
-    if os.environ.get("EXTJAC_REQUIRE_CORE") == "1":
-        pytest.fail(f"EXTJAC_REQUIRE_CORE=1 but the core is unavailable: {backend.unavailable_reason()}",
-                    pytrace=False)
-    pytest.skip(f"no compiled core: {backend.unavailable_reason()}", allow_module_level=True)
+require_core_or_skip_module()
 
 #: x of the two paths after each tick (rad).
 X_TOL = 1e-12

@@ -23,7 +23,6 @@ relative to itself it would not compare.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -38,13 +37,9 @@ from extjac.inverses import ExtendedJacobian, PseudoInverse, RightInverse
 from extjac.regulation import RegulateOptions, regulate
 from extjac.solver.step import one_step
 from extjac.status import Status
-from helpers import regular_polycrank_configurations
+from helpers import regular_polycrank_configurations, require_core_or_skip_module
 
-if not backend.available():
-    if os.environ.get("EXTJAC_REQUIRE_CORE") == "1":
-        pytest.fail(f"EXTJAC_REQUIRE_CORE=1 but the core is unavailable: {backend.unavailable_reason()}",
-                    pytrace=False)
-    pytest.skip(f"no compiled core: {backend.unavailable_reason()}", allow_module_level=True)
+require_core_or_skip_module()
 
 RTOL = 1e-12
 FLOOR = 1e-14
