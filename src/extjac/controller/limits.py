@@ -1,4 +1,4 @@
-"""Where a controller's loop went too fast for a joint."""
+"""Where a controller's loop went too fast for a joint, and how its position-limit excess is told."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 
 from ..status import LimitViolation
 
-__all__ = ["SpeedViolation", "position_message", "position_violation", "speed_violation"]
+__all__ = ["SpeedViolation", "position_message", "speed_violation"]
 
 
 @dataclass(frozen=True)
@@ -58,22 +58,6 @@ def speed_violation(V: np.ndarray, limits: np.ndarray, rate: float, names: tuple
         return None
     name = names[j] if j < len(names) else f"x{j + 1}"
     return SpeedViolation(name, int(j), float((tick + 1) / rate), float(speed[tick, j]), float(limits[j]))
-
-
-def position_violation(V: np.ndarray, lower: np.ndarray, upper: np.ndarray, rate: float, names: tuple[str, ...],
-                       tol: float = 1e-9) -> LimitViolation | None:
-    """The joint that goes furthest outside its position limits in V (K+1, n), or None;
-    its ``theta`` is the time (s) it first leaves them."""
-    below, above = lower - V, V - upper
-    outside = np.maximum(below, above)
-    if not np.max(outside, initial=-np.inf) > tol:
-        return None
-    j = int(np.argmax(np.max(outside, axis=0)))
-    first = int(np.argmax(outside[:, j] > tol))
-    worst = int(np.argmax(outside[:, j]))
-    bound = float(upper[j] if above[worst, j] > below[worst, j] else lower[j])
-    name = names[j] if j < len(names) else f"x{j + 1}"
-    return LimitViolation(name, j, first / rate, float(V[worst, j]), bound, float(outside[worst, j]))
 
 
 def position_message(violation: LimitViolation) -> str:

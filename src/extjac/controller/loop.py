@@ -16,9 +16,10 @@ import numpy as np
 
 from ..errors import ChartError, InvalidValueError, OutOfTime, SingularityError, TrackingError
 from ..paths import TaskPath
+from ..solver.limit_checks import first_violation
 from ..status import LimitViolation, Singularity, Status
 from .controller import Controller
-from .limits import SpeedViolation, position_message, position_violation, speed_violation
+from .limits import SpeedViolation, position_message, speed_violation
 from .tick import Tick
 from .time_scaling import TimeLaw, scale_loop
 
@@ -185,7 +186,7 @@ def _result(controller: Controller, X: np.ndarray, times: np.ndarray, steps: np.
     names = limits.names
     checked = controller.options.limits != "ignore"
     speed = speed_violation(V, robot.velocity_limits, rate, names) if checked else None
-    position = position_violation(V, limits.v_lower, limits.v_upper, rate, names) if checked else None
+    position = first_violation(limits, X, times) if checked else None  # its theta: the time (s)
     status, singularity = Status.COMPLETED, None
     message = f"{drift.size} loop{'' if drift.size == 1 else 's'}, {len(X) - 1} ticks at {rate:g} Hz"
     durations = tuple(law.duration for law in laws)
