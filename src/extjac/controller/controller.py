@@ -27,7 +27,7 @@ from .designs import ControllerDesign, Posture, design_kind
 from .options import ControllerOptions
 from .result import ControllerRun
 from .state import ControllerState
-from .tick import Tick, reference_tick
+from .tick import Tick, design_rows, reference_tick
 from .velocity_qp import QP_MARGIN, progress_step
 
 __all__ = ["Controller"]
@@ -155,7 +155,7 @@ class Controller(Frozen):
         self.restore(saved)
         y = as_point(target, self.task_map.m, "target")
         try:
-            k, A, F = self._rows(saved.x, y, saved.anchor)
+            k, A, F = design_rows(self.task_map, self.design, saved.x, y, saved.anchor)
             dx, s = progress_step(A, F, v_of_x, QP_MARGIN * limit)
             if s is None:
                 raise TrackingError(saved.tick + 1, float(np.max(np.abs(F))), self.options.tracking_tolerance, 0)
@@ -170,15 +170,6 @@ class Controller(Frozen):
         if self._twin is not None:
             return self._twin.step(target)
         return self.task_map.robot.q_from_x(self._reference(target).x)
-
-    def _rows(self, x: np.ndarray, y: np.ndarray, anchor: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """k(x), and the design's rows A and residual F at x for the target y."""
-        k, J = self.task_map.value_and_jacobian_one(x, y)
-        if isinstance(self.design, ExtendedJacobian):
-            aug = self.design.augmenter
-            h = np.asarray(aug.value(x), dtype=float).reshape(-1)
-            return k, np.vstack((J, aug.differential_one(x))), np.concatenate((k - y, h - anchor))
-        return k, J, k - y
 
     def tick(self, target: ArrayLike) -> Tick:
         """:meth:`step`, returning what the tick did (x, iterations, residual, errors)."""

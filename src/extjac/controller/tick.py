@@ -27,7 +27,7 @@ from ..task_maps import TaskMap
 from .designs import ControllerDesign, Posture
 from .options import ControllerOptions
 
-__all__ = ["Tick", "reference_tick"]
+__all__ = ["Tick", "design_rows", "reference_tick"]
 
 
 class Tick(NamedTuple):
@@ -64,19 +64,28 @@ def _pinv_parts(J: np.ndarray, damping: float) -> tuple[np.ndarray, np.ndarray, 
     return pinv, np.eye(J.shape[1]) - Vt.T @ Vt, cond
 
 
+def design_rows(task_map: TaskMap, design: ControllerDesign, x: np.ndarray, y: np.ndarray, anchor: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """k(x), the design's rows A and their residual F at x for the target y: A = [J; Dh],
+    F = (k − y, h − h₀) for an extended Jacobian, else A = J and F = k − y."""
+    k, J = task_map.value_and_jacobian_one(x, y)
+    if isinstance(design, ExtendedJacobian):
+        aug = design.augmenter
+        h = np.asarray(aug.value(x), dtype=float).reshape(-1)
+        return k, np.vstack((J, aug.differential_one(x))), np.concatenate((k - y, h - anchor))
+    return k, J, k - y
+
+
 def _newton(task_map: TaskMap, design: ControllerDesign, x: np.ndarray, y: np.ndarray, anchor: np.ndarray,
             pull: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, float]:
     """At x: the residual F, the Newton update Δx and the condition number of what is inverted."""
-    k, J = task_map.value_and_jacobian_one(x, y)
-    e = k - y
+    _, A, F = design_rows(task_map, design, x, y, anchor)
     if isinstance(design, ExtendedJacobian):
-        aug = design.augmenter
-        A = np.vstack((J, aug.differential_one(x)))
-        F = np.concatenate((e, np.asarray(aug.value(x), dtype=float) - anchor))
         s = np.linalg.svd(A, compute_uv=False)
         cond = float(s[0] / s[-1]) if s[-1] > 0 else float("inf")
         dx = -np.linalg.solve(A, F) if cond < np.inf else np.full(x.shape, np.nan)
         return F, dx, cond
+    J, e = A, F
     damping = design.damping if isinstance(design, PseudoInverse) else 0.0
     pinv, N, cond = _pinv_parts(J, damping)
     if pull is None:
