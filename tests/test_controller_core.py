@@ -278,3 +278,33 @@ def test_core_augmenter_value_is_the_python_value(panda_task, fitted):
             got = core.value(x)
             assert got.shape == (aug.r,)
             assert np.max(np.abs(got - expected)) <= 1e-12 * max(1.0, float(np.max(np.abs(expected))))
+
+
+def test_the_condition_screen_bounds_kappa_one_from_the_factors():
+    """The controller's screen (``extended_factor_bounded``): where it returns its O(n²)
+    bound from the LU factors, the bound is at least κ₁ (numpy's, from the inverse) and
+    proves κ₂ ≤ cond_max (κ₂ ≤ n κ₁ ≤ n · bound ≤ cond_max); elsewhere it returns κ₁ or
+    κ₂ exactly, as the unscreened factorisation does. Matrices of 7 × 7 with condition
+    numbers from 1 to 1e12 (σ log-spaced, random orthogonal factors)."""
+    from extjac import _core
+
+    rng = np.random.default_rng(11)
+    cond_max, n, eps = 1e8, 7, float(np.finfo(float).eps)
+    kinds = {"bound": 0, "exact": 0}
+    for decades in range(0, 13, 2):
+        for _ in range(30):
+            U, _r = np.linalg.qr(rng.standard_normal((n, n)))
+            V, _r = np.linalg.qr(rng.standard_normal((n, n)))
+            A = (U * np.logspace(0, -decades, n)) @ V.T
+            cond, bounded = _core.extended_factor_bounded(A[:6], A[6:], cond_max)
+            kappa1 = np.linalg.norm(A, 1) * np.linalg.norm(np.linalg.inv(A), 1)
+            kappa2 = np.linalg.cond(A)
+            rel = max(1e-9, 64 * eps * kappa2)  # the inverse's and the SVD's forward errors
+            if bounded:
+                kinds["bound"] += 1
+                assert cond >= kappa1 * (1 - rel) and n * cond <= cond_max, (cond, kappa1)
+            else:
+                kinds["exact"] += 1
+                exact = kappa1 if n * kappa1 <= cond_max else kappa2
+                assert cond == pytest.approx(exact, rel=rel), (cond, kappa1, kappa2)
+    assert kinds["bound"] > 0 and kinds["exact"] > 0, kinds

@@ -177,7 +177,8 @@ void bind_controller(nb::module_ &m) {
            })
       .def("step", &step, "target"_a)
       .def("last",
-           [](const BoundController &b) {
+           [](BoundController &b) {
+             CallScope scope;
              const TickStats &s = b.core.last();
              return nb::make_tuple(arrays::vector_out(b.core.x()), s.iterations, s.residual, s.position_error,
                                    s.orientation_error, s.condition);

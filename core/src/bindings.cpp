@@ -301,6 +301,12 @@ NB_MODULE(_core, m) {
     ExtendedWorkspace work;
     return step_tuple(extended_step(J, Dh, v, cond_max, work));
   });
+  // the controller's screen (screen n): (condition, whether it is the bound on κ₁)
+  m.def("extended_factor_bounded", [](Mat J, Mat Dh, double cond_max) {
+    ExtendedWorkspace work;
+    const double cond = extended_factor_bounded(J, Dh, cond_max, work, static_cast<double>(J.cols()));
+    return nb::make_tuple(cond, work.bounded);
+  });
   m.def("condition", [](Mat A) { return condition_2norm(A); });
 
   m.def("regulate", &regulate_one, "task"_a, "inverse"_a, "x0"_a, "y"_a, "tol_p"_a, "tol_o"_a, "max_iterations"_a,

@@ -50,11 +50,15 @@ Chart Chart::euler(const std::string &seq, double singular_tol) {
 }
 
 bool Chart::one(const Matrix3 &R, const Eigen::Ref<const MatrixXd> &Jw, const double *ref, double *angles,
-                Eigen::Ref<MatrixXd> rows, ChartSingular &sing) const {
+                Eigen::Ref<MatrixXd> rows, ChartSingular &sing, const Matrix3 *ref_rotation) const {
   if (kind == ChartKind::Log) {
     Matrix3 rel = R;
-    if (ref != nullptr) rel = pinocchio::exp3(Eigen::Vector3d(ref[0], ref[1], ref[2])).transpose() * R;
-    const Eigen::Vector3d v = pinocchio::log3(rel);
+    if (ref != nullptr) {
+      rel = (ref_rotation != nullptr ? *ref_rotation : pinocchio::exp3(Eigen::Vector3d(ref[0], ref[1], ref[2])))
+                .transpose() * R;
+    }
+    double angle;  // log3's own θ, which Jlog3 takes (Jlog3(R) would take log3 of R again)
+    const Eigen::Vector3d v = pinocchio::log3(rel, angle);
     const double theta = std::sqrt(v.dot(v));
     if (theta > M_PI - singular_margin) {
       sing.measure = theta;
@@ -62,7 +66,7 @@ bool Chart::one(const Matrix3 &R, const Eigen::Ref<const MatrixXd> &Jw, const do
     }
     for (int a = 0; a < 3; ++a) angles[a] = ref == nullptr ? v[a] : ref[a] + v[a];
     Matrix3 Jlog;
-    pinocchio::Jlog3(rel, Jlog);
+    pinocchio::Jlog3(angle, v, Jlog);
     rows.noalias() = (Jlog * R.transpose()) * Jw;
     return true;
   }

@@ -32,6 +32,14 @@ int Controller::anchor_size() const {
   return kind_ == DesignKind::Posture ? task_.n() : 0;
 }
 
+const TickStats &Controller::last() {
+  if (condition_pending_) {
+    last_.condition = extended_condition(reported_, o_.cond_max, task_.n());
+    condition_pending_ = false;
+  }
+  return last_;
+}
+
 void Controller::reset(const VectorXd &x, const VectorXd &anchor, long tick) {
   if (x.size() != n() || anchor.size() != anchor_size())
     throw std::invalid_argument("reset: x must have n values and the anchor those of the design");
@@ -40,6 +48,7 @@ void Controller::reset(const VectorXd &x, const VectorXd &anchor, long tick) {
   anchor_ = anchor;
   ticks_ = tick;
   last_ = TickStats();
+  condition_pending_ = false;
   fresh_ = false;  // the next tick evaluates at this x
 }
 
@@ -51,17 +60,18 @@ bool Controller::evaluate(const Eigen::Ref<const VectorXd> &y, bool again, TickF
     failure.sing = sing_;
     return false;
   }
+  if (!again) {
+    factored_ = false;  // new rows at a new iterate: Dh and the factors are those of another x
+    dh_fresh_ = false;
+  }
   const int m = task_.m();
   e_ = k_ - y;
   F_.head(m) = e_;
-  if (kind_ == DesignKind::Extended && !again) {
-    augmenter_->value(xw_, h_);
-    augmenter_->differential(xw_, Dh_);
-  }
-  factor(again);
   if (kind_ == DesignKind::Extended) {
+    if (!again) augmenter_->value(xw_, h_);
     F_.tail(h_.size()) = h_ - anchor_;
   } else if (kind_ == DesignKind::Posture) {
+    factor();  // the posture rows' residual is a projection with J's factors
     d_ = pull_ - xw_;
     if (std::isfinite(cond_)) {
       pinv_.null_projection(d_, null_);  // N (p − x)
@@ -74,15 +84,23 @@ bool Controller::evaluate(const Eigen::Ref<const VectorXd> &y, bool again, TickF
   return true;
 }
 
-void Controller::factor(bool again) {
-  // the same J again (the branch of the angles changes none of its rows' bits): its
+void Controller::factor() {
+  // Dh and the factors only where an update needs them: the iterate a tick ends at is
+  // evaluated for its residual alone
+  if (kind_ == DesignKind::Extended && !dh_fresh_) {
+    augmenter_->differential(xw_, Dh_);
+    dh_fresh_ = true;
+    factored_ = false;
+  }
+  // the same rows again (the branch of the angles changes none of their bits): their
   // factors and condition are those already at hand
-  if (again && factored_ && J_ == Jf_) return;
+  if (factored_ && J_ == Jf_) return;
   // κ₁ stands for κ₂ where it proves κ₂ ≤ cond_max (κ₂ ≤ size · κ₁): the verdict is the
   // reference's, and an SVD is taken only near the limit (a Panda pose in ZXZ angles
   // has κ ≈ 1e5, above the core's general screen)
   const double n = task_.n(), m = task_.m();
-  cond_ = kind_ == DesignKind::Extended ? extended_factor(J_, Dh_, o_.cond_max, ext_, n) : pinv_.factor(J_, m);
+  cond_ = kind_ == DesignKind::Extended ? extended_factor_bounded(J_, Dh_, o_.cond_max, ext_, n)
+                                         : pinv_.factor(J_, m);
   Jf_ = J_;
   factored_ = true;
 }
@@ -123,10 +141,12 @@ bool Controller::tick(const Eigen::Ref<const VectorXd> &y, TickFailure &failure)
     if (!evaluate(y, again, failure)) return false;
     again = false;
     if (residual_ <= o_.tolerance || iterations == o_.max_iterations) break;
+    factor();
     if (singular(failure)) return false;
     update();
     ++iterations;
   }
+  if (iterations == 0) factor();  // the condition reported: of the rows at x itself
   const int m = task_.m(), p = std::min(3, m);
   const double position = e_.head(p).norm(), orientation = e_.tail(m - p).norm();
   const double tol = o_.tracking_tolerance;
@@ -140,6 +160,14 @@ bool Controller::tick(const Eigen::Ref<const VectorXd> &y, TickFailure &failure)
   x_.swap(xw_);
   ++ticks_;
   last_ = TickStats{iterations, residual_, position, orientation, cond_};
+  // a bound stood for the condition: its exact value from a copy of these factors, when asked
+  condition_pending_ = kind_ == DesignKind::Extended && ext_.bounded;
+  if (condition_pending_) {
+    reported_.A = ext_.A;
+    reported_.LU = ext_.LU;
+    reported_.pivot = ext_.pivot;
+    reported_.inverse_pivot = ext_.inverse_pivot;
+  }
   fresh_ = true;  // the last evaluation was at the x this tick ends at
   return true;
 }

@@ -115,6 +115,29 @@ struct LUKernels {
     }
   }
 
+  // An upper bound on ‖A⁻¹‖₁ from the factors alone, in O(n²): |T⁻¹| ≤ M(T)⁻¹ entrywise
+  // for a triangular T and its comparison matrix M(T) (|t_ii| on the diagonal, −|t_ij|
+  // off it), whose inverse is ≥ 0, so ‖T⁻¹‖₁ ≤ ‖M(T)⁻¹‖₁ = max_j z_j with M(T)ᵀ z = e;
+  // and ‖A⁻¹‖₁ ≤ ‖U⁻¹‖₁ ‖L⁻¹‖₁ (P is a permutation). Column-oriented, as solve.
+  static double inverse_norm1_bound(ExtendedWorkspace &w, int size) {
+    const int n = N > 0 ? N : size;
+    const double *a = w.LU.data();
+    double *z = w.rhs.data();
+    double upper = 0.0, lower = 0.0;
+    for (int j = 0; j < n; ++j) z[j] = 1.0;
+    for (int k = 0; k < n; ++k) {  // M(U)ᵀ z = e: z_k final, then its share of the later rows
+      z[k] *= std::abs(w.inverse_pivot[k]);
+      upper = std::max(upper, z[k]);
+      for (int j = k + 1; j < n; ++j) z[j] += std::abs(a[k + j * n]) * z[k];
+    }
+    for (int j = 0; j < n; ++j) z[j] = 1.0;
+    for (int k = n - 1; k >= 0; --k) {  // M(L)ᵀ z = e, L unit lower: backward
+      lower = std::max(lower, z[k]);
+      for (int j = 0; j < k; ++j) z[j] += std::abs(a[k + j * n]) * z[k];
+    }
+    return upper * lower;
+  }
+
   // b ← A⁻¹ b = U⁻¹ L⁻¹ P b
   static void solve(const ExtendedWorkspace &w, double *b, int size) {
     const int n = N > 0 ? N : size;
@@ -140,6 +163,12 @@ bool lu_factor(const MatrixXd &J, const MatrixXd &Dh, ExtendedWorkspace &w) {
 void lu_inverse(ExtendedWorkspace &w) {
   const int n = static_cast<int>(w.LU.rows());
   n == 7 ? LUKernels<7>::inverse(w, n) : LUKernels<0>::inverse(w, n);
+}
+
+double lu_inverse_norm1_bound(ExtendedWorkspace &w) {
+  const int n = static_cast<int>(w.LU.rows());
+  w.rhs.resize(n);
+  return n == 7 ? LUKernels<7>::inverse_norm1_bound(w, n) : LUKernels<0>::inverse_norm1_bound(w, n);
 }
 
 void lu_solve(const ExtendedWorkspace &w, double *b) {
@@ -257,25 +286,53 @@ void PseudoInverse::null_projection(const VectorXd &d, VectorXd &out) {
 }
 
 namespace {
-// extended_factor, and whether work may solve (A finite, no zero pivot, κ₁ finite)
-double factor_extended(const MatrixXd &J, const MatrixXd &Dh, double cond_max, ExtendedWorkspace &w,
-                       double screen, bool &usable) {
-  usable = false;
-  if (!lu_factor(J, Dh, w)) return kInf;  // not finite, or an exactly zero pivot
-  // κ₁ exactly, from the inverse the factors give: for these small matrices cheaper
-  // than Eigen's iterative estimate (which LAPACK's dgecon is), and never below it
+// κ₁ of the factored A from the inverse its factors give (exact: for these small
+// matrices cheaper than Eigen's iterative estimate, which LAPACK's dgecon is, and never
+// below it), or κ₂ by an SVD where κ₁ does not prove κ₂ ≤ cond_max; false where κ₁ is
+// not finite
+bool exact_condition(ExtendedWorkspace &w, double cond_max, double screen, double &cond) {
   lu_inverse(w);
   const double kappa1 = norm1(w.A) * norm1(w.inverse);
-  if (!std::isfinite(kappa1)) return kInf;
-  usable = true;
-  return kappa1 * screen <= cond_max ? kappa1 : condition_2norm(w.A, w.svd);
+  if (!std::isfinite(kappa1)) return false;
+  cond = kappa1 * screen <= cond_max ? kappa1 : condition_2norm(w.A, w.svd);
+  return true;
+}
+
+// extended_factor (bounded: the bound where it proves κ₂ ≤ cond_max), and whether work
+// may solve (A finite, no zero pivot, κ₁ finite)
+double factor_extended(const MatrixXd &J, const MatrixXd &Dh, double cond_max, ExtendedWorkspace &w,
+                       double screen, bool bounded, bool &usable) {
+  usable = false;
+  w.bounded = false;
+  if (!lu_factor(J, Dh, w)) return kInf;  // not finite, or an exactly zero pivot
+  if (bounded) {
+    const double bound = norm1(w.A) * lu_inverse_norm1_bound(w);  // ≥ κ₁
+    if (std::isfinite(bound) && bound * screen <= cond_max) {
+      usable = w.bounded = true;
+      return bound;
+    }
+  }
+  double cond = kInf;
+  usable = exact_condition(w, cond_max, screen, cond);
+  return cond;
 }
 }  // namespace
 
 double extended_factor(const MatrixXd &J, const MatrixXd &Dh, double cond_max, ExtendedWorkspace &w,
                        double screen) {
   bool usable;
-  return factor_extended(J, Dh, cond_max, w, screen, usable);
+  return factor_extended(J, Dh, cond_max, w, screen, false, usable);
+}
+
+double extended_factor_bounded(const MatrixXd &J, const MatrixXd &Dh, double cond_max, ExtendedWorkspace &w,
+                               double screen) {
+  bool usable;
+  return factor_extended(J, Dh, cond_max, w, screen, true, usable);
+}
+
+double extended_condition(ExtendedWorkspace &w, double cond_max, double screen) {
+  double cond = kInf;
+  return exact_condition(w, cond_max, screen, cond) ? cond : kInf;
 }
 
 void extended_solve(ExtendedWorkspace &w, const VectorXd &b, VectorXd &out) {
@@ -287,7 +344,7 @@ Step extended_step(const MatrixXd &J, const MatrixXd &Dh, const VectorXd &v, dou
                    ExtendedWorkspace &w) {
   const int m = static_cast<int>(J.rows()), n = static_cast<int>(J.cols());
   bool usable;
-  const double cond = factor_extended(J, Dh, cond_max, w, kScreen, usable);
+  const double cond = factor_extended(J, Dh, cond_max, w, kScreen, false, usable);
   if (!usable) return not_a_step(n);
   // sign of det A = det P · Π U_kk: a swap at each step where the pivot row moved
   int flips = 0;

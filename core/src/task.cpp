@@ -3,6 +3,7 @@
 
 #include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/spatial.hpp>
 #include <pinocchio/serialization.hpp>
 
 #include <Eigen/LU>
@@ -89,8 +90,19 @@ bool FrameTask::value_and_jacobian_again(const double *ref, VectorXd &k, MatrixX
   k.head<3>() = M.translation();
   J.topRows<3>() = J6_.topRows<3>();
   if (m_ == 3) return true;
-  return chart_.one(M.rotation(), J6_.bottomRows<3>(), ref == nullptr ? nullptr : ref + 3, k.data() + 3,
-                    J.bottomRows(3), sing);
+  const double *angles = ref == nullptr ? nullptr : ref + 3;
+  return chart_.one(M.rotation(), J6_.bottomRows<3>(), angles, k.data() + 3, J.bottomRows(3), sing,
+                    reference_rotation(angles));
+}
+
+const Matrix3 *FrameTask::reference_rotation(const double *angles) {
+  if (chart_.kind != ChartKind::Log || angles == nullptr) return nullptr;
+  if (!(ref_cached_ && angles[0] == ref_angles_[0] && angles[1] == ref_angles_[1] && angles[2] == ref_angles_[2])) {
+    ref_rotation_ = pinocchio::exp3(Eigen::Vector3d(angles[0], angles[1], angles[2]));
+    ref_angles_ = {angles[0], angles[1], angles[2]};
+    ref_cached_ = true;
+  }
+  return &ref_rotation_;
 }
 
 void FrameTask::spatial_jacobian(const VectorXd &x, MatrixXd &J) {

@@ -31,6 +31,7 @@ struct TickOptions {
 // What one tick did (extjac.controller.Tick but x, which is the state's).
 struct TickStats {
   int iterations = -1;  // -1: no tick since the last reset
+  // condition: of the last rows the tick inverted (of those at x where it took no update)
   double residual = 0.0, position_error = 0.0, orientation_error = 0.0, condition = 0.0;
 };
 
@@ -69,7 +70,8 @@ class Controller {
   const VectorXd &x() const { return x_; }
   const VectorXd &anchor() const { return anchor_; }
   long ticks() const { return ticks_; }
-  const TickStats &last() const { return last_; }
+  // What the last tick did (its condition computed here where a bound stood for it).
+  const TickStats &last();
 
  private:
   FrameTask task_;
@@ -77,7 +79,8 @@ class Controller {
   std::shared_ptr<Augmenter> augmenter_;
   TickOptions o_;
   PseudoInverse pinv_;
-  ExtendedWorkspace ext_;
+  ExtendedWorkspace ext_, reported_;  // reported_: the last tick's factors, for its condition
+  bool condition_pending_ = false;
 
   VectorXd x_, anchor_;  // the state
   long ticks_ = 0;
@@ -86,16 +89,16 @@ class Controller {
   // ended: the next tick starts from it (only the angle branch of its y changes).
   bool fresh_ = false;
 
-  // The evaluation at the iterate xw_: k_, J_, e_, F_, h_, Dh_, the factors of what is
-  // inverted (of Jf_ = J_ when factored_) and its condition cond_ (inf where the
-  // factors cannot solve).
+  // The evaluation at the iterate xw_: k_, J_, e_, F_, h_; Dh_ there once dh_fresh_;
+  // the factors of what is inverted (of Jf_ = J_ and Dh_ when factored_) and the
+  // condition cond_ of the last rows factored (inf where the factors cannot solve).
   VectorXd xw_, k_, e_, F_, h_, pull_, d_, null_, dx_;
   MatrixXd J_, Dh_, Jf_;
-  bool factored_ = false;
+  bool factored_ = false, dh_fresh_ = false;
   double cond_ = 0.0, residual_ = 0.0;
   ChartSingular sing_;
   bool evaluate(const Eigen::Ref<const VectorXd> &y, bool again, TickFailure &failure);
-  void factor(bool again);
+  void factor();
   void update();
   bool singular(TickFailure &failure);
 };

@@ -75,6 +75,7 @@ struct ExtendedWorkspace {
   Eigen::VectorXi pivot;    // the row swapped with row k at step k (≥ k)
   VectorXd rhs, inverse_pivot;  // 1 / U_kk
   Eigen::JacobiSVD<MatrixXd> svd;
+  bool bounded = false;  // the last factor's condition is a bound (extended_factor_bounded)
 };
 Step extended_step(const MatrixXd &J, const MatrixXd &Dh, const VectorXd &v, double cond_max,
                    ExtendedWorkspace &work);
@@ -85,6 +86,13 @@ Step extended_step(const MatrixXd &J, const MatrixXd &Dh, const VectorXd &v, dou
 // (κ₂ ≤ n κ₁), for the price of more SVDs where κ is within n of cond_max than kScreen.
 double extended_factor(const MatrixXd &J, const MatrixXd &Dh, double cond_max, ExtendedWorkspace &work,
                        double screen = kScreen);
+// extended_factor, but where an O(n²) bound on κ₁ from the factors (≥ κ₁) proves
+// κ₂ ≤ cond_max as κ₁ would, that bound, with no inverse formed (work.bounded):
+// extended_condition gives the exact value later from the same work.
+double extended_factor_bounded(const MatrixXd &J, const MatrixXd &Dh, double cond_max, ExtendedWorkspace &work,
+                               double screen = kScreen);
+// What extended_factor returns, from the factors already in work.
+double extended_condition(ExtendedWorkspace &work, double cond_max, double screen = kScreen);
 // out = A⁻¹ b with the factors of the last extended_factor (where it was finite).
 void extended_solve(ExtendedWorkspace &work, const VectorXd &b, VectorXd &out);
 

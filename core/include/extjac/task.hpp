@@ -60,9 +60,10 @@ struct Chart {
   static Chart position();
 
   // Angles of R (on the branch nearest ref when given) and the rows E·Jw into rows.
-  // Returns false and fills sing where the chart is singular.
+  // Returns false and fills sing where the chart is singular. A log chart measures R
+  // from exp3(ref), or from ref_rotation where the caller has it at hand (equal to it).
   bool one(const Matrix3 &R, const Eigen::Ref<const MatrixXd> &Jw, const double *ref, double *angles,
-           Eigen::Ref<MatrixXd> rows, ChartSingular &sing) const;
+           Eigen::Ref<MatrixXd> rows, ChartSingular &sing, const Matrix3 *ref_rotation = nullptr) const;
 };
 
 // k(x), J(x) of one frame. Holds its own Pinocchio data: not shared between threads.
@@ -120,6 +121,11 @@ class FrameTask {
   int n_, m_;
   pinocchio::Data::Matrix6x J6_, dJ6_, J6x_;  // J6x_: J6_ in x (J_v T⁻¹)
   VectorXd q_;
+  // A log chart's exp3 of the last ref's angles: the iterations of one target share it.
+  std::array<double, 3> ref_angles_{};
+  Matrix3 ref_rotation_ = Matrix3::Identity();
+  bool ref_cached_ = false;
+  const Matrix3 *reference_rotation(const double *angles);
 
   void frame_jacobian(const VectorXd &x);
 };

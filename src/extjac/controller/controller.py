@@ -12,6 +12,7 @@ call; without it the numpy reference does (same numbers to round-off).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -68,6 +69,11 @@ class Controller(Frozen):
         self.options = ControllerOptions() if options is None else options
         self._twin = _core_controller(task_map, design, self.options)
         self._state: list[Any] = [None, None, 0, None]  # x, anchor, tick, last Tick (reference path)
+        # what step calls, chosen once: the twin's own entry where nothing wraps it (a
+        # Python frame less on every tick of a user's loop)
+        self._step: Callable[[np.ndarray], np.ndarray] = (
+            self._limited_step if self.options.limits == "qp"
+            else self._twin.step if self._twin is not None else self._reference_step)
         self._freeze()
         self.reset(task_map.reference if x0 is None else x0)
 
@@ -134,9 +140,7 @@ class Controller(Frozen):
             ChartError: The orientation chart is singular at an iterate.
             TrackingError: The target cannot be reached within the tracking tolerance.
         """
-        if self.options.limits == "qp":
-            return self._limited_step(target)
-        return self.step_unlimited(target)
+        return self._step(target)
 
     def _limited_step(self, target: np.ndarray) -> np.ndarray:
         """:meth:`step` within the velocity limits: the plain tick where it is slow enough
@@ -169,6 +173,10 @@ class Controller(Frozen):
         """:meth:`step` without the velocity QP, whatever the ``limits`` option."""
         if self._twin is not None:
             return self._twin.step(target)
+        return self._reference_step(target)
+
+    def _reference_step(self, target: np.ndarray) -> np.ndarray:
+        """:meth:`step_unlimited` on the numpy reference."""
         return self.task_map.robot.q_from_x(self._reference(target).x)
 
     def tick(self, target: ArrayLike) -> Tick:

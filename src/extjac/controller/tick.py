@@ -40,7 +40,8 @@ class Tick(NamedTuple):
         position_error: ‖p(x) − p_d‖ (m).
         orientation_error: ‖angles(x) − angles_d‖ (rad, in the task's chart); 0 for a
             position task.
-        condition: Condition number of the last matrix inverted (J, or [J; Dh]) at x.
+        condition: Condition number of the last matrix the tick inverted (J, or [J; Dh],
+            at the iterate its last update started from; at x where it took none).
     """
 
     x: np.ndarray
@@ -106,7 +107,7 @@ def reference_tick(task_map: TaskMap, design: ControllerDesign, x: np.ndarray, y
     """
     pull = x + design.gain * (anchor - x) if isinstance(design, Posture) else None
     m = task_map.m
-    iterations = 0
+    iterations, inverted = 0, None
     while True:
         F, dx, cond = _newton(task_map, design, x, y, anchor, pull)
         residual = float(np.max(np.abs(F)))
@@ -117,9 +118,10 @@ def reference_tick(task_map: TaskMap, design: ControllerDesign, x: np.ndarray, y
                 else "kinematic"
             raise SingularityError(Singularity(kind, cond, x, options.cond_max, theta))
         x = x + dx
-        iterations += 1
+        iterations, inverted = iterations + 1, cond
     e = F[:m]
-    return Tick(x.copy(), iterations, residual, float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:])), cond)
+    return Tick(x.copy(), iterations, residual, float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:])),
+                cond if inverted is None else inverted)
 
 
 def _regular(task_map: TaskMap, x: np.ndarray, y: np.ndarray, options: ControllerOptions) -> bool:
