@@ -66,23 +66,26 @@ def fitted(panda_robot):
     return fitted_panda_map(panda_robot, points=1 << 12)[0]
 
 
-def circle_targets(task: extjac.FrameTaskMap, x0: np.ndarray, ticks: int, radius: float = 0.05) -> np.ndarray:
+def circle_targets(task: extjac.FrameTaskMap, x0: np.ndarray, ticks: int, radius: float = 0.05,
+                   rate: float = 1000.0) -> np.ndarray:
     """The first ``ticks`` targets of a circle of the tool position through k(x0), one loop
-    a second at 1 kHz (θ = time)."""
+    a second at ``rate`` (θ = time)."""
     path = CirclePath(task.value(x0), radius, 1.0, (0, 0, 1))
-    return path.sample(np.arange(1, ticks + 1) / 1000.0)[0]
+    return path.sample(np.arange(1, ticks + 1) / rate)[0]
 
 
-def core_controller(task: extjac.FrameTaskMap, design: Any, x0: np.ndarray) -> Controller:
+def core_controller(task: extjac.FrameTaskMap, design: Any, x0: np.ndarray,
+                    options: ControllerOptions = OPTIONS) -> Controller:
     with backend.use("core"):
-        ctl = Controller(task, design, OPTIONS, x0)
+        ctl = Controller(task, design, options, x0)
     assert ctl._twin is not None, "the compiled controller is not in use: nothing would be compared"
     return ctl
 
 
-def reference_run(task: extjac.FrameTaskMap, design: Any, x0: np.ndarray, Y: np.ndarray) -> Any:
+def reference_run(task: extjac.FrameTaskMap, design: Any, x0: np.ndarray, Y: np.ndarray,
+                  options: ControllerOptions = OPTIONS) -> Any:
     with backend.use("python"):
-        ctl = Controller(task, design, OPTIONS, x0)
+        ctl = Controller(task, design, options, x0)
         assert ctl._twin is None
         return ctl.run(Y)
 
@@ -113,6 +116,22 @@ def test_panda_ticks_agree_with_the_reference(panda_task, fitted, kind):
     core = core_controller(panda_task, design, x0).run(Y)
     assert_same_ticks(core, reference_run(panda_task, design, x0, Y), panda_task.n)
     assert np.all(core.iterations >= 1)  # every tick moved: the comparison is not of standing still
+
+
+@pytest.mark.parametrize("kind", ["pinv", "fitted"])
+def test_log_chart_ticks_at_100_hz_agree_with_the_reference(panda_robot, fitted, kind):
+    """The bench's log chart at a tenth of the rate: a tick's motion is ten times larger,
+    the iterate after the first exact update has not converged (it is measured without
+    the Jacobian first, then differentiated after all) and every tick takes three updates
+    on both paths, the first with the last tick's rows."""
+    task = extjac.FrameTaskMap(panda_robot, "panda_hand", "log")
+    design = {"pinv": PseudoInverse(), "fitted": ExtendedJacobian(fitted)}[kind]
+    options = ControllerOptions(rate=100.0)
+    x0 = task.reference
+    Y = circle_targets(task, x0, 60, rate=100.0)
+    core = core_controller(task, design, x0, options).run(Y)
+    assert_same_ticks(core, reference_run(task, design, x0, Y, options), task.n)
+    assert np.all(core.iterations == 3), np.bincount(core.iterations)
 
 
 def test_polycrank_eq28_ticks_agree_with_the_reference(polycrank_task):

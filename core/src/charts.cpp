@@ -51,6 +51,14 @@ Chart Chart::euler(const std::string &seq, double singular_tol) {
 
 bool Chart::one(const Matrix3 &R, const Eigen::Ref<const MatrixXd> &Jw, const double *ref, double *angles,
                 Eigen::Ref<MatrixXd> rows, ChartSingular &sing, const Matrix3 *ref_rotation) const {
+  Matrix3 rate;
+  if (!angles_of(R, ref, angles, sing, ref_rotation, &rate)) return false;
+  rows.noalias() = rate * Jw;
+  return true;
+}
+
+bool Chart::angles_of(const Matrix3 &R, const double *ref, double *angles, ChartSingular &sing,
+                      const Matrix3 *ref_rotation, Matrix3 *rate) const {
   if (kind == ChartKind::Log) {
     Matrix3 rel = R;
     if (ref != nullptr) {
@@ -65,9 +73,11 @@ bool Chart::one(const Matrix3 &R, const Eigen::Ref<const MatrixXd> &Jw, const do
       return false;
     }
     for (int a = 0; a < 3; ++a) angles[a] = ref == nullptr ? v[a] : ref[a] + v[a];
-    Matrix3 Jlog;
-    pinocchio::Jlog3(angle, v, Jlog);
-    rows.noalias() = (Jlog * R.transpose()) * Jw;
+    if (rate != nullptr) {
+      Matrix3 Jlog;
+      pinocchio::Jlog3(angle, v, Jlog);
+      rate->noalias() = Jlog * R.transpose();
+    }
     return true;
   }
   // Euler (module docstring of extjac.charts): Tait–Bryan R = R_i(α) R_j(β) R_k(γ):
@@ -98,23 +108,24 @@ bool Chart::one(const Matrix3 &R, const Eigen::Ref<const MatrixXd> &Jw, const do
     }
   }
   angles[0] = a0, angles[1] = a1, angles[2] = a2;
-  // B = [e_a, R_a(α) e_b, R e_c]; E = B⁻¹ by cross products over det B
+  // B = [e_a, R_a(α) e_b, R e_c]; E = B⁻¹ by cross products over det B (the chart is
+  // singular where det B is, whether or not the rates are asked for)
   const Eigen::Vector3d e1 = axis0;
   const Eigen::Vector3d e2 = std::cos(a0) * axis1 + std::sin(a0) * cross01;
   const Eigen::Vector3d e3 = R.col(c);
-  const Eigen::Vector3d r1 = e2.cross(e3), r2 = e3.cross(e1), r3 = e1.cross(e2);
+  const Eigen::Vector3d r1 = e2.cross(e3);
   const double det = e1.dot(r1);
   if (!(std::abs(det) >= singular_tol)) {
     sing.angles = {a0, a1, a2};
     sing.measure = std::abs(det);
     return false;
   }
-  const double w = 1.0 / det;
-  Matrix3 E;
-  E.row(0) = r1 * w;
-  E.row(1) = r2 * w;
-  E.row(2) = r3 * w;
-  rows.noalias() = E * Jw;
+  if (rate != nullptr) {
+    const double w = 1.0 / det;
+    rate->row(0) = r1 * w;
+    rate->row(1) = e3.cross(e1) * w;
+    rate->row(2) = e1.cross(e2) * w;
+  }
   return true;
 }
 

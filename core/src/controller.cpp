@@ -50,25 +50,32 @@ void Controller::reset(const VectorXd &x, const VectorXd &anchor, long tick) {
   last_ = TickStats();
   condition_pending_ = false;
   fresh_ = false;  // the next tick evaluates at this x
+  lagged_ = false;  // and factors its rows there
 }
 
-bool Controller::evaluate(const Eigen::Ref<const VectorXd> &y, bool again, TickFailure &failure) {
-  const bool ok = again ? task_.value_and_jacobian_again(y.data(), k_, J_, sing_)
-                        : task_.value_and_jacobian(xw_, y.data(), k_, J_, sing_);
+bool Controller::measure(const Eigen::Ref<const VectorXd> &y, bool moved, bool rows, TickFailure &failure) {
+  bool ok;
+  if (rows) {
+    ok = moved || !task_.has_jacobian() ? task_.value_and_jacobian(xw_, y.data(), k_, J_, sing_)
+                                        : task_.value_and_jacobian_again(y.data(), k_, J_, sing_);
+  } else {
+    ok = moved ? task_.value(xw_, y.data(), k_, sing_) : task_.value_again(y.data(), k_, sing_);
+  }
   if (!ok) {
     failure.kind = TickFailure::Chart;
     failure.sing = sing_;
     return false;
   }
-  if (!again) {
-    factored_ = false;  // new rows at a new iterate: Dh and the factors are those of another x
+  rows_fresh_ = rows;
+  if (moved) {
+    factored_here_ = false;  // a new iterate: Dh and the factors are those of another x
     dh_fresh_ = false;
+    if (kind_ == DesignKind::Extended) augmenter_->value(xw_, h_);
   }
   const int m = task_.m();
   e_ = k_ - y;
   F_.head(m) = e_;
   if (kind_ == DesignKind::Extended) {
-    if (!again) augmenter_->value(xw_, h_);
     F_.tail(h_.size()) = h_ - anchor_;
   } else if (kind_ == DesignKind::Posture) {
     factor();  // the posture rows' residual is a projection with J's factors
@@ -85,16 +92,13 @@ bool Controller::evaluate(const Eigen::Ref<const VectorXd> &y, bool again, TickF
 }
 
 void Controller::factor() {
-  // Dh and the factors only where an update needs them: the iterate a tick ends at is
-  // evaluated for its residual alone
   if (kind_ == DesignKind::Extended && !dh_fresh_) {
     augmenter_->differential(xw_, Dh_);
     dh_fresh_ = true;
-    factored_ = false;
   }
-  // the same rows again (the branch of the angles changes none of their bits): their
-  // factors and condition are those already at hand
-  if (factored_ && J_ == Jf_) return;
+  // the same rows again at the same x (the branch of the angles changes none of their
+  // bits): their factors and condition are those already at hand
+  if (factored_here_ && J_ == Jf_) return;
   // κ₁ stands for κ₂ where it proves κ₂ ≤ cond_max (κ₂ ≤ size · κ₁): the verdict is the
   // reference's, and an SVD is taken only near the limit (a Panda pose in ZXZ angles
   // has κ ≈ 1e5, above the core's general screen)
@@ -102,7 +106,7 @@ void Controller::factor() {
   cond_ = kind_ == DesignKind::Extended ? extended_factor_bounded(J_, Dh_, o_.cond_max, ext_, n)
                                          : pinv_.factor(J_, m);
   Jf_ = J_;
-  factored_ = true;
+  factored_here_ = true;
 }
 
 void Controller::update() {
@@ -132,21 +136,35 @@ bool Controller::singular(TickFailure &failure) {
 
 bool Controller::tick(const Eigen::Ref<const VectorXd> &y, TickFailure &failure) {
   failure.kind = TickFailure::None;
-  bool again = fresh_;
+  // The first update reuses the factors of the last tick's last update where they are at
+  // hand (the reference's `rows`): its iterate is within a tick's motion of x, and the
+  // next update, exact, makes up for the difference. After an exact update the tick
+  // expects to have converged and measures the residual alone (no Jacobian).
+  const bool lag = lagged_;
+  lagged_ = false;  // a tick that fails drops them
+  bool moved = !fresh_, rows = !lag, lagging = lag;
   fresh_ = false;  // from here on the evaluation moves off x_ until the tick is done
   xw_ = x_;
   if (kind_ == DesignKind::Posture) pull_ = x_ + o_.gain * (anchor_ - x_);
   int iterations = 0;
+  double inverted = 0.0;  // the condition of the matrix of the last update
   while (true) {
-    if (!evaluate(y, again, failure)) return false;
-    again = false;
+    if (!measure(y, moved, rows || kind_ == DesignKind::Posture, failure)) return false;
     if (residual_ <= o_.tolerance || iterations == o_.max_iterations) break;
-    factor();
-    if (singular(failure)) return false;
+    if (lagging) {
+      lagging = false;  // checked against cond_max when they were made
+    } else {
+      if (!rows_fresh_ && !measure(y, false, true, failure)) return false;  // the rows here after all
+      factor();
+      if (singular(failure)) return false;
+    }
+    inverted = cond_;
     update();
     ++iterations;
+    moved = true;
+    rows = lag && iterations == 1;
   }
-  if (iterations == 0) factor();  // the condition reported: of the rows at x itself
+  if (iterations == 0 && !lag) factor();  // the condition reported: of the rows at x itself
   const int m = task_.m(), p = std::min(3, m);
   const double position = e_.head(p).norm(), orientation = e_.tail(m - p).norm();
   const double tol = o_.tracking_tolerance;
@@ -159,7 +177,7 @@ bool Controller::tick(const Eigen::Ref<const VectorXd> &y, TickFailure &failure)
   }
   x_.swap(xw_);
   ++ticks_;
-  last_ = TickStats{iterations, residual_, position, orientation, cond_};
+  last_ = TickStats{iterations, residual_, position, orientation, iterations > 0 ? inverted : cond_};
   // a bound stood for the condition: its exact value from a copy of these factors, when asked
   condition_pending_ = kind_ == DesignKind::Extended && ext_.bounded;
   if (condition_pending_) {
@@ -169,6 +187,7 @@ bool Controller::tick(const Eigen::Ref<const VectorXd> &y, TickFailure &failure)
     reported_.inverse_pivot = ext_.inverse_pivot;
   }
   fresh_ = true;  // the last evaluation was at the x this tick ends at
+  lagged_ = kind_ != DesignKind::Posture && cond_ <= o_.cond_max;
   return true;
 }
 

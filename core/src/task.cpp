@@ -2,12 +2,14 @@
 #include "extjac/task.hpp"
 
 #include <pinocchio/algorithm/frames.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/spatial.hpp>
 #include <pinocchio/serialization.hpp>
 
 #include <Eigen/LU>
 #include <limits>
+#include <stdexcept>
 #include <thread>
 
 namespace extjac {
@@ -75,6 +77,24 @@ void FrameTask::frame_jacobian(const VectorXd &x) {
     J6x_.noalias() = J6_ * map_.Tinv;
     J6_.swap(J6x_);
   }
+  has_jacobian_ = true;
+}
+
+bool FrameTask::value(const VectorXd &x, const double *ref, VectorXd &k, ChartSingular &sing) {
+  map_.q_of(x, q_);
+  pinocchio::forwardKinematics(model_, data_, q_);
+  pinocchio::updateFramePlacement(model_, data_, frame_id_);
+  has_jacobian_ = false;
+  return value_again(ref, k, sing);
+}
+
+bool FrameTask::value_again(const double *ref, VectorXd &k, ChartSingular &sing) {
+  const pinocchio::SE3 &M = data_.oMf[frame_id_];
+  k.resize(m_);
+  k.head<3>() = M.translation();
+  if (m_ == 3) return true;
+  const double *angles = ref == nullptr ? nullptr : ref + 3;
+  return chart_.angles_of(M.rotation(), angles, k.data() + 3, sing, reference_rotation(angles), nullptr);
 }
 
 bool FrameTask::value_and_jacobian(const VectorXd &x, const double *ref, VectorXd &k, MatrixXd &J,
@@ -84,6 +104,7 @@ bool FrameTask::value_and_jacobian(const VectorXd &x, const double *ref, VectorX
 }
 
 bool FrameTask::value_and_jacobian_again(const double *ref, VectorXd &k, MatrixXd &J, ChartSingular &sing) {
+  if (!has_jacobian_) throw std::logic_error("value_and_jacobian_again after kinematics without the Jacobian");
   const pinocchio::SE3 &M = data_.oMf[frame_id_];
   k.resize(m_);
   J.resize(m_, n_);
@@ -126,6 +147,7 @@ void FrameTask::jacobian_derivative(const VectorXd &x, const VectorXd &u, Matrix
   const VectorXd q = map_.q_of(x);
   const VectorXd uv = map_.identity ? u : VectorXd(map_.Tinv * u);
   pinocchio::computeJointJacobiansTimeVariation(model_, data_, q, uv);
+  has_jacobian_ = false;  // J6_ below is in v, not x
   pinocchio::updateFramePlacement(model_, data_, frame_id_);
   J6_.setZero();
   dJ6_.setZero();

@@ -6,8 +6,9 @@
 //   posture:  F = (e, N (p − x)), N = I − J# J,     Δx = −J# e + N (p − x),
 //             p = x_k + α (x₀ − x_k) fixed for the tick
 //
-// until max |F| ≤ tolerance or after max_iterations updates. A tick that fails leaves
-// the state as it was.
+// until max |F| ≤ tolerance or after max_iterations updates, the first update with the
+// matrix of the last tick's last update (pinv, extended). A tick that fails leaves the
+// state as it was.
 #pragma once
 
 #include <memory>
@@ -85,19 +86,25 @@ class Controller {
   VectorXd x_, anchor_;  // the state
   long ticks_ = 0;
   TickStats last_;
-  // The last evaluation (task_'s kinematics, h_, Dh_) is at x_, where the last tick
-  // ended: the next tick starts from it (only the angle branch of its y changes).
+  // The last evaluation (task_'s kinematics, h_) is at x_, where the last tick ended:
+  // the next tick starts from it (only the chart's ref, its y, changes).
   bool fresh_ = false;
+  // The factors at hand (pinv_ or ext_, cond_ ≤ cond_max) are those of the last tick's
+  // last update: the next tick's first update reuses them.
+  bool lagged_ = false;
 
-  // The evaluation at the iterate xw_: k_, J_, e_, F_, h_; Dh_ there once dh_fresh_;
-  // the factors of what is inverted (of Jf_ = J_ and Dh_ when factored_) and the
-  // condition cond_ of the last rows factored (inf where the factors cannot solve).
+  // The evaluation at the iterate xw_: k_, e_, F_, h_; the rows J_ there once
+  // rows_fresh_, Dh_ once dh_fresh_; the factors at hand (of the rows Jf_, at xw_ when
+  // factored_here_) and the condition cond_ of the last rows factored (inf where the
+  // factors cannot solve).
   VectorXd xw_, k_, e_, F_, h_, pull_, d_, null_, dx_;
   MatrixXd J_, Dh_, Jf_;
-  bool factored_ = false, dh_fresh_ = false;
+  bool rows_fresh_ = false, factored_here_ = false, dh_fresh_ = false;
   double cond_ = 0.0, residual_ = 0.0;
   ChartSingular sing_;
-  bool evaluate(const Eigen::Ref<const VectorXd> &y, bool again, TickFailure &failure);
+  // F at xw_ for y, with the rows J_ where rows; moved: xw_ is not where the last
+  // kinematics were.
+  bool measure(const Eigen::Ref<const VectorXd> &y, bool moved, bool rows, TickFailure &failure);
   void factor();
   void update();
   bool singular(TickFailure &failure);

@@ -64,6 +64,10 @@ struct Chart {
   // from exp3(ref), or from ref_rotation where the caller has it at hand (equal to it).
   bool one(const Matrix3 &R, const Eigen::Ref<const MatrixXd> &Jw, const double *ref, double *angles,
            Eigen::Ref<MatrixXd> rows, ChartSingular &sing, const Matrix3 *ref_rotation = nullptr) const;
+  // The angles alone (and the chart's singularity check), with the 3 × 3 rate matrix
+  // (angle rates = rate · ω) into rate where it is not nullptr.
+  bool angles_of(const Matrix3 &R, const double *ref, double *angles, ChartSingular &sing,
+                 const Matrix3 *ref_rotation, Matrix3 *rate) const;
 };
 
 // k(x), J(x) of one frame. Holds its own Pinocchio data: not shared between threads.
@@ -85,6 +89,12 @@ class FrameTask {
   // spatial_jacobian, placement_and_jacobian), the angles on the branch of another ref:
   // the chart again on the placement and Jacobian kept, no kinematics.
   bool value_and_jacobian_again(const double *ref, VectorXd &k, MatrixXd &J, ChartSingular &sing);
+  // k (m) alone at x: the kinematics without the Jacobian (has_jacobian() is then false
+  // until the next value_and_jacobian), or again at the last x for another ref.
+  bool value(const VectorXd &x, const double *ref, VectorXd &k, ChartSingular &sing);
+  bool value_again(const double *ref, VectorXd &k, ChartSingular &sing);
+  // Whether the last kinematics computed the Jacobian (value_and_jacobian_again needs it).
+  bool has_jacobian() const { return has_jacobian_; }
   // The chart-free Jacobian: position rows, then world angular rows when the chart has
   // angles (3 × n or 6 × n); placement_and_jacobian gives the placement too.
   void spatial_jacobian(const VectorXd &x, MatrixXd &J);
@@ -125,6 +135,7 @@ class FrameTask {
   std::array<double, 3> ref_angles_{};
   Matrix3 ref_rotation_ = Matrix3::Identity();
   bool ref_cached_ = false;
+  bool has_jacobian_ = false;
   const Matrix3 *reference_rotation(const double *angles);
 
   void frame_jacobian(const VectorXd &x);

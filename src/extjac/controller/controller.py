@@ -68,7 +68,8 @@ class Controller(Frozen):
         self.task_map, self.design = task_map, design
         self.options = ControllerOptions() if options is None else options
         self._twin = _core_controller(task_map, design, self.options)
-        self._state: list[Any] = [None, None, 0, None]  # x, anchor, tick, last Tick (reference path)
+        # x, anchor, tick, the last Tick and its TickRows (the reference path)
+        self._state: list[Any] = [None, None, 0, None, None]
         # what step calls, chosen once: the twin's own entry where nothing wraps it (a
         # Python frame less on every tick of a user's loop)
         self._step: Callable[[np.ndarray], np.ndarray] = (
@@ -97,7 +98,7 @@ class Controller(Frozen):
         if self._twin is not None:
             x, anchor, tick = self._twin.state()
             return ControllerState(x, anchor, int(tick), self.owner)
-        x, anchor, tick, _ = self._state
+        x, anchor, tick = self._state[:3]
         return ControllerState(x.copy(), anchor.copy(), tick, self.owner)
 
     @property
@@ -127,7 +128,7 @@ class Controller(Frozen):
                                     f"holds {size} finite values")
         if self._twin is not None:
             self._twin.reset(x, anchor, int(state.tick))
-        self._state[:] = [x.copy(), anchor.copy(), int(state.tick), None]
+        self._state[:] = [x.copy(), anchor.copy(), int(state.tick), None, None]
 
     # ------------------------------------------------------------------ ticks
     def step(self, target: np.ndarray) -> np.ndarray:
@@ -187,13 +188,14 @@ class Controller(Frozen):
     def _reference(self, target: ArrayLike) -> Tick:
         """One tick of the numpy reference (:func:`~.tick.reference_tick`), checked."""
         y = as_point(target, self.task_map.m, "target")
-        x, anchor, count, _ = self._state
-        tick = reference_tick(self.task_map, self.design, x, y, anchor, self.options)
+        x, anchor, count, _, rows = self._state
+        self._state[4] = None  # a tick that fails drops the last tick's rows, as the core does
+        tick, rows = reference_tick(self.task_map, self.design, x, y, anchor, self.options, rows=rows)
         if not (tick.position_error <= self.options.tracking_tolerance
                 and tick.orientation_error <= self.options.tracking_tolerance and np.all(np.isfinite(tick.x))):
             error = max(tick.position_error, tick.orientation_error)
             raise TrackingError(count + 1, error, self.options.tracking_tolerance, tick.iterations)
-        self._state[:] = [tick.x.copy(), anchor, count + 1, tick]
+        self._state[:] = [tick.x.copy(), anchor, count + 1, tick, rows]
         return tick
 
     def run(self, targets: ArrayLike) -> ControllerRun:
