@@ -278,12 +278,14 @@ def test_the_import_time_is_measured_in_new_interpreters():
     assert f"import extjac: {imp['extjac']:.2f} s" in report
 
 
-def test_controller_scenario_times_every_solver_on_the_same_loop(panda, fitted):
-    """The controller scenario runs extjac's three designs, the minimal Python step and pink on
-    one loop; the repeatable ones come back, the pseudo-inverse and the one-step Python loop drift."""
+def test_controller_scenario_times_every_solver_on_the_same_loop(panda):
+    """The controller scenario runs extjac's three designs (the fitted one as ``extjac fit``
+    makes it by default), the minimal Python step and pink on one loop; the repeatable ones
+    come back, the pseudo-inverse and the one-step Python loop drift."""
     from extjac.bench.controller import controller_costs, controller_report
 
-    data = controller_costs(panda, fitted[0])
+    data = controller_costs(panda)
+    assert data["fitted"]["degree"] == 2 and data["fitted"]["half_width"] > 0
     runs = data["runs"]
     assert {"pinv", "posture", "fitted", "python_step"} <= set(runs)
     assert max(runs["fitted"]["drift"]) <= 1e-9 and max(runs["posture"]["drift"]) <= 1e-9

@@ -33,7 +33,7 @@ from ..known_tasks import KnownTask, PublishedValues, closed_form_codistribution
 from ..leaf_choice import LeafChoice, leaf_names
 from ..quadrature import RULE_NAMES, GradedGaussRule, QuadratureRule, Region, SobolRule, get_rule
 from ..task_maps import RobotTask
-from .region_check import RegionReport, inspect_region, regular_codistribution
+from .region_check import RegionReport, RegularCodistribution, inspect_region, regular_codistribution
 
 __all__ = [
     "DEFAULT_DEGREE",
@@ -180,6 +180,13 @@ class FitPlan:
     rule_why: Decision | None = None
     degree: int | None = None
     published: PublishedValues | None = None
+
+    @property
+    def fit_codistribution(self) -> Codistribution | RegularCodistribution:
+        """ω as a fit takes it: with the region's inspection, which its points are checked against."""
+        if self.inspection is None:
+            return self.codistribution
+        return RegularCodistribution(self.codistribution, self.inspection)
 
     def choices(self, given_as: Callable[[str], str] = _named) -> dict[str, Any]:
         """What was chosen and why, JSON-ready; a given choice's reason is

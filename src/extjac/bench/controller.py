@@ -2,7 +2,9 @@
 minimal Python Pinocchio step and against pink with a posture task, on the same loop.
 
 The loop: the Panda's hand, full pose, a 5 cm horizontal circle of 1 s at 1 kHz, two
-loops. Every solver starts at the same configuration and steps to the same targets; its
+loops. The fitted design is the one ``extjac fit`` makes with its defaults for that task
+(:func:`~extjac.augmenters.fit_plan.plan_fit`'s box, rule, degree and ω), the design a
+user runs. Every solver starts at the same configuration and steps to the same targets; its
 drift ‖q(kT) − q(0)‖ after each loop, its velocity norm Σ‖Δq‖²/Δt and its step times
 (median and 99.9th percentile, through the Python call a user's loop makes) are
 reported, and the ratios of the medians from this one run.
@@ -15,7 +17,9 @@ from typing import Any
 
 import numpy as np
 
+from ..augmenters import MonomialBasis, fit_variational
 from ..augmenters.base import Augmenter
+from ..augmenters.fit_plan import PlanOptions, plan_fit
 from ..controller import Controller, ControllerOptions, Posture
 from ..controller.loop import run_loop
 from ..inverses import ExtendedJacobian, PseudoInverse
@@ -28,13 +32,27 @@ __all__ = ["controller_costs", "controller_report", "controller_targets"]
 _RATE, _LOOPS, _FRAME = 1000.0, 2, "panda_hand"
 
 
-def controller_costs(panda: Robot, fitted: Augmenter) -> dict[str, Any]:
-    """Step times, drift and motion of extjac's controller (pinv, posture, fitted), of a
-    minimal Python Pinocchio step and of pink with a posture task (where installed)."""
+def default_design(task: FrameTaskMap) -> tuple[Augmenter, dict[str, Any]]:
+    """The variational design ``extjac fit`` makes for ``task`` with its defaults, and
+    what it was fitted on (degree, rule, box half-width, seconds)."""
+    start = time.perf_counter()
+    plan = plan_fit(task, PlanOptions())
+    assert plan.rule is not None and plan.degree is not None  # a variational plan
+    fit = fit_variational(task, plan.region, MonomialBasis.full(task.n, plan.degree), plan.rule,
+                          codistribution=plan.fit_codistribution)
+    return fit.augmenter, {"degree": plan.degree, "rule": plan.rule.name, "half_width": plan.half_width,
+                           "fit_seconds": time.perf_counter() - start}
+
+
+def controller_costs(panda: Robot) -> dict[str, Any]:
+    """Step times, drift and motion of extjac's controller (pinv, posture, the default fitted
+    design), of a minimal Python Pinocchio step and of pink with a posture task (where installed)."""
     task = FrameTaskMap(panda, _FRAME, "log")  # the default chart: zxz is near its gimbal lock at the reference
     x0 = task.reference
     path = CirclePath(task.value(x0), 0.05, 1.0, (0.0, 0.0, 1.0))
-    out: dict[str, Any] = {"rate": _RATE, "loops": _LOOPS, "radius": 0.05, "period": 1.0, "runs": {}}
+    fitted, fitted_on = default_design(task)
+    out: dict[str, Any] = {"rate": _RATE, "loops": _LOOPS, "radius": 0.05, "period": 1.0, "fitted": fitted_on,
+                           "runs": {}}
     for name, design in (("pinv", PseudoInverse()), ("posture", Posture()), ("fitted", ExtendedJacobian(fitted))):
         result = run_loop(Controller(task, design, ControllerOptions(rate=_RATE), x0), path, _LOOPS)
         out["runs"][name] = {"median_step_us": result.median_step_us, "p999_step_us": result.p999_step_us,
@@ -113,8 +131,11 @@ def _pink(panda: Robot, q0: np.ndarray, positions: np.ndarray) -> dict[str, Any]
 
 def controller_report(data: dict[str, Any]) -> list[str]:
     """The controller scenario's table: per solver its step times, drift and motion."""
+    f = data["fitted"]
+    box = "its known box" if f["half_width"] is None else f"half-width {f['half_width']:g} rad"
     lines = ["", f"controller: the Panda's hand, full pose, {data['radius']:g} m circle of {data['period']:g} s at "
-                 f"{data['rate']:g} Hz, {data['loops']} loops; step time through the Python call",
+                 f"{data['rate']:g} Hz, {data['loops']} loops; step time through the Python call; fitted: "
+                 f"extjac fit's defaults (degree {f['degree']}, {f['rule']}, {box})",
              f"  {'solver':<14s} {'median':>10s} {'p99.9':>10s} {'drift, last loop':>17s} {'velocity norm':>14s}"]
     for name, r in data["runs"].items():
         lines.append(f"  {name:<14s} {r['median_step_us']:8.2f}us {r['p999_step_us']:8.2f}us {r['drift'][-1]:17.2e} "

@@ -133,7 +133,7 @@ def run(config: BenchConfig) -> dict[str, Any]:
         _run_scenarios(config, panda, fitted, region, results)
     if "controller" in config.scenarios:
         _log("controller: fixed-rate loops against a minimal Python step and pink ...")
-        results["controller"] = controller_costs(panda, fitted)
+        results["controller"] = controller_costs(panda)
     if config.steps:
         _log("per-step costs ...")
         results["steps"] = _step_costs(panda, fitted)

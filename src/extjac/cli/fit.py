@@ -33,7 +33,6 @@ from ..augmenters.fit_plan import (
     plan_fit,
 )
 from ..augmenters.monomials import MAX_DEGREE as MONOMIAL_MAX_DEGREE
-from ..augmenters.region_check import RegularCodistribution
 from ..augmenters.ritz import plan_ritz
 from ..cluster import open_runner
 from ..errors import InvalidValueError
@@ -170,8 +169,7 @@ def _run(args: argparse.Namespace, outputs: Outputs) -> int:
     assert plan.rule is not None and plan.degree is not None  # a variational plan
     basis = MonomialBasis.full(robot.nx, plan.degree, coordinates=coordinates)
     choices = plan.choices(option_name)
-    omega = plan.codistribution if plan.inspection is None else RegularCodistribution(plan.codistribution,
-                                                                                      plan.inspection)
+    omega = plan.fit_codistribution
     settings = FitOptions(memory=args.memory, polynomials=args.polynomials)
     if args.plan:
         ritz = plan_ritz(omega, plan.region, basis, plan.rule, settings)
