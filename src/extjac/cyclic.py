@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike
 from ._validation import as_point, describe, integer
 from .errors import InvalidValueError
 from .inverses import RightInverse
-from .paths import CirclePath, TaskPath
+from .paths import CirclePath, SelectedPath, TaskPath
 from .solver import (
     DEFAULT_GAMMA,
     DEFAULT_MAX_STEPS,
@@ -38,7 +38,7 @@ from .solver import (
 from .solver.options import check_setting
 from .solver.system import check_operands
 from .status import Status
-from .task_maps import TaskMap
+from .task_maps import FrameTaskMap, TaskMap
 
 __all__ = ["MAX_CYCLES", "RepeatOptions", "RepeatResult", "circle", "repeat"]
 
@@ -140,7 +140,7 @@ class RepeatResult:
 
 def circle(
     task_map: TaskMap, x0: ArrayLike, radius: float, period: float = 10.0, normal: ArrayLike = (0, 0, 1)
-) -> CirclePath:
+) -> CirclePath | SelectedPath:
     """A circle of the tool position through k(x0), orientation held (see CirclePath).
 
     Raises:
@@ -148,7 +148,11 @@ def circle(
             period or normal.
     """
     check_operands(task_map)
-    return CirclePath(task_map.value(as_point(x0, task_map.n, "x0")), radius=radius, period=period, normal=normal)
+    x = as_point(x0, task_map.n, "x0")
+    if isinstance(task_map, FrameTaskMap) and task_map.partial:
+        whole = CirclePath(task_map.whole.value(x), radius=radius, period=period, normal=normal)
+        return SelectedPath(whole, task_map.selection.rows)
+    return CirclePath(task_map.value(x), radius=radius, period=period, normal=normal)
 
 
 def repeat(

@@ -28,6 +28,7 @@ __all__ = [
     "NoRegularLeafError",
     "OutOfTime",
     "OutputError",
+    "RankDeficientTaskError",
     "RegionError",
     "RobotLoadError",
     "ShapeError",
@@ -177,6 +178,11 @@ class ShapeError(ExtjacError, ValueError):
 
 class InvalidValueError(ExtjacError, ValueError):
     """A value is of the right shape but not acceptable (NaN, inf, out of range, ...)."""
+
+
+class RankDeficientTaskError(InvalidValueError):
+    """A task whose components cannot all be moved independently at a configuration
+    (its Jacobian loses rank there): the message names the dependent components."""
 
 
 class SingularityError(ExtjacError):

@@ -242,7 +242,7 @@ def _python_regulation(task_map: TaskMap, inverse: RightInverse, x: np.ndarray, 
     tol_p, tol_o, max_iterations, gain, box, clamping = settings
     clamp = box.clamp if box is not None and clamping else None
     cond_max = inverse.cond_max
-    p_rows = min(3, task_map.m)
+    p_rows = task_map.position_rows
     status, cond, sign, k_iter = Status.NOT_CONVERGED, math.inf, None, 0
     err_p = err_o = math.inf
     kinematics, apply_one = task_map.value_and_jacobian_one, inverse.apply_one
@@ -314,7 +314,7 @@ def core_answer(task_map: TaskMap, x: np.ndarray, y: np.ndarray, code: int, iter
     status = _CORE_STATUS[code]
     err_p, err_o, cond = errors
     if status is Status.CHART_SINGULARITY:
-        err_p, err_o = _errors(task_map, x, y, min(3, task_map.m))
+        err_p, err_o = _errors(task_map, x, y, task_map.position_rows)
     return _finish(Regulation(x, status, iterations, err_p, err_o, cond), box, inside)
 
 

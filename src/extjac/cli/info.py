@@ -24,7 +24,7 @@ from ..charts import Chart, get_chart
 from ..errors import InvalidValueError
 from ..robot import Robot
 from ..robot.loading import frame_names
-from ..task_maps import FRAME_SEPARATOR, MultiFrameTaskMap, RobotTask
+from ..task_maps import FRAME_SEPARATOR, MultiFrameTaskMap, RobotTask, check_task_rank
 from .options import add_robot_options, default_chart, load_robot_of, make_task, task_of
 from .robots import finger_joints, tip_frames
 
@@ -99,7 +99,8 @@ def info_of(robot: Robot, task: RobotTask | None, *, frame: str | Sequence[str] 
         "frame": frame_name,
         "task_frames": list(frames),
         "chart": chart_obj.name,
-        "task_dim": len(frames) * (3 + chart_obj.n_angles),
+        "task_dim": len(frames) * (3 + chart_obj.n_angles) if task is None else task.m,
+        "axes": None if task is None else list(task.component_names),
         "redundancy": None if task is None else task.redundancy,
         "reference": robot.x_reference,
         "tip_frames": tip_frames(robot),
@@ -124,7 +125,9 @@ def load_robot_and_task(args: argparse.Namespace) -> tuple[Robot, RobotTask | No
     """
     robot = load_robot_of(args)
     try:
-        return robot, task_of(args, robot), None
+        task = task_of(args, robot)
+        check_task_rank(task, task.reference, "the task's reference configuration")
+        return robot, task, None
     except InvalidValueError as exc:
         if args.frame is not None:
             raise
@@ -164,7 +167,8 @@ def run(args: argparse.Namespace) -> int:
         print("fingers    " + ", ".join(info["finger_joints"]) + "  (--lock them for an arm-only task)")
     n, m = robot.nx, info["task_dim"]
     what = "frame" if len(info["task_frames"]) == 1 else "frames"
-    print(f"task       {what} {info['frame']!r}, chart {info['chart']!r}: m = {m}")
+    axes = f", components {' '.join(info['axes'])}" if info["axes"] else ""
+    print(f"task       {what} {info['frame']!r}, chart {info['chart']!r}{axes}: m = {m}")
     if task is not None:
         print(f"redundancy r = n - m = {n} - {m} = {task.redundancy}"
               + ("  (no redundancy: every method is the plain inverse)" if task.redundancy == 0 else ""))

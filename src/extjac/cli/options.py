@@ -34,7 +34,7 @@ from ..solver import (
     THETA_MAX_RANGE,
 )
 from ..solver.limit_checks import LIMIT_MODES
-from ..task_maps import FrameTaskMap, MultiFrameTaskMap, RobotTask, TaskMap
+from ..task_maps import FrameTaskMap, MultiFrameTaskMap, RobotTask, TaskMap, check_task_rank
 from .values import MAX_SEED, bounded_option, integer_option, number, positive_option, real_option
 
 __all__ = [
@@ -89,6 +89,15 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="orientation chart: log (rotation vector), position, zxz (the paper's) or another intrinsic Euler "
              "sequence (default: zxz for POLYCRANK's tool, the paper's task; log otherwise, singular nowhere)",
+    )
+    parser.add_argument(
+        "--axes",
+        nargs="+",
+        default=None,
+        metavar="AXIS",
+        help="keep only these components of the frame's task, e.g. --chart position --axes x y (a planar arm), "
+             "or --chart zyx --axes x y z yaw; position x y z, then the chart's angles: log rx ry rz (together), "
+             "an Euler chart r<axis> (zxz: rz1 rx rz2; zyx also yaw pitch roll) (default: all)",
     )
     parser.add_argument(
         "--lock",
@@ -164,20 +173,30 @@ def excluded_line(excluded: Sequence[str], frames: Sequence[str]) -> str:
     return f"left out {joints} move {' or '.join(frames)} (locked at the reference configuration): {names}"
 
 
-def make_task(robot: Robot, frames: Sequence[str] | None, chart: str | Chart) -> RobotTask:
+def make_task(robot: Robot, frames: Sequence[str] | None, chart: str | Chart,
+              axes: Sequence[str] | None = None) -> RobotTask:
     """The task of ``frames`` (None: the robot's default frame) in ``chart``: a
-    :class:`FrameTaskMap` for one frame, a :class:`MultiFrameTaskMap` for several."""
+    :class:`FrameTaskMap` for one frame (keeping ``axes``), a :class:`MultiFrameTaskMap`
+    for several.
+
+    Raises:
+        InvalidValueError: ``axes`` with several frames.
+    """
     if frames is None or len(frames) == 1:
-        return FrameTaskMap(robot, None if frames is None else frames[0], chart)
+        return FrameTaskMap(robot, None if frames is None else frames[0], chart, axes)
+    if axes is not None:
+        raise InvalidValueError(f"--axes keeps components of one frame's task, but the task has {len(frames)} "
+                                f"frames ({', '.join(frames)}): give one --frame, or leave --axes out")
     return MultiFrameTaskMap(robot, frames, chart)
 
 
 def task_of(args: argparse.Namespace, robot: Robot) -> RobotTask:
     """The task the robot options describe, on ``robot``: the --frame frames (else the
-    --tip frames, else the robot's default frame), in --chart (else :func:`default_chart`)."""
+    --tip frames, else the robot's default frame), in --chart (else :func:`default_chart`),
+    keeping the --axes components."""
     frames = task_frames(args, robot)
     chart = default_chart(robot, frames) if args.chart is None else args.chart
-    return make_task(robot, frames, chart)
+    return make_task(robot, frames, chart, getattr(args, "axes", None))
 
 
 def load_task(args: argparse.Namespace) -> tuple[Robot, RobotTask]:
@@ -192,7 +211,9 @@ def load_task(args: argparse.Namespace) -> tuple[Robot, RobotTask]:
         value = getattr(args, dest, None)
         if value is not None:
             one_based(value if isinstance(value, (list, tuple)) else [value], robot.nx, option)
-    return robot, task_of(args, robot)
+    task = task_of(args, robot)
+    check_task_rank(task, task.reference, "the task's reference configuration")
+    return robot, task
 
 
 def default_chart(robot: Robot, frame: str | Sequence[str] | None) -> str:

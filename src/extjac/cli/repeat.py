@@ -26,10 +26,11 @@ from ..paths import (
     Figure8Path,
     PolygonPath,
     SampledPath,
+    SelectedPath,
     TaskPath,
 )
 from ..solver import DEFAULT_GAMMA, MAX_GAMMA
-from ..task_maps import MultiFrameTaskMap, TaskMap
+from ..task_maps import FrameTaskMap, MultiFrameTaskMap, TaskMap
 from .codes import EXIT_INCOMPLETE, EXIT_OK
 from .options import (
     add_method_options,
@@ -111,7 +112,10 @@ def check_path_options(args: argparse.Namespace) -> None:
 def path_of(args: argparse.Namespace, task: TaskMap, x0: np.ndarray) -> TaskPath:
     """The closed path --path describes, starting at k(x0); with several frames each
     frame's position traces it in its own position coordinates (a polygon's corner is
-    then one position a frame)."""
+    then one position a frame); a partial task follows its components of the path of its
+    whole frame (a CSV holds the task's own components)."""
+    if isinstance(task, FrameTaskMap) and task.partial and args.path != "csv":
+        return SelectedPath(path_of(args, task.whole, x0), task.selection.rows)
     start = task.value(x0)
     positions = tuple(int(o) for o in task.offsets) if isinstance(task, MultiFrameTaskMap) else (0,)
     if args.path == "circle":

@@ -173,7 +173,8 @@ def _errors(controller: Controller, tick: Tick, y: np.ndarray) -> tuple[float, f
     if controller.options.limits != "qp":
         return tick.position_error, tick.orientation_error
     e = controller.task_map.error(tick.x, y)
-    return float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:]))
+    p = controller.task_map.position_rows
+    return float(np.linalg.norm(e[:p])), float(np.linalg.norm(e[p:]))
 
 
 def _result(controller: Controller, X: np.ndarray, times: np.ndarray, steps: np.ndarray, drift: np.ndarray,

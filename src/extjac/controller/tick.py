@@ -159,8 +159,8 @@ def reference_tick(task_map: TaskMap, design: ControllerDesign, x: np.ndarray, y
         iterations += 1
     if used is None:
         used = lag if lag is not None else TickRows(A, cond)
-    e = F[:m]
-    tick = Tick(x.copy(), iterations, residual, float(np.linalg.norm(e[:3])), float(np.linalg.norm(e[3:])),
+    e, p = F[:m], task_map.position_rows
+    tick = Tick(x.copy(), iterations, residual, float(np.linalg.norm(e[:p])), float(np.linalg.norm(e[p:])),
                 used.condition)
     return tick, None if posture or not used.condition <= options.cond_max else used
 

@@ -11,6 +11,7 @@ from .base import (
     MIN_PERIOD,
     ConstantTarget,
     FunctionPath,
+    SelectedPath,
     TaskPath,
 )
 
@@ -34,5 +35,6 @@ __all__ = [
     "FunctionPath",
     "PolygonPath",
     "SampledPath",
+    "SelectedPath",
     "TaskPath",
 ]

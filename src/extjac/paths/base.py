@@ -15,7 +15,7 @@ themselves (:func:`bounded`, :func:`check_task_values`).
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -139,6 +139,34 @@ class ConstantTarget(TaskPath):
         K = np.size(theta)
         return np.repeat(self.y[None], K, axis=0), np.zeros((K, self.m))
 
+
+
+class SelectedPath(TaskPath):
+    """Some components of another path: a partial task's view of a path made for its
+    whole frame (a planar arm's x, y of a circle in the horizontal plane).
+
+    Args:
+        path: The whole path.
+        rows: The indices of the components kept, in order.
+
+    Raises:
+        InvalidValueError: No rows, or rows outside the path's m.
+    """
+
+    def __init__(self, path: TaskPath, rows: Sequence[int]):
+        self.path = path
+        self.rows = [integer(r, "rows", minimum=0, maximum=path.m - 1) for r in rows]
+        if not self.rows:
+            raise InvalidValueError("rows must name at least one component of the path")
+        self.m, self.period = len(self.rows), path.period
+
+    def __call__(self, theta: float) -> tuple[np.ndarray, np.ndarray]:
+        y, dy = self.path(theta)
+        return y[self.rows], dy[self.rows]
+
+    def sample(self, theta: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        y, dy = self.path.sample(theta)
+        return y[:, self.rows], dy[:, self.rows]
 
 
 class FunctionPath(TaskPath):

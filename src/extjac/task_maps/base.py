@@ -56,6 +56,17 @@ class TaskMap(Frozen, ABC):
         return self.n - self.m
 
     @property
+    def component_names(self) -> tuple[str, ...]:
+        """A name for each component of the task point (default k1 … km)."""
+        return tuple(f"k{i + 1}" for i in range(self.m))
+
+    @property
+    def position_rows(self) -> int:
+        """How many of the task point's first components are positions (m); the rest
+        are angles (rad). By default the first min(3, m)."""
+        return min(3, self.m)
+
+    @property
     def joint_limits(self) -> JointLimits:
         """The joint limits, in x (default: none)."""
         return JointLimits.unbounded(self.n)

@@ -7,11 +7,13 @@ one frame, its position (m) followed by the angles of an orientation chart (rad)
            J(x) = \begin{bmatrix} J_p(q) \\ E\,J_\omega(q) \end{bmatrix} T^{-1},
 
 with q = q(x) through the robot's :class:`~extjac.robot.JointMap`, J_p and J_ω the
-frame's linear and angular Jacobians in world axes, and E the chart's rate matrix.
+frame's linear and angular Jacobians in world axes, and E the chart's rate matrix. A
+partial task keeps some of these components (:mod:`.axes`): the same rows of k and J.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
@@ -22,6 +24,7 @@ from .._validation import as_points, check_finite, describe
 from ..charts import Chart, EulerChart, LogChart, PositionChart, get_chart
 from ..errors import InvalidValueError, ShapeError
 from ..robot import Robot
+from .axes import AxesSelection, select_axes
 from .base import TaskIdentity
 from .reference import RobotTaskMap
 
@@ -70,15 +73,24 @@ class FrameTaskMap(RobotTaskMap):
         frame: The frame's name (default: the robot's ``default_frame``).
         chart: Orientation chart: ``"position"``, ``"zxz"`` (the paper's), any other
             intrinsic Euler sequence, or a :class:`~extjac.charts.Chart`.
+        axes: The components to keep (:mod:`.axes`: e.g. ``("x", "y")``, or ``("x", "y",
+            "z", "yaw")`` with the ``zyx`` chart); None keeps all. A partial task runs on
+            the Python reference (the compiled core holds whole frames); its kept angles
+            alone take no reference branch: each is shifted by whole turns to the
+            reference's.
+        trackable: Refuse a task of more components than joints (False: a partial
+            task's whole frame, evaluated only).
 
     Raises:
         InvalidValueError: ``robot`` not a :class:`~extjac.robot.Robot` (e.g. a robot's
-            name: load it with :func:`extjac.load_robot`), ``frame`` neither a str nor None.
+            name: load it with :func:`extjac.load_robot`), ``frame`` neither a str nor None,
+            ``axes`` not components of the chart's task; m > n where ``trackable``.
         UnknownFrameError: ``frame`` is not in the model (the message lists the frames).
         ChartError: ``chart`` is unknown or not a str or Chart (the message lists the charts).
     """
 
-    def __init__(self, robot: Robot, frame: str | None = None, chart: str | Chart = "zxz"):
+    def __init__(self, robot: Robot, frame: str | None = None, chart: str | Chart = "zxz",
+                 axes: Sequence[str] | None = None, *, trackable: bool = True):
         import pinocchio as pin
 
         _check_arguments(robot, frame)
@@ -86,33 +98,62 @@ class FrameTaskMap(RobotTaskMap):
         self.frame = robot.default_frame if frame is None else frame
         self.frame_id = robot.frame_id(self.frame)
         self.chart = get_chart(chart)
+        self.selection: AxesSelection = select_axes(self.chart, axes)
+        if self.selection.position_rows == len(self.selection.rows) and self.chart.n_angles:
+            # positions alone are the position chart's task whatever the chart (one identity)
+            self.chart = get_chart("position")
+            self.selection = select_axes(self.chart, self.selection.names)
         self.n = robot.nx
-        self.m = 3 + self.chart.n_angles
+        self.m = len(self.selection.rows)
         if robot.model.frames[self.frame_id].parentJoint == 0:
             moving = [f.name for f in robot.model.frames if f.parentJoint != 0]
             raise InvalidValueError(
                 f"frame {self.frame!r} is fixed to the base of {robot.name!r}: no joint moves it; "
                 f"frames that move: {', '.join(moving[-8:])}"
             )
-        if self.m > self.n:
+        if self.m > self.n and trackable:
             raise InvalidValueError(
                 f"the task has dimension {self.m} ({self.chart.name} chart) but {robot.name!r} has only "
-                f"{self.n} joints: it cannot be tracked; use a smaller task (e.g. --chart position)"
+                f"{self.n} joints: it cannot be tracked; use a smaller task (e.g. --chart position, or --axes "
+                f"to keep some components)"
             )
-        self.identity = TaskIdentity(robot.name, self.frame, self.chart.name)
+        partial = not self.selection.complete
+        label = f"{self.chart.name}[{' '.join(self.selection.names)}]" if partial else self.chart.name
+        self.identity = TaskIdentity(robot.name, self.frame, label)
+        #: The frame's task with every component (this map itself when it keeps them all).
+        self.whole: FrameTaskMap = FrameTaskMap(robot, self.frame, self.chart, trackable=False) if partial else self
         self._data = robot.model.createData()
         self._pin = pin
         module = backend.compiled()
-        self._twin = None if module is None else _core_task(module, self)
+        self._twin = None if module is None or partial else _core_task(module, self)
         self._freeze()
 
-    def __reduce__(self) -> tuple[type[FrameTaskMap], tuple[Robot, str, Chart]]:
-        """Pickled as its robot, frame and chart: the Pinocchio data, the compiled core's
-        task and the cached reference are rebuilt where it is unpickled (a Dask worker)."""
-        return (FrameTaskMap, (self.robot, self.frame, self.chart))
+    @property
+    def axes(self) -> tuple[str, ...]:
+        """The names of the task's components, in order (:mod:`.axes`)."""
+        return self.selection.names
+
+    @property
+    def partial(self) -> bool:
+        """Whether the task keeps only some of the frame's components."""
+        return not self.selection.complete
+
+    @property
+    def position_rows(self) -> int:
+        return self.selection.position_rows
+
+    @property
+    def component_names(self) -> tuple[str, ...]:
+        return self.selection.names
+
+    def __reduce__(self) -> tuple[type[FrameTaskMap], tuple[Robot, str, Chart, tuple[str, ...] | None]]:
+        """Pickled as its robot, frame, chart and axes: the Pinocchio data, the compiled
+        core's task and the cached reference are rebuilt where it is unpickled (a Dask worker)."""
+        return (FrameTaskMap, (self.robot, self.frame, self.chart, self.axes if self.partial else None))
 
     def __repr__(self) -> str:
-        return f"FrameTaskMap(robot={self.robot.name!r}, frame={self.frame!r}, chart={self.chart.name!r})"
+        axes = f", axes={self.axes!r}" if self.partial else ""
+        return f"FrameTaskMap(robot={self.robot.name!r}, frame={self.frame!r}, chart={self.chart.name!r}{axes})"
 
     def core_task(self) -> Any | None:
         """This map's compiled twin (built with it), or None: with the Python backend, or
@@ -165,9 +206,38 @@ class FrameTaskMap(RobotTaskMap):
             Shape (m, n) or (N, m, n).
         """
         single = np.ndim(x) == 1
+        if 0 < self._kept_angles < self.chart.n_angles:
+            return self.jacobian(x)  # some angles alone: their chart rows (no world rows span them)
         kin = self.kinematics(x)
         J = kin.linear if self.chart.n_angles == 0 else np.concatenate([kin.linear, kin.angular], axis=1)
+        if self.partial:
+            J = J[:, list(self.selection.rows[: self.position_rows]) + ([3, 4, 5] if self._kept_angles else [])]
         return J[0] if single else J
+
+    @property
+    def _kept_angles(self) -> int:
+        return self.m - self.position_rows
+
+    def _select(self, k: np.ndarray, J: np.ndarray | None, reference: np.ndarray | None
+                ) -> tuple[np.ndarray, np.ndarray | None]:
+        """The kept rows of the whole frame's k (…, 3 + angles) and J; kept angles without
+        the others shifted by whole turns to the reference's (…, m)."""
+        rows = list(self.selection.rows)
+        k = k[..., rows]
+        J = None if J is None else J[..., rows, :]
+        if reference is not None and 0 < self._kept_angles < self.chart.n_angles:
+            p, a, r = self.position_rows, k[..., self.position_rows:], reference[..., self.position_rows:]
+            k[..., p:] = a + 2 * np.pi * np.round((r - a) / (2 * np.pi))
+        return k, J
+
+    def _whole_reference(self, reference: np.ndarray | None) -> np.ndarray | None:
+        """A reference (…, m) of a partial task as the whole frame's (…, 3 + angles), where its
+        angles are all kept (the chart's branch then follows them), else None."""
+        if reference is None or self._kept_angles < self.chart.n_angles:
+            return None
+        whole = np.zeros(reference.shape[:-1] + (3 + self.chart.n_angles,))
+        whole[..., list(self.selection.rows)] = reference
+        return whole
 
     def _reference_angles(self, reference: ArrayLike | None, N: int) -> np.ndarray | None:
         """The angles of a validated reference, (1, n_angles) or (N, n_angles), or None.
@@ -184,7 +254,13 @@ class FrameTaskMap(RobotTaskMap):
         ref, _ = as_points(reference, self.m, "reference")
         if ref.shape[0] not in (1, N):
             raise ShapeError("reference", f"shape ({self.m},) or ({N}, {self.m})", np.shape(reference))
-        return None if self.chart.n_angles == 0 else ref[:, 3:]
+        if self._kept_angles < self.chart.n_angles:
+            return None  # kept angles alone follow the reference by whole turns (_select)
+        return ref[:, self.position_rows:]
+
+    def _checked_reference(self, reference: ArrayLike | None, N: int) -> np.ndarray | None:
+        """A validated reference as (1 or N, m), for :meth:`_select`'s turns."""
+        return None if reference is None else as_points(reference, self.m, "reference")[0]
 
     def value_and_jacobian_one(
         self, x: np.ndarray, reference: np.ndarray | None = None
@@ -201,6 +277,11 @@ class FrameTaskMap(RobotTaskMap):
         core = self.core_task()
         if core is not None:
             return core.value_and_jacobian(x, reference)
+        if self.partial:
+            k, J_whole = self.whole.value_and_jacobian_one(x, self._whole_reference(reference))
+            k, J_kept = self._select(k, J_whole, reference)
+            assert J_kept is not None
+            return k, J_kept
         kin = self._pinocchio_kinematics(x[None])
         if self.chart.n_angles == 0:
             return kin.position[0], kin.linear[0]
@@ -223,7 +304,7 @@ class FrameTaskMap(RobotTaskMap):
         R = H[:3, :3]
         if not np.allclose(R.T @ R, np.eye(3), atol=1e-9) or np.linalg.det(R) <= 0:
             raise InvalidValueError("placement: the rotation block is not a rotation matrix")
-        return np.concatenate([H[:3, 3], self.chart.angles(R[None])[0]])
+        return self._select(np.concatenate([H[:3, 3], self.chart.angles(R[None])[0]]), None, None)[0]
 
     def _batch_value_and_jacobian(
         self, x: ArrayLike, reference: ArrayLike | None
@@ -239,6 +320,10 @@ class FrameTaskMap(RobotTaskMap):
             J = np.concatenate([kin.linear, E @ kin.angular], axis=1)
         else:
             J = kin.linear
+        if self.partial:
+            k, J_kept = self._select(k, J, self._checked_reference(reference, N))
+            assert J_kept is not None
+            J = J_kept
         return (k[0], J[0]) if single else (k, J)
 
     def value(self, x: ArrayLike, reference: ArrayLike | None = None) -> np.ndarray:
@@ -247,6 +332,8 @@ class FrameTaskMap(RobotTaskMap):
         N = kin.position.shape[0]
         angles = self.chart.angles(kin.rotation, self._reference_angles(reference, N))
         k = np.concatenate([kin.position, angles], axis=1)
+        if self.partial:
+            k = self._select(k, None, self._checked_reference(reference, N))[0]
         return k[0] if single else k
 
     def jacobian(self, x: ArrayLike, reference: ArrayLike | None = None) -> np.ndarray:

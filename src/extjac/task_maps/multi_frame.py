@@ -81,6 +81,11 @@ class MultiFrameTaskMap(RobotTaskMap):
         self.identity = TaskIdentity(robot.name, self.frame, chart_obj.name)
         self._freeze()
 
+    @property
+    def component_names(self) -> tuple[str, ...]:
+        """Each frame's components, prefixed by its frame (``left_gripper.x``)."""
+        return tuple(f"{t.frame}.{a}" for t in self.tasks for a in t.component_names)
+
     def __reduce__(self) -> tuple[type[MultiFrameTaskMap], tuple[Robot, tuple[str, ...], Chart]]:
         """Pickled as its robot, frames and chart: each frame's map is rebuilt where it is unpickled."""
         return (MultiFrameTaskMap, (self.robot, self.frames, self.chart))
