@@ -167,9 +167,11 @@ def check_task_rank(task: TaskMap, x: np.ndarray, where: str = "the start config
         return rank
     generic = generic_rank(task)
     if generic.full:
+        one = len(rank.dependent) == 1
+        what = "component {} is a combination" if one else "components {} are combinations"
         raise RankDeficientTaskError(
-            f"{where} is singular for the task: its components {' '.join(rank.dependent)} are combinations of "
-            f"the others there (rank {rank.rank} of {rank.m}); start at a regular configuration (--x0)")
+            f"{where} is singular for the task: its {what.format(' '.join(rank.dependent))} of the others there "
+            f"(rank {rank.rank} of {rank.m}); start at a regular configuration (--x0)")
     names = task.component_names
     many = len(generic.dependent) > 1
     kept = " ".join(n for n in names if n not in generic.dependent)
