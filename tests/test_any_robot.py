@@ -11,11 +11,14 @@ pseudo-inverse's.
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from extjac.cli import main
+
+DATA = Path(__file__).parent / "data"
 
 ARMS = {
     "panda": ["--robot", "panda", "--tip", "panda_hand"],
@@ -27,6 +30,9 @@ ARMS = {
     "so100-position": ["--robot", "so100", "--lock", "root_joint", "--tip", "gripper", "--chart", "position"],
     "baxter-left": ["--robot", "baxter", "--tip", "left_gripper"],
     "tiago-arm": ["--robot", "tiago", "--tip", "arm_tool_link", "--lock", "torso_lift_joint"],
+    # written for these tests: a planar arm's 2-D task, and a prismatic and a continuous joint among seven
+    "planar4-xy": ["--robot", str(DATA / "planar4.urdf"), "--chart", "position", "--axes", "x", "y"],
+    "mixed7": ["--robot", str(DATA / "mixed7.urdf")],
 }
 
 
@@ -44,9 +50,11 @@ def workflow(capsys, tmp_path, robot: list[str]) -> dict:
     assert main(["repeat", *robot, "--method", "pinv", str(h), "--json"]) == 0
     rep = _json(capsys)
     page = tmp_path / "a.html"
-    assert main(["animate", *robot, "--methods", "pinv", str(h), "--out", str(page)]) == 0
+    assert main(["animate", *robot, "--out", str(page)]) == 0  # its defaults: pinv and a design fitted for it
     capsys.readouterr()
     assert page.stat().st_size > 10_000
+    text = page.read_text()
+    assert "pinv (completed)" in text and "fitted (completed)" in text
     return rep
 
 

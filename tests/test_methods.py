@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 import extjac
@@ -33,8 +34,40 @@ def test_nonoptimal_serves_any_robot(panda_robot):
     assert inv.augmenter.r == 4
 
 
+def test_fitted_is_a_repeatable_design_fitted_when_made(panda_robot):
+    """``fitted``: the design extjac fit makes by default, fitted on the spot; two loops of
+    a 5 cm circle come back to the start within 1e-9 rad where the pseudo-inverse drifts."""
+    from extjac.cyclic import circle, repeat
+
+    task = extjac.FrameTaskMap(panda_robot, "panda_hand", "log")
+    inv = make_inverse("fitted", task)
+    assert isinstance(inv, ExtendedJacobian) and inv.name == "fitted" and inv.augmenter.r == 1
+    x0 = task.reference
+    path = circle(task, x0, 0.05, period=2.0)
+    fitted, pinv = (repeat(task, i, x0, path, cycles=2) for i in (inv, make_inverse("pinv", task)))
+    assert fitted.status.success and max(fitted.drift) <= 1e-9, fitted.drift
+    assert pinv.drift[-1] > 1e-4
+
+
+def test_fitted_needs_a_robots_task():
+    from extjac.task_maps import TaskMap
+
+    class Line(TaskMap):
+        n, m = 2, 1
+
+        def value(self, x, reference=None):
+            return np.atleast_2d(x)[:, :1].reshape(-1) if np.ndim(x) == 2 else np.asarray(x)[:1]
+
+        def jacobian(self, x, reference=None):
+            return np.array([[1.0, 0.0]])
+
+    with pytest.raises(InvalidValueError, match="plans its fit on a robot's task"):
+        make_inverse("fitted", Line())
+
+
 def test_unknown_method(polycrank_task):
-    with pytest.raises(InvalidValueError, match="unknown method 'pinvv': expected one of pinv, eq28, nonoptimal"):
+    with pytest.raises(InvalidValueError, match="unknown method 'pinvv': expected one of pinv, eq28, fitted, "
+                                                "nonoptimal"):
         make_inverse("pinvv", polycrank_task)
 
 
@@ -101,13 +134,13 @@ def test_methods_come_from_the_registry(monkeypatch, polycrank_task):
     from extjac import methods
 
     names = list(methods.METHOD_NAMES)  # others may have registered more (the docs' examples)
-    assert names[:4] == ["pinv", "eq28", "nonoptimal", "geometric"]
+    assert names[:5] == ["pinv", "eq28", "fitted", "nonoptimal", "geometric"]
     monkeypatch.setattr(methods._METHODS, "_entries", methods._METHODS.entries())  # this test's registrations only
     methods.register_method("damped", lambda task, options: PseudoInverse(options.cond_max, damping=0.2))
     assert list(methods.METHOD_NAMES) == [*names, "damped"]
     inverse = make_inverse("damped", polycrank_task, MethodOptions(cond_max=1e6))
     assert isinstance(inverse, PseudoInverse) and inverse.damping == 0.2
-    with pytest.raises(InvalidValueError, match="one of pinv, eq28, nonoptimal, geometric, .*damped or an augmenter"):
+    with pytest.raises(InvalidValueError, match="one of pinv, eq28, fitted, nonoptimal, geometric, .*damped or an augmenter"):
         make_inverse("dampd", polycrank_task)
     with pytest.raises(InvalidValueError, match="method 'damped' is registered already"):
         methods.register_method("damped", lambda task, options: PseudoInverse())

@@ -2,8 +2,11 @@
 
 Each name is registered once (:func:`register_method`) with a factory
 (task, :class:`MethodOptions`) → :class:`~extjac.inverses.RightInverse`: ``pinv`` the
-pseudo-inverse; ``nonoptimal`` the extended Jacobian with a seeded random quadratic map
-(the paper's "non-optimal" column); ``geometric`` the differential-geometric design.
+pseudo-inverse; ``fitted`` the extended Jacobian of the variational design ``extjac fit``
+makes with its defaults, fitted when the method is made; ``nonoptimal`` the extended
+Jacobian with a seeded random quadratic map (the paper's "non-optimal" column, a
+baseline: it meets algorithmic singularities); ``geometric`` the differential-geometric
+design.
 A known task adds its own (:attr:`extjac.known_tasks.KnownTask.methods`: the paper's
 ``eq28``, the extended Jacobian with the printed Eq. 28). A path to a ``.json`` file is
 an augmenter saved by extjac (e.g. by a fit).
@@ -33,8 +36,8 @@ from .known_tasks import closed_form_codistribution, known_task_of, known_tasks
 from .quadrature.region import check_coordinate_bound
 from .task_maps import TaskMap
 
-__all__ = ["MAX_RK4_STEPS", "METHOD_NAMES", "MethodFactory", "MethodOptions", "load_design", "make_inverse",
-           "register_method"]
+__all__ = ["MAX_RK4_STEPS", "METHOD_NAMES", "MethodFactory", "MethodOptions", "default_fit", "load_design",
+           "make_inverse", "register_method"]
 
 #: Largest leaf coordinate (0-based) accepted before the task is known: the task
 #: then checks it against its own number of joints.
@@ -183,6 +186,31 @@ def _pinv(task_map: TaskMap, opts: MethodOptions) -> RightInverse:
     return PseudoInverse(opts.cond_max, damping=opts.damping)
 
 
+def _fitted(task_map: TaskMap, opts: MethodOptions) -> RightInverse:
+    return ExtendedJacobian(default_fit(task_map), opts.cond_max, name="fitted")
+
+
+def default_fit(task_map: TaskMap) -> Augmenter:
+    """The variational design ``extjac fit`` makes for ``task_map`` with its defaults
+    (:func:`~extjac.augmenters.fit_plan.plan_fit`'s box, rule, degree and ω).
+
+    Raises:
+        InvalidValueError: Not a robot's task (no joint limits or reference to plan on).
+        RegionError, CodistributionError: No regular box around the task's reference.
+    """
+    from .augmenters import MonomialBasis, fit_variational
+    from .augmenters.fit_plan import PlanOptions, plan_fit
+    from .task_maps import RobotTask
+
+    if not isinstance(task_map, RobotTask):
+        raise InvalidValueError(f"the fitted method plans its fit on a robot's task, got {type(task_map).__name__}; "
+                                f"fit a design with extjac.augmenters.fit_variational and pass it as a file")
+    plan = plan_fit(task_map, PlanOptions())
+    assert plan.rule is not None and plan.degree is not None  # a variational plan
+    basis = MonomialBasis.full(task_map.n, plan.degree)
+    return fit_variational(task_map, plan.region, basis, plan.rule, codistribution=plan.fit_codistribution).augmenter
+
+
 def _nonoptimal(task_map: TaskMap, opts: MethodOptions) -> RightInverse:
     return ExtendedJacobian(nonoptimal_augmenter(task_map, opts.seed), opts.cond_max, name="nonoptimal")
 
@@ -192,6 +220,7 @@ def _geometric(task_map: TaskMap, opts: MethodOptions) -> RightInverse:
 
 
 register_method("pinv", _pinv)
+register_method("fitted", _fitted)
 register_method("nonoptimal", _nonoptimal)
 register_method("geometric", _geometric)
 

@@ -17,12 +17,12 @@ from typing import Any
 
 import numpy as np
 
-from ..augmenters import MonomialBasis, fit_variational
 from ..augmenters.base import Augmenter
 from ..augmenters.fit_plan import PlanOptions, plan_fit
 from ..controller import Controller, ControllerOptions, Posture
 from ..controller.loop import run_loop
 from ..inverses import ExtendedJacobian, PseudoInverse
+from ..methods import default_fit
 from ..paths import CirclePath
 from ..robot import Robot
 from ..task_maps import FrameTaskMap
@@ -33,15 +33,15 @@ _RATE, _LOOPS, _FRAME = 1000.0, 2, "panda_hand"
 
 
 def default_design(task: FrameTaskMap) -> tuple[Augmenter, dict[str, Any]]:
-    """The variational design ``extjac fit`` makes for ``task`` with its defaults, and
-    what it was fitted on (degree, rule, box half-width, seconds)."""
+    """The variational design ``extjac fit`` makes for ``task`` with its defaults
+    (:func:`~extjac.methods.default_fit`), and what it was fitted on (degree, rule, box
+    half-width, seconds)."""
     start = time.perf_counter()
+    design = default_fit(task)
     plan = plan_fit(task, PlanOptions())
-    assert plan.rule is not None and plan.degree is not None  # a variational plan
-    fit = fit_variational(task, plan.region, MonomialBasis.full(task.n, plan.degree), plan.rule,
-                          codistribution=plan.fit_codistribution)
-    return fit.augmenter, {"degree": plan.degree, "rule": plan.rule.name, "half_width": plan.half_width,
-                           "fit_seconds": time.perf_counter() - start}
+    assert plan.rule is not None
+    return design, {"degree": plan.degree, "rule": plan.rule.name, "half_width": plan.half_width,
+                    "fit_seconds": time.perf_counter() - start}
 
 
 def controller_costs(panda: Robot) -> dict[str, Any]:

@@ -41,8 +41,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_robot_options(p)
     add_problem_options(p)
     p.add_argument("--methods", nargs="+", default=None, metavar="METHOD",
-                   help="methods to show: " + method_help("pinv eq28 on the paper's task, pinv nonoptimal "
-                                                          "on a redundant one, pinv otherwise"))
+                   help="methods to show: " + method_help("pinv eq28 on the paper's task, pinv fitted (extjac "
+                                                          "fit's default design) on a redundant one, pinv otherwise"))
     add_method_options(p)
     p.add_argument("--layout", choices=LAYOUTS, default="auto",
                    help="copies side by side, or semi-transparent in one place (default auto: side by side "
@@ -63,26 +63,29 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def default_target(task: TaskMap, x0: ArrayLike) -> np.ndarray:
     """Where ``animate`` goes without --target: the task point of the configuration
-    0.3 rad (or m) from x0 on every joint, towards the middle of its limits (a start on
-    a limit, as a reference configuration may be, then moves away from it)."""
+    0.3 rad (or m) from x0 on every joint, towards the middle of its limits, and at most
+    half way there (a start on a limit, as a reference configuration may be, then moves
+    away from it, and a short joint, as a prismatic one, stays clear of its other limit:
+    the task-space path between the two does not follow the joints' straight line)."""
     x = np.asarray(x0, dtype=float)
     box = task.joint_limits
     bounded = np.isfinite(box.lower) & np.isfinite(box.upper)
     middle = x.copy()  # an unbounded joint has no middle: it moves the positive way
     middle[bounded] = (box.lower[bounded] + box.upper[bounded]) / 2
     inward = np.sign(middle - x)
-    moved = box.clamp(x + 0.3 * np.where(inward == 0, 1.0, inward))
+    step = np.where(bounded, np.minimum(0.3, 0.5 * np.abs(middle - x)), 0.3)
+    moved = box.clamp(x + step * np.where(inward == 0, 1.0, inward))
     return task.value(moved if box.contains(moved) else x)
 
 
 def default_methods(task: TaskMap) -> list[str]:
     """What ``animate`` shows without --methods: a known task's comparison (the paper's
-    pinv and eq28 on its task), else the pseudo-inverse beside a (random) extended
-    Jacobian where there is redundancy."""
+    pinv and eq28 on its task), else the pseudo-inverse beside the design ``extjac fit``
+    makes by default (``fitted``) where there is redundancy."""
     known = known_task_of(task)
     if known is not None and known.compare_methods:
         return list(known.compare_methods)
-    return ["pinv", "nonoptimal"] if task.redundancy > 0 else ["pinv"]
+    return ["pinv", "fitted"] if task.redundancy > 0 else ["pinv"]
 
 
 def run(args: argparse.Namespace) -> int:
