@@ -140,7 +140,8 @@ def test_methods_come_from_the_registry(monkeypatch, polycrank_task):
     assert list(methods.METHOD_NAMES) == [*names, "damped"]
     inverse = make_inverse("damped", polycrank_task, MethodOptions(cond_max=1e6))
     assert isinstance(inverse, PseudoInverse) and inverse.damping == 0.2
-    with pytest.raises(InvalidValueError, match="one of pinv, eq28, fitted, nonoptimal, geometric, .*damped or an augmenter"):
+    with pytest.raises(InvalidValueError,
+                       match="one of pinv, eq28, fitted, nonoptimal, geometric, .*damped or an augmenter"):
         make_inverse("dampd", polycrank_task)
     with pytest.raises(InvalidValueError, match="method 'damped' is registered already"):
         methods.register_method("damped", lambda task, options: PseudoInverse())
