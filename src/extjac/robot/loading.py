@@ -21,12 +21,12 @@ from ..errors import (
     InvalidValueError,
     RobotLoadError,
     UnknownFrameError,
-    UnknownJointError,
     UnknownRobotError,
     URDFError,
 )
 from .descriptions import BUILTIN_ROBOTS, builtin_joint_map, builtin_urdf_path
 from .joint_map import JointMap
+from .locking import locked_models
 from .robot import Robot, find_frame
 from .urdf import build_from_urdf, captured_stderr, package_search_dirs
 
@@ -40,9 +40,6 @@ __all__ = [
     "load_robot",
     "moving_joints",
 ]
-
-#: The name Pinocchio gives the root of every model (the fixed world): no joint to lock.
-_ROOT_JOINT = "universe"
 
 _EXAMPLE_NAMES = ("panda", "ur5", "ur10", "kinova", "xarm7", "z1", "talos_arm", "baxter", "tiago")
 
@@ -174,8 +171,8 @@ def keep_moving_joints(robot: Robot, frames: str | Sequence[str]) -> Robot:
     if not excluded:
         return robot
     q_ref = np.asarray(robot.q_reference, dtype=float)
-    reduced, visual, collision, q_kept = _lock(model, robot.visual_model, robot.collision_model, excluded, q_ref,
-                                               robot.name)
+    reduced, visual, collision, q_kept = locked_models(model, robot.visual_model, robot.collision_model, excluded,
+                                                       q_ref, robot.name)
     return Robot(
         name=robot.name, model=reduced, visual_model=visual, collision_model=collision,
         joint_map=_kept_joint_map(robot, set(excluded)), source=robot.source, package_dirs=robot.package_dirs,
@@ -196,79 +193,6 @@ def _kept_joint_map(robot: Robot, excluded: set[str]) -> JointMap:
     T = np.asarray(jm.matrix)
     offset = np.asarray(jm.offset)[kept_v] + T[np.ix_(kept_v, gone_v)] @ v_ref[gone_v]
     return JointMap(T[np.ix_(kept_v, kept_v)], offset)
-
-
-def _reduce(model: Any, geometries: list[Any], ids: list[int], q_ref: np.ndarray) -> tuple[Any, list[Any]]:
-    """``pinocchio.buildReducedModel``, also for models whose frames share names.
-
-    Pinocchio refuses to reduce a model where a joint and a link have the same name
-    ("Several frames match the filter"); the duplicates other than the joint's own
-    frame are renamed on a copy for the reduction and named back afterwards.
-    """
-    import pinocchio as pin
-
-    groups: dict[str, list[int]] = {}
-    for i, f in enumerate(model.frames):
-        groups.setdefault(str(f.name), []).append(i)
-    renamed: dict[str, str] = {}
-    work = model
-    for frame_name, fids in groups.items():
-        if len(fids) < 2:
-            continue
-        if work is model:
-            work = pin.Model(model)  # never rename the caller's model
-        keep = next((i for i in fids if model.frames[i].type == pin.FrameType.JOINT), fids[0])
-        for i in fids:
-            if i != keep:
-                temporary = f"{frame_name}#extjac-duplicate-{i}"
-                work.frames[i].name = temporary
-                renamed[temporary] = frame_name
-    reduced, reduced_geometries = pin.buildReducedModel(work, geometries, ids, q_ref)
-    for i in range(reduced.nframes):
-        if reduced.frames[i].name in renamed:
-            reduced.frames[i].name = renamed[reduced.frames[i].name]
-    return reduced, list(reduced_geometries)
-
-
-def _joint_ids(model: Any, lock: list[str], name: str) -> list[int]:
-    """Pinocchio ids of the joints to lock, leaving at least one joint to move.
-
-    Raises:
-        UnknownJointError: A name is not a joint of the model (``universe``, Pinocchio's
-            root, included: it is the fixed world, not a joint).
-        RobotLoadError: Every joint of the model would be locked.
-    """
-    joints = [str(model.names[j]) for j in range(1, model.njoints)]
-    ids = []
-    for j in lock:
-        if j == _ROOT_JOINT or not model.existJointName(j):
-            error = UnknownJointError(j, joints, name)
-            if j == _ROOT_JOINT:  # the name Pinocchio gives its root: say so, not just "unknown"
-                error.args = (f"{error}; {_ROOT_JOINT!r} is Pinocchio's root (the fixed world), not a joint",)
-            raise error
-        ids.append(model.getJointId(j))
-    if joints and len(ids) == len(joints):
-        raise RobotLoadError(f"robot {name!r} has nothing to move: locking all {len(joints)} of its joints "
-                             "leaves 0 to move; leave at least one joint unlocked")
-    return ids
-
-
-def _lock(
-    model: Any, visual: Any, collision: Any, lock: list[str], q_ref: np.ndarray, name: str
-) -> tuple[Any, Any, Any, np.ndarray]:
-    """Remove the joints named in ``lock`` from the models, fixed at their value in ``q_ref``.
-
-    A name in ``lock`` is a joint's name (also when a link has the same name).
-    """
-    if not lock:
-        return model, visual, collision, q_ref
-    ids = _joint_ids(model, lock, name)
-    keep_q = np.ones(model.nq, dtype=bool)
-    for jid in ids:
-        jm = model.joints[jid]
-        keep_q[jm.idx_q : jm.idx_q + jm.nq] = False
-    reduced, (visual_r, collision_r) = _reduce(model, [visual, collision], ids, q_ref)
-    return reduced, visual_r, collision_r, np.asarray(q_ref)[keep_q]
 
 
 def load_robot(
@@ -344,8 +268,8 @@ def load_robot(
         model0 = loaded.model
         lock += [str(model0.names[j]) for j in range(1, model0.njoints)
                  if model0.names[j] not in chain and model0.names[j] not in lock]
-    model, visual, collision, q_ref = _lock(loaded.model, loaded.visual, loaded.collision, lock, q_ref,
-                                            loaded.name)
+    model, visual, collision, q_ref = locked_models(loaded.model, loaded.visual, loaded.collision, lock, q_ref,
+                                                    loaded.name)
     if model.nv == 0:
         why = "every joint is locked" if lock else "it has no joints"
         raise RobotLoadError(f"robot {name or loaded.name!r} has nothing to move: {why}")
