@@ -116,9 +116,9 @@ def test_unbounded_joints_use_the_angle_as_coordinate():
     assert np.allclose(kinova.x_from_q(q), x, atol=1e-12)
 
 
-def test_free_flyer_robot_is_refused_clearly():
-    with pytest.raises(UnsupportedJointError, match="root_joint.*FreeFlyer"):
-        extjac.load_robot("talos")
+def test_a_free_base_kept_free_is_refused_clearly():
+    with pytest.raises(UnsupportedJointError, match="root_joint.*FreeFlyer: it is the floating base"):
+        extjac.load_robot("talos", free_base=True)
 
 
 # ---------------------------------------------------------------- URDF files and models

@@ -102,16 +102,19 @@ class URDFError(RobotLoadError):
 
 
 class UnsupportedJointError(RobotLoadError):
-    """The model has a joint extjac's joint coordinates cannot represent."""
+    """The model has a joint extjac's joint coordinates cannot represent.
 
-    def __init__(self, joint: str, joint_type: str):
+    Attributes:
+        joint: The joint's name.
+        joint_type: Its Pinocchio type (``JointModelFreeFlyer``, ``JointModelMimic``, ...).
+    """
+
+    def __init__(self, joint: str, joint_type: str, advice: str | None = None):
         self.joint = joint
         self.joint_type = joint_type
-        super().__init__(
-            f"joint {joint!r} is of type {joint_type}: extjac needs a fixed-base chain of "
-            "1-dof joints (revolute, prismatic, unbounded revolute); lock this joint or "
-            "load the robot without a floating base"
-        )
+        advice = advice or ("extjac needs a fixed-base chain of 1-dof joints (revolute, prismatic, unbounded "
+                            "revolute); lock this joint or load the robot without a floating base")
+        super().__init__(f"joint {joint!r} is of type {joint_type}: {advice}")
 
 
 class _UnknownName(ExtjacError, LookupError):

@@ -2,6 +2,7 @@
 its joint limits in x, and the loaders (built-in names, example-robot-data, URDF files, models)."""
 
 from .descriptions import BUILTIN_ROBOTS, polycrank_urdf_path
+from .floating import floating_base_joints
 from .joint_map import JointMap
 from .limits import JointLimits
 from .loading import chain_joints, close_robot_names, keep_moving_joints, known_robot_names, load_robot, moving_joints
@@ -16,6 +17,7 @@ __all__ = [
     "chain_joints",
     "close_robot_names",
     "find_frame",
+    "floating_base_joints",
     "keep_moving_joints",
     "known_robot_names",
     "load_robot",

@@ -25,6 +25,7 @@ from ..errors import (
     URDFError,
 )
 from .descriptions import BUILTIN_ROBOTS, builtin_joint_map, builtin_urdf_path
+from .floating import base_joints_to_fix
 from .joint_map import JointMap
 from .locking import locked_models
 from .robot import Robot, find_frame
@@ -178,6 +179,7 @@ def keep_moving_joints(robot: Robot, frames: str | Sequence[str]) -> Robot:
         joint_map=_kept_joint_map(robot, set(excluded)), source=robot.source, package_dirs=robot.package_dirs,
         q_reference=np.array(q_kept, dtype=float), locked_joints=robot.locked_joints + tuple(excluded),
         tip=robot.tip, excluded_joints=robot.excluded_joints + tuple(excluded),
+        fixed_base_joints=robot.fixed_base_joints,
     )
 
 
@@ -195,6 +197,21 @@ def _kept_joint_map(robot: Robot, excluded: set[str]) -> JointMap:
     return JointMap(T[np.ix_(kept_v, kept_v)], offset)
 
 
+def _off_chain(model: Any, tips: Sequence[str], lock: list[str], fixed_base: list[str], name: str) -> list[str]:
+    """The joints that move none of ``tips`` and are not in ``lock``, in model order.
+
+    Raises:
+        RobotLoadError: A tip only the fixed floating base moves (the base's own link).
+    """
+    for frame in tips:
+        chain = chain_joints(model, frame, name)
+        if set(chain) <= set(fixed_base):
+            raise RobotLoadError(f"tip frame {frame!r} of {name!r} is fixed to the base: only the floating base "
+                                 f"{', '.join(chain)} moves it, and it is fixed at the reference pose")
+    keep = set(moving_joints(model, tips, name)) | set(lock)
+    return [str(model.names[j]) for j in range(1, model.njoints) if model.names[j] not in keep]
+
+
 def load_robot(
     spec: Any,
     *,
@@ -204,8 +221,13 @@ def load_robot(
     joint_map: JointMap | None = None,
     name: str | None = None,
     meshes: str = "optional",
+    free_base: bool = False,
 ) -> Robot:
     """Load a robot.
+
+    A floating base (a free-flyer or planar root joint: TALOS, PR2, the quadrupeds) is
+    fixed at the reference configuration, locked as ``lock_joints`` does, and named in
+    :attr:`~Robot.fixed_base_joints` (see :mod:`extjac.robot.floating`).
 
     Args:
         spec: One of
@@ -221,9 +243,8 @@ def load_robot(
             every other joint at the reference configuration; the frame is then the
             robot's :attr:`~Robot.default_frame`. A list of frames keeps the joints
             moving any of them (Baxter's ``["left_gripper", "right_gripper"]``; the
-            robot's ``tip`` is then their tuple, the first the default frame). A
-            floating base in the chain still has to be locked through ``lock_joints``
-            (e.g. ``"root_joint"``).
+            robot's ``tip`` is then their tuple, the first the default frame); on a
+            floating-base robot, the chain from the (fixed) base to the frame.
         lock_joints: Joint names to remove from the model, fixed at the reference
             configuration (e.g. Panda's ``panda_finger_joint1``, ``panda_finger_joint2``):
             a list of distinct names (not a single string). A name is a joint's, also
@@ -238,6 +259,8 @@ def load_robot(
             cannot be found, with one :class:`~extjac.errors.ExtjacWarning` and empty
             geometry models (animations then draw simple shapes); ``"required"``
             raises :class:`~extjac.errors.URDFError` instead.
+        free_base: Keep a floating base free instead of fixing it; refused where there
+            is one (extjac's joint coordinates x are 1-dof joints).
 
     Returns:
         The :class:`Robot`.
@@ -253,7 +276,8 @@ def load_robot(
         InvalidValueError: ``lock_joints`` is a single string, holds a non-string or
             names a joint twice; or a joint's limits are NaN or inverted (a
             ``pinocchio.Model``; a URDF's are refused as URDFError).
-        UnsupportedJointError: The model has a multi-dof joint (e.g. a free flyer).
+        UnsupportedJointError: The model has a multi-dof joint other than a floating
+            root (or one with ``free_base``), or a mimic joint of Pinocchio's ``mimic=True``.
         RobotLoadError: No joint is left to move (``tip`` fixed to the base, every
             joint locked, or a model without joints).
     """
@@ -263,11 +287,10 @@ def load_robot(
     loaded = _load_models(spec, package_dirs, meshes)
     q_ref = pin.neutral(loaded.model) if loaded.q_reference is None else loaded.q_reference
     tips = None if tip is None else frame_names(tip, "tip")
+    fixed_base = base_joints_to_fix(loaded.model, lock, free_base, name or loaded.name)
+    lock += fixed_base
     if tips is not None:
-        chain = set(moving_joints(loaded.model, tips, loaded.name))
-        model0 = loaded.model
-        lock += [str(model0.names[j]) for j in range(1, model0.njoints)
-                 if model0.names[j] not in chain and model0.names[j] not in lock]
+        lock += _off_chain(loaded.model, tips, lock, fixed_base, loaded.name)
     model, visual, collision, q_ref = locked_models(loaded.model, loaded.visual, loaded.collision, lock, q_ref,
                                                     loaded.name)
     if model.nv == 0:
@@ -286,6 +309,7 @@ def load_robot(
         q_reference=np.array(q_ref, dtype=float),
         locked_joints=tuple(lock),
         tip=None if tips is None else tips[0] if len(tips) == 1 else tips,
+        fixed_base_joints=tuple(fixed_base),
     )
 
 

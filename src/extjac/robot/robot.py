@@ -38,6 +38,7 @@ from numpy.typing import ArrayLike
 
 from .._validation import as_points
 from ..errors import ShapeError, UnknownFrameError, UnsupportedJointError
+from .floating import MIMIC_ADVICE
 from .joint_map import JointMap
 from .limits import JointLimits
 
@@ -133,11 +134,15 @@ class Robot:
             then the :attr:`default_frame`.
         excluded_joints: The joints :func:`~extjac.robot.keep_moving_joints` locked
             because they move none of the task's frames (empty otherwise).
+        fixed_base_joints: The floating root joints (free flyer, planar) ``load_robot``
+            fixed at the reference configuration because the caller did not lock them
+            (also in ``locked_joints``; see :mod:`~extjac.robot.floating`).
         reference_adjusted: Names of the joints :attr:`x_reference` moves to bring
             ``q_reference`` inside the joint limits (empty when it is inside).
 
     Raises:
-        UnsupportedJointError: The model has a joint other than a 1-dof one.
+        UnsupportedJointError: The model has a joint other than a 1-dof one (a mimic
+            joint of Pinocchio's ``mimic=True`` included).
         ShapeError: ``joint_map`` is not of the model's dimension.
         InvalidValueError: A joint's limits are NaN or inverted (lower > upper).
     """
@@ -153,6 +158,7 @@ class Robot:
     locked_joints: tuple[str, ...] = ()
     tip: str | tuple[str, ...] | None = None
     excluded_joints: tuple[str, ...] = ()
+    fixed_base_joints: tuple[str, ...] = ()
     reference_adjusted: tuple[str, ...] = field(init=False, default=())
     _x_reference: np.ndarray = field(init=False, repr=False)
     _q_index: np.ndarray = field(init=False, repr=False)
@@ -168,7 +174,8 @@ class Robot:
         for jid in range(1, model.njoints):
             joint = model.joints[jid]
             if joint.nv != 1 or joint.nq not in (1, 2):
-                raise UnsupportedJointError(model.names[jid], joint.shortname())
+                kind = joint.shortname()
+                raise UnsupportedJointError(model.names[jid], kind, MIMIC_ADVICE if kind == "JointModelMimic" else None)
             q_index.append(joint.idx_q)
             v_index.append(joint.idx_v)
             unbounded.append(joint.nq == 2)
