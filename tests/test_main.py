@@ -55,7 +55,7 @@ def test_info_json_polycrank_joint_map(capsys):
         (["info", "--frame", "gripper"], "unknown frame 'gripper'"),
         (["info", "--chart", "zxq"], "unknown chart 'zxq'; valid charts: position, zxz"),
         (["info", "--robot", "panda", "--lock", "finger"], "unknown joint 'finger'"),
-        (["info", "--robot", "talos"], "FreeFlyer"),
+        (["info", "--robot", "talos", "--free-base"], "FreeFlyer: it is the floating base"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_2(capsys, argv, fragment):

@@ -47,6 +47,7 @@ __all__ = [
     "default_chart",
     "default_start",
     "excluded_line",
+    "fixed_base_line",
     "frames_of",
     "leave_out_still_joints",
     "load_robot_of",
@@ -69,7 +70,7 @@ _NAMES_SHOWN = 6
 
 
 def add_robot_options(parser: argparse.ArgumentParser) -> None:
-    """--robot, --frame, --chart, --lock, --package-dir, --tip."""
+    """--robot, --frame, --chart, --lock, --package-dir, --tip, --free-base."""
     parser.add_argument(
         "--robot",
         default="polycrank",
@@ -114,14 +115,31 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
              "configuration; the default task frame (e.g. baxter's left_gripper); repeatable: the joints moving "
              "any of the tips are kept, and the default task is all of them",
     )
+    parser.add_argument(
+        "--free-base",
+        action="store_true",
+        help="keep a floating base (a free-flyer or planar root joint) free instead of fixing it at the reference "
+             "pose: refused, extjac's joint coordinates are 1-dof joints (the option says so explicitly)",
+    )
 
 
 def load_robot_of(args: argparse.Namespace) -> Robot:
     """The robot the robot options describe, without the joints that move none of the
-    task's frames (:func:`leave_out_still_joints`)."""
+    task's frames (:func:`leave_out_still_joints`); a floating base the library fixed is
+    said in one line on stderr (:func:`fixed_base_line`)."""
     tip = None if args.tip is None else frame_names(args.tip, "--tip")
-    robot = load_robot(args.robot, tip=tip, lock_joints=args.lock or (), package_dirs=args.package_dir)
+    robot = load_robot(args.robot, tip=tip, lock_joints=args.lock or (), package_dirs=args.package_dir,
+                       free_base=bool(getattr(args, "free_base", False)))
+    if robot.fixed_base_joints:
+        print(f"extjac {getattr(args, 'command', None) or 'task'}: {fixed_base_line(robot)}", file=sys.stderr)
     return leave_out_still_joints(args, robot)
+
+
+def fixed_base_line(robot: Robot) -> str:
+    """What the CLI says of the floating base ``load_robot`` fixed (:attr:`Robot.fixed_base_joints`)."""
+    joints = " ".join(robot.fixed_base_joints)
+    return (f"fixed {robot.name}'s floating base {joints} at the reference pose (extjac moves 1-dof joints only; "
+            f"--lock {joints} says the same without this line)")
 
 
 def task_frames(args: argparse.Namespace, robot: Robot) -> tuple[str, ...]:
