@@ -61,8 +61,11 @@ def test_details_of_a_few_robots(capsys):
     assert ur5["dof"] == 6 and ur5["tip_frames"] == ["tool0"] and ur5["finger_joints"] == []
     assert kinova["tip_frames"] == ["j2s6s200_end_effector"]  # its fingers are fixed to the last link
     assert xarm7["dof"] == 7 and xarm7["tip_frames"] == ["link_eef"] and xarm7["reason"] is None
-    assert not talos["loaded"] and talos["dof"] is None and talos["base"] == "floating"
-    assert talos["reason"].startswith("floating base")
+    # loaded with its free-flyer root fixed: the 32 one-dof joints of its URDF (legs 12, torso 2, arms 14,
+    # grippers 2, head 2)
+    assert talos["loaded"] and talos["dof"] == 32 and talos["base"] == "floating"
+    assert talos["fixed_base_joints"] == ["root_joint"] and "left_sole_link" in talos["tip_frames"]
+    assert panda["fixed_base_joints"] == [] and panda["base"] == "fixed"
 
 
 def test_details_of_branching_robots(capsys):
@@ -83,7 +86,8 @@ def test_details_as_text(capsys):
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].split()[:3] == ["NAME", "BASE", "DOF"]
     assert lines[1].split() == ["ur5", "fixed", "6", "tool0"]
-    assert lines[2].split()[:3] == ["a1", "floating", "-"] and "floating base" in lines[2]
+    # A1 with its base fixed: four legs of three joints, a foot each
+    assert lines[2].split() == ["a1", "floating", "12", "FL_foot,", "FR_foot,", "RL_foot,", "RR_foot"]
 
 
 def test_a_urdf_file_and_the_finger_heuristic(capsys, tmp_path):
@@ -107,16 +111,19 @@ def test_a_file_that_is_no_robot_is_one_line_and_exit_2(capsys, tmp_path):
 
 
 def test_a_robot_extjac_cannot_move_is_listed_with_the_reason(capsys, tmp_path):
-    """A URDF that loads but has a joint extjac cannot drive (a planar one): listed,
-    with the reason, exit 0."""
+    """A URDF that loads but has a joint extjac cannot drive (a planar one past the root,
+    where it is no floating base to fix): listed, with the reason, exit 0."""
     planar = tmp_path / "planar.urdf"
-    planar.write_text('<robot name="r"><link name="a"/><link name="b"/><joint name="j" type="planar">'
-                      '<parent link="a"/><child link="b"/></joint></robot>')
+    planar.write_text('<robot name="r"><link name="a"/><link name="b"/><link name="c"/>'
+                      '<joint name="i" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>'
+                      '<limit lower="-1" upper="1" effort="1" velocity="1"/></joint>'
+                      '<joint name="j" type="planar"><parent link="b"/><child link="c"/></joint></robot>')
     assert main(["robots", str(planar)]) == 0
     captured = capsys.readouterr()
     assert "cannot load:" in captured.out and "Traceback" not in captured.out + captured.err
     (entry,) = _json(capsys, ["robots", str(planar), "--json"])["robots"]
     assert entry["loaded"] is False and entry["reason"].startswith("cannot load:") and entry["tip_frames"] == []
+    assert "JointModelPlanar" in entry["reason"] and entry["base"] is None
 
 
 def test_an_unknown_name_is_one_line_and_exit_2(capsys):

@@ -3,9 +3,9 @@
 By default the listing is cheap: every name :func:`~extjac.robot.known_robot_names`
 accepts, where it comes from, its description file and whether example-robot-data
 gives it a floating base (read from the loader, nothing is loaded). ``--details``
-(or naming robots) loads each fixed-base robot and adds its dof and its suggested
-tip frames (:func:`tip_frames`); a robot that cannot be loaded, or has a floating
-base, is listed with the reason.
+(or naming robots) loads each robot, a floating base fixed at the reference pose as
+every command fixes it, and adds its dof and its suggested tip frames
+(:func:`tip_frames`); a robot that cannot be loaded is listed with the reason.
 
 Suggested tip frames (:func:`tip_frames`), a simple heuristic:
 
@@ -56,22 +56,19 @@ FINGER_PARTS = ("finger", "thumb", "pinky")
 #: ("mrl": TIAGo's middle-ring-little finger).
 FINGER_WORDS = frozenset({"index", "middle", "ring", "little", "mrl"})
 
-_FLOATING_REASON = ("floating base: example-robot-data loads it with a free-flyer root joint; extjac needs a "
-                    "fixed-base chain of 1-dof joints")
-
-
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``robots`` subcommand."""
     p = sub.add_parser(
         "robots",
         help="list the robots --robot accepts by name, their dof and suggested tip frames",
         description="List the robots --robot accepts by name. Without --details nothing is loaded (fast); "
-                    "--details, or naming robots, loads each fixed-base robot for its dof and tip frames.",
+                    "--details, or naming robots, loads each robot for its dof and tip frames (a floating base "
+                    "fixed at the reference pose, as every command fixes it).",
     )
     p.add_argument("names", nargs="*", metavar="NAME",
                    help="only these robots (names or URDF paths); implies --details")
     p.add_argument("--details", action="store_true",
-                   help="load each fixed-base robot (about 15 s for all): dof, tip frames, finger joints")
+                   help="load each robot: dof, tip frames, finger joints")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -202,22 +199,21 @@ def robot_entry(name: str, details: bool) -> dict[str, Any]:
 
     Args:
         name: A name :func:`~extjac.robot.load_robot` accepts (or a URDF path).
-        details: Load the robot (unless its loader says it has a floating base) for
-            ``dof``, ``tip_frames``, ``finger_joints``, ``default_frame``; a robot that
+        details: Load the robot (a floating base fixed at the reference pose, as
+            :func:`~extjac.robot.load_robot` fixes it) for ``dof``, ``tip_frames``,
+            ``finger_joints``, ``default_frame``, ``fixed_base_joints``; a robot that
             cannot be loaded gets ``loaded = False`` and the ``reason``.
 
     Returns:
         ``name``, ``source`` (built-in, example-robot-data, file), ``base`` (fixed,
         floating, or None when unknown), ``description`` (its file), and with
-        ``details`` the loaded facts.
+        ``details`` the loaded facts (the dof and frames of the robot with its base fixed).
     """
     entry = _cheap_entry(name)
     if not details:
         return entry
-    entry.update(loaded=False, dof=None, tip_frames=[], finger_joints=[], default_frame=None, reason=None)
-    if entry["base"] == "floating":
-        entry["reason"] = _FLOATING_REASON
-        return entry
+    entry.update(loaded=False, dof=None, tip_frames=[], finger_joints=[], default_frame=None, fixed_base_joints=[],
+                 reason=None)
     try:
         robot = load_robot(name)
     except Exception as exc:  # a listing goes on: every failure is a reason, never a traceback
@@ -226,8 +222,9 @@ def robot_entry(name: str, details: bool) -> dict[str, Any]:
             entry["base"] = "floating"
         entry["reason"] = f"cannot load: {reason}"
         return entry
-    entry.update(base="fixed", loaded=True, dof=robot.nx, tip_frames=tip_frames(robot),
-                 finger_joints=finger_joints(robot), default_frame=robot.default_frame)
+    entry.update(base="floating" if robot.fixed_base_joints else "fixed", loaded=True, dof=robot.nx,
+                 tip_frames=tip_frames(robot), finger_joints=finger_joints(robot), default_frame=robot.default_frame,
+                 fixed_base_joints=list(robot.fixed_base_joints))
     if entry["source"] == "file":
         entry["description"] = robot.source
     return entry
@@ -240,7 +237,7 @@ def run(args: argparse.Namespace) -> int:
     if args.names:
         # an unknown name that is no file, or a file that is no robot (unreadable, not a
         # URDF): one line and exit 2, before any work; a robot extjac cannot move (a
-        # floating base) is listed with the reason
+        # multi-dof joint past the root) is listed with the reason
         known = set(known_robot_names())
         for name in names:
             if name not in known:
@@ -255,8 +252,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"{'NAME':{width}}{'BASE':10}{'SOURCE':20}DESCRIPTION")
         for e in entries:
             print(f"{e['name']:{width}}{e['base'] or '?':10}{e['source']:20}{e['description']}")
-        fixed = sum(e["base"] == "fixed" for e in entries)
-        print(f"\n{len(entries)} robots, {fixed} with a fixed base (extjac needs one). "
+        floating = sum(e["base"] == "floating" for e in entries)
+        print(f"\n{len(entries)} robots, {floating} with a floating base (fixed at the reference pose). "
               "`extjac robots --details` loads them for their dof and tip frames; `extjac robots NAME ...` "
               "only those; `extjac info --robot NAME` describes one.")
         return 0
