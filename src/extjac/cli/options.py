@@ -119,7 +119,7 @@ def add_robot_options(parser: argparse.ArgumentParser) -> None:
         "--free-base",
         action="store_true",
         help="keep a floating base (a free-flyer or planar root joint) free instead of fixing it at the reference "
-             "pose: refused, extjac's joint coordinates are 1-dof joints (the option says so explicitly)",
+             "pose; extjac refuses and says why (its joint coordinates are 1-dof joints)",
     )
 
 
