@@ -21,12 +21,13 @@ from ..errors import (
     InvalidValueError,
     RobotLoadError,
     UnknownFrameError,
-    UnknownJointError,
     UnknownRobotError,
     URDFError,
 )
 from .descriptions import BUILTIN_ROBOTS, builtin_joint_map, builtin_urdf_path
+from .floating import base_joints_to_fix
 from .joint_map import JointMap
+from .locking import locked_models
 from .robot import Robot, find_frame
 from .urdf import build_from_urdf, captured_stderr, package_search_dirs
 
@@ -40,9 +41,6 @@ __all__ = [
     "load_robot",
     "moving_joints",
 ]
-
-#: The name Pinocchio gives the root of every model (the fixed world): no joint to lock.
-_ROOT_JOINT = "universe"
 
 _EXAMPLE_NAMES = ("panda", "ur5", "ur10", "kinova", "xarm7", "z1", "talos_arm", "baxter", "tiago")
 
@@ -174,13 +172,14 @@ def keep_moving_joints(robot: Robot, frames: str | Sequence[str]) -> Robot:
     if not excluded:
         return robot
     q_ref = np.asarray(robot.q_reference, dtype=float)
-    reduced, visual, collision, q_kept = _lock(model, robot.visual_model, robot.collision_model, excluded, q_ref,
-                                               robot.name)
+    reduced, visual, collision, q_kept = locked_models(model, robot.visual_model, robot.collision_model, excluded,
+                                                       q_ref, robot.name)
     return Robot(
         name=robot.name, model=reduced, visual_model=visual, collision_model=collision,
         joint_map=_kept_joint_map(robot, set(excluded)), source=robot.source, package_dirs=robot.package_dirs,
         q_reference=np.array(q_kept, dtype=float), locked_joints=robot.locked_joints + tuple(excluded),
         tip=robot.tip, excluded_joints=robot.excluded_joints + tuple(excluded),
+        fixed_base_joints=robot.fixed_base_joints,
     )
 
 
@@ -198,77 +197,19 @@ def _kept_joint_map(robot: Robot, excluded: set[str]) -> JointMap:
     return JointMap(T[np.ix_(kept_v, kept_v)], offset)
 
 
-def _reduce(model: Any, geometries: list[Any], ids: list[int], q_ref: np.ndarray) -> tuple[Any, list[Any]]:
-    """``pinocchio.buildReducedModel``, also for models whose frames share names.
-
-    Pinocchio refuses to reduce a model where a joint and a link have the same name
-    ("Several frames match the filter"); the duplicates other than the joint's own
-    frame are renamed on a copy for the reduction and named back afterwards.
-    """
-    import pinocchio as pin
-
-    groups: dict[str, list[int]] = {}
-    for i, f in enumerate(model.frames):
-        groups.setdefault(str(f.name), []).append(i)
-    renamed: dict[str, str] = {}
-    work = model
-    for frame_name, fids in groups.items():
-        if len(fids) < 2:
-            continue
-        if work is model:
-            work = pin.Model(model)  # never rename the caller's model
-        keep = next((i for i in fids if model.frames[i].type == pin.FrameType.JOINT), fids[0])
-        for i in fids:
-            if i != keep:
-                temporary = f"{frame_name}#extjac-duplicate-{i}"
-                work.frames[i].name = temporary
-                renamed[temporary] = frame_name
-    reduced, reduced_geometries = pin.buildReducedModel(work, geometries, ids, q_ref)
-    for i in range(reduced.nframes):
-        if reduced.frames[i].name in renamed:
-            reduced.frames[i].name = renamed[reduced.frames[i].name]
-    return reduced, list(reduced_geometries)
-
-
-def _joint_ids(model: Any, lock: list[str], name: str) -> list[int]:
-    """Pinocchio ids of the joints to lock, leaving at least one joint to move.
+def _off_chain(model: Any, tips: Sequence[str], lock: list[str], fixed_base: list[str], name: str) -> list[str]:
+    """The joints that move none of ``tips`` and are not in ``lock``, in model order.
 
     Raises:
-        UnknownJointError: A name is not a joint of the model (``universe``, Pinocchio's
-            root, included: it is the fixed world, not a joint).
-        RobotLoadError: Every joint of the model would be locked.
+        RobotLoadError: A tip only the fixed floating base moves (the base's own link).
     """
-    joints = [str(model.names[j]) for j in range(1, model.njoints)]
-    ids = []
-    for j in lock:
-        if j == _ROOT_JOINT or not model.existJointName(j):
-            error = UnknownJointError(j, joints, name)
-            if j == _ROOT_JOINT:  # the name Pinocchio gives its root: say so, not just "unknown"
-                error.args = (f"{error}; {_ROOT_JOINT!r} is Pinocchio's root (the fixed world), not a joint",)
-            raise error
-        ids.append(model.getJointId(j))
-    if joints and len(ids) == len(joints):
-        raise RobotLoadError(f"robot {name!r} has nothing to move: locking all {len(joints)} of its joints "
-                             "leaves 0 to move; leave at least one joint unlocked")
-    return ids
-
-
-def _lock(
-    model: Any, visual: Any, collision: Any, lock: list[str], q_ref: np.ndarray, name: str
-) -> tuple[Any, Any, Any, np.ndarray]:
-    """Remove the joints named in ``lock`` from the models, fixed at their value in ``q_ref``.
-
-    A name in ``lock`` is a joint's name (also when a link has the same name).
-    """
-    if not lock:
-        return model, visual, collision, q_ref
-    ids = _joint_ids(model, lock, name)
-    keep_q = np.ones(model.nq, dtype=bool)
-    for jid in ids:
-        jm = model.joints[jid]
-        keep_q[jm.idx_q : jm.idx_q + jm.nq] = False
-    reduced, (visual_r, collision_r) = _reduce(model, [visual, collision], ids, q_ref)
-    return reduced, visual_r, collision_r, np.asarray(q_ref)[keep_q]
+    for frame in tips:
+        chain = chain_joints(model, frame, name)
+        if set(chain) <= set(fixed_base):
+            raise RobotLoadError(f"tip frame {frame!r} of {name!r} is fixed to the base: only the floating base "
+                                 f"{', '.join(chain)} moves it, and it is fixed at the reference pose")
+    keep = set(moving_joints(model, tips, name)) | set(lock)
+    return [str(model.names[j]) for j in range(1, model.njoints) if model.names[j] not in keep]
 
 
 def load_robot(
@@ -280,8 +221,13 @@ def load_robot(
     joint_map: JointMap | None = None,
     name: str | None = None,
     meshes: str = "optional",
+    free_base: bool = False,
 ) -> Robot:
     """Load a robot.
+
+    A floating base (a free-flyer or planar root joint: TALOS, PR2, the quadrupeds) is
+    fixed at the reference configuration, locked as ``lock_joints`` does, and named in
+    :attr:`~Robot.fixed_base_joints` (see :mod:`extjac.robot.floating`).
 
     Args:
         spec: One of
@@ -297,9 +243,8 @@ def load_robot(
             every other joint at the reference configuration; the frame is then the
             robot's :attr:`~Robot.default_frame`. A list of frames keeps the joints
             moving any of them (Baxter's ``["left_gripper", "right_gripper"]``; the
-            robot's ``tip`` is then their tuple, the first the default frame). A
-            floating base in the chain still has to be locked through ``lock_joints``
-            (e.g. ``"root_joint"``).
+            robot's ``tip`` is then their tuple, the first the default frame); on a
+            floating-base robot, the chain from the (fixed) base to the frame.
         lock_joints: Joint names to remove from the model, fixed at the reference
             configuration (e.g. Panda's ``panda_finger_joint1``, ``panda_finger_joint2``):
             a list of distinct names (not a single string). A name is a joint's, also
@@ -314,6 +259,8 @@ def load_robot(
             cannot be found, with one :class:`~extjac.errors.ExtjacWarning` and empty
             geometry models (animations then draw simple shapes); ``"required"``
             raises :class:`~extjac.errors.URDFError` instead.
+        free_base: Keep a floating base free instead of fixing it; refused where there
+            is one (extjac's joint coordinates x are 1-dof joints).
 
     Returns:
         The :class:`Robot`.
@@ -329,7 +276,8 @@ def load_robot(
         InvalidValueError: ``lock_joints`` is a single string, holds a non-string or
             names a joint twice; or a joint's limits are NaN or inverted (a
             ``pinocchio.Model``; a URDF's are refused as URDFError).
-        UnsupportedJointError: The model has a multi-dof joint (e.g. a free flyer).
+        UnsupportedJointError: The model has a multi-dof joint other than a floating
+            root (or one with ``free_base``), or a mimic joint of Pinocchio's ``mimic=True``.
         RobotLoadError: No joint is left to move (``tip`` fixed to the base, every
             joint locked, or a model without joints).
     """
@@ -339,13 +287,12 @@ def load_robot(
     loaded = _load_models(spec, package_dirs, meshes)
     q_ref = pin.neutral(loaded.model) if loaded.q_reference is None else loaded.q_reference
     tips = None if tip is None else frame_names(tip, "tip")
+    fixed_base = base_joints_to_fix(loaded.model, lock, free_base, name or loaded.name)
+    lock += fixed_base
     if tips is not None:
-        chain = set(moving_joints(loaded.model, tips, loaded.name))
-        model0 = loaded.model
-        lock += [str(model0.names[j]) for j in range(1, model0.njoints)
-                 if model0.names[j] not in chain and model0.names[j] not in lock]
-    model, visual, collision, q_ref = _lock(loaded.model, loaded.visual, loaded.collision, lock, q_ref,
-                                            loaded.name)
+        lock += _off_chain(loaded.model, tips, lock, fixed_base, loaded.name)
+    model, visual, collision, q_ref = locked_models(loaded.model, loaded.visual, loaded.collision, lock, q_ref,
+                                                    loaded.name)
     if model.nv == 0:
         why = "every joint is locked" if lock else "it has no joints"
         raise RobotLoadError(f"robot {name or loaded.name!r} has nothing to move: {why}")
@@ -362,6 +309,7 @@ def load_robot(
         q_reference=np.array(q_ref, dtype=float),
         locked_joints=tuple(lock),
         tip=None if tips is None else tips[0] if len(tips) == 1 else tips,
+        fixed_base_joints=tuple(fixed_base),
     )
 
 
