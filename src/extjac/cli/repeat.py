@@ -16,14 +16,13 @@ from .._progress import stderr_progress
 from .._validation import as_points
 from ..controller import MAX_RATE
 from ..cyclic import MAX_CYCLES, RepeatOptions, RepeatResult, repeat
+from ..default_loop import DEFAULT_NORMAL, DEFAULT_SIZE, choose_loop, loop_path
 from ..errors import InvalidValueError
 from ..methods import make_inverse
 from ..paths import (
     MAX_PATH_SIZE,
     MAX_PERIOD,
     MIN_PERIOD,
-    CirclePath,
-    Figure8Path,
     PolygonPath,
     SampledPath,
     SelectedPath,
@@ -60,8 +59,10 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="the closed task path: a circle, a figure eight (both through the start, of size "
                         "--radius), a polygon through --waypoints, or the task points of a --csv file "
                         "(default circle)")
-    p.add_argument("--radius", type=bounded_option("radius", 0.0, MAX_PATH_SIZE, "m"), default=0.05,
-                   help="circle radius, or half the length of the figure eight (m, default 0.05)")
+    p.add_argument("--radius", type=bounded_option("radius", 0.0, MAX_PATH_SIZE, "m"), default=None,
+                   help=f"circle radius, or half the length of the figure eight (m, default {DEFAULT_SIZE:g}; without "
+                        "--radius and --normal the loop is moved to a vertical plane or shrunk where the "
+                        "pseudo-inverse would leave the joint limits, and a line says so)")
     p.add_argument("--waypoints", type=number, nargs="+", default=None, metavar="XYZ",
                    help="polygon: positions x y z of its corners after the start (m), three numbers each "
                         "(with several --frame, x y z of every frame a corner)")
@@ -69,8 +70,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="csv: one task point a row (position, then chart angles), closed by a periodic spline")
     p.add_argument("--period", type=bounded_option("period", MIN_PERIOD, MAX_PERIOD), default=10.0,
                    help="theta-length of one loop (default 10)")
-    p.add_argument("--normal", type=number, nargs=3, default=(0.0, 0.0, 1.0), metavar=("NX", "NY", "NZ"),
-                   help="normal of the circle's plane (default 0 0 1: horizontal)")
+    p.add_argument("--normal", type=number, nargs=3, default=None, metavar=("NX", "NY", "NZ"),
+                   help="normal of the circle's plane (default 0 0 1: horizontal; see --radius)")
     p.add_argument("--cycles", type=integer_option("cycles", 1, MAX_CYCLES), default=5,
                    help=f"number of loops (1 to {MAX_CYCLES}, default 5)")
     p.add_argument("--x0", type=number, nargs="+", default=None, metavar="X",
@@ -114,14 +115,12 @@ def path_of(args: argparse.Namespace, task: TaskMap, x0: np.ndarray) -> TaskPath
     frame's position traces it in its own position coordinates (a polygon's corner is
     then one position a frame); a partial task follows its components of the path of its
     whole frame (a CSV holds the task's own components)."""
+    if args.path in ("circle", "figure8"):
+        return loop_path(task, x0, args.path, args.radius, args.period, tuple(args.normal))
     if isinstance(task, FrameTaskMap) and task.partial and args.path != "csv":
         return SelectedPath(path_of(args, task.whole, x0), task.selection.rows)
     start = task.value(x0)
     positions = tuple(int(o) for o in task.offsets) if isinstance(task, MultiFrameTaskMap) else (0,)
-    if args.path == "circle":
-        return CirclePath(start, args.radius, args.period, args.normal, positions=positions)
-    if args.path == "figure8":
-        return Figure8Path(start, args.radius, args.period, args.normal, positions=positions)
     if args.path == "polygon":
         size = 3 * len(positions)
         if not args.waypoints or len(args.waypoints) % size:
@@ -132,6 +131,20 @@ def path_of(args: argparse.Namespace, task: TaskMap, x0: np.ndarray) -> TaskPath
     if args.csv is None:
         raise InvalidValueError("--path csv needs --csv FILE.csv (one task point a row)")
     return SampledPath.from_csv(args.csv, task.m, args.period)
+
+
+def choose_default_loop(args: argparse.Namespace, task: TaskMap, x0: np.ndarray, run: RepeatOptions | None) -> None:
+    """--radius and --normal of a circle or figure eight: as given, or, with neither given,
+    the library's loop inside the joint limits (:func:`~extjac.default_loop.choose_loop`),
+    said in one line on stderr where it is not the default one."""
+    if args.path not in ("circle", "figure8") or args.radius is not None or args.normal is not None:
+        args.radius = DEFAULT_SIZE if args.radius is None else args.radius
+        args.normal = DEFAULT_NORMAL if args.normal is None else args.normal
+        return
+    choice = choose_loop(task, x0, args.path, args.period, args.cycles, run)
+    args.radius, args.normal = choice.size, choice.normal
+    if not choice.inside or (choice.size, choice.normal) != (DEFAULT_SIZE, DEFAULT_NORMAL):
+        print(f"extjac repeat: {choice.reason}", file=sys.stderr)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -157,12 +170,15 @@ def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
     robot, task = load_task(args)
     x0 = default_start(robot, task) if args.x0 is None else np.asarray(args.x0, dtype=float)
     as_points(x0, task.n, "x0")  # checked here, before the path evaluates k(x0)
+    # the fixed-rate loop's limits modes are its own: its loop is chosen with the defaults'
+    run = None if args.rate is not None else RepeatOptions(gamma=args.gamma, max_steps=args.max_steps,
+                                                           time_budget=args.time_budget, tolerance=args.tolerance,
+                                                           limits=args.limits)
+    choose_default_loop(args, task, x0, run)
     path = path_of(args, task, x0)
-    if args.rate is not None:
+    if run is None:
         return run_at_rate(args, robot, task, x0, path, outputs, started)
     options = method_options(args)
-    run = RepeatOptions(gamma=args.gamma, max_steps=args.max_steps, time_budget=args.time_budget,
-                        tolerance=args.tolerance, limits=args.limits)
     results: dict[str, RepeatResult] = {}
     for method in args.method:
         progress = None if args.json else stderr_progress(label=f"repeat ({method})", unit="% of the cycles")
