@@ -40,9 +40,11 @@ from ..quadrature import RULE_NAMES, Region
 from ..robot import Robot
 from ..task_maps import RobotTask
 from .fit_geometric import check_geometric_options, run_geometric
+from .fit_loop import check_loop_options, run_for_loop
 from .fit_scale import add_scale_options, check_scale_options, print_plan
 from .options import add_robot_options, load_task, one_based, option_name
 from .outputs import Outputs, check_output_files
+from .path_options import add_path_options
 from .values import integer_option, interval, number, positive_option
 
 __all__ = ["MAX_DEGREE", "MAX_POINTS", "plan_options", "register"]
@@ -94,6 +96,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="geometric: optimisation starts, the design and seeded random zero-leaves (default 1)")
     p.add_argument("--seed", type=integer_option("seed", 0), default=0,
                    help="geometric: seed of the extra starts (default 0)")
+    add_path_options(p, default=None)
     add_scale_options(p)
     p.add_argument("--out", default=None, help="where to save the augmenter (JSON; required unless --plan)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -152,6 +155,7 @@ def run(args: argparse.Namespace) -> int:
     """
     check_geometric_options(args)
     check_scale_options(args)
+    check_loop_options(args)
     check_output_files(out=args.out)
     outputs = Outputs("extjac fit", args.out)
     with outputs.interruptible():
@@ -161,6 +165,8 @@ def run(args: argparse.Namespace) -> int:
 def _run(args: argparse.Namespace, outputs: Outputs) -> int:
     robot, task = load_task(args)
     options = plan_options(args, robot, task)
+    if args.path is not None:
+        return run_for_loop(args, outputs, robot, task, options)
     if args.design == "geometric":
         return run_geometric(args, outputs, robot, task, options)
     coordinates = None if args.basis_coordinates is None else one_based(args.basis_coordinates, robot.nx,

@@ -16,20 +16,8 @@ from .._progress import stderr_progress
 from .._validation import as_points
 from ..controller import MAX_RATE
 from ..cyclic import MAX_CYCLES, RepeatOptions, RepeatResult, repeat
-from ..default_loop import DEFAULT_NORMAL, DEFAULT_SIZE, choose_loop, loop_path
-from ..errors import InvalidValueError
 from ..methods import make_inverse
-from ..paths import (
-    MAX_PATH_SIZE,
-    MAX_PERIOD,
-    MIN_PERIOD,
-    PolygonPath,
-    SampledPath,
-    SelectedPath,
-    TaskPath,
-)
 from ..solver import DEFAULT_GAMMA, MAX_GAMMA
-from ..task_maps import FrameTaskMap, MultiFrameTaskMap, TaskMap
 from .codes import EXIT_INCOMPLETE, EXIT_OK
 from .options import (
     add_method_options,
@@ -42,40 +30,27 @@ from .options import (
     method_options,
 )
 from .outputs import Outputs, check_output_directory, check_output_files
+from .path_options import (
+    add_path_options,
+    check_path_options,
+    choose_default_loop,
+    loop_record,
+    path_of,
+    warn_other_loop,
+)
 from .repeat_rate import check_rate_options, run_at_rate
-from .values import bounded_option, integer_option, number
+from .values import bounded_option, integer_option
 
-__all__ = ["MAX_CYCLES", "PATHS", "check_path_options", "path_of", "register"]
-
-#: The closed paths ``repeat`` can track.
-PATHS = ("circle", "figure8", "polygon", "csv")
+__all__ = ["MAX_CYCLES", "register"]
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``repeat`` subcommand."""
     p = sub.add_parser("repeat", help="track a closed task path several times and report the joint drift")
     add_robot_options(p)
-    p.add_argument("--path", choices=PATHS, default=PATHS[0],
-                   help="the closed task path: a circle, a figure eight (both through the start, of size "
-                        "--radius), a polygon through --waypoints, or the task points of a --csv file "
-                        "(default circle)")
-    p.add_argument("--radius", type=bounded_option("radius", 0.0, MAX_PATH_SIZE, "m"), default=None,
-                   help=f"circle radius, or half the length of the figure eight (m, default {DEFAULT_SIZE:g}; without "
-                        "--radius and --normal the loop is moved to a vertical plane or shrunk where the "
-                        "pseudo-inverse would leave the joint limits, and a line says so)")
-    p.add_argument("--waypoints", type=number, nargs="+", default=None, metavar="XYZ",
-                   help="polygon: positions x y z of its corners after the start (m), three numbers each "
-                        "(with several --frame, x y z of every frame a corner)")
-    p.add_argument("--csv", default=None, metavar="FILE.csv",
-                   help="csv: one task point a row (position, then chart angles), closed by a periodic spline")
-    p.add_argument("--period", type=bounded_option("period", MIN_PERIOD, MAX_PERIOD), default=10.0,
-                   help="theta-length of one loop (default 10)")
-    p.add_argument("--normal", type=number, nargs=3, default=None, metavar=("NX", "NY", "NZ"),
-                   help="normal of the circle's plane (default 0 0 1: horizontal; see --radius)")
+    add_path_options(p, default="circle")
     p.add_argument("--cycles", type=integer_option("cycles", 1, MAX_CYCLES), default=5,
                    help=f"number of loops (1 to {MAX_CYCLES}, default 5)")
-    p.add_argument("--x0", type=number, nargs="+", default=None, metavar="X",
-                   help="start configuration (default: Problem 1's for polycrank, else the reference)")
     p.add_argument("--gamma", type=bounded_option("gamma", 0.0, MAX_GAMMA), default=DEFAULT_GAMMA,
                    help=f"gain of the error feedback (default {DEFAULT_GAMMA:g})")
     p.add_argument("--method", nargs="+", default=["pinv"], metavar="METHOD",
@@ -96,55 +71,6 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="also write a static meshcat animation of the cycles")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
-
-
-def check_path_options(args: argparse.Namespace) -> None:
-    """Refuse, before any work, a path option the chosen --path does not use (it would be ignored).
-
-    Raises:
-        InvalidValueError: --waypoints without --path polygon, or --csv without --path csv.
-    """
-    for option, value, path in (("--waypoints", args.waypoints, "polygon"), ("--csv", args.csv, "csv")):
-        if value is not None and args.path != path:
-            raise InvalidValueError(f"{option} is for --path {path}, but the path is {args.path}: "
-                                    f"add --path {path}, or leave {option} out")
-
-
-def path_of(args: argparse.Namespace, task: TaskMap, x0: np.ndarray) -> TaskPath:
-    """The closed path --path describes, starting at k(x0); with several frames each
-    frame's position traces it in its own position coordinates (a polygon's corner is
-    then one position a frame); a partial task follows its components of the path of its
-    whole frame (a CSV holds the task's own components)."""
-    if args.path in ("circle", "figure8"):
-        return loop_path(task, x0, args.path, args.radius, args.period, tuple(args.normal))
-    if isinstance(task, FrameTaskMap) and task.partial and args.path != "csv":
-        return SelectedPath(path_of(args, task.whole, x0), task.selection.rows)
-    start = task.value(x0)
-    positions = tuple(int(o) for o in task.offsets) if isinstance(task, MultiFrameTaskMap) else (0,)
-    if args.path == "polygon":
-        size = 3 * len(positions)
-        if not args.waypoints or len(args.waypoints) % size:
-            what = "three numbers a corner" if size == 3 else f"{size} numbers a corner (x y z of each frame)"
-            raise InvalidValueError(f"--path polygon needs --waypoints x y z [x y z ...]: {what}, "
-                                    f"got {len(args.waypoints or [])}")
-        return PolygonPath(start, np.reshape(args.waypoints, (-1, size)), args.period, positions=positions)
-    if args.csv is None:
-        raise InvalidValueError("--path csv needs --csv FILE.csv (one task point a row)")
-    return SampledPath.from_csv(args.csv, task.m, args.period)
-
-
-def choose_default_loop(args: argparse.Namespace, task: TaskMap, x0: np.ndarray, run: RepeatOptions | None) -> None:
-    """--radius and --normal of a circle or figure eight: as given, or, with neither given,
-    the library's loop inside the joint limits (:func:`~extjac.default_loop.choose_loop`),
-    said in one line on stderr where it is not the default one."""
-    if args.path not in ("circle", "figure8") or args.radius is not None or args.normal is not None:
-        args.radius = DEFAULT_SIZE if args.radius is None else args.radius
-        args.normal = DEFAULT_NORMAL if args.normal is None else args.normal
-        return
-    choice = choose_loop(task, x0, args.path, args.period, args.cycles, run)
-    args.radius, args.normal = choice.size, choice.normal
-    if not choice.inside or (choice.size, choice.normal) != (DEFAULT_SIZE, DEFAULT_NORMAL):
-        print(f"extjac repeat: {choice.reason}", file=sys.stderr)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -180,10 +106,12 @@ def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
         return run_at_rate(args, robot, task, x0, path, outputs, started)
     options = method_options(args)
     results: dict[str, RepeatResult] = {}
+    loop = loop_record(args, x0)
     for method in args.method:
         progress = None if args.json else stderr_progress(label=f"repeat ({method})", unit="% of the cycles")
-        results[method] = repeat(task, make_inverse(method, task, options), x0, path, args.cycles, run,
-                                 progress=progress, started=started)
+        inverse = make_inverse(method, task, options)
+        warn_other_loop(method, inverse, loop)
+        results[method] = repeat(task, inverse, x0, path, args.cycles, run, progress=progress, started=started)
     out: dict[str, Any] = {
         "robot": robot.name, "frame": task.frame, "chart": task.chart.name, "path": args.path,
         "radius": args.radius, "period": args.period, "cycles": args.cycles, "x0": x0.tolist(),
@@ -209,11 +137,7 @@ def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
         out["animation"] = str(write_animation_html(robot, trajectories, args.animate, drift=drift,
                                                     frame=frames_of(task)).path)
         outputs.wrote(args.animate)
-    code = EXIT_OK if all(r.status.success for r in results.values()) else EXIT_INCOMPLETE
-    for m, r in results.items():
-        if not r.status.success:
-            what = "stopped early" if r.status.stopped_early else str(r.status)
-            print(f"extjac: {what} ({m}): {r.trajectory.message}", file=sys.stderr)
+    code = _exit_code(results)
     if args.json:
         print(json.dumps(to_jsonable(out)))
         return code
@@ -226,3 +150,12 @@ def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
         if key in out:
             print(f"{key} {out[key]}")
     return code
+
+
+def _exit_code(results: dict[str, RepeatResult]) -> int:
+    """0, or 3 with one line on stderr for each method whose run did not complete."""
+    for m, r in results.items():
+        if not r.status.success:
+            what = "stopped early" if r.status.stopped_early else str(r.status)
+            print(f"extjac: {what} ({m}): {r.trajectory.message}", file=sys.stderr)
+    return EXIT_OK if all(r.status.success for r in results.values()) else EXIT_INCOMPLETE
