@@ -85,7 +85,7 @@ EXPECTED = {
     "getting-started": _getting_started,
     "paper": lambda out: out == ["0.645166 0.645166"],
     "designs": lambda out: out == ["(1,) (1, 7)", "True (1,)"],
-    "robots": lambda out: out == ["7 tool", "('root_joint',) 9", "3 4"],
+    "robots": lambda out: out == ["7 tool", "('root_joint',) 9", "3 4", "('x', 'y', 'z', 'rz') 3"],
     "scale": lambda out: out == ["True"],
     "controller": lambda out: out == ["True", "completed True"],
     "troubleshooting": lambda out: out == ["['completed', 'converged']", "False"],
