@@ -1,9 +1,12 @@
 """Any robot on the first try: the whole design workflow with defaults only.
 
-For serial arms of example-robot-data nobody tuned extjac for (and a URDF whose meshes
-are missing), ``info``, ``fit``, ``repeat`` (the pseudo-inverse and the fitted map, five
-loops of a circle) and ``animate`` each succeed with no option but the robot, its tip
-or frame and, for 6-dof arms, a position-only task. The fitted map must come back to
+For serial arms of example-robot-data nobody tuned extjac for, arms on floating bases
+(talos, pr2, romeo: the base fixed by default), a URDF whose meshes are missing, a planar
+arm's 2-D task and a 7-joint arm with a prismatic and a continuous joint (URDFs written
+for these tests), ``info``, ``fit --path circle``, ``repeat`` (the pseudo-inverse and
+the fitted map, five loops of the default circle) and ``animate`` (its default methods)
+each succeed with no option but the robot, its tip or frame and, for 6-dof arms, a
+position-only task (the planar arm: ``--axes x y``). The fitted map must come back to
 its start within 1e-9 rad a loop, with a velocity norm within 10 % of the
 pseudo-inverse's.
 """
@@ -27,12 +30,16 @@ ARMS = {
     "kinova-position": ["--robot", "kinova", "--frame", "j2s6s200_end_effector", "--chart", "position"],
     "z1": ["--robot", "z1"],  # the arm and its gripper joint: 7 joints, the full task
     "bravo7-position": ["--robot", "bravo7_gripper", "--tip", "grasping_poing", "--chart", "position"],
-    "so100-position": ["--robot", "so100", "--lock", "root_joint", "--tip", "gripper", "--chart", "position"],
+    "so100-position": ["--robot", "so100", "--tip", "gripper", "--chart", "position"],
     "baxter-left": ["--robot", "baxter", "--tip", "left_gripper"],
     "tiago-arm": ["--robot", "tiago", "--tip", "arm_tool_link", "--lock", "torso_lift_joint"],
     # written for these tests: a planar arm's 2-D task, and a prismatic and a continuous joint among seven
     "planar4-xy": ["--robot", str(DATA / "planar4.urdf"), "--chart", "position", "--axes", "x", "y"],
     "mixed7": ["--robot", str(DATA / "mixed7.urdf")],
+    # floating bases, fixed at the reference pose by default
+    "talos-left-arm": ["--robot", "talos", "--tip", "gripper_left_base_link"],
+    "pr2-right-arm": ["--robot", "pr2", "--tip", "r_gripper_palm_link"],
+    "romeo-left-arm": ["--robot", "romeo", "--tip", "l_wrist"],
 }
 
 
@@ -45,7 +52,7 @@ def workflow(capsys, tmp_path, robot: list[str]) -> dict:
     assert main(["info", *robot, "--json"]) == 0
     assert _json(capsys)["redundancy"] >= 1
     h = tmp_path / "h.json"
-    assert main(["fit", *robot, "--out", str(h), "--json"]) == 0
+    assert main(["fit", *robot, "--path", "circle", "--out", str(h), "--json"]) == 0  # fitted for repeat's loop
     capsys.readouterr()
     assert main(["repeat", *robot, "--method", "pinv", str(h), "--json"]) == 0
     rep = _json(capsys)

@@ -3,8 +3,9 @@ pseudo-inverse stays inside the joint limits from the start.
 
 The default is a 5 cm horizontal loop through the tool's start position. Where the
 pseudo-inverse's run of it (the user's number of loops) leaves the joint limits, the
-loop is tried in the two vertical planes, then at half the size, a quarter, an eighth,
-in that order; the first the pseudo-inverse tracks inside the limits is the loop. The
+loop is tried at half the size, a quarter, an eighth, then in the two vertical planes
+(each at those sizes), in that order: the first the pseudo-inverse tracks inside the
+limits is the loop. The
 choice is said in one line (:attr:`LoopChoice.reason`). A loop the user gives is run
 as given: its status says where it leaves the limits.
 """
@@ -78,8 +79,8 @@ def choose_loop(task: TaskMap, x0: np.ndarray, shape: str = "circle", period: fl
         one with ``inside`` False.
     """
     tried = 0
-    for scale in _SCALES:
-        for normal in _NORMALS:
+    for normal in _NORMALS:
+        for scale in _SCALES:
             size = DEFAULT_SIZE * scale
             path = loop_path(task, x0, shape, size, period, normal)
             result = repeat(task, PseudoInverse(), x0, path, cycles, options)

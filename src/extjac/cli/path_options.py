@@ -42,7 +42,7 @@ def add_path_options(p: argparse.ArgumentParser, default: str | None) -> None:
                         + (f"(default {default})" if default else "(default: none)"))
     p.add_argument("--radius", type=bounded_option("radius", 0.0, MAX_PATH_SIZE, "m"), default=None,
                    help=f"circle radius, or half the length of the figure eight (m, default {DEFAULT_SIZE:g}; without "
-                        "--radius and --normal the loop is moved to a vertical plane or shrunk where the "
+                        "--radius and --normal the loop is shrunk or moved to a vertical plane where the "
                         "pseudo-inverse would leave the joint limits, and a line says so)")
     p.add_argument("--waypoints", type=number, nargs="+", default=None, metavar="XYZ",
                    help="polygon: positions x y z of its corners after the start (m), three numbers each "
@@ -103,7 +103,7 @@ def choose_default_loop(args: argparse.Namespace, task: TaskMap, x0: np.ndarray,
     choice = choose_loop(task, x0, args.path, args.period, getattr(args, "cycles", 1), run)
     args.radius, args.normal = choice.size, choice.normal
     if not choice.inside or (choice.size, choice.normal) != (DEFAULT_SIZE, DEFAULT_NORMAL):
-        print(f"extjac repeat: {choice.reason}", file=sys.stderr)
+        print(f"extjac {getattr(args, 'command', None) or 'repeat'}: {choice.reason}", file=sys.stderr)
 
 
 def loop_record(args: argparse.Namespace, x0: np.ndarray) -> dict[str, Any]:
