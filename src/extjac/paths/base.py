@@ -97,10 +97,15 @@ class TaskPath(ABC):
     Attributes:
         m: Task dimension.
         period: θ-length of one cycle for closed paths, else None.
+        breaks: Where y_d is not smooth (a derivative jumps, e.g. a spline's knots), in
+            θ, shape (B,): within [0, period) for a closed path (repeated each period);
+            the solver ends its steps there. Empty by default: smooth everywhere.
     """
 
     m: int
     period: float | None = None
+    breaks: np.ndarray = np.zeros(0)
+    breaks.setflags(write=False)
 
     @abstractmethod
     def __call__(self, theta: float) -> tuple[np.ndarray, np.ndarray]:

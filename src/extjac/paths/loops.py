@@ -271,6 +271,8 @@ class PolygonPath(TaskPath):
         #: θ at each corner, from 0 to P, shape (K + 2,).
         self.corner_theta = np.concatenate([[0.0], self.period * np.cumsum(lengths) / lengths.sum()])
         self.corner_theta[-1] = self.period
+        #: The corners, where the ramps' second derivative jumps.
+        self.breaks = self.corner_theta[:-1]
 
     def sample(self, theta: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
         th = np.mod(np.atleast_1d(np.asarray(theta, dtype=float)), self.period)

@@ -66,6 +66,8 @@ class SampledPath(TaskPath):
         knots = np.linspace(0.0, self.period, pts.shape[0] + 1)
         closed = np.vstack([pts, pts[:1]])
         self._spline = CubicSpline(knots, closed, axis=0, bc_type="periodic", extrapolate="periodic")
+        #: The knots θ_k = k P / K, where the spline's third derivative jumps.
+        self.breaks = knots[:-1]
         self._derivative = self._spline.derivative()
 
     @classmethod

@@ -12,13 +12,16 @@ the same ODE, as accurate as x itself.
 
 from __future__ import annotations
 
+import itertools
 import time
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
 
 from .._deadline import deadline
 from ..errors import ChartError, OutOfTime
+from ..paths import TaskPath
 from ..status import Singularity, Status
 from .core_tracking import tracker
 from .pieces import DenseOutput, Pieces, interpolate_rows
@@ -139,15 +142,24 @@ def _integrate(
     log_limit = float(np.log(system.inverse.cond_max))
     core = tracker(system)
     steps = 0
-    while stepper.status == "running":
+    stops = breakpoints(system.path, stepper.t_bound)
+    stepper.t_bound = next(stops, stepper.t_bound)
+    while True:
+        if stepper.status != "running":
+            bound = next(stops, None)
+            if bound is None:
+                return Status.COMPLETED, None, ""
+            stepper.t_bound, stepper.status = bound, "running"  # on from the break, f and h kept
         limit = limit_reached(steps, budget)
         if limit:
             return limit, None, ""
         if core is not None:  # the core's steps, up to the first one that needs the code below
             steps += core.advance(stepper, pieces, budget.max_steps - steps, budget)
             limit = None if stepper.status != "running" else limit_reached(steps, budget)
-            if stepper.status != "running" or limit:
-                return limit or Status.COMPLETED, None, ""
+            if limit:
+                return limit, None, ""
+            if stepper.status != "running":
+                continue
         t_old = stepper.t
         failure = stepper.step()  # scipy's reason when the step fails, else None
         steps += 1
@@ -164,7 +176,25 @@ def _integrate(
             return singularity.status, singularity, ""
         pieces.add(stepper.t, dense, np.array(stepper.f[:n]))
         system.reached(stepper.t)
-    return Status.COMPLETED, None, ""
+
+
+def breakpoints(path: TaskPath, theta_max: float) -> Iterator[float]:
+    """Where the integration stops and goes on, in order, θmax last: the path's
+    :attr:`~extjac.paths.TaskPath.breaks` in (0, θmax) (each period's, for a closed
+    path). A step across a point where a derivative of y_d jumps is not of DOP853's
+    order, and its error estimate misses that: the steps end there instead."""
+    breaks = np.sort(np.asarray(path.breaks, dtype=float))
+    period = path.period
+    if breaks.size and period is not None:
+        for k in itertools.count():
+            for b in breaks + k * period:
+                if b >= theta_max:
+                    yield theta_max
+                    return
+                if b > 0:
+                    yield float(b)
+    yield from (float(b) for b in breaks if 0 < b < theta_max)
+    yield theta_max
 
 
 def _sampled(system: IKSystem, pieces: Pieces, n_samples: int, status: Status, singularity: Singularity | None,
