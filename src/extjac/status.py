@@ -1,6 +1,8 @@
 """How a run ended: one :class:`Status` vocabulary for solve, regulate and repeat, the
-:class:`Singularity` record of where a run met a singularity, and the
-:class:`LimitViolation` record of where it left the joint limits."""
+:class:`Singularity` record of where a run met a singularity, the
+:class:`LimitViolation` record of where it left the joint limits, the
+:class:`LimitClamp` record of where clamping held a joint at a limit, and the
+:class:`TrackingCheck` of a path's task error at every sample."""
 
 from __future__ import annotations
 
@@ -10,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["SINGULARITY_KINDS", "LimitViolation", "Singularity", "Status"]
+__all__ = ["SINGULARITY_KINDS", "LimitClamp", "LimitViolation", "Singularity", "Status", "TrackingCheck"]
 
 
 class Status(str, Enum):
@@ -39,6 +41,12 @@ class Status(str, Enum):
     CHART_SINGULARITY = "chart_singularity"
     #: The motion or the answer left the joint limits.
     OUTSIDE_LIMITS = "outside_limits"
+    #: A path (repeat) reached its θmax, but its task error passed the tolerance at a
+    #: sample on the way: the motion did not follow the path there.
+    NOT_TRACKING = "not_tracking"
+    #: Clamping (limits ``"clamp"``) held a joint at a limit: the motion, and a loop's
+    #: drift, are no longer the design's.
+    CLAMPED = "clamped"
     #: The integrator failed for another reason.
     FAILED = "failed"
 
@@ -57,7 +65,8 @@ class Status(str, Enum):
     def stopped_early(self) -> bool:
         """Whether the run was cut short (a singularity, a step or time limit, a failed
         integration) rather than run to its end."""
-        return self not in (Status.COMPLETED, Status.CONVERGED, Status.NOT_CONVERGED, Status.OUTSIDE_LIMITS)
+        return self not in (Status.COMPLETED, Status.CONVERGED, Status.NOT_CONVERGED, Status.OUTSIDE_LIMITS,
+                            Status.NOT_TRACKING, Status.CLAMPED)
 
     @classmethod
     def of_singularity(cls, kind: str) -> Status:
@@ -148,3 +157,83 @@ class LimitViolation:
         """The record, JSON-ready."""
         return {"joint": self.joint, "coordinate": self.coordinate, "theta": self.theta, "value": self.value,
                 "bound": self.bound, "by": self.by}
+
+
+@dataclass(frozen=True)
+class LimitClamp:
+    """Where clamping (limits ``"clamp"``) first held a joint at one of its limits: the
+    joint was at the limit and the design's velocity pushed it further.
+
+    Attributes:
+        joint: The joint held.
+        coordinate: Its 0-based coordinate.
+        theta: Where along the run it was first held (θ).
+        bound: The limit it was held at, in Pinocchio's joint displacement v (rad or m).
+        held: At how many of the run's checkpoints a joint was held.
+    """
+
+    joint: str
+    coordinate: int
+    theta: float
+    bound: float
+    held: int
+
+    def __str__(self) -> str:
+        return (f"joint {self.joint!r} was held at its limit {self.bound:.6g} from theta = {self.theta:.6g} "
+                f"(clamping engaged at {self.held} checkpoint{'' if self.held == 1 else 's'})")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The record, JSON-ready."""
+        return {"joint": self.joint, "coordinate": self.coordinate, "theta": self.theta, "bound": self.bound,
+                "held": self.held}
+
+
+@dataclass(frozen=True)
+class TrackingCheck:
+    """A path's task error checked at every sample of a run, position and orientation
+    apart (each frame's position error ‖p − p_d‖ in m, its chart-angle error in rad; the
+    largest over the frames), against one tolerance.
+
+    Attributes:
+        tolerance: The task error (m, and rad) every sample must be within.
+        position_error: The largest position error (m).
+        position_theta: Where (θ) it is largest.
+        position_sample: At which sample (0-based).
+        orientation_error: The largest orientation error (rad; 0 for a task without angles).
+        orientation_theta: Where (θ) it is largest.
+        orientation_sample: At which sample (0-based).
+        samples_above: How many samples are above the tolerance.
+        first_theta: The first θ above the tolerance, or None.
+    """
+
+    tolerance: float
+    position_error: float
+    position_theta: float
+    position_sample: int
+    orientation_error: float
+    orientation_theta: float
+    orientation_sample: int
+    samples_above: int
+    first_theta: float | None
+
+    @property
+    def within(self) -> bool:
+        """Whether every sample is within the tolerance."""
+        return self.samples_above == 0
+
+    def __str__(self) -> str:
+        words = (f"the tracking error reaches {self.position_error:.3g} m at theta = {self.position_theta:.6g} "
+                 f"(sample {self.position_sample}) and {self.orientation_error:.3g} rad at theta = "
+                 f"{self.orientation_theta:.6g} (sample {self.orientation_sample})")
+        if self.within:
+            return f"{words}, within the tolerance {self.tolerance:g}"
+        return (f"{words}: above the tolerance {self.tolerance:g} at {self.samples_above} "
+                f"sample{'' if self.samples_above == 1 else 's'}, first at theta = {self.first_theta:.6g}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The record, JSON-ready."""
+        return {"tolerance": self.tolerance, "within": self.within,
+                "max_position_error": self.position_error, "position_theta": self.position_theta,
+                "position_sample": self.position_sample, "max_orientation_error": self.orientation_error,
+                "orientation_theta": self.orientation_theta, "orientation_sample": self.orientation_sample,
+                "samples_above": self.samples_above, "first_theta": self.first_theta}

@@ -1,6 +1,14 @@
 """Desired task-space motions y_d(θ) for the solver: the TaskPath contract, constant targets and
-user callables (base), closed loops (loops: circle, figure eight, polygon) and sampled paths (sampled, CSV)."""
+user callables (base), closed loops (loops: circle, figure eight, polygon), sampled paths (sampled, CSV)
+and the straight approach to a loop's start (approach)."""
 
+from .approach import (
+    APPROACH_ANGULAR_SPEED,
+    APPROACH_SPEED,
+    MIN_APPROACH_DURATION,
+    ApproachPath,
+    approach_duration,
+)
 from .base import (
     MAX_CSV_BYTES,
     MAX_PATH_POINTS,
@@ -22,13 +30,17 @@ from .loops import CirclePath, Figure8Path, PolygonPath
 from .sampled import SampledPath
 
 __all__ = [
+    "APPROACH_ANGULAR_SPEED",
+    "APPROACH_SPEED",
     "MAX_CSV_BYTES",
     "MAX_PATH_POINTS",
     "MAX_PATH_SIZE",
     "MAX_PERIOD",
     "MAX_TASK_DIMENSION",
     "MAX_TASK_VALUE",
+    "MIN_APPROACH_DURATION",
     "MIN_PERIOD",
+    "ApproachPath",
     "CirclePath",
     "ConstantTarget",
     "Figure8Path",
@@ -37,4 +49,5 @@ __all__ = [
     "SampledPath",
     "SelectedPath",
     "TaskPath",
+    "approach_duration",
 ]

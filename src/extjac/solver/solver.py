@@ -45,6 +45,7 @@ from .discrete import run_discrete
 from .limit_checks import CLAMP_TOLERANCE, LIMIT_TOLERANCE, first_violation
 from .options import SolveOptions
 from .system import Budget, IKSystem, Run, check_operands
+from .tracking_checks import first_clamp
 from .trajectory import Trajectory
 
 __all__ = ["solve"]
@@ -87,7 +88,9 @@ def solve(
         which joint, at which θ and by how much), a singularity status if the inverse
         became singular on the way (the trajectory ends there), ``MAX_STEPS`` or
         ``TIMEOUT`` when a limit was hit, ``FAILED`` if the integrator failed for
-        another reason.
+        another reason. With ``limits="clamp"`` its ``clamp`` says where clamping first
+        held a joint at a limit (the status stays: a regulation may reach its target
+        with a joint held; :func:`~extjac.cyclic.repeat` says ``CLAMPED``).
 
     Raises:
         ShapeError, InvalidValueError: A bad x0, target, options or progress (the
@@ -128,6 +131,7 @@ def solve(
     else:
         run = run_continuous(system, x_start, p.theta_max, p.rtol, p.atol, p.n_samples, budget)
     violation = None if box is None else _violation(box, run, limits == "clamp" and not discrete, p.rtol, p.atol)
+    held = None if box is None or limits != "clamp" else first_clamp(system, box, *_checkpoints(run))
     status, message = _verdict(run, violation, p.tolerance)
     outside = _outside_region(inverse, run)
     return Trajectory(
@@ -135,7 +139,7 @@ def solve(
         velocity_norm=run.velocity_norm, status=status, message=message, gamma=p.gamma, theta_max=p.theta_max,
         discrete=bool(discrete), singularity=run.singularity, n_evaluations=system.evaluations,
         wall_time=time.monotonic() - begin, outside_region=outside, tolerance=p.tolerance,
-        limit_violation=violation,
+        limit_violation=violation, clamp=held,
     )
 
 
@@ -157,11 +161,16 @@ def _violation(box: JointLimits, run: Run, projected: bool, rtol: float, atol: f
     """Where the run leaves the joint limits, checked at its checkpoints. A projected
     (clamped) continuous motion may pass a limit by the integrator's local error
     before the projection stops the joint: that much is not counted."""
-    theta, X = run.checkpoints if run.checkpoints is not None else (run.theta, run.x)
+    theta, X = _checkpoints(run)
     slack = LIMIT_TOLERANCE
     if projected:
         slack = max(CLAMP_TOLERANCE, 100 * (rtol * float(np.max(np.abs(X), initial=1.0)) + atol))
     return first_violation(box, X, theta, slack)
+
+
+def _checkpoints(run: Run) -> tuple[np.ndarray, np.ndarray]:
+    """θ and x where the joint limits are checked: the continuous run's checkpoints, or the samples."""
+    return run.checkpoints if run.checkpoints is not None else (run.theta, run.x)
 
 
 def _verdict(run: Run, violation: LimitViolation | None, tolerance: float) -> tuple[Status, str]:

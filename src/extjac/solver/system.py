@@ -14,7 +14,16 @@ import numpy as np
 
 from ..errors import ChartError, InvalidValueError
 from ..inverses import OneStep, RightInverse
-from ..paths import CirclePath, ConstantTarget, Figure8Path, FunctionPath, PolygonPath, SampledPath, TaskPath
+from ..paths import (
+    ApproachPath,
+    CirclePath,
+    ConstantTarget,
+    Figure8Path,
+    FunctionPath,
+    PolygonPath,
+    SampledPath,
+    TaskPath,
+)
 from ..robot import JointLimits
 from ..status import Singularity, Status
 from ..task_maps import TaskMap
@@ -25,7 +34,7 @@ __all__ = ["Budget", "IKSystem", "Run", "check_operands", "limit_reached"]
 
 #: The paths whose values are checked when they are made (bounded, finite): the others
 #: (user subclasses of TaskPath) are checked at every evaluation.
-_CHECKED_PATHS = (ConstantTarget, CirclePath, Figure8Path, PolygonPath, SampledPath, FunctionPath)
+_CHECKED_PATHS = (ConstantTarget, CirclePath, Figure8Path, PolygonPath, SampledPath, FunctionPath, ApproachPath)
 
 
 class Run(NamedTuple):
@@ -127,13 +136,21 @@ class IKSystem:
 
     def sample(self, theta: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """dx/dθ and task errors at many samples, batched."""
-        Y, dY = self._path_samples(theta)
-        K, J = self.task_map.value_and_jacobian(X, reference=Y)
-        E = K - Y
-        dX = self.inverse.apply(X, J, dY - self.gamma * E)
+        dX, E = self._free_sample(theta, X)
         if self._project is not None:
             dX = np.array([self._project(x, dx) for x, dx in zip(X, dX, strict=True)])
         return dX, E
+
+    def free_velocities(self, theta: np.ndarray, X: np.ndarray) -> np.ndarray:
+        """dx/dθ at many samples as the design gives it, before any projection onto the
+        joint limits, shape (K, n)."""
+        return self._free_sample(theta, X)[0]
+
+    def _free_sample(self, theta: np.ndarray, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        Y, dY = self._path_samples(theta)
+        K, J = self.task_map.value_and_jacobian(X, reference=Y)
+        E = K - Y
+        return self.inverse.apply(X, J, dY - self.gamma * E), E
 
     def singularity_at(self, theta: float, x: np.ndarray) -> Singularity:
         """The singularity record at (θ, x): its kind and condition number."""

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from ..status import LimitViolation, Singularity, Status
+from ..status import LimitClamp, LimitViolation, Singularity, Status
 
 __all__ = ["Trajectory"]
 
@@ -37,6 +37,8 @@ class Trajectory:
             fitted on (``coordinate`` 0-based, ``by`` rad, ``theta``), or None.
         tolerance: The task error (m and rad) the run had to end within.
         limit_violation: Where the motion left the joint limits, or None.
+        clamp: Where clamping (limits ``"clamp"``) first held a joint at a limit, or
+            None (no clamping asked, or it never changed the motion).
     """
 
     method: str
@@ -56,6 +58,7 @@ class Trajectory:
     outside_region: dict[str, float] | None = None
     tolerance: float = float("inf")
     limit_violation: LimitViolation | None = None
+    clamp: LimitClamp | None = None
 
     @property
     def x_final(self) -> np.ndarray:
@@ -104,4 +107,6 @@ class Trajectory:
             out["singularity"] = self.singularity.to_dict()
         if self.limit_violation is not None:
             out["limit_violation"] = self.limit_violation.to_dict()
+        if self.clamp is not None:
+            out["clamp"] = self.clamp.to_dict()
         return out
