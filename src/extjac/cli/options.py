@@ -303,17 +303,20 @@ def add_method_options(p: argparse.ArgumentParser) -> None:
                         f"{DEFAULT_TIME_BUDGET:g})")
 
 
-def add_run_options(p: argparse.ArgumentParser, scale: bool = False) -> None:
+def add_run_options(p: argparse.ArgumentParser, scale: bool = False, along: bool = False) -> None:
     """--tolerance and --limits: what a run must achieve to be ``completed`` (``scale``:
-    the fixed-rate controller's time scaling is a choice of --limits too)."""
+    the fixed-rate controller's time scaling is a choice of --limits too; ``along``: the
+    tolerance holds at every sample of a path, not only at its end)."""
+    where = "stay within at every sample (each frame's position in m, its angles in rad)" if along else "end within"
     p.add_argument("--tolerance", type=positive_option("tolerance"), default=DEFAULT_TOLERANCE,
-                   help=f"task error (m and rad) a run must end within (default {DEFAULT_TOLERANCE:g})")
+                   help=f"task error (m and rad) a run must {where} (default {DEFAULT_TOLERANCE:g})")
     choices = LIMIT_MODES + ("scale", "qp") if scale else LIMIT_MODES
     what = (", or with --rate: scale (slow the loop down where a joint would exceed its velocity limit) or qp "
             "(a velocity QP keeps the rows, falling behind the path)") if scale else ""
+    clamped = " (a loop clamping changed is 'clamped')" if along else ""
     p.add_argument("--limits", choices=choices, default=LIMIT_MODES[0],
-                   help=f"joint limits: report a motion that leaves them (default), clamp the motion, or ignore "
-                        f"them{what}")
+                   help=f"joint limits: report a motion that leaves them (default), clamp the motion{clamped}, or "
+                        f"ignore them{what}")
 
 
 def method_help(default: str) -> str:

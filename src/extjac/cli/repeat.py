@@ -15,11 +15,12 @@ from .._io import to_jsonable
 from .._progress import stderr_progress
 from .._validation import as_points
 from ..controller import MAX_RATE
-from ..cyclic import MAX_CYCLES, RepeatOptions, RepeatResult, repeat
+from ..cyclic import MAX_CYCLES, Approach, RepeatOptions, RepeatResult, plan_approach, repeat
 from ..default_loop import DEFAULT_NORMAL, DEFAULT_SIZE, choose_loop, loop_path
 from ..errors import InvalidValueError
 from ..methods import make_inverse
 from ..paths import (
+    APPROACH_SPEED,
     MAX_PATH_SIZE,
     MAX_PERIOD,
     MIN_PERIOD,
@@ -86,8 +87,12 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "without it, the ODE")
     p.add_argument("--posture-gain", type=bounded_option("posture gain", 1e-9, 1.0), default=1.0, metavar="G",
                    help="posture: the fraction of the posture error pulled in each tick (default 1)")
+    p.add_argument("--no-approach", action="store_true",
+                   help="refuse a loop whose first point is not at the tool's pose (default: run a straight "
+                        f"approach to it first, at most {APPROACH_SPEED:g} m of tool speed per unit of theta, and "
+                        "measure the drift from where it ends)")
     add_method_options(p)
-    add_run_options(p, scale=True)
+    add_run_options(p, scale=True, along=True)
     p.add_argument("--plot", default=None, metavar="FILE.png",
                    help="draw the drift after each loop beside every joint over the loops")
     p.add_argument("--report", default=None, metavar="DIR",
@@ -173,9 +178,10 @@ def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
     # the fixed-rate loop's limits modes are its own: its loop is chosen with the defaults'
     run = None if args.rate is not None else RepeatOptions(gamma=args.gamma, max_steps=args.max_steps,
                                                            time_budget=args.time_budget, tolerance=args.tolerance,
-                                                           limits=args.limits)
+                                                           limits=args.limits, approach=not args.no_approach)
     choose_default_loop(args, task, x0, run)
     path = path_of(args, task, x0)
+    plan = _approach(args, task, x0, path)
     if run is None:
         return run_at_rate(args, robot, task, x0, path, outputs, started)
     options = method_options(args)
@@ -188,6 +194,7 @@ def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
         "robot": robot.name, "frame": task.frame, "chart": task.chart.name, "path": args.path,
         "radius": args.radius, "period": args.period, "cycles": args.cycles, "x0": x0.tolist(),
         "methods": {m: r.to_dict() for m, r in results.items()}, "excluded_joints": list(robot.excluded_joints),
+        "approach": None if plan is None else plan.to_dict(),
     }
     if args.plot:
         from ..viz.plots import plot_repeat_motion
@@ -213,16 +220,44 @@ def _run(args: argparse.Namespace, started: float, outputs: Outputs) -> int:
     for m, r in results.items():
         if not r.status.success:
             what = "stopped early" if r.status.stopped_early else str(r.status)
-            print(f"extjac: {what} ({m}): {r.trajectory.message}", file=sys.stderr)
+            print(f"extjac: {what} ({m}): {r.message}", file=sys.stderr)
     if args.json:
         print(json.dumps(to_jsonable(out)))
         return code
-    shape = f"a {args.radius:g} m circle" if args.path == "circle" else f"the {args.path} path"
-    print(f"robot {robot.name}, frame {task.frame!r}: {args.cycles} loops of {shape} (period {args.period:g})")
-    print(f"{'method':<14s} {'status':<14s} {'velocity norm':>14s}  distance from the start after each cycle (rad)")
-    for m, r in results.items():
-        print(f"{m:<14s} {r.status:<14s} {r.velocity_norm:14.6f}  " + " ".join(f"{d:.2e}" for d in r.drift))
+    _print_table(args, robot.name, task.frame, plan, results)
     for key in ("plot", "animation"):
         if key in out:
             print(f"{key} {out[key]}")
     return code
+
+
+def _approach(args: argparse.Namespace, task: TaskMap, x0: np.ndarray, path: TaskPath) -> Approach | None:
+    """The approach the library plans from the tool's pose to the loop's first point (None:
+    the loop starts there); refused, before any run, with --no-approach or --rate.
+
+    Raises:
+        InvalidValueError: The loop is off the tool's pose and --no-approach or --rate is given.
+    """
+    plan = plan_approach(task, x0, path, args.tolerance)
+    if plan is None:
+        return None
+    if args.no_approach:
+        raise InvalidValueError(plan.refusal("--no-approach"))
+    if args.rate is not None:
+        raise InvalidValueError(plan.refusal("--rate", " (the ODE runs an approach first)"))
+    return plan
+
+
+def _print_table(args: argparse.Namespace, robot: str, frame: str, plan: Approach | None,
+                 results: dict[str, RepeatResult]) -> None:
+    """The text report: what ran, the approach (if any), one row a method."""
+    shape = f"a {args.radius:g} m circle" if args.path == "circle" else f"the {args.path} path"
+    print(f"robot {robot}, frame {frame!r}: {args.cycles} loops of {shape} (period {args.period:g})")
+    if plan is not None:
+        print(f"added {plan}; the drift is measured from where it ends")
+    print(f"{'method':<14s} {'status':<14s} {'velocity norm':>14s} {'max err m':>9s} {'rad':>8s}  "
+          "distance from the loops' start after each cycle (rad)")
+    for m, r in results.items():
+        t = r.tracking
+        print(f"{m:<14s} {r.status:<14s} {r.velocity_norm:14.6f} {t.position_error:9.1e} {t.orientation_error:8.1e}  "
+              + " ".join(f"{d:.2e}" for d in r.drift))
