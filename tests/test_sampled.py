@@ -96,3 +96,30 @@ def test_sampled_path_missing_file_and_bad_points(tmp_path):
         SampledPath(np.zeros(6))
     with pytest.raises(InvalidValueError, match="period must be positive"):
         SampledPath(loop_points(START), period=float("nan"))
+
+
+def test_the_solver_steps_end_at_the_knots():
+    """The spline's third derivative jumps at θ_k = k P / K: the solver's steps stop
+    there (each period's), θmax last."""
+    from extjac.solver.continuous import breakpoints
+
+    path = SampledPath(loop_points(START, 4), period=2.0)
+    assert np.allclose(path.breaks, [0.0, 0.5, 1.0, 1.5], atol=1e-15)
+    assert np.allclose(list(breakpoints(path, 3.0)), [0.5, 1.0, 1.5, 2.0, 2.5, 3.0], atol=1e-15)
+    assert np.allclose(list(breakpoints(path, 1.2)), [0.5, 1.0, 1.2], atol=1e-15)
+
+
+def test_a_spline_loop_is_as_repeatable_as_the_design(polycrank_task):
+    """Eq. 28 comes back to its start after each loop of a 12-point spline to the
+    integrator's accuracy (rtol 1e-10); steps across the knots left it 1e-9 away."""
+    from extjac import polycrank as pc
+    from extjac.cyclic import repeat
+    from extjac.inverses import ExtendedJacobian
+
+    start = pc.kinematics(pc.PROBLEM_1.x0)
+    phi = np.linspace(0, 2 * np.pi, 13)[:-1]
+    rows = np.repeat(start[None], phi.size, axis=0)
+    rows[:, 0] += 0.03 * (np.cos(phi) - 1)
+    rows[:, 2] += 0.03 * np.sin(phi)
+    res = repeat(polycrank_task, ExtendedJacobian(pc.eq28_augmenter()), pc.PROBLEM_1.x0, SampledPath(rows, 10.0), 2)
+    assert res.status == "completed" and res.approach is None and np.max(res.drift) < 1e-10

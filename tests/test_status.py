@@ -9,7 +9,7 @@ import pytest
 
 from extjac import Status
 from extjac.errors import SingularityError
-from extjac.status import Singularity
+from extjac.status import LimitClamp, Singularity, TrackingCheck
 
 
 def test_a_status_is_its_value_everywhere():
@@ -49,3 +49,21 @@ def test_the_error_carries_the_record():
 def test_unknown_kind_is_refused():
     with pytest.raises(ValueError, match="singularity kind must be one of"):
         Singularity("gimbal", 1.0, [0.0], 1.0)
+
+
+def test_not_tracking_and_clamped_ran_to_the_end_but_are_no_success():
+    for status in (Status.NOT_TRACKING, Status.CLAMPED):
+        assert not status.success and not status.stopped_early
+    assert Status("not_tracking") is Status.NOT_TRACKING and f"{Status.CLAMPED}" == "clamped"
+
+
+def test_the_tracking_and_clamp_records_say_where():
+    check = TrackingCheck(1e-3, 0.03, 0.0, 0, 2e-4, 1.5, 15, 4, 0.0)
+    assert not check.within and check.to_dict()["max_position_error"] == 0.03
+    assert str(check) == ("the tracking error reaches 0.03 m at theta = 0 (sample 0) and 0.0002 rad at theta = 1.5 "
+                          "(sample 15): above the tolerance 0.001 at 4 samples, first at theta = 0")
+    assert TrackingCheck(1e-3, 1e-9, 0.0, 0, 0.0, 0.0, 0, 0, None).within
+    clamp = LimitClamp("panda_joint1", 0, 0.75, 2.8973, 3)
+    assert str(clamp) == ("joint 'panda_joint1' was held at its limit 2.8973 from theta = 0.75 (clamping engaged at 3 "
+                          "checkpoints)")
+    assert clamp.to_dict() == {"joint": "panda_joint1", "coordinate": 0, "theta": 0.75, "bound": 2.8973, "held": 3}
