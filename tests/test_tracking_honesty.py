@@ -175,7 +175,8 @@ def _near_limit(robot, gap=0.01):
 
 def test_clamping_that_holds_a_joint_is_clamped(capsys, panda_robot, task):
     x0 = _near_limit(panda_robot)
-    code, out = _repeat(capsys, "--x0", *map(repr, x0.tolist()), "--limits", "clamp", "--json")
+    code, out = _repeat(capsys, "--x0", *map(repr, x0.tolist()), "--radius", "0.05", "--normal", "0", "0", "1",
+                        "--limits", "clamp", "--json")
     assert code == 3 and "clamped (pinv)" in out.err and "panda_joint1" in out.err
     run = json.loads(out.out)["methods"]["pinv"]
     clamp = run["clamp"]
@@ -191,7 +192,7 @@ def test_clamping_that_holds_a_joint_is_clamped(capsys, panda_robot, task):
 
 def test_clamping_that_never_engages_leaves_completed(capsys, panda_robot, task):
     x0 = panda_robot.x_reference
-    code, out = _repeat(capsys, "--limits", "clamp", "--json")
+    code, out = _repeat(capsys, "--radius", "0.05", "--normal", "0", "0", "1", "--limits", "clamp", "--json")
     assert code == 0, out.err
     run = json.loads(out.out)["methods"]["pinv"]
     assert run["status"] == "completed" and run["clamp"] is None
@@ -228,3 +229,21 @@ def test_the_approach_path_is_a_straight_line_at_rest_at_both_ends():
     central = (path.sample(theta[1:-1] + h)[0] - path.sample(theta[1:-1] - h)[0]) / (2 * h)
     assert np.allclose(central, dy[1:-1], atol=1e-8)
     assert np.allclose(path(T + 1.0)[0], end) and np.allclose(path(T + 1.0)[1], 0.0)
+
+
+def test_the_error_is_split_into_each_frames_position_and_angles(panda_robot):
+    """Rows as the tasks name them: (x, y, z, yaw) is 3 positions and 1 angle; two frames
+    are a block each; the largest over the frames is reported."""
+    from extjac.solver.tracking_checks import error_blocks, frame_errors
+
+    partial = extjac.FrameTaskMap(panda_robot, "panda_hand", "zyx", axes=("x", "y", "z", "yaw"))
+    assert error_blocks(partial) == ([slice(0, 3)], [slice(3, 4)])
+    position, orientation = frame_errors(partial, np.array([[3e-3, 0.0, 4e-3, -0.01]]))
+    assert np.allclose(position, [5e-3], atol=1e-15) and np.allclose(orientation, [0.01], atol=1e-15)
+    two = extjac.MultiFrameTaskMap(panda_robot, ["panda_hand", "panda_link5"], "position")
+    assert error_blocks(two) == ([slice(0, 3), slice(3, 6)], [])
+    e = np.zeros((2, 6))
+    e[0, 3:6] = [3e-3, 4e-3, 0.0]  # the second frame 5 mm off at the first sample
+    e[1, 0:3] = [0.0, 0.0, -2e-3]  # the first frame 2 mm off at the second
+    position, orientation = frame_errors(two, e)
+    assert np.allclose(position, [5e-3, 2e-3], atol=1e-15) and not np.any(orientation)

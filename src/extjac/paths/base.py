@@ -164,6 +164,7 @@ class SelectedPath(TaskPath):
         if not self.rows:
             raise InvalidValueError("rows must name at least one component of the path")
         self.m, self.period = len(self.rows), path.period
+        self.breaks = path.breaks  # the whole path's: a kept component is no smoother
 
     def __call__(self, theta: float) -> tuple[np.ndarray, np.ndarray]:
         y, dy = self.path(theta)

@@ -25,16 +25,18 @@ __all__ = ["error_blocks", "first_clamp", "frame_errors", "tracking_check"]
 
 def error_blocks(task_map: TaskMap) -> tuple[list[slice], list[slice]]:
     """The rows of the task point that are each frame's position, and each frame's
-    chart angles: one frame (:class:`~extjac.task_maps.FrameTaskMap`) is rows 0:3 and
-    3:m, several (:class:`~extjac.task_maps.MultiFrameTaskMap`) a pair a block; a map
-    of another kind is one block of m rows counted as position (no angles known)."""
+    chart angles: one frame (:class:`~extjac.task_maps.FrameTaskMap`, partial or not)
+    is its position rows, then its angles; several
+    (:class:`~extjac.task_maps.MultiFrameTaskMap`) a pair a block; a map of another
+    kind is one block of m rows counted as position (no angles known)."""
     if isinstance(task_map, MultiFrameTaskMap):
-        blocks = task_map.blocks
-        return ([slice(b.start, b.start + 3) for b in blocks], [slice(b.start + 3, b.stop) for b in blocks
-                                                                if b.stop > b.start + 3])
-    if isinstance(task_map, FrameTaskMap):
-        return [slice(0, 3)], ([slice(3, task_map.m)] if task_map.m > 3 else [])
-    return [slice(0, task_map.m)], []
+        pairs = [(b.start, b.start + t.position_rows, b.stop) for t, b in zip(task_map.tasks, task_map.blocks,
+                                                                              strict=True)]
+    elif isinstance(task_map, FrameTaskMap):
+        pairs = [(0, task_map.position_rows, task_map.m)]
+    else:
+        return [slice(0, task_map.m)], []
+    return ([slice(a, b) for a, b, _ in pairs if b > a], [slice(b, c) for _, b, c in pairs if c > b])
 
 
 def frame_errors(task_map: TaskMap, task_error: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
