@@ -368,7 +368,7 @@ def test_animation_of_a_urdf_whose_meshes_are_missing(tmp_path):
 
 
 def test_the_legend_is_on_the_rendered_page(polycrank_robot, problem1, tmp_path):
-    """Every method's name, velocity norm and drift are in the page's DOM as Chromium
+    """Every method's name, how its run ended, velocity norm and drift are in the page's DOM as Chromium
     renders it (not only in meshcat's scene tree), in a box whose colour swatches, the
     figures' colours, are drawn in the top-left corner of the screenshot; a floor is
     drawn under the robots."""
@@ -380,8 +380,9 @@ def test_the_legend_is_on_the_rendered_page(polycrank_robot, problem1, tmp_path)
     with browser(tmp_path) as b:
         dom = b.page_dom(page.as_uri())
         px = b.shot(page.as_uri(), tmp_path / "legend.png")
+    outcomes = {"pinv": "not repeatable", "eq28": "completed"}  # the drifts given: 0.16 rad, 1e-11 rad
     for label in trajs:
-        assert f"{label}: velocity norm {trajs[label].velocity_norm:.4g}" in dom
+        assert f"{label} ({outcomes[label]}): velocity norm {trajs[label].velocity_norm:.4g}" in dom
     assert "drift 0.16 rad" in dom and "drift 1e-11 rad" in dom
     corner = px[:80, :400]
     for label in trajs:

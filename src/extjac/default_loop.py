@@ -19,6 +19,7 @@ import numpy as np
 from .cyclic import RepeatOptions, repeat
 from .inverses import PseudoInverse
 from .paths import CirclePath, Figure8Path, SelectedPath, TaskPath
+from .status import Status
 from .task_maps import FrameTaskMap, MultiFrameTaskMap, TaskMap
 
 __all__ = ["DEFAULT_NORMAL", "DEFAULT_SIZE", "LoopChoice", "choose_loop", "loop_path"]
@@ -63,7 +64,7 @@ def loop_path(task: TaskMap, x0: np.ndarray, shape: str, size: float, period: fl
 
 
 def choose_loop(task: TaskMap, x0: np.ndarray, shape: str = "circle", period: float = 10.0, cycles: int = 5,
-                options: RepeatOptions | None = None) -> LoopChoice:
+                options: RepeatOptions | None = None, inverse: PseudoInverse | None = None) -> LoopChoice:
     """The default loop for ``task`` from x0 (see the module's docstring).
 
     Args:
@@ -73,19 +74,26 @@ def choose_loop(task: TaskMap, x0: np.ndarray, shape: str = "circle", period: fl
         period: θ-length of a loop.
         cycles: Loops the pseudo-inverse is run for.
         options: How the loops are tracked (the repeat's own).
+        inverse: The pseudo-inverse to try the loops with (the run's cond_max and damping;
+            default ``PseudoInverse()``).
 
     Returns:
         The first loop whose pseudo-inverse run stays inside the limits, else the default
-        one with ``inside`` False.
+        one with ``inside`` False; the default one where its run fails for another reason
+        than the limits (the run itself then says why).
     """
     tried = 0
+    pinv = PseudoInverse() if inverse is None else inverse
     for normal in _NORMALS:
         for scale in _SCALES:
             size = DEFAULT_SIZE * scale
             path = loop_path(task, x0, shape, size, period, normal)
-            result = repeat(task, PseudoInverse(), x0, path, cycles, options)
+            result = repeat(task, pinv, x0, path, cycles, options)
             tried += 1
             if result.status.success:
+                return LoopChoice(size, normal, True, _reason(shape, size, normal, tried))
+            if tried == 1 and result.status is not Status.OUTSIDE_LIMITS:
+                # not the limits (a singular start, a budget): the run itself will say so
                 return LoopChoice(size, normal, True, _reason(shape, size, normal, tried))
     return LoopChoice(DEFAULT_SIZE, DEFAULT_NORMAL, False,
                       f"no {shape} of {DEFAULT_SIZE * _SCALES[-1]:g} to {DEFAULT_SIZE:g} m in the horizontal or a "

@@ -20,7 +20,7 @@ from ..augmenters.polynomial import PolynomialAugmenter
 from ..cyclic import RepeatOptions
 from ..default_loop import DEFAULT_NORMAL, DEFAULT_SIZE, choose_loop, loop_path
 from ..errors import InvalidValueError
-from ..inverses import ExtendedJacobian, RightInverse
+from ..inverses import DEFAULT_COND_MAX, ExtendedJacobian, PseudoInverse, RightInverse
 from ..loop_fit import loop_mismatch
 from ..paths import MAX_PATH_SIZE, MAX_PERIOD, MIN_PERIOD, PolygonPath, SampledPath, SelectedPath, TaskPath
 from ..task_maps import FrameTaskMap, MultiFrameTaskMap, TaskMap
@@ -100,7 +100,9 @@ def choose_default_loop(args: argparse.Namespace, task: TaskMap, x0: np.ndarray,
         args.radius = DEFAULT_SIZE if args.radius is None else args.radius
         args.normal = DEFAULT_NORMAL if args.normal is None else args.normal
         return
-    choice = choose_loop(task, x0, args.path, args.period, getattr(args, "cycles", 1), run)
+    cond_max, damping = getattr(args, "cond_max", None), getattr(args, "damping", None)
+    pinv = PseudoInverse(DEFAULT_COND_MAX if cond_max is None else cond_max, damping=damping or 0.0)
+    choice = choose_loop(task, x0, args.path, args.period, getattr(args, "cycles", 1), run, pinv)
     args.radius, args.normal = choice.size, choice.normal
     if not choice.inside or (choice.size, choice.normal) != (DEFAULT_SIZE, DEFAULT_NORMAL):
         print(f"extjac {getattr(args, 'command', None) or 'repeat'}: {choice.reason}", file=sys.stderr)
