@@ -22,10 +22,12 @@ from .paths import CirclePath, Figure8Path, SelectedPath, TaskPath
 from .status import Status
 from .task_maps import FrameTaskMap, MultiFrameTaskMap, TaskMap
 
-__all__ = ["DEFAULT_NORMAL", "DEFAULT_SIZE", "LoopChoice", "choose_loop", "loop_path"]
+__all__ = ["DEFAULT_CYCLES", "DEFAULT_NORMAL", "DEFAULT_SIZE", "LoopChoice", "choose_loop", "loop_path"]
 
 #: The default loop's radius (circle) or half-length (figure eight), m.
 DEFAULT_SIZE = 0.05
+#: The loops ``repeat`` runs by default (and a loop is chosen for, also by ``fit --path``).
+DEFAULT_CYCLES = 5
 #: The default loop's plane: horizontal.
 DEFAULT_NORMAL = (0.0, 0.0, 1.0)
 #: The planes tried, in order: horizontal, then the two vertical ones.
@@ -63,7 +65,8 @@ def loop_path(task: TaskMap, x0: np.ndarray, shape: str, size: float, period: fl
     return kind(start, size, period, normal, positions=positions)
 
 
-def choose_loop(task: TaskMap, x0: np.ndarray, shape: str = "circle", period: float = 10.0, cycles: int = 5,
+def choose_loop(task: TaskMap, x0: np.ndarray, shape: str = "circle", period: float = 10.0,
+                cycles: int = DEFAULT_CYCLES,
                 options: RepeatOptions | None = None, inverse: PseudoInverse | None = None) -> LoopChoice:
     """The default loop for ``task`` from x0 (see the module's docstring).
 

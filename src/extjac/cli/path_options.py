@@ -18,7 +18,7 @@ import numpy as np
 
 from ..augmenters.polynomial import PolynomialAugmenter
 from ..cyclic import RepeatOptions
-from ..default_loop import DEFAULT_NORMAL, DEFAULT_SIZE, choose_loop, loop_path
+from ..default_loop import DEFAULT_CYCLES, DEFAULT_NORMAL, DEFAULT_SIZE, choose_loop, loop_path
 from ..errors import InvalidValueError
 from ..inverses import DEFAULT_COND_MAX, ExtendedJacobian, PseudoInverse, RightInverse
 from ..loop_fit import loop_mismatch
@@ -102,7 +102,8 @@ def choose_default_loop(args: argparse.Namespace, task: TaskMap, x0: np.ndarray,
         return
     cond_max, damping = getattr(args, "cond_max", None), getattr(args, "damping", None)
     pinv = PseudoInverse(DEFAULT_COND_MAX if cond_max is None else cond_max, damping=damping or 0.0)
-    choice = choose_loop(task, x0, args.path, args.period, getattr(args, "cycles", 1), run, pinv)
+    # fit --path has no --cycles: its loop is chosen for the loops repeat runs by default
+    choice = choose_loop(task, x0, args.path, args.period, getattr(args, "cycles", DEFAULT_CYCLES), run, pinv)
     args.radius, args.normal = choice.size, choice.normal
     if not choice.inside or (choice.size, choice.normal) != (DEFAULT_SIZE, DEFAULT_NORMAL):
         print(f"extjac {getattr(args, 'command', None) or 'repeat'}: {choice.reason}", file=sys.stderr)

@@ -16,6 +16,7 @@ from .._progress import stderr_progress
 from .._validation import as_points
 from ..controller import MAX_RATE
 from ..cyclic import MAX_CYCLES, Approach, RepeatOptions, RepeatResult, plan_approach, repeat
+from ..default_loop import DEFAULT_CYCLES
 from ..errors import InvalidValueError
 from ..methods import make_inverse
 from ..paths import APPROACH_SPEED, TaskPath
@@ -52,7 +53,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("repeat", help="track a closed task path several times and report the joint drift")
     add_robot_options(p)
     add_path_options(p, default="circle")
-    p.add_argument("--cycles", type=integer_option("cycles", 1, MAX_CYCLES), default=5,
+    p.add_argument("--cycles", type=integer_option("cycles", 1, MAX_CYCLES), default=DEFAULT_CYCLES,
                    help=f"number of loops (1 to {MAX_CYCLES}, default 5)")
     p.add_argument("--gamma", type=bounded_option("gamma", 0.0, MAX_GAMMA), default=DEFAULT_GAMMA,
                    help=f"gain of the error feedback (default {DEFAULT_GAMMA:g})")

@@ -45,7 +45,10 @@ def _reduce(model: Any, geometries: list[Any], ids: list[int], q_ref: np.ndarray
                 temporary = f"{frame_name}#extjac-duplicate-{i}"
                 work.frames[i].name = temporary
                 renamed[temporary] = frame_name
-    reduced, reduced_geometries = pin.buildReducedModel(work, geometries, ids, q_ref)
+    try:
+        reduced, reduced_geometries = pin.buildReducedModel(work, geometries, ids, q_ref)
+    except ValueError as exc:  # the model's own data Pinocchio checks (e.g. inverted velocity bounds)
+        raise RobotLoadError(f"Pinocchio cannot lock joints of this model: {' '.join(str(exc).split())}") from None
     for i in range(reduced.nframes):
         if reduced.frames[i].name in renamed:
             reduced.frames[i].name = renamed[reduced.frames[i].name]
