@@ -246,3 +246,13 @@ def test_the_cli_refuses_free_base_in_one_line():
     lines = done.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith("extjac: error: joint 'root_joint' is of type "
                                                    "JointModelFreeFlyer: it is the floating base of robot 'talos'")
+
+
+def test_a_model_pinocchio_cannot_reduce_is_one_line(capsys):
+    """talos_legs's own data has a joint whose velocity bounds are inverted: fixing its base
+    (a reduction) is refused by Pinocchio, and that is one line, exit 2, no traceback."""
+    from extjac.cli import main
+
+    assert main(["info", "--robot", "talos_legs"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Pinocchio cannot lock joints of this model" in err and "Traceback" not in err
