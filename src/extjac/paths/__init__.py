@@ -1,6 +1,5 @@
-"""Desired task-space motions y_d(θ) for the solver: the TaskPath contract, constant targets and
-user callables (base), closed loops (loops: circle, figure eight, polygon), sampled paths (sampled, CSV)
-and the straight approach to a loop's start (approach)."""
+"""Task-space motions y_d(θ): the TaskPath contract, targets, callables and selections (base), loops
+(loops), sampled paths (sampled, CSV) and the straight approach to a loop's start (approach)."""
 
 from .approach import (
     APPROACH_ANGULAR_SPEED,
