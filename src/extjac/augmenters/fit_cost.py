@@ -17,23 +17,20 @@ The three K × K matrices are M, its Cholesky factor and, for Legendre polynomia
 the map back to monomials (for monomials, M's assembly's temporaries, kept as
 large). The chunk c is the largest that keeps the memory within the budget (at most
 :data:`MAX_CHUNK` points); below :data:`MIN_FIT_CHUNK` points the fit is refused
-before any work. The time is estimated from measurements on this machine, not
-from the flop count: the seconds a point of the sample chunk took, and the rate of
-a dense matrix product for M's solve.
+before any work. This memory is the budget's bound on the fit's own arrays; the time
+and the process's peak resident set are estimated from measurements on this machine,
+not from the flop count (:mod:`~extjac.augmenters.fit_timing`).
 """
 
 from __future__ import annotations
 
-import time
 from typing import Any, NamedTuple
-
-import numpy as np
 
 from .._validation import integer
 from ..errors import FitError
+from .fit_timing import EXIT_FRACTION, FitTimes, k_seconds
 
-__all__ = ["DEFAULT_FIT_MEMORY", "MAX_CHUNK", "MAX_FIT_MEMORY", "MIN_FIT_CHUNK", "FitCost", "fit_cost",
-           "matrix_flop_rate"]
+__all__ = ["DEFAULT_FIT_MEMORY", "MAX_CHUNK", "MAX_FIT_MEMORY", "MIN_FIT_CHUNK", "FitCost", "fit_cost"]
 
 #: The default memory budget of a fit's working set (bytes): M, the moments and one
 #: chunk of points. The process itself (Python, Pinocchio, the robot) comes on top.
@@ -48,7 +45,8 @@ MAX_CHUNK = 1 << 16
 
 
 class FitCost(NamedTuple):
-    """The cost of a fit, from its sizes (see the module's formulas).
+    """The cost of a fit, from its sizes (see the module's formulas), and once measured
+    its time and peak memory (the model of :mod:`~extjac.augmenters.fit_timing`).
 
     Attributes:
         points: P, quadrature points over the dependent coordinates.
@@ -58,8 +56,9 @@ class FitCost(NamedTuple):
         chunk_bytes: 8 c (2A + 4n²): one chunk's factors and forms.
         memory: The budget (bytes).
         flops: The module's flop count.
-        seconds_per_point: Measured on a sample chunk (s), or None before it is.
-        matrix_rate: Measured flops per second of a dense product, or None.
+        monomial_elements: S of a fit over monomials, for M's exact assembly
+            (:func:`~extjac.augmenters.fit_timing.stiffness_elements`), else 0.
+        times: The measurements (:func:`~extjac.augmenters.fit_timing.measure_times`), or None before.
     """
 
     points: int
@@ -74,8 +73,8 @@ class FitCost(NamedTuple):
     chunk_bytes: int
     memory: int
     flops: float
-    seconds_per_point: float | None = None
-    matrix_rate: float | None = None
+    monomial_elements: int = 0
+    times: FitTimes | None = None
 
     @property
     def total_bytes(self) -> int:
@@ -83,24 +82,57 @@ class FitCost(NamedTuple):
     factor and the moments, plus one chunk."""
         return self.fixed_bytes + self.chunk_bytes
 
-    def seconds(self, workers: int) -> float | None:
-        """Estimated wall time (s) on ``workers`` processes: the points shared among them,
-        M's assembly and solve on the client; None before the measurements."""
-        if self.seconds_per_point is None or self.matrix_rate is None:
-            return None
-        K, n = self.basis_size, self.coordinates
-        solve = (2.0 * K * K * n + K**3 / 3.0) / self.matrix_rate
-        return self.points * self.seconds_per_point / max(1, workers) + solve
+    @property
+    def k_seconds(self) -> float:
+        """t_K (s): M's assembly, factor, eigenvalues and solve, on the client."""
+        return k_seconds(self.basis_size, self.monomial_elements)
 
-    def measured(self, seconds_per_point: float, matrix_rate: float) -> FitCost:
-        """This cost with the time measurements."""
-        return self._replace(seconds_per_point=float(seconds_per_point), matrix_rate=float(matrix_rate))
+    def seconds(self, workers: int) -> float | None:
+        """Estimated wall time of the fit itself (s) on ``workers`` processes: the first
+        chunk's set-up, the chunks shared among them, t_K on the client; None before the
+        measurements. Starting a cluster is not counted."""
+        t = self.times
+        if t is None:
+            return None
+        shared = self.chunks * t.seconds_per_chunk + self.points * t.seconds_per_point
+        return t.setup_seconds + shared / max(1, workers) + self.k_seconds
+
+    @property
+    def command_seconds(self) -> float | None:
+        """Estimated wall time of the whole command in this process (s): the time so far
+        (which the fit spends again before its first point), the fit, the tear-down;
+        None before the measurements or where the time so far is unknown."""
+        fit = self.seconds(1)
+        if fit is None or self.times is None or self.times.so_far_seconds is None:
+            return None
+        return self.times.so_far_seconds * (1.0 + EXIT_FRACTION) + fit
+
+    @property
+    def peak_bytes(self) -> int | None:
+        """Estimated peak resident set of the fit in this process (bytes): the larger of
+        the peak so far and the resident set now plus M's working set and one chunk at
+        the measured bytes a point (the modelled ones where unmeasured); None before."""
+        t = self.times
+        if t is None or t.resident_bytes is None:
+            return None
+        per_point = t.bytes_per_point if t.bytes_per_point is not None else self.chunk_bytes / self.chunk_size
+        during = t.resident_bytes + self.fixed_bytes + int(self.chunk_size * per_point)
+        return max(during, t.peak_resident_bytes or 0)
+
+    def measured(self, times: FitTimes) -> FitCost:
+        """This cost with the measurements."""
+        return self._replace(times=times)
 
     def to_dict(self, workers: tuple[int, ...] = (1,)) -> dict[str, Any]:
-        """The numbers, JSON-ready, with the estimated seconds for each worker count."""
+        """The numbers, JSON-ready: the sizes, the measurements, the fit's estimated
+        seconds for each worker count, the whole command's and its peak resident set."""
         out: dict[str, Any] = self._asdict()
+        out["times"] = None if self.times is None else self.times._asdict()
         out["total_bytes"] = self.total_bytes
+        out["k_seconds"] = self.k_seconds
         out["seconds"] = {str(w): self.seconds(w) for w in workers}
+        out["command_seconds"] = self.command_seconds
+        out["peak_rss_bytes"] = self.peak_bytes
         return out
 
 
@@ -141,19 +173,6 @@ def fit_cost(
     flops = points * per + 2.0 * K * K * n + K**3 / 3.0
     return FitCost(points, K, A, r, n, dependent, chunk, -(-points // chunk), fixed, chunk * per_point, memory,
                    flops)
-
-
-def matrix_flop_rate(size: int = 256, repeats: int = 3) -> float:
-    """Flops per second of a dense ``size`` × ``size`` product on this machine (the
-    fastest of ``repeats``): the rate M's solve is estimated with."""
-    rng = np.random.default_rng(0)
-    a, b = rng.standard_normal((2, size, size))
-    best = float("inf")
-    for _ in range(max(1, repeats)):
-        started = time.perf_counter()
-        a @ b
-        best = min(best, time.perf_counter() - started)
-    return 2.0 * size**3 / max(best, 1e-9)
 
 
 def _gib(nbytes: float) -> str:

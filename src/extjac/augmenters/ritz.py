@@ -29,6 +29,7 @@ from ..errors import FitError, InvalidValueError, RegionError
 from ..quadrature import GradedGaussRule, QuadratureRule, Region
 from .fit_cost import FitCost, fit_cost
 from .fit_options import DEFAULT_COND_MAX, FitOptions
+from .fit_timing import stiffness_elements
 from .legendre import (
     check_lower_set,
     legendre_dependent_values,
@@ -227,7 +228,8 @@ def plan_ritz(
                     chunk_size=options.chunk_size)
     job = MomentJob(codistribution, region, rule, dep, terms.dep_alphas, cost.chunk_size, values)
     # the rule's own count: a Sobol rule rounds its chunks down to a power of two
-    return RitzPlan(report, terms, job, cost._replace(chunks=job.chunks), kind)
+    elements = 0 if kind == "legendre" else stiffness_elements(basis.exponents)
+    return RitzPlan(report, terms, job, cost._replace(chunks=job.chunks, monomial_elements=elements), kind)
 
 
 def _polynomials(basis: MonomialBasis, polynomials: str) -> str:
