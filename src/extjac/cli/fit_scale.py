@@ -1,8 +1,9 @@
 """``extjac fit``'s scale options: the memory budget, the cost plan, and the workers.
 
 ``--plan`` prints what the fit would cost (points, basis size, chunks, memory,
-flops, and the time on 1 and N workers, estimated from a sample chunk timed here)
-and writes nothing; ``--memory`` bounds the working set (a fit over it is refused
+flops, the time on 1 and N workers and the whole command's time and peak resident
+set, estimated from sample chunks timed here:
+:mod:`~extjac.augmenters.fit_timing`) and writes nothing; ``--memory`` bounds the working set (a fit over it is refused
 before any work, exit 2); ``--workers N`` starts a local Dask cluster on 127.0.0.1,
 ``--scheduler ADDRESS`` uses a running one.
 """
@@ -10,24 +11,20 @@ before any work, exit 2); ``--workers N`` starts a local Dask cluster on 127.0.0
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import os
-import time
 from typing import Any
 
 from .._io import to_jsonable
-from ..augmenters.fit_cost import DEFAULT_FIT_MEMORY, FitCost, matrix_flop_rate
+from ..augmenters.fit_cost import DEFAULT_FIT_MEMORY, FitCost
 from ..augmenters.fit_options import POLYNOMIALS
+from ..augmenters.fit_timing import measure_times
 from ..augmenters.ritz import RitzPlan
 from ..cluster import MAX_WORKERS
 from ..errors import InvalidValueError
 from .values import integer_option, memory_size
 
-__all__ = ["SAMPLE_POINTS", "add_scale_options", "check_scale_options", "print_plan", "workers_of"]
-
-#: Points of the chunk ``--plan`` times to estimate the seconds a point takes.
-SAMPLE_POINTS = 512
+__all__ = ["add_scale_options", "check_scale_options", "print_plan", "workers_of"]
 
 
 def add_scale_options(p: argparse.ArgumentParser) -> None:
@@ -37,7 +34,8 @@ def add_scale_options(p: argparse.ArgumentParser) -> None:
                         f"{DEFAULT_FIT_MEMORY >> 20}M); "
                         "the chunks of points are sized to it and a fit over it is refused")
     p.add_argument("--plan", action="store_true",
-                   help="print the fit's cost (points, basis size, memory, flops, estimated time) and stop")
+                   help="print the fit's cost (points, basis size, memory, flops, estimated time and peak memory) "
+                        "and stop")
     p.add_argument("--polynomials", choices=POLYNOMIALS, default=POLYNOMIALS[0],
                    help="solve the Ritz system over Legendre polynomials scaled to the region (well conditioned at "
                         "any degree) or the monomials themselves; auto: Legendre for a full basis (the map is saved "
@@ -71,8 +69,8 @@ def workers_of(args: argparse.Namespace) -> int:
 
 
 def print_plan(args: argparse.Namespace, plan: RitzPlan, summary: dict[str, Any]) -> int:
-    """Time a sample chunk, then print the cost (text, or one JSON object with --json)."""
-    cost = _measured(plan)
+    """Time sample chunks, then print the cost (text, or one JSON object with --json)."""
+    cost = plan.cost.measured(measure_times(plan.job, plan.cost.chunk_size))
     workers = tuple(sorted({1, workers_of(args)}))
     if args.json:
         out = dict(summary)
@@ -84,30 +82,29 @@ def print_plan(args: argparse.Namespace, plan: RitzPlan, summary: dict[str, Any]
     return 0
 
 
-def _measured(plan: RitzPlan) -> FitCost:
-    """The cost with the seconds a point takes (one sample chunk, timed) and the matrix rate."""
-    sample = dataclasses.replace(plan.job, chunk_size=min(plan.cost.chunk_size, SAMPLE_POINTS))
-    sample.chunk(0)  # the first call pays for the core's set-up: not part of the rate
-    started = time.perf_counter()
-    sums = sample.chunk(min(1, sample.chunks - 1))
-    per_point = (time.perf_counter() - started) / max(1, sums.points)
-    return plan.cost.measured(per_point, matrix_flop_rate())
+def _size(nbytes: float) -> str:
+    return f"{nbytes / 2**30:.3g} GiB" if nbytes >= 2**30 else f"{nbytes / 2**20:.3g} MiB"
 
 
 def _plan_lines(cost: FitCost, workers: tuple[int, ...], polynomials: str) -> list[str]:
-    def size(nbytes: float) -> str:
-        return f"{nbytes / 2**30:.3g} GiB" if nbytes >= 2**30 else f"{nbytes / 2**20:.3g} MiB"
-
+    t = cost.times
+    assert t is not None  # measured
     lines = [
         f"points     {cost.points} over {cost.dependent} coordinate(s) omega depends on",
         f"basis      K = {cost.basis_size} {polynomials} polynomials, A = {cost.factors} dependent factors, "
         f"r = {cost.forms}, n = {cost.coordinates}",
         f"chunks     {cost.chunks} of up to {cost.chunk_size} points",
-        f"memory     {size(cost.total_bytes)} of the {size(cost.memory)} budget (M and moments "
-        f"{size(cost.fixed_bytes)}, a chunk {size(cost.chunk_bytes)})",
+        f"memory     {_size(cost.total_bytes)} of the {_size(cost.memory)} budget (M and moments "
+        f"{_size(cost.fixed_bytes)}, a chunk {_size(cost.chunk_bytes)})",
         f"flops      {cost.flops:.3g}",
-        f"per point  {1e6 * (cost.seconds_per_point or 0.0):.3g} us (a sample chunk timed here)",
+        f"per point  {1e6 * t.seconds_per_point:.3g} us, {1e3 * t.seconds_per_chunk:.3g} ms a chunk, "
+        f"{1e3 * t.setup_seconds:.3g} ms set-up (sample chunks timed here); M's solve {cost.k_seconds:.3g} s",
     ]
     for w in workers:
         lines.append(f"estimate   {cost.seconds(w):.3g} s on {w} worker(s)")
+    if cost.command_seconds is not None and t.so_far_seconds is not None:
+        lines.append(f"command    {cost.command_seconds:.3g} s in all ({t.so_far_seconds:.3g} s before the fit: "
+                     "start-up, robot, region, leaf)")
+    if cost.peak_bytes is not None:
+        lines.append(f"peak RSS   {_size(cost.peak_bytes)} (this process's now, M and a chunk)")
     return lines
