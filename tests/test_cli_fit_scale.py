@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 import pytest
 
@@ -74,3 +75,24 @@ def test_degree_5_needs_the_legendre_polynomials(capsys, tmp_path):
     assert main(["fit", *PANDA, "--degree", "5", "--out", str(out), "--json"]) == 0
     fit = json.loads(capsys.readouterr().out)
     assert fit["condition"] < 1e4 and len(fit["coefficients"]) == 791
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the process's age is read from /proc")
+def test_the_plan_estimates_the_whole_command_and_its_peak_memory(capsys):
+    """--plan adds to the fit's estimate the time so far (this process's age, which a
+    fit spends again before its first point) and the tear-down, and its peak resident
+    set holds the resident set now, M's working set and a chunk at the measured bytes."""
+    from extjac.augmenters.fit_timing import EXIT_FRACTION
+
+    assert main(["fit", *PANDA, "--degree", "3", "--plan", "--json"]) == 0
+    plan = json.loads(capsys.readouterr().out)["plan"]
+    times = plan["times"]
+    assert times["so_far_seconds"] > 0 and times["seconds_per_point"] > 0 and times["bytes_per_point"] > 0
+    assert plan["command_seconds"] == pytest.approx(times["so_far_seconds"] * (1 + EXIT_FRACTION)
+                                                    + plan["seconds"]["1"], rel=1e-12)
+    during = times["resident_bytes"] + plan["fixed_bytes"] + int(plan["chunk_size"] * times["bytes_per_point"])
+    assert plan["peak_rss_bytes"] == max(during, times["peak_resident_bytes"])
+    assert plan["seconds"]["1"] > plan["k_seconds"] > 0
+    assert main(["fit", *PANDA, "--degree", "3", "--plan"]) == 0
+    text = capsys.readouterr().out
+    assert "before the fit: start-up, robot, region, leaf" in text and "peak RSS" in text
