@@ -96,3 +96,16 @@ def test_the_plan_estimates_the_whole_command_and_its_peak_memory(capsys):
     assert main(["fit", *PANDA, "--degree", "3", "--plan"]) == 0
     text = capsys.readouterr().out
     assert "before the fit: start-up, robot, region, leaf" in text and "peak RSS" in text
+
+
+def test_a_loaded_machine_with_threaded_blas_gets_a_note():
+    """More runnable processes than cores and a BLAS free to thread: a note saying the
+    matrix products may take far longer, and how to avoid it; none otherwise."""
+    from extjac.cli.fit_scale import load_note
+
+    note = load_note(3.2, 2, {})
+    assert note is not None and "load average 3.2 on 2 core(s)" in note and "OPENBLAS_NUM_THREADS=1" in note
+    assert load_note(3.2, 2, {"OPENBLAS_NUM_THREADS": "1"}) is None
+    assert load_note(3.2, 2, {"OMP_NUM_THREADS": "1"}) is None
+    assert load_note(1.5, 2, {}) is None and load_note(3.2, 4, {"OPENBLAS_NUM_THREADS": "2"}) is None
+    assert load_note(5.0, 4, {"OPENBLAS_NUM_THREADS": "2"}) is not None

@@ -138,11 +138,15 @@ def test_the_monomial_assembly_counts_its_pair_elements(n, degree):
 
 
 def test_the_sample_line_goes_through_the_larger_sample_with_its_intercept_in_range():
+    """Two samples on a line give it back; a negative intercept (a point costing more in
+    the larger chunk) is 0, one above the small sample or above half the larger is
+    capped there, and the line still goes through the larger sample; one size is its
+    time a point."""
     from extjac.augmenters.fit_timing import sample_line
 
     chunk, point = sample_line(0.002 + 512 * 3e-6, 512, 0.002 + 4096 * 3e-6, 4096)
     assert chunk == pytest.approx(0.002, rel=1e-9) and point == pytest.approx(3e-6, rel=1e-9)
-    assert sample_line(1e-3, 512, 1e-2, 4096) == (0.0, pytest.approx(1e-2 / 4096, rel=1e-12))  # steeper: no intercept
+    assert sample_line(1e-3, 512, 1e-2, 4096) == (0.0, pytest.approx(1e-2 / 4096, rel=1e-12))
     assert sample_line(9e-3, 512, 8e-3, 4096) == (4e-3, pytest.approx(4e-3 / 4096, rel=1e-12))  # the larger faster
     assert sample_line(3e-3, 512, 5e-3, 4096) == (2.5e-3, pytest.approx(2.5e-3 / 4096, rel=1e-12))  # mostly overhead
     assert sample_line(5e-3, 1000, 4e-3, 1000) == (0.0, pytest.approx(4e-6, rel=1e-12))

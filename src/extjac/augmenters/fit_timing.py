@@ -17,12 +17,14 @@ Measured by :func:`measure_times` when ``--plan`` runs, on this robot, basis and
 * :math:`t_{so\,far}`: the process's age: the interpreter, the imports, the robot, the
   region's inspection and the leaf choice, which the fit repeats before its first point;
 * :math:`t_{point}` and :math:`t_{chunk}`: the line through two sample chunks of
-  :data:`SAMPLE_SIZES` points (the fastest of :data:`SAMPLE_REPEATS` each). A point's
-  cost is ω's (the kinematics, which grows with the chain and the frames), its
-  factors' (with A) and the moments' (with A r n); a chunk's, the Python around them.
-  On a loaded machine a thread of ω's batch or of the moments' product may wait for a
-  core, holding its chunk up for a time slice or more: that wait is the load's, not
-  counted;
+  :data:`SAMPLE_SIZES` points, the fastest of :data:`SAMPLE_REPEATS` timings each
+  (see :func:`sample_line`). A point's cost is ω's (the kinematics, which grow with the
+  chain and the frames), its factors' (with A) and the moments' (with A r n); a
+  chunk's, the Python around them. Both are the machine's as it is while the plan
+  runs: on a loaded one, a threaded matrix product (the moments', or M's factor and
+  eigenvalues) can take many times its arithmetic (its threads wait for cores at every
+  block), as the larger sample then shows, and the fit meets it or not as the load
+  comes and goes;
 * :math:`t_{set-up}`: the first sample chunk's excess over the line (caches the first
   chunk fills);
 * :math:`b_{point}`: the peak of the arrays a sample chunk allocates (traced), a point,
@@ -51,10 +53,10 @@ from .ritz_moments import MomentJob
 __all__ = ["EXIT_FRACTION", "K_SECONDS", "MONOMIAL_STIFFNESS_SECONDS", "SAMPLE_REPEATS", "SAMPLE_SIZES", "FitTimes",
            "k_seconds", "measure_times", "sample_line", "stiffness_elements"]
 
-#: Points of the two sample chunks ``--plan`` times (fewer where a fit's chunks are smaller).
+#: Points of the two sample chunks ``--plan`` times (no more than a fit's chunk).
 SAMPLE_SIZES = (512, 4096)
 #: Timings of each sample chunk; the fastest counts (a loaded machine's pauses are not the fit's arithmetic).
-SAMPLE_REPEATS = 3
+SAMPLE_REPEATS = 2
 #: (α, β, γ): seconds per K², K³ and K of M's assembly, factor, eigenvalues and solve.
 K_SECONDS = (9.0e-7, 6.4e-11, 1.5e-4)
 #: σ: seconds per element of the exact monomial assembly's pair arrays.
@@ -74,6 +76,8 @@ class FitTimes(NamedTuple):
         so_far_seconds: The process's age (s), or None where the system does not say.
         resident_bytes: The resident set now (bytes), or None.
         peak_resident_bytes: Its peak so far (bytes), or None.
+        sample_seconds: How long the measurement took (s): what ``--plan`` adds to the
+            work the fit repeats.
     """
 
     seconds_per_point: float
@@ -83,6 +87,7 @@ class FitTimes(NamedTuple):
     so_far_seconds: float | None = None
     resident_bytes: int | None = None
     peak_resident_bytes: int | None = None
+    sample_seconds: float = 0.0
 
 
 def k_seconds(basis_size: int, monomial_elements: int = 0) -> float:
@@ -107,36 +112,36 @@ def measure_times(job: MomentJob, chunk_size: int) -> FitTimes:
         job: The fit's chunks (its rule, ω and factors).
         chunk_size: The fit's chunk (points); the samples are no larger.
     """
+    started = time.perf_counter()
     so_far = process_seconds()
     resident, peak = resident_bytes()
     small, large = (dataclasses.replace(job, chunk_size=min(chunk_size, s)) for s in SAMPLE_SIZES)
     warm, warm_points = _timed(small, 0)  # the first call fills the caches of the fit's first chunk
     bytes_per_point = _traced_bytes_per_point(large)
-    small_runs, large_runs = _repeated(small), _repeated(large)
-    (t1, n1), (t2, n2) = min(small_runs), min(large_runs)
+    (t1, n1), (t2, n2) = (min(_timed(j, min(1, j.chunks - 1)) for _ in range(SAMPLE_REPEATS)) for j in (small, large))
     intercept, per_point = sample_line(t1, n1, t2, n2)
     setup = max(0.0, warm - intercept - per_point * warm_points)
     if bytes_per_point is not None:
         bytes_per_point += 8.0 * job.codistribution.r * job.codistribution.n  # ω from the core, untraced
-    return FitTimes(per_point, intercept, setup, bytes_per_point, so_far, resident, peak)
+    return FitTimes(per_point, intercept, setup, bytes_per_point, so_far, resident, peak,
+                    time.perf_counter() - started)
 
 
 def sample_line(t1: float, n1: int, t2: float, n2: int) -> tuple[float, float]:
     """(t_chunk, t_point): the line t = t_chunk + n t_point through two sample chunks of
-    n1 < n2 points taking t1 and t2 seconds, through (n2, t2) always.
+    n1 < n2 points taking t1 and t2 seconds, through (n2, t2) always: the larger sample
+    is the nearer the fit's chunks (the same matrix products' threading, the same
+    memory traffic).
 
-    Its intercept is kept within [0, min(t1, t2 / 2)]: a noisy pair can make it
-    negative, or larger than the small sample; and where a chunk's overhead would be
-    most of the larger sample, the samples cannot tell it from the points', which are
-    then counted as half of it (the side that grows with P). The larger sample alone
-    (no intercept) when n2 ≤ n1."""
+    Its intercept is kept within [0, min(t1, t2 / 2)]: a negative one (a point costing
+    more in the larger chunk) leaves the points at the larger sample's time a point;
+    one above the small sample is noise; and where it would be most of the larger
+    sample, the samples cannot tell a chunk's overhead from its points', counted then
+    as half of it each (the side that grows with P). The larger sample alone (no
+    intercept) when n2 ≤ n1.
+    """
     intercept = min(t1, t2 / 2, max(0.0, (t1 * n2 - t2 * n1) / (n2 - n1))) if n2 > n1 else 0.0
     return intercept, (t2 - intercept) / max(1, n2)
-
-
-def _repeated(job: MomentJob) -> list[tuple[float, int]]:
-    """:data:`SAMPLE_REPEATS` timings (seconds, points) of the job's second chunk (its first if it has one)."""
-    return [_timed(job, min(1, job.chunks - 1)) for _ in range(SAMPLE_REPEATS)]
 
 
 def _timed(job: MomentJob, index: int) -> tuple[float, int]:

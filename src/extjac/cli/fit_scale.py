@@ -2,8 +2,8 @@
 
 ``--plan`` prints what the fit would cost (points, basis size, chunks, memory,
 flops, the time on 1 and N workers and the whole command's time and peak resident
-set, estimated from sample chunks timed here:
-:mod:`~extjac.augmenters.fit_timing`) and writes nothing; ``--memory`` bounds the working set (a fit over it is refused
+set, estimated from sample chunks timed here: :mod:`~extjac.augmenters.fit_timing`)
+and writes nothing; ``--memory`` bounds the working set (a fit over it is refused
 before any work, exit 2); ``--workers N`` starts a local Dask cluster on 127.0.0.1,
 ``--scheduler ADDRESS`` uses a running one.
 """
@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+from collections.abc import Mapping
 from typing import Any
 
 from .._io import to_jsonable
@@ -24,7 +25,10 @@ from ..cluster import MAX_WORKERS
 from ..errors import InvalidValueError
 from .values import integer_option, memory_size
 
-__all__ = ["add_scale_options", "check_scale_options", "print_plan", "workers_of"]
+__all__ = ["add_scale_options", "check_scale_options", "load_note", "print_plan", "workers_of"]
+
+#: The variables that give the BLAS its thread count (one thread: no waits for a core).
+BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
 def add_scale_options(p: argparse.ArgumentParser) -> None:
@@ -68,17 +72,31 @@ def workers_of(args: argparse.Namespace) -> int:
     return int(args.workers) if args.workers is not None else (os.cpu_count() or 1)
 
 
+def load_note(load: float, cores: int, environ: Mapping[str, str]) -> str | None:
+    """A warning where the estimate may be far too low: more runnable processes than
+    cores and a BLAS free to use several threads, whose matrix products then wait for a
+    core at every block; None otherwise."""
+    if load <= cores or any(environ.get(name, "").strip() == "1" for name in BLAS_THREADS):
+        return None
+    return (f"note       load average {load:.2g} on {cores} core(s): threaded matrix products (the moments', M's "
+            "factor and eigenvalues) can take many times the estimate; OPENBLAS_NUM_THREADS=1 avoids it")
+
+
 def print_plan(args: argparse.Namespace, plan: RitzPlan, summary: dict[str, Any]) -> int:
     """Time sample chunks, then print the cost (text, or one JSON object with --json)."""
     cost = plan.cost.measured(measure_times(plan.job, plan.cost.chunk_size))
     workers = tuple(sorted({1, workers_of(args)}))
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else 0.0
     if args.json:
         out = dict(summary)
-        out.update({"plan": cost.to_dict(workers), "polynomials": plan.polynomials})
+        out.update({"plan": cost.to_dict(workers), "polynomials": plan.polynomials, "load_average": load})
         print(json.dumps(to_jsonable(out)))
         return 0
     for line in _plan_lines(cost, workers, plan.polynomials):
         print(line)
+    note = load_note(load, os.cpu_count() or 1, os.environ)
+    if note is not None:
+        print(note)
     return 0
 
 
@@ -98,7 +116,8 @@ def _plan_lines(cost: FitCost, workers: tuple[int, ...], polynomials: str) -> li
         f"{_size(cost.fixed_bytes)}, a chunk {_size(cost.chunk_bytes)})",
         f"flops      {cost.flops:.3g}",
         f"per point  {1e6 * t.seconds_per_point:.3g} us, {1e3 * t.seconds_per_chunk:.3g} ms a chunk, "
-        f"{1e3 * t.setup_seconds:.3g} ms set-up (sample chunks timed here); M's solve {cost.k_seconds:.3g} s",
+        f"{1e3 * t.setup_seconds:.3g} ms set-up (sample chunks timed here, {t.sample_seconds:.2g} s); "
+        f"M's side {cost.k_seconds:.3g} s",
     ]
     for w in workers:
         lines.append(f"estimate   {cost.seconds(w):.3g} s on {w} worker(s)")
