@@ -30,8 +30,9 @@ Measured by :func:`measure_times` when ``--plan`` runs, on this robot, basis and
 * :math:`b_{point}`: the peak of the arrays a sample chunk allocates (traced), a point,
   plus the 8 r n bytes of ω the compiled core allocates outside Python's tracing.
 
-Stored, measured once (``python scripts/plan_accuracy.py --calibrate``, on a shared
-2-core x86-64 machine, medians of 3): α, β, γ from M's assembly, its Cholesky factor,
+Stored, measured once (``OPENBLAS_NUM_THREADS=1 python scripts/plan_accuracy.py
+--calibrate``, on a shared 2-core x86-64 machine, medians of 3: the arithmetic, without
+the waits of a loaded machine's threads): α, β, γ from M's assembly, its Cholesky factor,
 its eigenvalues (the condition number the fit reports), the solve and the map back to
 monomials for full bases of degree 2 to 5 in 7 to 14 coordinates (K = 35 to 3059);
 σ per element S = n Σ_j |k_j|² of the monomial assembly's pair arrays (|k_j| monomials
@@ -58,11 +59,11 @@ SAMPLE_SIZES = (512, 4096)
 #: Timings of each sample chunk; the fastest counts (a loaded machine's pauses are not the fit's arithmetic).
 SAMPLE_REPEATS = 2
 #: (α, β, γ): seconds per K², K³ and K of M's assembly, factor, eigenvalues and solve.
-K_SECONDS = (9.0e-7, 6.4e-11, 1.5e-4)
+K_SECONDS = (0.0, 1.0e-10, 5.5e-5)
 #: σ: seconds per element of the exact monomial assembly's pair arrays.
-MONOMIAL_STIFFNESS_SECONDS = 7.7e-8
+MONOMIAL_STIFFNESS_SECONDS = 6.5e-8
 #: ε: the interpreter's tear-down after a fit, as a fraction of the time before it.
-EXIT_FRACTION = 0.073
+EXIT_FRACTION = 0.052
 
 
 class FitTimes(NamedTuple):
