@@ -25,6 +25,7 @@ from ._registry import Registry, RegistryNames
 from ._validation import as_point, describe, integer
 from .augmenters.augmenter_file import read_document
 from .augmenters.base import Augmenter, DesignInfo
+from .augmenters.fit_plan import FitPlan
 from .augmenters.geometric import GeometricAugmenter
 from .augmenters.geometric_file import geometric_fields
 from .augmenters.geometric_settings import DH_CHOICES, MAX_RK4_STEPS, GeometricSettings
@@ -190,9 +191,10 @@ def _fitted(task_map: TaskMap, opts: MethodOptions) -> RightInverse:
     return ExtendedJacobian(default_fit(task_map), opts.cond_max, name="fitted")
 
 
-def default_fit(task_map: TaskMap) -> Augmenter:
+def default_fit(task_map: TaskMap, plan: FitPlan | None = None) -> Augmenter:
     """The variational design ``extjac fit`` makes for ``task_map`` with its defaults
-    (:func:`~extjac.augmenters.fit_plan.plan_fit`'s box, rule, degree and ω).
+    (:func:`~extjac.augmenters.fit_plan.plan_fit`'s box, rule, degree and ω), or on
+    ``plan`` where the caller has made it already.
 
     Raises:
         InvalidValueError: Not a robot's task (no joint limits or reference to plan on).
@@ -205,7 +207,7 @@ def default_fit(task_map: TaskMap) -> Augmenter:
     if not isinstance(task_map, RobotTask):
         raise InvalidValueError(f"the fitted method plans its fit on a robot's task, got {type(task_map).__name__}; "
                                 f"fit a design with extjac.augmenters.fit_variational and pass it as a file")
-    plan = plan_fit(task_map, PlanOptions())
+    plan = plan_fit(task_map, PlanOptions()) if plan is None else plan
     assert plan.rule is not None and plan.degree is not None  # a variational plan
     basis = MonomialBasis.full(task_map.n, plan.degree)
     return fit_variational(task_map, plan.region, basis, plan.rule, codistribution=plan.fit_codistribution).augmenter

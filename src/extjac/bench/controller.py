@@ -37,8 +37,8 @@ def default_design(task: FrameTaskMap) -> tuple[Augmenter, dict[str, Any]]:
     (:func:`~extjac.methods.default_fit`), and what it was fitted on (degree, rule, box
     half-width, seconds)."""
     start = time.perf_counter()
-    design = default_fit(task)
-    plan = plan_fit(task, PlanOptions())
+    plan = plan_fit(task, PlanOptions())  # once: the design is fitted on it, and it is reported
+    design = default_fit(task, plan)
     assert plan.rule is not None
     return design, {"degree": plan.degree, "rule": plan.rule.name, "half_width": plan.half_width,
                     "fit_seconds": time.perf_counter() - start}
